@@ -1,0 +1,151 @@
+"""Strict-feedback plants (1): ``x_i' = f_i(x_1..x_i) + x_{i+1}``, ``x_n' = f_n(x) + g u``.
+
+A plant gives its order ``n`` and the derivatives; :class:`CustomPlant` builds them from a user's ``f``.
+States are sequences of ``n`` components, each a float or an array over envs (state index first),
+so one implementation serves the single env (``xp=SCALAR``) and the batched env (``xp=numpy``).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+
+from backlash_envs.validation import check_int_at_least, check_positive
+
+State = Sequence[Any]
+
+
+class StrictFeedbackPlant(ABC):
+    """Base of the plants: subclasses set :attr:`n` and implement :meth:`derivatives`."""
+
+    #: Number of states.
+    n: int
+    #: Gain ``g > 0`` of the input in the last equation (1 for the paper's form).
+    input_gain: float = 1.0
+
+    @abstractmethod
+    def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
+        """``x'`` of (1) for the held actuator output ``u``.
+
+        :param x: the state, ``n`` components.
+        :param u: the actuator output.
+        :param xp: the array namespace.
+        """
+
+    def default_x0(self) -> np.ndarray:
+        """The initial state used when the env is given none."""
+        return np.zeros(self.n)
+
+
+class Example1(StrictFeedbackPlant):
+    """Example 1 (56), in the transcription's reading that keeps both fractions in printed order:
+
+    ``x_1' = x_2 + 0.1 x_1 exp(-0.5 x_1^2) cos(x_1) + x_1^3 / (1 + x_1^2)``,
+    ``x_2' = u + x_2 sin(x_1^4 sin(x_2) / (1 + x_1^2)) + 0.2 / (1 + x_1^2)``.
+    """
+
+    n = 2
+
+    def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
+        x1, x2 = x[0], x[1]
+        x1_sq = x1 * x1
+        denom = 1.0 + x1_sq
+        # (56), written out: this is the env's hot path.
+        dx1 = x2 + 0.1 * x1 * xp.exp(-0.5 * x1_sq) * xp.cos(x1) + x1_sq * x1 / denom
+        dx2 = u + x2 * xp.sin(x1_sq * x1_sq * xp.sin(x2) / denom) + 0.2 / denom
+        return [dx1, dx2]
+
+    def default_x0(self) -> np.ndarray:
+        return np.array([0.5, 0.4])
+
+
+class RobotArm(StrictFeedbackPlant):
+    """Single-link arm (58): ``J q'' + D q' + M g l sin(q) = u`` with ``x = (q, q')``.
+
+    :param J: rotational inertia, > 0.
+    :param D: damping coefficient, > 0.
+    :param M: mass, > 0.
+    :param l: distance from the joint to the centre of mass, > 0.
+    :param g: gravitational acceleration, > 0 (not printed in the paper; 9.8).
+    """
+
+    n = 2
+
+    def __init__(self, J: float = 1.0, D: float = 2.0, M: float = 2.0, l: float = 1.0, g: float = 9.8) -> None:
+        self.J, self.D = check_positive("J", J), check_positive("D", D)
+        self.M, self.l, self.g = check_positive("M", M), check_positive("l", l), check_positive("g", g)
+        self.input_gain = 1.0 / self.J
+        self._gravity = self.M * self.g * self.l / self.J
+        self._damping = self.D / self.J
+
+    def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
+        # (58) divided by J: q'' = (u - D q' - M g l sin q) / J.
+        return [x[1], self.input_gain * u - self._damping * x[1] - self._gravity * xp.sin(x[0])]
+
+    def default_x0(self) -> np.ndarray:
+        return np.array([0.3, 0.1])
+
+
+class CustomPlant(StrictFeedbackPlant):
+    """A user's plant: its order ``n`` and a NumPy function ``f(x) -> (f_1, ..., f_n)``.
+
+    ``f`` receives ``x`` as an array of shape ``(n,)`` (single env) or ``(n, N)`` (batched env,
+    state index first) and returns an array of the same shape.
+
+    :param n: number of states, >= 1.
+    :param f: the nonlinearities.
+    :param input_gain: gain of ``u`` in the last equation, > 0.
+    :param x0: default initial state (zeros if not given).
+    :raises ValueError: if ``f`` does not return ``n`` finite values at ``x = 0``.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        f: Callable[[np.ndarray], Any],
+        input_gain: float = 1.0,
+        x0: Sequence[float] | None = None,
+    ) -> None:
+        self.n = check_int_at_least("n", n, 1)
+        if not callable(f):
+            raise ValueError(f"f must be a callable x -> array of {self.n} values, got {f!r}")
+        self._f = f
+        self.input_gain = check_positive("input_gain", input_gain)
+        self._x0 = np.zeros(self.n) if x0 is None else np.asarray(x0, dtype=np.float64)
+        probe = np.asarray(f(np.zeros(self.n)), dtype=np.float64)
+        if probe.shape != (self.n,) or not np.all(np.isfinite(probe)):
+            raise ValueError(f"f must return {self.n} finite values for x of shape ({self.n},), got {probe!r}")
+
+    def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
+        fx = self._f(np.asarray(x, dtype=np.float64))
+        chain = [fx[i] + x[i + 1] for i in range(self.n - 1)]
+        chain.append(fx[self.n - 1] + self.input_gain * u)
+        return chain
+
+    def default_x0(self) -> np.ndarray:
+        return self._x0.copy()
+
+
+PLANTS: dict[str, type[StrictFeedbackPlant]] = {"example1": Example1, "robot_arm": RobotArm}
+
+
+def make_plant(spec: str | StrictFeedbackPlant, **params: float) -> StrictFeedbackPlant:
+    """Return a plant from a name in :data:`PLANTS` with keyword parameters, or an instance as is.
+
+    :param spec: ``"example1"``, ``"robot_arm"`` or a :class:`StrictFeedbackPlant`.
+    :param params: the plant's parameters (for ``robot_arm``: ``J, D, M, l, g``).
+    :raises ValueError: on an unknown name or parameter.
+    """
+    if isinstance(spec, StrictFeedbackPlant):
+        if params:
+            raise ValueError(f"plant parameters {sorted(params)} given with a plant instance")
+        return spec
+    if spec not in PLANTS:
+        raise ValueError(f"unknown plant {spec!r}; accepted: {sorted(PLANTS)} or a StrictFeedbackPlant")
+    try:
+        return PLANTS[spec](**params)
+    except TypeError as error:
+        raise ValueError(f"invalid parameters {sorted(params)} for plant {spec!r}: {error}") from error

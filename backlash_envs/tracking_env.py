@@ -1,0 +1,243 @@
+"""The Gymnasium env: a strict-feedback plant driven through an asymmetric backlash actuator."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from backlash_envs.actuator import AsymmetricBacklash, backlash_update
+from backlash_envs.array_ops import FLOAT_ERRORS, SCALAR
+from backlash_envs.integrators import rk4_hold
+from backlash_envs.plants import StrictFeedbackPlant, make_plant
+from backlash_envs.randomization import DomainRandomization
+from backlash_envs.references import Reference, Sine, make_reference
+from backlash_envs.rewards import TrackingReward
+from backlash_envs.validation import check_finite, check_int_at_least, check_positive, check_vector
+
+
+class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
+    """
+    ## Description
+
+    Output tracking for a strict-feedback plant (Lai et al. 2016, eq. 1) whose input passes through
+    an asymmetric backlash (eq. 2). The agent sets the actuator input ``v``; the plant receives
+    ``u = B(v)``, which stays put while ``v`` crosses the gap between the two lines. The goal is
+    ``y = x_1`` following a reference ``y_r``. ``backlash_envs/Example1-v0`` is the paper's
+    Example 1 (56); ``backlash_envs/RobotArm-v0`` its single-link arm (58).
+
+    Each step: the action is clipped to ``[-v_max, v_max]``; the backlash updates once,
+    ``u_k = min(max(u_{k-1}, m_r (v_k - b_r)), m_l (v_k - b_l))``; ``u_k`` is held while the plant is
+    integrated over ``[t_k, t_k + dt]`` by ``substeps`` RK4 steps.
+
+    ## Action Space
+
+    | Num | Action                 | Min      | Max     |
+    |-----|------------------------|----------|---------|
+    | 0   | actuator input ``v``   | -v_max   | v_max   |
+
+    ## Observation Space
+
+    A float32 vector; ``env.unwrapped.obs_names`` names its entries (``n`` states):
+
+    | Entries                  | Observation                                      | Min      | Max     |
+    |--------------------------|--------------------------------------------------|----------|---------|
+    | ``x1 .. xn``             | plant state                                      | -x_limit | x_limit |
+    | ``yr, yr_d1 .. yr_dn``   | reference and its derivatives                    | -inf     | inf     |
+    | ``e``                    | tracking error ``x1 - yr``                       | -inf     | inf     |
+    | ``v_prev``               | the last applied (clipped) action                | -v_max   | v_max   |
+    | ``u`` (``observe_u``)    | actuator output, only with ``observe_u=True``    | -inf     | inf     |
+
+    ## Rewards
+
+    ``r = 1 / (1 + (e / error_scale)^2) * (1 - chatter_weight * min(|v_k - v_{k-1}| / (dt chatter_scale), 1))``,
+    in [0, 1] every step (see :class:`backlash_envs.rewards.TrackingReward`); a diverged step pays 0,
+    so ending an episode early never pays better than staying alive.
+
+    ## Starting State
+
+    ``x = x0`` (the paper's: ``(0.5, 0.4)`` for Example 1, ``(0.3, 0.1)`` for the arm), ``u = 0``,
+    ``v = 0``, ``t = 0``; with ``randomize``, backlash, ``x0`` and sine reference drawn from their
+    ranges with the env's generator.
+
+    ## Episode End
+
+    Truncation at ``t = duration``. Termination when a state leaves ``[-x_limit, x_limit]`` or turns
+    non-finite: ``info["diverged"] = True``, the observation is clipped finite, the reward is 0.
+
+    ## Arguments
+
+    ``gym.make("backlash_envs/Example1-v0", dt=1e-3, duration=40.0)``; every keyword:
+    ``plant`` (``"example1"``, ``"robot_arm"`` or a :class:`~backlash_envs.plants.StrictFeedbackPlant`),
+    plant parameters as keywords (``J, D, M, l, g`` for the arm), ``backlash`` (mapping of
+    ``m_l, m_r, b_l, b_r`` or :class:`~backlash_envs.actuator.AsymmetricBacklash`), ``reference``
+    (``"sine"``, ``"sum_of_sines"``, a mapping with ``kind``, a Reference, or a callable
+    ``t -> (y_r, ..., y_r^(n))``), ``dt``, ``substeps``, ``duration``, ``v_max`` (<= ``|v*|``),
+    ``x_limit``, ``x0``, ``observation_noise`` (std of noise on the observed states), ``observe_u``,
+    ``reward`` (mapping of ``error_scale, chatter_weight, chatter_scale``), ``randomize``
+    (``True`` or a mapping of ranges, see :class:`~backlash_envs.randomization.DomainRandomization`),
+    ``render_mode`` (``"rgb_array"``).
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        plant: str | StrictFeedbackPlant = "example1",
+        backlash: AsymmetricBacklash | Mapping[str, float] | None = None,
+        reference: Any = None,
+        dt: float = 0.01,
+        substeps: int = 1,
+        duration: float = 20.0,
+        v_max: float = 50.0,
+        x_limit: float = 10.0,
+        x0: Any = None,
+        observation_noise: float = 0.0,
+        observe_u: bool = False,
+        reward: TrackingReward | Mapping[str, float] | None = None,
+        randomize: bool | Mapping[str, Any] | None = None,
+        render_mode: str | None = None,
+        **plant_params: float,
+    ) -> None:
+        self.plant = make_plant(plant, **plant_params)
+        n = self.plant.n
+        self.nominal_backlash = AsymmetricBacklash() if backlash is None else AsymmetricBacklash.from_spec(backlash)
+        self.nominal_reference = make_reference(reference, n)
+        self.dt = check_positive("dt", dt)
+        self.substeps = check_int_at_least("substeps", substeps, 1)
+        self.duration = check_positive("duration", duration)
+        self.max_steps = max(1, int(round(self.duration / self.dt)))
+        self.v_max = check_positive("v_max", v_max)
+        self.x_limit = check_positive("x_limit", x_limit)
+        self.nominal_x0 = self.plant.default_x0() if x0 is None else check_vector("x0", x0, n)
+        if np.any(np.abs(self.nominal_x0) > self.x_limit):
+            raise ValueError(f"x0 must lie within [-x_limit, x_limit] = [-{self.x_limit}, {self.x_limit}], got {self.nominal_x0}")
+        self.observation_noise = check_finite("observation_noise", observation_noise)
+        if self.observation_noise < 0.0:
+            raise ValueError(f"observation_noise must be >= 0, got {observation_noise!r}")
+        self.observe_u = bool(observe_u)
+        self.reward_fn = TrackingReward.from_spec(reward)
+        self.randomization = (
+            None if not randomize else DomainRandomization(randomize, self.nominal_backlash, self.nominal_x0, self.nominal_reference)
+        )
+        v_bound = self.nominal_backlash.v_bound if self.randomization is None else self.randomization.v_bound()
+        if self.v_max > v_bound:
+            raise ValueError(
+                f"v_max must be in (0, |v*|] = (0, {v_bound:.6g}] (Assumption 1 for every backlash allowed), got {v_max!r}"
+            )
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
+        self.render_mode = render_mode
+
+        self.obs_names = (
+            [f"x{i + 1}" for i in range(n)] + ["yr"] + [f"yr_d{k}" for k in range(1, n + 1)] + ["e", "v_prev"]
+        ) + (["u"] if self.observe_u else [])
+        high = np.full(len(self.obs_names), np.inf, dtype=np.float32)
+        high[:n] = self.x_limit
+        high[self.obs_names.index("v_prev")] = self.v_max
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self.action_space = spaces.Box(-self.v_max, self.v_max, shape=(1,), dtype=np.float32)
+        self._obs_low, self._obs_high = -high.astype(np.float64), high.astype(np.float64)
+
+        self.backlash, self.reference = self.nominal_backlash, self.nominal_reference
+        self._x: list[float] = [float(value) for value in self.nominal_x0]
+        self._u = self._v = self._t = 0.0
+        self._steps = 0
+        self._diverged = False
+        self._history: dict[str, list[float]] = {}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        x0 = self.nominal_x0
+        self.backlash, self.reference = self.nominal_backlash, self.nominal_reference
+        if self.randomization is not None:
+            backlash, x0, sine = self.randomization.draw(self.np_random)
+            self.backlash = AsymmetricBacklash(**{key: float(value) for key, value in backlash.items()})
+            if sine:
+                self.reference = Sine(**{key: float(value) for key, value in sine.items()})
+        self._x = [float(value) for value in x0]
+        self._u = self._v = self._t = 0.0
+        self._steps = 0
+        self._diverged = False
+        reference = self.reference.derivatives(0.0, self.plant.n, SCALAR)
+        if self.render_mode is not None:
+            self._history = {key: [] for key in ("t", "y", "yr", "v", "u")}
+        return self._observe(reference), self._info(reference)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        v = self._read_action(action)
+        backlash = self.backlash
+        u = backlash_update(self._u, v, backlash.m_l, backlash.m_r, backlash.b_l, backlash.b_r, SCALAR)
+        try:
+            x = rk4_hold(self.plant, self._x, u, self.dt, self.substeps, SCALAR)
+            limit = self.x_limit
+            # NaN fails both comparisons, so a non-finite state counts as diverged too.
+            diverged = not all(-limit <= value <= limit for value in x)
+        except FLOAT_ERRORS:
+            x, diverged = [math.nan] * self.plant.n, True
+        self._steps += 1
+        self._t = self._steps * self.dt
+        reference = self.reference.derivatives(self._t, self.plant.n, SCALAR)
+        reward = 0.0 if diverged else float(self.reward_fn(x[0] - reference[0], v - self._v, self.dt, SCALAR))
+        if diverged:
+            x = [min(max(value, -self.x_limit), self.x_limit) if math.isfinite(value) else math.copysign(self.x_limit, value) for value in x]
+        self._x, self._u, self._v, self._diverged = x, u, v, diverged
+        truncated = self._steps >= self.max_steps and not diverged
+        return self._observe(reference), reward, diverged, truncated, self._info(reference)
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to the env")
+            return None
+        from backlash_envs.rendering import render_episode
+
+        return render_episode(self._history, self.backlash, self.v_max)
+
+    def _read_action(self, action: Any) -> float:
+        if type(action) is np.ndarray and action.shape == (1,):
+            v = float(action[0])
+            if math.isfinite(v):
+                return min(max(v, -self.v_max), self.v_max)
+        array = np.asarray(action, dtype=np.float64)
+        if array.shape not in ((1,), ()):
+            raise ValueError(f"action must have shape (1,), got shape {array.shape}")
+        v = float(array.reshape(-1)[0])
+        if not math.isfinite(v):
+            raise ValueError(f"action must be finite, got {v!r}")
+        return min(max(v, -self.v_max), self.v_max)
+
+    def _observe(self, reference: list[float]) -> np.ndarray:
+        x = self._x
+        noise = self.observation_noise
+        if noise > 0.0:
+            x = [value + noise * self.np_random.standard_normal() for value in x]
+        entries = [*x, *reference, x[0] - reference[0], self._v]
+        if self.observe_u:
+            entries.append(self._u)
+        if self._diverged or noise > 0.0:
+            obs = np.clip(np.nan_to_num(np.array(entries)), self._obs_low, self._obs_high).astype(np.float32)
+        else:
+            obs = np.array(entries, dtype=np.float32)
+        if self.render_mode is not None:
+            for key, value in zip(("t", "y", "yr", "v", "u"), (self._t, x[0], reference[0], self._v, self._u)):
+                self._history[key].append(value)
+        return obs
+
+    def _info(self, reference: list[float]) -> dict[str, Any]:
+        return {
+            "t": self._t,
+            "x": np.array(self._x),
+            "u": self._u,
+            "v": self._v,
+            "yr": reference[0],
+            "e": self._x[0] - reference[0],
+            "diverged": self._diverged,
+        }
