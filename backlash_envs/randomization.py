@@ -15,14 +15,14 @@ from backlash_envs.validation import check_range
 BACKLASH_KEYS = ("m_l", "m_r", "b_l", "b_r")
 REFERENCE_KEYS = ("amplitude", "frequency", "phase", "offset")
 
-#: The ranges that ``randomize=True`` stands for: slopes +-10 %, intercepts x0.5 to x1.5,
-#: initial state +-0.5 around the paper's, sine amplitude 0.5 to 1.5, frequency 0.5 to 1.5 rad/s,
-#: any phase.
+#: The ranges that ``randomize=True`` stands for: ``m_l`` nominal, ``m_r`` from 0.95 to 1.10 times
+#: ``m_l`` (both orders of the slopes, yet ``|v*| >= 50`` for the paper's intercepts), intercepts
+#: x0.75 to x1.5, initial state +-0.5 around the nominal one, sine amplitude 0.5 to 1.5, frequency
+#: 0.5 to 1.5 rad/s, any phase.
 DEFAULT_RANGES: dict[str, Any] = {
-    "m_l": ("scale", 0.9, 1.1),
-    "m_r": ("scale", 0.9, 1.1),
-    "b_l": ("scale", 0.5, 1.5),
-    "b_r": ("scale", 0.5, 1.5),
+    "m_r": ("ratio", 0.95, 1.10),
+    "b_l": ("scale", 0.75, 1.5),
+    "b_r": ("scale", 0.75, 1.5),
     "x0": ("shift", -0.5, 0.5),
     "amplitude": (0.5, 1.5),
     "frequency": (0.5, 1.5),
@@ -93,7 +93,9 @@ def _resolve_defaults(backlash: AsymmetricBacklash, x0: np.ndarray, reference: R
     nominal = backlash.as_dict()
     ranges: dict[str, Any] = {}
     for key, spec in DEFAULT_RANGES.items():
-        if spec[0] == "scale":
+        if spec[0] == "ratio":
+            ranges[key] = (nominal["m_l"] * spec[1], nominal["m_l"] * spec[2])
+        elif spec[0] == "scale":
             ranges[key] = tuple(sorted((nominal[key] * spec[1], nominal[key] * spec[2])))
         elif spec[0] == "shift":
             ranges[key] = [(value + spec[1], value + spec[2]) for value in x0]

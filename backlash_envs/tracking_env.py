@@ -117,6 +117,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self.max_steps = max(1, int(round(self.duration / self.dt)))
         self.v_max = check_positive("v_max", v_max)
         self.x_limit = check_positive("x_limit", x_limit)
+        if self.x_limit > 1e30:
+            raise ValueError(f"x_limit must be in (0, 1e30] (observations are float32), got {x_limit!r}")
         self.nominal_x0 = self.plant.default_x0() if x0 is None else check_vector("x0", x0, n)
         if np.any(np.abs(self.nominal_x0) > self.x_limit):
             raise ValueError(f"x0 must lie within [-x_limit, x_limit] = [-{self.x_limit}, {self.x_limit}], got {self.nominal_x0}")
@@ -206,7 +208,10 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             v = float(action[0])
             if math.isfinite(v):
                 return min(max(v, -self.v_max), self.v_max)
-        array = np.asarray(action, dtype=np.float64)
+        try:
+            array = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"action must be a finite number of shape (1,), got {action!r}") from error
         if array.shape not in ((1,), ()):
             raise ValueError(f"action must have shape (1,), got shape {array.shape}")
         v = float(array.reshape(-1)[0])

@@ -1,0 +1,273 @@
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from scipy.integrate import solve_ivp
+
+import backlash_envs
+from backlash_envs import AsymmetricBacklash, BacklashTrackingEnv, CustomPlant, Example1, RobotArm, Sine
+from backlash_envs.array_ops import SCALAR
+
+IDS = backlash_envs.ENV_IDS
+
+
+def exact_zoh(plant, x0, inputs, dt):
+    """Integrate each period with scipy at tight tolerance, u held: the reference solution."""
+    x, states = np.array(x0, dtype=float), []
+    for u in inputs:
+        solution = solve_ivp(lambda t, y: plant.derivatives(list(y), u, np), (0.0, dt), x, method="DOP853", rtol=1e-12, atol=1e-13)
+        x = solution.y[:, -1]
+        states.append(x)
+    return np.array(states)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_check_env(env_id):
+    gym_check_env(gym.make(env_id).unwrapped, skip_render_check=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_sb3_check_env(env_id):
+    from stable_baselines3.common.env_checker import check_env
+
+    check_env(gym.make(env_id).unwrapped, warn=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("dt", [None, 1e-3])
+def test_states_match_exact_zero_order_hold(env_id, dt):
+    kwargs = {} if dt is None else {"dt": dt}
+    env = gym.make(env_id, **kwargs)
+    obs, info = env.reset(seed=0)
+    base = env.unwrapped
+    rng = np.random.default_rng(1)
+    steps = int(round(3.0 / base.dt))
+    noise = rng.normal(0.0, 5.0, steps)
+    u_prev, inputs, states = 0.0, [], []
+    for k in range(steps):
+        # Any input will do; a random one around a stabilising feedback keeps the state in bounds.
+        action = np.float32(np.clip(-8.0 * obs[0] - 4.0 * obs[1] + noise[k], -40.0, 40.0))
+        obs, _, terminated, _, info = env.step(np.array([action]))
+        expected_u = base.backlash.update(u_prev, float(action), SCALAR)
+        assert info["u"] == expected_u
+        u_prev = expected_u
+        inputs.append(expected_u)
+        states.append(info["x"])
+        assert not terminated
+    reference = exact_zoh(base.plant, base.nominal_x0, inputs, base.dt)
+    # Relative to the trajectory's scale (a pointwise ratio is meaningless where a state crosses 0).
+    scale = np.max(np.abs(reference), axis=0)
+    assert np.max(np.abs(np.array(states) - reference) / scale) < 1e-6
+
+
+def test_rk4_is_fourth_order():
+    plant, x0, u, horizon = Example1(), [0.5, 0.4], 1.5, 0.4
+    exact = exact_zoh(plant, x0, [u], horizon)[-1]
+    from backlash_envs.integrators import rk4_hold
+
+    errors = [np.max(np.abs(np.array(rk4_hold(plant, x0, u, horizon, steps, SCALAR)) - exact)) for steps in (4, 8, 16, 32)]
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all((orders > 3.7) & (orders < 4.3)), orders
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_same_seed_same_episode_and_pickle(env_id):
+    def episode(env, seed):
+        obs, _ = env.reset(seed=seed)
+        rows = [obs]
+        for k in range(50):
+            obs, reward, *_ = env.step(np.array([np.sin(0.1 * k) * 5.0], dtype=np.float32))
+            rows.append(np.append(obs, reward))
+        return np.concatenate(rows)
+
+    env = gym.make(env_id, randomize=True, observation_noise=0.01)
+    first, again = episode(env, 3), episode(env, 3)
+    np.testing.assert_array_equal(first, again)
+    assert not np.array_equal(first, episode(env, 4))
+    clone = pickle.loads(pickle.dumps(env))
+    np.testing.assert_array_equal(episode(clone, 3), first)
+
+
+def test_defaults_reproduce_the_paper_scenario():
+    env = gym.make("backlash_envs/Example1-v0")
+    obs, info = env.reset(seed=0)
+    base = env.unwrapped
+    assert base.obs_names == ["x1", "x2", "yr", "yr_d1", "yr_d2", "e", "v_prev"]
+    np.testing.assert_allclose(info["x"], [0.5, 0.4])
+    assert info["u"] == 0.0 and info["v"] == 0.0 and info["t"] == 0.0
+    assert base.backlash == AsymmetricBacklash(1.0, 1.05, -3.0, 4.0)
+    assert base.v_max <= base.backlash.v_bound
+    np.testing.assert_allclose(obs[2:5], [0.0, 1.0, 0.0])
+    arm = gym.make("backlash_envs/RobotArm-v0").unwrapped
+    arm.reset(seed=0)
+    assert isinstance(arm.plant, RobotArm) and arm.backlash.m_r == 1.1
+    assert arm.v_max <= arm.backlash.v_bound
+    np.testing.assert_allclose(arm._x, [0.3, 0.1])
+
+
+def test_info_keys_and_truncation():
+    env = gym.make("backlash_envs/RobotArm-v0", dt=0.05, duration=1.0)
+    _, info = env.reset(seed=0)
+    assert set(info) >= {"t", "x", "u", "v", "yr", "e", "diverged"}
+    steps, truncated = 0, False
+    while not truncated:
+        _, _, terminated, truncated, info = env.step(np.array([0.0], dtype=np.float32))
+        steps += 1
+        assert not terminated
+    assert steps == 20 and info["t"] == pytest.approx(1.0)
+
+
+def test_action_is_clipped_to_v_max():
+    env = gym.make("backlash_envs/Example1-v0", v_max=10.0)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([1e6], dtype=np.float32))
+    assert info["v"] == 10.0
+    assert info["u"] == pytest.approx(1.05 * (10.0 - 4.0))
+
+
+def test_divergence_ends_cleanly():
+    env = gym.make("backlash_envs/Example1-v0", x_limit=2.0)
+    env.reset(seed=0)
+    for _ in range(2000):
+        obs, reward, terminated, truncated, info = env.step(np.array([50.0], dtype=np.float32))
+        assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+        if terminated:
+            break
+    assert terminated and info["diverged"] and reward == 0.0
+    assert env.observation_space.contains(obs)
+
+
+def test_overflow_counts_as_divergence():
+    plant = CustomPlant(1, lambda x: np.exp(np.exp(x)) * 0.0 + x**9, x0=[0.9])
+    env = BacklashTrackingEnv(plant=plant, x_limit=1e30, v_max=1.0, dt=1.0)
+    env.reset(seed=0)
+    terminated = False
+    with np.errstate(all="ignore"):
+        for _ in range(50):
+            obs, reward, terminated, _, info = env.step(np.array([1.0], dtype=np.float32))
+            assert np.all(np.isfinite(obs)) and np.isfinite(reward)
+            if terminated:
+                break
+    assert terminated and info["diverged"]
+
+
+def test_reward_is_bounded_and_ending_early_never_pays():
+    env = gym.make("backlash_envs/Example1-v0", duration=5.0)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        env.reset(seed=int(rng.integers(1000)))
+        done = False
+        while not done:
+            _, reward, terminated, truncated, info = env.step(env.action_space.sample())
+            assert 0.0 <= reward <= 1.0
+            if terminated:
+                assert reward == 0.0
+            done = terminated or truncated
+
+    # A policy that diverges at once earns less than one that stays alive and tracks badly.
+    def total(action, **kwargs):
+        env = gym.make("backlash_envs/RobotArm-v0", duration=5.0, **kwargs)
+        env.reset(seed=0)
+        rewards, done = [], False
+        while not done:
+            _, reward, terminated, truncated, _ = env.step(np.array([action], dtype=np.float32))
+            rewards.append(reward)
+            done = terminated or truncated
+        return sum(rewards), terminated
+
+    diverging, ended = total(50.0, x_limit=1.5)
+    alive, ended_alive = total(0.0)
+    assert ended and not ended_alive and diverging < alive
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"dt": 0.0}, "dt"),
+        ({"dt": float("inf")}, "dt"),
+        ({"substeps": 0}, "substeps"),
+        ({"duration": -1.0}, "duration"),
+        ({"v_max": 200.0}, "v_max"),
+        ({"v_max": 0.0}, "v_max"),
+        ({"reference": "square"}, "reference"),
+        ({"backlash": {"m_l": 1.0, "m_r": 1.05, "b_l": 1.0, "b_r": 4.0}}, "b_l"),
+        ({"backlash": {"m_l": -1.0, "m_r": 1.05, "b_l": -3.0, "b_r": 4.0}}, "m_l"),
+        ({"x0": [0.1]}, "x0"),
+        ({"x_limit": 0.0}, "x_limit"),
+        ({"x_limit": 1e38}, "x_limit"),
+        ({"observation_noise": -0.1}, "observation_noise"),
+        ({"J": 0.0}, "J"),
+        ({"stiffness": 3.0}, "stiffness"),
+        ({"randomize": {"m_l": (0.5, 0.4)}}, "m_l"),
+        ({"randomize": {"m_l": (0.5, 1.5), "m_r": (0.5, 1.5)}}, "v_max"),
+        ({"randomize": {"gain": (0.5, 1.5)}}, "gain"),
+        ({"reward": {"chatter_weight": 2.0}}, "chatter_weight"),
+        ({"render_mode": "ansi"}, "render_mode"),
+    ],
+)
+def test_invalid_keywords_raise_value_error_naming_them(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        gym.make("backlash_envs/Example1-v0", **kwargs)
+
+
+@pytest.mark.parametrize("action", [np.array([np.nan]), np.array([np.inf]), np.zeros(2), np.zeros((1, 1)), "a"])
+def test_bad_actions_raise_value_error(action):
+    env = gym.make("backlash_envs/Example1-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action"):
+        env.step(action)
+
+
+def test_randomisation_draws_within_ranges_from_the_env_generator():
+    ranges = {"b_r": (3.0, 5.0), "b_l": (-4.0, -2.0), "x0": (-0.2, 0.2), "amplitude": (0.5, 1.0), "frequency": (0.5, 2.0)}
+    env = gym.make("backlash_envs/Example1-v0", randomize=ranges).unwrapped
+    seen = set()
+    for seed in range(20):
+        env.reset(seed=seed)
+        assert 3.0 <= env.backlash.b_r <= 5.0 and -4.0 <= env.backlash.b_l <= -2.0
+        assert env.backlash.m_r == 1.05
+        assert np.all(np.abs(env._x) <= 0.2)
+        assert 0.5 <= env.reference.amplitude <= 1.0 and 0.5 <= env.reference.frequency <= 2.0
+        seen.add(env.backlash.b_r)
+    assert len(seen) == 20
+    plain = gym.make("backlash_envs/Example1-v0").unwrapped
+    plain.reset(seed=1)
+    assert plain.backlash == plain.nominal_backlash
+
+
+def test_observe_u_option_and_custom_plant_with_its_own_reference():
+    def f(x):
+        return np.array([0.0 * x[0], -x[1], -np.sin(x[0])])
+
+    def reference(t):
+        return np.array([np.sin(t), np.cos(t), -np.sin(t), -np.cos(t)])
+
+    env = BacklashTrackingEnv(plant=CustomPlant(3, f), reference=reference, observe_u=True, v_max=20.0)
+    obs, _ = env.reset(seed=0)
+    assert env.obs_names == ["x1", "x2", "x3", "yr", "yr_d1", "yr_d2", "yr_d3", "e", "v_prev", "u"]
+    obs, _, _, _, info = env.step(np.array([6.0], dtype=np.float32))
+    assert obs[-1] == pytest.approx(info["u"]) and info["u"] == pytest.approx(1.05 * 2.0)
+    np.testing.assert_allclose(obs[3:7], reference(env.dt), rtol=1e-6)
+    gym_check_env(env, skip_render_check=True)
+
+
+def test_sine_reference_derivatives_are_exact():
+    sine = Sine(amplitude=2.0, frequency=3.0, phase=0.5, offset=1.0)
+    t, h = 0.7, 1e-5
+    values = sine(t, order=3)
+    for k in range(3):
+        numeric = (sine(t + h, order=3)[k] - sine(t - h, order=3)[k]) / (2 * h)
+        assert values[k + 1] == pytest.approx(numeric, rel=1e-6)
+    assert values[0] == pytest.approx(2.0 * np.sin(3.0 * 0.7 + 0.5) + 1.0)
+
+
+def test_render_rgb_array():
+    env = gym.make("backlash_envs/Example1-v0", render_mode="rgb_array", duration=2.0)
+    env.reset(seed=0)
+    for _ in range(30):
+        env.step(np.array([5.0], dtype=np.float32))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
+    assert frame.std() > 0
