@@ -1,0 +1,179 @@
+"""Design constants of the fuzzy backstepping controllers, one dataclass per scheme.
+
+The paper's Tables I and II are lost; each preset in :mod:`baselines.presets` says why it holds
+the values it holds. Per-step constants are tuples with one entry per backstepping step
+``i = 1..n``; a single number stands for all steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+
+
+def _per_step(name: str, value: Any) -> tuple[float, ...]:
+    values = (value,) if np.ndim(value) == 0 else tuple(value)
+    if not values or not all(isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v) for v in values):
+        raise ValueError(f"{name} must be a finite number or a tuple of them, got {value!r}")
+    return tuple(float(v) for v in values)
+
+
+def _positive(name: str, value: Any) -> tuple[float, ...]:
+    values = _per_step(name, value)
+    if not all(v > 0 for v in values):
+        raise ValueError(f"{name} must be > 0 (every entry), got {value!r}")
+    return values
+
+
+@dataclass(frozen=True)
+class BacksteppingConstants:
+    """Constants of the virtual controls (15)/(43) and the laws (23)-(24), shared by both schemes.
+
+    :param k: ``k_i > 0``, the linear feedback gains.
+    :param a: ``a_i > 0``; smaller weighs the fuzzy term ``z_i W_i phi^T phi / (2 a_i^2)`` more.
+    :param r: ``r_i > 0``, adaptation gains of ``What_i`` (23).
+    :param Gamma: ``Gamma_i > 0``, adaptation gains of ``epshat_i`` (24).
+    :param varsigma: ``varsigma_i > 0``, widths of the robust ``tanh(z_i / varsigma_i)`` terms.
+    :param sigma_0: ``sigma_0i > 0``, leakage of ``What_i``.
+    :param k_0: ``k_0i > 0``, leakage of ``epshat_i``.
+    :param W0: initial ``What_i``.
+    :param eps0: initial ``epshat_i``.
+    :param memberships: memberships per fuzzy input (the paper: 3).
+    """
+
+    k: Any = (10.0, 10.0)
+    a: Any = (1.0, 1.0)
+    r: Any = (1.0, 1.0)
+    Gamma: Any = (1.0, 1.0)
+    varsigma: Any = (0.5, 0.5)
+    sigma_0: Any = (0.1, 0.1)
+    k_0: Any = (0.1, 0.1)
+    W0: Any = (0.4, 0.5)
+    eps0: Any = (0.5, 0.8)
+    memberships: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("k", "a", "r", "Gamma", "varsigma", "sigma_0", "k_0"):
+            object.__setattr__(self, name, _positive(name, getattr(self, name)))
+        for name in ("W0", "eps0"):
+            object.__setattr__(self, name, _per_step(name, getattr(self, name)))
+        if isinstance(self.memberships, bool) or not isinstance(self.memberships, (int, np.integer)) or self.memberships < 1:
+            raise ValueError(f"memberships must be an integer >= 1, got {self.memberships!r}")
+
+    def step(self, name: str, n: int) -> tuple[float, ...]:
+        """The constant ``name`` for steps ``1..n`` (a single entry is repeated).
+
+        :param name: a per-step field.
+        :param n: the plant's order.
+        :raises ValueError: if the field has neither 1 nor ``n`` entries.
+        """
+        values = getattr(self, name)
+        if len(values) == 1:
+            return values * n
+        if len(values) != n:
+            raise ValueError(f"{name} has {len(values)} entries; a plant of order {n} needs 1 or {n}")
+        return values
+
+    @classmethod
+    def field_names(cls) -> list[str]:
+        """Every constant's name (the keywords ``make_policy`` accepts)."""
+        return [item.name for item in fields(cls)]
+
+
+@dataclass(frozen=True)
+class SchemeIConstants(BacksteppingConstants):
+    """Scheme I (Theorem 1): adds the adaptive smooth inverse (16)-(17) and its law (25).
+
+    :param gamma: ``gamma > 0`` in (25).
+    :param sigma: ``sigma > 0``, leakage of ``thhat`` in (25).
+    :param Gamma_theta: ``Gamma_theta``, 3 positive diagonal entries or a symmetric positive-definite 3x3.
+    :param kappa: ``kappa > 0`` of the switches (9)-(10).
+    :param tau_d: time constant (s) of the filtered derivative that gives ``u_d'`` (not in the paper).
+    :param theta_floor: the floor kept under the slope estimate ``thhat_1`` (> 0; (17) divides by it).
+    :param theta0: initial ``thhat = (m, -m b_r, -m b_l)`` estimate.
+    """
+
+    gamma: float = 1.0
+    sigma: float = 0.01
+    Gamma_theta: Any = (0.01, 0.01, 0.01)
+    kappa: float = 5.0
+    tau_d: float = 0.05
+    theta_floor: float = 0.2
+    theta0: Any = (1.0, -4.0, 3.0)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("gamma", "sigma", "kappa", "tau_d", "theta_floor"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        matrix = np.asarray(self.Gamma_theta, dtype=np.float64)
+        matrix = np.diag(matrix) if matrix.shape == (3,) else matrix
+        if matrix.shape != (3, 3) or not np.allclose(matrix, matrix.T) or np.any(np.linalg.eigvalsh(matrix) <= 0):
+            raise ValueError(f"Gamma_theta must be 3 positive numbers or a symmetric positive-definite 3x3, got {self.Gamma_theta!r}")
+        object.__setattr__(self, "Gamma_theta", tuple(map(tuple, matrix.tolist())))
+        theta0 = _per_step("theta0", self.theta0)
+        if len(theta0) != 3 or theta0[0] < self.theta_floor:
+            raise ValueError(f"theta0 must be 3 numbers with theta0[0] >= theta_floor, got {self.theta0!r}")
+        object.__setattr__(self, "theta0", theta0)
+
+
+#: The Nussbaum functions of Theorem 2 by name.
+NUSSBAUM = ("eta_squared_cos", "exp_eta_squared_cos")
+
+
+@dataclass(frozen=True)
+class SchemeIIConstants(BacksteppingConstants):
+    """Scheme II (Theorem 2): ``v = N(eta) Q`` with ``eta' = gamma z_n Q`` (42), (45).
+
+    :param gamma: ``gamma > 0``, adaptation gain of ``eta``.
+    :param eta0: initial ``eta``.
+    :param nussbaum: ``"eta_squared_cos"`` (``eta^2 cos eta``) or ``"exp_eta_squared_cos"``.
+    :param eta_max: ``|eta|`` beyond which the gain is deemed overflowed (an error is raised).
+    """
+
+    gamma: float = 1.0
+    eta0: float = 0.1
+    nussbaum: str = "eta_squared_cos"
+    eta_max: float = field(default=1e6)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        (gamma,) = _positive("gamma", self.gamma)
+        (eta_max,) = _positive("eta_max", self.eta_max)
+        (eta0,) = _per_step("eta0", self.eta0)
+        object.__setattr__(self, "gamma", gamma)
+        object.__setattr__(self, "eta0", eta0)
+        if self.nussbaum not in NUSSBAUM:
+            raise ValueError(f"nussbaum must be one of {NUSSBAUM}, got {self.nussbaum!r}")
+        if self.nussbaum == "exp_eta_squared_cos":
+            # exp(eta^2) overflows float64 for |eta| > 26.6.
+            eta_max = min(eta_max, 26.0)
+        object.__setattr__(self, "eta_max", eta_max)
+        if abs(eta0) > eta_max:
+            raise ValueError(f"eta0 must be within [-eta_max, eta_max] = [-{eta_max}, {eta_max}], got {eta0!r}")
+
+
+@dataclass(frozen=True)
+class PIDConstants:
+    """PID on the tracking error with conditional-integration anti-windup.
+
+    ``v = -(kp e + ki I + kd e')`` with ``e' = x2 - yr'`` (``x1' = f1 + x2`` in strict-feedback form,
+    the measurable part of the error's rate); ``I`` stops integrating while ``v`` is saturated and
+    the error would push it further.
+
+    :param kp: proportional gain, > 0.
+    :param ki: integral gain, > 0.
+    :param kd: derivative gain, > 0.
+    """
+
+    kp: float = 60.0
+    ki: float = 40.0
+    kd: float = 15.0
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "ki", "kd"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)

@@ -1,0 +1,71 @@
+"""``make_policy(name, env, **overrides)``: every baseline by name, with its preset for the env."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+from baselines import presets
+from baselines.classical import PID, Zero
+from baselines.constants import BacksteppingConstants, PIDConstants, SchemeIConstants, SchemeIIConstants
+from baselines.fuzzy_backstepping import Uncompensated
+from baselines.policy import BaselinePolicy, EnvFacts
+from baselines.scheme1 import SchemeI
+from baselines.scheme2 import SchemeII
+
+#: name -> (class, presets by env id, the constants used for an env without a preset).
+BASELINES: dict[str, tuple[Callable[..., BaselinePolicy], dict[str, Any], Any]] = {
+    "scheme1": (SchemeI, presets.SCHEME_I, SchemeIConstants()),
+    "scheme2": (SchemeII, presets.SCHEME_II, SchemeIIConstants()),
+    "pid": (PID, presets.PID_GAINS, PIDConstants()),
+    "uncompensated": (Uncompensated, presets.SCHEME_I, SchemeIConstants()),
+    "zero": (Zero, {}, None),
+}
+
+POLICY_NAMES = tuple(BASELINES)
+
+
+def preset_constants(name: str, env_id: str | None) -> Any:
+    """The preset constants of baseline ``name`` for ``env_id`` (the generic ones if it has none).
+
+    :param name: a baseline name.
+    :param env_id: the env id, or ``None``.
+    """
+    _, by_env, generic = BASELINES[check_policy_name(name)]
+    return by_env.get(env_id, generic)
+
+
+def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
+    """Build baseline ``name`` for ``env`` from its preset, with constants overridden by keyword.
+
+    :param name: one of :data:`POLICY_NAMES`.
+    :param env: the env (or SB3 VecEnv) the policy will act on.
+    :param overrides: constants to replace (``memberships=5`` for five memberships per input).
+    :raises ValueError: on an unknown name or constant, or an invalid value.
+    """
+    cls, _, _ = BASELINES[check_policy_name(name)]
+    facts = EnvFacts.of(env)
+    constants = preset_constants(name, facts.env_id)
+    if constants is None:
+        if overrides:
+            raise ValueError(f"policy {name!r} takes no constants, got {sorted(overrides)}")
+        return cls(facts)
+    valid = [item.name for item in dataclasses.fields(constants)]
+    unknown = sorted(set(overrides) - set(valid))
+    if unknown:
+        raise ValueError(f"unknown constants {unknown} for policy {name!r}; valid: {valid}")
+    if isinstance(constants, BacksteppingConstants) or isinstance(constants, PIDConstants):
+        constants = dataclasses.replace(constants, **overrides)
+    return cls(facts, constants)
+
+
+def check_policy_name(name: str) -> str:
+    """Return ``name`` if it is a baseline.
+
+    :param name: the name to check.
+    :raises ValueError: listing the valid names otherwise.
+    """
+    if name not in BASELINES:
+        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICY_NAMES)}")
+    return name

@@ -1,0 +1,48 @@
+"""Design constants per env id, with the reason for each choice (the paper's Tables I/II are lost).
+
+Common to all presets:
+- Initial estimates are the paper's (Section IV): Scheme I ``What = (0.4, 0.5)``,
+  ``epshat = (0.5, 0.8)``, ``thhat = (1, -4, 3)``; Scheme II (Example 1) ``What = (0.4, 12)``,
+  ``epshat = (0.1, 0.3)``, ``eta = 0.1``; Scheme II (arm) as Scheme I with ``eta = 0.1``.
+- The rest were tuned on the paper's scenario at ``dt = 1e-3``, 40 s (``python -m
+  baselines.reproduce``), guided by Remark 6 (larger ``k_i, r_i, Gamma_i``, smaller ``a_i,
+  varsigma_i`` shrink the error) and kept as small as the targets allow, because larger gains
+  amplify chattering of ``v`` across the backlash gap.
+"""
+
+from __future__ import annotations
+
+from baselines.constants import PIDConstants, SchemeIConstants, SchemeIIConstants
+
+#: Scheme I. ``k = (60, 30)``: the steady error scales as about ``1/k_1`` (step 1 has to
+#: dominate ``f_1 - y_r'``); 60 gives the paper's 0.02 band with margin, and ``k_2 = 30`` keeps
+#: ``k_2 dt`` small at the default ``dt``. ``Gamma_theta = 1e-4``: the start-up transient
+#: (``|z_2|`` near 15) otherwise drives ``thhat_1`` to its floor within 0.1 s, after which a wrong
+#: slope estimate makes ``v`` jump between the two lines every step; the transcription's note that
+#: the theta gain must be small. ``kappa = 5``, ``tau_d = 0.05`` s: a switch sharp enough to cross
+#: the gap within a few samples of a reversal, on a derivative filtered enough not to flip sign on
+#: noise. The fuzzy gains stay moderate: larger ``r_i`` or smaller ``a_i`` let ``What`` grow without
+#: bound during the transient and the loop diverges.
+SCHEME_I = {
+    "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4)),
+    "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4)),
+}
+
+#: Scheme II. ``gamma = 0.01``: ``eta`` only grows (``z_n Q >= 0``) and must settle in the first
+#: negative lobe of ``eta^2 cos(eta)`` (``pi/2 < eta < 3 pi/2``); a larger gain carries it past
+#: ``3 pi/2`` during the transient, where the gain turns positive again and the loop diverges.
+#: ``k_1 = 40`` sets the error band as in Scheme I; ``k_2`` is multiplied by ``|N(eta)|`` (about 10
+#: once settled), so it stays small: 1 for Example 1, whose ``What_2(0) = 12`` already makes ``Q``
+#: large (with 3 the loop diverges at the default ``dt = 0.01``), 10 for the arm.
+SCHEME_II = {
+    "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
+    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01),
+}
+
+#: PID, tuned by hand on the paper's scenario at ``dt = 1e-3``: ``kp = 400`` for a tight band,
+#: ``kd = 40`` for damping (``kd dt`` stays below 1 at the default ``dt = 0.01``), ``ki = 1000`` to
+#: remove the bias the backlash gap leaves behind.
+PID_GAINS = {
+    "backlash_envs/Example1-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
+    "backlash_envs/RobotArm-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
+}

@@ -1,0 +1,68 @@
+"""Scheme I (Theorem 1): fuzzy backstepping with the adaptive smooth backlash inverse."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from baselines.constants import SchemeIConstants
+from baselines.fuzzy_backstepping import FuzzyBackstepping
+from baselines.policy import EnvFacts, State
+
+
+class SchemeI(FuzzyBackstepping):
+    """Compensation-based controller: ``u_d`` (18) through the adaptive smooth inverse (17).
+
+    ``v = [(X_r + r X_l) u_d - thhat_2 X_r - thhat_3 X_l] / thhat_1`` with ``X_r, X_l`` of (9)-(10)
+    evaluated at ``u_d'``; ``thhat' = Gamma_theta (gamma z_n w_d - sigma thhat)`` (25) with ``w_d`` of
+    (16). Only the slope ratio ``r`` is known (Assumption 2): it is read from the env.
+
+    ``u_d'`` comes from a first-order filtered ("dirty") derivative with time constant ``tau_d``:
+    ``u_d`` depends on the unknown ``f_i`` through ``x'``, so no analytic derivative exists, and
+    plain differencing turns sample-to-sample noise into jumps of ``v`` across the gap
+    ``b_r - b_l`` between the two lines. ``thhat_1`` is kept at or above ``theta_floor``, because (17)
+    divides by it.
+
+    :param facts: the env's facts.
+    :param constants: the design constants.
+    """
+
+    constants: SchemeIConstants
+
+    def __init__(self, facts: EnvFacts, constants: SchemeIConstants) -> None:
+        super().__init__(facts, constants)
+        self._ratio = facts.ratio
+        self._gain = [[constants.gamma * g for g in row] for row in constants.Gamma_theta]
+        self._leak = [[constants.sigma * g for g in row] for row in constants.Gamma_theta]
+
+    def initial_state(self) -> dict[str, list[float]]:
+        state = super().initial_state()
+        # ud_fresh is 1 until the first sample sets the derivative filter's state to u_d itself.
+        state.update(theta=list(self.constants.theta0), ud_filter=[0.0], ud_fresh=[1.0])
+        return state
+
+    def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
+        c = self.constants
+        u_d, errors, phis = self.backstep(obs, state, xp)
+        fresh = state["ud_fresh"][0]
+        previous = fresh * u_d + (1.0 - fresh) * state["ud_filter"][0]
+        rate = (u_d - previous) / (c.tau_d + self.facts.dt)
+        state["ud_filter"][0] = previous + rate * self.facts.dt
+        state["ud_fresh"][0] = 0.0 * fresh
+        # (9)-(10) at u_d', then (17): invert the smooth model with the estimates.
+        x_r = 0.5 * (1.0 + xp.tanh(c.kappa * rate))
+        x_l = 1.0 - x_r
+        scale = x_r + self._ratio * x_l
+        theta = state["theta"]
+        v = (scale * u_d - theta[1] * x_r - theta[2] * x_l) / theta[0]
+        v = xp.minimum(xp.maximum(v, -self.facts.v_max), self.facts.v_max)
+        # (16) and (25), with thhat_1 kept above its floor.
+        regressor = (v / scale, x_r / scale, x_l / scale)
+        z_n, dt = errors[-1], self.facts.dt
+        new_theta = [
+            theta[j] + dt * sum(g * z_n * w - s * t for g, s, w, t in zip(self._gain[j], self._leak[j], regressor, theta))
+            for j in range(3)
+        ]
+        new_theta[0] = xp.maximum(new_theta[0], c.theta_floor)
+        state["theta"] = new_theta
+        self.adapt(errors, phis, state, xp)
+        return v
