@@ -44,15 +44,15 @@ class BacksteppingConstants:
     :param memberships: memberships per fuzzy input (the paper: 3).
     """
 
-    k: Any = (10.0, 10.0)
-    a: Any = (1.0, 1.0)
-    r: Any = (1.0, 1.0)
-    Gamma: Any = (1.0, 1.0)
-    varsigma: Any = (0.5, 0.5)
-    sigma_0: Any = (0.1, 0.1)
-    k_0: Any = (0.1, 0.1)
-    W0: Any = (0.4, 0.5)
-    eps0: Any = (0.5, 0.8)
+    k: Any = 30.0
+    a: Any = 1.0
+    r: Any = 1.0
+    Gamma: Any = 1.0
+    varsigma: Any = 0.5
+    sigma_0: Any = 0.1
+    k_0: Any = 0.1
+    W0: Any = 0.5
+    eps0: Any = 0.5
     memberships: int = 3
 
     def __post_init__(self) -> None:
@@ -74,7 +74,7 @@ class BacksteppingConstants:
         if len(values) == 1:
             return values * n
         if len(values) != n:
-            raise ValueError(f"{name} has {len(values)} entries; a plant of order {n} needs 1 or {n}")
+            raise ValueError(f"{name} has {len(values)} entries; a plant of order {n} needs one entry per step ({n}) or a single one")
         return values
 
     @classmethod
@@ -98,7 +98,7 @@ class SchemeIConstants(BacksteppingConstants):
 
     gamma: float = 1.0
     sigma: float = 0.01
-    Gamma_theta: Any = (0.01, 0.01, 0.01)
+    Gamma_theta: Any = (1e-4, 1e-4, 1e-4)
     kappa: float = 5.0
     tau_d: float = 0.05
     theta_floor: float = 0.2
@@ -134,7 +134,7 @@ class SchemeIIConstants(BacksteppingConstants):
     :param eta_max: ``|eta|`` beyond which the gain is deemed overflowed (an error is raised).
     """
 
-    gamma: float = 1.0
+    gamma: float = 0.01
     eta0: float = 0.1
     nussbaum: str = "eta_squared_cos"
     eta_max: float = field(default=1e6)

@@ -39,13 +39,15 @@ class EnvFacts:
 
     @classmethod
     def of(cls, env: Any) -> EnvFacts:
-        """Read the facts from a Gymnasium env (wrapped or not), or an SB3 ``VecEnv`` of such envs.
+        """Read the facts from a Gymnasium env (wrapped or not), a vector env or an SB3 ``VecEnv``.
 
         :param env: the env.
         :raises ValueError: if it is not a backlash env.
         """
-        if hasattr(env, "get_attr") and not hasattr(env, "unwrapped"):
+        if hasattr(env, "env_method"):  # a Stable-Baselines3 VecEnv
             base = env.get_attr("unwrapped", [0])[0]
+        elif hasattr(env, "envs"):  # a Gymnasium SyncVectorEnv
+            base = env.envs[0].unwrapped
         else:
             base = getattr(env, "unwrapped", env)
         if not hasattr(base, "obs_names") or not hasattr(base, "plant"):

@@ -14,6 +14,9 @@ from __future__ import annotations
 
 from baselines.constants import PIDConstants, SchemeIConstants, SchemeIIConstants
 
+#: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
+PAPER_INITIAL = {"W0": (0.4, 0.5), "eps0": (0.5, 0.8)}
+
 #: Scheme I. ``k = (60, 30)``: the steady error scales as about ``1/k_1`` (step 1 has to
 #: dominate ``f_1 - y_r'``); 60 gives the paper's 0.02 band with margin, and ``k_2 = 30`` keeps
 #: ``k_2 dt`` small at the default ``dt``. ``Gamma_theta = 1e-4``: the start-up transient
@@ -24,8 +27,8 @@ from baselines.constants import PIDConstants, SchemeIConstants, SchemeIIConstant
 #: noise. The fuzzy gains stay moderate: larger ``r_i`` or smaller ``a_i`` let ``What`` grow without
 #: bound during the transient and the loop diverges.
 SCHEME_I = {
-    "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4)),
-    "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4)),
+    "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), **PAPER_INITIAL),
+    "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), **PAPER_INITIAL),
 }
 
 #: Scheme II. ``gamma = 0.01``: ``eta`` only grows (``z_n Q >= 0``) and must settle in the first
@@ -36,7 +39,7 @@ SCHEME_I = {
 #: large (with 3 the loop diverges at the default ``dt = 0.01``), 10 for the arm.
 SCHEME_II = {
     "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
-    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01),
+    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, **PAPER_INITIAL),
 }
 
 #: PID, tuned by hand on the paper's scenario at ``dt = 1e-3``: ``kp = 400`` for a tight band,

@@ -1,0 +1,63 @@
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from baselines.fuzzy import FuzzySystem, membership_grid
+from baselines.fuzzy_backstepping import make_fuzzy_system
+
+values = st.floats(-6.0, 6.0)
+
+
+def small_system():
+    return FuzzySystem([(2.0, 0.0, -2.0), (1.0, -1.0)], [2.0, (4.0, 3.0)])
+
+
+@given(values, values)
+def test_basis_sums_to_one_and_equals_the_brute_force_product(z1, z2):
+    system = small_system()
+    phi = system.basis([z1, z2])
+    assert phi.sum() == pytest.approx(1.0)
+    products = [
+        np.exp(-((z1 - a) ** 2) / 2.0) * np.exp(-((z2 - c) ** 2) / b)
+        for a, (c, b) in itertools.product((2.0, 0.0, -2.0), [(1.0, 4.0), (-1.0, 3.0)])
+    ]
+    total = sum(products)
+    if total > 1e-300:
+        np.testing.assert_allclose(phi, np.array(products) / total, rtol=1e-9, atol=1e-15)
+
+
+@given(values, values)
+def test_factorised_phi_squared_equals_the_sum_over_rules(z1, z2):
+    system = small_system()
+    assert system.phi_squared([z1, z2]) == pytest.approx(float(np.sum(system.basis([z1, z2]) ** 2)), rel=1e-9)
+
+
+def test_far_from_every_centre_it_is_finite():
+    system = small_system()
+    value = system.phi_squared([1e6, -1e6])
+    assert np.isfinite(value) and 0.0 < value <= 1.0
+    assert np.all(np.isfinite(system.basis([1e3, -1e3])))
+
+
+def test_batch_equals_scalar():
+    system = make_fuzzy_system(2, 3)
+    rng = np.random.default_rng(0)
+    z = rng.normal(0.0, 3.0, (system.n_inputs, 7))
+    batch = system.phi_squared(list(z), np)
+    for column in range(7):
+        assert batch[column] == pytest.approx(system.phi_squared(list(z[:, column])))
+
+
+def test_the_paper_grid_sizes_and_membership_counts():
+    assert make_fuzzy_system(1, 3).n_rules == 27
+    assert make_fuzzy_system(2, 3).n_rules == 729
+    assert make_fuzzy_system(2, 5).n_rules == 15625
+    assert membership_grid(-2.0, 2.0, 3) == (2.0, 0.0, -2.0)
+
+
+def test_invalid_widths_name_the_input():
+    with pytest.raises(ValueError, match="widths"):
+        FuzzySystem([(0.0, 1.0)], [0.0])
