@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 from baselines.constants import BacksteppingConstants
-from baselines.fuzzy import FuzzySystem, membership_grid
+from baselines.fuzzy import FuzzySystem, Memberships, membership_grid
 from baselines.policy import BaselinePolicy, EnvFacts, State
 
 #: (low centre, high centre, width) per kind of fuzzy input, from (57).
@@ -42,15 +42,24 @@ def input_kinds(i: int) -> list[str]:
     return ["x1"] + ["x"] * (i - 1) + ["eps"] * (i - 1) + ["W"] * (i - 1) + ["yr", "yr_d1"]
 
 
+def memberships_by_kind(count: int) -> dict[str, Memberships]:
+    """``count`` memberships per kind of input over the ranges of (57).
+
+    :param count: memberships per input.
+    """
+    return {
+        kind: Memberships(membership_grid(low, high, count), width, kind) for kind, (low, high, width) in MEMBERSHIP_RANGES.items()
+    }
+
+
 def make_fuzzy_system(i: int, memberships: int) -> FuzzySystem:
     """The fuzzy system of step ``i`` with ``memberships`` per input over the ranges of (57).
 
     :param i: the backstepping step, from 1.
     :param memberships: memberships per input.
     """
-    kinds = input_kinds(i)
-    centres = [membership_grid(*MEMBERSHIP_RANGES[kind][:2], memberships) for kind in kinds]
-    return FuzzySystem(centres, [MEMBERSHIP_RANGES[kind][2] for kind in kinds])
+    by_kind = memberships_by_kind(memberships)
+    return FuzzySystem.of([by_kind[kind] for kind in input_kinds(i)])
 
 
 class FuzzyBackstepping(BaselinePolicy):
@@ -63,52 +72,59 @@ class FuzzyBackstepping(BaselinePolicy):
     def __init__(self, facts: EnvFacts, constants: BacksteppingConstants) -> None:
         self.constants = constants
         n = facts.n
-        self._k, self._a, self._r = (constants.step(name, n) for name in ("k", "a", "r"))
-        self._Gamma, self._varsigma = constants.step("Gamma", n), constants.step("varsigma", n)
-        self._sigma_0, self._k_0 = constants.step("sigma_0", n), constants.step("k_0", n)
-        self.fuzzy = [make_fuzzy_system(i, constants.memberships) for i in range(1, n + 1)]
+        k, a, r, Gamma, varsigma, sigma_0, k_0 = (
+            constants.step(name, n) for name in ("k", "a", "r", "Gamma", "varsigma", "sigma_0", "k_0")
+        )
+        # Per step: k_i, 1/(2 a_i^2), 1/varsigma_i, r_i, Gamma_i, sigma_0i, k_0i.
+        self._steps = [(k[i], 0.5 / a[i] ** 2, 1.0 / varsigma[i], r[i], Gamma[i], sigma_0[i], k_0[i]) for i in range(n)]
+        by_kind = memberships_by_kind(constants.memberships)
+        self._mu_x1, self._mu_x, self._mu_yr = by_kind["x1"], by_kind["x"], by_kind["yr"]
+        self._mu_yr_d1, self._mu_W, self._mu_eps = by_kind["yr_d1"], by_kind["W"], by_kind["eps"]
+        self.fuzzy = [FuzzySystem.of([by_kind[kind] for kind in input_kinds(i)]) for i in range(1, n + 1)]
         super().__init__(facts)
+        self._x_names = [f"x{i + 1}" for i in range(n)]
 
     def initial_state(self) -> dict[str, list[float]]:
         n = self.facts.n
         return {"W": list(self.constants.step("W0", n)), "eps": list(self.constants.step("eps0", n))}
 
-    def backstep(self, obs: dict[str, Any], state: State, xp: Any) -> tuple[Any, list[Any], list[Any]]:
+    def backstep(self, obs: dict[str, Any], state: State, xp: Any) -> tuple[Any, list[tuple[Any, Any, Any]]]:
         """The steps ``i = 1..n``.
 
         :param obs: the observation entries by name.
         :param state: holds ``W`` and ``eps``.
         :param xp: the array namespace.
-        :return: ``alpha_n``, the errors ``z_i`` and the ``phi_i^T phi_i``.
+        :return: ``alpha_n`` and, per step, ``(z_i, phi_i^T phi_i, tanh(z_i / varsigma_i))``.
         """
-        x = [obs[f"x{i + 1}"] for i in range(self.facts.n)]
+        x = [obs[name] for name in self._x_names]
         yr, yr_d1 = obs["yr"], obs["yr_d1"]
         W, eps = state["W"], state["eps"]
-        alpha, errors, phis = yr, [], []
-        for i in range(self.facts.n):
+        alpha, terms = yr, []
+        # phi_i^T phi_i is the product of per-input factors and Z_i is contained in Z_{i+1}, so each
+        # step multiplies in only its new inputs x_i, epshat_{i-1}, What_{i-1}.
+        phi_sq = self._mu_x1.factor(x[0], xp) * self._mu_yr.factor(yr, xp) * self._mu_yr_d1.factor(yr_d1, xp)
+        for i, (k, half_inv_a2, inv_varsigma, _, _, _, _) in enumerate(self._steps):
             z = x[i] - alpha
-            inputs = [x[0], yr, yr_d1] if i == 0 else [*x[: i + 1], *eps[:i], *W[:i], yr, yr_d1]
-            phi_sq = self.fuzzy[i].phi_squared(inputs, xp)
+            if i > 0:
+                phi_sq = phi_sq * self._mu_x.factor(x[i], xp) * self._mu_eps.factor(eps[i - 1], xp) * self._mu_W.factor(W[i - 1], xp)
+            smooth_sign = xp.tanh(z * inv_varsigma)
             # (15)/(43): the virtual control of step i.
-            alpha = -self._k[i] * z - z * W[i] * phi_sq / (2.0 * self._a[i] ** 2) - eps[i] * xp.tanh(z / self._varsigma[i])
-            errors.append(z)
-            phis.append(phi_sq)
-        return alpha, errors, phis
+            alpha = -k * z - z * W[i] * phi_sq * half_inv_a2 - eps[i] * smooth_sign
+            terms.append((z, phi_sq, smooth_sign))
+        return alpha, terms
 
-    def adapt(self, errors: list[Any], phis: list[Any], state: State, xp: Any) -> None:
+    def adapt(self, terms: list[tuple[Any, Any, Any]], state: State) -> None:
         """One forward-Euler step of (23)-(24) over the control period.
 
-        :param errors: the ``z_i``.
-        :param phis: the ``phi_i^T phi_i``.
+        :param terms: per step, ``(z_i, phi_i^T phi_i, tanh(z_i / varsigma_i))`` from :meth:`backstep`.
         :param state: holds ``W`` and ``eps``, updated in place.
-        :param xp: the array namespace.
         """
         dt, W, eps = self.facts.dt, state["W"], state["eps"]
-        for i, (z, phi_sq) in enumerate(zip(errors, phis)):
+        for i, ((z, phi_sq, smooth_sign), (_, half_inv_a2, _, r, Gamma, sigma_0, k_0)) in enumerate(zip(terms, self._steps)):
             # (23): What_i' = r_i z_i^2 phi^T phi / (2 a_i^2) - sigma_0i What_i
-            W[i] = W[i] + dt * (self._r[i] * z * z * phi_sq / (2.0 * self._a[i] ** 2) - self._sigma_0[i] * W[i])
+            W[i] = W[i] + dt * (r * z * z * phi_sq * half_inv_a2 - sigma_0 * W[i])
             # (24): epshat_i' = Gamma_i z_i tanh(z_i / varsigma_i) - k_0i epshat_i
-            eps[i] = eps[i] + dt * (self._Gamma[i] * z * xp.tanh(z / self._varsigma[i]) - self._k_0[i] * eps[i])
+            eps[i] = eps[i] + dt * (Gamma * z * smooth_sign - k_0 * eps[i])
 
 
 class Uncompensated(FuzzyBackstepping):
@@ -119,6 +135,6 @@ class Uncompensated(FuzzyBackstepping):
     """
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        u_d, errors, phis = self.backstep(obs, state, xp)
-        self.adapt(errors, phis, state, xp)
+        u_d, terms = self.backstep(obs, state, xp)
+        self.adapt(terms, state)
         return u_d

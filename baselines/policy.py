@@ -7,6 +7,7 @@ row, resets rows on ``episode_start`` and answers ``predict``.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -124,26 +125,26 @@ class BaselinePolicy(ABC):
         :return: the action, shape ``(1,)`` or ``(N, 1)``, float32, and ``None``.
         :raises ValueError: on a wrong shape or a non-finite observation.
         """
-        obs = np.asarray(observation, dtype=np.float64)
+        obs = observation if isinstance(observation, np.ndarray) else np.asarray(observation, dtype=np.float64)
         width = len(self.facts.obs_names)
         if obs.ndim not in (1, 2) or obs.shape[-1] != width:
             raise ValueError(f"observation must have shape ({width},) or (N, {width}), got {obs.shape}")
-        if not np.all(np.isfinite(obs)):
-            raise ValueError("observation must be finite")
         single = obs.ndim == 1
         rows = 1 if single else obs.shape[0]
+        values = obs.tolist() if single else obs.astype(np.float64)
+        if not (all(map(math.isfinite, values)) if single else np.isfinite(values).all()):
+            raise ValueError("observation must be finite")
         if self._layout != (single, rows):
             self._state = self._fresh_state(single, rows)
             self._layout = (single, rows)
         elif episode_start is not None:
             self._reset_rows(np.asarray(episode_start, dtype=bool).reshape(-1), single)
+        bound = self.facts.v_max
         if single:
-            values = obs.tolist()
             v = self.control({name: values[i] for name, i in self._index.items()}, self._state, SCALAR)
-            bound = self.facts.v_max
             return np.array([min(max(v, -bound), bound)], dtype=np.float32), None
-        v = self.control({name: obs[:, i] for name, i in self._index.items()}, self._state, np)
-        return np.clip(v, -self.facts.v_max, self.facts.v_max).astype(np.float32).reshape(rows, 1), None
+        v = self.control({name: values[:, i] for name, i in self._index.items()}, self._state, np)
+        return np.clip(v, -bound, bound).astype(np.float32).reshape(rows, 1), None
 
     def _fresh_state(self, single: bool, rows: int) -> State:
         if single:

@@ -31,8 +31,7 @@ class SchemeI(FuzzyBackstepping):
     def __init__(self, facts: EnvFacts, constants: SchemeIConstants) -> None:
         super().__init__(facts, constants)
         self._ratio = facts.ratio
-        self._gain = [[constants.gamma * g for g in row] for row in constants.Gamma_theta]
-        self._leak = [[constants.sigma * g for g in row] for row in constants.Gamma_theta]
+        self._Gamma_theta = constants.Gamma_theta
 
     def initial_state(self) -> dict[str, list[float]]:
         state = super().initial_state()
@@ -42,7 +41,7 @@ class SchemeI(FuzzyBackstepping):
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
         c = self.constants
-        u_d, errors, phis = self.backstep(obs, state, xp)
+        u_d, terms = self.backstep(obs, state, xp)
         fresh = state["ud_fresh"][0]
         previous = fresh * u_d + (1.0 - fresh) * state["ud_filter"][0]
         rate = (u_d - previous) / (c.tau_d + self.facts.dt)
@@ -56,13 +55,11 @@ class SchemeI(FuzzyBackstepping):
         v = (scale * u_d - theta[1] * x_r - theta[2] * x_l) / theta[0]
         v = xp.minimum(xp.maximum(v, -self.facts.v_max), self.facts.v_max)
         # (16) and (25), with thhat_1 kept above its floor.
-        regressor = (v / scale, x_r / scale, x_l / scale)
-        z_n, dt = errors[-1], self.facts.dt
-        new_theta = [
-            theta[j] + dt * sum(g * z_n * w - s * t for g, s, w, t in zip(self._gain[j], self._leak[j], regressor, theta))
-            for j in range(3)
-        ]
+        drive = c.gamma * terms[-1][0] / scale
+        descent = (drive * v - c.sigma * theta[0], drive * x_r - c.sigma * theta[1], drive * x_l - c.sigma * theta[2])
+        dt = self.facts.dt
+        new_theta = [theta[j] + dt * (g[0] * descent[0] + g[1] * descent[1] + g[2] * descent[2]) for j, g in enumerate(self._Gamma_theta)]
         new_theta[0] = xp.maximum(new_theta[0], c.theta_floor)
         state["theta"] = new_theta
-        self.adapt(errors, phis, state, xp)
+        self.adapt(terms, state)
         return v

@@ -52,15 +52,15 @@ class SchemeII(FuzzyBackstepping):
         return xp.exp(eta * eta) * xp.cos(eta)
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        alpha_n, errors, phis = self.backstep(obs, state, xp)
+        alpha_n, terms = self.backstep(obs, state, xp)
         q = -alpha_n
         eta = state["eta"][0]
         v = self.nussbaum(eta, xp) * q
-        new_eta = eta + self.facts.dt * self.constants.gamma * errors[-1] * q
+        new_eta = eta + self.facts.dt * self.constants.gamma * terms[-1][0] * q
         bound = self.constants.eta_max
         # NaN fails the comparison too: an overflow never passes silently.
         if not all_within(new_eta, bound):
             raise NussbaumOverflowError(f"Nussbaum argument eta left [-eta_max, eta_max] = [-{bound}, {bound}]")
         state["eta"][0] = new_eta
-        self.adapt(errors, phis, state, xp)
+        self.adapt(terms, state)
         return v
