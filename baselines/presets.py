@@ -3,7 +3,7 @@
 Common to all presets:
 - Initial estimates are the paper's (Section IV): Scheme I ``What = (0.4, 0.5)``,
   ``epshat = (0.5, 0.8)``, ``thhat = (1, -4, 3)``; Scheme II (Example 1) ``What = (0.4, 12)``,
-  ``epshat = (0.1, 0.3)``, ``eta = 0.1``; Scheme II (arm) as Scheme I with ``eta = 0.1``.
+  ``epshat = (0.1, 0.3)``, ``eta = 0.1``; Scheme II (arm) as Scheme I, but ``eta = 2`` (see below).
 - The rest were tuned on the paper's scenario at ``dt = 1e-3``, 40 s (``python -m
   baselines.reproduce``), guided by Remark 6 (larger ``k_i, r_i, Gamma_i``, smaller ``a_i,
   varsigma_i`` shrink the error) and kept as small as the targets allow, because larger gains
@@ -37,9 +37,17 @@ SCHEME_I = {
 #: ``k_1 = 40`` sets the error band as in Scheme I; ``k_2`` is multiplied by ``|N(eta)|`` (about 10
 #: once settled), so it stays small: 1 for Example 1, whose ``What_2(0) = 12`` already makes ``Q``
 #: large (with 3 the loop diverges at the default ``dt = 0.01``), 10 for the arm.
+#: Example 1: ``r = Gamma = 0.1``; with 1, ``What_2`` and ``epshat_2`` grow so fast while ``v`` is
+#: still inside the backlash gap that ``Q`` carries ``eta`` past the lobe (measured: diverges on
+#: ``1.2 sin(0.5 t) + 0.3`` and on a half-width backlash with ``r = 1.1``).
+#: Arm: ``eta(0) = 2`` instead of the paper's 0.1. From 0.1, ``N(eta)`` starts positive and small, so
+#: ``v`` stays inside the gap while gravity pulls the link away, and ``eta`` overshoots the negative
+#: lobe (measured: ``max |e| = 1.7`` on ``1.2 sin(0.5 t) + 0.3``, with any ``gamma`` or ``k`` tried).
+#: Starting inside the lobe (``N(2) = -1.66``) keeps every robustness case within 0.03.
+#: ``make_policy("scheme2", env, eta0=0.1)`` restores the paper's value.
 SCHEME_II = {
-    "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
-    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, **PAPER_INITIAL),
+    "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
+    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, **PAPER_INITIAL),
 }
 
 #: PID, tuned by hand on the paper's scenario at ``dt = 1e-3``: ``kp = 400`` for a tight band,
