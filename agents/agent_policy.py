@@ -1,0 +1,81 @@
+"""A trained SB3 model behind the baselines' interface: raw env observations in, env actions out."""
+
+from __future__ import annotations
+
+import json
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.config import check_algo
+
+MODEL_FILE, STATS_FILE, METADATA_FILE = "model.zip", "vecnormalize.pkl", "metadata.json"
+
+
+class AgentPolicy:
+    """Normalises observations with the statistics saved at training, asks the model, and maps its
+    action from [-1, 1] back to ``[-v_max, v_max]``.
+
+    :param model: the SB3 model.
+    :param obs_mean: observation mean of the normalisation.
+    :param obs_var: observation variance of the normalisation.
+    :param clip_obs: the normalised observation's bound.
+    :param epsilon: added to the variance.
+    :param v_max: the env's action bound.
+    :param metadata: how the model was made.
+    """
+
+    def __init__(self, model: Any, obs_mean: np.ndarray, obs_var: np.ndarray, clip_obs: float, epsilon: float, v_max: float, metadata: dict[str, Any]) -> None:
+        self.model, self.metadata = model, metadata
+        self._mean, self._scale = obs_mean, 1.0 / np.sqrt(obs_var + epsilon)
+        self._clip, self.v_max = clip_obs, v_max
+
+    @classmethod
+    def load(cls, folder: str | Path) -> AgentPolicy:
+        """Load a model folder written by ``backlash train``.
+
+        :param folder: holds ``model.zip``, ``vecnormalize.pkl`` and ``metadata.json``.
+        :raises FileNotFoundError: naming a missing file.
+        :raises ValueError: naming a file that cannot be read.
+        """
+        folder = Path(folder)
+        for name in (MODEL_FILE, STATS_FILE, METADATA_FILE):
+            if not (folder / name).is_file():
+                raise FileNotFoundError(f"model file missing: {folder / name}")
+        try:
+            metadata = json.loads((folder / METADATA_FILE).read_text())
+            algo = check_algo(metadata["algo"])
+        except (ValueError, KeyError) as error:
+            raise ValueError(f"cannot read {folder / METADATA_FILE}: {error}") from error
+        from stable_baselines3 import PPO, SAC, TD3
+
+        try:
+            model = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo].load(folder / MODEL_FILE, device="cpu")
+        except Exception as error:  # SB3 raises many kinds on a corrupt zip
+            raise ValueError(f"cannot load model {folder / MODEL_FILE}: {error}") from error
+        try:
+            with open(folder / STATS_FILE, "rb") as handle:
+                normalizer = pickle.load(handle)
+            rms = normalizer.obs_rms
+            return cls(model, rms.mean, rms.var, normalizer.clip_obs, normalizer.epsilon, float(metadata["v_max"]), metadata)
+        except Exception as error:
+            raise ValueError(f"cannot read normalisation statistics {folder / STATS_FILE}: {error}") from error
+
+    def reset(self) -> None:
+        """No state between steps (the MLP policies are memoryless)."""
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """SB3's ``predict`` on raw env observations.
+
+        :param observation: shape ``(obs_dim,)`` or ``(N, obs_dim)``.
+        :param state: passed to the model.
+        :param episode_start: passed to the model.
+        :param deterministic: use the mean action.
+        :return: env actions of shape ``(1,)`` or ``(N, 1)``, and the model's state.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        normalised = np.clip((obs - self._mean) * self._scale, -self._clip, self._clip).astype(np.float32)
+        action, state = self.model.predict(normalised, state=state, episode_start=episode_start, deterministic=deterministic)
+        return (np.clip(action, -1.0, 1.0) * self.v_max).astype(np.float32), state

@@ -1,0 +1,106 @@
+"""Hyperparameters from ``agents/hyperparams/<algo>.yml`` (RL Zoo's format, keyed by env id)."""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from backlash_envs.registration import check_env_id
+
+HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
+ALGOS = ("ppo", "sac", "td3")
+
+#: Keys of RL Zoo's format that describe the run rather than the algorithm.
+RUN_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "env_kwargs", "noise_type", "noise_std"}
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """One algorithm's settings for one env.
+
+    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param env_id: the env.
+    :param n_envs: parallel envs.
+    :param n_timesteps: the default budget.
+    :param policy: SB3's policy name.
+    :param normalize: ``VecNormalize`` keywords.
+    :param env_kwargs: keywords for ``gym.make``.
+    :param algo_kwargs: keywords for the algorithm's constructor.
+    """
+
+    algo: str
+    env_id: str
+    n_envs: int
+    n_timesteps: int
+    policy: str
+    normalize: dict[str, Any]
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    algo_kwargs: dict[str, Any] = field(default_factory=dict)
+
+
+def check_algo(algo: str) -> str:
+    """Return ``algo`` if it is one of :data:`ALGOS`.
+
+    :param algo: the name to check.
+    :raises ValueError: listing the valid ones otherwise.
+    """
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; valid: {', '.join(ALGOS)}")
+    return algo
+
+
+def load_config(algo: str, env_id: str, path: str | Path | None = None) -> TrainingConfig:
+    """Read the settings of ``algo`` for ``env_id``.
+
+    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param env_id: a registered env id.
+    :param path: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
+    :raises ValueError: on an unknown algo or env id, or an env id the file has no entry for.
+    """
+    check_algo(algo)
+    check_env_id(env_id)
+    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    entries = yaml.safe_load(path.read_text())
+    if env_id not in entries:
+        raise ValueError(f"{path} has no entry for {env_id!r}; it has: {', '.join(entries)}")
+    entry = dict(entries[env_id])
+    normalize = entry.get("normalize", False)
+    if isinstance(normalize, str):
+        normalize = ast.literal_eval(normalize)
+    normalize = {} if normalize is True else (normalize or None)
+    algo_kwargs = {key: value for key, value in entry.items() if key not in RUN_KEYS}
+    if "policy_kwargs" in algo_kwargs and isinstance(algo_kwargs["policy_kwargs"], str):
+        algo_kwargs["policy_kwargs"] = _policy_kwargs(algo_kwargs["policy_kwargs"])
+    if entry.get("noise_type") == "normal":
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        algo_kwargs["action_noise"] = NormalActionNoise(np.zeros(1), float(entry["noise_std"]) * np.ones(1))
+    return TrainingConfig(
+        algo=algo,
+        env_id=env_id,
+        n_envs=int(entry.get("n_envs", 1)),
+        n_timesteps=int(entry["n_timesteps"]),
+        policy=entry.get("policy", "MlpPolicy"),
+        normalize=normalize,
+        env_kwargs=dict(entry.get("env_kwargs", {})),
+        algo_kwargs=algo_kwargs,
+    )
+
+
+def _policy_kwargs(text: str) -> dict[str, Any]:
+    # RL Zoo writes policy_kwargs as a Python expression such as "dict(net_arch=[64, 64])".
+    tree = ast.parse(text, mode="eval").body
+    if not (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id == "dict" and not tree.args):
+        raise ValueError(f"policy_kwargs must be a dict(...) of literals, got {text!r}")
+    return {keyword.arg: _literal(keyword.value) for keyword in tree.keywords}
+
+
+def _literal(node: ast.AST) -> Any:
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
+        return {keyword.arg: _literal(keyword.value) for keyword in node.keywords}
+    return ast.literal_eval(node)

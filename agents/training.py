@@ -1,0 +1,146 @@
+"""``backlash train``: an SB3 agent on a backlash env, saved with its normalisation and metadata.
+
+The run writes into a hidden temporary folder beside ``out`` and renames it to ``out`` only when
+everything is saved, so an interrupted run leaves nothing that looks like a finished model.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.wrappers import RescaleAction
+
+import backlash_envs
+from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy
+from agents.config import TrainingConfig, load_config
+from backlash_envs.rollout import run_episode
+
+
+def make_training_env(config: TrainingConfig, seed: int) -> Any:
+    """The SB3 ``VecEnv`` a config trains on: ``n_envs`` copies, actions rescaled to [-1, 1],
+    observations normalised (``VecNormalize``).
+
+    :param config: the settings.
+    :param seed: the base seed.
+    """
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    venv = make_vec_env(
+        config.env_id,
+        n_envs=config.n_envs,
+        seed=seed,
+        env_kwargs=config.env_kwargs,
+        wrapper_class=RescaleAction,
+        wrapper_kwargs={"min_action": -1.0, "max_action": 1.0},
+    )
+    return VecNormalize(venv, **config.normalize) if config.normalize is not None else venv
+
+
+def train(
+    algo: str,
+    env_id: str,
+    out: str | Path,
+    timesteps: int | None = None,
+    seed: int = 0,
+    tensorboard: str | Path | None = None,
+    progress: bool = True,
+    hyperparams: str | Path | None = None,
+    command: str | None = None,
+) -> dict[str, Any]:
+    """Train ``algo`` on ``env_id`` and save it in ``out``.
+
+    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param env_id: a registered env id.
+    :param out: the model folder to create; must not exist.
+    :param timesteps: the budget (default: the hyperparameter file's ``n_timesteps``).
+    :param seed: the seed of the algorithm and the envs.
+    :param tensorboard: a TensorBoard log folder, if wanted.
+    :param progress: show a progress bar.
+    :param hyperparams: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
+    :param command: the command line to record (default: ``sys.argv``).
+    :return: the metadata written.
+    :raises FileExistsError: if ``out`` exists.
+    """
+    from stable_baselines3 import PPO, SAC, TD3
+
+    config = load_config(algo, env_id, hyperparams)
+    out = Path(out)
+    if out.exists():
+        raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
+    budget = int(timesteps if timesteps is not None else config.n_timesteps)
+    if budget < 1:
+        raise ValueError(f"timesteps must be >= 1, got {budget}")
+    staging = out.parent / f".{out.name}.partial"
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir(parents=True)
+    venv = make_training_env(config, seed)
+    model = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo](
+        config.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=None if tensorboard is None else str(tensorboard), **config.algo_kwargs
+    )
+    start = time.time()
+    model.learn(total_timesteps=budget, progress_bar=progress)
+    wall = time.time() - start
+    model.save(staging / MODEL_FILE)
+    venv.save(str(staging / STATS_FILE))
+    base_env = gym.make(env_id)
+    metadata = {
+        "algo": algo,
+        "env_id": env_id,
+        "command": command if command is not None else " ".join(sys.argv),
+        "seed": seed,
+        "timesteps": budget,
+        "wall_time_s": round(wall, 1),
+        "n_envs": config.n_envs,
+        "env_kwargs": config.env_kwargs,
+        "v_max": float(base_env.unwrapped.v_max),
+        "versions": _versions(),
+        "commit": _commit(),
+    }
+    (staging / METADATA_FILE).write_text(json.dumps(metadata, indent=2))
+    # Evaluate on the paper's scenario with the env's own reward and metrics.
+    _, metrics = run_episode(base_env, AgentPolicy.load(staging), seed=0)
+    metadata["evaluation"] = {"scenario": "paper", "seed": 0, **metrics}
+    (staging / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
+    staging.rename(out)
+    return metadata
+
+
+def _versions() -> dict[str, str]:
+    import stable_baselines3
+    import torch
+
+    return {
+        "python": platform.python_version(),
+        "backlash_envs": backlash_envs.__version__,
+        "gymnasium": gym.__version__,
+        "stable_baselines3": stable_baselines3.__version__,
+        "torch": torch.__version__,
+        "numpy": np.__version__,
+    }
+
+
+def _commit() -> str:
+    try:
+        result = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return result.stdout.strip() if result.returncode == 0 else "unknown"
+
+
+def _finite(value: Any) -> Any:
+    # JSON has no NaN: a metric that is undefined (an episode shorter than t_ss) is written as null.
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
