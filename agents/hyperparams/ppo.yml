@@ -1,10 +1,10 @@
 # PPO hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/ppo.yml).
-# Budget: about 10 minutes per env on 2 CPU cores. Actions rescaled to [-1, 1]; observations normalised.
+# Budget: about 10 minutes per env on one CPU core. Actions rescaled to [-1, 1]; observations normalised.
 # env_kwargs: a sharper tracking reward (error_scale 0.02) than the env's default, so that the last
 # centimetres of error still pay; evaluation uses the env's metrics, not this reward.
 backlash_envs/Example1-v0: &ppo-defaults
   n_envs: 4
-  n_timesteps: !!float 5e5
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:

@@ -1,5 +1,5 @@
 # SAC hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/sac.yml).
-# Budget: about 15 minutes per env on 2 CPU cores (SAC updates once per env step, so it is slow on CPU).
+# Budget: about 15 minutes per env on one CPU core (SAC updates once per env step, so it is slow on CPU).
 backlash_envs/Example1-v0: &sac-defaults
   n_timesteps: !!float 8e4
   policy: 'MlpPolicy'

@@ -1,5 +1,5 @@
 # TD3 hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/td3.yml).
-# Budget: about 15 minutes per env on 2 CPU cores.
+# Budget: about 15 minutes per env on one CPU core.
 backlash_envs/Example1-v0: &td3-defaults
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
