@@ -48,6 +48,19 @@ class Sine(Reference):
         self.phase = check_finite("phase", phase)
         self.offset = check_finite("offset", offset)
 
+    @classmethod
+    def from_arrays(cls, amplitude: Any, frequency: Any, phase: Any, offset: Any) -> Sine:
+        """One sine per env, parameters as arrays over envs (drawn from checked ranges, so unchecked here).
+
+        :param amplitude: per env.
+        :param frequency: per env, rad/s.
+        :param phase: per env, rad.
+        :param offset: per env.
+        """
+        sine = cls.__new__(cls)
+        sine.amplitude, sine.frequency, sine.phase, sine.offset = amplitude, frequency, phase, offset
+        return sine
+
     def derivatives(self, t: Any, order: int, xp: Any = np) -> list[Any]:
         angle = self.frequency * t + self.phase
         sin, cos = xp.sin(angle), xp.cos(angle)

@@ -1,0 +1,224 @@
+"""The native batched env: ``N`` backlash envs stepped together with NumPy over the env axis.
+
+It calls the very functions the single env calls (``backlash_update``, ``rk4_hold``, the plant's
+``derivatives``, the reference, the reward), on arrays instead of floats. ``gym.make_vec(id,
+num_envs=N, vectorization_mode="vector_entry_point")`` returns it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from backlash_envs.actuator import backlash_update
+from backlash_envs.integrators import rk4_hold
+from backlash_envs.references import Sine
+from backlash_envs.tracking_env import BacklashTrackingEnv
+
+BACKLASH_KEYS = ("m_l", "m_r", "b_l", "b_r")
+
+
+class BacklashTrackingVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`~backlash_envs.tracking_env.BacklashTrackingEnv`, batched.
+
+    Same keywords as the single env. Env ``i`` draws its random numbers (randomisation, noise) from
+    its own generator, seeded ``seed + i`` as ``SyncVectorEnv`` seeds its envs, so the batch equals
+    ``N`` single envs. Autoreset follows Gymnasium's default ``NEXT_STEP`` mode (the step after an
+    episode's end resets that env and returns reward 0); ``autoreset_mode="SameStep"`` resets in the
+    same step and reports ``info["final_obs"]`` and ``info["final_info"]``. ``info`` holds arrays:
+    ``t, x (N, n), u, v, yr, e, diverged``.
+
+    :param num_envs: the batch size, >= 1.
+    :param autoreset_mode: ``AutoresetMode.NEXT_STEP`` (default) or ``SAME_STEP``, or their values.
+    :param kwargs: the single env's keywords.
+    """
+
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **kwargs: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        if kwargs.get("render_mode") is not None:
+            raise ValueError("render_mode must be None for the batched env; render a single env instead")
+        mode = AutoresetMode(autoreset_mode)
+        if mode == AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode must be NextStep or SameStep")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.template = BacklashTrackingEnv(**kwargs)
+        self.num_envs = int(num_envs)
+        self.obs_names = self.template.obs_names
+        self.single_observation_space = self.template.observation_space
+        self.single_action_space = self.template.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.render_mode = None
+        self._rngs = [seeding.np_random()[0] for _ in range(self.num_envs)]
+        n, size = self.template.plant.n, self.num_envs
+        self._x = [np.zeros(size) for _ in range(n)]
+        self._u, self._v = np.zeros(size), np.zeros(size)
+        self._steps = np.zeros(size, dtype=np.int64)
+        self._diverged = np.zeros(size, dtype=bool)
+        self._pending_reset = np.zeros(size, dtype=bool)
+        nominal = self.template.nominal_backlash.as_dict()
+        self._backlash = {key: np.full(size, nominal[key]) for key in BACKLASH_KEYS}
+        self._x0 = np.tile(self.template.nominal_x0[:, None], (1, size))
+        self.reference = self.template.nominal_reference
+        self._sine = {key: np.full(size, getattr(self.reference, key)) for key in ("amplitude", "frequency", "phase", "offset")} if isinstance(self.reference, Sine) else None
+
+    # Facts the baselines read, as on the single env.
+    @property
+    def plant(self) -> Any:
+        """The plant (shared by every env of the batch)."""
+        return self.template.plant
+
+    @property
+    def dt(self) -> float:
+        """The control period, s."""
+        return self.template.dt
+
+    @property
+    def v_max(self) -> float:
+        """The action bound."""
+        return self.template.v_max
+
+    @property
+    def nominal_backlash(self) -> Any:
+        """The nominal actuator."""
+        return self.template.nominal_backlash
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every env; ``seed`` is an int (env ``i`` gets ``seed + i``) or one seed per env.
+
+        :param seed: the seed(s).
+        :param options: unused.
+        """
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed must be an int or {self.num_envs} seeds, got {len(seeds)}")
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        self._reset_envs(np.ones(self.num_envs, dtype=bool))
+        self._pending_reset[:] = False
+        reference = self.reference.derivatives(self._time(), self.template.plant.n, np)
+        return self._observe(reference), self._info(reference)
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every env with its action; envs whose episode ended at the last step are reset instead.
+
+        :param actions: shape ``(N, 1)`` or ``(N,)``, finite.
+        :raises ValueError: on a wrong shape or a non-finite action.
+        """
+        v = self._read_actions(actions)
+        template, n, b = self.template, self.template.plant.n, self._backlash
+        u = backlash_update(self._u, v, b["m_l"], b["m_r"], b["b_l"], b["b_r"], np)
+        with np.errstate(all="ignore"):
+            x = rk4_hold(template.plant, self._x, u, template.dt, template.substeps, np)
+            limit = template.x_limit
+            inside = np.ones(self.num_envs, dtype=bool)
+            for component in x:
+                inside &= (component >= -limit) & (component <= limit)
+        diverged = ~inside
+        self._steps += 1
+        reference = self.reference.derivatives(self._time(), n, np)
+        reward = template.reward_fn(x[0] - reference[0], v - self._v, template.dt, np)
+        reward = np.where(diverged, 0.0, reward)
+        if diverged.any():
+            x = [np.where(diverged, np.clip(np.nan_to_num(c, nan=limit, posinf=limit, neginf=-limit), -limit, limit), c) for c in x]
+        self._x, self._u, self._v, self._diverged = x, u, v, diverged
+        terminated = diverged.copy()
+        truncated = (self._steps >= template.max_steps) & ~diverged
+        done = terminated | truncated
+        if self.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP:
+            return self._next_step_autoreset(reference, reward, terminated, truncated, done)
+        return self._same_step_autoreset(reference, reward, terminated, truncated, done)
+
+    def _next_step_autoreset(self, reference: list[Any], reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, done: np.ndarray) -> tuple:
+        pending = self._pending_reset
+        if pending.any():
+            self._reset_envs(pending)
+            reference = self.reference.derivatives(self._time(), self.template.plant.n, np)
+            reward = np.where(pending, 0.0, reward)
+            terminated, truncated = terminated & ~pending, truncated & ~pending
+            done = done & ~pending
+        self._pending_reset = done
+        return self._observe(reference), reward, terminated, truncated, self._info(reference)
+
+    def _same_step_autoreset(self, reference: list[Any], reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, done: np.ndarray) -> tuple:
+        obs, info = self._observe(reference), self._info(reference)
+        if done.any():
+            final_obs = np.full(self.num_envs, None, dtype=object)
+            for i in np.flatnonzero(done):
+                final_obs[i] = obs[i].copy()
+            final_info = {**info, "_t": done.copy()}
+            self._reset_envs(done)
+            reference = self.reference.derivatives(self._time(), self.template.plant.n, np)
+            obs, info = self._observe(reference), self._info(reference)
+            info.update(final_obs=final_obs, _final_obs=done.copy(), final_info=final_info, _final_info=done.copy())
+        return obs, reward, terminated, truncated, info
+
+    def _reset_envs(self, mask: np.ndarray) -> None:
+        # One draw per resetting env from its own generator, in the single env's order.
+        randomization = self.template.randomization
+        for i in np.flatnonzero(mask):
+            if randomization is None:
+                continue
+            backlash, x0, sine = randomization.draw(self._rngs[i])
+            for key in BACKLASH_KEYS:
+                self._backlash[key][i] = backlash[key]
+            self._x0[:, i] = x0
+            if self._sine is not None:
+                for key, value in sine.items():
+                    self._sine[key][i] = value
+        if self._sine is not None and randomization is not None:
+            self.reference = Sine.from_arrays(**self._sine)
+        for component, start in zip(self._x, self._x0):
+            component[mask] = start[mask]
+        self._u[mask] = 0.0
+        self._v[mask] = 0.0
+        self._steps[mask] = 0
+        self._diverged[mask] = False
+
+    def _time(self) -> np.ndarray:
+        return self._steps * self.template.dt
+
+    def _read_actions(self, actions: Any) -> np.ndarray:
+        try:
+            array = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"actions must be finite numbers of shape ({self.num_envs}, 1), got {actions!r}") from error
+        if array.shape not in ((self.num_envs, 1), (self.num_envs,)):
+            raise ValueError(f"actions must have shape ({self.num_envs}, 1), got shape {array.shape}")
+        if not np.isfinite(array).all():
+            raise ValueError("actions must be finite")
+        return np.clip(array.reshape(self.num_envs), -self.template.v_max, self.template.v_max)
+
+    def _observe(self, reference: list[Any]) -> np.ndarray:
+        template, n = self.template, self.template.plant.n
+        x = self._x
+        noise = template.observation_noise
+        if noise > 0.0:
+            draws = np.array([rng.standard_normal(n) for rng in self._rngs]).T
+            x = [component + noise * draw for component, draw in zip(x, draws)]
+        columns = [*x, *reference, x[0] - reference[0], self._v] + ([self._u] if template.observe_u else [])
+        obs = np.empty((self.num_envs, len(columns)), dtype=np.float64)
+        for j, column in enumerate(columns):
+            obs[:, j] = column
+        if noise > 0.0 or self._diverged.any():
+            np.clip(np.nan_to_num(obs), template._obs_low, template._obs_high, out=obs)
+        return obs.astype(np.float32)
+
+    def _info(self, reference: list[Any]) -> dict[str, Any]:
+        return {
+            "t": self._time(),
+            "x": np.stack(self._x, axis=1),
+            "u": self._u.copy(),
+            "v": self._v.copy(),
+            "yr": np.asarray(reference[0], dtype=np.float64) * np.ones(self.num_envs),
+            "e": self._x[0] - reference[0],
+            "diverged": self._diverged.copy(),
+        }

@@ -1,0 +1,55 @@
+"""Cost of Scheme I's ``predict``: one observation (target <= 30 us), ``memberships=5`` (15,625 rules
+for Z_2) against 3 (729 rules) (target <= 1.5x), and a batch of 1024 observations (target <= 1 ms).
+Printed beside the cost of one env step measured in the same run, for scale.
+
+Run: ``python benchmarks/policy_cost.py``.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+import backlash_envs  # noqa: F401
+from _timing import best_rate
+from baselines import make_policy
+
+ENV_ID = "backlash_envs/Example1-v0"
+
+
+def cost_us(call, repeats: int) -> float:
+    """Best per-call cost in microseconds.
+
+    :param call: the workload.
+    :param repeats: calls per timed run.
+    """
+
+    def run() -> int:
+        for _ in range(repeats):
+            call()
+        return repeats
+
+    return 1e6 / best_rate(run)
+
+
+def main() -> None:
+    env = gym.make(ENV_ID)
+    obs, _ = env.reset(seed=0)
+    action = np.array([1.0], dtype=np.float32)
+    step = cost_us(lambda: env.step(action) if env.unwrapped._steps < 1900 else env.reset(), 20000)
+    costs = {}
+    for memberships in (3, 5):
+        policy = make_policy("scheme1", env, memberships=memberships)
+        rules = policy.fuzzy[-1].n_rules
+        costs[memberships] = cost_us(lambda: policy.predict(obs), 20000)
+        print(f"scheme1 predict, one observation, memberships={memberships} ({rules} rules for Z_2): {costs[memberships]:.1f} us")
+    print(f"memberships=5 / memberships=3: {costs[5] / costs[3]:.2f}x (target <= 1.5x)")
+    print(f"one env step of {ENV_ID} in the same run: {step:.1f} us; scheme1 predict = {costs[3] / step:.2f}x an env step")
+    batch = np.tile(obs, (1024, 1))
+    policy = make_policy("scheme1", env)
+    batch_cost = cost_us(lambda: policy.predict(batch), 200)
+    print(f"scheme1 predict, batch of 1024: {batch_cost / 1000:.3f} ms (target <= 1 ms); {batch_cost / 1024 / costs[3]:.3f}x the single cost per row")
+
+
+if __name__ == "__main__":
+    main()

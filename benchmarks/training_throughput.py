@@ -1,0 +1,45 @@
+"""PPO training throughput on Example1-v0 as a ratio to PPO on Pendulum-v1 with the same settings,
+measured in the same run: the env must not be what slows training.
+
+Run: ``python benchmarks/training_throughput.py [--timesteps N]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import backlash_envs  # noqa: F401
+import torch
+from stable_baselines3 import PPO
+from stable_baselines3.common.env_util import make_vec_env
+
+
+def ppo_rate(env_id: str, timesteps: int, n_envs: int) -> float:
+    """Env steps per second of PPO learning on ``env_id``.
+
+    :param env_id: the env.
+    :param timesteps: the budget.
+    :param n_envs: parallel envs in a DummyVecEnv.
+    """
+    venv = make_vec_env(env_id, n_envs=n_envs, seed=0)
+    model = PPO("MlpPolicy", venv, n_steps=512, batch_size=256, seed=0, device="cpu", verbose=0)
+    start = time.perf_counter()
+    model.learn(timesteps)
+    return timesteps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--timesteps", type=int, default=40960)
+    parser.add_argument("--n-envs", type=int, default=4)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    reference = max(ppo_rate("Pendulum-v1", args.timesteps, args.n_envs) for _ in range(2))
+    ours = max(ppo_rate("backlash_envs/Example1-v0", args.timesteps, args.n_envs) for _ in range(2))
+    print(f"PPO on Pendulum-v1: {reference:,.0f} env-steps/s")
+    print(f"PPO on backlash_envs/Example1-v0: {ours:,.0f} env-steps/s = {ours / reference:.2f}x Pendulum-v1")
+
+
+if __name__ == "__main__":
+    main()

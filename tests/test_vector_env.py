@@ -1,0 +1,80 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import backlash_envs  # noqa: F401
+from backlash_envs.vector_env import BacklashTrackingVectorEnv
+
+IDS = backlash_envs.ENV_IDS
+
+
+def paired(env_id, num_envs, **kwargs):
+    batched = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
+    singles = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
+    return batched, singles
+
+
+@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("kwargs", [{"duration": 0.3}, {"duration": 0.25, "randomize": True, "observation_noise": 0.01}, {"duration": 1.0, "x_limit": 1.2}])
+def test_batched_env_equals_single_envs_across_episode_ends(env_id, kwargs):
+    batched, singles = paired(env_id, 5, **kwargs)
+    assert isinstance(batched, BacklashTrackingVectorEnv)
+    obs_b, _ = batched.reset(seed=7)
+    obs_s, _ = singles.reset(seed=7)
+    np.testing.assert_allclose(obs_b, obs_s, rtol=1e-5, atol=1e-6)
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(120):
+        # A bounded random input around a stabilising feedback; some envs diverge with x_limit 1.2.
+        actions = np.clip(-8 * obs_s[:, :1] - 4 * obs_s[:, 1:2] + rng.normal(0, 10, (5, 1)), -50, 50).astype(np.float32)
+        obs_b, rew_b, term_b, trunc_b, info_b = batched.step(actions)
+        obs_s, rew_s, term_s, trunc_s, info_s = singles.step(actions)
+        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-5, atol=1e-5)
+        np.testing.assert_allclose(rew_b, rew_s, rtol=1e-5, atol=1e-6)
+        np.testing.assert_array_equal(term_b, term_s)
+        np.testing.assert_array_equal(trunc_b, trunc_s)
+        assert np.all(np.isfinite(obs_b)) and np.all(np.isfinite(rew_b))
+        np.testing.assert_allclose(info_b["u"], info_s["u"], rtol=1e-5, atol=1e-6)
+        ends += int(np.sum(term_b | trunc_b))
+    assert ends >= 5
+
+
+def test_diverged_env_resets_alone_and_others_go_on():
+    env = BacklashTrackingVectorEnv(num_envs=3, x_limit=1.0, duration=5.0)
+    env.reset(seed=0)
+    actions = np.array([[50.0], [0.0], [0.0]], dtype=np.float32)
+    for _ in range(200):
+        obs, reward, terminated, truncated, info = env.step(actions)
+        if terminated[0]:
+            break
+    assert terminated[0] and info["diverged"][0] and reward[0] == 0.0
+    assert np.all(np.isfinite(obs))
+    steps_before = env._steps[1]
+    obs, reward, terminated, truncated, info = env.step(actions)
+    assert info["t"][0] == 0.0 and reward[0] == 0.0 and not terminated[0]
+    assert env._steps[1] == steps_before + 1
+
+
+def test_same_step_autoreset_reports_the_final_observation():
+    env = BacklashTrackingVectorEnv(num_envs=2, autoreset_mode="SameStep", duration=0.05)
+    env.reset(seed=0)
+    for _ in range(5):
+        obs, reward, terminated, truncated, info = env.step(np.zeros((2, 1)))
+    assert truncated.all() and info["_final_obs"].all()
+    assert np.all(info["t"] == 0.0) and info["final_info"]["t"][0] == pytest.approx(0.05)
+    np.testing.assert_allclose(obs[:, :2], [[0.5, 0.4], [0.5, 0.4]])
+
+
+@pytest.mark.parametrize("actions", [np.zeros((3, 2)), np.zeros(4), np.full((3, 1), np.nan), "a"])
+def test_bad_actions_raise_value_error(actions):
+    env = BacklashTrackingVectorEnv(num_envs=3)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="actions"):
+        env.step(actions)
+
+
+def test_bad_keywords_raise_value_error():
+    with pytest.raises(ValueError, match="num_envs"):
+        BacklashTrackingVectorEnv(num_envs=0)
+    with pytest.raises(ValueError, match="dt"):
+        BacklashTrackingVectorEnv(num_envs=2, dt=-1.0)
