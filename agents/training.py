@@ -22,27 +22,33 @@ from gymnasium.wrappers import RescaleAction
 import backlash_envs
 from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy
 from agents.config import TrainingConfig, load_config
+from agents.vec_env_adapter import NativeVecEnv
 from backlash_envs.rollout import run_episode
 
 
 def make_training_env(config: TrainingConfig, seed: int) -> Any:
-    """The SB3 ``VecEnv`` a config trains on: ``n_envs`` copies, actions rescaled to [-1, 1],
-    observations normalised (``VecNormalize``).
+    """The SB3 ``VecEnv`` a config trains on: ``n_envs`` envs, actions rescaled to [-1, 1],
+    observations normalised (``VecNormalize``). Several envs run as the native batched env through
+    :class:`~agents.vec_env_adapter.NativeVecEnv`; one runs in a ``DummyVecEnv``.
 
     :param config: the settings.
     :param seed: the base seed.
     """
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    venv = make_vec_env(
-        config.env_id,
-        n_envs=config.n_envs,
-        seed=seed,
-        env_kwargs=config.env_kwargs,
-        wrapper_class=RescaleAction,
-        wrapper_kwargs={"min_action": -1.0, "max_action": 1.0},
-    )
+    if config.n_envs > 1:
+        venv = VecMonitor(NativeVecEnv(config.env_id, config.n_envs, config.env_kwargs))
+        venv.seed(seed)
+    else:
+        venv = make_vec_env(
+            config.env_id,
+            n_envs=1,
+            seed=seed,
+            env_kwargs=config.env_kwargs,
+            wrapper_class=RescaleAction,
+            wrapper_kwargs={"min_action": -1.0, "max_action": 1.0},
+        )
     return VecNormalize(venv, **config.normalize) if config.normalize is not None else venv
 
 
