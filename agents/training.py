@@ -47,7 +47,7 @@ def make_training_env(config: TrainingConfig, seed: int) -> Any:
             seed=seed,
             env_kwargs=config.env_kwargs,
             wrapper_class=RescaleAction,
-            wrapper_kwargs={"min_action": -1.0, "max_action": 1.0},
+            wrapper_kwargs={"min_action": np.float32(-1.0), "max_action": np.float32(1.0)},
         )
     return VecNormalize(venv, **config.normalize) if config.normalize is not None else venv
 

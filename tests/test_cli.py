@@ -1,0 +1,32 @@
+import pytest
+
+from agents.cli import main
+
+
+def run(capsys, *argv):
+    with pytest.raises(SystemExit) as exit_info:
+        main(list(argv))
+    return exit_info.value.code, capsys.readouterr().err
+
+
+def test_list_shows_envs_policies_and_agents(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    for name in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "scheme1", "scheme2", "pid", "uncompensated", "zero", "ppo", "sac", "td3"):
+        assert name in out
+
+
+def test_unknown_algo_env_and_policy_are_clear_errors(capsys, tmp_path):
+    code, err = run(capsys, "train", "--algo", "dqn", "--env", "backlash_envs/Example1-v0", "--out", str(tmp_path / "m"))
+    assert code == 2 and "ppo, sac, td3" in err
+    code, err = run(capsys, "train", "--algo", "ppo", "--env", "CartPole-v1", "--out", str(tmp_path / "m"))
+    assert code == 2 and "backlash_envs/Example1-v0" in err
+    code, err = run(capsys, "compare", "--policies", "mpc", "--out", str(tmp_path / "c"))
+    assert code == 2 and "scheme1" in err and "td3" in err
+    assert not (tmp_path / "c").exists()
+
+
+def test_compare_refuses_a_non_empty_output_folder(capsys, tmp_path):
+    (tmp_path / "keep.txt").write_text("mine")
+    code, err = run(capsys, "compare", "--policies", "zero", "--episodes", "0", "--out", str(tmp_path))
+    assert code == 2 and "not empty" in err
