@@ -1,0 +1,42 @@
+import pytest
+
+from backlash_envs.actuator import AsymmetricBacklash
+from baselines.reproduce import CASES, main, markdown_table
+from baselines.robustness import Scenario, run_scenario, scenarios
+from baselines.simulation import simulate
+
+
+@pytest.mark.parametrize("case", CASES, ids=lambda case: f"{case.env_id.split('/')[-1]}-{case.policy}")
+def test_paper_figures_of_merit_within_their_bounds(case):
+    # dt = 1e-3 as in the issue; 20 s instead of 40 s keeps the suite fast (the steady state starts at 10 s).
+    run = simulate(case.env_id, case.policy, env_kwargs={"dt": 1e-3, "duration": 20.0})
+    metrics = run["metrics"]
+    assert metrics["diverged"] == 0.0
+    assert metrics["max_abs_ss"] <= case.bound
+    assert metrics["peak_v"] <= 50.0 <= run["backlash"].v_bound
+    assert run["trajectory"]["adaptive"]["W"].shape[1] == 2
+
+
+@pytest.mark.parametrize("policy", ["scheme1", "scheme2"])
+@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"])
+def test_presets_stay_bounded_at_the_default_dt(env_id, policy):
+    metrics = simulate(env_id, policy, env_kwargs={"duration": 20.0})["metrics"]
+    assert metrics["diverged"] == 0.0 and metrics["max_abs_ss"] <= 0.1
+
+
+def test_reproduce_command_writes_figures_and_refuses_to_overwrite(tmp_path, capsys):
+    assert main(["--out", str(tmp_path / "r"), "--dt", "0.01", "--duration", "12"]) == 0
+    names = sorted(path.name for path in (tmp_path / "r").iterdir())
+    assert names == ["fig3_example1_scheme1.png", "fig4_example1_scheme2.png", "fig6_robot_arm.png", "reproduction.json", "reproduction.md"]
+    assert "Fig. 3(b)" in capsys.readouterr().out
+    with pytest.raises(FileExistsError, match="not empty"):
+        main(["--out", str(tmp_path / "r")])
+
+
+def test_robustness_scenarios_and_a_run_with_mr_below_ml():
+    todo = scenarios(dt=0.01, duration=12.0)
+    assert len(todo) == 2 * 2 * (4 * 4 + 3)
+    narrow = AsymmetricBacklash(1.0, 0.95, -1.5, 2.0)
+    row = run_scenario(Scenario("backlash_envs/Example1-v0", "scheme1", "m_r < m_l", {"dt": 0.01, "duration": 12.0, "backlash": narrow}))
+    assert row["diverged"] == 0 and row["within_bound"]
+    assert "scheme1" in markdown_table([{"env": "backlash_envs/Example1-v0", "policy": "scheme1", **{k: 0.01 for k in ("max_abs_ss", "rmse_ss", "rmse", "peak_v", "tv_rate")}, "diverged": 0.0, "bound": 0.02, "within_bound": True, "paper": "claim"}], 0.01, 12.0)
