@@ -50,13 +50,23 @@ def build_policy(name: str, env: gym.Env, env_id: str) -> Any:
     :param env_id: that env's id (for the shipped agents).
     :raises ValueError: listing the valid names if ``name`` is none of these.
     """
+    check_policy(name)
     if name in POLICY_NAMES:
         return make_policy(name, env)
     if name in ALGOS:
         return load_pretrained(name, env_id)
-    if Path(name).is_dir():
-        return AgentPolicy.load(name)
-    raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}, or a model folder written by backlash train")
+    return AgentPolicy.load(name)
+
+
+def check_policy(name: str) -> str:
+    """Return ``name`` if it is a baseline, a shipped agent or a model folder.
+
+    :param name: the policy.
+    :raises ValueError: listing the valid names otherwise.
+    """
+    if name not in POLICIES and not Path(name).is_dir():
+        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}, or a model folder written by backlash train")
+    return name
 
 
 def evaluate_suite(env_ids: list[str], policies: list[str], episodes: int, progress: bool = True) -> list[dict[str, Any]]:
@@ -186,8 +196,7 @@ def compare(env_ids: list[str], policies: list[str], episodes: int, out: Path, f
     :return: the markdown table.
     """
     for name in policies:
-        if name not in POLICIES and not Path(name).is_dir():
-            raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICIES)}, or a model folder written by backlash train")
+        check_policy(name)
     out = prepare_output_dir(out, force)
     rows = evaluate_suite(env_ids, policies, episodes)
     summary = summarize(rows)

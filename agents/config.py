@@ -11,6 +11,7 @@ import numpy as np
 import yaml
 
 from backlash_envs.registration import check_env_id
+from backlash_envs.validation import check_choice
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3")
@@ -49,9 +50,7 @@ def check_algo(algo: str) -> str:
     :param algo: the name to check.
     :raises ValueError: listing the valid ones otherwise.
     """
-    if algo not in ALGOS:
-        raise ValueError(f"unknown algo {algo!r}; valid: {', '.join(ALGOS)}")
-    return algo
+    return check_choice("algo", algo, ALGOS)
 
 
 def load_config(algo: str, env_id: str, path: str | Path | None = None) -> TrainingConfig:

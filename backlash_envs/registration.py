@@ -6,6 +6,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from backlash_envs.validation import check_choice
+
 ENTRY_POINT = "backlash_envs.tracking_env:BacklashTrackingEnv"
 VECTOR_ENTRY_POINT = "backlash_envs.vector_env:BacklashTrackingVectorEnv"
 
@@ -39,6 +41,4 @@ def check_env_id(env_id: str) -> str:
     :param env_id: the id to check.
     :raises ValueError: listing the valid ids otherwise.
     """
-    if env_id not in PAPER_SCENARIOS:
-        raise ValueError(f"unknown env id {env_id!r}; valid ids: {', '.join(ENV_IDS)}")
-    return env_id
+    return check_choice("env id", env_id, ENV_IDS)

@@ -77,6 +77,19 @@ def check_range(name: str, value: Any) -> tuple[float, float]:
     return low, high
 
 
+def check_choice(kind: str, value: Any, valid: Any) -> Any:
+    """Return ``value`` if it is one of ``valid``.
+
+    :param kind: what the value names ("algo", "env id", ...), quoted in the error.
+    :param value: the value to check.
+    :param valid: the accepted values.
+    :raises ValueError: listing the accepted values otherwise.
+    """
+    if value not in valid:
+        raise ValueError(f"unknown {kind} {value!r}; valid: {', '.join(map(str, valid))}")
+    return value
+
+
 def _as_float(name: str, value: Any) -> float:
     try:
         number = float(value)

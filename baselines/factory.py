@@ -6,6 +6,7 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
+from backlash_envs.validation import check_choice
 from baselines import presets
 from baselines.classical import PID, Zero
 from baselines.constants import BacksteppingConstants, PIDConstants, SchemeIConstants, SchemeIIConstants
@@ -66,6 +67,4 @@ def check_policy_name(name: str) -> str:
     :param name: the name to check.
     :raises ValueError: listing the valid names otherwise.
     """
-    if name not in BASELINES:
-        raise ValueError(f"unknown policy {name!r}; valid: {', '.join(POLICY_NAMES)}")
-    return name
+    return check_choice("policy", name, POLICY_NAMES)
