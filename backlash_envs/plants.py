@@ -52,10 +52,10 @@ class Example1(StrictFeedbackPlant):
     def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
         x1, x2 = x[0], x[1]
         x1_sq = x1 * x1
-        denom = 1.0 + x1_sq
+        inverse = 1.0 / (1.0 + x1_sq)
         # (56), written out: this is the env's hot path.
-        dx1 = x2 + 0.1 * x1 * xp.exp(-0.5 * x1_sq) * xp.cos(x1) + x1_sq * x1 / denom
-        dx2 = u + x2 * xp.sin(x1_sq * x1_sq * xp.sin(x2) / denom) + 0.2 / denom
+        dx1 = x2 + 0.1 * x1 * xp.exp(-0.5 * x1_sq) * xp.cos(x1) + x1_sq * x1 * inverse
+        dx2 = u + x2 * xp.sin(x1_sq * x1_sq * xp.sin(x2) * inverse) + 0.2 * inverse
         return [dx1, dx2]
 
     def default_x0(self) -> np.ndarray:

@@ -190,7 +190,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         reference = self.reference.derivatives(self._t, self.plant.n, SCALAR)
         reward = 0.0 if diverged else float(self.reward_fn(x[0] - reference[0], v - self._v, self.dt, SCALAR))
         if diverged:
-            x = [min(max(value, -self.x_limit), self.x_limit) if math.isfinite(value) else math.copysign(self.x_limit, value) for value in x]
+            # Clipped into the observation space; NaN becomes +x_limit, as in the batched env.
+            x = [self.x_limit if math.isnan(value) else min(max(value, -self.x_limit), self.x_limit) for value in x]
         self._x, self._u, self._v, self._diverged = x, u, v, diverged
         truncated = self._steps >= self.max_steps and not diverged
         return self._observe(reference), reward, diverged, truncated, self._info(reference)

@@ -127,8 +127,9 @@ class BacklashTrackingVectorEnv(VectorEnv):
         reference = self.reference.derivatives(self._time(), n, np)
         reward = template.reward_fn(x[0] - reference[0], v - self._v, template.dt, np)
         reward = np.where(diverged, 0.0, reward)
-        if diverged.any():
-            x = [np.where(diverged, np.clip(np.nan_to_num(c, nan=limit, posinf=limit, neginf=-limit), -limit, limit), c) for c in x]
+        rows = np.flatnonzero(diverged)
+        for component in x if rows.size else ():
+            component[rows] = np.clip(np.nan_to_num(component[rows], nan=limit, posinf=limit, neginf=-limit), -limit, limit)
         self._x, self._u, self._v, self._diverged = x, u, v, diverged
         terminated = diverged.copy()
         truncated = (self._steps >= template.max_steps) & ~diverged
