@@ -51,15 +51,21 @@ class Memberships:
         :param value: the input (a float, or an array over a batch with ``xp=numpy``).
         :param xp: the array namespace.
         """
-        # Shift by the largest exponent: the ratio is unchanged and never 0/0.
         if xp is SCALAR:
-            exponents = [(value - a) * (a - value) * c for a, c in self._pairs]
-            top, norm, square = max(exponents), 0.0, 0.0
-            for s in exponents:
-                mu = exp(s - top)
+            norm = square = 0.0
+            for a, c in self._pairs:
+                d = value - a
+                mu = exp(-d * d * c)
                 norm += mu
                 square += mu * mu
-            return square / (norm * norm)
+            # Unshifted is exact while norm^2 stays a normal float; beyond, shift as below.
+            if norm > 1e-150:
+                return square / (norm * norm)
+            exponents = [-(value - a) * (value - a) * c for a, c in self._pairs]
+            top = max(exponents)
+            shifted = [exp(s - top) for s in exponents]
+            return sum(mu * mu for mu in shifted) / sum(shifted) ** 2
+        # Shift by the largest exponent: the ratio is unchanged and never 0/0.
         exponents = [-(value - a) * (value - a) * c for a, c in self._pairs]
         top = reduce(xp.maximum, exponents)
         memberships = [xp.exp(s - top) for s in exponents]
