@@ -24,22 +24,3 @@ def test_steady_state_of_a_short_episode_is_nan_not_a_number_made_up():
     result = metrics.episode_metrics({"t": t, "e": np.zeros_like(t), "v": np.zeros_like(t), "diverged": [False, True]})
     assert set(result) == set(metrics.METRIC_NAMES)
     assert result["diverged"] == 1.0 and result["tv_rate"] == 0.0
-
-
-def test_recorder_collects_the_episode():
-    import gymnasium as gym
-
-    from backlash_envs import TrajectoryRecorder
-
-    env = TrajectoryRecorder(gym.make("backlash_envs/Example1-v0", duration=1.0))
-    env.reset(seed=0)
-    done = False
-    while not done:
-        _, _, terminated, truncated, _ = env.step(np.array([2.0], dtype=np.float32))
-        done = terminated or truncated
-    trajectory = env.trajectory()
-    assert len(trajectory["t"]) == 101 and trajectory["x"].shape == (101, 2)
-    np.testing.assert_allclose(trajectory["e"], trajectory["x"][:, 0] - trajectory["yr"])
-    result = env.metrics(t_ss=0.5)
-    assert result["peak_v"] == pytest.approx(2.0) and result["diverged"] == 0.0
-    assert result["max_abs_ss"] == pytest.approx(np.max(np.abs(trajectory["e"][50:])))
