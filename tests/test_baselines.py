@@ -175,3 +175,16 @@ def test_sb3_evaluate_policy_on_a_vec_env_of_three(name):
     venv = make_vec_env(EX1, n_envs=3, env_kwargs={"duration": 2.0})
     rewards, lengths = evaluate_policy(make_policy(name, venv), venv, n_eval_episodes=3, return_episode_rewards=True)
     assert len(rewards) == 3 and all(np.isfinite(rewards))
+
+
+def test_policies_read_the_batched_env_and_drive_it():
+    envs = gym.make_vec(ARM, num_envs=3, vectorization_mode="vector_entry_point", duration=12.0)
+    policy = make_policy("scheme1", envs)
+    assert policy.facts.env_id == ARM and policy.facts.ratio == pytest.approx(1.1)
+    obs, _ = envs.reset(seed=0)
+    start = np.ones(3, bool)
+    for _ in range(1200):
+        action, _ = policy.predict(obs, episode_start=start)
+        obs, _, terminated, truncated, info = envs.step(action)
+        start = terminated | truncated
+    assert not terminated.any() and np.all(np.abs(info["e"]) < 0.1)
