@@ -4,7 +4,8 @@
 # centimetres of error still pay; evaluation uses the env's metrics, not this reward.
 backlash_envs/Example1-v0: &ppo-defaults
   n_envs: 4
-  n_timesteps: !!float 1e6
+  # 1e6 steps left Example 1 at rmse_ss 0.20 on the paper's scenario; 2e6 (about 16 minutes).
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
@@ -28,3 +29,4 @@ backlash_envs/Example1-v0: &ppo-defaults
 
 backlash_envs/RobotArm-v0:
   <<: *ppo-defaults
+  n_timesteps: !!float 1e6
