@@ -15,15 +15,15 @@ from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
 
 
-def ppo_rate(env_id: str, timesteps: int, n_envs: int) -> float:
-    """Env steps per second of PPO learning on ``env_id``.
+def ppo_rate(venv: object, timesteps: int, **settings: int) -> float:
+    """Env steps per second of PPO learning on an SB3 ``VecEnv``.
 
-    :param env_id: the env.
+    :param venv: the vec env.
     :param timesteps: the budget.
-    :param n_envs: parallel envs in a DummyVecEnv.
+    :param settings: PPO keywords (default ``n_steps=512, batch_size=256``).
     """
-    venv = make_vec_env(env_id, n_envs=n_envs, seed=0)
-    model = PPO("MlpPolicy", venv, n_steps=512, batch_size=256, seed=0, device="cpu", verbose=0)
+    settings = {"n_steps": 512, "batch_size": 256, **settings}
+    model = PPO("MlpPolicy", venv, seed=0, device="cpu", verbose=0, **settings)
     start = time.perf_counter()
     model.learn(timesteps)
     return timesteps / (time.perf_counter() - start)
@@ -35,8 +35,8 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, default=4)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    reference = max(ppo_rate("Pendulum-v1", args.timesteps, args.n_envs) for _ in range(2))
-    ours = max(ppo_rate("backlash_envs/Example1-v0", args.timesteps, args.n_envs) for _ in range(2))
+    reference = max(ppo_rate(make_vec_env("Pendulum-v1", n_envs=args.n_envs, seed=0), args.timesteps) for _ in range(2))
+    ours = max(ppo_rate(make_vec_env("backlash_envs/Example1-v0", n_envs=args.n_envs, seed=0), args.timesteps) for _ in range(2))
     print(f"PPO on Pendulum-v1: {reference:,.0f} env-steps/s")
     print(f"PPO on backlash_envs/Example1-v0: {ours:,.0f} env-steps/s = {ours / reference:.2f}x Pendulum-v1")
 

@@ -11,7 +11,6 @@ Run: ``python benchmarks/vector_env_rate.py``.
 from __future__ import annotations
 
 import argparse
-import time
 
 import gymnasium as gym
 import numpy as np
@@ -19,6 +18,7 @@ import torch
 
 import backlash_envs  # noqa: F401
 from _timing import best_rate
+from training_throughput import ppo_rate
 from baselines import make_policy
 
 ENV_ID = "backlash_envs/Example1-v0"
@@ -40,20 +40,6 @@ def vector_rate(env: gym.vector.VectorEnv, steps: int) -> float:
         return steps * env.num_envs
 
     return best_rate(run, repeats=3)
-
-
-def ppo_rate(venv: object, timesteps: int) -> float:
-    """Env-steps per second of PPO learning on an SB3 ``VecEnv``.
-
-    :param venv: the vec env.
-    :param timesteps: the budget.
-    """
-    from stable_baselines3 import PPO
-
-    model = PPO("MlpPolicy", venv, n_steps=64, batch_size=1024, n_epochs=2, seed=0, device="cpu", verbose=0)
-    start = time.perf_counter()
-    model.learn(timesteps)
-    return timesteps / (time.perf_counter() - start)
 
 
 def main() -> None:
@@ -81,8 +67,9 @@ def main() -> None:
     from agents.vec_env_adapter import NativeVecEnv
 
     timesteps = 64 * args.ppo_envs * 8
-    dummy = ppo_rate(make_vec_env(ENV_ID, n_envs=args.ppo_envs, seed=0), timesteps)
-    native = ppo_rate(VecMonitor(NativeVecEnv(ENV_ID, args.ppo_envs)), timesteps)
+    settings = {"n_steps": 64, "batch_size": 1024, "n_epochs": 2}
+    dummy = ppo_rate(make_vec_env(ENV_ID, n_envs=args.ppo_envs, seed=0), timesteps, **settings)
+    native = ppo_rate(VecMonitor(NativeVecEnv(ENV_ID, args.ppo_envs)), timesteps, **settings)
     print(f"PPO, {args.ppo_envs} envs: DummyVecEnv {dummy:,.0f} env-steps/s, adapter {native:,.0f} env-steps/s = {native / dummy:.2f}x")
 
 
