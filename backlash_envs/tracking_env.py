@@ -147,7 +147,6 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         high[self.obs_names.index("v_prev")] = self.v_max
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-self.v_max, self.v_max, shape=(1,), dtype=np.float32)
-        self._obs_low, self._obs_high = -high.astype(np.float64), high.astype(np.float64)
 
         self.backlash, self.reference = self.nominal_backlash, self.nominal_reference
         self._x: list[float] = [float(value) for value in self.nominal_x0]
@@ -229,7 +228,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.observe_u:
             entries.append(self._u)
         if self._diverged or noise > 0.0:
-            obs = np.clip(np.nan_to_num(np.array(entries)), self._obs_low, self._obs_high).astype(np.float32)
+            obs = np.clip(np.nan_to_num(np.array(entries)), self.observation_space.low, self.observation_space.high).astype(np.float32)
         else:
             obs = np.array(entries, dtype=np.float32)
         if self.render_mode is not None:

@@ -210,7 +210,7 @@ class BacklashTrackingVectorEnv(VectorEnv):
         for j, column in enumerate(columns):
             obs[:, j] = column
         if noise > 0.0 or self._diverged.any():
-            np.clip(np.nan_to_num(obs), template._obs_low, template._obs_high, out=obs)
+            np.clip(np.nan_to_num(obs), template.observation_space.low, template.observation_space.high, out=obs)
         return obs.astype(np.float32)
 
     def _info(self, reference: list[Any]) -> dict[str, Any]:

@@ -8,7 +8,6 @@ from typing import Any
 import numpy as np
 
 
-
 def _figure(rows: int, cols: int, title: str) -> tuple[Any, Any]:
     from matplotlib.figure import Figure
 
