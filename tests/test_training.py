@@ -80,3 +80,8 @@ def test_missing_and_corrupt_model_files_are_named(tmp_path):
     (out / "vecnormalize.pkl").unlink()
     with pytest.raises(FileNotFoundError, match="vecnormalize.pkl"):
         AgentPolicy.load(out)
+
+
+def test_tensorboard_logging_when_asked(tmp_path):
+    train("ppo", ENV, tmp_path / "model", progress=False, hyperparams=tiny_hyperparams(tmp_path, "ppo"), tensorboard=tmp_path / "tb")
+    assert any((tmp_path / "tb").iterdir())
