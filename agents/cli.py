@@ -89,10 +89,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from agents.comparison import evaluate_suite, markdown_table
+    from agents.comparison import evaluate_suite, markdown_table, summarize
 
-    rows = evaluate_suite(args.envs, args.policies, args.episodes)
-    print(markdown_table(rows, args.episodes))
+    print(markdown_table(summarize(evaluate_suite(args.envs, args.policies, args.episodes)), args.episodes))
     return 0
 
 
@@ -121,7 +120,6 @@ def main(argv: list[str] | None = None) -> int:
         return args.run(args)
     except (ValueError, FileNotFoundError, FileExistsError) as error:
         parser.exit(2, f"backlash {args.command}: error: {error}\n")
-    return 1
 
 
 if __name__ == "__main__":

@@ -30,3 +30,24 @@ def test_compare_refuses_a_non_empty_output_folder(capsys, tmp_path):
     (tmp_path / "keep.txt").write_text("mine")
     code, err = run(capsys, "compare", "--policies", "zero", "--episodes", "0", "--out", str(tmp_path))
     assert code == 2 and "not empty" in err
+
+
+def test_evaluate_prints_the_summary_table(capsys):
+    assert main(["evaluate", "--policies", "pid", "sac", "--envs", "backlash_envs/RobotArm-v0", "--episodes", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "| RobotArm-v0 | pid | 2 |" in out and "| RobotArm-v0 | sac | 2 |" in out
+
+
+def test_train_and_reproduce_subcommands(capsys, tmp_path):
+    import yaml
+
+    hyperparams = tmp_path / "ppo.yml"
+    entry = {"policy": "MlpPolicy", "n_envs": 2, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1, "normalize": True}
+    hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArm-v0": entry}))
+    argv = ["train", "--algo", "ppo", "--env", "backlash_envs/RobotArm-v0", "--out", str(tmp_path / "m"), "--hyperparams", str(hyperparams), "--no-progress"]
+    assert main(argv) == 0
+    assert "saved" in capsys.readouterr().out and (tmp_path / "m" / "model.zip").is_file()
+    code, err = run(capsys, *argv)
+    assert code == 2 and "exists" in err
+    assert main(["reproduce", "--out", str(tmp_path / "r"), "--dt", "0.01", "--duration", "11"]) == 0
+    assert (tmp_path / "r" / "fig3_example1_scheme1.png").is_file()
