@@ -58,8 +58,9 @@ class DomainRandomization:
             raise ValueError("randomize: reference ranges need a sine reference")
         self.x0 = _x0_ranges(ranges.get("x0"), x0)
         self.nominal_backlash, self.nominal_reference = backlash, reference
-        corners = self.backlash_bounds()
-        AsymmetricBacklash(*(corners[key][0] for key in BACKLASH_KEYS[:2]), corners["b_l"][1], corners["b_r"][0])
+        # The corner nearest to invalid (smallest slopes and intercept magnitudes) must be a valid backlash.
+        bounds = self.backlash_bounds()
+        AsymmetricBacklash(m_l=bounds["m_l"][0], m_r=bounds["m_r"][0], b_l=bounds["b_l"][1], b_r=bounds["b_r"][0])
 
     def backlash_bounds(self) -> dict[str, tuple[float, float]]:
         """Every backlash parameter's ``(low, high)``, nominal where not randomised."""
