@@ -29,6 +29,7 @@ def _train(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from backlash_envs.registration import ENV_IDS
+    from baselines.simulation import add_run_arguments
 
     parser = argparse.ArgumentParser(prog="backlash", description="Backlash envs, the paper's controllers and RL agents.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -58,10 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     compare.set_defaults(run=_compare)
 
     reproduce = commands.add_parser("reproduce", help="the paper's figures with both schemes (python -m baselines.reproduce)")
-    reproduce.add_argument("--out", required=True)
-    reproduce.add_argument("--dt", type=float, default=1e-3)
-    reproduce.add_argument("--duration", type=float, default=40.0)
-    reproduce.add_argument("--force", action="store_true")
+    add_run_arguments(reproduce, "folder for the figures and tables")
     reproduce.set_defaults(run=_reproduce)
     return parser
 

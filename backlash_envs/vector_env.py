@@ -68,7 +68,11 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._backlash = {key: np.full(size, nominal[key]) for key in BACKLASH_KEYS}
         self._x0 = np.tile(self.template.nominal_x0[:, None], (1, size))
         self.reference = self.template.nominal_reference
-        self._sine = {key: np.full(size, getattr(self.reference, key)) for key in ("amplitude", "frequency", "phase", "offset")} if isinstance(self.reference, Sine) else None
+        self._sine: dict[str, np.ndarray] = {}
+        if self.template.randomization is not None and isinstance(self.reference, Sine):
+            # One sine per env; resets write its parameter arrays in place.
+            self._sine = {key: np.full(size, getattr(self.reference, key)) for key in ("amplitude", "frequency", "phase", "offset")}
+            self.reference = Sine.from_arrays(**self._sine)
 
     # Facts the baselines read, as on the single env.
     @property
@@ -165,18 +169,13 @@ class BacklashTrackingVectorEnv(VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One draw per resetting env from its own generator, in the single env's order.
         randomization = self.template.randomization
-        for i in np.flatnonzero(mask):
-            if randomization is None:
-                continue
+        for i in np.flatnonzero(mask) if randomization is not None else ():
             backlash, x0, sine = randomization.draw(self._rngs[i])
             for key in BACKLASH_KEYS:
                 self._backlash[key][i] = backlash[key]
             self._x0[:, i] = x0
-            if self._sine is not None:
-                for key, value in sine.items():
-                    self._sine[key][i] = value
-        if self._sine is not None and randomization is not None:
-            self.reference = Sine.from_arrays(**self._sine)
+            for key, value in sine.items():
+                self._sine[key][i] = value
         for component, start in zip(self._x, self._x0):
             component[mask] = start[mask]
         self._u[mask] = 0.0

@@ -21,7 +21,7 @@ from tqdm import tqdm
 from baselines.factory import make_policy
 from baselines.output_dir import prepare_output_dir
 from baselines.reproduction_figures import comparison_figure, scheme_figure
-from baselines.simulation import simulate
+from baselines.simulation import add_run_arguments, simulate
 
 EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
 
@@ -118,10 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
     parser = argparse.ArgumentParser(prog="python -m baselines.reproduce", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", required=True, help="folder for the figures and tables (must be new or empty)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (default 1e-3)")
-    parser.add_argument("--duration", type=float, default=40.0, help="episode length, s (default 40)")
-    parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    add_run_arguments(parser, "folder for the figures and tables")
     args = parser.parse_args(argv)
     out = prepare_output_dir(args.out, args.force)
     rows, runs = reproduce(args.dt, args.duration)

@@ -20,7 +20,7 @@ from tqdm import tqdm
 from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.registration import PAPER_SCENARIOS
 from baselines.output_dir import prepare_output_dir
-from baselines.simulation import simulate
+from baselines.simulation import add_run_arguments, simulate
 
 ENV_IDS = tuple(PAPER_SCENARIOS)
 SCHEMES = ("scheme1", "scheme2")
@@ -180,11 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
     parser = argparse.ArgumentParser(prog="python -m baselines.robustness", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", required=True, help="folder for the table and plot (must be new or empty)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (default 1e-3)")
-    parser.add_argument("--duration", type=float, default=40.0, help="episode length, s (default 40)")
+    add_run_arguments(parser, "folder for the table and plot")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
-    parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
     args = parser.parse_args(argv)
     out = prepare_output_dir(args.out, args.force)
     rows = sweep(args.dt, args.duration, args.workers)

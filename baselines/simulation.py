@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from typing import Any
 
 import gymnasium as gym
@@ -38,3 +39,15 @@ def simulate(env_id: str, policy_name: str, seed: int = 0, env_kwargs: dict[str,
     trajectory = env.trajectory()
     trajectory["adaptive"] = {key: np.array(values) for key, values in adaptive.items()}
     return {"trajectory": trajectory, "metrics": episode_metrics(trajectory), "backlash": env.unwrapped.backlash}
+
+
+def add_run_arguments(parser: argparse.ArgumentParser, out_help: str) -> None:
+    """The arguments every simulation command shares: ``--out``, ``--dt``, ``--duration``, ``--force``.
+
+    :param parser: the command's parser.
+    :param out_help: what ``--out`` receives.
+    """
+    parser.add_argument("--out", required=True, help=f"{out_help} (must be new or empty)")
+    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (default 1e-3)")
+    parser.add_argument("--duration", type=float, default=40.0, help="episode length, s (default 40)")
+    parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
