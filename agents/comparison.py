@@ -195,8 +195,12 @@ def compare(env_ids: list[str], policies: list[str], episodes: int, out: Path, f
     :param force: write into a non-empty folder.
     :return: the markdown table.
     """
+    # Every argument is checked before the folder is made: a failed command leaves nothing behind.
     for name in policies:
         check_policy(name)
+    for env_id in env_ids:
+        check_env_id(env_id)
+    suite(episodes)
     out = prepare_output_dir(out, force)
     rows = evaluate_suite(env_ids, policies, episodes)
     summary = summarize(rows)

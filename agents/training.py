@@ -22,8 +22,9 @@ from gymnasium.wrappers import RescaleAction
 import backlash_envs
 from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy
 from agents.config import TrainingConfig, load_config
+from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
+from agents.progress import ProgressBar
 from agents.vec_env_adapter import NativeVecEnv
-from backlash_envs.rollout import run_episode
 
 
 def make_training_env(config: TrainingConfig, seed: int) -> Any:
@@ -94,7 +95,7 @@ def train(
         config.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=None if tensorboard is None else str(tensorboard), **config.algo_kwargs
     )
     start = time.time()
-    model.learn(total_timesteps=budget, progress_bar=progress)
+    model.learn(total_timesteps=budget, callback=ProgressBar(f"{algo} {env_id}") if progress else None)
     wall = time.time() - start
     model.save(staging / MODEL_FILE)
     venv.save(str(staging / STATS_FILE))
@@ -113,12 +114,24 @@ def train(
         "commit": _commit(),
     }
     (staging / METADATA_FILE).write_text(json.dumps(metadata, indent=2))
-    # Evaluate on the paper's scenario with the env's own reward and metrics.
-    _, metrics = run_episode(base_env, AgentPolicy.load(staging), seed=0)
-    metadata["evaluation"] = {"scenario": "paper", "seed": 0, **metrics}
-    (staging / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
+    record_evaluation(staging, metadata)
     staging.rename(out)
     return metadata
+
+
+def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
+    """Evaluate the saved agent on the paper's scenario and record what any machine can check:
+    the metrics, their rounding band and the network's probe (:mod:`agents.fingerprint`).
+
+    :param folder: the model folder (its ``metadata.json`` is rewritten).
+    :param metadata: the metadata so far; updated in place.
+    """
+    policy = AgentPolicy.load(folder)
+    observations, metrics = paper_episode(policy, metadata["env_id"])
+    metadata["evaluation"] = {"scenario": "paper", "seed": 0, **metrics}
+    metadata["evaluation_band"] = rounding_band(policy, metadata["env_id"])
+    write_probe(folder, make_probe(policy, observations))
+    (folder / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
 
 
 def _versions() -> dict[str, str]:

@@ -18,7 +18,7 @@ def run_episode(env: gym.Env, policy: Any, seed: int | None = None, t_ss: float 
     :param policy: anything with SB3's ``predict(obs, state, episode_start, deterministic)``.
     :param seed: the reset seed.
     :param t_ss: start of the steady state for the metrics, s.
-    :return: the trajectory (``t, x, yr, e, u, v, diverged, reward``) and its metrics.
+    :return: the trajectory (``t, x, obs, yr, e, u, v, diverged, reward``) and its metrics.
     """
     recorder = TrajectoryRecorder(env)
     obs, _ = recorder.reset(seed=seed)

@@ -13,7 +13,7 @@ RECORDED_KEYS = ("t", "yr", "e", "u", "v", "diverged")
 
 
 class TrajectoryRecorder(gym.Wrapper):
-    """Keep ``t, x, yr, e, u, v, diverged`` and the rewards of the current episode.
+    """Keep ``t, x, yr, e, u, v, diverged``, the observations and the rewards of the current episode.
 
     ``recorder.trajectory()`` returns them as arrays; ``recorder.metrics()`` their figures of merit.
 
@@ -26,13 +26,13 @@ class TrajectoryRecorder(gym.Wrapper):
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
-        self._rows = {key: [] for key in (*RECORDED_KEYS, "x", "reward")}
-        self._record(info, 0.0)
+        self._rows = {key: [] for key in (*RECORDED_KEYS, "x", "obs", "reward")}
+        self._record(obs, info, 0.0)
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self._record(info, float(reward))
+        self._record(obs, info, float(reward))
         return obs, reward, terminated, truncated, info
 
     def trajectory(self) -> dict[str, np.ndarray]:
@@ -46,8 +46,9 @@ class TrajectoryRecorder(gym.Wrapper):
         """
         return episode_metrics(self.trajectory(), t_ss)
 
-    def _record(self, info: dict[str, Any], reward: float) -> None:
+    def _record(self, obs: Any, info: dict[str, Any], reward: float) -> None:
         for key in RECORDED_KEYS:
             self._rows[key].append(info[key])
         self._rows["x"].append(np.array(info["x"]))
+        self._rows["obs"].append(np.array(obs))
         self._rows["reward"].append(reward)

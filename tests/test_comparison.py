@@ -29,3 +29,12 @@ def test_every_policy_sees_the_same_scenarios():
     # Zero input: the arm's response to the scenario alone; different scenarios give different episodes.
     assert len({round(row["rmse"], 9) for row in by_policy["zero"]}) == 3
     assert all(np.isfinite(row["rmse"]) for row in rows)
+
+
+def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
+    # Envs, baselines and one machine's agents are deterministic: the files agree byte for byte.
+    arguments = (["backlash_envs/Example1-v0"], ["scheme1", "pid", "sac"], 1)
+    compare(*arguments, tmp_path / "first")
+    compare(*arguments, tmp_path / "second")
+    for name in ("results.csv", "episodes.csv", "results.md"):
+        assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "second" / name).read_bytes()

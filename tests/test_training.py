@@ -7,6 +7,7 @@ import yaml
 
 import backlash_envs  # noqa: F401
 from agents.agent_policy import AgentPolicy
+from agents.fingerprint import probe_error, read_probe
 from agents.training import train
 from backlash_envs.rollout import run_episode
 
@@ -17,7 +18,7 @@ TINY = {
     "sac": {**COMMON, "n_timesteps": 200, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32},
     "td3": {**COMMON, "n_timesteps": 200, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32, "noise_type": "normal", "noise_std": 0.1},
 }
-METADATA_KEYS = {"algo", "env_id", "command", "seed", "timesteps", "wall_time_s", "versions", "commit", "evaluation", "v_max", "env_kwargs"}
+METADATA_KEYS = {"algo", "env_id", "command", "seed", "timesteps", "wall_time_s", "versions", "commit", "evaluation", "evaluation_band", "v_max", "env_kwargs"}
 
 
 def tiny_hyperparams(tmp_path, algo):
@@ -30,7 +31,7 @@ def tiny_hyperparams(tmp_path, algo):
 def test_train_save_load_evaluate(tmp_path, algo):
     out = tmp_path / "model"
     metadata = train(algo, ENV, out, seed=1, progress=False, hyperparams=tiny_hyperparams(tmp_path, algo), command="test")
-    assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "model.zip", "vecnormalize.pkl"]
+    assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "model.zip", "probe.json", "vecnormalize.pkl"]
     saved = json.loads((out / "metadata.json").read_text())
     assert METADATA_KEYS <= set(saved) and saved["timesteps"] == TINY[algo]["n_timesteps"] and saved["seed"] == 1
     assert {"torch", "stable_baselines3", "gymnasium", "numpy", "python"} <= set(saved["versions"])
@@ -41,11 +42,14 @@ def test_train_save_load_evaluate(tmp_path, algo):
     action, _ = policy.predict(obs)
     assert action.shape == (1,) and abs(action[0]) <= 50.0
     assert policy.predict(np.tile(obs, (3, 1)))[0].shape == (3, 1)
-    # Reloaded, the agent reproduces the metrics recorded at the end of training.
+    # Reloaded on the machine that trained it, the agent reproduces its probe and metrics exactly.
+    assert probe_error(policy, read_probe(out)) == 0.0
     _, metrics = run_episode(env, policy, seed=0)
     for key, value in metadata["evaluation"].items():
         if key in metrics and np.isfinite(metrics[key]):
             assert metrics[key] == pytest.approx(value, rel=1e-6, abs=1e-9)
+    for low, high in saved["evaluation_band"].values():
+        assert low is None or low <= high
 
 
 def test_existing_output_is_never_overwritten(tmp_path):

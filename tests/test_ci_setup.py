@@ -1,0 +1,35 @@
+"""CI runs the README's own set-up lines: the two cannot drift apart."""
+
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def load_setup_module():
+    spec = importlib.util.spec_from_file_location("readme_setup", ROOT / ".ci" / "readme_setup.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_ci_runs_the_readme_lines_in_order():
+    setup = load_setup_module()
+    commands = setup.setup_commands((ROOT / "README.md").read_text())
+    assert commands["install"] == 'pip install torch==2.13.0 && pip install -e ".[test]"'
+    assert commands["test"] == "python -m pytest -q"
+    assert commands["main"].startswith("backlash compare")
+    assert "[zoo]" in commands["zoo"] and "pytest" in commands["zoo"]
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "for role in install test zoo; do" in ci and "readme_setup.py" in ci and "pip install" not in ci
+
+
+def test_readme_setup_rejects_a_missing_or_doubled_role():
+    setup = load_setup_module()
+    with pytest.raises(ValueError, match="# the main job', found 0"):
+        setup.setup_commands("```bash\npip install x   # install\n```\n")
+    doubled = "```bash\na  # install\nb  # install\nc  # the main job\nd  # the tests\ne  # the RL Zoo test\n```\n"
+    with pytest.raises(ValueError, match="found 2"):
+        setup.setup_commands(doubled)
