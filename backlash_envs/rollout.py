@@ -31,3 +31,60 @@ def run_episode(env: gym.Env, policy: Any, seed: int | None = None, t_ss: float 
         start, done = np.array([False]), terminated or truncated
     trajectory = recorder.trajectory()
     return trajectory, episode_metrics(trajectory, t_ss)
+
+
+def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], list[dict[str, float]]]:
+    """Roll ``policy`` out on every env of a native batched env at once, one episode each.
+
+    Env ``i`` is reset with ``seeds[i]``; the policy predicts on the whole batch every step. An env
+    whose episode has ended is no longer recorded (the batch steps on until the last one ends).
+
+    :param envs: a :class:`~backlash_envs.vector_env.BacklashTrackingVectorEnv` of ``len(seeds)`` envs.
+    :param policy: anything with SB3's ``predict`` on a batch of observations.
+    :param seeds: one reset seed per env.
+    :param t_ss: start of the steady state for the metrics, s.
+    :param options: passed to ``envs.reset`` (``{"x0": (N, n) array}`` for given initial states).
+    :return: arrays ``t (T,)``, ``e, v (T, N)``, ``length (N,)``, ``diverged (N,)``, ``reason (N,)``
+        (why an episode ended early: the state bound, or the policy's own reason), and per env its metrics.
+    """
+    seeds = list(seeds)
+    if len(seeds) != envs.num_envs:
+        raise ValueError(f"seeds must hold one seed per env ({envs.num_envs}), got {len(seeds)}")
+    obs, info = envs.reset(seed=seeds, options=options)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    steps = envs.template.max_steps + 1
+    size = envs.num_envs
+    e, v = np.zeros((steps, size)), np.zeros((steps, size))
+    e[0], v[0] = info["e"], info["v"]
+    length = np.full(size, steps)
+    diverged = np.zeros(size, dtype=bool)
+    alive = np.ones(size, dtype=bool)
+    start = np.ones(size, dtype=bool)
+    reasons = [""] * size
+    for k in range(1, steps):
+        action, _ = policy.predict(obs, episode_start=start, deterministic=True)
+        # A policy may give up on some rows of a batch (it says which in ``failed``): those episodes
+        # end here as diverged, with the policy's reason; the others go on.
+        failed = getattr(policy, "failed", None)
+        gave_up = alive & failed if failed is not None and np.shape(failed) == (size,) else np.zeros(size, dtype=bool)
+        for i in np.flatnonzero(gave_up):
+            reasons[i] = policy.failure_reasons.get(int(i), "the policy gave up")
+        diverged |= gave_up
+        length[gave_up] = k
+        alive &= ~gave_up
+        obs, _, terminated, truncated, info = envs.step(action)
+        e[k] = np.where(alive, info["e"], 0.0)
+        v[k] = np.where(alive, info["v"], 0.0)
+        ended = alive & (terminated | truncated)
+        diverged |= alive & terminated
+        for i in np.flatnonzero(alive & terminated):
+            reasons[i] = "left the state bound"
+        length[ended] = k + 1
+        alive &= ~ended
+        start = ended
+        if not alive.any():
+            break
+    t = np.arange(steps) * envs.template.dt
+    metrics = [episode_metrics({"t": t[: length[i]], "e": e[: length[i], i], "v": v[: length[i], i], "diverged": diverged[i]}, t_ss) for i in range(size)]
+    return {"t": t, "e": e, "v": v, "length": length, "diverged": diverged, "reason": np.array(reasons)}, metrics

@@ -62,7 +62,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ``x = x0`` (the paper's: ``(0.5, 0.4)`` for Example 1, ``(0.3, 0.1)`` for the arm), ``u = 0``,
     ``v = 0``, ``t = 0``; with ``randomize``, backlash, ``x0`` and sine reference drawn from their
-    ranges with the env's generator.
+    ranges with the env's generator. ``reset(options={"x0": x})`` starts from ``x`` instead.
 
     ## Episode End
 
@@ -119,9 +119,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self.x_limit = check_positive("x_limit", x_limit)
         if self.x_limit > 1e30:
             raise ValueError(f"x_limit must be in (0, 1e30] (observations are float32), got {x_limit!r}")
-        self.nominal_x0 = self.plant.default_x0() if x0 is None else check_vector("x0", x0, n)
-        if np.any(np.abs(self.nominal_x0) > self.x_limit):
-            raise ValueError(f"x0 must lie within [-x_limit, x_limit] = [-{self.x_limit}, {self.x_limit}], got {self.nominal_x0}")
+        self.nominal_x0 = self.check_initial_state(self.plant.default_x0() if x0 is None else x0)
         self.observation_noise = check_finite("observation_noise", observation_noise)
         if self.observation_noise < 0.0:
             raise ValueError(f"observation_noise must be >= 0, got {observation_noise!r}")
@@ -164,6 +162,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             self.backlash = AsymmetricBacklash(**{key: float(value) for key, value in backlash.items()})
             if sine:
                 self.reference = Sine(**{key: float(value) for key, value in sine.items()})
+        if options and "x0" in options:
+            x0 = self.check_initial_state(options["x0"])
         self._x = [float(value) for value in x0]
         self._u = self._v = self._t = 0.0
         self._steps = 0
@@ -194,6 +194,24 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._x, self._u, self._v, self._diverged = x, u, v, diverged
         truncated = self._steps >= self.max_steps and not diverged
         return self._observe(reference), reward, diverged, truncated, self._info(reference)
+
+    def check_initial_state(self, x0: Any) -> np.ndarray:
+        """Return ``x0`` as ``n`` finite numbers within ``[-x_limit, x_limit]``.
+
+        :param x0: an initial state (``reset(options={"x0": ...})`` or the ``x0`` keyword).
+        :raises ValueError: naming ``x0`` and the accepted range otherwise.
+        """
+        x0 = check_vector("x0", x0, self.plant.n)
+        if np.any(np.abs(x0) > self.x_limit):
+            raise ValueError(f"x0 must lie within [-x_limit, x_limit] = [-{self.x_limit}, {self.x_limit}], got {x0}")
+        return x0
+
+    def privileged_state(self) -> dict[str, Any]:
+        """What only a privileged controller may read (none of it is in the observation by default):
+        the true state ``x``, the actuator's output ``u``, the time ``t``, this episode's backlash
+        parameters and its reference.
+        """
+        return {"x": list(self._x), "u": self._u, "t": self._t, "backlash": self.backlash.as_dict(), "reference": self.reference}
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:

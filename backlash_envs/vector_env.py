@@ -95,11 +95,18 @@ class BacklashTrackingVectorEnv(VectorEnv):
         """The nominal actuator."""
         return self.template.nominal_backlash
 
+    def privileged_state(self) -> dict[str, Any]:
+        """As the single env's :meth:`~backlash_envs.tracking_env.BacklashTrackingEnv.privileged_state`,
+        with arrays over the batch (``x`` as ``n`` arrays, ``backlash`` parameters per env).
+        """
+        return {"x": list(self._x), "u": self._u, "t": self._time(), "backlash": self._backlash, "reference": self.reference}
+
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every env; ``seed`` is an int (env ``i`` gets ``seed + i``) or one seed per env.
 
         :param seed: the seed(s).
-        :param options: unused.
+        :param options: ``{"x0": ...}``: the initial states, one ``(n,)`` for all or ``(N, n)``.
+        :raises ValueError: on a wrong number of seeds or an invalid ``x0``.
         """
         if seed is not None:
             seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) else list(seed)
@@ -107,6 +114,16 @@ class BacklashTrackingVectorEnv(VectorEnv):
                 raise ValueError(f"seed must be an int or {self.num_envs} seeds, got {len(seeds)}")
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self._reset_envs(np.ones(self.num_envs, dtype=bool))
+        if options and "x0" in options:
+            rows = np.asarray(options["x0"], dtype=np.float64)
+            n = self.template.plant.n
+            rows = np.tile(rows, (self.num_envs, 1)) if rows.shape == (n,) else rows
+            if rows.shape != (self.num_envs, n):
+                raise ValueError(f"x0 must have shape ({n},) or ({self.num_envs}, {n}), got {rows.shape}")
+            for i, row in enumerate(rows):
+                self._x0[:, i] = self.template.check_initial_state(row)
+            for component, start in zip(self._x, self._x0):
+                component[:] = start
         self._pending_reset[:] = False
         reference = self.reference.derivatives(self._time(), self.template.plant.n, np)
         return self._observe(reference), self._info(reference)

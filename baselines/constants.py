@@ -156,6 +156,85 @@ class SchemeIIConstants(BacksteppingConstants):
             raise ValueError(f"eta0 must be within [-eta_max, eta_max] = [-{eta_max}, {eta_max}], got {eta0!r}")
 
 
+def _command_limits(constants: Any, n: int) -> tuple[float, ...]:
+    values = constants.alpha_max
+    if len(values) == 1:
+        return values * (n - 1)
+    if len(values) != n - 1:
+        raise ValueError(f"alpha_max has {len(values)} entries; a plant of order {n} needs one per virtual control ({n - 1}) or a single one")
+    return values
+
+
+@dataclass(frozen=True)
+class SchemeIAWConstants(SchemeIConstants):
+    """Saturation-aware Scheme I: Scheme I's constants and the limits of command-filtered backstepping.
+
+    :param alpha_max: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}``, > 0 (one,
+        or one per virtual control).
+    """
+
+    alpha_max: Any = 5.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(self, "alpha_max", _positive("alpha_max", self.alpha_max))
+
+    def command_limits(self, n: int) -> tuple[float, ...]:
+        """The limits of ``alpha_1..alpha_{n-1}``.
+
+        :param n: the plant's order.
+        :raises ValueError: if ``alpha_max`` has neither 1 nor ``n - 1`` entries.
+        """
+        return _command_limits(self, n)
+
+
+@dataclass(frozen=True)
+class SchemeIIAWConstants(SchemeIIConstants):
+    """Saturation-aware Scheme II: Scheme II's constants and the limits of command-filtered backstepping.
+
+    :param alpha_max: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}``, > 0.
+    """
+
+    alpha_max: Any = 5.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        object.__setattr__(self, "alpha_max", _positive("alpha_max", self.alpha_max))
+
+    def command_limits(self, n: int) -> tuple[float, ...]:
+        """The limits of ``alpha_1..alpha_{n-1}``.
+
+        :param n: the plant's order.
+        :raises ValueError: if ``alpha_max`` has neither 1 nor ``n - 1`` entries.
+        """
+        return _command_limits(self, n)
+
+
+@dataclass(frozen=True)
+class OracleConstants:
+    """The privileged oracle's law (:class:`baselines.oracle.Oracle`).
+
+    :param lam: ``lambda > 0``, the rate of the sliding surface ``e' = -lambda e`` near the reference, 1/s.
+    :param rate_max: ``> 0``, the largest ``|e'|`` the surface asks for far from the reference.
+    :param c: ``> 0``, the decay rate of the sliding variable, 1/s.
+    :param hold_tolerance: ``>= 0``, the output change below which the actuator is held in its gap.
+    """
+
+    lam: float = 20.0
+    rate_max: float = 5.0
+    c: float = 30.0
+    hold_tolerance: float = 1e-6
+
+    def __post_init__(self) -> None:
+        for name in ("lam", "rate_max", "c"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        (tolerance,) = _per_step("hold_tolerance", self.hold_tolerance)
+        if tolerance < 0.0:
+            raise ValueError(f"hold_tolerance must be >= 0, got {self.hold_tolerance!r}")
+        object.__setattr__(self, "hold_tolerance", tolerance)
+
+
 @dataclass(frozen=True)
 class PIDConstants:
     """PID on the tracking error with conditional-integration anti-windup.

@@ -9,20 +9,29 @@ from typing import Any
 from backlash_envs.validation import check_choice
 from baselines import presets
 from baselines.classical import PID, Zero
-from baselines.constants import BacksteppingConstants, PIDConstants, SchemeIConstants, SchemeIIConstants
+from baselines.constants import OracleConstants, PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
 from baselines.fuzzy_backstepping import Uncompensated
-from baselines.policy import BaselinePolicy, EnvFacts
+from baselines.oracle import Oracle
+from baselines.policy import BaselinePolicy, EnvFacts, unwrapped_env
 from baselines.scheme1 import SchemeI
+from baselines.scheme1_aw import SchemeIAW
 from baselines.scheme2 import SchemeII
+from baselines.scheme2_aw import SchemeIIAW
 
 #: name -> (class, presets by env id, the constants used for an env without a preset).
 BASELINES: dict[str, tuple[Callable[..., BaselinePolicy], dict[str, Any], Any]] = {
     "scheme1": (SchemeI, presets.SCHEME_I, SchemeIConstants()),
     "scheme2": (SchemeII, presets.SCHEME_II, SchemeIIConstants()),
+    "scheme1_aw": (SchemeIAW, presets.SCHEME_I_AW, SchemeIAWConstants()),
+    "scheme2_aw": (SchemeIIAW, presets.SCHEME_II_AW, SchemeIIAWConstants()),
     "pid": (PID, presets.PID_GAINS, PIDConstants()),
     "uncompensated": (Uncompensated, presets.SCHEME_I, SchemeIConstants()),
     "zero": (Zero, {}, None),
+    "oracle": (Oracle, {}, OracleConstants()),
 }
+
+#: Baselines that read the env's hidden state (marked privileged in every table).
+PRIVILEGED = ("oracle",)
 
 POLICY_NAMES = tuple(BASELINES)
 
@@ -56,9 +65,18 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
     unknown = sorted(set(overrides) - set(valid))
     if unknown:
         raise ValueError(f"unknown constants {unknown} for policy {name!r}; valid: {valid}")
-    if isinstance(constants, BacksteppingConstants) or isinstance(constants, PIDConstants):
-        constants = dataclasses.replace(constants, **overrides)
+    constants = dataclasses.replace(constants, **overrides)
+    if name in PRIVILEGED:
+        return cls(facts, constants, _privileged_source(env))
     return cls(facts, constants)
+
+
+def _privileged_source(env: Any) -> Any:
+    source = unwrapped_env(env)
+    batch = getattr(env, "num_envs", 1)
+    if getattr(source, "num_envs", 1) != batch:
+        raise ValueError(f"the oracle reads one backlash env, or the native batched env, not {batch} separate envs; use gym.make_vec(..., vectorization_mode='vector_entry_point')")
+    return source
 
 
 def check_policy_name(name: str) -> str:

@@ -15,6 +15,7 @@ centres from high to low, ``K = memberships`` per input over the same ranges:
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 from baselines.constants import BacksteppingConstants
@@ -88,18 +89,22 @@ class FuzzyBackstepping(BaselinePolicy):
         n = self.facts.n
         return {"W": list(self.constants.step("W0", n)), "eps": list(self.constants.step("eps0", n))}
 
-    def backstep(self, obs: dict[str, Any], state: State, xp: Any) -> tuple[Any, list[tuple[Any, Any, Any]]]:
+    def backstep(self, obs: dict[str, Any], state: State, xp: Any, limits: Sequence[float] | None = None) -> tuple[Any, list[tuple[Any, Any, Any]], list[Any]]:
         """The steps ``i = 1..n``.
 
         :param obs: the observation entries by name.
         :param state: holds ``W`` and ``eps``.
         :param xp: the array namespace.
-        :return: ``alpha_n`` and, per step, ``(z_i, phi_i^T phi_i, tanh(z_i / varsigma_i))``.
+        :param limits: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}`` (the
+            saturation-aware schemes' command limits), or ``None`` for the paper's laws.
+        :return: ``alpha_n``; per step, ``(z_i, phi_i^T phi_i, tanh(z_i / varsigma_i))``; per step
+            ``i < n``, the excess ``alpha_i^c - alpha_i`` of the limited virtual control (0 without limits).
         """
         x = [obs[name] for name in self._x_names]
         yr, yr_d1 = obs["yr"], obs["yr_d1"]
         W, eps = state["W"], state["eps"]
-        alpha, terms = yr, []
+        alpha, terms, excess = yr, [], []
+        last = len(self._steps) - 1
         # phi_i^T phi_i is the product of per-input factors and Z_i is contained in Z_{i+1}, so each
         # step multiplies in only its new inputs x_i, epshat_{i-1}, What_{i-1}.
         phi_sq = self._mu_x1.factor(x[0], xp) * self._mu_yr.factor(yr, xp) * self._mu_yr_d1.factor(yr_d1, xp)
@@ -111,7 +116,11 @@ class FuzzyBackstepping(BaselinePolicy):
             # (15)/(43): the virtual control of step i.
             alpha = -k * z - z * W[i] * phi_sq * half_inv_a2 - eps[i] * smooth_sign
             terms.append((z, phi_sq, smooth_sign))
-        return alpha, terms
+            if i < last:
+                limited = alpha if limits is None else xp.minimum(xp.maximum(alpha, -limits[i]), limits[i])
+                excess.append(limited - alpha)
+                alpha = limited
+        return alpha, terms, excess
 
     def adapt(self, terms: list[tuple[Any, Any, Any]], state: State) -> None:
         """One forward-Euler step of (23)-(24) over the control period.
@@ -135,6 +144,6 @@ class Uncompensated(FuzzyBackstepping):
     """
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        u_d, terms = self.backstep(obs, state, xp)
+        u_d, terms, _ = self.backstep(obs, state, xp)
         self.adapt(terms, state)
         return u_d

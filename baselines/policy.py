@@ -45,12 +45,7 @@ class EnvFacts:
         :param env: the env.
         :raises ValueError: if it is not a backlash env.
         """
-        if hasattr(env, "env_method"):  # a Stable-Baselines3 VecEnv
-            base = env.get_attr("unwrapped", [0])[0]
-        elif hasattr(env, "envs"):  # a Gymnasium SyncVectorEnv
-            base = env.envs[0].unwrapped
-        else:
-            base = getattr(env, "unwrapped", env)
+        base = unwrapped_env(env)
         if not hasattr(base, "obs_names") or not hasattr(base, "plant"):
             raise ValueError(f"a baseline needs a backlash env (with obs_names and a plant), got {env!r}")
         spec = getattr(base, "spec", None)
@@ -62,6 +57,19 @@ class EnvFacts:
             v_max=float(base.v_max),
             ratio=float(base.nominal_backlash.ratio),
         )
+
+
+def unwrapped_env(env: Any) -> Any:
+    """The backlash env behind ``env``: the batched env behind the SB3 adapter, the first env of a
+    ``SyncVectorEnv`` or an SB3 ``DummyVecEnv``, or ``env.unwrapped``.
+
+    :param env: a Gymnasium env or vector env, or an SB3 ``VecEnv``.
+    """
+    if hasattr(env, "env_method"):  # a Stable-Baselines3 VecEnv
+        return env.get_attr("unwrapped", [0])[0]
+    if hasattr(env, "envs"):  # a Gymnasium SyncVectorEnv
+        return env.envs[0].unwrapped
+    return getattr(env, "unwrapped", env)
 
 
 class BaselinePolicy(ABC):
@@ -83,6 +91,8 @@ class BaselinePolicy(ABC):
         self._initial = self.initial_state()
         self._state: State = {}
         self._layout: tuple[bool, int] | None = None
+        self._failed = np.zeros(0, dtype=bool)
+        self.failure_reasons: dict[int, str] = {}
 
     def required_entries(self) -> list[str]:
         """The observation entries the controller reads (default: states and ``yr, yr_d1``)."""
@@ -104,6 +114,23 @@ class BaselinePolicy(ABC):
     def reset(self) -> None:
         """Reset the adaptive state of every row."""
         self._layout = None
+
+    @property
+    def failed(self) -> np.ndarray:
+        """Per row of the current batch, whether the controller gave up on it (its action is then 0
+        until the row is reset); :attr:`failure_reasons` says why, by row."""
+        return self._failed.copy()
+
+    def fail_rows(self, mask: Any, reason: str) -> None:
+        """Give up on the rows of ``mask`` of a batch: the others go on.
+
+        :param mask: per row.
+        :param reason: what went wrong, kept in :attr:`failure_reasons`.
+        """
+        new = np.asarray(mask, dtype=bool) & ~self._failed
+        for i in np.flatnonzero(new):
+            self.failure_reasons[int(i)] = reason
+        self._failed |= new
 
     def adaptive_state(self) -> dict[str, np.ndarray]:
         """A copy of the current adaptive state: per key, shape ``(components,)`` or ``(components, N)``."""
@@ -137,13 +164,19 @@ class BaselinePolicy(ABC):
         if self._layout != (single, rows):
             self._state = self._fresh_state(single, rows)
             self._layout = (single, rows)
+            self._failed, self.failure_reasons = np.zeros(0 if single else rows, dtype=bool), {}
         elif episode_start is not None:
             self._reset_rows(np.asarray(episode_start, dtype=bool).reshape(-1), single)
         bound = self.facts.v_max
         if single:
             v = self.control({name: values[i] for name, i in self._index.items()}, self._state, SCALAR)
+            if not math.isfinite(v):
+                raise FloatingPointError(f"{type(self).__name__} computed a non-finite input v = {v}")
             return np.array([min(max(v, -bound), bound)], dtype=np.float32), None
-        v = self.control({name: values[:, i] for name, i in self._index.items()}, self._state, np)
+        with np.errstate(all="ignore"):
+            v = self.control({name: values[:, i] for name, i in self._index.items()}, self._state, np) + np.zeros(rows)
+        self.fail_rows(~np.isfinite(v), f"{type(self).__name__} computed a non-finite input v")
+        v = np.where(self._failed, 0.0, v)
         return np.clip(v, -bound, bound).astype(np.float32).reshape(rows, 1), None
 
     def _fresh_state(self, single: bool, rows: int) -> State:
@@ -157,6 +190,9 @@ class BaselinePolicy(ABC):
         if single:
             self._state = self._fresh_state(True, 1)
             return
+        self._failed &= ~mask
+        for i in np.flatnonzero(mask):
+            self.failure_reasons.pop(int(i), None)
         for key, values in self._initial.items():
             for component, value in zip(self._state[key], values):
                 component[mask] = value

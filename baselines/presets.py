@@ -12,7 +12,7 @@ Common to all presets:
 
 from __future__ import annotations
 
-from baselines.constants import PIDConstants, SchemeIConstants, SchemeIIConstants
+from baselines.constants import PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
 
 #: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
 PAPER_INITIAL = {"W0": (0.4, 0.5), "eps0": (0.5, 0.8)}
@@ -56,4 +56,48 @@ SCHEME_II = {
 PID_GAINS = {
     "backlash_envs/Example1-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
     "backlash_envs/RobotArm-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
+}
+
+#: Saturation-aware Scheme I (``scheme1_aw``), designed over the randomised distribution
+#: (``randomize=True``, default ``dt = 0.01``, 20 s), tuned on the 50 reset seeds of the
+#: ``validation`` list (:mod:`backlash_envs.suites`) and reported on the ``test`` list only.
+#: ``alpha_max = 5``: over the distribution ``|y_r'| <= 1.5 * 1.5 = 2.25`` and ``|f_1| <~ 1.5`` near
+#: the reference, so tracking asks ``x_2`` for at most about 4; 5 leaves margin, and 3 or 6 give the
+#: same errors (measured), while without the limit ``e(0) = 1.2`` asks ``x_2`` for -70 and 17 of the
+#: 50 Example 1 runs leave the state bound. ``k``: the steady error scales as about ``1 / k_1``; on
+#: Example 1 ``k_1 = 70`` brings the 90th percentile of ``max|e|`` (t >= 10 s) to 0.028, and
+#: ``k_2 = 10`` (not 30) because the inner loop's gain sets the limit cycle across the gap at
+#: ``dt = 0.01`` (``tv_rate`` 135 /s median; 148 with ``k = (70, 30)``, 190 with ``(80, 15)``). The arm,
+#: whose damping and gravity make it less sensitive, takes ``(80, 15)``: 90th percentile 0.027,
+#: ``tv_rate`` 111 /s. ``Gamma_theta = (1e-4, 1, 1)``: the intercept estimates ``thhat_2, thhat_3``
+#: now adapt (the randomised gap is 5.25 to 10.5 wide, the initial estimate 7); the compensated
+#: errors keep the start-up transient from driving them, which is what forced 1e-4 on Scheme I;
+#: the slope estimate stays slow for the reason given there. With ``gamma = 3`` instead of 1 the
+#: adaptation itself starts to chatter on some runs (90th percentile of ``tv_rate`` 335 /s).
+#: ``kappa = 1``, ``tau_d = 0.02`` s: a softer switch on a faster derivative; ``kappa`` from 0.3 to 10
+#: changes little, ``tau_d = 0.2`` doubles ``tv_rate``.
+SCHEME_I_AW = {
+    "backlash_envs/Example1-v0": SchemeIAWConstants(
+        k=(70.0, 10.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, **PAPER_INITIAL
+    ),
+    "backlash_envs/RobotArm-v0": SchemeIAWConstants(
+        k=(80.0, 15.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, **PAPER_INITIAL
+    ),
+}
+
+#: Saturation-aware Scheme II (``scheme2_aw``), tuned like ``scheme1_aw`` on the validation seeds.
+#: ``alpha_max = 5`` as for ``scheme1_aw``. Example 1: ``eta(0) = 2`` (inside the first negative lobe
+#: of ``eta^2 cos eta``, as the paper's arm preset already needs): with the virtual control limited,
+#: the transient no longer throws ``eta`` into the lobe, and from the paper's 0.1 it climbs too
+#: slowly, so ``v`` pushes the wrong way until the state leaves its bound (measured: 46 to 50 of 50
+#: runs diverge with ``k_2 = 1``; with ``eta(0) = 2`` none, for ``gamma`` 0.01 or 0.1 and ``alpha_max``
+#: 3 or 6). ``k = (40, 10)``: ``k_2 = 10`` (the paper preset's 1 was needed only against its huge
+#: start-up ``Q``) brings the 90th percentile of ``max|e|`` to 0.049; ``gamma = 0.01`` as for Scheme II.
+#: Arm: Scheme II's preset as it is; the limits alone take it from ``max|e|`` 1.4 (median, does not
+#: track) to 0.031.
+SCHEME_II_AW = {
+    "backlash_envs/Example1-v0": SchemeIIAWConstants(
+        k=(40.0, 10.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3), eta0=2.0, alpha_max=5.0
+    ),
+    "backlash_envs/RobotArm-v0": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, **PAPER_INITIAL),
 }

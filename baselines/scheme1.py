@@ -40,8 +40,24 @@ class SchemeI(FuzzyBackstepping):
         return state
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
+        u_d, terms, _ = self.backstep(obs, state, xp)
+        v, x_r, x_l, scale = self.smooth_inverse(u_d, state, xp)
+        v = xp.minimum(xp.maximum(v, -self.facts.v_max), self.facts.v_max)
+        self.adapt_theta(terms[-1][0], v, x_r, x_l, scale, state, xp)
+        self.adapt(terms, state)
+        return v
+
+    def smooth_inverse(self, u_d: Any, state: State, xp: Any) -> tuple[Any, Any, Any, Any]:
+        """(16)-(17): the input ``v`` that the estimated smooth model maps to ``u_d``, before clipping.
+
+        Updates the filtered derivative of ``u_d`` in ``state``.
+
+        :param u_d: the desired actuator output (18).
+        :param state: holds ``theta`` and the derivative filter.
+        :param xp: the array namespace.
+        :return: ``v``, ``X_r``, ``X_l`` and ``X_r + r X_l``.
+        """
         c = self.constants
-        u_d, terms = self.backstep(obs, state, xp)
         fresh = state["ud_fresh"][0]
         previous = fresh * u_d + (1.0 - fresh) * state["ud_filter"][0]
         rate = (u_d - previous) / (c.tau_d + self.facts.dt)
@@ -52,14 +68,23 @@ class SchemeI(FuzzyBackstepping):
         x_l = 1.0 - x_r
         scale = x_r + self._ratio * x_l
         theta = state["theta"]
-        v = (scale * u_d - theta[1] * x_r - theta[2] * x_l) / theta[0]
-        v = xp.minimum(xp.maximum(v, -self.facts.v_max), self.facts.v_max)
-        # (16) and (25), with thhat_1 kept above its floor.
-        drive = c.gamma * terms[-1][0] / scale
+        return (scale * u_d - theta[1] * x_r - theta[2] * x_l) / theta[0], x_r, x_l, scale
+
+    def adapt_theta(self, z_n: Any, v: Any, x_r: Any, x_l: Any, scale: Any, state: State, xp: Any) -> None:
+        """One forward-Euler step of (25) with ``w_d`` of (16), ``thhat_1`` kept above its floor.
+
+        :param z_n: the last step's error.
+        :param v: the applied input.
+        :param x_r: ``X_r(u_d')``.
+        :param x_l: ``X_l(u_d')``.
+        :param scale: ``X_r + r X_l``.
+        :param state: holds ``theta``, updated in place.
+        :param xp: the array namespace.
+        """
+        c, theta = self.constants, state["theta"]
+        drive = c.gamma * z_n / scale
         descent = (drive * v - c.sigma * theta[0], drive * x_r - c.sigma * theta[1], drive * x_l - c.sigma * theta[2])
         dt = self.facts.dt
         new_theta = [theta[j] + dt * (g[0] * descent[0] + g[1] * descent[1] + g[2] * descent[2]) for j, g in enumerate(self._Gamma_theta)]
         new_theta[0] = xp.maximum(new_theta[0], c.theta_floor)
         state["theta"] = new_theta
-        self.adapt(terms, state)
-        return v

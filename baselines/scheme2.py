@@ -4,20 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
+
 from baselines.constants import SchemeIIConstants
 from baselines.fuzzy_backstepping import FuzzyBackstepping
 from baselines.policy import State
-
-
-def all_within(value: Any, bound: float) -> bool:
-    """Whether every entry of ``value`` (a float or an array) lies in ``[-bound, bound]``.
-
-    :param value: the value.
-    :param bound: the bound.
-    """
-    if isinstance(value, float):
-        return -bound <= value <= bound
-    return bool(((value >= -bound) & (value <= bound)).all())
 
 
 class NussbaumOverflowError(OverflowError):
@@ -51,16 +42,35 @@ class SchemeII(FuzzyBackstepping):
             return eta * eta * xp.cos(eta)
         return xp.exp(eta * eta) * xp.cos(eta)
 
+    def guard_eta(self, eta: Any, new_eta: Any, xp: Any) -> Any:
+        """``new_eta`` if it stays within ``[-eta_max, eta_max]``. Otherwise the gain is no longer
+        representable: one observation raises, and in a batch only the rows concerned fail (their
+        ``eta`` is frozen; see :meth:`~baselines.policy.BaselinePolicy.fail_rows`).
+
+        :param eta: the current argument.
+        :param new_eta: its update.
+        :param xp: the array namespace.
+        :raises NussbaumOverflowError: for one observation whose ``eta`` leaves the range.
+        """
+        bound = self.constants.eta_max
+        message = f"Nussbaum argument eta left [-eta_max, eta_max] = [-{bound}, {bound}]"
+        # NaN fails the comparison too: an overflow never passes silently.
+        if xp is not np:
+            if not -bound <= new_eta <= bound:
+                raise NussbaumOverflowError(message)
+            return new_eta
+        outside = ~((new_eta >= -bound) & (new_eta <= bound))
+        if outside.any():
+            self.fail_rows(outside, f"NussbaumOverflowError: {message}")
+        return np.where(outside, eta, new_eta)
+
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        alpha_n, terms = self.backstep(obs, state, xp)
+        alpha_n, terms, _ = self.backstep(obs, state, xp)
         q = -alpha_n
         eta = state["eta"][0]
         v = self.nussbaum(eta, xp) * q
         new_eta = eta + self.facts.dt * self.constants.gamma * terms[-1][0] * q
-        bound = self.constants.eta_max
-        # NaN fails the comparison too: an overflow never passes silently.
-        if not all_within(new_eta, bound):
-            raise NussbaumOverflowError(f"Nussbaum argument eta left [-eta_max, eta_max] = [-{bound}, {bound}]")
+        new_eta = self.guard_eta(eta, new_eta, xp)
         state["eta"][0] = new_eta
         self.adapt(terms, state)
         return v

@@ -6,7 +6,7 @@ import pytest
 
 import backlash_envs  # noqa: F401  (registers the envs)
 from backlash_envs import BacklashTrackingEnv, CustomPlant
-from baselines import POLICY_NAMES, make_policy
+from baselines import POLICY_NAMES, PRIVILEGED, make_policy
 from baselines.scheme2 import NussbaumOverflowError
 
 EX1 = "backlash_envs/Example1-v0"
@@ -99,7 +99,11 @@ def test_pid_and_uncompensated_and_zero_by_hand():
     assert make_policy("zero", env).predict(OBS)[0][0] == 0.0
 
 
-@pytest.mark.parametrize("name", POLICY_NAMES)
+#: Every controller that reads only its observation (the oracle reads its env: tests/test_oracle.py).
+CONTROLLERS = [name for name in POLICY_NAMES if name not in PRIVILEGED]
+
+
+@pytest.mark.parametrize("name", CONTROLLERS)
 def test_batch_path_equals_single_path_and_episode_start_resets_a_row(name):
     env = gym.make(ARM)
     rng = np.random.default_rng(0)
@@ -167,7 +171,7 @@ def test_nussbaum_overflow_is_an_error():
             policy.predict(OBS)
 
 
-@pytest.mark.parametrize("name", POLICY_NAMES)
+@pytest.mark.parametrize("name", CONTROLLERS)
 def test_sb3_evaluate_policy_on_a_vec_env_of_three(name):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.evaluation import evaluate_policy

@@ -1,0 +1,87 @@
+"""A privileged reference controller: it knows the plant, the backlash and the actuator's output.
+
+It is not a controller one could build (``f(x)``, the backlash parameters and ``u`` are unknown in
+practice); it tells how far every other policy is from what the task allows at its ``dt`` and
+``v_max``. It reads the true state from the env it was made for at every ``predict``, so it acts
+only on that env (single or native batched), stepped right after each ``predict``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from backlash_envs.integrators import rk4_hold
+from baselines.constants import OracleConstants
+from baselines.policy import BaselinePolicy, EnvFacts, State
+
+
+class Oracle(BaselinePolicy):
+    """Model-based discrete-time law with the exact backlash inverse, for plants of order 2.
+
+    - **Law.** With the model's exact rate ``e' = f_1(x_1) + x_2 - y_r'``, the sliding variable
+      ``s = e' + rate_max tanh(lam e / rate_max)`` (a surface whose demanded ``|e'|`` is bounded by
+      ``rate_max``, so a large initial error never asks ``x_2`` for more than the input can hold) is
+      driven as ``s_{k+1} = exp(-c dt) s_k``. The actuator output ``u`` that achieves it is found on
+      the model itself: the env's RK4 predicts ``x_{k+1}`` for two trial outputs, and two secant
+      steps solve for ``u`` (``s_{k+1}`` is nearly affine in ``u``).
+    - **Exact inverse.** Knowing ``u_{k-1}`` and the backlash, the input that makes the actuator
+      output ``u`` is ``u / m_r + b_r`` to rise, ``u / m_l + b_l`` to fall, and to hold, the point of
+      the gap ``[u / m_l + b_l, u / m_r + b_r]`` nearest the last input (no needless jump).
+
+    :param facts: the env's facts.
+    :param constants: the law's constants.
+    :param source: the unwrapped env (``privileged_state()``), single or batched.
+    :raises ValueError: if the plant's order is not 2 or the env offers no privileged state.
+    """
+
+    def __init__(self, facts: EnvFacts, constants: OracleConstants, source: Any) -> None:
+        if facts.n != 2:
+            raise ValueError(f"the oracle supports plants of order 2, got order {facts.n}")
+        if not hasattr(source, "privileged_state"):
+            raise ValueError(f"the oracle needs a backlash env with privileged_state(), got {source!r}")
+        self.constants, self.source = constants, source
+        super().__init__(facts)
+
+    def required_entries(self) -> list[str]:
+        return ["v_prev"]
+
+    def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
+        c, dt = self.constants, self.facts.dt
+        truth = self.source.privileged_state()
+        x, u_prev, t = truth["x"], truth["u"], truth["t"]
+        plant, substeps = self.source.plant, self._substeps()
+        reference_now = truth["reference"].derivatives(t, 1, xp)
+        reference_next = truth["reference"].derivatives(t + dt, 1, xp)
+        target = math.exp(-c.c * dt) * self._sliding(plant.derivatives(x, 0.0 * u_prev, xp)[0], x[0], reference_now, xp)
+
+        def miss(u: Any) -> Any:
+            x_next = rk4_hold(plant, x, u, dt, substeps, xp)
+            return self._sliding(plant.derivatives(x_next, 0.0 * u, xp)[0], x_next[0], reference_next, xp) - target
+
+        # Two secant steps from u_{k-1} and u_{k-1} + 1: s_{k+1}(u) is affine up to O(dt^2) terms.
+        u_a, u_b = u_prev, u_prev + 1.0
+        f_a, f_b = miss(u_a), miss(u_b)
+        for _ in range(2):
+            slope = (f_b - f_a) / (u_b - u_a)
+            u_c = u_b - f_b / slope
+            u_a, f_a, u_b, f_b = u_b, f_b, u_c, miss(u_c)
+        return self._inverse(u_b, u_prev, obs["v_prev"], truth["backlash"], xp)
+
+    def _sliding(self, x1_rate: Any, x1: Any, reference: list[Any], xp: Any) -> Any:
+        c = self.constants
+        return (x1_rate - reference[1]) + c.rate_max * xp.tanh(c.lam * (x1 - reference[0]) / c.rate_max)
+
+    def _inverse(self, u: Any, u_prev: Any, v_prev: Any, backlash: dict[str, Any], xp: Any) -> Any:
+        m_l, m_r, b_l, b_r = backlash["m_l"], backlash["m_r"], backlash["b_l"], backlash["b_r"]
+        rise, fall = u / m_r + b_r, u / m_l + b_l
+        # Hold: stay in the gap of the current output, as near the last input as it allows.
+        hold = xp.minimum(xp.maximum(v_prev, u_prev / m_l + b_l), u_prev / m_r + b_r)
+        tolerance = self.constants.hold_tolerance
+        rising = 1.0 * (u > u_prev + tolerance)
+        falling = 1.0 * (u < u_prev - tolerance)
+        return rising * rise + falling * fall + (1.0 - rising - falling) * hold
+
+    def _substeps(self) -> int:
+        template = getattr(self.source, "template", self.source)
+        return template.substeps
