@@ -12,23 +12,39 @@ from agents.config import ALGOS
 def _train(args: argparse.Namespace) -> int:
     import torch
 
+    from agents.grid import TrainJob, train_grid
     from agents.training import train
 
-    torch.set_num_threads(args.threads)
-    out = args.out or f"runs/{args.algo}-{args.env.split('/')[-1]}-seed{args.seed}"
-    metadata = train(
-        args.algo, args.env, out, timesteps=args.timesteps, seed=args.seed, tensorboard=args.tensorboard,
-        progress=not args.no_progress, hyperparams=args.hyperparams, command="backlash " + " ".join(sys.argv[1:]),
-    )
-    evaluation = metadata["evaluation"]
-    print(f"saved {out}: {metadata['timesteps']} steps in {metadata['wall_time_s']} s; paper scenario: "
-          f"rmse_ss={evaluation['rmse_ss']}, max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}")
+    command = "backlash " + " ".join(sys.argv[1:])
+    name = f"runs/{args.algo}-{args.env.split('/')[-1]}"
+    if args.seeds is None and not (args.ray or args.address):
+        torch.set_num_threads(args.threads)
+        out = args.out or f"{name}-seed{args.seed}"
+        metadata = train(
+            args.algo, args.env, out, timesteps=args.timesteps, seed=args.seed, tensorboard=args.tensorboard,
+            progress=not args.no_progress, hyperparams=args.hyperparams, command=command,
+        )
+        evaluation, selected = metadata["evaluation"], metadata["selected"]
+        print(f"saved {out}: {metadata['timesteps']} steps in {metadata['wall_time_s']} s; selected at {selected['timesteps']} steps "
+              f"(validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}); paper scenario: rmse_ss={evaluation['rmse_ss']}, "
+              f"max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}")
+        return 0
+    from agents.config import check_algo, load_config
+
+    check_algo(args.algo)
+    load_config(args.algo, args.env, args.hyperparams)
+    out = Path(args.out or name)
+    seeds = args.seeds if args.seeds is not None else [args.seed]
+    jobs = [TrainJob(args.algo, args.env, seed, str(out / f"seed{seed}"), args.timesteps, args.hyperparams, command, args.threads) for seed in seeds]
+    for result in train_grid(jobs, ray=args.ray, address=args.address, progress=not args.no_progress):
+        state = "already there, skipped" if result["skipped"] else f"trained in {result['wall_time_s']} s"
+        print(f"seed {result['seed']}: {result['out']} ({state})")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    from backlash_envs.registration import ENV_IDS
+    from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS
     from baselines.simulation import add_run_arguments
 
     parser = argparse.ArgumentParser(prog="backlash", description="Backlash envs, the paper's controllers and RL agents.")
@@ -38,10 +54,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = commands.add_parser("train", help="train an SB3 agent")
     train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    train.add_argument("--env", required=True, help=f"one of {', '.join(ENV_IDS)}")
+    train.add_argument("--env", required=True, help=f"one of {', '.join(ALL_ENV_IDS)}")
     train.add_argument("--timesteps", type=int, help="budget (default: the hyperparameter file's n_timesteps)")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--out", help="model folder to create (default runs/<algo>-<env>-seed<seed>)")
+    train.add_argument("--seed", type=int, default=0, help="training seed, in [0, 2**31) (default 0)")
+    train.add_argument("--seeds", type=int, nargs="+", help="a grid: one run per seed, into OUT/seed<k>; finished seeds are skipped")
+    train.add_argument("--out", help="model folder to create (default runs/<algo>-<env>-seed<seed>), or the grid's folder")
+    _executor_arguments(train)
     train.add_argument("--tensorboard", help="TensorBoard log folder")
     train.add_argument("--hyperparams", help="YAML file instead of agents/hyperparams/<algo>.yml")
     train.add_argument("--threads", type=int, default=1, help="torch threads (default 1: fastest for small MLPs)")
@@ -64,39 +82,53 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) -> None:
-    from agents.comparison import DEFAULT_EPISODES, POLICIES
+def _executor_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--ray", action="store_true", help="run the independent jobs as Ray tasks on a new local instance (one worker per core, loopback only)")
+    parser.add_argument("--address", help="run the jobs on the Ray cluster at HOST:PORT (ray start --head)")
 
-    parser.add_argument("--envs", nargs="+", default=list(env_ids), help=f"env ids (default: {' '.join(env_ids)})")
-    parser.add_argument("--policies", nargs="+", default=list(POLICIES), help=f"policies (default: {' '.join(POLICIES)}), or model folders")
-    parser.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, help=f"randomised scenarios besides the paper's (default {DEFAULT_EPISODES})")
+
+def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) -> None:
+    from agents.comparison import DEFAULT_SCENARIOS, POLICIES
+
+    parser.add_argument("--envs", nargs="+", default=list(env_ids), help=f"task ids (default: {' '.join(env_ids)})")
+    parser.add_argument("--policies", nargs="+", help=f"policies among {' '.join(POLICIES)}, or model folders (default: every baseline and every shipped agent)")
+    parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS, help=f"held-out test scenarios besides the paper's (default {DEFAULT_SCENARIOS}; 0: the paper's only)")
+    _executor_arguments(parser)
 
 
 def _list(args: argparse.Namespace) -> int:
     from agents.pretrained import available_pretrained
-    from backlash_envs.registration import ENV_IDS
+    from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
     from baselines import POLICY_NAMES
 
-    print("envs:      " + ", ".join(ENV_IDS))
+    print("envs:      " + ", ".join(ENV_IDS) + " (the paper's scenarios)")
+    print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
     print("baselines: " + ", ".join(POLICY_NAMES))
     print("agents:    " + ", ".join(ALGOS))
     print("pretrained:")
-    for algo, env_id, folder in available_pretrained():
-        print(f"  {algo:4s} {env_id:28s} {folder}")
+    shipped: dict[tuple[str, str], list[int]] = {}
+    for algo, env_id, seed, _ in available_pretrained():
+        shipped.setdefault((algo, env_id), []).append(seed)
+    for (algo, env_id), seeds in shipped.items():
+        print(f"  {algo:4s} {env_id:28s} seeds {' '.join(map(str, seeds))}")
+    if not shipped:
+        print("  none")
     return 0
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from agents.comparison import evaluate_suite, markdown_table, summarize
+    from agents.comparison import default_policies, evaluate_suite, markdown_table, summarize
 
-    print(markdown_table(summarize(evaluate_suite(args.envs, args.policies, args.episodes)), args.episodes))
+    policies = args.policies or default_policies(args.envs)
+    rows, _ = evaluate_suite(args.envs, policies, args.scenarios, ray=args.ray, address=args.address)
+    print(markdown_table(summarize(rows), args.scenarios))
     return 0
 
 
 def _compare(args: argparse.Namespace) -> int:
     from agents.comparison import compare
 
-    print(compare(args.envs, args.policies, args.episodes, Path(args.out), args.force))
+    print(compare(args.envs, args.policies, args.scenarios, Path(args.out), args.force, ray=args.ray, address=args.address))
     return 0
 
 

@@ -1,65 +1,79 @@
-"""``backlash compare``: every policy on both envs over one evaluation suite, as tables and a plot.
+"""``backlash compare``: every policy on both tasks over the benchmark's suites, with statistics that
+carry a claim.
 
-The suite, the same for every policy: the paper's scenario (reset seed 0, no randomisation) and
-``K`` randomised scenarios (``randomize=True``: backlash, initial state and sine reference drawn
-from reset seeds 1000..1000+K-1). Metrics come from :mod:`backlash_envs.metrics`.
+Suites (:mod:`backlash_envs.suites`): the paper's scenario and the first ``scenarios`` of the
+held-out ``test`` list (default 100). Each job is one env x policy x training seed, run on the
+native batched env (every scenario at once; the policy predicts on the whole batch). Baselines have
+one seed (they are deterministic); a shipped agent has one per training seed. Statistics
+(:mod:`backlash_envs.statistics`) pool seeds x test scenarios; a diverged episode counts as +inf.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from tqdm import tqdm
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.agent_policy import AgentPolicy
 from agents.config import ALGOS
-from agents.pretrained import load_pretrained
-from backlash_envs.metrics import METRIC_NAMES
+from agents.executors import run_jobs
+from agents.pretrained import load_pretrained, shipped_seeds
 from backlash_envs.registration import check_env_id
-from backlash_envs.rollout import run_episode
-from baselines import POLICY_NAMES, make_policy
+from backlash_envs.rollout import run_batch
+from backlash_envs.statistics import bootstrap_interval, iqm, performance_profile, wilson_interval
+from backlash_envs.suites import make_suite
+from baselines import POLICY_NAMES, PRIVILEGED, make_policy
 from baselines.output_dir import prepare_output_dir
 
 POLICIES = POLICY_NAMES + ALGOS
-DEFAULT_EPISODES = 10
-RANDOM_SEED_BASE = 1000
-TABLE_METRICS = ("rmse_ss", "max_abs_ss", "rmse", "iae", "tv_rate", "peak_v")
+DEFAULT_SCENARIOS = 100
+#: The columns of ``results.csv``, in order.
+RESULT_COLUMNS = (
+    "env", "policy", "privileged", "seeds", "episodes", "diverged_rate", "diverged_lo", "diverged_hi",
+    "rmse_ss_iqm", "rmse_ss_lo", "rmse_ss_hi", "rmse_ss_mean", "max_abs_ss_iqm", "max_abs_ss_lo", "max_abs_ss_hi",
+    "tv_rate_median", "peak_v", "paper_rmse_ss", "paper_max_abs_ss", "paper_tv_rate", "paper_diverged",
+)
 
 
-def suite(episodes: int) -> list[tuple[str, dict[str, Any], int]]:
-    """The evaluation suite as ``(scenario, env keywords, reset seed)``.
+@dataclass(frozen=True)
+class EvaluationJob:
+    """One env x policy x seed over the paper's scenario and the test scenarios.
 
-    :param episodes: randomised scenarios besides the paper's, >= 0.
+    :param env_id: the task's base id.
+    :param policy: a baseline, an algo of the shipped agents, or a model folder.
+    :param seed: the agent's training seed (``None`` for baselines and model folders).
+    :param scenarios: test scenarios.
     """
-    if episodes < 0:
-        raise ValueError(f"episodes must be >= 0, got {episodes}")
-    return [("paper", {}, 0)] + [(f"random-{k}", {"randomize": True}, RANDOM_SEED_BASE + k) for k in range(episodes)]
+
+    env_id: str
+    policy: str
+    seed: int | None
+    scenarios: int
 
 
-def build_policy(name: str, env: gym.Env, env_id: str) -> Any:
-    """A baseline by name, a shipped agent (``ppo``, ``sac``, ``td3``), or a model folder.
+def build_policy(name: str, envs: Any, env_id: str, seed: int | None) -> Any:
+    """A baseline by name (built for ``envs``), a shipped agent, or a model folder.
 
     :param name: the policy.
-    :param env: the env it will act on.
-    :param env_id: that env's id (for the shipped agents).
-    :raises ValueError: listing the valid names if ``name`` is none of these.
+    :param envs: the batched env it will act on.
+    :param env_id: the task.
+    :param seed: the agent's training seed.
     """
-    check_policy(name)
     if name in POLICY_NAMES:
-        return make_policy(name, env)
+        return make_policy(name, envs)
     if name in ALGOS:
-        return load_pretrained(name, env_id)
+        return load_pretrained(name, env_id, 0 if seed is None else seed)
     return AgentPolicy.load(name)
 
 
 def check_policy(name: str) -> str:
-    """Return ``name`` if it is a baseline, a shipped agent or a model folder.
+    """Return ``name`` if it is a baseline, an algo with shipped agents, or a model folder.
 
     :param name: the policy.
     :raises ValueError: listing the valid names otherwise.
@@ -69,148 +83,204 @@ def check_policy(name: str) -> str:
     return name
 
 
-def evaluate_suite(env_ids: list[str], policies: list[str], episodes: int, progress: bool = True) -> list[dict[str, Any]]:
-    """One row of metrics per env, policy and scenario; the paper scenario's row keeps its trajectory.
+def default_policies(env_ids: list[str]) -> list[str]:
+    """Every baseline and every algo with shipped agents for all of ``env_ids``.
 
-    :param env_ids: the envs.
-    :param policies: the policies.
-    :param episodes: randomised scenarios besides the paper's.
-    :param progress: show a progress bar.
+    :param env_ids: the tasks.
     """
+    return list(POLICY_NAMES) + [algo for algo in ALGOS if all(shipped_seeds(algo, env_id) for env_id in env_ids)]
+
+
+def make_jobs(env_ids: list[str], policies: list[str], scenarios: int) -> list[EvaluationJob]:
+    """One job per env, policy and shipped seed.
+
+    :param env_ids: the tasks.
+    :param policies: the policies.
+    :param scenarios: test scenarios per job, >= 0.
+    :raises ValueError: on an unknown env or policy, an algo with no shipped agent, or ``scenarios < 0``.
+    """
+    if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
+        raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
+    jobs = []
     for env_id in env_ids:
         check_env_id(env_id)
-    scenarios = suite(episodes)
-    builders = {}
-    for env_id in env_ids:
         for name in policies:
-            builders[(env_id, name)] = build_policy(name, gym.make(env_id), env_id)
-    rows = []
-    with tqdm(total=len(env_ids) * len(policies) * len(scenarios), desc="compare", disable=not progress) as bar:
-        for env_id in env_ids:
-            for name in policies:
-                policy = builders[(env_id, name)]
-                for scenario, kwargs, seed in scenarios:
-                    env = gym.make(env_id, **kwargs)
-                    try:
-                        trajectory, metrics = run_episode(env, policy, seed=seed)
-                    except ArithmeticError:  # e.g. the Nussbaum gain overflowed: the episode failed
-                        trajectory, metrics = None, {key: math.nan for key in METRIC_NAMES} | {"diverged": 1.0}
-                    rows.append({"env": env_id, "policy": name, "scenario": scenario, "seed": seed, **metrics, "trajectory": trajectory if scenario == "paper" else None})
-                    bar.update()
-    return rows
+            check_policy(name)
+            if name in ALGOS:
+                seeds = shipped_seeds(name, env_id)
+                if not seeds:
+                    raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
+                jobs += [EvaluationJob(env_id, name, seed, scenarios) for seed in seeds]
+            else:
+                jobs.append(EvaluationJob(env_id, name, None, scenarios))
+    return jobs
+
+
+def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
+    """Run one job: the paper's scenario, then the test scenarios, each as one batch.
+
+    :param job: the job.
+    :return: ``rows`` (one per episode) and ``paper`` (the paper scenario's trajectory).
+    """
+    rows, paper = [], None
+    suites = [make_suite("paper")] + ([make_suite("test", job.scenarios)] if job.scenarios else [])
+    for suite in suites:
+        envs = gym.make_vec(job.env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs)
+        policy = build_policy(job.policy, envs, job.env_id, job.seed)
+        trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
+        if suite.name == "paper":
+            length = int(trajectory["length"][0])
+            paper = {key: trajectory[key][:length, 0] for key in ("e", "v", "yr")} | {"t": trajectory["t"][:length]}
+        for label, reset_seed, figures, reason in zip(suite.labels(), suite.seeds, metrics, trajectory["reason"]):
+            rows.append({"env": job.env_id, "policy": job.policy, "seed": -1 if job.seed is None else job.seed, "split": suite.name,
+                         "scenario": label, "reset_seed": reset_seed, **figures, "reason": str(reason)})
+    return {"rows": rows, "paper": paper}
+
+
+def evaluate_suite(env_ids: list[str], policies: list[str], scenarios: int = DEFAULT_SCENARIOS, progress: bool = True,
+                   ray: bool = False, address: str | None = None) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
+    """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
+
+    :param env_ids: the tasks.
+    :param policies: the policies.
+    :param scenarios: test scenarios per job.
+    :param progress: show a progress bar.
+    :param ray: run the jobs on a new local Ray instance.
+    :param address: run the jobs on the Ray cluster at this address.
+    """
+    jobs = make_jobs(env_ids, policies, scenarios)
+    results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
+    rows = [row for result in results for row in result["rows"]]
+    paper = {(job.env_id, job.policy, -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}
+    return rows, paper
+
+
+def scores(rows: list[dict[str, Any]], metric: str) -> list[np.ndarray]:
+    """Per seed, the test scenarios' ``metric`` with diverged episodes as +inf.
+
+    :param rows: the episodes of one env and policy.
+    :param metric: a metric name.
+    """
+    seeds = sorted({row["seed"] for row in rows})
+    return [np.array([np.inf if row["diverged"] else row[metric] for row in rows if row["seed"] == seed], dtype=np.float64) for seed in seeds]
 
 
 def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per env and policy: episode count, diverged share, and mean and spread (std) of each metric over
-    the episodes where it is defined, plus the paper scenario's figures.
+    """One row per env and policy with the columns of :data:`RESULT_COLUMNS`.
 
     :param rows: from :func:`evaluate_suite`.
     """
     summary = []
     for key in dict.fromkeys((row["env"], row["policy"]) for row in rows):
         group = [row for row in rows if (row["env"], row["policy"]) == key]
-        paper = next(row for row in group if row["scenario"] == "paper")
-        entry: dict[str, Any] = {"env": key[0], "policy": key[1], "episodes": len(group)}
-        for metric in TABLE_METRICS:
-            values = np.array([row[metric] for row in group], dtype=np.float64)
-            finite = values[np.isfinite(values)]
-            entry[metric] = float(finite.mean()) if finite.size else math.nan
-            entry[f"{metric}_std"] = float(finite.std()) if finite.size else math.nan
-        entry["diverged"] = float(np.mean([row["diverged"] for row in group]))
+        test = [row for row in group if row["split"] == "test"]
+        paper = [row for row in group if row["split"] == "paper"]
+        entry: dict[str, Any] = {"env": key[0], "policy": key[1], "privileged": key[1] in PRIVILEGED, "seeds": len({row["seed"] for row in group}), "episodes": len(test)}
+        if test:
+            diverged = sum(int(row["diverged"]) for row in test)
+            entry["diverged_rate"] = diverged / len(test)
+            entry["diverged_lo"], entry["diverged_hi"] = wilson_interval(diverged, len(test))
+            for metric in ("rmse_ss", "max_abs_ss"):
+                per_seed = scores(test, metric)
+                entry[f"{metric}_iqm"] = float(iqm(np.concatenate(per_seed)))
+                entry[f"{metric}_lo"], entry[f"{metric}_hi"] = bootstrap_interval(per_seed)
+            entry["rmse_ss_mean"] = float(np.mean(np.concatenate(scores(test, "rmse_ss"))))
+            entry["tv_rate_median"] = float(np.median(np.concatenate(scores(test, "tv_rate"))))
+            entry["peak_v"] = max(row["peak_v"] for row in test)
+        else:
+            entry |= {column: math.nan for column in RESULT_COLUMNS if column not in entry and not column.startswith("paper_")}
         for metric in ("rmse_ss", "max_abs_ss", "tv_rate"):
-            entry[f"paper_{metric}"] = paper[metric]
-        entry["paper_diverged"] = paper["diverged"]
-        summary.append(entry)
+            entry[f"paper_{metric}"] = float(np.mean(np.concatenate(scores(paper, metric))))
+        entry["paper_diverged"] = float(np.mean([row["diverged"] for row in paper]))
+        summary.append({column: entry[column] for column in RESULT_COLUMNS})
     return summary
 
 
-def markdown_table(summary: list[dict[str, Any]], episodes: int) -> str:
+def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     """The summary as markdown.
 
     :param summary: from :func:`summarize`.
-    :param episodes: randomised scenarios besides the paper's.
+    :param scenarios: test scenarios per seed.
     """
     lines = [
-        f"Each row: 1 paper scenario + {episodes} randomised scenarios (reset seeds {RANDOM_SEED_BASE}.."
-        f"{RANDOM_SEED_BASE + max(episodes - 1, 0)}), default env settings (dt = 0.01 s, 20 s). "
-        "Mean ± std over the episodes where the metric is defined (steady state t >= 10 s); "
-        "diverged: share of episodes that ended early.",
+        f"Test split: {scenarios} held-out randomised scenarios per seed (`backlash_envs.suites`, never used for training or "
+        "tuning), default env settings (dt = 0.01 s, 20 s); steady state t >= 10 s. IQM: interquartile mean over seeds x "
+        "scenarios, [95 % stratified-bootstrap interval]; a diverged episode counts as +inf (a row whose IQM is inf diverged on more "
+        "than a quarter of its episodes). Diverged: share with its 95 % Wilson interval. Paper: the paper's scenario, mean over "
+        "seeds. *privileged*: reads the hidden state (a reference, not a controller).",
         "",
-        "| env | policy | episodes | rmse_ss (paper) | max_abs_ss (paper) | rmse_ss | max_abs_ss | tv_rate (1/s) | peak v | diverged |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| env | policy | seeds | episodes | diverged | rmse_ss IQM | max_abs_ss IQM | rmse_ss mean | tv_rate median (1/s) | peak v | rmse_ss (paper) | max_abs_ss (paper) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
-    def number(value: float, digits: int = 4) -> str:
-        return "n/a" if not np.isfinite(value) else f"{value:.{digits}f}"
+    def number(value: float) -> str:
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            return "n/a"
+        if math.isinf(value):
+            return "inf"
+        return f"{value:.2e}" if 0.0 < abs(value) < 1e-3 else f"{value:.4f}"
+
+    def rate(value: float) -> str:
+        return "n/a" if math.isnan(value) else ("inf" if math.isinf(value) else f"{value:.0f}")
 
     for entry in summary:
+        name = f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]
+        diverged = "n/a" if math.isnan(entry["diverged_rate"]) else f"{entry['diverged_rate']:.2f} [{entry['diverged_lo']:.2f}, {entry['diverged_hi']:.2f}]"
         lines.append(
-            f"| {entry['env'].split('/')[-1]} | {entry['policy']} | {entry['episodes']} | {number(entry['paper_rmse_ss'])} | "
-            f"{number(entry['paper_max_abs_ss'])} | {number(entry['rmse_ss'])} ± {number(entry['rmse_ss_std'])} | "
-            f"{number(entry['max_abs_ss'])} ± {number(entry['max_abs_ss_std'])} | {number(entry['tv_rate'], 1)} | "
-            f"{number(entry['peak_v'], 1)} | {entry['diverged']:.2f} |"
+            f"| {entry['env'].split('/')[-1]} | {name} | {entry['seeds']} | {entry['episodes']} | {diverged} | "
+            f"{number(entry['rmse_ss_iqm'])} [{number(entry['rmse_ss_lo'])}, {number(entry['rmse_ss_hi'])}] | "
+            f"{number(entry['max_abs_ss_iqm'])} [{number(entry['max_abs_ss_lo'])}, {number(entry['max_abs_ss_hi'])}] | "
+            f"{number(entry['rmse_ss_mean'])} | {rate(entry['tv_rate_median'])} | {rate(entry['peak_v'])} | "
+            f"{number(entry['paper_rmse_ss'])} | {number(entry['paper_max_abs_ss'])} |"
         )
     return "\n".join(lines) + "\n"
 
 
-def plot_paper_scenario(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
-    """Error and input of every policy on the paper's scenario of ``env_id``.
+def compare(env_ids: list[str], policies: list[str] | None, scenarios: int, out: Path, force: bool = False, progress: bool = True,
+            ray: bool = False, address: str | None = None) -> str:
+    """Run the comparison and write ``results.csv``, ``episodes.csv``, ``results.md`` and the plots.
 
-    :param rows: from :func:`evaluate_suite`.
-    :param env_id: the env.
-    :param path: where to write the PNG.
-    """
-    from matplotlib.figure import Figure
-
-    figure = Figure(figsize=(11, 8), dpi=100)
-    axes = figure.subplots(3, 1, sharex=True)
-    for row in rows:
-        if row["env"] != env_id or row["scenario"] != "paper" or row["trajectory"] is None:
-            continue
-        trajectory = row["trajectory"]
-        axes[0].plot(trajectory["t"], trajectory["x"][:, 0], lw=1, label=row["policy"])
-        axes[1].plot(trajectory["t"], trajectory["e"], lw=1, label=row["policy"])
-        axes[2].plot(trajectory["t"], trajectory["v"], lw=0.8, label=row["policy"])
-    first = next(row["trajectory"] for row in rows if row["env"] == env_id and row["trajectory"] is not None)
-    axes[0].plot(first["t"], first["yr"], "k--", lw=1, label="y_r")
-    axes[0].set_ylabel("y")
-    axes[1].set_ylabel("e = y - y_r")
-    axes[1].set_ylim(-0.3, 0.3)
-    axes[2].set_ylabel("v")
-    axes[2].set_xlabel("t [s]")
-    axes[0].legend(loc="upper right", ncol=3, fontsize=8)
-    axes[0].set_title(f"{env_id}: every policy on the paper's scenario")
-    figure.tight_layout()
-    figure.savefig(path)
-    return path
-
-
-def compare(env_ids: list[str], policies: list[str], episodes: int, out: Path, force: bool = False) -> str:
-    """Run the comparison and write ``results.csv``, ``episodes.csv``, ``results.md`` and a PNG per env.
-
-    :param env_ids: the envs.
-    :param policies: the policies.
-    :param episodes: randomised scenarios besides the paper's.
+    :param env_ids: the tasks.
+    :param policies: the policies (``None``: :func:`default_policies`).
+    :param scenarios: test scenarios per seed.
     :param out: the output folder (new or empty unless ``force``).
     :param force: write into a non-empty folder.
+    :param progress: show a progress bar.
+    :param ray: run the jobs on a new local Ray instance.
+    :param address: run the jobs on the Ray cluster at this address.
     :return: the markdown table.
     """
+    from agents.comparison_plots import plot_distributions, plot_paper_scenario, plot_profiles
+
+    policies = default_policies(env_ids) if policies is None else policies
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
-    for name in policies:
-        check_policy(name)
-    for env_id in env_ids:
-        check_env_id(env_id)
-    suite(episodes)
+    make_jobs(env_ids, policies, scenarios)
     out = prepare_output_dir(out, force)
-    rows = evaluate_suite(env_ids, policies, episodes)
+    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address)
     summary = summarize(rows)
     _write_csv(out / "results.csv", summary)
-    _write_csv(out / "episodes.csv", [{key: value for key, value in row.items() if key != "trajectory"} for row in rows])
-    table = markdown_table(summary, episodes)
+    _write_csv(out / "episodes.csv", rows)
+    table = markdown_table(summary, scenarios)
     (out / "results.md").write_text(table)
     for env_id in env_ids:
-        plot_paper_scenario(rows, env_id, out / f"paper_scenario_{env_id.split('/')[-1]}.png")
+        name = env_id.split("/")[-1]
+        plot_paper_scenario(paper, env_id, out / f"paper_scenario_{name}.png")
+        if scenarios:
+            plot_profiles(rows, env_id, out / f"profiles_{name}.png")
+            plot_distributions(rows, env_id, out / f"distributions_{name}.png")
     return table
+
+
+def profiles(rows: list[dict[str, Any]], env_id: str, thresholds: Any) -> dict[str, dict[str, np.ndarray]]:
+    """Per policy, the performance profile of rmse_ss on the test split of ``env_id``.
+
+    :param rows: from :func:`evaluate_suite`.
+    :param env_id: the task.
+    :param thresholds: the thresholds ``tau``.
+    """
+    test = [row for row in rows if row["env"] == env_id and row["split"] == "test"]
+    return {name: performance_profile(scores([row for row in test if row["policy"] == name], "rmse_ss"), thresholds)
+            for name in dict.fromkeys(row["policy"] for row in test)}
 
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -218,3 +288,4 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
+

@@ -10,14 +10,17 @@ from typing import Any
 import numpy as np
 import yaml
 
-from backlash_envs.registration import check_env_id
+from backlash_envs.registration import ALL_ENV_IDS
 from backlash_envs.validation import check_choice
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3")
 
 #: Keys of RL Zoo's format that describe the run rather than the algorithm.
-RUN_KEYS = {"n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "env_kwargs", "noise_type", "noise_std"}
+RUN_KEYS = {
+    "n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "env_kwargs", "noise_type", "noise_std",
+    "validation_interval", "validation_scenarios",
+}
 
 
 @dataclass(frozen=True)
@@ -32,6 +35,8 @@ class TrainingConfig:
     :param normalize: ``VecNormalize`` keywords.
     :param env_kwargs: keywords for ``gym.make``.
     :param algo_kwargs: keywords for the algorithm's constructor.
+    :param validation_interval: env steps between validation points (``None``: a tenth of the budget, at least 2048).
+    :param validation_scenarios: validation scenarios per point (``None``: the whole list).
     """
 
     algo: str
@@ -42,6 +47,8 @@ class TrainingConfig:
     normalize: dict[str, Any]
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
+    validation_interval: int | None = None
+    validation_scenarios: int | None = None
 
 
 def check_algo(algo: str) -> str:
@@ -57,12 +64,12 @@ def load_config(algo: str, env_id: str, path: str | Path | None = None) -> Train
     """Read the settings of ``algo`` for ``env_id``.
 
     :param algo: ``ppo``, ``sac`` or ``td3``.
-    :param env_id: a registered env id.
+    :param env_id: a registered env id (base or randomised).
     :param path: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
     :raises ValueError: on an unknown algo or env id, or an env id the file has no entry for.
     """
     check_algo(algo)
-    check_env_id(env_id)
+    check_choice("env id", env_id, ALL_ENV_IDS)
     path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
     entries = yaml.safe_load(path.read_text())
     if env_id not in entries:
@@ -88,6 +95,8 @@ def load_config(algo: str, env_id: str, path: str | Path | None = None) -> Train
         normalize=normalize,
         env_kwargs=dict(entry.get("env_kwargs", {})),
         algo_kwargs=algo_kwargs,
+        validation_interval=None if entry.get("validation_interval") is None else int(entry["validation_interval"]),
+        validation_scenarios=None if entry.get("validation_scenarios") is None else int(entry["validation_scenarios"]),
     )
 
 

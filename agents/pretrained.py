@@ -1,36 +1,59 @@
-"""The agents shipped with the package: PPO, SAC and TD3 for both envs."""
+"""The agents shipped with the package: per algorithm and task, one model folder per training seed.
+
+Layout: ``agents/pretrained/<algo>-<task>/seed<k>/`` (``<task>`` is the base id's name, e.g.
+``Example1-v0``), each written by ``backlash train`` on the task's ``Randomized`` training id.
+"""
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 from agents.agent_policy import MODEL_FILE, AgentPolicy
 from agents.config import ALGOS, check_algo
-from backlash_envs.registration import ENV_IDS, check_env_id
+from backlash_envs.registration import ENV_IDS, base_env_id
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
 
 
-def pretrained_folder(algo: str, env_id: str) -> Path:
-    """Where the shipped agent ``algo`` for ``env_id`` lives: ``agents/pretrained/<algo>-<env name>``.
+def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
+    """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives.
 
     :param algo: ``ppo``, ``sac`` or ``td3``.
-    :param env_id: a registered env id.
+    :param env_id: a base or randomised env id.
+    :param seed: the training seed.
     """
-    return PRETRAINED_DIR / f"{check_algo(algo)}-{check_env_id(env_id).split('/')[-1]}"
+    return PRETRAINED_DIR / f"{check_algo(algo)}-{base_env_id(env_id).split('/')[-1]}" / f"seed{int(seed)}"
 
 
-def available_pretrained() -> list[tuple[str, str, Path]]:
-    """Every shipped agent as ``(algo, env_id, folder)``."""
-    return [(algo, env_id, pretrained_folder(algo, env_id)) for algo in ALGOS for env_id in ENV_IDS if (pretrained_folder(algo, env_id) / MODEL_FILE).is_file()]
-
-
-def load_pretrained(algo: str, env_id: str) -> AgentPolicy:
-    """The shipped agent ``algo`` for ``env_id``: takes raw env observations, answers SB3's ``predict``.
+def shipped_seeds(algo: str, env_id: str) -> list[int]:
+    """The training seeds shipped for ``algo`` on ``env_id``'s task, ascending.
 
     :param algo: ``ppo``, ``sac`` or ``td3``.
-    :param env_id: a registered env id.
+    :param env_id: a base or randomised env id.
+    """
+    parent = pretrained_folder(algo, env_id).parent
+    if not parent.is_dir():
+        return []
+    found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if (path / MODEL_FILE).is_file())
+    return sorted(int(match.group(1)) for match in found if match)
+
+
+def available_pretrained() -> list[tuple[str, str, int, Path]]:
+    """Every shipped agent as ``(algo, task id, seed, folder)``."""
+    return [(algo, env_id, seed, pretrained_folder(algo, env_id, seed)) for algo in ALGOS for env_id in ENV_IDS for seed in shipped_seeds(algo, env_id)]
+
+
+def load_pretrained(algo: str, env_id: str, seed: int = 0) -> AgentPolicy:
+    """The shipped agent ``algo`` for ``env_id``'s task: takes raw env observations, answers SB3's ``predict``.
+
+    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param env_id: a base or randomised env id.
+    :param seed: the training seed (default 0).
     :raises ValueError: on an unknown algo or env id.
-    :raises FileNotFoundError: if that agent is not shipped.
+    :raises FileNotFoundError: if that agent is not shipped, naming the seeds that are.
     """
-    return AgentPolicy.load(pretrained_folder(algo, env_id))
+    folder = pretrained_folder(algo, env_id, seed)
+    if not (folder / MODEL_FILE).is_file():
+        raise FileNotFoundError(f"no shipped {algo} agent for {base_env_id(env_id)} with seed {seed} ({folder}); shipped seeds: {shipped_seeds(algo, env_id) or 'none'}")
+    return AgentPolicy.load(folder)

@@ -24,7 +24,10 @@ from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPoli
 from agents.config import TrainingConfig, load_config
 from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.progress import ProgressBar
+from agents.validation import ValidationCallback
 from agents.vec_env_adapter import NativeVecEnv
+from backlash_envs.registration import base_env_id
+from backlash_envs.suites import check_training_seed
 
 
 def make_training_env(config: TrainingConfig, seed: int) -> Any:
@@ -66,11 +69,15 @@ def train(
 ) -> dict[str, Any]:
     """Train ``algo`` on ``env_id`` and save it in ``out``.
 
+    The run scores the model on the validation list every ``validation_interval`` steps (default:
+    a tenth of the budget, at least 2048; :mod:`agents.validation`), writes the curve, and ships the best point's
+    model. Nothing is read from the test list.
+
     :param algo: ``ppo``, ``sac`` or ``td3``.
-    :param env_id: a registered env id.
+    :param env_id: a registered env id (the ``Randomized`` ones train on the distribution).
     :param out: the model folder to create; must not exist.
     :param timesteps: the budget (default: the hyperparameter file's ``n_timesteps``).
-    :param seed: the seed of the algorithm and the envs.
+    :param seed: the seed of the algorithm and the envs, in ``[0, 2**31)``.
     :param tensorboard: a TensorBoard log folder, if wanted.
     :param progress: show a progress bar.
     :param hyperparams: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
@@ -81,6 +88,7 @@ def train(
     from stable_baselines3 import PPO, SAC, TD3
 
     config = load_config(algo, env_id, hyperparams)
+    seed = check_training_seed(seed)
     out = Path(out)
     if out.exists():
         raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
@@ -94,12 +102,19 @@ def train(
     model = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo](
         config.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=None if tensorboard is None else str(tensorboard), **config.algo_kwargs
     )
+    v_max = float(gym.make(env_id).unwrapped.v_max)
+    # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
+    interval = config.validation_interval or max(budget // 10, 2048)
+    validation = ValidationCallback(env_id, lambda trained, env: policy_of(trained, env, v_max), interval, staging / "best", config.validation_scenarios)
+    callbacks = [validation] + ([ProgressBar(f"{algo} {env_id}")] if progress else [])
     start = time.time()
-    model.learn(total_timesteps=budget, callback=ProgressBar(f"{algo} {env_id}") if progress else None)
+    model.learn(total_timesteps=budget, callback=callbacks)
     wall = time.time() - start
-    model.save(staging / MODEL_FILE)
-    venv.save(str(staging / STATS_FILE))
-    base_env = gym.make(env_id)
+    # Ship the best validation point's model and its normalisation.
+    for name in (MODEL_FILE, STATS_FILE):
+        (staging / "best" / name).rename(staging / name)
+    shutil.rmtree(staging / "best")
+    validation.write_curve(staging)
     metadata = {
         "algo": algo,
         "env_id": env_id,
@@ -109,14 +124,30 @@ def train(
         "wall_time_s": round(wall, 1),
         "n_envs": config.n_envs,
         "env_kwargs": config.env_kwargs,
-        "v_max": float(base_env.unwrapped.v_max),
+        "v_max": v_max,
+        "selected": {"split": "validation", **validation.best},
         "versions": _versions(),
         "commit": _commit(),
     }
-    (staging / METADATA_FILE).write_text(json.dumps(metadata, indent=2))
+    (staging / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
     record_evaluation(staging, metadata)
     staging.rename(out)
     return metadata
+
+
+def policy_of(model: Any, venv: Any, v_max: float) -> AgentPolicy:
+    """A model in training as a policy on raw observations, with the run's current normalisation
+    (copied, so evaluating it never updates the statistics).
+
+    :param model: the SB3 model.
+    :param venv: its training ``VecEnv`` (a ``VecNormalize`` or not).
+    :param v_max: the env's action bound.
+    """
+    rms = getattr(venv, "obs_rms", None)
+    if rms is None:
+        size = venv.observation_space.shape[0]
+        return AgentPolicy(model, np.zeros(size), np.ones(size), np.inf, 0.0, v_max, {})
+    return AgentPolicy(model, rms.mean.copy(), rms.var.copy(), venv.clip_obs, venv.epsilon, v_max, {})
 
 
 def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
@@ -127,9 +158,10 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     :param metadata: the metadata so far; updated in place.
     """
     policy = AgentPolicy.load(folder)
-    observations, metrics = paper_episode(policy, metadata["env_id"])
-    metadata["evaluation"] = {"scenario": "paper", "seed": 0, **metrics}
-    metadata["evaluation_band"] = rounding_band(policy, metadata["env_id"])
+    task = base_env_id(metadata["env_id"])
+    observations, metrics = paper_episode(policy, task)
+    metadata["evaluation"] = {"scenario": "paper", "env_id": task, "seed": 0, **metrics}
+    metadata["evaluation_band"] = rounding_band(policy, task)
     write_probe(folder, make_probe(policy, observations))
     (folder / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
 

@@ -14,7 +14,7 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvStepReturn
 
-from backlash_envs.registration import PAPER_SCENARIOS, check_env_id
+from backlash_envs.registration import registered_kwargs
 
 
 class NativeVecEnv(VecEnv):
@@ -26,8 +26,7 @@ class NativeVecEnv(VecEnv):
     """
 
     def __init__(self, env_id: str, num_envs: int, env_kwargs: dict[str, Any] | None = None) -> None:
-        check_env_id(env_id)
-        kwargs = {**PAPER_SCENARIOS[env_id], **(env_kwargs or {})}
+        kwargs = {**registered_kwargs(env_id), **(env_kwargs or {})}
         self.venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", autoreset_mode="SameStep", **kwargs)
         self._scale = float(self.venv.single_action_space.high[0])
         action_space = spaces.Box(-1.0, 1.0, shape=self.venv.single_action_space.shape, dtype=np.float32)

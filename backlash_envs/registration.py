@@ -1,4 +1,11 @@
-"""The env ids and the paper scenarios they reproduce by default."""
+"""The env ids: the paper's scenarios, and their randomised training distributions.
+
+- ``backlash_envs/Example1-v0``, ``backlash_envs/RobotArm-v0``: the paper's plant, backlash,
+  initial state and reference ``sin t`` (the ``paper`` split).
+- ``backlash_envs/Example1Randomized-v0``, ``backlash_envs/RobotArmRandomized-v0``: the same with
+  ``randomize=True`` (the ``train`` split), so that ``gym.make``, RL Zoo and SB3 train on the
+  distribution with no keywords. The held-out lists are :mod:`backlash_envs.suites`.
+"""
 
 from __future__ import annotations
 
@@ -25,20 +32,49 @@ PAPER_SCENARIOS: dict[str, dict[str, Any]] = {
     },
 }
 
+#: The tasks: one base id per plant.
 ENV_IDS = tuple(PAPER_SCENARIOS)
+
+#: The training ids: randomised id -> its base id.
+RANDOMIZED_IDS: dict[str, str] = {env_id.replace("-v0", "Randomized-v0"): env_id for env_id in ENV_IDS}
+
+#: Every registered id.
+ALL_ENV_IDS = ENV_IDS + tuple(RANDOMIZED_IDS)
+
+
+def registered_kwargs(env_id: str) -> dict[str, Any]:
+    """The keywords an id stands for.
+
+    :param env_id: one of :data:`ALL_ENV_IDS`.
+    :raises ValueError: listing the valid ids otherwise.
+    """
+    check_choice("env id", env_id, ALL_ENV_IDS)
+    if env_id in RANDOMIZED_IDS:
+        return {**PAPER_SCENARIOS[RANDOMIZED_IDS[env_id]], "randomize": True}
+    return dict(PAPER_SCENARIOS[env_id])
 
 
 def register_envs() -> None:
-    """Register every id of :data:`ENV_IDS` with Gymnasium (idempotent)."""
-    for env_id, kwargs in PAPER_SCENARIOS.items():
+    """Register every id of :data:`ALL_ENV_IDS` with Gymnasium (idempotent)."""
+    for env_id in ALL_ENV_IDS:
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT, kwargs=dict(kwargs))
+            gym.register(id=env_id, entry_point=ENTRY_POINT, vector_entry_point=VECTOR_ENTRY_POINT, kwargs=registered_kwargs(env_id))
 
 
 def check_env_id(env_id: str) -> str:
-    """Return ``env_id`` if it is one of :data:`ENV_IDS`.
+    """Return ``env_id`` if it is one of :data:`ENV_IDS` (a task's base id).
 
     :param env_id: the id to check.
     :raises ValueError: listing the valid ids otherwise.
     """
     return check_choice("env id", env_id, ENV_IDS)
+
+
+def base_env_id(env_id: str) -> str:
+    """The task's base id of a base or randomised id.
+
+    :param env_id: one of :data:`ALL_ENV_IDS`.
+    :raises ValueError: listing the valid ids otherwise.
+    """
+    check_choice("env id", env_id, ALL_ENV_IDS)
+    return RANDOMIZED_IDS.get(env_id, env_id)

@@ -44,7 +44,7 @@ def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, opti
     :param seeds: one reset seed per env.
     :param t_ss: start of the steady state for the metrics, s.
     :param options: passed to ``envs.reset`` (``{"x0": (N, n) array}`` for given initial states).
-    :return: arrays ``t (T,)``, ``e, v (T, N)``, ``length (N,)``, ``diverged (N,)``, ``reason (N,)``
+    :return: arrays ``t (T,)``, ``e, v, yr (T, N)``, ``length (N,)``, ``diverged (N,)``, ``reason (N,)``
         (why an episode ended early: the state bound, or the policy's own reason), and per env its metrics.
     """
     seeds = list(seeds)
@@ -55,8 +55,8 @@ def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, opti
         policy.reset()
     steps = envs.template.max_steps + 1
     size = envs.num_envs
-    e, v = np.zeros((steps, size)), np.zeros((steps, size))
-    e[0], v[0] = info["e"], info["v"]
+    e, v, yr = np.zeros((steps, size)), np.zeros((steps, size)), np.zeros((steps, size))
+    e[0], v[0], yr[0] = info["e"], info["v"], info["yr"]
     length = np.full(size, steps)
     diverged = np.zeros(size, dtype=bool)
     alive = np.ones(size, dtype=bool)
@@ -76,6 +76,7 @@ def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, opti
         obs, _, terminated, truncated, info = envs.step(action)
         e[k] = np.where(alive, info["e"], 0.0)
         v[k] = np.where(alive, info["v"], 0.0)
+        yr[k] = np.where(alive, info["yr"], 0.0)
         ended = alive & (terminated | truncated)
         diverged |= alive & terminated
         for i in np.flatnonzero(alive & terminated):
@@ -87,4 +88,4 @@ def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, opti
             break
     t = np.arange(steps) * envs.template.dt
     metrics = [episode_metrics({"t": t[: length[i]], "e": e[: length[i], i], "v": v[: length[i], i], "diverged": diverged[i]}, t_ss) for i in range(size)]
-    return {"t": t, "e": e, "v": v, "length": length, "diverged": diverged, "reason": np.array(reasons)}, metrics
+    return {"t": t, "e": e, "v": v, "yr": yr, "length": length, "diverged": diverged, "reason": np.array(reasons)}, metrics

@@ -47,6 +47,10 @@ CASES = (
     Case(EX1, "scheme2", 0.05, "Fig. 4: error converges to a small neighbourhood; larger control amplitude"),
     Case(ARM, "scheme1", 0.05, "Fig. 6: good position tracking"),
     Case(ARM, "scheme2", 0.05, "Fig. 6: good position tracking"),
+    Case(EX1, "scheme1_aw", 0.02, "Fig. 3(b)'s band, kept by the saturation-aware Scheme I"),
+    Case(EX1, "scheme2_aw", 0.05, "Fig. 4's neighbourhood, kept by the saturation-aware Scheme II"),
+    Case(ARM, "scheme1_aw", 0.05, "Fig. 6, saturation-aware Scheme I"),
+    Case(ARM, "scheme2_aw", 0.05, "Fig. 6, saturation-aware Scheme II"),
 )
 
 FIGURE_COLUMNS = ("max_abs_ss", "rmse_ss", "rmse", "peak_v", "tv_rate", "diverged")

@@ -1,5 +1,11 @@
-"""Robustness of both schemes: backlash width 0.5x to 2x, slope ratio (both orders of the slopes),
-and other references, on both envs; a table and a plot of ``max_abs_ss`` and ``tv_rate``.
+"""Robustness of the baselines, three ways, each a table and a plot:
+
+- the paper's schemes over backlash width 0.5x to 2x, slope ratio (both orders of the slopes) and
+  other references, on both envs (``robustness.md``, at ``--dt``, default 1e-3);
+- every baseline against the initial error ``e(0)`` from -2 to 2 (``initial_error.md``, at the
+  envs' default ``dt = 0.01``; :mod:`baselines.initial_error`);
+- every baseline over the 100 held-out randomised scenarios of the test list, at ``dt = 0.01`` and
+  at ``dt = 1e-3`` (``held_out.md``; :mod:`baselines.held_out`).
 
 Run: ``python -m baselines.robustness --out DIR [--dt 1e-3] [--duration 40] [--workers 2]``.
 """
@@ -19,6 +25,7 @@ from tqdm import tqdm
 
 from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.registration import PAPER_SCENARIOS
+from baselines import held_out, initial_error
 from baselines.output_dir import prepare_output_dir
 from baselines.simulation import add_run_arguments, simulate
 
@@ -185,15 +192,32 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     out = prepare_output_dir(args.out, args.force)
     rows = sweep(args.dt, args.duration, args.workers)
-    with open(out / "robustness.csv", "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    _write_csv(out / "robustness.csv", rows)
     table = markdown_table(rows, args.dt, args.duration)
     (out / "robustness.md").write_text(table)
     print(f"wrote {plot(rows, out / 'robustness.png')}")
     print(table)
+    e0_rows = initial_error.initial_error_sweep()
+    _write_csv(out / "initial_error.csv", e0_rows)
+    e0_table = initial_error.markdown_table(e0_rows, 0.01, 20.0)
+    (out / "initial_error.md").write_text(e0_table)
+    print(f"wrote {initial_error.plot(e0_rows, out / 'initial_error.png')}")
+    print(e0_table)
+    tables = []
+    for dt in (0.01, 1e-3):
+        figures = held_out.held_out_figures(dt=dt)
+        _write_csv(out / f"held_out_dt{dt:g}.csv", figures)
+        tables.append(held_out.markdown_table(figures, dt, 20.0))
+    (out / "held_out.md").write_text("\n".join(tables))
+    print("\n".join(tables))
     return 0
+
+
+def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 if __name__ == "__main__":

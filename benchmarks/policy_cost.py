@@ -1,5 +1,6 @@
 """Cost of Scheme I's ``predict``: one observation (target <= 30 us), ``memberships=5`` (15,625 rules
-for Z_2) against 3 (729 rules) (target <= 1.5x), and a batch of 1024 observations (target <= 1 ms).
+for Z_2) against 3 (729 rules) (target <= 1.5x), a batch of 1024 observations (target <= 1 ms), and
+the saturation-aware ``scheme1_aw`` against ``scheme1`` on one observation (target <= 1.5x).
 Printed beside the cost of one env step measured in the same run, for scale.
 
 Run: ``python benchmarks/policy_cost.py``.
@@ -44,6 +45,9 @@ def main() -> None:
         costs[memberships] = cost_us(lambda: policy.predict(obs), 20000)
         print(f"scheme1 predict, one observation, memberships={memberships} ({rules} rules for Z_2): {costs[memberships]:.1f} us")
     print(f"memberships=5 / memberships=3: {costs[5] / costs[3]:.2f}x (target <= 1.5x)")
+    robust = make_policy("scheme1_aw", env)
+    robust_cost = cost_us(lambda: robust.predict(obs), 20000)
+    print(f"scheme1_aw predict, one observation: {robust_cost:.1f} us = {robust_cost / costs[3]:.2f}x scheme1 (target <= 1.5x)")
     print(f"one env step of {ENV_ID} in the same run: {step:.1f} us; scheme1 predict = {costs[3] / step:.2f}x an env step")
     batch = np.tile(obs, (1024, 1))
     policy = make_policy("scheme1", env)

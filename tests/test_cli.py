@@ -12,7 +12,8 @@ def run(capsys, *argv):
 def test_list_shows_envs_policies_and_agents(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    for name in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "scheme1", "scheme2", "pid", "uncompensated", "zero", "ppo", "sac", "td3"):
+    for name in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/Example1Randomized-v0", "scheme1", "scheme2",
+                 "scheme1_aw", "scheme2_aw", "oracle", "pid", "uncompensated", "zero", "ppo", "sac", "td3"):
         assert name in out
 
 
@@ -28,21 +29,22 @@ def test_unknown_algo_env_and_policy_are_clear_errors(capsys, tmp_path):
 
 def test_compare_refuses_a_non_empty_output_folder(capsys, tmp_path):
     (tmp_path / "keep.txt").write_text("mine")
-    code, err = run(capsys, "compare", "--policies", "zero", "--episodes", "0", "--out", str(tmp_path))
+    code, err = run(capsys, "compare", "--policies", "zero", "--scenarios", "0", "--out", str(tmp_path))
     assert code == 2 and "not empty" in err
 
 
 def test_evaluate_prints_the_summary_table(capsys):
-    assert main(["evaluate", "--policies", "pid", "sac", "--envs", "backlash_envs/RobotArm-v0", "--episodes", "1"]) == 0
+    assert main(["evaluate", "--policies", "pid", "zero", "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "2"]) == 0
     out = capsys.readouterr().out
-    assert "| RobotArm-v0 | pid | 2 |" in out and "| RobotArm-v0 | sac | 2 |" in out
+    assert "| RobotArm-v0 | pid | 1 | 2 |" in out and "| RobotArm-v0 | zero | 1 | 2 |" in out
 
 
 def test_train_and_reproduce_subcommands(capsys, tmp_path):
     import yaml
 
     hyperparams = tmp_path / "ppo.yml"
-    entry = {"policy": "MlpPolicy", "n_envs": 2, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1, "normalize": True}
+    entry = {"policy": "MlpPolicy", "n_envs": 2, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1, "normalize": True,
+             "validation_scenarios": 2}
     hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArm-v0": entry}))
     argv = ["train", "--algo", "ppo", "--env", "backlash_envs/RobotArm-v0", "--out", str(tmp_path / "m"), "--hyperparams", str(hyperparams), "--no-progress"]
     assert main(argv) == 0

@@ -1,40 +1,74 @@
 import csv
 
 import numpy as np
+import pytest
 
-from agents.comparison import compare, evaluate_suite, suite
+from agents.comparison import RESULT_COLUMNS, compare, evaluate_suite, make_jobs
+from backlash_envs.suites import make_suite
 
-
-def test_suite_is_the_same_for_every_policy():
-    assert suite(2) == [("paper", {}, 0), ("random-0", {"randomize": True}, 1000), ("random-1", {"randomize": True}, 1001)]
-
-
-def test_compare_writes_table_csv_and_plot(tmp_path):
-    table = compare(["backlash_envs/RobotArm-v0", "backlash_envs/Example1-v0"], ["pid", "zero"], 1, tmp_path)
-    assert "| RobotArm-v0 | pid | 2 |" in table
-    with open(tmp_path / "results.csv") as handle:
-        rows = list(csv.DictReader(handle))
-    assert len(rows) == 4
-    assert {"env", "policy", "episodes", "rmse", "rmse_ss", "max_abs_ss", "iae", "tv_rate", "peak_v", "diverged"} <= set(rows[0])
-    zero = next(row for row in rows if row["policy"] == "zero" and row["env"].endswith("Example1-v0"))
-    assert float(zero["diverged"]) == 1.0
-    assert (tmp_path / "results.md").read_text() == table
-    assert (tmp_path / "paper_scenario_RobotArm-v0.png").stat().st_size > 0
+ARM, EX1 = "backlash_envs/RobotArm-v0", "backlash_envs/Example1-v0"
 
 
-def test_every_policy_sees_the_same_scenarios():
-    rows = evaluate_suite(["backlash_envs/RobotArm-v0"], ["zero", "pid"], 2, progress=False)
-    by_policy = {name: [row for row in rows if row["policy"] == name] for name in ("zero", "pid")}
-    assert [row["seed"] for row in by_policy["zero"]] == [row["seed"] for row in by_policy["pid"]] == [0, 1000, 1001]
+def read(path):
+    with open(path) as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_compare_writes_results_episodes_table_and_plots(tmp_path):
+    table = compare([ARM, EX1], ["pid", "zero", "oracle"], 4, tmp_path, progress=False)
+    results = read(tmp_path / "results.csv")
+    assert [(row["env"], row["policy"]) for row in results] == [(env, name) for env in (ARM, EX1) for name in ("pid", "zero", "oracle")]
+    assert list(results[0]) == list(RESULT_COLUMNS)
+    zero = next(row for row in results if row["policy"] == "zero" and row["env"] == EX1)
+    assert float(zero["diverged_rate"]) == 1.0 and zero["rmse_ss_iqm"] == "inf" and float(zero["diverged_lo"]) > 0.3
+    oracle = next(row for row in results if row["policy"] == "oracle" and row["env"] == ARM)
+    assert oracle["privileged"] == "True" and float(oracle["rmse_ss_lo"]) <= float(oracle["rmse_ss_iqm"]) <= float(oracle["rmse_ss_hi"])
+    episodes = read(tmp_path / "episodes.csv")
+    assert len(episodes) == 2 * 3 * (1 + 4)
+    assert {row["reason"] for row in episodes if row["policy"] == "zero" and row["env"] == EX1} == {"left the state bound"}
+    assert "oracle (*privileged*)" in table and (tmp_path / "results.md").read_text() == table
+    for name in ("paper_scenario", "profiles", "distributions"):
+        assert (tmp_path / f"{name}_RobotArm-v0.png").stat().st_size > 0
+
+
+def test_every_policy_sees_the_same_held_out_scenarios():
+    rows, _ = evaluate_suite([ARM], ["zero", "pid"], 3, progress=False)
+    test = make_suite("test", 3)
+    for name in ("zero", "pid"):
+        assert [row["reset_seed"] for row in rows if row["policy"] == name] == [0, *test.seeds]
     # Zero input: the arm's response to the scenario alone; different scenarios give different episodes.
-    assert len({round(row["rmse"], 9) for row in by_policy["zero"]}) == 3
+    assert len({round(row["rmse"], 9) for row in rows if row["policy"] == "zero"}) == 4
+
+
+def test_a_policy_giving_up_on_a_scenario_fails_that_scenario_only(tmp_path):
+    # Scheme II overflows its Nussbaum gain on some of these arm scenarios (eta_max lowered to make it happen).
+    from agents import comparison
+
+    rows, _ = evaluate_suite([ARM], ["scheme2"], 6, progress=False)
     assert all(np.isfinite(row["rmse"]) for row in rows)
+    job = comparison.EvaluationJob(ARM, "scheme2", None, 6)
+    original = comparison.make_policy
+    comparison.make_policy = lambda name, envs: original(name, envs, eta_max=5.0)
+    try:
+        failed = [row for row in comparison.evaluate_job(job)["rows"] if row["reason"].startswith("NussbaumOverflowError")]
+    finally:
+        comparison.make_policy = original
+    assert 0 < len(failed) < 7 and all(row["diverged"] == 1.0 for row in failed)
+
+
+def test_unknown_names_and_bad_counts_are_refused():
+    with pytest.raises(ValueError, match="unknown policy"):
+        make_jobs([ARM], ["mpc"], 1)
+    with pytest.raises(ValueError, match="env id"):
+        make_jobs(["CartPole-v1"], ["pid"], 1)
+    with pytest.raises(ValueError, match="scenarios must be an integer >= 0"):
+        make_jobs([ARM], ["pid"], -1)
 
 
 def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
     # Envs, baselines and one machine's agents are deterministic: the files agree byte for byte.
-    arguments = (["backlash_envs/Example1-v0"], ["scheme1", "pid", "sac"], 1)
-    compare(*arguments, tmp_path / "first")
-    compare(*arguments, tmp_path / "second")
+    arguments = ([EX1], ["scheme1_aw", "pid"], 3)
+    compare(*arguments, tmp_path / "first", progress=False)
+    compare(*arguments, tmp_path / "second", progress=False)
     for name in ("results.csv", "episodes.csv", "results.md"):
         assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "second" / name).read_bytes()

@@ -32,14 +32,14 @@ def test_train_with_progress_bar_then_evaluate(tmp_path):
     assert {"model.zip", "vecnormalize.pkl", "metadata.json", "probe.json"} <= {path.name for path in model.iterdir()}
     assert "ppo backlash_envs/RobotArm-v0" in result.stderr  # the bar's label
     assert json.loads((model / "metadata.json").read_text())["timesteps"] == 64
-    result = backlash("evaluate", "--policies", "pid", model, "--envs", ARM, "--episodes", "1")
+    result = backlash("evaluate", "--policies", "pid", model, "--envs", ARM, "--scenarios", "1")
     assert result.returncode == 0, result.stderr[-2000:]
-    assert "| RobotArm-v0 | pid | 2 |" in result.stdout and f"| RobotArm-v0 | {model} | 2 |" in result.stdout
+    assert "| RobotArm-v0 | pid | 1 | 1 |" in result.stdout and f"| RobotArm-v0 | {model} | 1 | 1 |" in result.stdout
 
 
 def test_compare_one_scenario(tmp_path):
     out = tmp_path / "results"
-    result = backlash("compare", "--envs", ARM, "--policies", "pid", "zero", "--episodes", "0", "--out", out)
+    result = backlash("compare", "--envs", ARM, "--policies", "pid", "zero", "--scenarios", "0", "--out", out)
     assert result.returncode == 0, result.stderr[-2000:]
     assert {"results.csv", "episodes.csv", "results.md", "paper_scenario_RobotArm-v0.png"} <= {path.name for path in out.iterdir()}
     with open(out / "results.csv") as handle:
@@ -56,7 +56,8 @@ def test_reproduce_short(tmp_path):
     ("argv", "named"),
     [
         (("train", "--algo", "dqn", "--env", ARM), "algo"),
-        (("compare", "--episodes", "-1", "--policies", "zero"), "episodes"),
+        (("compare", "--scenarios", "-1", "--policies", "zero"), "scenarios"),
+        (("train", "--algo", "ppo", "--env", ARM, "--seed", "-3"), "seed"),
         (("evaluate", "--envs", "CartPole-v1"), "env id"),
         (("train", "--algo", "ppo", "--env", ARM, "--timesteps", "many"), "--timesteps"),
     ],

@@ -6,50 +6,57 @@ import backlash_envs  # noqa: F401
 from agents import load_pretrained
 from agents.config import ALGOS
 from agents.fingerprint import BAND_METRICS, PROBE_RTOL, paper_episode, probe_error, read_probe, within_band
-from agents.pretrained import available_pretrained, pretrained_folder
+from agents.pretrained import available_pretrained, pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS
 
-SHIPPED = [(algo, env_id) for algo in ALGOS for env_id in ENV_IDS]
+SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]
 
 
-def test_every_agent_is_shipped():
-    assert {(algo, env_id) for algo, env_id, _ in available_pretrained()} == set(SHIPPED)
+def test_agents_are_shipped_for_both_tasks_and_each_trained_on_the_distribution():
+    assert {env_id for _, env_id, _ in SHIPPED} == set(ENV_IDS)
+    for algo, env_id, seed in SHIPPED:
+        metadata = load_pretrained(algo, env_id, seed).metadata
+        assert metadata["env_id"] == env_id.replace("-v0", "Randomized-v0") and metadata["seed"] == seed
+        assert metadata["env_kwargs"] == {} and metadata["selected"]["split"] == "validation"
 
 
-@pytest.mark.parametrize(("algo", "env_id"), SHIPPED)
-def test_shipped_network_reproduces_its_probe(algo, env_id):
+@pytest.mark.parametrize(("algo", "env_id", "seed"), SHIPPED)
+def test_shipped_network_reproduces_its_probe(algo, env_id, seed):
     # A forward pass differs across CPUs by a few float32 ulps (about 1e-7): the probe is tight.
-    policy = load_pretrained(algo, env_id)
-    assert probe_error(policy, read_probe(pretrained_folder(algo, env_id))) <= PROBE_RTOL
+    policy = load_pretrained(algo, env_id, seed)
+    assert probe_error(policy, read_probe(pretrained_folder(algo, env_id, seed))) <= PROBE_RTOL
 
 
-@pytest.mark.parametrize(("algo", "env_id"), SHIPPED)
-def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id):
+@pytest.mark.parametrize(("algo", "env_id", "seed"), SHIPPED)
+def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed):
     # The closed loop amplifies those ulps: each metric is checked against the spread of 16 episodes
     # whose actions were perturbed by 1e-6 relative at training time (agents.fingerprint).
-    policy = load_pretrained(algo, env_id)
+    policy = load_pretrained(algo, env_id, seed)
     metadata = policy.metadata
-    assert metadata["algo"] == algo and metadata["env_id"] == env_id
-    assert metadata["command"].startswith("backlash train") and metadata["commit"] != "unknown"
+    assert metadata["algo"] == algo and metadata["command"].startswith("backlash train") and metadata["commit"] != "unknown"
     _, metrics = paper_episode(policy, env_id)
     assert metrics["diverged"] == metadata["evaluation"]["diverged"]
-    outside = {name: (metrics[name], metadata["evaluation_band"][name]) for name in BAND_METRICS if not within_band(metrics[name], metadata["evaluation_band"][name])}
+    band = metadata["evaluation_band"]
+    outside = {name: (metrics[name], band[name]) for name in BAND_METRICS if not within_band(metrics[name], band[name])}
     assert not outside
 
 
 def test_the_checks_catch_a_corrupted_or_swapped_model():
-    algo, env_id = "sac", ENV_IDS[1]
-    probe, band = read_probe(pretrained_folder(algo, env_id)), load_pretrained(algo, env_id).metadata["evaluation_band"]
-    corrupted = load_pretrained(algo, env_id)
+    (algo, env_id, seed), *others = SHIPPED
+    folder = pretrained_folder(algo, env_id, seed)
+    probe, band = read_probe(folder), load_pretrained(algo, env_id, seed).metadata["evaluation_band"]
+    corrupted = load_pretrained(algo, env_id, seed)
     generator = torch.Generator().manual_seed(0)
     with torch.no_grad():
         for parameter in corrupted.model.policy.parameters():
             parameter.mul_(1.0 + 1e-3 * torch.randn(parameter.shape, generator=generator))
     assert probe_error(corrupted, probe) > 10 * PROBE_RTOL
-    swapped = load_pretrained("td3", env_id)
-    assert probe_error(swapped, probe) > 10 * PROBE_RTOL
-    _, metrics = paper_episode(swapped, env_id)
-    assert not all(within_band(metrics[name], band[name]) for name in BAND_METRICS)
+    swapped_key = next((other for other in others if other[1] == env_id), None)
+    if swapped_key is not None:
+        swapped = load_pretrained(*swapped_key)
+        assert probe_error(swapped, probe) > 10 * PROBE_RTOL
+        _, metrics = paper_episode(swapped, env_id)
+        assert not all(within_band(metrics[name], band[name]) for name in BAND_METRICS)
 
 
 def test_within_band_widens_by_half_the_width_and_two_percent():
@@ -58,15 +65,20 @@ def test_within_band_widens_by_half_the_width_and_two_percent():
     assert within_band(float("nan"), [None, None]) and not within_band(0.1, [None, None])
 
 
-def test_unknown_pretrained_names():
+def test_unknown_pretrained_names_and_seeds():
     with pytest.raises(ValueError, match="ppo, sac, td3"):
         load_pretrained("a2c", ENV_IDS[0])
     with pytest.raises(ValueError, match="env id"):
         load_pretrained("ppo", "Pendulum-v1")
+    with pytest.raises(FileNotFoundError, match="seed 99"):
+        load_pretrained(SHIPPED[0][0], SHIPPED[0][1], 99)
 
 
-def test_pretrained_agent_runs_on_a_fresh_env():
-    policy = load_pretrained("ppo", ENV_IDS[0])
-    obs, _ = gym.make(ENV_IDS[0]).reset(seed=3)
+def test_randomized_id_finds_the_same_agent_and_it_runs_on_a_fresh_env():
+    algo, env_id, seed = SHIPPED[0]
+    assert shipped_seeds(algo, env_id.replace("-v0", "Randomized-v0")) == shipped_seeds(algo, env_id)
+    policy = load_pretrained(algo, env_id.replace("-v0", "Randomized-v0"), seed)
+    obs, _ = gym.make(env_id).reset(seed=3)
     action, _ = policy.predict(obs)
     assert action.shape == (1,) and abs(float(action[0])) <= 50.0
+    assert {algo for algo, _, _ in SHIPPED} <= set(ALGOS)

@@ -12,13 +12,19 @@ from agents.training import train
 from backlash_envs.rollout import run_episode
 
 ENV = "backlash_envs/RobotArm-v0"
-COMMON = {"policy": "MlpPolicy", "normalize": "{'norm_obs': True, 'norm_reward': False}", "policy_kwargs": "dict(net_arch=[16])"}
+COMMON = {
+    "policy": "MlpPolicy", "normalize": "{'norm_obs': True, 'norm_reward': False}", "policy_kwargs": "dict(net_arch=[16])",
+    "validation_interval": 100, "validation_scenarios": 3,
+}
 TINY = {
     "ppo": {**COMMON, "n_envs": 2, "n_timesteps": 256, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
     "sac": {**COMMON, "n_timesteps": 200, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32},
     "td3": {**COMMON, "n_timesteps": 200, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32, "noise_type": "normal", "noise_std": 0.1},
 }
-METADATA_KEYS = {"algo", "env_id", "command", "seed", "timesteps", "wall_time_s", "versions", "commit", "evaluation", "evaluation_band", "v_max", "env_kwargs"}
+METADATA_KEYS = {
+    "algo", "env_id", "command", "seed", "timesteps", "wall_time_s", "versions", "commit", "evaluation", "evaluation_band", "v_max",
+    "env_kwargs", "selected",
+}
 
 
 def tiny_hyperparams(tmp_path, algo):
@@ -31,7 +37,7 @@ def tiny_hyperparams(tmp_path, algo):
 def test_train_save_load_evaluate(tmp_path, algo):
     out = tmp_path / "model"
     metadata = train(algo, ENV, out, seed=1, progress=False, hyperparams=tiny_hyperparams(tmp_path, algo), command="test")
-    assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "model.zip", "probe.json", "vecnormalize.pkl"]
+    assert sorted(path.name for path in out.iterdir()) == ["learning_curve.csv", "metadata.json", "model.zip", "probe.json", "vecnormalize.pkl"]
     saved = json.loads((out / "metadata.json").read_text())
     assert METADATA_KEYS <= set(saved) and saved["timesteps"] == TINY[algo]["n_timesteps"] and saved["seed"] == 1
     assert {"torch", "stable_baselines3", "gymnasium", "numpy", "python"} <= set(saved["versions"])
@@ -89,3 +95,37 @@ def test_missing_and_corrupt_model_files_are_named(tmp_path):
 def test_tensorboard_logging_when_asked(tmp_path):
     train("ppo", ENV, tmp_path / "model", progress=False, hyperparams=tiny_hyperparams(tmp_path, "ppo"), tensorboard=tmp_path / "tb")
     assert any((tmp_path / "tb").iterdir())
+
+
+def test_training_on_the_distribution_keeps_its_curve_and_ships_the_best_point(tmp_path):
+    from agents.validation import read_curve
+
+    path = tmp_path / "sac.yml"
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY["sac"], "n_envs": 2, "n_timesteps": 400}}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", seed=2, progress=False, hyperparams=path)
+    curve = read_curve(tmp_path / "m")
+    assert [point["timesteps"] for point in curve] == [100, 200, 300, 400]
+    best = min(curve, key=lambda point: (point["diverged_rate"], point["rmse_ss_iqm"]))
+    assert metadata["selected"]["timesteps"] == best["timesteps"] and metadata["selected"]["split"] == "validation"
+    # The paper-scenario evaluation runs on the task's base id.
+    assert metadata["evaluation"]["env_id"] == ENV
+
+
+def test_grid_trains_each_seed_once_and_resumes(tmp_path):
+    from agents.grid import TrainJob, train_grid
+
+    jobs = [TrainJob("ppo", ENV, seed, str(tmp_path / f"seed{seed}"), hyperparams=str(tiny_hyperparams(tmp_path, "ppo"))) for seed in (0, 1)]
+    first = train_grid(jobs, progress=False)
+    assert [result["skipped"] for result in first] == [False, False]
+    (tmp_path / "seed1" / "model.zip").unlink()  # as if seed 1 had been interrupted before finishing
+    import shutil
+
+    shutil.rmtree(tmp_path / "seed1")
+    again = train_grid(jobs, progress=False)
+    assert [result["skipped"] for result in again] == [True, False]
+    assert json.loads((tmp_path / "seed0" / "metadata.json").read_text())["seed"] == 0
+
+
+def test_training_seeds_stay_below_the_held_out_range(tmp_path):
+    with pytest.raises(ValueError, match=r"seed must be an integer in \[0, 2\*\*31\)"):
+        train("ppo", ENV, tmp_path / "m", seed=2**32, progress=False, hyperparams=tiny_hyperparams(tmp_path, "ppo"))

@@ -1,26 +1,32 @@
 # TD3 hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/td3.yml).
-# Budget: about 15 minutes per env on one CPU core.
-backlash_envs/Example1-v0: &td3-defaults
-  n_timesteps: !!float 1e5
+# The shipped agents train on the Randomized ids with the env's default reward. Four envs of the
+# native batched env, two gradient steps per four env steps: 3e5 env steps, about 8 minutes on one core.
+backlash_envs/Example1Randomized-v0: &td3-defaults
+  n_envs: 4
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
-  env_kwargs:
-    reward:
-      error_scale: 0.02
   learning_rate: !!float 1e-3
-  buffer_size: 100000
+  buffer_size: 300000
   batch_size: 256
-  learning_starts: 2000
+  learning_starts: 5000
   gamma: 0.99
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   noise_type: 'normal'
   noise_std: 0.1
   policy_kwargs: "dict(net_arch=[64, 64])"
+
+backlash_envs/RobotArmRandomized-v0:
+  <<: *td3-defaults
+
+# The paper's scenario alone (not what the shipped agents train on).
+backlash_envs/Example1-v0:
+  <<: *td3-defaults
 
 backlash_envs/RobotArm-v0:
   <<: *td3-defaults

@@ -1,0 +1,67 @@
+"""A training grid: one job per seed, each writing one model folder, resumable.
+
+``backlash train --algo A --env E --seeds 0 1 2 3 4 --out DIR`` writes ``DIR/seed<k>`` per seed.
+A seed whose folder already holds a finished model is skipped; an interrupted run leaves only its
+hidden ``.seed<k>.partial`` folder, which the next run starts afresh.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from agents.agent_policy import MODEL_FILE
+from agents.executors import run_jobs
+
+
+@dataclass(frozen=True)
+class TrainJob:
+    """One training run of a grid.
+
+    :param algo: the algorithm.
+    :param env_id: the env id trained on.
+    :param seed: the training seed.
+    :param out: the model folder.
+    :param timesteps: the budget (``None``: the hyperparameter file's).
+    :param hyperparams: a YAML file instead of the shipped one.
+    :param command: the command line to record.
+    :param threads: torch threads.
+    """
+
+    algo: str
+    env_id: str
+    seed: int
+    out: str
+    timesteps: int | None = None
+    hyperparams: str | None = None
+    command: str | None = None
+    threads: int = 1
+
+
+def run_train_job(job: TrainJob) -> dict[str, Any]:
+    """Train one seed unless its model exists (no progress bar: grids run many at once).
+
+    :param job: the run.
+    :return: ``{"seed", "out", "skipped"}`` and, when trained, the wall time.
+    """
+    import torch
+
+    from agents.training import train
+
+    if (Path(job.out) / MODEL_FILE).is_file():
+        return {"seed": job.seed, "out": job.out, "skipped": True}
+    torch.set_num_threads(job.threads)
+    metadata = train(job.algo, job.env_id, job.out, timesteps=job.timesteps, seed=job.seed, progress=False, hyperparams=job.hyperparams, command=job.command)
+    return {"seed": job.seed, "out": job.out, "skipped": False, "wall_time_s": metadata["wall_time_s"]}
+
+
+def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = None, progress: bool = True) -> list[dict[str, Any]]:
+    """Run every job (in-process or on Ray); finished seeds are skipped.
+
+    :param jobs: the runs.
+    :param ray: a local Ray instance, one worker per core.
+    :param address: an existing Ray cluster.
+    :param progress: show a progress bar over the jobs.
+    """
+    return run_jobs(run_train_job, jobs, ray=ray, address=address, progress=progress, description="train")

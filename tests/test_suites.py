@@ -1,0 +1,45 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import backlash_envs  # noqa: F401
+from backlash_envs.registration import RANDOMIZED_IDS, base_env_id
+from backlash_envs.suites import HELD_OUT_FLOOR, TRAINING_SEED_LIMIT, check_training_seed, held_out_seeds, make_suite
+
+
+def test_held_out_lists_are_fixed_disjoint_and_out_of_training_reach():
+    validation, test = held_out_seeds("validation", 200), held_out_seeds("test", 200)
+    assert not set(validation) & set(test)
+    assert min(validation + test) >= HELD_OUT_FLOOR > TRAINING_SEED_LIMIT
+    assert held_out_seeds("test", 5) == test[:5]  # a longer list starts with the shorter one
+    assert make_suite("test").seeds == test[:100] and len(make_suite("validation")) == 50
+
+
+def test_splits_and_their_envs():
+    assert make_suite("paper").seeds == (0,) and make_suite("paper").env_kwargs == {}
+    suite = make_suite("test", 3)
+    assert suite.env_kwargs == {"randomize": True} and suite.labels() == ["test-0", "test-1", "test-2"]
+    env = gym.make("backlash_envs/Example1-v0", **suite.env_kwargs)
+    starts = {tuple(np.round(env.reset(seed=seed)[0][:2], 6)) for seed in suite.seeds}
+    assert len(starts) == 3
+    with pytest.raises(ValueError, match="split"):
+        make_suite("train")
+
+
+def test_randomized_ids_are_the_base_envs_with_randomize():
+    for randomized, base in RANDOMIZED_IDS.items():
+        assert base_env_id(randomized) == base and base_env_id(base) == base
+        env = gym.make(randomized)
+        assert env.unwrapped.randomization is not None
+        assert env.unwrapped.plant.__class__ is gym.make(base).unwrapped.plant.__class__
+        a, b = env.reset(seed=1)[0], env.reset(seed=2)[0]
+        assert not np.allclose(a, b)
+    vector = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    assert vector.template.randomization is not None
+
+
+def test_training_seed_check():
+    assert check_training_seed(4) == 4
+    for bad in (-1, 2**31, 1.5, True):
+        with pytest.raises(ValueError, match="seed"):
+            check_training_seed(bad)
