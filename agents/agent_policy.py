@@ -66,6 +66,19 @@ class AgentPolicy:
     def reset(self) -> None:
         """No state between steps (the MLP policies are memoryless)."""
 
+    def raw_action(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> np.ndarray:
+        """The model's action in [-1, 1] for raw observations (normalised here).
+
+        :param observation: shape ``(obs_dim,)`` or ``(N, obs_dim)``.
+        :param state: passed to the model.
+        :param episode_start: passed to the model.
+        :param deterministic: use the mean action.
+        """
+        obs = np.asarray(observation, dtype=np.float64)
+        normalised = np.clip((obs - self._mean) * self._scale, -self._clip, self._clip).astype(np.float32)
+        action, _ = self.model.predict(normalised, state=state, episode_start=episode_start, deterministic=deterministic)
+        return np.clip(action, -1.0, 1.0)
+
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """SB3's ``predict`` on raw env observations.
 
@@ -75,7 +88,4 @@ class AgentPolicy:
         :param deterministic: use the mean action.
         :return: env actions of shape ``(1,)`` or ``(N, 1)``, and the model's state.
         """
-        obs = np.asarray(observation, dtype=np.float64)
-        normalised = np.clip((obs - self._mean) * self._scale, -self._clip, self._clip).astype(np.float32)
-        action, state = self.model.predict(normalised, state=state, episode_start=episode_start, deterministic=deterministic)
-        return (np.clip(action, -1.0, 1.0) * self.v_max).astype(np.float32), state
+        return (self.raw_action(observation, state, episode_start, deterministic) * self.v_max).astype(np.float32), None

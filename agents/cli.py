@@ -16,13 +16,14 @@ def _train(args: argparse.Namespace) -> int:
     from agents.training import train
 
     command = "backlash " + " ".join(sys.argv[1:])
-    name = f"runs/{args.algo}-{args.env.split('/')[-1]}"
+    name = f"runs/{'residual_' if args.residual else ''}{args.algo}-{args.env.split('/')[-1]}"
     if args.seeds is None and not (args.ray or args.address):
         torch.set_num_threads(args.threads)
         out = args.out or f"{name}-seed{args.seed}"
         metadata = train(
             args.algo, args.env, out, timesteps=args.timesteps, seed=args.seed, tensorboard=args.tensorboard,
-            progress=not args.no_progress, hyperparams=args.hyperparams, command=command,
+            progress=not args.no_progress, hyperparams=args.hyperparams, command=command, residual=args.residual,
+            residual_scale=args.residual_scale,
         )
         evaluation, selected = metadata["evaluation"], metadata["selected"]
         print(f"saved {out}: {metadata['timesteps']} steps in {metadata['wall_time_s']} s; selected at {selected['timesteps']} steps "
@@ -32,10 +33,11 @@ def _train(args: argparse.Namespace) -> int:
     from agents.config import check_algo, load_config
 
     check_algo(args.algo)
-    load_config(args.algo, args.env, args.hyperparams)
+    load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale)
     out = Path(args.out or name)
     seeds = args.seeds if args.seeds is not None else [args.seed]
-    jobs = [TrainJob(args.algo, args.env, seed, str(out / f"seed{seed}"), args.timesteps, args.hyperparams, command, args.threads) for seed in seeds]
+    jobs = [TrainJob(args.algo, args.env, seed, str(out / f"seed{seed}"), args.timesteps, args.hyperparams, command, args.threads,
+                     args.residual, args.residual_scale) for seed in seeds]
     for result in train_grid(jobs, ray=args.ray, address=args.address, progress=not args.no_progress):
         state = "already there, skipped" if result["skipped"] else f"trained in {result['wall_time_s']} s"
         print(f"seed {result['seed']}: {result['out']} ({state})")
@@ -61,7 +63,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--out", help="model folder to create (default runs/<algo>-<env>-seed<seed>), or the grid's folder")
     _executor_arguments(train)
     train.add_argument("--tensorboard", help="TensorBoard log folder")
-    train.add_argument("--hyperparams", help="YAML file instead of agents/hyperparams/<algo>.yml")
+    train.add_argument("--hyperparams", help="YAML file instead of agents/hyperparams/<algo>.yml (residual_<algo>.yml with --residual)")
+    train.add_argument("--residual", metavar="BASE", help="train a residual agent on top of this baseline (e.g. scheme1_aw): v = v_base + scale * a")
+    train.add_argument("--residual-scale", type=float, help="the residual correction's bound in units of v (default 10)")
     train.add_argument("--threads", type=int, default=1, help="torch threads (default 1: fastest for small MLPs)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(run=_train)
@@ -104,7 +108,7 @@ def _list(args: argparse.Namespace) -> int:
     print("envs:      " + ", ".join(ENV_IDS) + " (the paper's scenarios)")
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
     print("baselines: " + ", ".join(POLICY_NAMES))
-    print("agents:    " + ", ".join(ALGOS))
+    print("agents:    " + ", ".join(ALGOS) + "; residual agents: backlash train --residual BASE")
     print("pretrained:")
     shipped: dict[tuple[str, str], list[int]] = {}
     for algo, env_id, seed, _ in available_pretrained():

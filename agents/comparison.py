@@ -20,9 +20,9 @@ import gymnasium as gym
 import numpy as np
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.agent_policy import AgentPolicy
-from agents.config import ALGOS
+from agents.config import AGENT_NAMES
 from agents.executors import run_jobs
+from agents.loading import load_agent
 from agents.pretrained import load_pretrained, shipped_seeds
 from backlash_envs.registration import check_env_id
 from backlash_envs.rollout import run_batch
@@ -31,7 +31,7 @@ from backlash_envs.suites import make_suite
 from baselines import POLICY_NAMES, PRIVILEGED, make_policy
 from baselines.output_dir import prepare_output_dir
 
-POLICIES = POLICY_NAMES + ALGOS
+POLICIES = POLICY_NAMES + AGENT_NAMES
 DEFAULT_SCENARIOS = 100
 #: The columns of ``results.csv``, in order.
 RESULT_COLUMNS = (
@@ -67,9 +67,9 @@ def build_policy(name: str, envs: Any, env_id: str, seed: int | None) -> Any:
     """
     if name in POLICY_NAMES:
         return make_policy(name, envs)
-    if name in ALGOS:
+    if name in AGENT_NAMES:
         return load_pretrained(name, env_id, 0 if seed is None else seed)
-    return AgentPolicy.load(name)
+    return load_agent(name)
 
 
 def check_policy(name: str) -> str:
@@ -88,7 +88,7 @@ def default_policies(env_ids: list[str]) -> list[str]:
 
     :param env_ids: the tasks.
     """
-    return list(POLICY_NAMES) + [algo for algo in ALGOS if all(shipped_seeds(algo, env_id) for env_id in env_ids)]
+    return list(POLICY_NAMES) + [name for name in AGENT_NAMES if all(shipped_seeds(name, env_id) for env_id in env_ids)]
 
 
 def make_jobs(env_ids: list[str], policies: list[str], scenarios: int) -> list[EvaluationJob]:
@@ -106,7 +106,7 @@ def make_jobs(env_ids: list[str], policies: list[str], scenarios: int) -> list[E
         check_env_id(env_id)
         for name in policies:
             check_policy(name)
-            if name in ALGOS:
+            if name in AGENT_NAMES:
                 seeds = shipped_seeds(name, env_id)
                 if not seeds:
                     raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")

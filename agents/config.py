@@ -11,15 +11,19 @@ import numpy as np
 import yaml
 
 from backlash_envs.registration import ALL_ENV_IDS
-from backlash_envs.validation import check_choice
+from backlash_envs.validation import check_choice, check_positive
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3")
+#: Shipped residual agents by name -> the algorithm that trained them (on top of a baseline).
+RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3"}
+#: Every shipped agent's name.
+AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
 
 #: Keys of RL Zoo's format that describe the run rather than the algorithm.
 RUN_KEYS = {
     "n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "env_kwargs", "noise_type", "noise_std",
-    "validation_interval", "validation_scenarios",
+    "validation_interval", "validation_scenarios", "residual", "residual_scale",
 }
 
 
@@ -37,6 +41,8 @@ class TrainingConfig:
     :param algo_kwargs: keywords for the algorithm's constructor.
     :param validation_interval: env steps between validation points (``None``: a tenth of the budget, at least 2048).
     :param validation_scenarios: validation scenarios per point (``None``: the whole list).
+    :param residual: the base policy of a residual agent (:mod:`agents.residual`), or ``None``.
+    :param residual_scale: the residual correction's bound.
     """
 
     algo: str
@@ -49,6 +55,17 @@ class TrainingConfig:
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     validation_interval: int | None = None
     validation_scenarios: int | None = None
+    residual: str | None = None
+    residual_scale: float | None = None
+
+
+def check_agent_name(name: str) -> str:
+    """Return ``name`` if it is one of :data:`AGENT_NAMES` (an algo or a residual agent).
+
+    :param name: the name to check.
+    :raises ValueError: listing the valid ones otherwise.
+    """
+    return check_choice("agent", name, AGENT_NAMES)
 
 
 def check_algo(algo: str) -> str:
@@ -60,17 +77,23 @@ def check_algo(algo: str) -> str:
     return check_choice("algo", algo, ALGOS)
 
 
-def load_config(algo: str, env_id: str, path: str | Path | None = None) -> TrainingConfig:
+def load_config(algo: str, env_id: str, path: str | Path | None = None, residual: str | None = None, residual_scale: float | None = None) -> TrainingConfig:
     """Read the settings of ``algo`` for ``env_id``.
 
     :param algo: ``ppo``, ``sac`` or ``td3``.
     :param env_id: a registered env id (base or randomised).
-    :param path: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
-    :raises ValueError: on an unknown algo or env id, or an env id the file has no entry for.
+    :param path: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``
+        (``residual_<algo>.yml`` for a residual agent).
+    :param residual: train a residual agent on top of this baseline (overrides the file's ``residual``).
+    :param residual_scale: the residual correction's bound (overrides the file's ``residual_scale``).
+    :raises ValueError: on an unknown algo, env id or base, or an env id the file has no entry for.
     """
     check_algo(algo)
     check_choice("env id", env_id, ALL_ENV_IDS)
-    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    if path is None:
+        residual_file = HYPERPARAMS_DIR / f"residual_{algo}.yml"
+        path = residual_file if residual is not None and residual_file.is_file() else HYPERPARAMS_DIR / f"{algo}.yml"
+    path = Path(path)
     entries = yaml.safe_load(path.read_text())
     if env_id not in entries:
         raise ValueError(f"{path} has no entry for {env_id!r}; it has: {', '.join(entries)}")
@@ -86,6 +109,15 @@ def load_config(algo: str, env_id: str, path: str | Path | None = None) -> Train
         from stable_baselines3.common.noise import NormalActionNoise
 
         algo_kwargs["action_noise"] = NormalActionNoise(np.zeros(1), float(entry["noise_std"]) * np.ones(1))
+    base = residual if residual is not None else entry.get("residual")
+    if base is not None:
+        from agents.residual import DEFAULT_SCALE
+        from baselines.factory import PRIVILEGED, check_policy_name
+
+        if check_policy_name(base) in PRIVILEGED:
+            raise ValueError(f"residual base {base!r} reads the env's hidden state; choose a controller that reads only its observation")
+        scale = residual_scale if residual_scale is not None else entry.get("residual_scale", DEFAULT_SCALE)
+        entry["residual"], entry["residual_scale"] = base, check_positive("residual_scale", scale)
     return TrainingConfig(
         algo=algo,
         env_id=env_id,
@@ -97,6 +129,8 @@ def load_config(algo: str, env_id: str, path: str | Path | None = None) -> Train
         algo_kwargs=algo_kwargs,
         validation_interval=None if entry.get("validation_interval") is None else int(entry["validation_interval"]),
         validation_scenarios=None if entry.get("validation_scenarios") is None else int(entry["validation_scenarios"]),
+        residual=entry.get("residual"),
+        residual_scale=None if entry.get("residual_scale") is None else float(entry["residual_scale"]),
     )
 
 

@@ -87,6 +87,9 @@ def make_probe(policy: Any, observations: np.ndarray, size: int = PROBE_SIZE) ->
     :param size: how many to keep.
     """
     rows = np.array(observations[:: max(1, len(observations) // size)][:size], dtype=np.float32)
+    # A fresh state (a residual agent's base), so the probe is a function of the observations alone.
+    if hasattr(policy, "reset"):
+        policy.reset()
     actions, _ = policy.predict(rows, deterministic=True)
     return {"observations": rows.tolist(), "actions": np.asarray(actions, dtype=np.float32).tolist()}
 
@@ -99,6 +102,8 @@ def probe_error(policy: Any, probe: dict[str, Any]) -> float:
     :param probe: as written by :func:`make_probe`.
     """
     recorded = np.array(probe["actions"], dtype=np.float64)
+    if hasattr(policy, "reset"):
+        policy.reset()
     actions, _ = policy.predict(np.array(probe["observations"], dtype=np.float32), deterministic=True)
     return float(np.max(np.abs(np.asarray(actions, dtype=np.float64) - recorded) / np.maximum(np.abs(recorded), 1.0)))
 

@@ -27,6 +27,8 @@ class TrainJob:
     :param hyperparams: a YAML file instead of the shipped one.
     :param command: the command line to record.
     :param threads: torch threads.
+    :param residual: the base of a residual agent, or ``None``.
+    :param residual_scale: the residual correction's bound.
     """
 
     algo: str
@@ -37,6 +39,8 @@ class TrainJob:
     hyperparams: str | None = None
     command: str | None = None
     threads: int = 1
+    residual: str | None = None
+    residual_scale: float | None = None
 
 
 def run_train_job(job: TrainJob) -> dict[str, Any]:
@@ -52,7 +56,8 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
     if (Path(job.out) / MODEL_FILE).is_file():
         return {"seed": job.seed, "out": job.out, "skipped": True}
     torch.set_num_threads(job.threads)
-    metadata = train(job.algo, job.env_id, job.out, timesteps=job.timesteps, seed=job.seed, progress=False, hyperparams=job.hyperparams, command=job.command)
+    metadata = train(job.algo, job.env_id, job.out, timesteps=job.timesteps, seed=job.seed, progress=False, hyperparams=job.hyperparams,
+                     command=job.command, residual=job.residual, residual_scale=job.residual_scale)
     return {"seed": job.seed, "out": job.out, "skipped": False, "wall_time_s": metadata["wall_time_s"]}
 
 

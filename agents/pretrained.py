@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
-from agents.agent_policy import MODEL_FILE, AgentPolicy
-from agents.config import ALGOS, check_algo
+from agents.agent_policy import MODEL_FILE
+from agents.config import AGENT_NAMES, check_agent_name
+from agents.loading import load_agent
 from backlash_envs.registration import ENV_IDS, base_env_id
 
 PRETRAINED_DIR = Path(__file__).parent / "pretrained"
@@ -19,17 +21,17 @@ PRETRAINED_DIR = Path(__file__).parent / "pretrained"
 def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
     """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives.
 
-    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param algo: ``ppo``, ``sac``, ``td3``, ``residual_sac`` or ``residual_td3``.
     :param env_id: a base or randomised env id.
     :param seed: the training seed.
     """
-    return PRETRAINED_DIR / f"{check_algo(algo)}-{base_env_id(env_id).split('/')[-1]}" / f"seed{int(seed)}"
+    return PRETRAINED_DIR / f"{check_agent_name(algo)}-{base_env_id(env_id).split('/')[-1]}" / f"seed{int(seed)}"
 
 
 def shipped_seeds(algo: str, env_id: str) -> list[int]:
     """The training seeds shipped for ``algo`` on ``env_id``'s task, ascending.
 
-    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param algo: ``ppo``, ``sac``, ``td3``, ``residual_sac`` or ``residual_td3``.
     :param env_id: a base or randomised env id.
     """
     parent = pretrained_folder(algo, env_id).parent
@@ -41,13 +43,14 @@ def shipped_seeds(algo: str, env_id: str) -> list[int]:
 
 def available_pretrained() -> list[tuple[str, str, int, Path]]:
     """Every shipped agent as ``(algo, task id, seed, folder)``."""
-    return [(algo, env_id, seed, pretrained_folder(algo, env_id, seed)) for algo in ALGOS for env_id in ENV_IDS for seed in shipped_seeds(algo, env_id)]
+    return [(algo, env_id, seed, pretrained_folder(algo, env_id, seed)) for algo in AGENT_NAMES for env_id in ENV_IDS for seed in shipped_seeds(algo, env_id)]
 
 
-def load_pretrained(algo: str, env_id: str, seed: int = 0) -> AgentPolicy:
-    """The shipped agent ``algo`` for ``env_id``'s task: takes raw env observations, answers SB3's ``predict``.
+def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
+    """The shipped agent ``algo`` for ``env_id``'s task: takes raw env observations, answers SB3's ``predict``
+    (a residual agent runs its base inside and returns the total ``v``).
 
-    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param algo: ``ppo``, ``sac``, ``td3``, ``residual_sac`` or ``residual_td3``.
     :param env_id: a base or randomised env id.
     :param seed: the training seed (default 0).
     :raises ValueError: on an unknown algo or env id.
@@ -56,4 +59,4 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> AgentPolicy:
     folder = pretrained_folder(algo, env_id, seed)
     if not (folder / MODEL_FILE).is_file():
         raise FileNotFoundError(f"no shipped {algo} agent for {base_env_id(env_id)} with seed {seed} ({folder}); shipped seeds: {shipped_seeds(algo, env_id) or 'none'}")
-    return AgentPolicy.load(folder)
+    return load_agent(folder)

@@ -1,7 +1,7 @@
 """Regenerate the result tables that README.md quotes, and paste them between its
 ``<!-- results:NAME -->`` markers: every number the README quotes comes from a project command.
 
-Run: ``python -m agents.readme_results --out runs/readme`` (about 10 minutes on 2 cores), or paste
+Run: ``python -m agents.readme_results --out runs/readme`` (about 15 minutes on 2 cores), or paste
 tables already made: ``python -m agents.readme_results --paste reproduction=DIR/reproduction.md ...``.
 """
 
@@ -36,7 +36,8 @@ def regenerate(out: Path) -> dict[str, Path]:
     :param out: a new or empty folder.
     :return: block name -> the markdown file it takes.
     """
-    from agents.comparison import DEFAULT_EPISODES, POLICIES, compare
+    from agents import learning_curves
+    from agents.comparison import DEFAULT_SCENARIOS, compare
     from backlash_envs.registration import ENV_IDS
     from baselines import reproduce, robustness
     from baselines.output_dir import prepare_output_dir
@@ -45,13 +46,17 @@ def regenerate(out: Path) -> dict[str, Path]:
     reproduce.main(["--out", str(out / "reproduction")])
     reproduce.main(["--out", str(out / "reproduction-default-dt"), "--dt", "0.01"])
     robustness.main(["--out", str(out / "robustness")])
-    compare(list(ENV_IDS), list(POLICIES), DEFAULT_EPISODES, out / "comparison")
+    compare(list(ENV_IDS), None, DEFAULT_SCENARIOS, out / "comparison")
+    learning_curves.main(["--out", str(out / "learning-curves")])
     subprocess.run([sys.executable, "run_all.py", "--out", str((out / "benchmarks.md").resolve())], cwd=ROOT / "benchmarks", check=True)
     return {
         "reproduction": out / "reproduction" / "reproduction.md",
         "reproduction_default_dt": out / "reproduction-default-dt" / "reproduction.md",
         "robustness": out / "robustness" / "robustness.md",
+        "initial_error": out / "robustness" / "initial_error.md",
+        "held_out": out / "robustness" / "held_out.md",
         "comparison": out / "comparison" / "results.md",
+        "learning_curves": out / "learning-curves" / "learning_curves.md",
         "benchmarks": out / "benchmarks.md",
     }
 

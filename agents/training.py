@@ -23,7 +23,9 @@ import backlash_envs
 from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy
 from agents.config import TrainingConfig, load_config
 from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
+from agents.loading import load_agent
 from agents.progress import ProgressBar
+from agents.residual import ResidualAgentPolicy, ResidualVectorWrapper, ResidualWrapper, zero_residual
 from agents.validation import ValidationCallback
 from agents.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
@@ -31,9 +33,10 @@ from backlash_envs.suites import check_training_seed
 
 
 def make_training_env(config: TrainingConfig, seed: int) -> Any:
-    """The SB3 ``VecEnv`` a config trains on: ``n_envs`` envs, actions rescaled to [-1, 1],
-    observations normalised (``VecNormalize``). Several envs run as the native batched env through
-    :class:`~agents.vec_env_adapter.NativeVecEnv`; one runs in a ``DummyVecEnv``.
+    """The SB3 ``VecEnv`` a config trains on: ``n_envs`` envs, actions in [-1, 1], observations
+    normalised (``VecNormalize``). Several envs run as the native batched env through
+    :class:`~agents.vec_env_adapter.NativeVecEnv`; one runs in a ``DummyVecEnv``. With
+    ``config.residual``, each env is the residual task on top of that baseline (:mod:`agents.residual`).
 
     :param config: the settings.
     :param seed: the base seed.
@@ -41,18 +44,15 @@ def make_training_env(config: TrainingConfig, seed: int) -> Any:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
+    residual = config.residual is not None
     if config.n_envs > 1:
-        venv = VecMonitor(NativeVecEnv(config.env_id, config.n_envs, config.env_kwargs))
+        wrap = (lambda venv: ResidualVectorWrapper(venv, config.residual, config.residual_scale)) if residual else None
+        venv = VecMonitor(NativeVecEnv(config.env_id, config.n_envs, config.env_kwargs, wrap=wrap))
         venv.seed(seed)
     else:
-        venv = make_vec_env(
-            config.env_id,
-            n_envs=1,
-            seed=seed,
-            env_kwargs=config.env_kwargs,
-            wrapper_class=RescaleAction,
-            wrapper_kwargs={"min_action": np.float32(-1.0), "max_action": np.float32(1.0)},
-        )
+        wrapper, kwargs = (ResidualWrapper, {"base": config.residual, "scale": config.residual_scale}) if residual else (
+            RescaleAction, {"min_action": np.float32(-1.0), "max_action": np.float32(1.0)})
+        venv = make_vec_env(config.env_id, n_envs=1, seed=seed, env_kwargs=config.env_kwargs, wrapper_class=wrapper, wrapper_kwargs=kwargs)
     return VecNormalize(venv, **config.normalize) if config.normalize is not None else venv
 
 
@@ -66,6 +66,8 @@ def train(
     progress: bool = True,
     hyperparams: str | Path | None = None,
     command: str | None = None,
+    residual: str | None = None,
+    residual_scale: float | None = None,
 ) -> dict[str, Any]:
     """Train ``algo`` on ``env_id`` and save it in ``out``.
 
@@ -82,12 +84,14 @@ def train(
     :param progress: show a progress bar.
     :param hyperparams: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
     :param command: the command line to record (default: ``sys.argv``).
+    :param residual: train a residual agent on top of this baseline (:mod:`agents.residual`).
+    :param residual_scale: the residual correction's bound (default :data:`agents.residual.DEFAULT_SCALE`).
     :return: the metadata written.
     :raises FileExistsError: if ``out`` exists.
     """
     from stable_baselines3 import PPO, SAC, TD3
 
-    config = load_config(algo, env_id, hyperparams)
+    config = load_config(algo, env_id, hyperparams, residual, residual_scale)
     seed = check_training_seed(seed)
     out = Path(out)
     if out.exists():
@@ -102,10 +106,12 @@ def train(
     model = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo](
         config.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=None if tensorboard is None else str(tensorboard), **config.algo_kwargs
     )
+    if config.residual is not None:
+        zero_residual(model)
     v_max = float(gym.make(env_id).unwrapped.v_max)
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
-    validation = ValidationCallback(env_id, lambda trained, env: policy_of(trained, env, v_max), interval, staging / "best", config.validation_scenarios)
+    validation = ValidationCallback(env_id, lambda trained, env: policy_of(trained, env, v_max, config), interval, staging / "best", config.validation_scenarios)
     callbacks = [validation] + ([ProgressBar(f"{algo} {env_id}")] if progress else [])
     start = time.time()
     model.learn(total_timesteps=budget, callback=callbacks)
@@ -126,6 +132,7 @@ def train(
         "env_kwargs": config.env_kwargs,
         "v_max": v_max,
         "selected": {"split": "validation", **validation.best},
+        **({"base": config.residual, "residual_scale": config.residual_scale} if config.residual is not None else {}),
         "versions": _versions(),
         "commit": _commit(),
     }
@@ -135,19 +142,26 @@ def train(
     return metadata
 
 
-def policy_of(model: Any, venv: Any, v_max: float) -> AgentPolicy:
+def policy_of(model: Any, venv: Any, v_max: float, config: TrainingConfig | None = None) -> Any:
     """A model in training as a policy on raw observations, with the run's current normalisation
-    (copied, so evaluating it never updates the statistics).
+    (copied, so evaluating it never updates the statistics); a residual agent with its base inside.
 
     :param model: the SB3 model.
     :param venv: its training ``VecEnv`` (a ``VecNormalize`` or not).
     :param v_max: the env's action bound.
+    :param config: the run's settings (for a residual agent's base and scale).
     """
     rms = getattr(venv, "obs_rms", None)
     if rms is None:
         size = venv.observation_space.shape[0]
-        return AgentPolicy(model, np.zeros(size), np.ones(size), np.inf, 0.0, v_max, {})
-    return AgentPolicy(model, rms.mean.copy(), rms.var.copy(), venv.clip_obs, venv.epsilon, v_max, {})
+        agent = AgentPolicy(model, np.zeros(size), np.ones(size), np.inf, 0.0, v_max, {})
+    else:
+        agent = AgentPolicy(model, rms.mean.copy(), rms.var.copy(), venv.clip_obs, venv.epsilon, v_max, {})
+    if config is None or config.residual is None:
+        return agent
+    from baselines import make_policy
+
+    return ResidualAgentPolicy(agent, make_policy(config.residual, gym.make(base_env_id(config.env_id))), config.residual_scale)
 
 
 def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
@@ -157,7 +171,7 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     :param folder: the model folder (its ``metadata.json`` is rewritten).
     :param metadata: the metadata so far; updated in place.
     """
-    policy = AgentPolicy.load(folder)
+    policy = load_agent(folder)
     task = base_env_id(metadata["env_id"])
     observations, metrics = paper_episode(policy, task)
     metadata["evaluation"] = {"scenario": "paper", "env_id": task, "seed": 0, **metrics}

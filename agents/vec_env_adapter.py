@@ -23,11 +23,14 @@ class NativeVecEnv(VecEnv):
     :param env_id: a registered env id.
     :param num_envs: the batch size.
     :param env_kwargs: the env's keywords.
+    :param wrap: a function that wraps the batched env (e.g. the residual task), or ``None``.
     """
 
-    def __init__(self, env_id: str, num_envs: int, env_kwargs: dict[str, Any] | None = None) -> None:
+    def __init__(self, env_id: str, num_envs: int, env_kwargs: dict[str, Any] | None = None, wrap: Any = None) -> None:
         kwargs = {**registered_kwargs(env_id), **(env_kwargs or {})}
         self.venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", autoreset_mode="SameStep", **kwargs)
+        if wrap is not None:
+            self.venv = wrap(self.venv)
         self._scale = float(self.venv.single_action_space.high[0])
         action_space = spaces.Box(-1.0, 1.0, shape=self.venv.single_action_space.shape, dtype=np.float32)
         super().__init__(num_envs, self.venv.single_observation_space, action_space)
@@ -58,7 +61,7 @@ class NativeVecEnv(VecEnv):
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         # Every env of the batch shares the template's parameters; "unwrapped" is the batched env.
-        value = self.venv if attr_name == "unwrapped" else getattr(self.venv.unwrapped, attr_name)
+        value = self.venv.unwrapped if attr_name == "unwrapped" else getattr(self.venv.unwrapped, attr_name)
         return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:

@@ -1,0 +1,135 @@
+"""Learning curves of the shipped agents on the validation list, per task: the rmse_ss IQM against
+env steps, the mean over training seeds with a 95 % bootstrap interval across seeds, and the
+classical controllers (and each residual agent's base) as horizontal lines at their own
+validation IQM.
+
+Run: ``python -m agents.learning_curves --out DIR`` (writes ``learning_curves_<task>.png`` and
+``learning_curves.md``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from scipy import stats
+
+import backlash_envs  # noqa: F401  (registers the env ids)
+from agents.config import AGENT_NAMES
+from agents.pretrained import pretrained_folder, shipped_seeds
+from agents.validation import read_curve, score_policy
+from backlash_envs.registration import ENV_IDS
+from baselines import make_policy
+from baselines.output_dir import prepare_output_dir
+
+#: The controllers drawn as horizontal lines.
+REFERENCES = ("scheme1_aw", "pid")
+
+
+def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
+    """Per shipped agent: ``timesteps``, per-seed IQMs (seeds x points), their mean and 95 % interval.
+
+    :param env_id: the task.
+    """
+    out = {}
+    for name in AGENT_NAMES:
+        seeds = shipped_seeds(name, env_id)
+        if not seeds:
+            continue
+        per_seed = [read_curve(pretrained_folder(name, env_id, seed)) for seed in seeds]
+        length = min(len(curve) for curve in per_seed)
+        steps = np.array([point["timesteps"] for point in per_seed[0][:length]])
+        values = np.array([[point["rmse_ss_iqm"] for point in curve[:length]] for curve in per_seed])
+        low, high = values.min(axis=0), values.max(axis=0)
+        if len(seeds) > 1 and np.isfinite(values).all():
+            result = stats.bootstrap((values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile",
+                                     random_state=np.random.default_rng(0))
+            low, high = result.confidence_interval.low, result.confidence_interval.high
+        out[name] = {"timesteps": steps, "values": values, "mean": values.mean(axis=0), "low": low, "high": high, "seeds": np.array(seeds)}
+    return out
+
+
+def reference_levels(env_id: str) -> dict[str, float]:
+    """Each reference controller's rmse_ss IQM on the same validation list.
+
+    :param env_id: the task.
+    """
+    return {name: float(score_policy(make_policy(name, gym.make(env_id)), env_id)["rmse_ss_iqm"]) for name in REFERENCES}
+
+
+def plot(env_id: str, data: dict[str, dict[str, np.ndarray]], levels: dict[str, float], path: Path) -> Path:
+    """Draw the curves of one task.
+
+    :param env_id: the task.
+    :param data: from :func:`curves`.
+    :param levels: from :func:`reference_levels`.
+    :param path: where to write the PNG.
+    """
+    from matplotlib.figure import Figure
+
+    figure = Figure(figsize=(9, 5.5), dpi=100)
+    axis = figure.subplots()
+    for name, curve in data.items():
+        line = axis.semilogy(curve["timesteps"], curve["mean"], lw=1.5, label=f"{name} ({len(curve['seeds'])} seeds)")[0]
+        axis.fill_between(curve["timesteps"], curve["low"], curve["high"], color=line.get_color(), alpha=0.2, lw=0)
+    for k, (name, level) in enumerate(levels.items()):
+        axis.axhline(level, color=f"C{7 + k}", ls="--", lw=1.2, label=f"{name} (controller)")
+    axis.set_xlabel("env steps")
+    axis.set_ylabel("validation rmse_ss IQM (diverged = inf)")
+    axis.grid(True, which="both", alpha=0.3)
+    axis.legend(fontsize=8)
+    axis.set_title(f"{env_id}: learning curves on the validation list (mean over seeds, 95 % interval)")
+    figure.tight_layout()
+    figure.savefig(path)
+    return path
+
+
+def markdown_table(rows: list[dict[str, Any]]) -> str:
+    """The last point of each agent's curve beside the references.
+
+    :param rows: ``env, policy, seeds, timesteps, rmse_ss_iqm, low, high`` per agent or reference.
+    """
+    lines = [
+        "Validation list (50 scenarios, never the test list), rmse_ss IQM at the end of training: mean over seeds "
+        "[95 % bootstrap interval across seeds]; the controllers' figure on the same list.",
+        "",
+        "| env | policy | seeds | env steps | validation rmse_ss IQM |",
+        "|---|---|---|---|---|",
+    ]
+    for row in rows:
+        interval = "" if row["low"] is None else f" [{row['low']:.4f}, {row['high']:.4f}]"
+        lines.append(f"| {row['env'].split('/')[-1]} | {row['policy']} | {row['seeds']} | {row['timesteps']} | {row['rmse_ss_iqm']:.4f}{interval} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line.
+
+    :param argv: arguments (default: ``sys.argv[1:]``).
+    """
+    parser = argparse.ArgumentParser(prog="python -m agents.learning_curves", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", required=True, help="folder for the plots and the table (new or empty)")
+    parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    args = parser.parse_args(argv)
+    out = prepare_output_dir(args.out, args.force)
+    rows = []
+    for env_id in ENV_IDS:
+        data, levels = curves(env_id), reference_levels(env_id)
+        name = env_id.split("/")[-1]
+        print(f"wrote {plot(env_id, data, levels, out / f'learning_curves_{name}.png')}")
+        for name, curve in data.items():
+            rows.append({"env": env_id, "policy": name, "seeds": len(curve["seeds"]), "timesteps": int(curve["timesteps"][-1]),
+                         "rmse_ss_iqm": float(curve["mean"][-1]), "low": float(curve["low"][-1]), "high": float(curve["high"][-1])})
+        rows += [{"env": env_id, "policy": f"{name} (controller)", "seeds": 1, "timesteps": 0, "rmse_ss_iqm": level, "low": None, "high": None}
+                 for name, level in levels.items()]
+    table = markdown_table(rows)
+    (out / "learning_curves.md").write_text(table)
+    print(table)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

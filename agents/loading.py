@@ -1,0 +1,31 @@
+"""Load any model folder written by ``backlash train``: a plain agent, or a residual one with its base."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from agents.agent_policy import AgentPolicy
+from agents.residual import ResidualAgentPolicy
+from backlash_envs.registration import base_env_id
+
+
+def load_agent(folder: str | Path) -> Any:
+    """The agent of ``folder`` answering ``predict`` on the env's plain observations.
+
+    A residual agent (``metadata["base"]``) comes with its base policy inside, built for the task,
+    and returns the total ``v``; ``reset()`` and ``episode_start`` reset the base's state.
+
+    :param folder: a model folder.
+    :raises FileNotFoundError: naming a missing file.
+    :raises ValueError: naming a file that cannot be read.
+    """
+    agent = AgentPolicy.load(folder)
+    base = agent.metadata.get("base")
+    if base is None:
+        return agent
+    from baselines import make_policy
+
+    return ResidualAgentPolicy(agent, make_policy(base, gym.make(base_env_id(agent.metadata["env_id"]))), agent.metadata["residual_scale"])

@@ -1,0 +1,205 @@
+"""Residual RL on top of a baseline controller.
+
+The agent does not drive the actuator alone: a base policy (any baseline answering ``predict``,
+``scheme1_aw`` for the shipped agents) proposes ``v_base`` from the plain observation, keeping its
+own adaptive state across the episode, and the agent adds a bounded correction:
+
+    v = clip(v_base + scale * a, -v_max, v_max),   a in [-1, 1],
+
+seeing the plain observation with ``v_base`` appended. :class:`ResidualWrapper` builds that task on
+the single env, :class:`ResidualVectorWrapper` on the native batched env (the base predicts on the
+whole batch); :class:`ResidualAgentPolicy` is a trained agent with its base inside, answering
+``predict`` on the env's plain observation with the total ``v``. The agent's output layer starts
+at zero (:func:`zero_residual`), so before it has learnt anything the policy *is* the base.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import VectorWrapper
+from gymnasium.vector.utils import batch_space
+
+from backlash_envs.validation import check_positive
+
+#: Largest correction, in units of ``v`` (20 % of ``v_max = 50``): enough to move a gap crossing
+#: (the randomised gap is 5.25 to 10.5 wide) or to cancel a bias, small enough that the base's
+#: feedback stays in charge of stability.
+DEFAULT_SCALE = 10.0
+
+
+def residual_spaces(observation_space: spaces.Box, v_max: float) -> tuple[spaces.Box, spaces.Box]:
+    """The residual task's observation space (``v_base`` appended) and action space ([-1, 1]).
+
+    :param observation_space: the plain observation space.
+    :param v_max: the action bound (``v_base`` lies within it).
+    """
+    low = np.append(observation_space.low, -v_max).astype(np.float32)
+    high = np.append(observation_space.high, v_max).astype(np.float32)
+    return spaces.Box(low, high, dtype=np.float32), spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+
+
+def combine(v_base: np.ndarray, action: Any, scale: float, v_max: float) -> np.ndarray:
+    """``clip(v_base + scale * clip(a, -1, 1), -v_max, v_max)``, shaped like ``v_base``.
+
+    :param v_base: the base's input(s).
+    :param action: the agent's action(s).
+    :param scale: the correction's bound.
+    :param v_max: the action bound.
+    :raises ValueError: on a non-finite action.
+    """
+    a = np.asarray(action, dtype=np.float64).reshape(np.shape(v_base))
+    if not np.isfinite(a).all():
+        raise ValueError("action must be finite")
+    return np.clip(v_base + scale * np.clip(a, -1.0, 1.0), -v_max, v_max)
+
+
+class ResidualWrapper(gym.Wrapper):
+    """The residual task on a single backlash env.
+
+    :param env: the env.
+    :param base: the base policy's name (a baseline) or a policy built for ``env``.
+    :param scale: the correction's bound, > 0.
+    """
+
+    def __init__(self, env: gym.Env, base: Any = "scheme1_aw", scale: float = DEFAULT_SCALE) -> None:
+        from baselines import make_policy
+
+        super().__init__(env)
+        self.base = make_policy(base, env) if isinstance(base, str) else base
+        self.scale = check_positive("scale", scale)
+        self.v_max = float(env.unwrapped.v_max)
+        self.observation_space, self.action_space = residual_spaces(env.observation_space, self.v_max)
+        self._v_base = np.zeros(1, dtype=np.float32)
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self.base.reset()
+        return self._augment(obs, start=True), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        v = combine(self._v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32)
+        obs, reward, terminated, truncated, info = self.env.step(v)
+        info["v_base"] = float(self._v_base[0])
+        return self._augment(obs, start=False), reward, terminated, truncated, info
+
+    def _augment(self, obs: np.ndarray, start: bool) -> np.ndarray:
+        self._v_base, _ = self.base.predict(obs, episode_start=np.array([start]))
+        return np.append(obs, self._v_base).astype(np.float32)
+
+
+class ResidualVectorWrapper(VectorWrapper):
+    """The residual task on the native batched env: the base predicts on the whole batch and each
+    row resets its base state with its episode.
+
+    With ``SameStep`` autoreset, a finished row's ``final_obs`` gets the ``v_base`` of its last
+    step appended (the base is not stepped on a terminal observation).
+
+    :param env: a :class:`~backlash_envs.vector_env.BacklashTrackingVectorEnv`.
+    :param base: the base policy's name (a baseline) or a policy built for ``env``.
+    :param scale: the correction's bound, > 0.
+    """
+
+    def __init__(self, env: Any, base: Any = "scheme1_aw", scale: float = DEFAULT_SCALE) -> None:
+        from baselines import make_policy
+
+        super().__init__(env)
+        self.base = make_policy(base, env) if isinstance(base, str) else base
+        self.scale = check_positive("scale", scale)
+        self.v_max = float(env.unwrapped.v_max)
+        self.single_observation_space, self.single_action_space = residual_spaces(env.single_observation_space, self.v_max)
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self._v_base = np.zeros((self.num_envs, 1))
+        self._next_start = np.ones(self.num_envs, dtype=bool)
+
+    def reset(self, *, seed: Any = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(seed=seed, options=options)
+        self.base.reset()
+        self._next_start = np.zeros(self.num_envs, dtype=bool)
+        return self._augment(obs, np.ones(self.num_envs, dtype=bool)), info
+
+    def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        v = combine(self._v_base, actions, self.scale, self.v_max)
+        obs, reward, terminated, truncated, info = self.env.step(v)
+        done = terminated | truncated
+        previous = self._v_base.copy()
+        same_step = self.env.metadata.get("autoreset_mode") == gym.vector.AutoresetMode.SAME_STEP
+        # Same step: a finished row's obs is already its next episode's first. Next step: the step
+        # after the end is the reset, whose obs starts the episode.
+        start = done if same_step else self._next_start
+        self._next_start = done
+        augmented = self._augment(obs, start)
+        if same_step and "final_obs" in info:
+            final = info["final_obs"].copy()
+            for i in np.flatnonzero(done):
+                final[i] = np.append(final[i], previous[i]).astype(np.float32)
+            info["final_obs"] = final
+        info["v_base"] = previous.reshape(-1)
+        return augmented, reward, terminated, truncated, info
+
+    def _augment(self, obs: np.ndarray, start: np.ndarray) -> np.ndarray:
+        self._v_base, _ = self.base.predict(obs, episode_start=start)
+        self._v_base = self._v_base.astype(np.float64)
+        return np.concatenate([obs, self._v_base], axis=1).astype(np.float32)
+
+
+class ResidualAgentPolicy:
+    """A trained residual agent with its base inside: plain observations in, the total ``v`` out.
+
+    :param agent: the agent on the residual task (:class:`~agents.agent_policy.AgentPolicy`).
+    :param base: the base policy, built for the env it will act on.
+    :param scale: the correction's bound.
+    """
+
+    def __init__(self, agent: Any, base: Any, scale: float) -> None:
+        self.agent, self.base, self.scale = agent, base, float(scale)
+        self.metadata = agent.metadata
+        self.v_max = agent.v_max
+
+    def reset(self) -> None:
+        """Reset the base's adaptive state (every row)."""
+        self.base.reset()
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The total input for an observation ``(obs_dim,)`` or a batch ``(N, obs_dim)``.
+
+        :param observation: the env's plain observation(s).
+        :param state: unused.
+        :param episode_start: per-row flags; a true flag resets that row of the base first.
+        :param deterministic: the agent's mean action.
+        :return: ``v`` of shape ``(1,)`` or ``(N, 1)``, and ``None``.
+        """
+        obs = np.asarray(observation, dtype=np.float32)
+        v_base, _ = self.base.predict(obs, episode_start=episode_start)
+        augmented = np.concatenate([obs, v_base.astype(np.float32)], axis=-1)
+        action = self.agent.raw_action(augmented, deterministic=deterministic)
+        return combine(v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32), None
+
+
+def zero_residual(model: Any) -> None:
+    """Set the output layer of the agent's actor to zero: its first deterministic correction is 0,
+    so the untrained residual policy is exactly its base.
+
+    :param model: an SB3 SAC, TD3 or PPO model.
+    """
+    import torch
+
+    policy = model.policy
+    layers = []
+    if hasattr(policy, "actor") and hasattr(policy.actor, "mu"):
+        mu = policy.actor.mu
+        layers.append(mu if isinstance(mu, torch.nn.Linear) else next(m for m in mu if isinstance(m, torch.nn.Linear)))
+        target = getattr(policy, "actor_target", None)
+        if target is not None:
+            target_mu = target.mu
+            layers.append(target_mu if isinstance(target_mu, torch.nn.Linear) else next(m for m in target_mu if isinstance(m, torch.nn.Linear)))
+    elif hasattr(policy, "action_net"):
+        layers.append(policy.action_net)
+    with torch.no_grad():
+        for layer in layers:
+            layer.weight.zero_()
+            layer.bias.zero_()
