@@ -14,6 +14,28 @@ from agents.config import check_algo
 MODEL_FILE, STATS_FILE, METADATA_FILE = "model.zip", "vecnormalize.pkl", "metadata.json"
 
 
+def algorithm_class(algo: str) -> Any:
+    """The SB3 (or sb3-contrib) class of ``algo``.
+
+    :param algo: ``ppo``, ``sac``, ``td3`` or ``ppo_lstm`` (sb3-contrib's ``RecurrentPPO``, RL Zoo's name).
+    """
+    from stable_baselines3 import PPO, SAC, TD3
+
+    if check_algo(algo) == "ppo_lstm":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
+    return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+
+
+def is_recurrent(model: Any) -> bool:
+    """Whether ``model`` carries a recurrent state between steps (``RecurrentPPO``).
+
+    :param model: an SB3 model.
+    """
+    return hasattr(model.policy, "lstm_actor")
+
+
 class AgentPolicy:
     """Normalises observations with the statistics saved at training, asks the model, and maps its
     action from [-1, 1] back to ``[-v_max, v_max]``.
@@ -31,6 +53,9 @@ class AgentPolicy:
         self.model, self.metadata = model, metadata
         self._mean, self._scale = obs_mean, 1.0 / np.sqrt(obs_var + epsilon)
         self._clip, self.v_max = clip_obs, v_max
+        # A recurrent model's LSTM state, one row per observation of the current batch.
+        self._recurrent: Any = None
+        self._rows: int | None = None
 
     @classmethod
     def load(cls, folder: str | Path) -> AgentPolicy:
@@ -49,10 +74,8 @@ class AgentPolicy:
             algo = check_algo(metadata["algo"])
         except (ValueError, KeyError) as error:
             raise ValueError(f"cannot read {folder / METADATA_FILE}: {error}") from error
-        from stable_baselines3 import PPO, SAC, TD3
-
         try:
-            model = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo].load(folder / MODEL_FILE, device="cpu")
+            model = algorithm_class(algo).load(folder / MODEL_FILE, device="cpu")
         except Exception as error:  # SB3 raises many kinds on a corrupt zip
             raise ValueError(f"cannot load model {folder / MODEL_FILE}: {error}") from error
         try:
@@ -64,7 +87,8 @@ class AgentPolicy:
             raise ValueError(f"cannot read normalisation statistics {folder / STATS_FILE}: {error}") from error
 
     def reset(self) -> None:
-        """No state between steps (the MLP policies are memoryless)."""
+        """Forget the recurrent state (``ppo_lstm``); the MLP policies have none."""
+        self._recurrent = None
 
     def raw_action(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> np.ndarray:
         """The model's action in [-1, 1] for raw observations (normalised here).
@@ -76,8 +100,17 @@ class AgentPolicy:
         """
         obs = np.asarray(observation, dtype=np.float64)
         normalised = np.clip((obs - self._mean) * self._scale, -self._clip, self._clip).astype(np.float32)
-        action, _ = self.model.predict(normalised, state=state, episode_start=episode_start, deterministic=deterministic)
-        return np.clip(action, -1.0, 1.0)
+        if not is_recurrent(self.model):
+            action, _ = self.model.predict(normalised, state=state, episode_start=episode_start, deterministic=deterministic)
+            return np.clip(action, -1.0, 1.0)
+        # The policy keeps its LSTM state per row, as the baselines keep theirs; a new batch layout starts afresh.
+        rows = 1 if obs.ndim == 1 else obs.shape[0]
+        if rows != self._rows:
+            self._recurrent, self._rows, episode_start = None, rows, np.ones(rows, dtype=bool)
+        starts = np.zeros(rows, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(rows)
+        batch = normalised.reshape(rows, -1)
+        action, self._recurrent = self.model.predict(batch, state=self._recurrent, episode_start=starts, deterministic=deterministic)
+        return np.clip(action, -1.0, 1.0).reshape((1,) if obs.ndim == 1 else (rows, 1))
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """SB3's ``predict`` on raw env observations.

@@ -14,7 +14,7 @@ from backlash_envs.registration import ALL_ENV_IDS
 from backlash_envs.validation import check_choice, check_positive
 
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
-ALGOS = ("ppo", "sac", "td3")
+ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
 #: Shipped residual agents by name -> the algorithm that trained them (on top of a baseline).
 RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3"}
 #: Every shipped agent's name.

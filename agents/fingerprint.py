@@ -8,7 +8,8 @@ Two checks, one sharp and one loose, because they stand on different ground:
   reproduces to :data:`PROBE_RTOL` anywhere, and a corrupted or swapped network leaves it at once.
 - **The rounding band** (``metadata["evaluation_band"]``): the paper-scenario metrics of
   :data:`BAND_RUNS` episodes whose actions were multiplied by ``1 + ROUNDING * N(0, 1)``, a
-  perturbation of the size by which two machines' kernels differ. A closed loop that chatters
+  perturbation of the size by which two machines' kernels differ (one batch of the native batched
+  env, one perturbation per row). A closed loop that chatters
   amplifies such a perturbation into a visible change of ``rmse_ss`` or ``tv_rate`` (measured:
   up to 16 % and 26 % on the first shipped agents); the band is that spread, and
   :func:`within_band` widens it by half its width and 2 % for the tails 16 runs do not show.
@@ -24,7 +25,7 @@ import gymnasium as gym
 import numpy as np
 
 from backlash_envs.metrics import METRIC_NAMES
-from backlash_envs.rollout import run_episode
+from backlash_envs.rollout import run_batch, run_episode
 
 PROBE_FILE = "probe.json"
 #: Observations kept for the probe, spread evenly over the paper-scenario episode.
@@ -109,7 +110,8 @@ def probe_error(policy: Any, probe: dict[str, Any]) -> float:
 
 
 def rounding_band(policy: Any, env_id: str, runs: int = BAND_RUNS, rel: float = ROUNDING) -> dict[str, list[float | None]]:
-    """Per metric, ``[low, high]`` over ``runs`` paper-scenario episodes under :class:`RoundingNoise`.
+    """Per metric, ``[low, high]`` over ``runs`` paper-scenario episodes under :class:`RoundingNoise`,
+    run as one batch of the native batched env (one perturbation per row).
 
     :param policy: the agent.
     :param env_id: a registered env id.
@@ -117,7 +119,8 @@ def rounding_band(policy: Any, env_id: str, runs: int = BAND_RUNS, rel: float = 
     :param rel: the perturbation's relative size.
     :return: the band (``None`` where a metric is undefined, e.g. an episode shorter than ``t_ss``).
     """
-    samples = [paper_episode(RoundingNoise(policy, np.random.default_rng(k), rel), env_id)[1] for k in range(runs)]
+    envs = gym.make_vec(env_id, num_envs=runs, vectorization_mode="vector_entry_point")
+    _, samples = run_batch(envs, RoundingNoise(policy, np.random.default_rng(0), rel), [0] * runs)
     band: dict[str, list[float | None]] = {}
     for name in BAND_METRICS:
         values = np.array([sample[name] for sample in samples], dtype=np.float64)

@@ -20,7 +20,7 @@ import numpy as np
 from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
-from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy
+from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy, algorithm_class
 from agents.config import TrainingConfig, load_config
 from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.loading import load_agent
@@ -75,7 +75,7 @@ def train(
     a tenth of the budget, at least 2048; :mod:`agents.validation`), writes the curve, and ships the best point's
     model. Nothing is read from the test list.
 
-    :param algo: ``ppo``, ``sac`` or ``td3``.
+    :param algo: ``ppo``, ``sac``, ``td3`` or ``ppo_lstm``.
     :param env_id: a registered env id (the ``Randomized`` ones train on the distribution).
     :param out: the model folder to create; must not exist.
     :param timesteps: the budget (default: the hyperparameter file's ``n_timesteps``).
@@ -89,8 +89,6 @@ def train(
     :return: the metadata written.
     :raises FileExistsError: if ``out`` exists.
     """
-    from stable_baselines3 import PPO, SAC, TD3
-
     config = load_config(algo, env_id, hyperparams, residual, residual_scale)
     seed = check_training_seed(seed)
     out = Path(out)
@@ -103,7 +101,7 @@ def train(
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
     venv = make_training_env(config, seed)
-    model = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo](
+    model = algorithm_class(algo)(
         config.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=None if tensorboard is None else str(tensorboard), **config.algo_kwargs
     )
     if config.residual is not None:

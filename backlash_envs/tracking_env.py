@@ -50,6 +50,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``yr, yr_d1 .. yr_dn``   | reference and its derivatives                    | -inf     | inf     |
     | ``e``                    | tracking error ``x1 - yr``                       | -inf     | inf     |
     | ``v_prev``               | the last applied (clipped) action                | -v_max   | v_max   |
+    | ``e_lag1 .. e_lagK``     | ``e`` of the K observations before (``history``) | -inf     | inf     |
+    | ``v_lag1 .. v_lagK``     | ``v_prev`` of those observations (``history``)   | -v_max   | v_max   |
     | ``u`` (``observe_u``)    | actuator output, only with ``observe_u=True``    | -inf     | inf     |
 
     ## Rewards
@@ -78,6 +80,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     (``"sine"``, ``"sum_of_sines"``, a mapping with ``kind``, a Reference, or a callable
     ``t -> (y_r, ..., y_r^(n))``), ``dt``, ``substeps``, ``duration``, ``v_max`` (<= ``|v*|``),
     ``x_limit``, ``x0``, ``observation_noise`` (std of noise on the observed states), ``observe_u``,
+    ``history`` (``K >= 0``: append ``e`` and ``v_prev`` of the last K observations; a memoryless
+    policy then sees where the actuator is likely to sit in its gap),
     ``reward`` (mapping of ``error_scale, chatter_weight, chatter_scale``), ``randomize``
     (``True`` or a mapping of ranges, see :class:`~backlash_envs.randomization.DomainRandomization`),
     ``render_mode`` (``"rgb_array"``).
@@ -102,6 +106,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         x0: Any = None,
         observation_noise: float = 0.0,
         observe_u: bool = False,
+        history: int = 0,
         reward: TrackingReward | Mapping[str, float] | None = None,
         randomize: bool | Mapping[str, Any] | None = None,
         render_mode: str | None = None,
@@ -124,6 +129,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.observation_noise < 0.0:
             raise ValueError(f"observation_noise must be >= 0, got {observation_noise!r}")
         self.observe_u = bool(observe_u)
+        self.history = check_int_at_least("history", history, 0)
         self.reward_fn = TrackingReward.from_spec(reward)
         self.randomization = (
             None if not randomize else DomainRandomization(randomize, self.nominal_backlash, self.nominal_x0, self.nominal_reference)
@@ -137,12 +143,15 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
 
+        lags = range(1, self.history + 1)
         self.obs_names = (
             [f"x{i + 1}" for i in range(n)] + ["yr"] + [f"yr_d{k}" for k in range(1, n + 1)] + ["e", "v_prev"]
+            + [f"e_lag{j}" for j in lags] + [f"v_lag{j}" for j in lags]
         ) + (["u"] if self.observe_u else [])
         high = np.full(len(self.obs_names), np.inf, dtype=np.float32)
         high[:n] = self.x_limit
-        high[self.obs_names.index("v_prev")] = self.v_max
+        for name in ["v_prev"] + [f"v_lag{j}" for j in lags]:
+            high[self.obs_names.index(name)] = self.v_max
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-self.v_max, self.v_max, shape=(1,), dtype=np.float32)
 
@@ -152,6 +161,10 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._steps = 0
         self._diverged = False
         self._history: dict[str, list[float]] = {}
+        # The last observation's e, and the history entries: e and v_prev of the observations before it.
+        self._last_e = 0.0
+        self._lags_e: list[float] = [0.0] * self.history
+        self._lags_v: list[float] = [0.0] * self.history
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
@@ -169,12 +182,17 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._steps = 0
         self._diverged = False
         reference = self.reference.derivatives(0.0, self.plant.n, SCALAR)
+        # No past before the start: the history begins filled with the initial error and v = 0.
+        self._lags_e, self._lags_v = [self._x[0] - reference[0]] * self.history, [0.0] * self.history
         if self.render_mode is not None:
             self._history = {key: [] for key in ("t", "y", "yr", "v", "u")}
         return self._observe(reference), self._info(reference)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         v = self._read_action(action)
+        if self.history:
+            self._lags_e = [self._last_e] + self._lags_e[:-1]
+            self._lags_v = [self._v] + self._lags_v[:-1]
         backlash = self.backlash
         u = backlash_update(self._u, v, backlash.m_l, backlash.m_r, backlash.b_l, backlash.b_r, SCALAR)
         try:
@@ -242,7 +260,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         noise = self.observation_noise
         if noise > 0.0:
             x = [value + noise * self.np_random.standard_normal() for value in x]
-        entries = [*x, *reference, x[0] - reference[0], self._v]
+        self._last_e = x[0] - reference[0]
+        entries = [*x, *reference, self._last_e, self._v, *self._lags_e, *self._lags_v]
         if self.observe_u:
             entries.append(self._u)
         if self._diverged or noise > 0.0:

@@ -64,6 +64,9 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._steps = np.zeros(size, dtype=np.int64)
         self._diverged = np.zeros(size, dtype=bool)
         self._pending_reset = np.zeros(size, dtype=bool)
+        lags = self.template.history
+        self._last_e = np.zeros(size)
+        self._lags_e, self._lags_v = np.zeros((lags, size)), np.zeros((lags, size))
         nominal = self.template.nominal_backlash.as_dict()
         self._backlash = {key: np.full(size, nominal[key]) for key in BACKLASH_KEYS}
         self._x0 = np.tile(self.template.nominal_x0[:, None], (1, size))
@@ -124,6 +127,7 @@ class BacklashTrackingVectorEnv(VectorEnv):
                 self._x0[:, i] = self.template.check_initial_state(row)
             for component, start in zip(self._x, self._x0):
                 component[:] = start
+            self._start_history(np.ones(self.num_envs, dtype=bool))
         self._pending_reset[:] = False
         reference = self.reference.derivatives(self._time(), self.template.plant.n, np)
         return self._observe(reference), self._info(reference)
@@ -135,6 +139,9 @@ class BacklashTrackingVectorEnv(VectorEnv):
         :raises ValueError: on a wrong shape or a non-finite action.
         """
         v = self._read_actions(actions)
+        if self.template.history:
+            self._lags_e = np.concatenate([self._last_e[None], self._lags_e[:-1]])
+            self._lags_v = np.concatenate([self._v[None], self._lags_v[:-1]])
         template, n, b = self.template, self.template.plant.n, self._backlash
         u = backlash_update(self._u, v, b["m_l"], b["m_r"], b["b_l"], b["b_r"], np)
         with np.errstate(all="ignore"):
@@ -199,6 +206,14 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._v[mask] = 0.0
         self._steps[mask] = 0
         self._diverged[mask] = False
+        self._start_history(mask)
+
+    def _start_history(self, mask: np.ndarray) -> None:
+        # As the single env: the history begins filled with the initial error and v = 0.
+        if self.template.history:
+            start_error = self._x[0] - self.reference.derivatives(self._time(), 0, np)[0]
+            self._lags_e[:, mask] = start_error[mask]
+            self._lags_v[:, mask] = 0.0
 
     def _time(self) -> np.ndarray:
         return self._steps * self.template.dt
@@ -221,7 +236,8 @@ class BacklashTrackingVectorEnv(VectorEnv):
         if noise > 0.0:
             draws = np.array([rng.standard_normal(n) for rng in self._rngs]).T
             x = [component + noise * draw for component, draw in zip(x, draws)]
-        columns = [*x, *reference, x[0] - reference[0], self._v] + ([self._u] if template.observe_u else [])
+        self._last_e = x[0] - reference[0]
+        columns = [*x, *reference, self._last_e, self._v, *self._lags_e, *self._lags_v] + ([self._u] if template.observe_u else [])
         obs = np.empty((self.num_envs, len(columns)), dtype=np.float64)
         for j, column in enumerate(columns):
             obs[:, j] = column
