@@ -156,18 +156,9 @@ class SchemeIIConstants(BacksteppingConstants):
             raise ValueError(f"eta0 must be within [-eta_max, eta_max] = [-{eta_max}, {eta_max}], got {eta0!r}")
 
 
-def _command_limits(constants: Any, n: int) -> tuple[float, ...]:
-    values = constants.alpha_max
-    if len(values) == 1:
-        return values * (n - 1)
-    if len(values) != n - 1:
-        raise ValueError(f"alpha_max has {len(values)} entries; a plant of order {n} needs one per virtual control ({n - 1}) or a single one")
-    return values
-
-
 @dataclass(frozen=True)
-class SchemeIAWConstants(SchemeIConstants):
-    """Saturation-aware Scheme I: Scheme I's constants and the limits of command-filtered backstepping.
+class CommandLimits:
+    """The limits command-filtered backstepping adds (:mod:`baselines.saturation`).
 
     :param alpha_max: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}``, > 0 (one,
         or one per virtual control).
@@ -175,8 +166,8 @@ class SchemeIAWConstants(SchemeIConstants):
 
     alpha_max: Any = 5.0
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
+    def check_limits(self) -> None:
+        """Validate ``alpha_max`` (called by the schemes' ``__post_init__``)."""
         object.__setattr__(self, "alpha_max", _positive("alpha_max", self.alpha_max))
 
     def command_limits(self, n: int) -> tuple[float, ...]:
@@ -185,29 +176,30 @@ class SchemeIAWConstants(SchemeIConstants):
         :param n: the plant's order.
         :raises ValueError: if ``alpha_max`` has neither 1 nor ``n - 1`` entries.
         """
-        return _command_limits(self, n)
+        values = self.alpha_max
+        if len(values) == 1:
+            return values * (n - 1)
+        if len(values) != n - 1:
+            raise ValueError(f"alpha_max has {len(values)} entries; a plant of order {n} needs one per virtual control ({n - 1}) or a single one")
+        return values
 
 
 @dataclass(frozen=True)
-class SchemeIIAWConstants(SchemeIIConstants):
-    """Saturation-aware Scheme II: Scheme II's constants and the limits of command-filtered backstepping.
-
-    :param alpha_max: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}``, > 0.
-    """
-
-    alpha_max: Any = 5.0
+class SchemeIAWConstants(SchemeIConstants, CommandLimits):
+    """Saturation-aware Scheme I: Scheme I's constants and the limits of command-filtered backstepping."""
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        object.__setattr__(self, "alpha_max", _positive("alpha_max", self.alpha_max))
+        self.check_limits()
 
-    def command_limits(self, n: int) -> tuple[float, ...]:
-        """The limits of ``alpha_1..alpha_{n-1}``.
 
-        :param n: the plant's order.
-        :raises ValueError: if ``alpha_max`` has neither 1 nor ``n - 1`` entries.
-        """
-        return _command_limits(self, n)
+@dataclass(frozen=True)
+class SchemeIIAWConstants(SchemeIIConstants, CommandLimits):
+    """Saturation-aware Scheme II: Scheme II's constants and the limits of command-filtered backstepping."""
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.check_limits()
 
 
 @dataclass(frozen=True)

@@ -56,3 +56,24 @@ def compensated_terms(terms: list[tuple[Any, Any, Any]], xi: list[Any], inv_vars
         zbar = z - xi_i
         out.append((zbar, phi_sq, xp.tanh(zbar * inv)))
     return out
+
+
+class SaturationAware:
+    """What both saturation-aware schemes add to their paper scheme's setup: the limits, the gains
+    of the compensating filters and their state ``xi`` (a cooperative mixin, listed first).
+
+    :param facts: the env's facts.
+    :param constants: the design constants (with :class:`~baselines.constants.CommandLimits`).
+    """
+
+    def __init__(self, facts: Any, constants: Any) -> None:
+        super().__init__(facts, constants)  # type: ignore[call-arg]  # the paper scheme's __init__
+        n = facts.n
+        self.limits = constants.command_limits(n)
+        self.filter_gains = constants.step("k", n)
+        self.inv_varsigma = [1.0 / value for value in constants.step("varsigma", n)]
+
+    def initial_state(self) -> dict[str, list[float]]:
+        state = super().initial_state()  # type: ignore[misc]
+        state["xi"] = [0.0] * self.facts.n  # type: ignore[attr-defined]
+        return state

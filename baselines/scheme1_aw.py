@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 from baselines.constants import SchemeIAWConstants
-from baselines.policy import EnvFacts, State
-from baselines.saturation import compensated_terms, step_compensator
+from baselines.policy import State
+from baselines.saturation import SaturationAware, compensated_terms, step_compensator
 from baselines.scheme1 import SchemeI
 
 
-class SchemeIAW(SchemeI):
+class SchemeIAW(SaturationAware, SchemeI):
     """Scheme I (fuzzy backstepping, adaptive smooth inverse (16)-(17), laws (23)-(25)) that lives
     with a bounded input:
 
@@ -33,26 +33,14 @@ class SchemeIAW(SchemeI):
 
     constants: SchemeIAWConstants
 
-    def __init__(self, facts: EnvFacts, constants: SchemeIAWConstants) -> None:
-        super().__init__(facts, constants)
-        n = facts.n
-        self._limits = constants.command_limits(n)
-        self._k = constants.step("k", n)
-        self._inv_varsigma = [1.0 / value for value in constants.step("varsigma", n)]
-
-    def initial_state(self) -> dict[str, list[float]]:
-        state = super().initial_state()
-        state["xi"] = [0.0] * self.facts.n
-        return state
-
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        u_d, terms, excess = self.backstep(obs, state, xp, self._limits)
+        u_d, terms, excess = self.backstep(obs, state, xp, self.limits)
         demanded, x_r, x_l, scale = self.smooth_inverse(u_d, state, xp)
         v = xp.minimum(xp.maximum(demanded, -self.facts.v_max), self.facts.v_max)
         # The smooth model's output for the clipped input, less u_d (what the bound withholds).
         input_excess = state["theta"][0] * (v - demanded) / scale
-        compensated = compensated_terms(terms, state["xi"], self._inv_varsigma, xp)
+        compensated = compensated_terms(terms, state["xi"], self.inv_varsigma, xp)
         self.adapt_theta(compensated[-1][0], v, x_r, x_l, scale, state, xp)
         self.adapt(compensated, state)
-        state["xi"] = step_compensator(state["xi"], excess, input_excess, self._k, self.facts.dt)
+        state["xi"] = step_compensator(state["xi"], excess, input_excess, self.filter_gains, self.facts.dt)
         return v

@@ -5,12 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 from baselines.constants import SchemeIIAWConstants
-from baselines.policy import EnvFacts, State
-from baselines.saturation import compensated_terms, step_compensator
+from baselines.policy import State
+from baselines.saturation import SaturationAware, compensated_terms, step_compensator
 from baselines.scheme2 import SchemeII
 
 
-class SchemeIIAW(SchemeII):
+class SchemeIIAW(SaturationAware, SchemeII):
     """Scheme II (fuzzy backstepping, ``v = N(eta) Q``, ``eta' = gamma z_n Q`` (42)-(47)) that lives
     with a bounded input:
 
@@ -30,28 +30,16 @@ class SchemeIIAW(SchemeII):
 
     constants: SchemeIIAWConstants
 
-    def __init__(self, facts: EnvFacts, constants: SchemeIIAWConstants) -> None:
-        super().__init__(facts, constants)
-        n = facts.n
-        self._limits = constants.command_limits(n)
-        self._k = constants.step("k", n)
-        self._inv_varsigma = [1.0 / value for value in constants.step("varsigma", n)]
-
-    def initial_state(self) -> dict[str, list[float]]:
-        state = super().initial_state()
-        state["xi"] = [0.0] * self.facts.n
-        return state
-
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        alpha_n, terms, excess = self.backstep(obs, state, xp, self._limits)
+        alpha_n, terms, excess = self.backstep(obs, state, xp, self.limits)
         q = -alpha_n
         eta = state["eta"][0]
         demanded = self.nussbaum(eta, xp) * q
         v = xp.minimum(xp.maximum(demanded, -self.facts.v_max), self.facts.v_max)
-        compensated = compensated_terms(terms, state["xi"], self._inv_varsigma, xp)
+        compensated = compensated_terms(terms, state["xi"], self.inv_varsigma, xp)
         new_eta = eta + self.facts.dt * self.constants.gamma * compensated[-1][0] * q
         new_eta = self.guard_eta(eta, new_eta, xp)
         state["eta"][0] = new_eta
         self.adapt(compensated, state)
-        state["xi"] = step_compensator(state["xi"], excess, v - demanded, self._k, self.facts.dt)
+        state["xi"] = step_compensator(state["xi"], excess, v - demanded, self.filter_gains, self.facts.dt)
         return v
