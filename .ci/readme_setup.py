@@ -1,8 +1,8 @@
 """Print one of the README's set-up commands, so that CI runs exactly what a new user runs.
 
 The README's "Set-up" section holds a bash block whose lines end in a comment naming their role:
-``# install ...``, ``# the main job ...``, ``# the tests ...``; its "Extras" section a line ending
-in ``# the RL Zoo test ...``. Usage: ``python .ci/readme_setup.py install|main|test|zoo``.
+``# install ...``, ``# the main job ...``, ``# the tests ...``, ``# the lint ...``; its "Extras"
+section a line ending in ``# the RL Zoo test ...``. Usage: ``python .ci/readme_setup.py ROLE``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from pathlib import Path
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 #: role -> the comment that starts the line's trailing remark in the README.
-ROLES = {"install": "# install", "main": "# the main job", "test": "# the tests", "zoo": "# the RL Zoo test"}
+ROLES = {"install": "# install", "main": "# the main job", "test": "# the tests", "lint": "# the lint", "zoo": "# the RL Zoo test"}
 
 
 def setup_commands(text: str) -> dict[str, str]:

@@ -49,7 +49,9 @@ class AgentPolicy:
     :param metadata: how the model was made.
     """
 
-    def __init__(self, model: Any, obs_mean: np.ndarray, obs_var: np.ndarray, clip_obs: float, epsilon: float, v_max: float, metadata: dict[str, Any]) -> None:
+    def __init__(
+        self, model: Any, obs_mean: np.ndarray, obs_var: np.ndarray, clip_obs: float, epsilon: float, v_max: float, metadata: dict[str, Any]
+    ) -> None:
         self.model, self.metadata = model, metadata
         self._mean, self._scale = obs_mean, 1.0 / np.sqrt(obs_var + epsilon)
         self._clip, self.v_max = clip_obs, v_max

@@ -21,14 +21,24 @@ def _train(args: argparse.Namespace) -> int:
         torch.set_num_threads(args.threads)
         out = args.out or f"{name}-seed{args.seed}"
         metadata = train(
-            args.algo, args.env, out, timesteps=args.timesteps, seed=args.seed, tensorboard=args.tensorboard,
-            progress=not args.no_progress, hyperparams=args.hyperparams, command=command, residual=args.residual,
+            args.algo,
+            args.env,
+            out,
+            timesteps=args.timesteps,
+            seed=args.seed,
+            tensorboard=args.tensorboard,
+            progress=not args.no_progress,
+            hyperparams=args.hyperparams,
+            command=command,
+            residual=args.residual,
             residual_scale=args.residual_scale,
         )
         evaluation, selected = metadata["evaluation"], metadata["selected"]
-        print(f"saved {out}: {metadata['timesteps']} steps in {metadata['wall_time_s']} s; selected at {selected['timesteps']} steps "
-              f"(validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}); paper scenario: rmse_ss={evaluation['rmse_ss']}, "
-              f"max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}")
+        print(
+            f"saved {out}: {metadata['timesteps']} steps in {metadata['wall_time_s']} s; selected at {selected['timesteps']} steps "
+            f"(validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}); paper scenario: rmse_ss={evaluation['rmse_ss']}, "
+            f"max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}"
+        )
         return 0
     from agents.config import check_algo, load_config
 
@@ -36,8 +46,21 @@ def _train(args: argparse.Namespace) -> int:
     load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale)
     out = Path(args.out or name)
     seeds = args.seeds if args.seeds is not None else [args.seed]
-    jobs = [TrainJob(args.algo, args.env, seed, str(out / f"seed{seed}"), args.timesteps, args.hyperparams, command, args.threads,
-                     args.residual, args.residual_scale) for seed in seeds]
+    jobs = [
+        TrainJob(
+            args.algo,
+            args.env,
+            seed,
+            str(out / f"seed{seed}"),
+            args.timesteps,
+            args.hyperparams,
+            command,
+            args.threads,
+            args.residual,
+            args.residual_scale,
+        )
+        for seed in seeds
+    ]
     for result in train_grid(jobs, ray=args.ray, address=args.address, progress=not args.no_progress):
         state = "already there, skipped" if result["skipped"] else f"trained in {result['wall_time_s']} s"
         print(f"seed {result['seed']}: {result['out']} ({state})")
@@ -87,7 +110,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _executor_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--ray", action="store_true", help="run the independent jobs as Ray tasks on a new local instance (one worker per core, loopback only)")
+    parser.add_argument(
+        "--ray", action="store_true", help="run the independent jobs as Ray tasks on a new local instance (one worker per core, loopback only)"
+    )
     parser.add_argument("--address", help="run the jobs on the Ray cluster at HOST:PORT (ray start --head)")
 
 
@@ -95,8 +120,15 @@ def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) 
     from agents.comparison import DEFAULT_SCENARIOS, POLICIES
 
     parser.add_argument("--envs", nargs="+", default=list(env_ids), help=f"task ids (default: {' '.join(env_ids)})")
-    parser.add_argument("--policies", nargs="+", help=f"policies among {' '.join(POLICIES)}, or model folders (default: every baseline and every shipped agent)")
-    parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS, help=f"held-out test scenarios besides the paper's (default {DEFAULT_SCENARIOS}; 0: the paper's only)")
+    parser.add_argument(
+        "--policies", nargs="+", help=f"policies among {' '.join(POLICIES)}, or model folders (default: every baseline and every shipped agent)"
+    )
+    parser.add_argument(
+        "--scenarios",
+        type=int,
+        default=DEFAULT_SCENARIOS,
+        help=f"held-out test scenarios besides the paper's (default {DEFAULT_SCENARIOS}; 0: the paper's only)",
+    )
     _executor_arguments(parser)
 
 

@@ -35,9 +35,27 @@ POLICIES = POLICY_NAMES + AGENT_NAMES
 DEFAULT_SCENARIOS = 100
 #: The columns of ``results.csv``, in order.
 RESULT_COLUMNS = (
-    "env", "policy", "privileged", "seeds", "episodes", "diverged_rate", "diverged_lo", "diverged_hi",
-    "rmse_ss_iqm", "rmse_ss_lo", "rmse_ss_hi", "rmse_ss_mean", "max_abs_ss_iqm", "max_abs_ss_lo", "max_abs_ss_hi",
-    "tv_rate_median", "peak_v", "paper_rmse_ss", "paper_max_abs_ss", "paper_tv_rate", "paper_diverged",
+    "env",
+    "policy",
+    "privileged",
+    "seeds",
+    "episodes",
+    "diverged_rate",
+    "diverged_lo",
+    "diverged_hi",
+    "rmse_ss_iqm",
+    "rmse_ss_lo",
+    "rmse_ss_hi",
+    "rmse_ss_mean",
+    "max_abs_ss_iqm",
+    "max_abs_ss_lo",
+    "max_abs_ss_hi",
+    "tv_rate_median",
+    "peak_v",
+    "paper_rmse_ss",
+    "paper_max_abs_ss",
+    "paper_tv_rate",
+    "paper_diverged",
 )
 
 
@@ -132,13 +150,24 @@ def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
             length = int(trajectory["length"][0])
             paper = {key: trajectory[key][:length, 0] for key in ("e", "v", "yr")} | {"t": trajectory["t"][:length]}
         for label, reset_seed, figures, reason in zip(suite.labels(), suite.seeds, metrics, trajectory["reason"]):
-            rows.append({"env": job.env_id, "policy": job.policy, "seed": -1 if job.seed is None else job.seed, "split": suite.name,
-                         "scenario": label, "reset_seed": reset_seed, **figures, "reason": str(reason)})
+            rows.append(
+                {
+                    "env": job.env_id,
+                    "policy": job.policy,
+                    "seed": -1 if job.seed is None else job.seed,
+                    "split": suite.name,
+                    "scenario": label,
+                    "reset_seed": reset_seed,
+                    **figures,
+                    "reason": str(reason),
+                }
+            )
     return {"rows": rows, "paper": paper}
 
 
-def evaluate_suite(env_ids: list[str], policies: list[str], scenarios: int = DEFAULT_SCENARIOS, progress: bool = True,
-                   ray: bool = False, address: str | None = None) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
+def evaluate_suite(
+    env_ids: list[str], policies: list[str], scenarios: int = DEFAULT_SCENARIOS, progress: bool = True, ray: bool = False, address: str | None = None
+) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
     :param env_ids: the tasks.
@@ -175,7 +204,13 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         group = [row for row in rows if (row["env"], row["policy"]) == key]
         test = [row for row in group if row["split"] == "test"]
         paper = [row for row in group if row["split"] == "paper"]
-        entry: dict[str, Any] = {"env": key[0], "policy": key[1], "privileged": key[1] in PRIVILEGED, "seeds": len({row["seed"] for row in group}), "episodes": len(test)}
+        entry: dict[str, Any] = {
+            "env": key[0],
+            "policy": key[1],
+            "privileged": key[1] in PRIVILEGED,
+            "seeds": len({row["seed"] for row in group}),
+            "episodes": len(test),
+        }
         if test:
             diverged = sum(int(row["diverged"]) for row in test)
             entry["diverged_rate"] = diverged / len(test)
@@ -225,7 +260,9 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
 
     for entry in summary:
         name = f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]
-        diverged = "n/a" if math.isnan(entry["diverged_rate"]) else f"{entry['diverged_rate']:.2f} [{entry['diverged_lo']:.2f}, {entry['diverged_hi']:.2f}]"
+        diverged = (
+            "n/a" if math.isnan(entry["diverged_rate"]) else f"{entry['diverged_rate']:.2f} [{entry['diverged_lo']:.2f}, {entry['diverged_hi']:.2f}]"
+        )
         lines.append(
             f"| {entry['env'].split('/')[-1]} | {name} | {entry['seeds']} | {entry['episodes']} | {diverged} | "
             f"{number(entry['rmse_ss_iqm'])} [{number(entry['rmse_ss_lo'])}, {number(entry['rmse_ss_hi'])}] | "
@@ -236,8 +273,16 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def compare(env_ids: list[str], policies: list[str] | None, scenarios: int, out: Path, force: bool = False, progress: bool = True,
-            ray: bool = False, address: str | None = None) -> str:
+def compare(
+    env_ids: list[str],
+    policies: list[str] | None,
+    scenarios: int,
+    out: Path,
+    force: bool = False,
+    progress: bool = True,
+    ray: bool = False,
+    address: str | None = None,
+) -> str:
     """Run the comparison and write ``results.csv``, ``episodes.csv``, ``results.md`` and the plots.
 
     :param env_ids: the tasks.
@@ -279,8 +324,10 @@ def profiles(rows: list[dict[str, Any]], env_id: str, thresholds: Any) -> dict[s
     :param thresholds: the thresholds ``tau``.
     """
     test = [row for row in rows if row["env"] == env_id and row["split"] == "test"]
-    return {name: performance_profile(scores([row for row in test if row["policy"] == name], "rmse_ss"), thresholds)
-            for name in dict.fromkeys(row["policy"] for row in test)}
+    return {
+        name: performance_profile(scores([row for row in test if row["policy"] == name], "rmse_ss"), thresholds)
+        for name in dict.fromkeys(row["policy"] for row in test)
+    }
 
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
@@ -288,4 +335,3 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-

@@ -22,8 +22,18 @@ AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
 
 #: Keys of RL Zoo's format that describe the run rather than the algorithm.
 RUN_KEYS = {
-    "n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "env_kwargs", "noise_type", "noise_std",
-    "validation_interval", "validation_scenarios", "residual", "residual_scale",
+    "n_envs",
+    "n_timesteps",
+    "policy",
+    "normalize",
+    "env_wrapper",
+    "env_kwargs",
+    "noise_type",
+    "noise_std",
+    "validation_interval",
+    "validation_scenarios",
+    "residual",
+    "residual_scale",
 }
 
 
@@ -77,7 +87,9 @@ def check_algo(algo: str) -> str:
     return check_choice("algo", algo, ALGOS)
 
 
-def load_config(algo: str, env_id: str, path: str | Path | None = None, residual: str | None = None, residual_scale: float | None = None) -> TrainingConfig:
+def load_config(
+    algo: str, env_id: str, path: str | Path | None = None, residual: str | None = None, residual_scale: float | None = None
+) -> TrainingConfig:
     """Read the settings of ``algo`` for ``env_id``.
 
     :param algo: ``ppo``, ``sac`` or ``td3``.

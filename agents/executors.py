@@ -16,7 +16,14 @@ from typing import Any
 from tqdm import tqdm
 
 
-def run_jobs(function: Callable[[Any], Any], jobs: Sequence[Any], ray: bool = False, address: str | None = None, progress: bool = True, description: str = "jobs") -> list[Any]:
+def run_jobs(
+    function: Callable[[Any], Any],
+    jobs: Sequence[Any],
+    ray: bool = False,
+    address: str | None = None,
+    progress: bool = True,
+    description: str = "jobs",
+) -> list[Any]:
     """``[function(job) for job in jobs]``, in-process or as Ray tasks, in the jobs' order.
 
     :param function: the job function (importable at module level, for Ray).

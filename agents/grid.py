@@ -56,8 +56,18 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
     if (Path(job.out) / MODEL_FILE).is_file():
         return {"seed": job.seed, "out": job.out, "skipped": True}
     torch.set_num_threads(job.threads)
-    metadata = train(job.algo, job.env_id, job.out, timesteps=job.timesteps, seed=job.seed, progress=False, hyperparams=job.hyperparams,
-                     command=job.command, residual=job.residual, residual_scale=job.residual_scale)
+    metadata = train(
+        job.algo,
+        job.env_id,
+        job.out,
+        timesteps=job.timesteps,
+        seed=job.seed,
+        progress=False,
+        hyperparams=job.hyperparams,
+        command=job.command,
+        residual=job.residual,
+        residual_scale=job.residual_scale,
+    )
     return {"seed": job.seed, "out": job.out, "skipped": False, "wall_time_s": metadata["wall_time_s"]}
 
 

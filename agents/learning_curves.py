@@ -45,8 +45,9 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
         values = np.array([[point["rmse_ss_iqm"] for point in curve[:length]] for curve in per_seed])
         low, high = values.min(axis=0), values.max(axis=0)
         if len(seeds) > 1 and np.isfinite(values).all():
-            result = stats.bootstrap((values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile",
-                                     random_state=np.random.default_rng(0))
+            result = stats.bootstrap(
+                (values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile", random_state=np.random.default_rng(0)
+            )
             low, high = result.confidence_interval.low, result.confidence_interval.high
         out[name] = {"timesteps": steps, "values": values, "mean": values.mean(axis=0), "low": low, "high": high, "seeds": np.array(seeds)}
     return out
@@ -121,10 +122,21 @@ def main(argv: list[str] | None = None) -> int:
         name = env_id.split("/")[-1]
         print(f"wrote {plot(env_id, data, levels, out / f'learning_curves_{name}.png')}")
         for name, curve in data.items():
-            rows.append({"env": env_id, "policy": name, "seeds": len(curve["seeds"]), "timesteps": int(curve["timesteps"][-1]),
-                         "rmse_ss_iqm": float(curve["mean"][-1]), "low": float(curve["low"][-1]), "high": float(curve["high"][-1])})
-        rows += [{"env": env_id, "policy": f"{name} (controller)", "seeds": 1, "timesteps": 0, "rmse_ss_iqm": level, "low": None, "high": None}
-                 for name, level in levels.items()]
+            rows.append(
+                {
+                    "env": env_id,
+                    "policy": name,
+                    "seeds": len(curve["seeds"]),
+                    "timesteps": int(curve["timesteps"][-1]),
+                    "rmse_ss_iqm": float(curve["mean"][-1]),
+                    "low": float(curve["low"][-1]),
+                    "high": float(curve["high"][-1]),
+                }
+            )
+        rows += [
+            {"env": env_id, "policy": f"{name} (controller)", "seeds": 1, "timesteps": 0, "rmse_ss_iqm": level, "low": None, "high": None}
+            for name, level in levels.items()
+        ]
     table = markdown_table(rows)
     (out / "learning_curves.md").write_text(table)
     print(table)

@@ -43,7 +43,12 @@ def shipped_seeds(algo: str, env_id: str) -> list[int]:
 
 def available_pretrained() -> list[tuple[str, str, int, Path]]:
     """Every shipped agent as ``(algo, task id, seed, folder)``."""
-    return [(algo, env_id, seed, pretrained_folder(algo, env_id, seed)) for algo in AGENT_NAMES for env_id in ENV_IDS for seed in shipped_seeds(algo, env_id)]
+    return [
+        (algo, env_id, seed, pretrained_folder(algo, env_id, seed))
+        for algo in AGENT_NAMES
+        for env_id in ENV_IDS
+        for seed in shipped_seeds(algo, env_id)
+    ]
 
 
 def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
@@ -58,5 +63,7 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     """
     folder = pretrained_folder(algo, env_id, seed)
     if not (folder / MODEL_FILE).is_file():
-        raise FileNotFoundError(f"no shipped {algo} agent for {base_env_id(env_id)} with seed {seed} ({folder}); shipped seeds: {shipped_seeds(algo, env_id) or 'none'}")
+        raise FileNotFoundError(
+            f"no shipped {algo} agent for {base_env_id(env_id)} with seed {seed} ({folder}); shipped seeds: {shipped_seeds(algo, env_id) or 'none'}"
+        )
     return load_agent(folder)

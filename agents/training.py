@@ -50,8 +50,11 @@ def make_training_env(config: TrainingConfig, seed: int) -> Any:
         venv = VecMonitor(NativeVecEnv(config.env_id, config.n_envs, config.env_kwargs, wrap=wrap))
         venv.seed(seed)
     else:
-        wrapper, kwargs = (ResidualWrapper, {"base": config.residual, "scale": config.residual_scale}) if residual else (
-            RescaleAction, {"min_action": np.float32(-1.0), "max_action": np.float32(1.0)})
+        wrapper, kwargs = (
+            (ResidualWrapper, {"base": config.residual, "scale": config.residual_scale})
+            if residual
+            else (RescaleAction, {"min_action": np.float32(-1.0), "max_action": np.float32(1.0)})
+        )
         venv = make_vec_env(config.env_id, n_envs=1, seed=seed, env_kwargs=config.env_kwargs, wrapper_class=wrapper, wrapper_kwargs=kwargs)
     return VecNormalize(venv, **config.normalize) if config.normalize is not None else venv
 
@@ -102,14 +105,22 @@ def train(
     staging.mkdir(parents=True)
     venv = make_training_env(config, seed)
     model = algorithm_class(algo)(
-        config.policy, venv, seed=seed, verbose=0, device="cpu", tensorboard_log=None if tensorboard is None else str(tensorboard), **config.algo_kwargs
+        config.policy,
+        venv,
+        seed=seed,
+        verbose=0,
+        device="cpu",
+        tensorboard_log=None if tensorboard is None else str(tensorboard),
+        **config.algo_kwargs,
     )
     if config.residual is not None:
         zero_residual(model)
     v_max = float(gym.make(env_id).unwrapped.v_max)
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
-    validation = ValidationCallback(env_id, lambda trained, env: policy_of(trained, env, v_max, config), interval, staging / "best", config.validation_scenarios)
+    validation = ValidationCallback(
+        env_id, lambda trained, env: policy_of(trained, env, v_max, config), interval, staging / "best", config.validation_scenarios
+    )
     callbacks = [validation] + ([ProgressBar(f"{algo} {env_id}")] if progress else [])
     start = time.time()
     model.learn(total_timesteps=budget, callback=callbacks)

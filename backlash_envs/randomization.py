@@ -49,9 +49,7 @@ class DomainRandomization:
             raise ValueError(f"randomize must be True or a mapping of parameter ranges, got {ranges!r}")
         unknown = set(ranges) - set(BACKLASH_KEYS) - set(REFERENCE_KEYS) - {"x0"}
         if unknown:
-            raise ValueError(
-                f"randomize has unknown keys {sorted(unknown)}; accepted: {list(BACKLASH_KEYS) + ['x0'] + list(REFERENCE_KEYS)}"
-            )
+            raise ValueError(f"randomize has unknown keys {sorted(unknown)}; accepted: {list(BACKLASH_KEYS) + ['x0'] + list(REFERENCE_KEYS)}")
         self.backlash = {key: check_range(f"randomize[{key!r}]", ranges[key]) for key in BACKLASH_KEYS if key in ranges}
         self.reference = {key: check_range(f"randomize[{key!r}]", ranges[key]) for key in REFERENCE_KEYS if key in ranges}
         if self.reference and not isinstance(reference, Sine):

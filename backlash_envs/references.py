@@ -119,8 +119,7 @@ class CallableReference(Reference):
         probe = np.asarray(function(0.0), dtype=np.float64).reshape(-1)
         if probe.size < self.order + 1 or not np.all(np.isfinite(probe)):
             raise ValueError(
-                f"reference(t) must return y_r and its derivatives up to order {self.order} "
-                f"({self.order + 1} finite values), got {probe!r}"
+                f"reference(t) must return y_r and its derivatives up to order {self.order} ({self.order + 1} finite values), got {probe!r}"
             )
 
     def derivatives(self, t: Any, order: int, xp: Any = np) -> list[Any]:
@@ -160,4 +159,3 @@ def make_reference(spec: Any, order: int) -> Reference:
     if callable(spec):
         return CallableReference(spec, order)
     raise ValueError(f"unknown reference {spec!r}; accepted: {sorted(REFERENCES)}, a Reference or a callable")
-

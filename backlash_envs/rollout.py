@@ -33,7 +33,9 @@ def run_episode(env: gym.Env, policy: Any, seed: int | None = None, t_ss: float 
     return trajectory, episode_metrics(trajectory, t_ss)
 
 
-def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, options: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], list[dict[str, float]]]:
+def run_batch(
+    envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, options: dict[str, Any] | None = None
+) -> tuple[dict[str, np.ndarray], list[dict[str, float]]]:
     """Roll ``policy`` out on every env of a native batched env at once, one episode each.
 
     Env ``i`` is reset with ``seeds[i]``; the policy predicts on the whole batch every step. An env
@@ -87,5 +89,7 @@ def run_batch(envs: Any, policy: Any, seeds: list[int], t_ss: float = T_SS, opti
         if not alive.any():
             break
     t = np.arange(steps) * envs.template.dt
-    metrics = [episode_metrics({"t": t[: length[i]], "e": e[: length[i], i], "v": v[: length[i], i], "diverged": diverged[i]}, t_ss) for i in range(size)]
+    metrics = [
+        episode_metrics({"t": t[: length[i]], "e": e[: length[i], i], "v": v[: length[i], i], "diverged": diverged[i]}, t_ss) for i in range(size)
+    ]
     return {"t": t, "e": e, "v": v, "yr": yr, "length": length, "diverged": diverged, "reason": np.array(reasons)}, metrics

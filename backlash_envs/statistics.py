@@ -67,8 +67,13 @@ def bootstrap_interval(
         samples = [np.where(np.isfinite(sample), sample, surrogate) for sample in samples]
     with np.errstate(all="ignore"):
         result = stats.bootstrap(
-            samples, _pooled(statistic), n_resamples=resamples, confidence_level=confidence, method="percentile",
-            vectorized=True, random_state=np.random.default_rng(seed),
+            samples,
+            _pooled(statistic),
+            n_resamples=resamples,
+            confidence_level=confidence,
+            method="percentile",
+            vectorized=True,
+            random_state=np.random.default_rng(seed),
         )
     low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
     bound = 10.0 * max(abs(top), 1.0)
@@ -86,7 +91,9 @@ def wilson_interval(successes: int, trials: int, confidence: float = CONFIDENCE)
     return float(interval.low), float(interval.high)
 
 
-def performance_profile(per_seed: Sequence[Any], thresholds: Any, confidence: float = CONFIDENCE, resamples: int = RESAMPLES, seed: int = 0) -> dict[str, np.ndarray]:
+def performance_profile(
+    per_seed: Sequence[Any], thresholds: Any, confidence: float = CONFIDENCE, resamples: int = RESAMPLES, seed: int = 0
+) -> dict[str, np.ndarray]:
     """The share of episodes whose score is at most each threshold, with a stratified-bootstrap band.
 
     :param per_seed: one array of per-scenario scores per seed (``+inf`` for diverged).

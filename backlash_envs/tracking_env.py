@@ -15,7 +15,7 @@ from backlash_envs.array_ops import FLOAT_ERRORS, SCALAR
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import StrictFeedbackPlant, make_plant
 from backlash_envs.randomization import DomainRandomization
-from backlash_envs.references import Reference, Sine, make_reference
+from backlash_envs.references import Sine, make_reference
 from backlash_envs.rewards import TrackingReward
 from backlash_envs.validation import check_finite, check_int_at_least, check_positive, check_vector
 
@@ -131,22 +131,22 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observe_u = bool(observe_u)
         self.history = check_int_at_least("history", history, 0)
         self.reward_fn = TrackingReward.from_spec(reward)
-        self.randomization = (
-            None if not randomize else DomainRandomization(randomize, self.nominal_backlash, self.nominal_x0, self.nominal_reference)
-        )
+        self.randomization = None if not randomize else DomainRandomization(randomize, self.nominal_backlash, self.nominal_x0, self.nominal_reference)
         v_bound = self.nominal_backlash.v_bound if self.randomization is None else self.randomization.v_bound()
         if self.v_max > v_bound:
-            raise ValueError(
-                f"v_max must be in (0, |v*|] = (0, {v_bound:.6g}] (Assumption 1 for every backlash allowed), got {v_max!r}"
-            )
+            raise ValueError(f"v_max must be in (0, |v*|] = (0, {v_bound:.6g}] (Assumption 1 for every backlash allowed), got {v_max!r}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
 
         lags = range(1, self.history + 1)
         self.obs_names = (
-            [f"x{i + 1}" for i in range(n)] + ["yr"] + [f"yr_d{k}" for k in range(1, n + 1)] + ["e", "v_prev"]
-            + [f"e_lag{j}" for j in lags] + [f"v_lag{j}" for j in lags]
+            [f"x{i + 1}" for i in range(n)]
+            + ["yr"]
+            + [f"yr_d{k}" for k in range(1, n + 1)]
+            + ["e", "v_prev"]
+            + [f"e_lag{j}" for j in lags]
+            + [f"v_lag{j}" for j in lags]
         ) + (["u"] if self.observe_u else [])
         high = np.full(len(self.obs_names), np.inf, dtype=np.float32)
         high[:n] = self.x_limit

@@ -10,7 +10,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -166,7 +165,9 @@ class BacklashTrackingVectorEnv(VectorEnv):
             return self._next_step_autoreset(reference, reward, terminated, truncated, done)
         return self._same_step_autoreset(reference, reward, terminated, truncated, done)
 
-    def _next_step_autoreset(self, reference: list[Any], reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, done: np.ndarray) -> tuple:
+    def _next_step_autoreset(
+        self, reference: list[Any], reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, done: np.ndarray
+    ) -> tuple:
         pending = self._pending_reset
         if pending.any():
             self._reset_envs(pending)
@@ -177,7 +178,9 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._pending_reset = done
         return self._observe(reference), reward, terminated, truncated, self._info(reference)
 
-    def _same_step_autoreset(self, reference: list[Any], reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, done: np.ndarray) -> tuple:
+    def _same_step_autoreset(
+        self, reference: list[Any], reward: np.ndarray, terminated: np.ndarray, truncated: np.ndarray, done: np.ndarray
+    ) -> tuple:
         obs, info = self._observe(reference), self._info(reference)
         if done.any():
             final_obs = np.full(self.num_envs, None, dtype=object)

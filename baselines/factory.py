@@ -75,7 +75,9 @@ def _privileged_source(env: Any) -> Any:
     source = unwrapped_env(env)
     batch = getattr(env, "num_envs", 1)
     if getattr(source, "num_envs", 1) != batch:
-        raise ValueError(f"the oracle reads one backlash env, or the native batched env, not {batch} separate envs; use gym.make_vec(..., vectorization_mode='vector_entry_point')")
+        raise ValueError(
+            f"the oracle reads one backlash env, or the native batched env, not {batch} separate envs; use gym.make_vec(..., vectorization_mode='vector_entry_point')"
+        )
     return source
 
 

@@ -12,9 +12,9 @@ runs on floats (``xp=SCALAR``) or on arrays over a batch (``xp=numpy``).
 from __future__ import annotations
 
 import itertools
-from math import exp
 from collections.abc import Sequence
 from functools import reduce
+from math import exp
 from typing import Any
 
 import numpy as np

@@ -48,9 +48,7 @@ def memberships_by_kind(count: int) -> dict[str, Memberships]:
 
     :param count: memberships per input.
     """
-    return {
-        kind: Memberships(membership_grid(low, high, count), width, kind) for kind, (low, high, width) in MEMBERSHIP_RANGES.items()
-    }
+    return {kind: Memberships(membership_grid(low, high, count), width, kind) for kind, (low, high, width) in MEMBERSHIP_RANGES.items()}
 
 
 def make_fuzzy_system(i: int, memberships: int) -> FuzzySystem:
@@ -73,9 +71,7 @@ class FuzzyBackstepping(BaselinePolicy):
     def __init__(self, facts: EnvFacts, constants: BacksteppingConstants) -> None:
         self.constants = constants
         n = facts.n
-        k, a, r, Gamma, varsigma, sigma_0, k_0 = (
-            constants.step(name, n) for name in ("k", "a", "r", "Gamma", "varsigma", "sigma_0", "k_0")
-        )
+        k, a, r, Gamma, varsigma, sigma_0, k_0 = (constants.step(name, n) for name in ("k", "a", "r", "Gamma", "varsigma", "sigma_0", "k_0"))
         # Per step: k_i, 1/(2 a_i^2), 1/varsigma_i, r_i, Gamma_i, sigma_0i, k_0i.
         self._steps = [(k[i], 0.5 / a[i] ** 2, 1.0 / varsigma[i], r[i], Gamma[i], sigma_0[i], k_0[i]) for i in range(n)]
         by_kind = memberships_by_kind(constants.memberships)
@@ -89,7 +85,9 @@ class FuzzyBackstepping(BaselinePolicy):
         n = self.facts.n
         return {"W": list(self.constants.step("W0", n)), "eps": list(self.constants.step("eps0", n))}
 
-    def backstep(self, obs: dict[str, Any], state: State, xp: Any, limits: Sequence[float] | None = None) -> tuple[Any, list[tuple[Any, Any, Any]], list[Any]]:
+    def backstep(
+        self, obs: dict[str, Any], state: State, xp: Any, limits: Sequence[float] | None = None
+    ) -> tuple[Any, list[tuple[Any, Any, Any]], list[Any]]:
         """The steps ``i = 1..n``.
 
         :param obs: the observation entries by name.

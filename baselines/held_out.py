@@ -35,11 +35,18 @@ def held_out_figures(dt: float = 0.01, duration: float = 20.0, count: int = 100,
             trajectory, metrics = run_batch(envs, make_policy(name, envs), list(suite.seeds))
             errors = np.array([np.inf if m["diverged"] else m["max_abs_ss"] for m in metrics])
             rates = np.array([np.inf if m["diverged"] else m["tv_rate"] for m in metrics])
-            rows.append({
-                "env": env_id, "policy": name, "scenarios": len(suite), "diverged": int(trajectory["diverged"].sum()),
-                "max_abs_ss_median": float(np.median(errors)), "max_abs_ss_p90": float(np.percentile(errors, 90, method="higher")),
-                "tv_rate_median": float(np.median(rates)), "dt": dt,
-            })
+            rows.append(
+                {
+                    "env": env_id,
+                    "policy": name,
+                    "scenarios": len(suite),
+                    "diverged": int(trajectory["diverged"].sum()),
+                    "max_abs_ss_median": float(np.median(errors)),
+                    "max_abs_ss_p90": float(np.percentile(errors, 90, method="higher")),
+                    "tv_rate_median": float(np.median(rates)),
+                    "dt": dt,
+                }
+            )
     return rows
 
 

@@ -37,8 +37,17 @@ def initial_error_sweep(dt: float = 0.01, duration: float = 20.0, policies: tupl
             envs = gym.make_vec(env_id, num_envs=len(errors), vectorization_mode="vector_entry_point", dt=dt, duration=duration)
             trajectory, metrics = run_batch(envs, make_policy(name, envs), [0] * len(errors), options={"x0": x0})
             for e0, figures, reason in zip(INITIAL_ERRORS, metrics, trajectory["reason"]):
-                rows.append({"env": env_id, "policy": name, "e0": e0, "max_abs_ss": figures["max_abs_ss"], "tv_rate": figures["tv_rate"],
-                             "diverged": int(figures["diverged"]), "reason": str(reason)})
+                rows.append(
+                    {
+                        "env": env_id,
+                        "policy": name,
+                        "e0": e0,
+                        "max_abs_ss": figures["max_abs_ss"],
+                        "tv_rate": figures["tv_rate"],
+                        "diverged": int(figures["diverged"]),
+                        "reason": str(reason),
+                    }
+                )
     return rows
 
 
@@ -62,8 +71,9 @@ def markdown_table(rows: list[dict[str, Any]], dt: float, duration: float) -> st
         failed = [row["e0"] for row in group if row["diverged"]]
         alive = [row["max_abs_ss"] for row in group if not row["diverged"]]
         lines.append(
-            f"| {key[0].split('/')[-1]} | {key[1]} | {len(failed)} | {', '.join(f'{e:g}' for e in failed) or 'none'} | "
-            f"{max(alive):.2e} |" if alive else f"| {key[0].split('/')[-1]} | {key[1]} | {len(failed)} | all | n/a |"
+            f"| {key[0].split('/')[-1]} | {key[1]} | {len(failed)} | {', '.join(f'{e:g}' for e in failed) or 'none'} | {max(alive):.2e} |"
+            if alive
+            else f"| {key[0].split('/')[-1]} | {key[1]} | {len(failed)} | all | n/a |"
         )
     return "\n".join(lines) + "\n"
 

@@ -70,8 +70,16 @@ def reproduce(dt: float = 1e-3, duration: float = 40.0, progress: bool = True) -
         runs[(case.env_id, case.policy)] = run
         metrics = run["metrics"]
         passed = metrics["diverged"] == 0.0 and metrics["max_abs_ss"] <= case.bound
-        rows.append({"env": case.env_id, "policy": case.policy, **{key: metrics[key] for key in FIGURE_COLUMNS},
-                     "bound": case.bound, "within_bound": bool(passed), "paper": case.claim})
+        rows.append(
+            {
+                "env": case.env_id,
+                "policy": case.policy,
+                **{key: metrics[key] for key in FIGURE_COLUMNS},
+                "bound": case.bound,
+                "within_bound": bool(passed),
+                "paper": case.claim,
+            }
+        )
     return rows, runs
 
 
@@ -128,7 +136,9 @@ def main(argv: list[str] | None = None) -> int:
     rows, runs = reproduce(args.dt, args.duration)
     table = markdown_table(rows, args.dt, args.duration)
     (out / "reproduction.md").write_text(table)
-    (out / "reproduction.json").write_text(json.dumps([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()} for row in rows], indent=2))
+    (out / "reproduction.json").write_text(
+        json.dumps([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()} for row in rows], indent=2)
+    )
     for path in write_figures(runs, out):
         print(f"wrote {path}")
     print(table)

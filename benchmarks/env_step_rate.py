@@ -9,9 +9,9 @@ import argparse
 
 import gymnasium as gym
 import numpy as np
+from _timing import best_rate
 
 import backlash_envs
-from _timing import best_rate
 
 
 def step_rate(env_id: str, steps: int) -> float:

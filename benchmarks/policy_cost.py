@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+from _timing import best_rate
 
 import backlash_envs  # noqa: F401
-from _timing import best_rate
 from baselines import make_policy
 
 ENV_ID = "backlash_envs/Example1-v0"
@@ -42,7 +42,7 @@ def main() -> None:
     for memberships in (3, 5):
         policy = make_policy("scheme1", env, memberships=memberships)
         rules = policy.fuzzy[-1].n_rules
-        costs[memberships] = cost_us(lambda: policy.predict(obs), 20000)
+        costs[memberships] = cost_us(lambda policy=policy: policy.predict(obs), 20000)
         print(f"scheme1 predict, one observation, memberships={memberships} ({rules} rules for Z_2): {costs[memberships]:.1f} us")
     print(f"memberships=5 / memberships=3: {costs[5] / costs[3]:.2f}x (target <= 1.5x)")
     robust = make_policy("scheme1_aw", env)

@@ -19,8 +19,12 @@ def main() -> None:
     parser.add_argument("--out", required=True, help="markdown file to write")
     args = parser.parse_args()
     here = Path(__file__).parent
-    lines = [f"Measured by `python benchmarks/run_all.py` on {platform.machine()}, {platform.python_version()}, "
-             "2 CPU cores; each ratio's reference is measured in the same run.", "", "```"]
+    lines = [
+        f"Measured by `python benchmarks/run_all.py` on {platform.machine()}, {platform.python_version()}, "
+        "2 CPU cores; each ratio's reference is measured in the same run.",
+        "",
+        "```",
+    ]
     for script in SCRIPTS:
         result = subprocess.run([sys.executable, script], cwd=here, capture_output=True, text=True, check=True)
         lines += [f"$ python benchmarks/{script}", *result.stdout.strip().splitlines(), ""]

@@ -9,10 +9,11 @@ from __future__ import annotations
 import argparse
 import time
 
-import backlash_envs  # noqa: F401
 import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.env_util import make_vec_env
+
+import backlash_envs  # noqa: F401
 
 
 def ppo_rate(venv: object, timesteps: int, **settings: int) -> float:

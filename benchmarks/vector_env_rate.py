@@ -15,10 +15,10 @@ import argparse
 import gymnasium as gym
 import numpy as np
 import torch
-
-import backlash_envs  # noqa: F401
 from _timing import best_rate
 from training_throughput import ppo_rate
+
+import backlash_envs  # noqa: F401
 from baselines import make_policy
 
 ENV_ID = "backlash_envs/Example1-v0"

@@ -46,7 +46,7 @@ def test_scheme1_one_step_against_hand_computation():
     policy = make_policy("scheme1", env, memberships=1)
     c, dt, r = policy.constants, env.unwrapped.dt, 1.05
     x1, x2, yr = (float(v) for v in OBS[[0, 1, 2]])
-    z1, z2, u_d = hand_backstep(c, x1, x2, yr, c.step('W0', 2), c.step('eps0', 2))
+    z1, z2, u_d = hand_backstep(c, x1, x2, yr, c.step("W0", 2), c.step("eps0", 2))
     # First sample: the derivative filter starts at u_d, so u_d' = 0 and X_r = X_l = 1/2.
     scale = 0.5 * (1 + r)
     theta = c.theta0
@@ -55,7 +55,7 @@ def test_scheme1_one_step_against_hand_computation():
     action, _ = policy.predict(OBS)
     assert action[0] == pytest.approx(v_applied, rel=1e-5)
     state = policy.adaptive_state()
-    new_W, new_eps = hand_laws(c, dt, (z1, z2), c.step('W0', 2), c.step('eps0', 2))
+    new_W, new_eps = hand_laws(c, dt, (z1, z2), c.step("W0", 2), c.step("eps0", 2))
     np.testing.assert_allclose(state["W"], new_W, rtol=1e-6)
     np.testing.assert_allclose(state["eps"], new_eps, rtol=1e-6)
     w = np.array([v_applied, 0.5, 0.5]) / scale
@@ -70,14 +70,14 @@ def test_scheme2_one_step_against_hand_computation():
     policy = make_policy("scheme2", env, memberships=1)
     c, dt = policy.constants, env.unwrapped.dt
     x1, x2, yr = (float(v) for v in OBS[[0, 1, 2]])
-    z1, z2, alpha2 = hand_backstep(c, x1, x2, yr, c.step('W0', 2), c.step('eps0', 2))
+    z1, z2, alpha2 = hand_backstep(c, x1, x2, yr, c.step("W0", 2), c.step("eps0", 2))
     q = -alpha2
     v = c.eta0**2 * math.cos(c.eta0) * q
     action, _ = policy.predict(OBS)
     assert action[0] == pytest.approx(max(min(v, 50.0), -50.0), rel=1e-5)
     state = policy.adaptive_state()
     assert state["eta"][0] == pytest.approx(c.eta0 + dt * c.gamma * z2 * q)
-    new_W, new_eps = hand_laws(c, dt, (z1, z2), c.step('W0', 2), c.step('eps0', 2))
+    new_W, new_eps = hand_laws(c, dt, (z1, z2), c.step("W0", 2), c.step("eps0", 2))
     np.testing.assert_allclose(state["W"], new_W, rtol=1e-6)
 
 
@@ -94,7 +94,7 @@ def test_pid_and_uncompensated_and_zero_by_hand():
     pid.predict(small)
     assert pid.adaptive_state()["integral"][0] == pytest.approx(env.unwrapped.dt * 0.01)
     unc = make_policy("uncompensated", env, memberships=1)
-    u_d = hand_backstep(unc.constants, *(float(v) for v in OBS[[0, 1, 2]]), unc.constants.step('W0', 2), unc.constants.step('eps0', 2))[2]
+    u_d = hand_backstep(unc.constants, *(float(v) for v in OBS[[0, 1, 2]]), unc.constants.step("W0", 2), unc.constants.step("eps0", 2))[2]
     assert unc.predict(OBS)[0][0] == pytest.approx(max(min(u_d, 50.0), -50.0), rel=1e-5)
     assert make_policy("zero", env).predict(OBS)[0][0] == 0.0
 

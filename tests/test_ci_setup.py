@@ -22,14 +22,15 @@ def test_ci_runs_the_readme_lines_in_order():
     assert commands["test"] == "python -m pytest -q"
     assert commands["main"].startswith("backlash compare")
     assert "[zoo]" in commands["zoo"] and "pytest" in commands["zoo"]
+    assert commands["lint"] == "ruff check . && ruff format --check ."
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "for role in install test zoo; do" in ci and "readme_setup.py" in ci and "pip install" not in ci
+    assert "for role in install test lint zoo; do" in ci and "readme_setup.py" in ci and "pip install" not in ci
 
 
 def test_readme_setup_rejects_a_missing_or_doubled_role():
     setup = load_setup_module()
     with pytest.raises(ValueError, match="# the main job', found 0"):
         setup.setup_commands("```bash\npip install x   # install\n```\n")
-    doubled = "```bash\na  # install\nb  # install\nc  # the main job\nd  # the tests\ne  # the RL Zoo test\n```\n"
+    doubled = "```bash\na  # install\nb  # install\nc  # the main job\nd  # the tests\nf  # the lint\ne  # the RL Zoo test\n```\n"
     with pytest.raises(ValueError, match="found 2"):
         setup.setup_commands(doubled)

@@ -12,8 +12,22 @@ def run(capsys, *argv):
 def test_list_shows_envs_policies_and_agents(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    for name in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/Example1Randomized-v0", "scheme1", "scheme2",
-                 "scheme1_aw", "scheme2_aw", "oracle", "pid", "uncompensated", "zero", "ppo", "sac", "td3"):
+    for name in (
+        "backlash_envs/Example1-v0",
+        "backlash_envs/RobotArm-v0",
+        "backlash_envs/Example1Randomized-v0",
+        "scheme1",
+        "scheme2",
+        "scheme1_aw",
+        "scheme2_aw",
+        "oracle",
+        "pid",
+        "uncompensated",
+        "zero",
+        "ppo",
+        "sac",
+        "td3",
+    ):
         assert name in out
 
 
@@ -43,10 +57,29 @@ def test_train_and_reproduce_subcommands(capsys, tmp_path):
     import yaml
 
     hyperparams = tmp_path / "ppo.yml"
-    entry = {"policy": "MlpPolicy", "n_envs": 2, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1, "normalize": True,
-             "validation_scenarios": 2}
+    entry = {
+        "policy": "MlpPolicy",
+        "n_envs": 2,
+        "n_timesteps": 128,
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 1,
+        "normalize": True,
+        "validation_scenarios": 2,
+    }
     hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArm-v0": entry}))
-    argv = ["train", "--algo", "ppo", "--env", "backlash_envs/RobotArm-v0", "--out", str(tmp_path / "m"), "--hyperparams", str(hyperparams), "--no-progress"]
+    argv = [
+        "train",
+        "--algo",
+        "ppo",
+        "--env",
+        "backlash_envs/RobotArm-v0",
+        "--out",
+        str(tmp_path / "m"),
+        "--hyperparams",
+        str(hyperparams),
+        "--no-progress",
+    ]
     assert main(argv) == 0
     assert "saved" in capsys.readouterr().out and (tmp_path / "m" / "model.zip").is_file()
     code, err = run(capsys, *argv)

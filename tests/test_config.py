@@ -1,20 +1,31 @@
 import pytest
 
-from agents.config import ALGOS, load_config
-from backlash_envs.registration import ENV_IDS
+from agents.config import ALGOS, RESIDUAL_AGENTS, load_config
+from backlash_envs.registration import RANDOMIZED_IDS
 
 
 @pytest.mark.parametrize("algo", ALGOS)
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_committed_hyperparameters_load_for_every_env(algo, env_id):
+@pytest.mark.parametrize("env_id", list(RANDOMIZED_IDS))
+def test_committed_hyperparameters_load_for_every_training_id_with_the_default_reward(algo, env_id):
     config = load_config(algo, env_id)
-    assert config.n_timesteps > 0 and config.policy == "MlpPolicy"
+    assert config.n_timesteps > 0 and config.policy == ("MlpLstmPolicy" if algo == "ppo_lstm" else "MlpPolicy")
     assert config.normalize == {"norm_obs": True, "norm_reward": False}
     assert isinstance(config.algo_kwargs["policy_kwargs"], dict)
+    assert config.env_kwargs == {} and config.residual is None  # the benchmark's reward: no overrides
+
+
+@pytest.mark.parametrize("name", list(RESIDUAL_AGENTS))
+@pytest.mark.parametrize("env_id", list(RANDOMIZED_IDS))
+def test_residual_hyperparameters_name_their_base(name, env_id):
+    config = load_config(RESIDUAL_AGENTS[name], env_id, residual="scheme1_aw")
+    assert config.residual == "scheme1_aw" and config.residual_scale == 10.0 and config.env_kwargs == {}
+    assert load_config(RESIDUAL_AGENTS[name], env_id, residual="pid", residual_scale=4.0).residual_scale == 4.0
 
 
 def test_unknown_names_list_the_valid_ones():
     with pytest.raises(ValueError, match="ppo, sac, td3"):
-        load_config("dqn", ENV_IDS[0])
+        load_config("dqn", "backlash_envs/Example1Randomized-v0")
     with pytest.raises(ValueError, match="Example1-v0"):
         load_config("ppo", "Pendulum-v1")
+    with pytest.raises(ValueError, match="residual_scale"):
+        load_config("sac", "backlash_envs/Example1Randomized-v0", residual="pid", residual_scale=-1.0)

@@ -21,8 +21,7 @@ def test_basis_sums_to_one_and_equals_the_brute_force_product(z1, z2):
     phi = system.basis([z1, z2])
     assert phi.sum() == pytest.approx(1.0)
     products = [
-        np.exp(-((z1 - a) ** 2) / 2.0) * np.exp(-((z2 - c) ** 2) / b)
-        for a, (c, b) in itertools.product((2.0, 0.0, -2.0), [(1.0, 4.0), (-1.0, 3.0)])
+        np.exp(-((z1 - a) ** 2) / 2.0) * np.exp(-((z2 - c) ** 2) / b) for a, (c, b) in itertools.product((2.0, 0.0, -2.0), [(1.0, 4.0), (-1.0, 3.0)])
     ]
     total = sum(products)
     if total > 1e-300:

@@ -56,8 +56,18 @@ def test_baselines_read_their_entries_by_name_whatever_the_history():
 
 
 def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
-    entry = {"n_envs": 2, "n_timesteps": 256, "policy": "MlpLstmPolicy", "normalize": True, "n_steps": 64, "batch_size": 64, "n_epochs": 1,
-             "policy_kwargs": "dict(lstm_hidden_size=8, net_arch=dict(pi=[8], vf=[8]))", "validation_interval": 256, "validation_scenarios": 2}
+    entry = {
+        "n_envs": 2,
+        "n_timesteps": 256,
+        "policy": "MlpLstmPolicy",
+        "normalize": True,
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 1,
+        "policy_kwargs": "dict(lstm_hidden_size=8, net_arch=dict(pi=[8], vf=[8]))",
+        "validation_interval": 256,
+        "validation_scenarios": 2,
+    }
     path = tmp_path / "ppo_lstm.yml"
     path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
     train("ppo_lstm", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)

@@ -4,7 +4,7 @@ import torch
 
 import backlash_envs  # noqa: F401
 from agents import load_pretrained
-from agents.config import ALGOS
+from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
 from agents.fingerprint import BAND_METRICS, PROBE_RTOL, paper_episode, probe_error, read_probe, within_band
 from agents.pretrained import available_pretrained, pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS
@@ -33,7 +33,9 @@ def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed
     # whose actions were perturbed by 1e-6 relative at training time (agents.fingerprint).
     policy = load_pretrained(algo, env_id, seed)
     metadata = policy.metadata
-    assert metadata["algo"] == algo and metadata["command"].startswith("backlash train") and metadata["commit"] != "unknown"
+    assert metadata["algo"] == RESIDUAL_AGENTS.get(algo, algo) and metadata["commit"] != "unknown"
+    assert metadata["command"].startswith("backlash train") and ("--residual" in metadata["command"]) == (algo in RESIDUAL_AGENTS)
+    assert metadata.get("base") == ("scheme1_aw" if algo in RESIDUAL_AGENTS else None)
     _, metrics = paper_episode(policy, env_id)
     assert metrics["diverged"] == metadata["evaluation"]["diverged"]
     band = metadata["evaluation_band"]
@@ -81,4 +83,4 @@ def test_randomized_id_finds_the_same_agent_and_it_runs_on_a_fresh_env():
     obs, _ = gym.make(env_id).reset(seed=3)
     action, _ = policy.predict(obs)
     assert action.shape == (1,) and abs(float(action[0])) <= 50.0
-    assert {algo for algo, _, _ in SHIPPED} <= set(ALGOS)
+    assert {algo for algo, _, _ in SHIPPED} <= set(AGENT_NAMES)

@@ -39,4 +39,18 @@ def test_robustness_scenarios_and_a_run_with_mr_below_ml():
     narrow = AsymmetricBacklash(1.0, 0.95, -1.5, 2.0)
     row = run_scenario(Scenario("backlash_envs/Example1-v0", "scheme1", "m_r < m_l", {"dt": 0.01, "duration": 12.0, "backlash": narrow}))
     assert row["diverged"] == 0 and row["within_bound"]
-    assert "scheme1" in markdown_table([{"env": "backlash_envs/Example1-v0", "policy": "scheme1", **{k: 0.01 for k in ("max_abs_ss", "rmse_ss", "rmse", "peak_v", "tv_rate")}, "diverged": 0.0, "bound": 0.02, "within_bound": True, "paper": "claim"}], 0.01, 12.0)
+    assert "scheme1" in markdown_table(
+        [
+            {
+                "env": "backlash_envs/Example1-v0",
+                "policy": "scheme1",
+                **{k: 0.01 for k in ("max_abs_ss", "rmse_ss", "rmse", "peak_v", "tv_rate")},
+                "diverged": 0.0,
+                "bound": 0.02,
+                "within_bound": True,
+                "paper": "claim",
+            }
+        ],
+        0.01,
+        12.0,
+    )

@@ -14,8 +14,17 @@ from baselines import make_policy
 
 ARM = "backlash_envs/RobotArm-v0"
 TINY = {
-    "residual": "scheme1_aw", "n_envs": 2, "n_timesteps": 300, "policy": "MlpPolicy", "normalize": True, "learning_starts": 100,
-    "buffer_size": 1000, "batch_size": 32, "policy_kwargs": "dict(net_arch=[16])", "validation_interval": 300, "validation_scenarios": 2,
+    "residual": "scheme1_aw",
+    "n_envs": 2,
+    "n_timesteps": 300,
+    "policy": "MlpPolicy",
+    "normalize": True,
+    "learning_starts": 100,
+    "buffer_size": 1000,
+    "batch_size": 32,
+    "policy_kwargs": "dict(net_arch=[16])",
+    "validation_interval": 300,
+    "validation_scenarios": 2,
 }
 
 

@@ -17,7 +17,7 @@ def exact_zoh(plant, x0, inputs, dt):
     """Integrate each period with scipy at tight tolerance, u held: the reference solution."""
     x, states = np.array(x0, dtype=float), []
     for u in inputs:
-        solution = solve_ivp(lambda t, y: plant.derivatives(list(y), u, np), (0.0, dt), x, method="DOP853", rtol=1e-12, atol=1e-13)
+        solution = solve_ivp(lambda t, y, u=u: plant.derivatives(list(y), u, np), (0.0, dt), x, method="DOP853", rtol=1e-12, atol=1e-13)
         x = solution.y[:, -1]
         states.append(x)
     return np.array(states)

@@ -13,8 +13,11 @@ from backlash_envs.rollout import run_episode
 
 ENV = "backlash_envs/RobotArm-v0"
 COMMON = {
-    "policy": "MlpPolicy", "normalize": "{'norm_obs': True, 'norm_reward': False}", "policy_kwargs": "dict(net_arch=[16])",
-    "validation_interval": 100, "validation_scenarios": 3,
+    "policy": "MlpPolicy",
+    "normalize": "{'norm_obs': True, 'norm_reward': False}",
+    "policy_kwargs": "dict(net_arch=[16])",
+    "validation_interval": 100,
+    "validation_scenarios": 3,
 }
 TINY = {
     "ppo": {**COMMON, "n_envs": 2, "n_timesteps": 256, "n_steps": 64, "batch_size": 64, "n_epochs": 1},
@@ -22,8 +25,19 @@ TINY = {
     "td3": {**COMMON, "n_timesteps": 200, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32, "noise_type": "normal", "noise_std": 0.1},
 }
 METADATA_KEYS = {
-    "algo", "env_id", "command", "seed", "timesteps", "wall_time_s", "versions", "commit", "evaluation", "evaluation_band", "v_max",
-    "env_kwargs", "selected",
+    "algo",
+    "env_id",
+    "command",
+    "seed",
+    "timesteps",
+    "wall_time_s",
+    "versions",
+    "commit",
+    "evaluation",
+    "evaluation_band",
+    "v_max",
+    "env_kwargs",
+    "selected",
 }
 
 

@@ -15,7 +15,9 @@ def paired(env_id, num_envs, **kwargs):
 
 
 @pytest.mark.parametrize("env_id", IDS)
-@pytest.mark.parametrize("kwargs", [{"duration": 0.3}, {"duration": 0.25, "randomize": True, "observation_noise": 0.01}, {"duration": 1.0, "x_limit": 1.2}])
+@pytest.mark.parametrize(
+    "kwargs", [{"duration": 0.3}, {"duration": 0.25, "randomize": True, "observation_noise": 0.01}, {"duration": 1.0, "x_limit": 1.2}]
+)
 def test_batched_env_equals_single_envs_across_episode_ends(env_id, kwargs):
     batched, singles = paired(env_id, 5, **kwargs)
     assert isinstance(batched, BacklashTrackingVectorEnv)
