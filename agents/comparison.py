@@ -24,6 +24,7 @@ from agents.config import AGENT_NAMES
 from agents.executors import run_jobs
 from agents.loading import load_agent
 from agents.pretrained import load_pretrained, shipped_seeds
+from agents.validation import observation_kwargs
 from backlash_envs.registration import check_env_id
 from backlash_envs.rollout import run_batch
 from backlash_envs.statistics import bootstrap_interval, iqm, performance_profile, wilson_interval
@@ -142,9 +143,12 @@ def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
     """
     rows, paper = [], None
     suites = [make_suite("paper")] + ([make_suite("test", job.scenarios)] if job.scenarios else [])
+    # An agent trained with an observation history (or u) is evaluated on envs that give it one.
+    agent = None if job.policy in POLICY_NAMES else build_policy(job.policy, None, job.env_id, job.seed)
+    shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
     for suite in suites:
-        envs = gym.make_vec(job.env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs)
-        policy = build_policy(job.policy, envs, job.env_id, job.seed)
+        envs = gym.make_vec(job.env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
+        policy = agent if agent is not None else build_policy(job.policy, envs, job.env_id, job.seed)
         trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
         if suite.name == "paper":
             length = int(trajectory["length"][0])

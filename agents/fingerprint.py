@@ -69,14 +69,15 @@ class RoundingNoise:
         return (np.asarray(action, dtype=np.float64) * noise).astype(np.float32), state
 
 
-def paper_episode(policy: Any, env_id: str) -> tuple[np.ndarray, dict[str, float]]:
+def paper_episode(policy: Any, env_id: str, env_kwargs: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, float]]:
     """Run ``policy`` on the paper's scenario of ``env_id`` (reset seed 0).
 
     :param policy: anything answering SB3's ``predict``.
     :param env_id: a registered env id.
+    :param env_kwargs: observation keywords of the policy (``history``, ``observe_u``).
     :return: the observations the policy saw and the episode's metrics.
     """
-    trajectory, metrics = run_episode(gym.make(env_id), policy, seed=0)
+    trajectory, metrics = run_episode(gym.make(env_id, **(env_kwargs or {})), policy, seed=0)
     return trajectory["obs"][:-1], metrics
 
 
@@ -109,7 +110,9 @@ def probe_error(policy: Any, probe: dict[str, Any]) -> float:
     return float(np.max(np.abs(np.asarray(actions, dtype=np.float64) - recorded) / np.maximum(np.abs(recorded), 1.0)))
 
 
-def rounding_band(policy: Any, env_id: str, runs: int = BAND_RUNS, rel: float = ROUNDING) -> dict[str, list[float | None]]:
+def rounding_band(
+    policy: Any, env_id: str, runs: int = BAND_RUNS, rel: float = ROUNDING, env_kwargs: dict[str, Any] | None = None
+) -> dict[str, list[float | None]]:
     """Per metric, ``[low, high]`` over ``runs`` paper-scenario episodes under :class:`RoundingNoise`,
     run as one batch of the native batched env (one perturbation per row).
 
@@ -117,9 +120,10 @@ def rounding_band(policy: Any, env_id: str, runs: int = BAND_RUNS, rel: float = 
     :param env_id: a registered env id.
     :param runs: perturbed episodes.
     :param rel: the perturbation's relative size.
+    :param env_kwargs: observation keywords of the policy (``history``, ``observe_u``).
     :return: the band (``None`` where a metric is undefined, e.g. an episode shorter than ``t_ss``).
     """
-    envs = gym.make_vec(env_id, num_envs=runs, vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(env_id, num_envs=runs, vectorization_mode="vector_entry_point", **(env_kwargs or {}))
     _, samples = run_batch(envs, RoundingNoise(policy, np.random.default_rng(0), rel), [0] * runs)
     band: dict[str, list[float | None]] = {}
     for name in BAND_METRICS:

@@ -26,7 +26,7 @@ from agents.fingerprint import make_probe, paper_episode, rounding_band, write_p
 from agents.loading import load_agent
 from agents.progress import ProgressBar
 from agents.residual import ResidualAgentPolicy, ResidualVectorWrapper, ResidualWrapper, zero_residual
-from agents.validation import ValidationCallback
+from agents.validation import ValidationCallback, observation_kwargs
 from agents.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
 from backlash_envs.suites import check_training_seed
@@ -119,7 +119,12 @@ def train(
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
     validation = ValidationCallback(
-        env_id, lambda trained, env: policy_of(trained, env, v_max, config), interval, staging / "best", config.validation_scenarios
+        env_id,
+        lambda trained, env: policy_of(trained, env, v_max, config),
+        interval,
+        staging / "best",
+        config.validation_scenarios,
+        config.env_kwargs,
     )
     callbacks = [validation] + ([ProgressBar(f"{algo} {env_id}")] if progress else [])
     start = time.time()
@@ -181,10 +186,10 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     :param metadata: the metadata so far; updated in place.
     """
     policy = load_agent(folder)
-    task = base_env_id(metadata["env_id"])
-    observations, metrics = paper_episode(policy, task)
+    task, shape = base_env_id(metadata["env_id"]), observation_kwargs(metadata["env_kwargs"])
+    observations, metrics = paper_episode(policy, task, shape)
     metadata["evaluation"] = {"scenario": "paper", "env_id": task, "seed": 0, **metrics}
-    metadata["evaluation_band"] = rounding_band(policy, task)
+    metadata["evaluation_band"] = rounding_band(policy, task, env_kwargs=shape)
     write_probe(folder, make_probe(policy, observations))
     (folder / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
 

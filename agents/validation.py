@@ -26,15 +26,29 @@ CURVE_FILE = "learning_curve.csv"
 CURVE_COLUMNS = ("timesteps", "rmse_ss_iqm", "diverged_rate", "tv_rate_median")
 
 
-def score_policy(policy: Any, env_id: str, count: int | None = None) -> dict[str, float]:
+#: Env keywords that shape what an agent observes: its evaluation envs must have them too.
+OBSERVATION_KEYS = ("history", "observe_u")
+
+
+def observation_kwargs(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The keywords of ``env_kwargs`` that shape the observation (:data:`OBSERVATION_KEYS`).
+
+    :param env_kwargs: an agent's training keywords.
+    """
+    return {key: value for key, value in (env_kwargs or {}).items() if key in OBSERVATION_KEYS}
+
+
+def score_policy(policy: Any, env_id: str, count: int | None = None, env_kwargs: dict[str, Any] | None = None) -> dict[str, float]:
     """A policy's figures on the validation list of ``env_id``'s task.
 
     :param policy: anything answering ``predict`` on a batch.
     :param env_id: a base or randomised id.
     :param count: scenarios (default: the whole list).
+    :param env_kwargs: observation keywords of the policy (``history``, ``observe_u``).
     """
     suite = make_suite("validation", count)
-    envs = gym.make_vec(base_env_id(env_id), num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs)
+    kwargs = {**suite.env_kwargs, **observation_kwargs(env_kwargs)}
+    envs = gym.make_vec(base_env_id(env_id), num_envs=len(suite), vectorization_mode="vector_entry_point", **kwargs)
     trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
     rmse = np.array([np.inf if m["diverged"] else m["rmse_ss"] for m in metrics])
     rates = np.array([np.inf if m["diverged"] else m["tv_rate"] for m in metrics])
@@ -49,11 +63,15 @@ class ValidationCallback(BaseCallback):
     :param interval: env steps between points.
     :param best_dir: where the best model and its normalisation are saved.
     :param count: validation scenarios per point.
+    :param env_kwargs: the run's env keywords (the observation ones are kept).
     """
 
-    def __init__(self, env_id: str, make_policy: Any, interval: int, best_dir: Path, count: int | None = None) -> None:
+    def __init__(
+        self, env_id: str, make_policy: Any, interval: int, best_dir: Path, count: int | None = None, env_kwargs: dict[str, Any] | None = None
+    ) -> None:
         super().__init__()
         self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
+        self.env_kwargs = observation_kwargs(env_kwargs)
         self.curve: list[dict[str, float]] = []
         self.best: dict[str, float] | None = None
         self._next = interval
@@ -70,7 +88,10 @@ class ValidationCallback(BaseCallback):
 
     def evaluate(self) -> None:
         """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences)."""
-        point = {"timesteps": int(self.num_timesteps), **score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count)}
+        point = {
+            "timesteps": int(self.num_timesteps),
+            **score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count, self.env_kwargs),
+        }
         self.curve.append(point)
         # Written at every point, so a long run's progress can be read while it trains.
         self.write_curve(self.best_dir.parent)

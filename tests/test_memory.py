@@ -88,3 +88,27 @@ def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
     assert not np.allclose(agent.predict(rows[0, 0])[0], fresh)
     with pytest.raises(ValueError, match="algo"):
         train("a2c", "backlash_envs/RobotArmRandomized-v0", tmp_path / "x", progress=False, hyperparams=path)
+
+
+def test_an_agent_trained_with_history_is_scored_and_compared_on_envs_with_history(tmp_path):
+    from agents.comparison import evaluate_suite
+
+    entry = {
+        "n_envs": 2,
+        "n_timesteps": 200,
+        "policy": "MlpPolicy",
+        "normalize": True,
+        "learning_starts": 50,
+        "buffer_size": 500,
+        "batch_size": 16,
+        "policy_kwargs": "dict(net_arch=[8])",
+        "validation_interval": 200,
+        "validation_scenarios": 2,
+        "env_kwargs": {"history": 3},
+    }
+    path = tmp_path / "sac.yml"
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    assert metadata["env_kwargs"] == {"history": 3} and load_agent(tmp_path / "m").model.observation_space.shape == (13,)
+    rows, _ = evaluate_suite([ARM], [str(tmp_path / "m")], 2, progress=False)
+    assert len(rows) == 3 and all(np.isfinite(row["rmse"]) for row in rows)
