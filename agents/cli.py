@@ -146,7 +146,7 @@ def _list(args: argparse.Namespace) -> int:
     for algo, env_id, seed, _ in available_pretrained():
         shipped.setdefault((algo, env_id), []).append(seed)
     for (algo, env_id), seeds in shipped.items():
-        print(f"  {algo:4s} {env_id:28s} seeds {' '.join(map(str, seeds))}")
+        print(f"  {algo:12s} {env_id:28s} seeds {' '.join(map(str, seeds))}")
     if not shipped:
         print("  none")
     return 0
