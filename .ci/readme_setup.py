@@ -1,4 +1,4 @@
-"""Print one of the README's set-up commands, so that CI runs exactly what a new user runs.
+"""Read the README's set-up commands: ``tests/test_ci_setup.py`` checks that ``.ci/run`` runs exactly them.
 
 The README's "Set-up" section holds a bash block whose lines end in a comment naming their role:
 ``# install ...``, ``# the main job ...``, ``# the tests ...``, ``# the lint ...``; its "Extras"

@@ -23,8 +23,10 @@ def test_ci_runs_the_readme_lines_in_order():
     assert commands["main"].startswith("backlash compare")
     assert "[zoo]" in commands["zoo"] and "pytest" in commands["zoo"]
     assert commands["lint"] == "ruff check . && ruff format --check ."
-    ci = (ROOT / ".ci" / "run").read_text()
-    assert "for role in install test lint zoo; do" in ci and "readme_setup.py" in ci and "pip install" not in ci
+    ci_lines = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line and not line.startswith("#")]
+    # CI runs exactly the README's lines, in the README's order, after making its venv.
+    assert ci_lines[-4:] == [commands[role] for role in ("install", "test", "lint", "zoo")]
+    assert not any("pip install" in line for line in ci_lines[:-4])
 
 
 def test_readme_setup_rejects_a_missing_or_doubled_role():
