@@ -1,8 +1,8 @@
 """Read the README's set-up commands: ``tests/test_ci_setup.py`` checks that ``.ci/run`` runs exactly them.
 
-The README's "Set-up" section holds a bash block whose lines end in a comment naming their role:
-``# install ...``, ``# the main job ...``, ``# the tests ...``, ``# the lint ...``; its "Extras"
-section a line ending in ``# the RL Zoo test ...``. Usage: ``python .ci/readme_setup.py ROLE``.
+The README's "Set-up" section holds bash blocks whose lines end in a comment naming their role:
+``# install ...``, ``# the main job ...``, ``# the tests ...``, then the checks ``# the lint``,
+``# the type check``, ``# the docs`` and ``# the RL Zoo test``. Usage: ``python .ci/readme_setup.py ROLE``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,18 @@ from pathlib import Path
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 #: role -> the comment that starts the line's trailing remark in the README.
-ROLES = {"install": "# install", "main": "# the main job", "test": "# the tests", "lint": "# the lint", "zoo": "# the RL Zoo test"}
+ROLES = {
+    "install": "# install",
+    "main": "# the main job",
+    "test": "# the tests",
+    "lint": "# the lint",
+    "types": "# the type check",
+    "docs": "# the docs",
+    "zoo": "# the RL Zoo test",
+}
+
+#: The roles CI runs, in this order (the main job is the user's, not CI's).
+CI_ROLES = ("install", "test", "lint", "types", "docs", "zoo")
 
 
 def setup_commands(text: str) -> dict[str, str]:

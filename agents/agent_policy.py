@@ -28,6 +28,19 @@ def algorithm_class(algo: str) -> Any:
     return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
 
 
+def observation_scaling(normalizer: Any, size: int) -> tuple[np.ndarray, np.ndarray, float, float]:
+    """``(mean, var, clip_obs, epsilon)`` of a ``VecNormalize``, copied; the identity when it does
+    not normalise observations (``norm_obs=False``) or when there is none.
+
+    :param normalizer: the run's ``VecNormalize``, or any ``VecEnv``.
+    :param size: the observation's length.
+    """
+    if not getattr(normalizer, "norm_obs", False):
+        return np.zeros(size), np.ones(size), np.inf, 0.0
+    rms = normalizer.obs_rms
+    return rms.mean.copy(), rms.var.copy(), float(normalizer.clip_obs), float(normalizer.epsilon)
+
+
 def is_recurrent(model: Any) -> bool:
     """Whether ``model`` carries a recurrent state between steps (``RecurrentPPO``).
 
@@ -83,8 +96,8 @@ class AgentPolicy:
         try:
             with open(folder / STATS_FILE, "rb") as handle:
                 normalizer = pickle.load(handle)
-            rms = normalizer.obs_rms
-            return cls(model, rms.mean, rms.var, normalizer.clip_obs, normalizer.epsilon, float(metadata["v_max"]), metadata)
+            scaling = observation_scaling(normalizer, int(model.observation_space.shape[0]))
+            return cls(model, *scaling, float(metadata["v_max"]), metadata)
         except Exception as error:
             raise ValueError(f"cannot read normalisation statistics {folder / STATS_FILE}: {error}") from error
 

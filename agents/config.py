@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.residual import DEFAULT_SCALE
 from backlash_envs.registration import ALL_ENV_IDS
 from backlash_envs.validation import check_choice, check_positive
 
@@ -60,13 +61,13 @@ class TrainingConfig:
     n_envs: int
     n_timesteps: int
     policy: str
-    normalize: dict[str, Any]
+    normalize: dict[str, Any] | None
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     validation_interval: int | None = None
     validation_scenarios: int | None = None
     residual: str | None = None
-    residual_scale: float | None = None
+    residual_scale: float = DEFAULT_SCALE
 
 
 def check_agent_name(name: str) -> str:
@@ -123,7 +124,6 @@ def load_config(
         algo_kwargs["action_noise"] = NormalActionNoise(np.zeros(1), float(entry["noise_std"]) * np.ones(1))
     base = residual if residual is not None else entry.get("residual")
     if base is not None:
-        from agents.residual import DEFAULT_SCALE
         from baselines.factory import PRIVILEGED, check_policy_name
 
         if check_policy_name(base) in PRIVILEGED:
@@ -142,7 +142,7 @@ def load_config(
         validation_interval=None if entry.get("validation_interval") is None else int(entry["validation_interval"]),
         validation_scenarios=None if entry.get("validation_scenarios") is None else int(entry["validation_scenarios"]),
         residual=entry.get("residual"),
-        residual_scale=None if entry.get("residual_scale") is None else float(entry["residual_scale"]),
+        residual_scale=float(entry.get("residual_scale", DEFAULT_SCALE)),
     )
 
 
@@ -151,7 +151,12 @@ def _policy_kwargs(text: str) -> dict[str, Any]:
     tree = ast.parse(text, mode="eval").body
     if not (isinstance(tree, ast.Call) and isinstance(tree.func, ast.Name) and tree.func.id == "dict" and not tree.args):
         raise ValueError(f"policy_kwargs must be a dict(...) of literals, got {text!r}")
-    return {keyword.arg: _literal(keyword.value) for keyword in tree.keywords}
+    kwargs: dict[str, Any] = {}
+    for keyword in tree.keywords:
+        if keyword.arg is None:
+            raise ValueError(f"policy_kwargs must name every entry (no **), got {text!r}")
+        kwargs[keyword.arg] = _literal(keyword.value)
+    return kwargs
 
 
 def _literal(node: ast.AST) -> Any:

@@ -7,7 +7,7 @@ hidden ``.seed<k>.partial`` folder, which the next run starts afresh.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +29,7 @@ class TrainJob:
     :param threads: torch threads.
     :param residual: the base of a residual agent, or ``None``.
     :param residual_scale: the residual correction's bound.
+    :param progress: show the run's own progress bar (env steps).
     """
 
     algo: str
@@ -41,10 +42,11 @@ class TrainJob:
     threads: int = 1
     residual: str | None = None
     residual_scale: float | None = None
+    progress: bool = False
 
 
 def run_train_job(job: TrainJob) -> dict[str, Any]:
-    """Train one seed unless its model exists (no progress bar: grids run many at once).
+    """Train one seed unless its model exists.
 
     :param job: the run.
     :return: ``{"seed", "out", "skipped"}`` and, when trained, the wall time.
@@ -62,7 +64,7 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
         job.out,
         timesteps=job.timesteps,
         seed=job.seed,
-        progress=False,
+        progress=job.progress,
         hyperparams=job.hyperparams,
         command=job.command,
         residual=job.residual,
@@ -77,6 +79,10 @@ def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = No
     :param jobs: the runs.
     :param ray: a local Ray instance, one worker per core.
     :param address: an existing Ray cluster.
-    :param progress: show a progress bar over the jobs.
+    :param progress: show progress: in-process, each run's bar of env steps (and one over the runs
+        when there are several); on Ray, a bar over the runs (the workers' bars would interleave).
     """
-    return run_jobs(run_train_job, jobs, ray=ray, address=address, progress=progress, description="train")
+    in_process = not ray and address is None
+    if in_process:
+        jobs = [replace(job, progress=progress) for job in jobs]
+    return run_jobs(run_train_job, jobs, ray=ray, address=address, progress=progress and (not in_process or len(jobs) > 1), description="train")

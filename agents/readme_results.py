@@ -1,19 +1,37 @@
-"""Regenerate the result tables that README.md quotes, and paste them between its
-``<!-- results:NAME -->`` markers: every number the README quotes comes from a project command.
+"""Regenerate the result tables that README.md and the documentation's results page quote, and
+paste them between their ``<!-- results:NAME -->`` markers: every number either quotes comes from a
+project command. The figures beside each table are copied into ``docs/figures``.
 
 Run: ``python -m agents.readme_results --out runs/readme`` (about 15 minutes on 2 cores), or paste
-tables already made: ``python -m agents.readme_results --paste reproduction=DIR/reproduction.md ...``.
+tables already made: ``python -m agents.readme_results --paste reproduction=DIR/reproduction.md ...``
+(the figures are taken from the folder of each pasted file).
 """
 
 from __future__ import annotations
 
 import argparse
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
+
+#: The files whose blocks are pasted: the README (the headline table) and the results page.
+TARGETS = (ROOT / "README.md", ROOT / "docs" / "results.md")
+
+#: Where the results page finds its figures.
+FIGURE_DIR = ROOT / "docs" / "figures"
+
+#: The figures beside each block's table, by file name in that table's folder.
+FIGURES = {
+    "reproduction": ("fig3_example1_scheme1.png", "fig4_example1_scheme2.png", "fig6_robot_arm.png"),
+    "robustness": ("robustness.png",),
+    "initial_error": ("initial_error.png",),
+    "comparison": tuple(f"{kind}_{task}.png" for kind in ("profiles", "distributions") for task in ("Example1-v0", "RobotArm-v0")),
+    "learning_curves": tuple(f"learning_curves_{task}.png" for task in ("Example1-v0", "RobotArm-v0")),
+}
 
 
 def paste(readme: str, name: str, table: str) -> str:
@@ -28,6 +46,38 @@ def paste(readme: str, name: str, table: str) -> str:
     if not pattern.search(readme):
         raise ValueError(f"README has no block <!-- results:{name} --> ... <!-- /results:{name} -->")
     return pattern.sub(lambda match: match.group(1) + table.rstrip() + "\n" + match.group(2), readme)
+
+
+def paste_everywhere(texts: dict[Path, str], name: str, table: str) -> dict[Path, str]:
+    """Paste block ``name`` into every text that has it.
+
+    :param texts: file -> its text.
+    :param name: the block's name.
+    :param table: the new content.
+    :raises ValueError: if no text has the block.
+    """
+    holders = [path for path, text in texts.items() if f"<!-- results:{name} -->" in text]
+    if not holders:
+        raise ValueError(f"none of {[str(path) for path in texts]} has a block <!-- results:{name} -->")
+    return {path: paste(text, name, table) if path in holders else text for path, text in texts.items()}
+
+
+def copy_figures(name: str, table_file: Path, figure_dir: Path) -> list[Path]:
+    """Copy the figures of block ``name`` from its table's folder into ``figure_dir``.
+
+    :param name: the block's name.
+    :param table_file: the pasted table (its folder holds the figures).
+    :param figure_dir: where the results page finds them.
+    :raises FileNotFoundError: naming a figure the folder lacks.
+    """
+    copied = []
+    for figure in FIGURES.get(name, ()):
+        source = table_file.parent / figure
+        if not source.is_file():
+            raise FileNotFoundError(f"block {name}: {source} is missing (the command that writes {table_file.name} also writes it)")
+        figure_dir.mkdir(parents=True, exist_ok=True)
+        copied.append(Path(shutil.copyfile(source, figure_dir / figure)))
+    return copied
 
 
 def regenerate(out: Path) -> dict[str, Path]:
@@ -67,18 +117,22 @@ def main(argv: list[str] | None = None) -> int:
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
     parser = argparse.ArgumentParser(prog="python -m agents.readme_results", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--readme", default=str(ROOT / "README.md"))
+    parser.add_argument(
+        "--into", nargs="+", default=[str(path) for path in TARGETS], help="the files to paste into (default: README.md, docs/results.md)"
+    )
+    parser.add_argument("--figures", default=str(FIGURE_DIR), help="where the figures go (default: docs/figures)")
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--out", help="regenerate every table into this new folder, then paste")
     group.add_argument("--paste", nargs="+", metavar="NAME=FILE", help="paste tables already made")
     args = parser.parse_args(argv)
     blocks = regenerate(Path(args.out)) if args.out else {name: Path(file) for name, _, file in (b.partition("=") for b in args.paste)}
-    path = Path(args.readme)
-    text = path.read_text()
+    texts = {Path(path): Path(path).read_text() for path in args.into}
     for name, file in blocks.items():
-        text = paste(text, name, file.read_text())
-    path.write_text(text)
-    print(f"pasted {', '.join(blocks)} into {path}")
+        texts = paste_everywhere(texts, name, file.read_text())
+        copy_figures(name, file, Path(args.figures))
+    for path, text in texts.items():
+        path.write_text(text)
+    print(f"pasted {', '.join(blocks)} into {', '.join(str(path) for path in texts)}")
     return 0
 
 

@@ -23,6 +23,7 @@ from gymnasium import spaces
 from gymnasium.vector import VectorWrapper
 from gymnasium.vector.utils import batch_space
 
+from backlash_envs.tracking_env import unwrap_tracking_env
 from backlash_envs.validation import check_positive
 
 #: Largest correction, in units of ``v`` (20 % of ``v_max = 50``): enough to move a gap crossing
@@ -71,8 +72,9 @@ class ResidualWrapper(gym.Wrapper):
         super().__init__(env)
         self.base = make_policy(base, env) if isinstance(base, str) else base
         self.scale = check_positive("scale", scale)
-        self.v_max = float(env.unwrapped.v_max)
-        self.observation_space, self.action_space = residual_spaces(env.observation_space, self.v_max)
+        inner = unwrap_tracking_env(env)
+        self.v_max = inner.v_max
+        self.observation_space, self.action_space = residual_spaces(inner.observation_space, self.v_max)
         self._v_base = np.zeros(1, dtype=np.float32)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
@@ -84,7 +86,7 @@ class ResidualWrapper(gym.Wrapper):
         v = combine(self._v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32)
         obs, reward, terminated, truncated, info = self.env.step(v)
         info["v_base"] = float(self._v_base[0])
-        return self._augment(obs, start=False), reward, terminated, truncated, info
+        return self._augment(obs, start=False), float(reward), terminated, truncated, info
 
     def _augment(self, obs: np.ndarray, start: bool) -> np.ndarray:
         self._v_base, _ = self.base.predict(obs, episode_start=np.array([start]))

@@ -12,6 +12,7 @@ import shutil
 import subprocess
 import sys
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +21,7 @@ import numpy as np
 from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
-from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy, algorithm_class
+from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy, algorithm_class, observation_scaling
 from agents.config import TrainingConfig, load_config
 from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.loading import load_agent
@@ -30,6 +31,7 @@ from agents.validation import ValidationCallback, observation_kwargs
 from agents.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
 from backlash_envs.suites import check_training_seed
+from backlash_envs.tracking_env import unwrap_tracking_env
 
 
 def make_training_env(config: TrainingConfig, seed: int) -> Any:
@@ -42,21 +44,23 @@ def make_training_env(config: TrainingConfig, seed: int) -> Any:
     :param seed: the base seed.
     """
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecEnv, VecMonitor, VecNormalize
 
-    residual = config.residual is not None
+    base = config.residual
+    venv: VecEnv
     if config.n_envs > 1:
-        wrap = (lambda venv: ResidualVectorWrapper(venv, config.residual, config.residual_scale)) if residual else None
+        wrap = None if base is None else partial(ResidualVectorWrapper, base=base, scale=config.residual_scale)
         venv = VecMonitor(NativeVecEnv(config.env_id, config.n_envs, config.env_kwargs, wrap=wrap))
         venv.seed(seed)
     else:
-        wrapper, kwargs = (
-            (ResidualWrapper, {"base": config.residual, "scale": config.residual_scale})
-            if residual
-            else (RescaleAction, {"min_action": np.float32(-1.0), "max_action": np.float32(1.0)})
+        wrapper = (
+            partial(RescaleAction, min_action=np.float32(-1.0), max_action=np.float32(1.0))
+            if base is None
+            else partial(ResidualWrapper, base=base, scale=config.residual_scale)
         )
-        venv = make_vec_env(config.env_id, n_envs=1, seed=seed, env_kwargs=config.env_kwargs, wrapper_class=wrapper, wrapper_kwargs=kwargs)
-    return VecNormalize(venv, **config.normalize) if config.normalize is not None else venv
+        venv = make_vec_env(config.env_id, n_envs=1, seed=seed, env_kwargs=config.env_kwargs, wrapper_class=wrapper)
+    # Always a VecNormalize, so every model folder has its statistics file (the identity without ``normalize``).
+    return VecNormalize(venv, **(config.normalize if config.normalize is not None else {"norm_obs": False, "norm_reward": False}))
 
 
 def train(
@@ -115,7 +119,7 @@ def train(
     )
     if config.residual is not None:
         zero_residual(model)
-    v_max = float(gym.make(env_id).unwrapped.v_max)
+    v_max = unwrap_tracking_env(gym.make(env_id)).v_max
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
     validation = ValidationCallback(
@@ -126,10 +130,13 @@ def train(
         config.validation_scenarios,
         config.env_kwargs,
     )
-    callbacks = [validation] + ([ProgressBar(f"{algo} {env_id}")] if progress else [])
+    callbacks = [validation] + ([ProgressBar(f"{algo} {env_id} seed {seed}")] if progress else [])
     start = time.time()
     model.learn(total_timesteps=budget, callback=callbacks)
     wall = time.time() - start
+    best = validation.best
+    if best is None:
+        raise RuntimeError("training ended before its first validation point")
     # Ship the best validation point's model and its normalisation.
     for name in (MODEL_FILE, STATS_FILE):
         (staging / "best" / name).rename(staging / name)
@@ -145,7 +152,7 @@ def train(
         "n_envs": config.n_envs,
         "env_kwargs": config.env_kwargs,
         "v_max": v_max,
-        "selected": {"split": "validation", **validation.best},
+        "selected": {"split": "validation", **best},
         **({"base": config.residual, "residual_scale": config.residual_scale} if config.residual is not None else {}),
         "versions": _versions(),
         "commit": _commit(),
@@ -165,12 +172,7 @@ def policy_of(model: Any, venv: Any, v_max: float, config: TrainingConfig | None
     :param v_max: the env's action bound.
     :param config: the run's settings (for a residual agent's base and scale).
     """
-    rms = getattr(venv, "obs_rms", None)
-    if rms is None:
-        size = venv.observation_space.shape[0]
-        agent = AgentPolicy(model, np.zeros(size), np.ones(size), np.inf, 0.0, v_max, {})
-    else:
-        agent = AgentPolicy(model, rms.mean.copy(), rms.var.copy(), venv.clip_obs, venv.epsilon, v_max, {})
+    agent = AgentPolicy(model, *observation_scaling(venv, int(venv.observation_space.shape[0])), v_max, {})
     if config is None or config.residual is None:
         return agent
     from baselines import make_policy

@@ -31,14 +31,19 @@ class NativeVecEnv(VecEnv):
         self.venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", autoreset_mode="SameStep", **kwargs)
         if wrap is not None:
             self.venv = wrap(self.venv)
-        self._scale = float(self.venv.single_action_space.high[0])
+        single_action_space = self.venv.single_action_space
+        if not isinstance(single_action_space, spaces.Box):
+            raise TypeError(f"{env_id} must have a Box action space, got {single_action_space}")
+        self._scale = float(single_action_space.high[0])
         action_space = spaces.Box(-1.0, 1.0, shape=self.venv.single_action_space.shape, dtype=np.float32)
         super().__init__(num_envs, self.venv.single_observation_space, action_space)
-        self._actions = np.zeros((num_envs, 1), dtype=np.float32)
+        self._actions = np.zeros((num_envs, 1), dtype=np.float64)
 
     def reset(self) -> np.ndarray:
-        seed = None if self._seeds[0] is None else [int(s) for s in self._seeds]
-        obs, _ = self.venv.reset(seed=seed)
+        seeds = [s for s in self._seeds if s is not None]
+        seed = seeds if len(seeds) == self.num_envs else None
+        # VectorEnv.reset is typed ``int | None``; the backlash batched env takes one seed per env.
+        obs, _ = self.venv.reset(seed=seed)  # type: ignore[arg-type]
         self._reset_seeds()
         self._reset_options()
         return obs

@@ -56,9 +56,15 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    ``r = 1 / (1 + (e / error_scale)^2) * (1 - chatter_weight * min(|v_k - v_{k-1}| / (dt chatter_scale), 1))``,
-    in [0, 1] every step (see :class:`backlash_envs.rewards.TrackingReward`); a diverged step pays 0,
-    so ending an episode early never pays better than staying alive.
+    ``r = 1 / (1 + (e / error_scale)^2) * (1 - chatter_weight * min(|v_k - v_{k-1}| / (dt chatter_scale), 1))``
+    (:class:`backlash_envs.rewards.TrackingReward`), defaults ``error_scale = 0.02``,
+    ``chatter_weight = 0.5``, ``chatter_scale = 1000`` (units of ``v`` per second): the benchmark's
+    reward, the one every shipped agent trains on. It lies in [0, 1] every step and a diverged step
+    pays 0, so ending an episode early never pays better than staying alive and tracking badly. The
+    tracking factor is 0.8 at ``|e| = 0.01`` and 0.5 at 0.02, so it still has a slope in the band
+    where the paper's controllers sit; the chatter factor costs bang-bang control at ``+-v_max`` half
+    of every step, a smooth tracker of the sine 1 to 2.5 %, and one jump across the gap 35 % of that
+    step.
 
     ## Starting State
 
@@ -74,22 +80,36 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Arguments
 
     ``gym.make("backlash_envs/Example1-v0", dt=1e-3, duration=40.0)``; every keyword:
-    ``plant`` (``"example1"``, ``"robot_arm"`` or a :class:`~backlash_envs.plants.StrictFeedbackPlant`),
-    plant parameters as keywords (``J, D, M, l, g`` for the arm), ``backlash`` (mapping of
-    ``m_l, m_r, b_l, b_r`` or :class:`~backlash_envs.actuator.AsymmetricBacklash`), ``reference``
-    (``"sine"``, ``"sum_of_sines"``, a mapping with ``kind``, a Reference, or a callable
-    ``t -> (y_r, ..., y_r^(n))``), ``dt``, ``substeps``, ``duration``, ``v_max`` (<= ``|v*|``),
-    ``x_limit``, ``x0``, ``observation_noise`` (std of noise on the observed states), ``observe_u``,
-    ``history`` (``K >= 0``: append ``e`` and ``v_prev`` of the last K observations; a memoryless
-    policy then sees where the actuator is likely to sit in its gap),
-    ``reward`` (mapping of ``error_scale, chatter_weight, chatter_scale``), ``randomize``
-    (``True`` or a mapping of ranges, see :class:`~backlash_envs.randomization.DomainRandomization`),
-    ``render_mode`` (``"rgb_array"``).
+
+    | keyword             | default                      | meaning |
+    |---------------------|------------------------------|---------|
+    | ``plant``           | ``"example1"`` / ``"robot_arm"`` | a name or a :class:`~backlash_envs.plants.StrictFeedbackPlant` (e.g. ``CustomPlant(n, f)``) |
+    | ``J, D, M, l, g``   | 1, 2, 2, 1, 9.8              | the arm's parameters (only with ``plant="robot_arm"``) |
+    | ``backlash``        | the paper's                  | mapping ``m_l, m_r, b_l, b_r`` or an :class:`~backlash_envs.actuator.AsymmetricBacklash` |
+    | ``reference``       | ``sin t``                    | ``"sine"``, ``"sum_of_sines"``, a mapping with ``kind``, a :class:`~backlash_envs.references.Reference`, or a callable ``t -> (y_r, ..., y_r^(n))`` |
+    | ``dt``              | 0.01                         | control period, s (> 0) |
+    | ``substeps``        | 1                            | RK4 steps per period (>= 1) |
+    | ``duration``        | 20.0                         | episode length, s (> 0) |
+    | ``v_max``           | 50.0                         | action bound, ``0 < v_max <= abs(v*)`` (Assumption 1) |
+    | ``x_limit``         | 10.0                         | divergence bound on every state, in (0, 1e30] |
+    | ``x0``              | the paper's                  | initial state, ``n`` finite numbers |
+    | ``observation_noise`` | 0.0                        | std of Gaussian noise on the observed states |
+    | ``observe_u``       | False                        | append the actuator output ``u`` (the full-state upper bound) |
+    | ``history``         | 0                            | ``K >= 0``: append ``e`` and ``v_prev`` of the last K observations |
+    | ``reward``          | the defaults above           | mapping of ``error_scale, chatter_weight, chatter_scale`` or a :class:`~backlash_envs.rewards.TrackingReward` |
+    | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ``(low, high)`` ranges (:class:`~backlash_envs.randomization.DomainRandomization`) |
+    | ``render_mode``     | None                         | ``"rgb_array"``: y and y_r, e, v and u, and the u-v loop |
+
+    Invalid values raise ``ValueError`` naming the parameter and its accepted range.
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version (its reward defaults were set to the benchmark's, 0.02 / 0.5 / 1000, and
+      the ``Randomized`` ids added, before the first release).
     """
+
+    observation_space: spaces.Box
+    action_space: spaces.Box
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
 
@@ -283,3 +303,15 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             "e": self._x[0] - reference[0],
             "diverged": self._diverged,
         }
+
+
+def unwrap_tracking_env(env: gym.Env) -> BacklashTrackingEnv:
+    """The :class:`BacklashTrackingEnv` under ``env``'s wrappers.
+
+    :param env: a backlash env, wrapped or not.
+    :raises TypeError: if ``env`` is not one.
+    """
+    inner = env.unwrapped
+    if not isinstance(inner, BacklashTrackingEnv):
+        raise TypeError(f"env must be a backlash_envs env (a BacklashTrackingEnv under its wrappers), got {type(inner).__name__}")
+    return inner

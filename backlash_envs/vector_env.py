@@ -16,6 +16,7 @@ from gymnasium.vector.utils import batch_space
 
 from backlash_envs.actuator import backlash_update
 from backlash_envs.integrators import rk4_hold
+from backlash_envs.randomization import DomainRandomization
 from backlash_envs.references import Sine
 from backlash_envs.tracking_env import BacklashTrackingEnv
 
@@ -196,13 +197,9 @@ class BacklashTrackingVectorEnv(VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One draw per resetting env from its own generator, in the single env's order.
         randomization = self.template.randomization
-        for i in np.flatnonzero(mask) if randomization is not None else ():
-            backlash, x0, sine = randomization.draw(self._rngs[i])
-            for key in BACKLASH_KEYS:
-                self._backlash[key][i] = backlash[key]
-            self._x0[:, i] = x0
-            for key, value in sine.items():
-                self._sine[key][i] = value
+        if randomization is not None:
+            for i in np.flatnonzero(mask):
+                self._draw_scenario(randomization, int(i))
         for component, start in zip(self._x, self._x0):
             component[mask] = start[mask]
         self._u[mask] = 0.0
@@ -210,6 +207,14 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._steps[mask] = 0
         self._diverged[mask] = False
         self._start_history(mask)
+
+    def _draw_scenario(self, randomization: DomainRandomization, i: int) -> None:
+        backlash, x0, sine = randomization.draw(self._rngs[i])
+        for key in BACKLASH_KEYS:
+            self._backlash[key][i] = backlash[key]
+        self._x0[:, i] = x0
+        for key, value in sine.items():
+            self._sine[key][i] = value
 
     def _start_history(self, mask: np.ndarray) -> None:
         # As the single env: the history begins filled with the initial error and v = 0.

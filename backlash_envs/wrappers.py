@@ -32,7 +32,8 @@ class TrajectoryRecorder(gym.Wrapper):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
-        self._record(obs, info, float(reward))
+        reward = float(reward)
+        self._record(obs, info, reward)
         return obs, reward, terminated, truncated, info
 
     def trajectory(self) -> dict[str, np.ndarray]:

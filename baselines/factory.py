@@ -43,7 +43,7 @@ def preset_constants(name: str, env_id: str | None) -> Any:
     :param env_id: the env id, or ``None``.
     """
     _, by_env, generic = BASELINES[check_policy_name(name)]
-    return by_env.get(env_id, generic)
+    return generic if env_id is None else by_env.get(env_id, generic)
 
 
 def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:

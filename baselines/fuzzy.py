@@ -36,7 +36,7 @@ class Memberships:
         self.centres = tuple(float(a) for a in centres)
         if not self.centres:
             raise ValueError(f"{name} has no membership")
-        width_row = [widths] * len(self.centres) if np.ndim(widths) == 0 else list(widths)
+        width_row = [float(w) for w in np.broadcast_to(widths, len(self.centres))] if np.ndim(widths) == 0 else list(np.ravel(widths))
         if len(width_row) != len(self.centres):
             raise ValueError(f"{name}: widths must be one number or one per centre")
         self.inverse_widths = tuple(1.0 / check_positive(f"widths of {name}", b) for b in width_row)

@@ -1,6 +1,7 @@
 """Design constants per env id, with the reason for each choice (the paper's Tables I/II are lost).
 
 Common to all presets:
+
 - Initial estimates are the paper's (Section IV): Scheme I ``What = (0.4, 0.5)``,
   ``epshat = (0.5, 0.8)``, ``thhat = (1, -4, 3)``; Scheme II (Example 1) ``What = (0.4, 12)``,
   ``epshat = (0.1, 0.3)``, ``eta = 0.1``; Scheme II (arm) as Scheme I, but ``eta = 2`` (see below).
@@ -15,7 +16,8 @@ from __future__ import annotations
 from baselines.constants import PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
 
 #: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
-PAPER_INITIAL = {"W0": (0.4, 0.5), "eps0": (0.5, 0.8)}
+PAPER_W0 = (0.4, 0.5)
+PAPER_EPS0 = (0.5, 0.8)
 
 #: Scheme I. ``k = (60, 30)``: the steady error scales as about ``1/k_1`` (step 1 has to
 #: dominate ``f_1 - y_r'``); 60 gives the paper's 0.02 band with margin, and ``k_2 = 30`` keeps
@@ -27,8 +29,8 @@ PAPER_INITIAL = {"W0": (0.4, 0.5), "eps0": (0.5, 0.8)}
 #: noise. The fuzzy gains stay moderate: larger ``r_i`` or smaller ``a_i`` let ``What`` grow without
 #: bound during the transient and the loop diverges.
 SCHEME_I = {
-    "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), **PAPER_INITIAL),
-    "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), **PAPER_INITIAL),
+    "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
+    "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
 }
 
 #: Scheme II. ``gamma = 0.01``: ``eta`` only grows (``z_n Q >= 0``) and must settle in the first
@@ -47,7 +49,7 @@ SCHEME_I = {
 #: ``make_policy("scheme2", env, eta0=0.1)`` restores the paper's value.
 SCHEME_II = {
     "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
-    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, **PAPER_INITIAL),
+    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, W0=PAPER_W0, eps0=PAPER_EPS0),
 }
 
 #: PID, tuned by hand on the paper's scenario at ``dt = 1e-3``: ``kp = 400`` for a tight band,
@@ -78,10 +80,10 @@ PID_GAINS = {
 #: changes little, ``tau_d = 0.2`` doubles ``tv_rate``.
 SCHEME_I_AW = {
     "backlash_envs/Example1-v0": SchemeIAWConstants(
-        k=(70.0, 10.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, **PAPER_INITIAL
+        k=(70.0, 10.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
     ),
     "backlash_envs/RobotArm-v0": SchemeIAWConstants(
-        k=(80.0, 15.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, **PAPER_INITIAL
+        k=(80.0, 15.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
     ),
 }
 
@@ -99,5 +101,5 @@ SCHEME_II_AW = {
     "backlash_envs/Example1-v0": SchemeIIAWConstants(
         k=(40.0, 10.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3), eta0=2.0, alpha_max=5.0
     ),
-    "backlash_envs/RobotArm-v0": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, **PAPER_INITIAL),
+    "backlash_envs/RobotArm-v0": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0),
 }

@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 import numpy as np
@@ -21,6 +21,7 @@ from tqdm import tqdm
 from baselines.factory import make_policy
 from baselines.output_dir import prepare_output_dir
 from baselines.reproduction_figures import comparison_figure, scheme_figure
+from baselines.scheme2 import SchemeII
 from baselines.simulation import add_run_arguments, simulate
 
 EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
@@ -111,7 +112,7 @@ def write_figures(runs: dict[tuple[str, str], dict[str, Any]], out: Path) -> lis
     :param runs: from :func:`reproduce`.
     :param out: the folder.
     """
-    nussbaum = partial(make_policy("scheme2", gym.make(EX1)).nussbaum, xp=np)
+    nussbaum = partial(cast(SchemeII, make_policy("scheme2", gym.make(EX1))).nussbaum, xp=np)
     return [
         scheme_figure(runs[(EX1, "scheme1")], "Example 1, Scheme I (cf. Fig. 3)", 0.02, out / "fig3_example1_scheme1.png"),
         scheme_figure(runs[(EX1, "scheme2")], "Example 1, Scheme II (cf. Fig. 4)", 0.05, out / "fig4_example1_scheme2.png", nussbaum),

@@ -10,6 +10,7 @@ import numpy as np
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 from backlash_envs.metrics import episode_metrics
+from backlash_envs.tracking_env import unwrap_tracking_env
 from backlash_envs.wrappers import TrajectoryRecorder
 from baselines.factory import make_policy
 
@@ -37,8 +38,12 @@ def simulate(env_id: str, policy_name: str, seed: int = 0, env_kwargs: dict[str,
         obs, _, terminated, truncated, _ = env.step(action)
         done = terminated or truncated
     trajectory = env.trajectory()
-    trajectory["adaptive"] = {key: np.array(values) for key, values in adaptive.items()}
-    return {"trajectory": trajectory, "metrics": episode_metrics(trajectory), "backlash": env.unwrapped.backlash}
+    adaptive_arrays = {key: np.array(values) for key, values in adaptive.items()}
+    return {
+        "trajectory": {**trajectory, "adaptive": adaptive_arrays},
+        "metrics": episode_metrics(trajectory),
+        "backlash": unwrap_tracking_env(env).backlash,
+    }
 
 
 def add_run_arguments(parser: argparse.ArgumentParser, out_help: str) -> None:

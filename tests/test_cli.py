@@ -86,3 +86,21 @@ def test_train_and_reproduce_subcommands(capsys, tmp_path):
     assert code == 2 and "exists" in err
     assert main(["reproduce", "--out", str(tmp_path / "r"), "--dt", "0.01", "--duration", "11"]) == 0
     assert (tmp_path / "r" / "fig3_example1_scheme1.png").is_file()
+
+
+def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp_path):
+    import yaml
+
+    hyperparams = tmp_path / "sac.yml"
+    entry = {"policy": "MlpPolicy", "n_timesteps": 120, "learning_starts": 40, "buffer_size": 500, "batch_size": 16, "validation_scenarios": 2}
+    hyperparams.write_text(yaml.safe_dump({"backlash_envs/Example1Randomized-v0": entry}))
+    argv = ["train", "--algo", "sac", "--env", "backlash_envs/Example1Randomized-v0", "--seeds", "3", "4", "--out", str(tmp_path / "grid")]
+    argv += ["--hyperparams", str(hyperparams)]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert "seed 3:" in captured.out and "seed 4:" in captured.out and "trained in" in captured.out
+    # In-process, each run shows its own bar of env steps, and one bar counts the runs.
+    assert "sac backlash_envs/Example1Randomized-v0 seed 3" in captured.err and "120/120" in captured.err and "2/2" in captured.err
+    assert sorted(path.name for path in (tmp_path / "grid").iterdir()) == ["seed3", "seed4"]
+    assert main(argv) == 0
+    assert captured.out.count("skipped") == 0 and capsys.readouterr().out.count("already there, skipped") == 2

@@ -1,6 +1,6 @@
 import pytest
 
-from agents.readme_results import main, paste
+from agents.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere
 
 
 def test_paste_replaces_only_its_block():
@@ -16,5 +16,55 @@ def test_paste_needs_the_block(tmp_path):
     readme, table = tmp_path / "README.md", tmp_path / "t.md"
     readme.write_text("<!-- results:t -->\n<!-- /results:t -->\n")
     table.write_text("| 1 |\n")
-    assert main(["--readme", str(readme), "--paste", f"t={table}"]) == 0
+    assert main(["--into", str(readme), "--paste", f"t={table}"]) == 0
     assert "| 1 |" in readme.read_text()
+
+
+def test_each_block_goes_to_every_file_that_has_it_with_its_figures(tmp_path):
+    readme, page, figures = tmp_path / "README.md", tmp_path / "results.md", tmp_path / "figures"
+    readme.write_text("<!-- results:comparison -->\nold\n<!-- /results:comparison -->\n")
+    page.write_text("<!-- results:comparison -->\nold\n<!-- /results:comparison -->\n<!-- results:held_out -->\n<!-- /results:held_out -->\n")
+    made = tmp_path / "run"
+    made.mkdir()
+    (made / "results.md").write_text("| new |\n")
+    (made / "held_out.md").write_text("| held |\n")
+    for name in FIGURES["comparison"]:
+        (made / name).write_bytes(b"png " + name.encode())
+    argv = [
+        "--into",
+        str(readme),
+        str(page),
+        "--figures",
+        str(figures),
+        "--paste",
+        f"comparison={made / 'results.md'}",
+        f"held_out={made / 'held_out.md'}",
+    ]
+    assert main(argv) == 0
+    assert "| new |" in readme.read_text() and "| held |" not in readme.read_text()
+    assert "| new |" in page.read_text() and "| held |" in page.read_text()
+    assert sorted(path.name for path in figures.iterdir()) == sorted(FIGURES["comparison"])
+    assert (figures / FIGURES["comparison"][0]).read_bytes() == b"png " + FIGURES["comparison"][0].encode()
+
+
+def test_a_block_no_file_has_or_a_missing_figure_is_an_error(tmp_path):
+    page = tmp_path / "results.md"
+    page.write_text("<!-- results:comparison -->\n<!-- /results:comparison -->\n")
+    with pytest.raises(ValueError, match="results:robustness"):
+        paste_everywhere({page: page.read_text()}, "robustness", "x")
+    table = tmp_path / "results_table.md"
+    table.write_text("| t |\n")
+    with pytest.raises(FileNotFoundError, match="profiles_Example1-v0.png"):
+        copy_figures("comparison", table, tmp_path / "figures")
+
+
+def test_the_readme_and_the_results_page_hold_every_block():
+    text = "".join(path.read_text() for path in TARGETS)
+    for name in ("reproduction", "reproduction_default_dt", "robustness", "initial_error", "held_out", "comparison", "learning_curves", "benchmarks"):
+        assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
+    # The README keeps the headline table; the results page has every one, and the figures they show.
+    assert "<!-- results:comparison -->" in TARGETS[0].read_text()
+    page = TARGETS[1].read_text()
+    for figures in FIGURES.values():
+        for name in figures:
+            assert f"figures/{name}" in page and (FIGURE_DIR / name).is_file()

@@ -1,0 +1,53 @@
+"""The learning-curves command: every shipped agent's validation curve beside the controllers."""
+
+import csv
+
+import numpy as np
+import pytest
+
+from agents import learning_curves
+from agents.pretrained import pretrained_folder, shipped_seeds
+from backlash_envs.registration import ENV_IDS
+
+
+def shipped():
+    return [(env, name) for env in ENV_IDS for name in learning_curves.AGENT_NAMES if shipped_seeds(name, env)]
+
+
+@pytest.mark.skipif(not shipped(), reason="no shipped agent")
+def test_learning_curves_table_and_plots_come_from_the_shipped_curves(tmp_path, capsys):
+    assert learning_curves.main(["--out", str(tmp_path)]) == 0
+    for env in ENV_IDS:
+        assert (tmp_path / f"learning_curves_{env.split('/')[1]}.png").stat().st_size > 10_000
+    table = (tmp_path / "learning_curves.md").read_text()
+    for env, name in shipped():
+        seeds = shipped_seeds(name, env)
+        last = []
+        for seed in seeds:
+            with open(pretrained_folder(name, env, seed) / "learning_curve.csv") as handle:
+                last.append(float(list(csv.DictReader(handle))[-1]["rmse_ss_iqm"]))
+        row = next(line for line in table.splitlines() if line.startswith(f"| {env.split('/')[1]} | {name} |"))
+        cells = [cell.strip() for cell in row.strip("|").split("|")]
+        assert int(cells[2]) == len(seeds)
+        # The table's figure is the mean over seeds of each seed's last validation point.
+        assert float(cells[4].split()[0]) == pytest.approx(np.mean(last), abs=6e-5)
+    for env in ENV_IDS:
+        for reference in learning_curves.REFERENCES:
+            assert f"| {env.split('/')[1]} | {reference} (controller) | 1 | 0 |" in table
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_curves_bootstrap_across_seeds_only_when_there_are_several(monkeypatch, tmp_path):
+    points = {0: [0.02, 0.01], 1: [0.03, 0.012], 2: [0.025, 0.011]}
+    monkeypatch.setattr(learning_curves, "AGENT_NAMES", ("sac",))
+    monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 1, 2])
+    monkeypatch.setattr(learning_curves, "pretrained_folder", lambda name, env, seed: seed)
+    monkeypatch.setattr(
+        learning_curves, "read_curve", lambda seed: [{"timesteps": 1000 * (k + 1), "rmse_ss_iqm": v} for k, v in enumerate(points[seed])]
+    )
+    curve = learning_curves.curves("backlash_envs/Example1-v0")["sac"]
+    assert curve["timesteps"].tolist() == [1000, 2000]
+    assert curve["mean"] == pytest.approx([0.025, 0.011])
+    assert np.all(curve["low"] <= curve["mean"]) and np.all(curve["mean"] <= curve["high"])
+    # A percentile interval of the mean of three values lies within their range.
+    assert np.all(curve["low"] >= np.array([0.02, 0.01]) - 1e-12) and np.all(curve["high"] <= np.array([0.03, 0.012]) + 1e-12)
