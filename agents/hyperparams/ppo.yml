@@ -1,23 +1,26 @@
 # PPO hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/ppo.yml).
 # The shipped agents train on the Randomized ids with the env's default reward. Eight envs of the
-# native batched env; 2e6 env steps, about 10 minutes on one core. gSDE with a small initial std:
-# PPO's Gaussian exploration at +-v_max otherwise settles into bang-bang control.
+# native batched env; 1.5e6 env steps, about 5 minutes on one core. gSDE with a small initial std:
+# PPO's Gaussian exploration at +-v_max otherwise settles into bang-bang control. Pilots on the
+# validation list (Example 1, 6e5 steps, seed 0): RL Zoo's usual lr 3e-4 with 10 epochs of 512-step
+# rollouts peaks at 1e5 steps and then drifts into chattering (IQM 0.04 -> 0.22, tv_rate 87 -> 1,970 /s);
+# lr 1e-4, 5 epochs of 1024-step rollouts and normalised rewards learn steadily (IQM 0.0063, tv_rate 60 /s).
 backlash_envs/Example1Randomized-v0: &ppo-defaults
   n_envs: 8
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
-  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
   env_wrapper:
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
-  n_steps: 512
-  batch_size: 256
+  n_steps: 1024
+  batch_size: 512
   gae_lambda: 0.95
   gamma: 0.99
-  n_epochs: 10
+  n_epochs: 5
   ent_coef: 0.0
-  learning_rate: !!float 3e-4
+  learning_rate: !!float 1e-4
   clip_range: 0.2
   use_sde: true
   sde_sample_freq: 4
