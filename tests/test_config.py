@@ -9,7 +9,9 @@ from backlash_envs.registration import RANDOMIZED_IDS
 def test_committed_hyperparameters_load_for_every_training_id_with_the_default_reward(algo, env_id):
     config = load_config(algo, env_id)
     assert config.n_timesteps > 0 and config.policy == ("MlpLstmPolicy" if algo == "ppo_lstm" else "MlpPolicy")
-    assert config.normalize == {"norm_obs": True, "norm_reward": False}
+    # Observations are normalised; PPO also scales its rewards for learning (VecNormalize's
+    # norm_reward), which leaves the task's reward, and what it scores, unchanged.
+    assert config.normalize == {"norm_obs": True, "norm_reward": algo == "ppo"}
     assert isinstance(config.algo_kwargs["policy_kwargs"], dict)
     assert config.env_kwargs == {} and config.residual is None  # the benchmark's reward: no overrides
 

@@ -2,6 +2,7 @@
 
 - ``envs/generated/<Name>-v0.md``: one page per env id (:mod:`env_pages`);
 - ``cli/generated/<command>.txt``: ``backlash <command> --help`` as the parser prints it;
+- ``policies/generated/presets_<name>.md``: each preset's constants per env id, as a table;
 - the env class's Markdown docstring is replaced, in the API reference, by a link to those pages
   (its sections are Markdown for Gymnasium's layout; the pages render them).
 """
@@ -34,10 +35,38 @@ def _write_cli_help(out: Path) -> None:
         (out / f"{module}.txt").write_text(buffer.getvalue())
 
 
+#: The preset tables: file name -> the preset's name in :mod:`baselines.presets`.
+PRESETS = {"scheme1": "SCHEME_I", "scheme2": "SCHEME_II", "scheme1_aw": "SCHEME_I_AW", "scheme2_aw": "SCHEME_II_AW", "pid": "PID_GAINS"}
+
+
+def preset_table(preset: dict[str, Any]) -> str:
+    """A preset's constants as a markdown table, one column per env id.
+
+    :param preset: env id -> a constants dataclass.
+    """
+    import dataclasses
+
+    env_ids = list(preset)
+    names = [field.name for field in dataclasses.fields(preset[env_ids[0]])]
+    lines = ["| constant | " + " | ".join(f"`{env_id}`" for env_id in env_ids) + " |", "|---|" + "---|" * len(env_ids)]
+    for name in names:
+        lines.append(f"| `{name}` | " + " | ".join(f"`{getattr(preset[env_id], name)!r}`" for env_id in env_ids) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _write_preset_tables(out: Path) -> None:
+    from baselines import presets
+
+    out.mkdir(parents=True, exist_ok=True)
+    for file, name in PRESETS.items():
+        (out / f"presets_{file}.md").write_text(preset_table(getattr(presets, name)))
+
+
 def _on_builder_inited(app: Any) -> None:
     source = Path(app.srcdir)
     write_env_pages(source / "envs" / "generated")
     _write_cli_help(source / "cli" / "generated")
+    _write_preset_tables(source / "policies" / "generated")
 
 
 def _env_docstring(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
