@@ -1,6 +1,5 @@
 """CI runs the README's own set-up lines: the two cannot drift apart."""
 
-import importlib.util
 from pathlib import Path
 
 import pytest
@@ -8,15 +7,8 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def load_setup_module():
-    spec = importlib.util.spec_from_file_location("readme_setup", ROOT / ".ci" / "readme_setup.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_ci_runs_the_readme_lines_in_order():
-    setup = load_setup_module()
+def test_ci_runs_the_readme_lines_in_order(load_repo_module):
+    setup = load_repo_module(".ci/readme_setup.py")
     commands = setup.setup_commands((ROOT / "README.md").read_text())
     assert commands["install"] == 'pip install torch==2.13.0 && pip install -e ".[test]"'
     assert commands["test"] == "python -m pytest -q --cov"
@@ -32,8 +24,8 @@ def test_ci_runs_the_readme_lines_in_order():
     assert not any("pip install" in line for line in ci_lines[:-count])
 
 
-def test_readme_setup_rejects_a_missing_or_doubled_role():
-    setup = load_setup_module()
+def test_readme_setup_rejects_a_missing_or_doubled_role(load_repo_module):
+    setup = load_repo_module(".ci/readme_setup.py")
     with pytest.raises(ValueError, match="# the main job', found 0"):
         setup.setup_commands("```bash\npip install x   # install\n```\n")
     doubled = "```bash\na  # install\nb  # install\nc  # the main job\nd  # the tests\nf  # the lint\ng  # the type check\nh  # the docs\ne  # the RL Zoo test\n```\n"

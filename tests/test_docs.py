@@ -1,6 +1,5 @@
 """The documentation site's sources: generated env pages, a complete API reference, the changelog in step."""
 
-import importlib.util
 import pkgutil
 import re
 from pathlib import Path
@@ -14,13 +13,6 @@ ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
 
 
-def load_env_pages():
-    spec = importlib.util.spec_from_file_location("env_pages", DOCS / "_ext" / "env_pages.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_the_api_reference_documents_every_module():
     listed = set(re.findall(r"automodule:: ([\w.]+)", (DOCS / "api.md").read_text()))
     for package in ("backlash_envs", "baselines", "agents"):
@@ -28,8 +20,8 @@ def test_the_api_reference_documents_every_module():
         assert modules <= listed, f"docs/api.md misses {sorted(modules - listed)}"
 
 
-def test_every_env_page_has_gymnasiums_sections_and_its_figures(tmp_path):
-    env_pages = load_env_pages()
+def test_every_env_page_has_gymnasiums_sections_and_its_figures(tmp_path, load_repo_module):
+    env_pages = load_repo_module("docs/_ext/env_pages.py")
     pages = env_pages.write_env_pages(tmp_path)
     assert sorted(page.stem for page in pages) == sorted(env_id.split("/")[1] for env_id in ALL_ENV_IDS)
     for page in pages:
@@ -43,8 +35,8 @@ def test_every_env_page_has_gymnasiums_sections_and_its_figures(tmp_path):
     assert "'randomize': True" in randomized and "(Example1-v0.md)" in randomized
 
 
-def test_an_env_docstring_without_a_section_is_refused():
-    env_pages = load_env_pages()
+def test_an_env_docstring_without_a_section_is_refused(load_repo_module):
+    env_pages = load_repo_module("docs/_ext/env_pages.py")
 
     class Partial:
         """
@@ -57,9 +49,9 @@ def test_an_env_docstring_without_a_section_is_refused():
         env_pages.docstring_sections(Partial)
 
 
-def test_the_changelog_names_every_env_with_its_current_version():
+def test_the_changelog_names_every_env_with_its_current_version(load_repo_module):
     changelog = (ROOT / "CHANGELOG.md").read_text()
-    history = load_env_pages().docstring_sections(backlash_envs.BacklashTrackingEnv)["Version History"]
+    history = load_repo_module("docs/_ext/env_pages.py").docstring_sections(backlash_envs.BacklashTrackingEnv)["Version History"]
     versions = re.findall(r"^\* (v\d+):", history, re.M)
     assert versions and versions[-1] == ALL_ENV_IDS[0].rsplit("-", 1)[1]
     released = changelog[changelog.index("## [0.1.0]") :]
