@@ -86,7 +86,7 @@ def regenerate(out: Path) -> dict[str, Path]:
     :param out: a new or empty folder.
     :return: block name -> the markdown file it takes.
     """
-    from agents import learning_curves
+    from agents import learning_curves, memory_ablation
     from agents.comparison import DEFAULT_SCENARIOS, compare
     from backlash_envs.registration import ENV_IDS
     from baselines import reproduce, robustness
@@ -98,6 +98,9 @@ def regenerate(out: Path) -> dict[str, Path]:
     robustness.main(["--out", str(out / "robustness")])
     compare(list(ENV_IDS), None, DEFAULT_SCENARIOS, out / "comparison")
     learning_curves.main(["--out", str(out / "learning-curves")])
+    ablation = bool(memory_ablation.ablation_tasks())
+    if ablation:
+        memory_ablation.main(["--out", str(out / "memory-ablation")])
     subprocess.run([sys.executable, "run_all.py", "--out", str((out / "benchmarks.md").resolve())], cwd=ROOT / "benchmarks", check=True)
     return {
         "reproduction": out / "reproduction" / "reproduction.md",
@@ -108,7 +111,7 @@ def regenerate(out: Path) -> dict[str, Path]:
         "comparison": out / "comparison" / "results.md",
         "learning_curves": out / "learning-curves" / "learning_curves.md",
         "benchmarks": out / "benchmarks.md",
-    }
+    } | ({"memory_ablation": out / "memory-ablation" / "memory_ablation.md"} if ablation else {})
 
 
 def main(argv: list[str] | None = None) -> int:

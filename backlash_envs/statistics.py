@@ -10,6 +10,7 @@ cover the uncertainty of the scenario draw; the seeds themselves are kept as str
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -78,6 +79,47 @@ def bootstrap_interval(
     low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
     bound = 10.0 * max(abs(top), 1.0)
     return (np.inf if low > bound else low), (np.inf if high > bound else high)
+
+
+def ratio_interval(
+    per_seed: Sequence[Any], reference_per_seed: Sequence[Any], confidence: float = CONFIDENCE, resamples: int = RESAMPLES, seed: int = 0
+) -> tuple[float, float, float]:
+    """The ratio of two IQMs (``IQM(per_seed) / IQM(reference_per_seed)``) with a stratified-bootstrap
+    percentile interval: the scenarios are resampled within every seed of both groups, independently.
+
+    :param per_seed: the scores of the policy, one array per seed.
+    :param reference_per_seed: the scores of the reference it is compared with, one array per seed.
+    :param confidence: the confidence level.
+    :param resamples: bootstrap resamples.
+    :param seed: the resampling generator's seed.
+    :return: ``(ratio, low, high)``; ``+inf`` where the policy's IQM is (it diverges on a quarter of
+        its episodes or more), ``nan`` where the reference's is.
+    """
+    samples = [np.asarray(sample, dtype=np.float64) for sample in per_seed]
+    reference = [np.asarray(sample, dtype=np.float64) for sample in reference_per_seed]
+    reference_iqm = float(iqm(np.concatenate(reference)))
+    if not np.isfinite(reference_iqm):
+        return math.nan, math.nan, math.nan
+    point = float(iqm(np.concatenate(samples))) / reference_iqm
+    split = len(samples)
+
+    def ratio(*resampled: np.ndarray, axis: int = -1) -> Any:
+        return iqm(np.concatenate(resampled[:split], axis=axis), axis=axis) / iqm(np.concatenate(resampled[split:], axis=axis), axis=axis)
+
+    # As in bootstrap_interval: +inf (diverged) as a huge finite surrogate, mapped back after.
+    surrogate = [np.where(np.isfinite(sample), sample, 1e300) for sample in samples + reference]
+    with np.errstate(all="ignore"):
+        result = stats.bootstrap(
+            surrogate,
+            ratio,
+            n_resamples=resamples,
+            confidence_level=confidence,
+            method="percentile",
+            vectorized=True,
+            random_state=np.random.default_rng(seed),
+        )
+    low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
+    return point, (np.inf if low > 1e100 else low), (np.inf if high > 1e100 else high)
 
 
 def wilson_interval(successes: int, trials: int, confidence: float = CONFIDENCE) -> tuple[float, float]:

@@ -60,7 +60,17 @@ def test_a_block_no_file_has_or_a_missing_figure_is_an_error(tmp_path):
 
 def test_the_readme_and_the_results_page_hold_every_block():
     text = "".join(path.read_text() for path in TARGETS)
-    for name in ("reproduction", "reproduction_default_dt", "robustness", "initial_error", "held_out", "comparison", "learning_curves", "benchmarks"):
+    for name in (
+        "reproduction",
+        "reproduction_default_dt",
+        "robustness",
+        "initial_error",
+        "held_out",
+        "comparison",
+        "learning_curves",
+        "benchmarks",
+        "memory_ablation",
+    ):
         assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
     # The README keeps the headline table; the results page has every one, and the figures they show.
     assert "<!-- results:comparison -->" in TARGETS[0].read_text()

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from backlash_envs.statistics import bootstrap_interval, iqm, performance_profile, wilson_interval
+from backlash_envs.statistics import bootstrap_interval, iqm, performance_profile, ratio_interval, wilson_interval
 
 
 def test_iqm_is_the_mean_of_the_middle_half_and_diverged_runs_rank_worst():
@@ -44,3 +44,19 @@ def test_performance_profile_counts_and_bands():
     profile = performance_profile(per_seed, [0.015, 0.045, 1.0], resamples=200)
     np.testing.assert_allclose(profile["share"], [1 / 6, 4 / 6, 5 / 6])
     assert np.all(profile["low"] <= profile["share"]) and np.all(profile["share"] <= profile["high"])
+
+
+def test_ratio_interval_of_two_iqms():
+    rng = np.random.default_rng(3)
+    better = [rng.uniform(0.004, 0.006, 100) for _ in range(5)]
+    base = [rng.uniform(0.009, 0.011, 100) for _ in range(5)]
+    ratio, low, high = ratio_interval(better, base)
+    assert ratio == pytest.approx(iqm(np.concatenate(better)) / iqm(np.concatenate(base)))
+    assert low < ratio < high and 0.45 < low and high < 0.55
+    assert ratio_interval(better, base) == (ratio, low, high)  # reproducible
+    same, same_low, same_high = ratio_interval(base, base)
+    assert same == 1.0 and same_low < 1.0 < same_high
+    # A policy that diverges on most episodes has an infinite ratio; an infinite reference has none.
+    diverging = [np.where(np.arange(100) < 60, np.inf, 0.005) for _ in range(5)]
+    assert ratio_interval(diverging, base)[0] == np.inf and ratio_interval(diverging, base)[2] == np.inf
+    assert all(np.isnan(value) for value in ratio_interval(base, diverging))

@@ -1,0 +1,62 @@
+"""The memory ablation: its variants train with the shipped PPO's settings and are scored like compare."""
+
+import dataclasses
+
+import pytest
+import yaml
+
+from agents import memory_ablation
+from agents.config import load_config
+from agents.training import train
+from backlash_envs.registration import RANDOMIZED_IDS
+
+ENV = "backlash_envs/RobotArmRandomized-v0"
+
+
+@pytest.mark.parametrize("variant", [name for name, (where, _) in memory_ablation.VARIANTS.items() if where == "memory"])
+@pytest.mark.parametrize("env_id", list(RANDOMIZED_IDS))
+def test_each_variant_is_the_shipped_ppo_but_for_what_it_sees(variant, env_id):
+    shipped = load_config("ppo", env_id)
+    config = load_config("ppo", env_id, memory_ablation.HYPERPARAMS_DIR / f"{variant}.yml")
+    differing = {field.name for field in dataclasses.fields(config) if getattr(config, field.name) != getattr(shipped, field.name)}
+    # algo_kwargs holds objects (the action noise, the policy's classes) compared by identity: compare their reprs.
+    if repr(config.algo_kwargs) == repr(shipped.algo_kwargs):
+        differing.discard("algo_kwargs")
+    assert differing == {"env_kwargs"}
+    assert set(config.env_kwargs) <= {"history", "observe_u"}
+
+
+def test_unknown_variant_and_missing_agents_are_clear_errors(monkeypatch, tmp_path):
+    with pytest.raises(ValueError, match="ppo_history8"):
+        memory_ablation.variant_folders("ppo_history9", ENV)
+    monkeypatch.setattr(memory_ablation, "MEMORY_DIR", tmp_path)
+    assert memory_ablation.variant_folders("ppo_history8", ENV) == {}
+    monkeypatch.setattr(memory_ablation, "shipped_seeds", lambda variant, env_id: [])
+    assert memory_ablation.trained_variants(ENV) == [] and "backlash_envs/RobotArm-v0" not in memory_ablation.ablation_tasks()
+    with pytest.raises(ValueError, match="no ppo agent for backlash_envs/RobotArm-v0"):
+        memory_ablation.evaluate_variants(["backlash_envs/RobotArm-v0"], 2, progress=False)
+
+
+def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_agent(monkeypatch, tmp_path):
+    tiny = {"policy": "MlpPolicy", "n_envs": 2, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1, "validation_scenarios": 2}
+    folders = {}
+    for variant, env_kwargs in (("ppo", {}), ("ppo_history8", {"history": 3})):
+        path = tmp_path / f"{variant}.yml"
+        path.write_text(yaml.safe_dump({ENV: {**tiny, "env_kwargs": env_kwargs}}))
+        for seed in (0,):
+            folders[(variant, seed)] = tmp_path / variant / f"seed{seed}"
+            train("ppo", ENV, folders[(variant, seed)], seed=seed, progress=False, hyperparams=path, command="test")
+    monkeypatch.setattr(memory_ablation, "VARIANTS", {"ppo": ("shipped", "now"), "ppo_history8": ("memory", "the past")})
+    monkeypatch.setattr(memory_ablation, "variant_folders", lambda variant, env_id: {0: folders[(variant, 0)]})
+    rows = memory_ablation.evaluate_variants(["backlash_envs/RobotArm-v0"], 3, progress=False)
+    assert len(rows) == 2 * (1 + 3) and sum(row["split"] == "test" for row in rows) == 2 * 3
+    assert {(row["policy"], row["seed"]) for row in rows} == {("ppo", 0), ("ppo_history8", 0)}
+    summary = memory_ablation.ablation_summary(rows)
+    reference, history = summary
+    assert reference["policy"] == "ppo" and reference["ratio"] == 1.0 and reference["seeds"] == 1 and reference["episodes"] == 3
+    assert history["ratio"] == pytest.approx(history["rmse_ss_iqm"] / reference["rmse_ss_iqm"])
+    assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
+    table = memory_ablation.markdown_table(summary, 3)
+    assert "| RobotArm-v0 | ppo_history8 | the past | 1 | 3 |" in table and "| RobotArm-v0 | ppo | now | 1 | 3 |" in table
+    monkeypatch.setattr(memory_ablation, "VARIANTS", {**memory_ablation.VARIANTS, "ppo_lstm": ("shipped", "an LSTM")})
+    assert "Not trained on RobotArm-v0 yet: ppo_lstm." in memory_ablation.markdown_table(summary, 3)
