@@ -17,7 +17,7 @@ from backlash_envs.validation import check_choice, check_positive
 HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
 #: Shipped residual agents by name -> the algorithm that trained them (on top of a baseline).
-RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3"}
+RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
 #: Every shipped agent's name.
 AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
 

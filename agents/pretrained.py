@@ -21,7 +21,7 @@ PRETRAINED_DIR = Path(__file__).parent / "pretrained"
 def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
     """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives.
 
-    :param algo: ``ppo``, ``sac``, ``td3``, ``residual_sac`` or ``residual_td3``.
+    :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     :param seed: the training seed.
     """
@@ -31,7 +31,7 @@ def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
 def shipped_seeds(algo: str, env_id: str) -> list[int]:
     """The training seeds shipped for ``algo`` on ``env_id``'s task, ascending.
 
-    :param algo: ``ppo``, ``sac``, ``td3``, ``residual_sac`` or ``residual_td3``.
+    :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     """
     parent = pretrained_folder(algo, env_id).parent
@@ -55,7 +55,7 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     """The shipped agent ``algo`` for ``env_id``'s task: takes raw env observations, answers SB3's ``predict``
     (a residual agent runs its base inside and returns the total ``v``).
 
-    :param algo: ``ppo``, ``sac``, ``td3``, ``residual_sac`` or ``residual_td3``.
+    :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     :param seed: the training seed (default 0).
     :raises ValueError: on an unknown algo or env id.

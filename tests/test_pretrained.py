@@ -3,10 +3,12 @@ import pytest
 import torch
 
 import backlash_envs  # noqa: F401
-from agents import load_pretrained
+from agents import load_pretrained, memory_ablation
 from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
 from agents.fingerprint import BAND_METRICS, PROBE_RTOL, paper_episode, probe_error, read_probe, within_band
+from agents.loading import load_agent
 from agents.pretrained import available_pretrained, pretrained_folder, shipped_seeds
+from agents.validation import observation_kwargs
 from backlash_envs.registration import ENV_IDS
 
 SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]
@@ -84,3 +86,25 @@ def test_randomized_id_finds_the_same_agent_and_it_runs_on_a_fresh_env():
     action, _ = policy.predict(obs)
     assert action.shape == (1,) and abs(float(action[0])) <= 50.0
     assert {algo for algo, _, _ in SHIPPED} <= set(AGENT_NAMES)
+
+
+MEMORY = [
+    (variant, env_id, seed, folder)
+    for variant, (where, _) in memory_ablation.VARIANTS.items()
+    if where == "memory"
+    for env_id in ENV_IDS
+    for seed, folder in memory_ablation.variant_folders(variant, env_id).items()
+]
+
+
+@pytest.mark.parametrize(("variant", "env_id", "seed", "folder"), MEMORY)
+def test_memory_ablation_agents_reproduce_their_probe_and_band(variant, env_id, seed, folder):
+    policy = load_agent(folder)
+    metadata = policy.metadata
+    assert metadata["env_id"] == env_id.replace("-v0", "Randomized-v0") and metadata["seed"] == seed and metadata["algo"] == "ppo"
+    assert metadata["env_kwargs"] and f"memory/{variant}.yml" in metadata["command"]
+    assert probe_error(policy, read_probe(folder)) <= PROBE_RTOL
+    _, metrics = paper_episode(policy, env_id, observation_kwargs(metadata["env_kwargs"]))
+    assert metrics["diverged"] == metadata["evaluation"]["diverged"]
+    band = metadata["evaluation_band"]
+    assert not {name: metrics[name] for name in BAND_METRICS if not within_band(metrics[name], band[name])}

@@ -1,0 +1,25 @@
+# Residual PPO on top of scheme1_aw (agents.residual), in RL Zoo's format, keyed by env id: the
+# shipped PPO's settings (agents/hyperparams/ppo.yml) on the residual task, whose action is already
+# in [-1, 1] (v = v_base + residual_scale * a). The agent's output layer starts at zero, so the
+# untrained agent is its base. About 5 minutes on one core.
+backlash_envs/Example1Randomized-v0: &residual-ppo-defaults
+  residual: scheme1_aw
+  residual_scale: 10.0
+  n_envs: 8
+  n_timesteps: !!float 1.5e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 1024
+  batch_size: 512
+  gae_lambda: 0.95
+  gamma: 0.99
+  n_epochs: 5
+  ent_coef: 0.0
+  learning_rate: !!float 1e-4
+  clip_range: 0.2
+  use_sde: true
+  sde_sample_freq: 4
+  policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+
+backlash_envs/RobotArmRandomized-v0:
+  <<: *residual-ppo-defaults
