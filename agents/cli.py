@@ -153,10 +153,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from agents.comparison import default_policies, evaluate_suite, markdown_table, summarize
+    from agents.comparison import evaluate_suite, markdown_table, summarize
 
-    policies = args.policies or default_policies(args.envs)
-    rows, _ = evaluate_suite(args.envs, policies, args.scenarios, ray=args.ray, address=args.address)
+    rows, _ = evaluate_suite(args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address)
     print(markdown_table(summarize(rows), args.scenarios))
     return 0
 

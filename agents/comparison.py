@@ -103,19 +103,22 @@ def check_policy(name: str) -> str:
 
 
 def default_policies(env_ids: list[str]) -> list[str]:
-    """Every baseline and every algo with shipped agents for all of ``env_ids``.
+    """Every baseline and every algo with shipped agents for any of ``env_ids`` (each is then
+    evaluated on the tasks it is shipped for: see ``shipped_only`` of :func:`make_jobs`).
 
     :param env_ids: the tasks.
     """
-    return list(POLICY_NAMES) + [name for name in AGENT_NAMES if all(shipped_seeds(name, env_id) for env_id in env_ids)]
+    return list(POLICY_NAMES) + [name for name in AGENT_NAMES if any(shipped_seeds(name, env_id) for env_id in env_ids)]
 
 
-def make_jobs(env_ids: list[str], policies: list[str], scenarios: int) -> list[EvaluationJob]:
+def make_jobs(env_ids: list[str], policies: list[str], scenarios: int, shipped_only: bool = False) -> list[EvaluationJob]:
     """One job per env, policy and shipped seed.
 
     :param env_ids: the tasks.
     :param policies: the policies.
     :param scenarios: test scenarios per job, >= 0.
+    :param shipped_only: leave out an algo on a task it has no shipped agent for (the default
+        policies), instead of raising (policies asked for by name).
     :raises ValueError: on an unknown env or policy, an algo with no shipped agent, or ``scenarios < 0``.
     """
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
@@ -127,6 +130,8 @@ def make_jobs(env_ids: list[str], policies: list[str], scenarios: int) -> list[E
             check_policy(name)
             if name in AGENT_NAMES:
                 seeds = shipped_seeds(name, env_id)
+                if not seeds and shipped_only:
+                    continue
                 if not seeds:
                     raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
                 jobs += [EvaluationJob(env_id, name, seed, scenarios) for seed in seeds]
@@ -170,18 +175,23 @@ def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
 
 
 def evaluate_suite(
-    env_ids: list[str], policies: list[str], scenarios: int = DEFAULT_SCENARIOS, progress: bool = True, ray: bool = False, address: str | None = None
+    env_ids: list[str],
+    policies: list[str] | None,
+    scenarios: int = DEFAULT_SCENARIOS,
+    progress: bool = True,
+    ray: bool = False,
+    address: str | None = None,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
     :param env_ids: the tasks.
-    :param policies: the policies.
+    :param policies: the policies (``None``: :func:`default_policies`, each on the tasks it is shipped for).
     :param scenarios: test scenarios per job.
     :param progress: show a progress bar.
     :param ray: run the jobs on a new local Ray instance.
     :param address: run the jobs on the Ray cluster at this address.
     """
-    jobs = make_jobs(env_ids, policies, scenarios)
+    jobs = make_jobs(env_ids, default_policies(env_ids) if policies is None else policies, scenarios, shipped_only=policies is None)
     results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
     rows = [row for result in results for row in result["rows"]]
     paper = {(job.env_id, job.policy, -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}
@@ -301,9 +311,8 @@ def compare(
     """
     from agents.comparison_plots import plot_distributions, plot_paper_scenario, plot_profiles
 
-    policies = default_policies(env_ids) if policies is None else policies
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
-    make_jobs(env_ids, policies, scenarios)
+    make_jobs(env_ids, default_policies(env_ids) if policies is None else policies, scenarios, shipped_only=policies is None)
     out = prepare_output_dir(out, force)
     rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address)
     summary = summarize(rows)

@@ -72,3 +72,21 @@ def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
     compare(*arguments, tmp_path / "second", progress=False)
     for name in ("results.csv", "episodes.csv", "results.md"):
         assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "second" / name).read_bytes()
+
+
+def test_default_policies_run_each_agent_on_the_tasks_it_is_shipped_for(monkeypatch):
+    from agents import comparison
+
+    shipped = {("residual_ppo", "backlash_envs/Example1-v0"): [0, 1]}
+    monkeypatch.setattr(comparison, "shipped_seeds", lambda name, env_id: shipped.get((name, env_id), []))
+    env_ids = ["backlash_envs/Example1-v0", ARM]
+    policies = comparison.default_policies(env_ids)
+    assert "residual_ppo" in policies and "sac" not in policies
+    jobs = comparison.make_jobs(env_ids, policies, 1, shipped_only=True)
+    assert [(job.env_id, job.seed) for job in jobs if job.policy == "residual_ppo"] == [
+        ("backlash_envs/Example1-v0", 0),
+        ("backlash_envs/Example1-v0", 1),
+    ]
+    # Asked for by name, an agent with no shipped seed on a task is an error.
+    with pytest.raises(ValueError, match="no shipped residual_ppo agent for backlash_envs/RobotArm-v0"):
+        comparison.make_jobs(env_ids, ["residual_ppo"], 1)

@@ -58,5 +58,15 @@ def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_age
     assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
     table = memory_ablation.markdown_table(summary, 3)
     assert "| RobotArm-v0 | ppo_history8 | the past | 1 | 3 |" in table and "| RobotArm-v0 | ppo | now | 1 | 3 |" in table
+    assert memory_ablation.main(["--out", str(tmp_path / "ablation"), "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "3"]) == 0
+    assert (tmp_path / "ablation" / "memory_ablation.md").read_text() == table
+    assert "ratio" in (tmp_path / "ablation" / "memory_ablation.csv").read_text().splitlines()[0]
     monkeypatch.setattr(memory_ablation, "VARIANTS", {**memory_ablation.VARIANTS, "ppo_lstm": ("shipped", "an LSTM")})
     assert "Not trained on RobotArm-v0 yet: ppo_lstm." in memory_ablation.markdown_table(summary, 3)
+
+
+def test_the_command_needs_a_task_with_the_reference_and_a_variant(monkeypatch, tmp_path, capsys):
+    monkeypatch.setattr(memory_ablation, "ablation_tasks", lambda: [])
+    with pytest.raises(SystemExit) as exit_info:
+        memory_ablation.main(["--out", str(tmp_path / "none")])
+    assert exit_info.value.code == 2 and "memoryless ppo" in capsys.readouterr().err and not (tmp_path / "none").exists()

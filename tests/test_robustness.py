@@ -80,3 +80,20 @@ def test_held_out_table_marks_a_diverged_median():
     ]
     rows[0].update(max_abs_ss_p90=np.inf, tv_rate_median=np.inf, dt=0.01)
     assert "| Example1-v0 | scheme2 | 3/4 | diverged | diverged | diverged |" in held_out.markdown_table(rows, 0.01, 20.0)
+
+
+def test_the_command_writes_every_table_and_plot(sweep_rows, monkeypatch, tmp_path, capsys):
+    e0_rows = initial_error.initial_error_sweep(duration=SHORT, policies=("scheme1_aw",))
+    held = held_out.held_out_figures(duration=SHORT, count=4, policies=("pid",))
+    monkeypatch.setattr(robustness, "sweep", lambda dt, duration, workers: sweep_rows)
+    monkeypatch.setattr(initial_error, "initial_error_sweep", lambda: e0_rows)
+    monkeypatch.setattr(held_out, "held_out_figures", lambda dt: [{**row, "dt": dt} for row in held])
+    assert robustness.main(["--out", str(tmp_path / "r"), "--dt", "0.01", "--duration", str(SHORT)]) == 0
+    written = sorted(path.name for path in (tmp_path / "r").iterdir())
+    assert written == sorted(
+        ["robustness.csv", "robustness.md", "robustness.png", "initial_error.csv", "initial_error.md", "initial_error.png", "held_out.md"]
+        + ["held_out_dt0.01.csv", "held_out_dt0.001.csv"]
+    )
+    held_table = (tmp_path / "r" / "held_out.md").read_text()
+    assert "dt = 0.01 s" in held_table and "dt = 0.001 s" in held_table
+    assert "runs within" in capsys.readouterr().out
