@@ -11,8 +11,10 @@ Two checks, one sharp and one loose, because they stand on different ground:
   perturbation of the size by which two machines' kernels differ (one batch of the native batched
   env, one perturbation per row). A closed loop that chatters
   amplifies such a perturbation into a visible change of ``rmse_ss`` or ``tv_rate`` (measured:
-  up to 16 % and 26 % on the first shipped agents); the band is that spread, and
-  :func:`within_band` widens it by half its width and 2 % for the tails 16 runs do not show.
+  up to 16 % and 26 % on the first shipped agents); the band is that spread together with the
+  unperturbed episode (:func:`agent_band`: the perturbed runs alone may all fall on one side of it,
+  measured on a PPO arm agent whose nominal rmse_ss lay 7 % below all 16), and :func:`within_band`
+  widens it by half its width and 2 % for the tails 16 runs do not show.
 """
 
 from __future__ import annotations
@@ -132,11 +134,27 @@ def rounding_band(
     return band
 
 
+def agent_band(metadata: dict[str, Any]) -> dict[str, list[float | None]]:
+    """An agent's rounding band per metric: the recorded band extended to the unperturbed episode's
+    value (``metadata["evaluation"]``), which every machine's run must come near.
+
+    :param metadata: a model folder's metadata (``evaluation`` and ``evaluation_band``).
+    """
+    band: dict[str, list[float | None]] = {}
+    for name, (low, high) in metadata["evaluation_band"].items():
+        nominal = metadata["evaluation"].get(name)
+        if low is None or high is None or nominal is None or not np.isfinite(nominal):
+            band[name] = [low, high]
+        else:
+            band[name] = [min(low, float(nominal)), max(high, float(nominal))]
+    return band
+
+
 def within_band(value: float, band: list[float | None]) -> bool:
     """Whether ``value`` lies in ``band`` widened by half its width and 2 % of its magnitude.
 
     :param value: a metric measured now.
-    :param band: ``[low, high]`` from :func:`rounding_band` (``[None, None]``: the metric must be undefined).
+    :param band: ``[low, high]`` from :func:`agent_band` (``[None, None]``: the metric must be undefined).
     """
     low, high = band
     if low is None or high is None:

@@ -5,7 +5,7 @@ import torch
 import backlash_envs  # noqa: F401
 from agents import load_pretrained, memory_ablation
 from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
-from agents.fingerprint import BAND_METRICS, PROBE_RTOL, paper_episode, probe_error, read_probe, within_band
+from agents.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
 from agents.loading import load_agent
 from agents.pretrained import available_pretrained, pretrained_folder, shipped_seeds
 from agents.validation import observation_kwargs
@@ -40,7 +40,7 @@ def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed
     assert metadata.get("base") == ("scheme1_aw" if algo in RESIDUAL_AGENTS else None)
     _, metrics = paper_episode(policy, env_id)
     assert metrics["diverged"] == metadata["evaluation"]["diverged"]
-    band = metadata["evaluation_band"]
+    band = agent_band(metadata)
     outside = {name: (metrics[name], band[name]) for name in BAND_METRICS if not within_band(metrics[name], band[name])}
     assert not outside
 
@@ -48,7 +48,7 @@ def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed
 def test_the_checks_catch_a_corrupted_or_swapped_model():
     (algo, env_id, seed), *others = SHIPPED
     folder = pretrained_folder(algo, env_id, seed)
-    probe, band = read_probe(folder), load_pretrained(algo, env_id, seed).metadata["evaluation_band"]
+    probe, band = read_probe(folder), agent_band(load_pretrained(algo, env_id, seed).metadata)
     corrupted = load_pretrained(algo, env_id, seed)
     generator = torch.Generator().manual_seed(0)
     with torch.no_grad():
@@ -106,5 +106,15 @@ def test_memory_ablation_agents_reproduce_their_probe_and_band(variant, env_id, 
     assert probe_error(policy, read_probe(folder)) <= PROBE_RTOL
     _, metrics = paper_episode(policy, env_id, observation_kwargs(metadata["env_kwargs"]))
     assert metrics["diverged"] == metadata["evaluation"]["diverged"]
-    band = metadata["evaluation_band"]
+    band = agent_band(metadata)
     assert not {name: metrics[name] for name in BAND_METRICS if not within_band(metrics[name], band[name])}
+
+
+def test_the_band_holds_the_unperturbed_episode():
+    metadata = {
+        "evaluation": {"rmse_ss": 0.9, "tv_rate": 5.0, "rmse": float("nan")},
+        "evaluation_band": {"rmse_ss": [1.0, 1.2], "tv_rate": [4.0, 6.0], "rmse": [None, None]},
+    }
+    band = agent_band(metadata)
+    assert band == {"rmse_ss": [0.9, 1.2], "tv_rate": [4.0, 6.0], "rmse": [None, None]}
+    assert within_band(0.9, band["rmse_ss"]) and not within_band(0.9, metadata["evaluation_band"]["rmse_ss"][:1] * 2)
