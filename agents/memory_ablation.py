@@ -139,12 +139,16 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in summary:
+        ratio = (
+            "1 (the reference)"
+            if entry["policy"] == REFERENCE
+            else f"{number(entry['ratio'], '.2f')} [{number(entry['ratio_lo'], '.2f')}, {number(entry['ratio_hi'], '.2f')}]"
+        )
         lines.append(
             f"| {entry['env'].split('/')[-1]} | {entry['policy']} | {entry['sees']} | {entry['seeds']} | {entry['episodes']} | "
             f"{entry['diverged_rate']:.2f} [{entry['diverged_lo']:.2f}, {entry['diverged_hi']:.2f}] | "
             f"{number(entry['rmse_ss_iqm'])} [{number(entry['rmse_ss_lo'])}, {number(entry['rmse_ss_hi'])}] | "
-            f"{number(entry['ratio'], '.2f')} [{number(entry['ratio_lo'], '.2f')}, {number(entry['ratio_hi'], '.2f')}] | "
-            f"{number(entry['tv_rate_median'], '.0f')} |"
+            f"{ratio} | {number(entry['tv_rate_median'], '.0f')} |"
         )
     for env_id in dict.fromkeys(entry["env"] for entry in summary):
         missing = [variant for variant in VARIANTS if variant not in {entry["policy"] for entry in summary if entry["env"] == env_id}]

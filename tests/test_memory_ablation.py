@@ -58,6 +58,7 @@ def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_age
     assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
     table = memory_ablation.markdown_table(summary, 3)
     assert "| RobotArm-v0 | ppo_history8 | the past | 1 | 3 |" in table and "| RobotArm-v0 | ppo | now | 1 | 3 |" in table
+    assert "| 1 (the reference) |" in table and f"| {history['ratio']:.2f} [" in table
     assert memory_ablation.main(["--out", str(tmp_path / "ablation"), "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "3"]) == 0
     assert (tmp_path / "ablation" / "memory_ablation.md").read_text() == table
     assert "ratio" in (tmp_path / "ablation" / "memory_ablation.csv").read_text().splitlines()[0]
