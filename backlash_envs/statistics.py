@@ -44,6 +44,23 @@ def _pooled(statistic: Callable[..., Any]) -> Callable[..., Any]:
     return pooled
 
 
+def _percentile_bootstrap(
+    samples: list[np.ndarray], statistic: Callable[..., Any], confidence: float, resamples: int, seed: int
+) -> tuple[float, float]:
+    # scipy's percentile bootstrap, each sample (one per seed) resampled on its own: the strata.
+    with np.errstate(all="ignore"):
+        result = stats.bootstrap(
+            samples,
+            statistic,
+            n_resamples=resamples,
+            confidence_level=confidence,
+            method="percentile",
+            vectorized=True,
+            random_state=np.random.default_rng(seed),
+        )
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
+
+
 def bootstrap_interval(
     per_seed: Sequence[Any], statistic: Callable[..., Any] = iqm, confidence: float = CONFIDENCE, resamples: int = RESAMPLES, seed: int = 0
 ) -> tuple[float, float]:
@@ -66,17 +83,7 @@ def bootstrap_interval(
     surrogate = 1e300 if not np.isfinite(finite).all() else None
     if surrogate is not None:
         samples = [np.where(np.isfinite(sample), sample, surrogate) for sample in samples]
-    with np.errstate(all="ignore"):
-        result = stats.bootstrap(
-            samples,
-            _pooled(statistic),
-            n_resamples=resamples,
-            confidence_level=confidence,
-            method="percentile",
-            vectorized=True,
-            random_state=np.random.default_rng(seed),
-        )
-    low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
+    low, high = _percentile_bootstrap(samples, _pooled(statistic), confidence, resamples, seed)
     bound = 10.0 * max(abs(top), 1.0)
     return (np.inf if low > bound else low), (np.inf if high > bound else high)
 
@@ -108,17 +115,7 @@ def ratio_interval(
 
     # As in bootstrap_interval: +inf (diverged) as a huge finite surrogate, mapped back after.
     surrogate = [np.where(np.isfinite(sample), sample, 1e300) for sample in samples + reference]
-    with np.errstate(all="ignore"):
-        result = stats.bootstrap(
-            surrogate,
-            ratio,
-            n_resamples=resamples,
-            confidence_level=confidence,
-            method="percentile",
-            vectorized=True,
-            random_state=np.random.default_rng(seed),
-        )
-    low, high = float(result.confidence_interval.low), float(result.confidence_interval.high)
+    low, high = _percentile_bootstrap(surrogate, ratio, confidence, resamples, seed)
     return point, (np.inf if low > 1e100 else low), (np.inf if high > 1e100 else high)
 
 
