@@ -140,6 +140,17 @@ def make_jobs(env_ids: list[str], policies: list[str], scenarios: int, shipped_o
     return jobs
 
 
+def plan_jobs(env_ids: list[str], policies: list[str] | None, scenarios: int) -> list[EvaluationJob]:
+    """The jobs of a comparison: of ``policies`` as named, or of :func:`default_policies` (``None``),
+    each on the tasks it is shipped for.
+
+    :param env_ids: the tasks.
+    :param policies: the policies, or ``None``.
+    :param scenarios: test scenarios per job, >= 0.
+    """
+    return make_jobs(env_ids, default_policies(env_ids) if policies is None else policies, scenarios, shipped_only=policies is None)
+
+
 def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
     """Run one job: the paper's scenario, then the test scenarios, each as one batch.
 
@@ -191,7 +202,7 @@ def evaluate_suite(
     :param ray: run the jobs on a new local Ray instance.
     :param address: run the jobs on the Ray cluster at this address.
     """
-    jobs = make_jobs(env_ids, default_policies(env_ids) if policies is None else policies, scenarios, shipped_only=policies is None)
+    jobs = plan_jobs(env_ids, policies, scenarios)
     results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
     rows = [row for result in results for row in result["rows"]]
     paper = {(job.env_id, job.policy, -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}
@@ -312,7 +323,7 @@ def compare(
     from agents.comparison_plots import plot_distributions, plot_paper_scenario, plot_profiles
 
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
-    make_jobs(env_ids, default_policies(env_ids) if policies is None else policies, scenarios, shipped_only=policies is None)
+    plan_jobs(env_ids, policies, scenarios)
     out = prepare_output_dir(out, force)
     rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address)
     summary = summarize(rows)

@@ -27,10 +27,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from agents.agent_policy import MODEL_FILE
 from agents.comparison import EvaluationJob, evaluate_job, scores, summarize
 from agents.executors import run_jobs
-from agents.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds
+from agents.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds, trained_seeds
 from backlash_envs.registration import ENV_IDS, base_env_id
 from backlash_envs.statistics import ratio_interval
 from baselines.output_dir import prepare_output_dir
@@ -63,8 +62,7 @@ def variant_folders(variant: str, env_id: str) -> dict[int, Path]:
     if VARIANTS[variant][0] == "shipped":
         return {seed: pretrained_folder(variant, env_id, seed) for seed in shipped_seeds(variant, env_id)}
     parent = MEMORY_DIR / f"{variant}-{base_env_id(env_id).split('/')[-1]}"
-    seeds = sorted(int(path.name[4:]) for path in parent.glob("seed*") if path.name[4:].isdigit() and (path / MODEL_FILE).is_file())
-    return {seed: parent / f"seed{seed}" for seed in seeds}
+    return {seed: parent / f"seed{seed}" for seed in trained_seeds(parent)}
 
 
 def trained_variants(env_id: str) -> list[str]:
@@ -77,7 +75,12 @@ def trained_variants(env_id: str) -> list[str]:
 
 def ablation_tasks() -> list[str]:
     """The tasks with the memoryless reference and at least one other variant trained."""
-    return [env_id for env_id in ENV_IDS if REFERENCE in trained_variants(env_id) and len(trained_variants(env_id)) > 1]
+    tasks = []
+    for env_id in ENV_IDS:
+        trained = trained_variants(env_id)
+        if REFERENCE in trained and len(trained) > 1:
+            tasks.append(env_id)
+    return tasks
 
 
 def evaluate_variants(
@@ -166,7 +169,7 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(prog="python -m agents.memory_ablation", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder for memory_ablation.md and .csv (new or empty)")
-    parser.add_argument("--envs", nargs="+", default=None, help="tasks (default: every task on which all variants are trained)")
+    parser.add_argument("--envs", nargs="+", default=None, help="tasks (default: every task with the memoryless ppo and another variant trained)")
     parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS, help=f"test scenarios per seed (default {DEFAULT_SCENARIOS})")
     parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
     args = parser.parse_args(argv)

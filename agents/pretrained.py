@@ -34,7 +34,14 @@ def shipped_seeds(algo: str, env_id: str) -> list[int]:
     :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     """
-    parent = pretrained_folder(algo, env_id).parent
+    return trained_seeds(pretrained_folder(algo, env_id).parent)
+
+
+def trained_seeds(parent: Path) -> list[int]:
+    """The seeds ``k`` whose ``parent/seed<k>`` holds a finished model, ascending.
+
+    :param parent: a grid's folder (``backlash train --seeds ... --out parent``).
+    """
     if not parent.is_dir():
         return []
     found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if (path / MODEL_FILE).is_file())

@@ -72,9 +72,10 @@ class ResidualWrapper(gym.Wrapper):
         super().__init__(env)
         self.base = make_policy(base, env) if isinstance(base, str) else base
         self.scale = check_positive("scale", scale)
-        inner = unwrap_tracking_env(env)
-        self.v_max = inner.v_max
-        self.observation_space, self.action_space = residual_spaces(inner.observation_space, self.v_max)
+        self.v_max = unwrap_tracking_env(env).v_max
+        if not isinstance(env.observation_space, spaces.Box):
+            raise TypeError(f"the residual task needs a Box observation space, got {env.observation_space}")
+        self.observation_space, self.action_space = residual_spaces(env.observation_space, self.v_max)
         self._v_base = np.zeros(1, dtype=np.float32)
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:

@@ -36,7 +36,9 @@ class Memberships:
         self.centres = tuple(float(a) for a in centres)
         if not self.centres:
             raise ValueError(f"{name} has no membership")
-        width_row = [float(w) for w in np.broadcast_to(widths, len(self.centres))] if np.ndim(widths) == 0 else list(np.ravel(widths))
+        width_row = np.ravel(widths).tolist()
+        if np.ndim(widths) == 0:
+            width_row *= len(self.centres)
         if len(width_row) != len(self.centres):
             raise ValueError(f"{name}: widths must be one number or one per centre")
         self.inverse_widths = tuple(1.0 / check_positive(f"widths of {name}", b) for b in width_row)
