@@ -5,11 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-
 from agents.agent_policy import AgentPolicy
-from agents.residual import ResidualAgentPolicy
-from backlash_envs.registration import base_env_id
+from agents.residual import with_base
 
 
 def load_agent(folder: str | Path) -> Any:
@@ -23,9 +20,4 @@ def load_agent(folder: str | Path) -> Any:
     :raises ValueError: naming a file that cannot be read.
     """
     agent = AgentPolicy.load(folder)
-    base = agent.metadata.get("base")
-    if base is None:
-        return agent
-    from baselines import make_policy
-
-    return ResidualAgentPolicy(agent, make_policy(base, gym.make(base_env_id(agent.metadata["env_id"]))), agent.metadata["residual_scale"])
+    return agent if agent.metadata.get("base") is None else with_base(agent, agent.metadata)

@@ -23,6 +23,7 @@ from gymnasium import spaces
 from gymnasium.vector import VectorWrapper
 from gymnasium.vector.utils import batch_space
 
+from backlash_envs.registration import base_env_id
 from backlash_envs.tracking_env import unwrap_tracking_env
 from backlash_envs.validation import check_positive
 
@@ -181,6 +182,20 @@ class ResidualAgentPolicy:
         augmented = np.concatenate([obs, v_base.astype(np.float32)], axis=-1)
         action = self.agent.raw_action(augmented, deterministic=deterministic)
         return combine(v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32), None
+
+
+def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
+    """A residual agent with its base inside, the base built for the task the agent observes.
+
+    :param agent: the agent on the residual task.
+    :param metadata: the run's settings: ``env_id``, ``base``, ``residual_scale`` and ``env_kwargs``
+        (the observation keywords, such as ``history``, shape the base's env too).
+    """
+    from agents.validation import observation_kwargs
+    from baselines import make_policy
+
+    task = gym.make(base_env_id(metadata["env_id"]), **observation_kwargs(metadata.get("env_kwargs")))
+    return ResidualAgentPolicy(agent, make_policy(metadata["base"], task), metadata["residual_scale"])
 
 
 def zero_residual(model: Any) -> None:

@@ -26,7 +26,7 @@ from agents.config import TrainingConfig, load_config
 from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.loading import load_agent
 from agents.progress import ProgressBar
-from agents.residual import ResidualAgentPolicy, ResidualVectorWrapper, ResidualWrapper, zero_residual
+from agents.residual import ResidualVectorWrapper, ResidualWrapper, with_base, zero_residual
 from agents.validation import ValidationCallback, observation_kwargs
 from agents.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
@@ -175,9 +175,8 @@ def policy_of(model: Any, venv: Any, v_max: float, config: TrainingConfig | None
     agent = AgentPolicy(model, *observation_scaling(venv, int(venv.observation_space.shape[0])), v_max, {})
     if config is None or config.residual is None:
         return agent
-    from baselines import make_policy
-
-    return ResidualAgentPolicy(agent, make_policy(config.residual, gym.make(base_env_id(config.env_id))), config.residual_scale)
+    settings = {"env_id": config.env_id, "base": config.residual, "residual_scale": config.residual_scale, "env_kwargs": config.env_kwargs}
+    return with_base(agent, settings)
 
 
 def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:

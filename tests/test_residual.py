@@ -102,3 +102,14 @@ def test_residual_base_must_read_only_its_observation(tmp_path):
         train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path, residual="oracle")
     with pytest.raises(ValueError, match="unknown policy"):
         train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path, residual="mpc")
+
+
+def test_a_residual_agent_with_history_builds_its_base_for_that_observation(tmp_path):
+    path = tmp_path / "sac.yml"
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY, "env_kwargs": {"history": 3}}}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    assert metadata["env_kwargs"] == {"history": 3} and np.isfinite(metadata["evaluation"]["rmse_ss"])
+    agent = load_agent(tmp_path / "m")
+    envs = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point", duration=6.0, history=3)
+    trajectory, _ = run_batch(envs, agent, [1, 2])
+    assert trajectory["v"].shape[1] == 2 and not trajectory["diverged"].any()
