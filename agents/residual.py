@@ -23,6 +23,7 @@ from gymnasium import spaces
 from gymnasium.vector import VectorWrapper
 from gymnasium.vector.utils import batch_space
 
+from backlash_envs.history import ObservationHistory
 from backlash_envs.registration import base_env_id
 from backlash_envs.tracking_env import unwrap_tracking_env
 from backlash_envs.validation import check_positive
@@ -154,48 +155,63 @@ class ResidualVectorWrapper(VectorWrapper):
 class ResidualAgentPolicy:
     """A trained residual agent with its base inside: plain observations in, the total ``v`` out.
 
+    An agent trained with ``history=K`` takes the observations of either env: with the history
+    entries, or without them (it then rebuilds them, :class:`~backlash_envs.history.ObservationHistory`).
+
     :param agent: the agent on the residual task (:class:`~agents.agent_policy.AgentPolicy`).
-    :param base: the base policy, built for the env it will act on.
+    :param base: the base policy, built for the env without history.
     :param scale: the correction's bound.
+    :param history: the agent's observation history, if it was trained with one.
     """
 
-    def __init__(self, agent: Any, base: Any, scale: float) -> None:
-        self.agent, self.base, self.scale = agent, base, float(scale)
+    def __init__(self, agent: Any, base: Any, scale: float, history: ObservationHistory | None = None) -> None:
+        self.agent, self.base, self.scale, self.history = agent, base, float(scale), history
         self.metadata = agent.metadata
         self.v_max = agent.v_max
 
     def reset(self) -> None:
-        """Reset the base's adaptive state (every row)."""
+        """Reset the base's adaptive state and the rebuilt history (every row)."""
         self.base.reset()
+        if self.history is not None:
+            self.history.reset()
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """The total input for an observation ``(obs_dim,)`` or a batch ``(N, obs_dim)``.
 
-        :param observation: the env's plain observation(s).
+        :param observation: the env's observation(s), without ``v_base``.
         :param state: unused.
         :param episode_start: per-row flags; a true flag resets that row of the base first.
         :param deterministic: the agent's mean action.
         :return: ``v`` of shape ``(1,)`` or ``(N, 1)``, and ``None``.
         """
         obs = np.asarray(observation, dtype=np.float32)
-        v_base, _ = self.base.predict(obs, episode_start=episode_start)
-        augmented = np.concatenate([obs, v_base.astype(np.float32)], axis=-1)
+        plain = seen = obs
+        if self.history is not None:
+            if obs.shape[-1] == self.history.full_size:
+                plain = self.history.strip(obs)
+            else:
+                seen = self.history.extend(obs, episode_start)
+        v_base, _ = self.base.predict(plain, episode_start=episode_start)
+        augmented = np.concatenate([seen, v_base.astype(np.float32)], axis=-1)
         action = self.agent.raw_action(augmented, deterministic=deterministic)
         return combine(v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32), None
 
 
 def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
-    """A residual agent with its base inside, the base built for the task the agent observes.
+    """A residual agent with its base inside, the base built for the task without history.
 
     :param agent: the agent on the residual task.
     :param metadata: the run's settings: ``env_id``, ``base``, ``residual_scale`` and ``env_kwargs``
-        (the observation keywords, such as ``history``, shape the base's env too).
+        (their observation keywords: ``observe_u`` shapes the base's env too, ``history`` only the agent's).
     """
     from agents.validation import observation_kwargs
     from baselines import make_policy
 
-    task = gym.make(base_env_id(metadata["env_id"]), **observation_kwargs(metadata.get("env_kwargs")))
-    return ResidualAgentPolicy(agent, make_policy(metadata["base"], task), metadata["residual_scale"])
+    shape = observation_kwargs(metadata.get("env_kwargs"))
+    lags = int(shape.pop("history", 0))
+    task = gym.make(base_env_id(metadata["env_id"]), **shape)
+    history = ObservationHistory(unwrap_tracking_env(task).obs_names, lags) if lags else None
+    return ResidualAgentPolicy(agent, make_policy(metadata["base"], task), metadata["residual_scale"], history)
 
 
 def zero_residual(model: Any) -> None:

@@ -104,7 +104,7 @@ def test_residual_base_must_read_only_its_observation(tmp_path):
         train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path, residual="mpc")
 
 
-def test_a_residual_agent_with_history_builds_its_base_for_that_observation(tmp_path):
+def test_a_residual_agent_with_history_acts_on_either_observation(tmp_path):
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY, "env_kwargs": {"history": 3}}}))
     metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
@@ -113,3 +113,7 @@ def test_a_residual_agent_with_history_builds_its_base_for_that_observation(tmp_
     envs = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point", duration=6.0, history=3)
     trajectory, _ = run_batch(envs, agent, [1, 2])
     assert trajectory["v"].shape[1] == 2 and not trajectory["diverged"].any()
+    # On the plain env it rebuilds the history itself and acts as on the env with history.
+    plain_envs = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point", duration=6.0)
+    plain_trajectory, _ = run_batch(plain_envs, agent, [1, 2])
+    np.testing.assert_allclose(plain_trajectory["v"], trajectory["v"], rtol=1e-5, atol=1e-4)
