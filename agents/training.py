@@ -108,14 +108,15 @@ def train(
     shutil.rmtree(staging, ignore_errors=True)
     staging.mkdir(parents=True)
     venv = make_training_env(config, seed)
-    model = algorithm_class(algo)(
+    model_class, algo_kwargs = model_class_of(algo, config)
+    model = model_class(
         config.policy,
         venv,
         seed=seed,
         verbose=0,
         device="cpu",
         tensorboard_log=None if tensorboard is None else str(tensorboard),
-        **config.algo_kwargs,
+        **algo_kwargs,
     )
     if config.residual is not None:
         zero_residual(model)
@@ -161,6 +162,25 @@ def train(
     record_evaluation(staging, metadata)
     staging.rename(out)
     return metadata
+
+
+def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, Any]]:
+    """The SB3 class of a run and its constructor's keywords: :class:`~agents.smoothing.SmoothSAC`
+    for SAC with a ``smoothness`` key, told the residual scale when there is one.
+
+    :param algo: the algorithm.
+    :param config: the run's settings.
+    :raises ValueError: on ``smoothness`` with another algorithm.
+    """
+    kwargs = dict(config.algo_kwargs)
+    if "smoothness" not in kwargs:
+        return algorithm_class(algo), kwargs
+    if algo != "sac":
+        raise ValueError(f"smoothness is a SAC option (agents.smoothing), got algo {algo!r}")
+    from agents.smoothing import SmoothSAC
+
+    kwargs["residual_scale"] = config.residual_scale if config.residual is not None else None
+    return SmoothSAC, kwargs
 
 
 def policy_of(model: Any, venv: Any, v_max: float, config: TrainingConfig | None = None) -> Any:
