@@ -9,9 +9,9 @@ from backlash_envs.registration import RANDOMIZED_IDS
 def test_committed_hyperparameters_load_for_every_training_id_with_the_default_reward(algo, env_id):
     config = load_config(algo, env_id)
     assert config.n_timesteps > 0 and config.policy == ("MlpLstmPolicy" if algo == "ppo_lstm" else "MlpPolicy")
-    # Observations are normalised; PPO also scales its rewards for learning (VecNormalize's
+    # Observations are normalised; PPO (and its recurrent version) also scales its rewards for learning (VecNormalize's
     # norm_reward), which leaves the task's reward, and what it scores, unchanged.
-    assert config.normalize == {"norm_obs": True, "norm_reward": algo == "ppo"}
+    assert config.normalize == {"norm_obs": True, "norm_reward": algo in ("ppo", "ppo_lstm")}
     assert isinstance(config.algo_kwargs["policy_kwargs"], dict)
     assert config.env_kwargs == {} and config.residual is None  # the benchmark's reward: no overrides
 
@@ -20,7 +20,9 @@ def test_committed_hyperparameters_load_for_every_training_id_with_the_default_r
 @pytest.mark.parametrize("env_id", list(RANDOMIZED_IDS))
 def test_residual_hyperparameters_name_their_base(name, env_id):
     config = load_config(RESIDUAL_AGENTS[name], env_id, residual="scheme1_aw")
-    assert config.residual == "scheme1_aw" and config.residual_scale == 10.0 and config.env_kwargs == {}
+    assert config.residual == "scheme1_aw" and 0.0 < config.residual_scale <= 25.0
+    # Observation keywords only (the residual SAC sees a history): every agent trains on the benchmark's reward.
+    assert set(config.env_kwargs) <= {"history"}
     assert load_config(RESIDUAL_AGENTS[name], env_id, residual="pid", residual_scale=4.0).residual_scale == 4.0
 
 

@@ -1,21 +1,35 @@
 # RecurrentPPO (sb3-contrib; RL Zoo's ppo_lstm) hyperparameters in RL Zoo's format, keyed by env id:
-# the memory ablation's recurrent agent. The actuator's u is hidden, so where it sits in its gap is
-# a function of the history of v; an LSTM can carry it. Eight envs of the native batched env, 2e6
-# env steps, as the PPO runs.
+# the memory ablation's recurrent agent (python -m agents.memory_ablation). The actuator's u is
+# hidden, so where it sits in its gap is a function of the history of v; an LSTM can carry it.
+# The shipped PPO's settings (agents/hyperparams/ppo.yml: lr 1e-4, 5 epochs, gSDE, normalised
+# rewards) where the LSTM allows them. Backpropagation through time runs along each stored sequence,
+# as long as a rollout (n_steps), one step after another: 1024-step rollouts cost 8 times what
+# 128-step ones do, so the rollouts are 256 steps of 16 envs, four sequences per minibatch, and the
+# critic is an MLP (enable_critic_lstm=False). 1e6 env steps, about 8 minutes on one core (1.5e6,
+# PPO's budget, would take 12). Pilots on the validation list (Example 1, seed 0): 128-step
+# rollouts of 16 envs, 512-sample minibatches, pi=[64]: rmse_ss IQM 0.021 at 7e5 steps, tv_rate
+# rising to 1,730 /s; 512-step rollouts of 8 envs: every validation episode diverged up to 3e5
+# steps; these settings: 0.044 at 6e5 steps, tv_rate 1,470 /s (the shipped PPO: 0.0061, 60 /s).
 backlash_envs/Example1Randomized-v0: &ppo-lstm-defaults
-  n_envs: 8
-  n_timesteps: !!float 2e6
+  n_envs: 16
+  n_timesteps: !!float 1e6
   policy: 'MlpLstmPolicy'
-  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_wrapper:
+    - gymnasium.wrappers.RescaleAction:
+        min_action: -1.0
+        max_action: 1.0
   n_steps: 256
-  batch_size: 256
+  batch_size: 1024
   gae_lambda: 0.95
   gamma: 0.99
-  n_epochs: 10
+  n_epochs: 5
   ent_coef: 0.0
-  learning_rate: !!float 3e-4
+  learning_rate: !!float 1e-4
   clip_range: 0.2
-  policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64], vf=[64]), lstm_hidden_size=64)"
+  use_sde: true
+  sde_sample_freq: 4
+  policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[64, 64]), lstm_hidden_size=32, enable_critic_lstm=False)"
 
 backlash_envs/RobotArmRandomized-v0:
   <<: *ppo-lstm-defaults

@@ -1,17 +1,31 @@
 # Residual SAC on top of the saturation-aware Scheme I (backlash train --algo sac --residual scheme1_aw),
 # in RL Zoo's format keyed by env id; the run keys residual and residual_scale name the base and the
 # correction's bound (v = v_base + residual_scale * a). Four envs of the native batched env, one gradient
-# step per four env steps: 2e5 env steps, about 5 minutes on one core. The actor's output layer starts
-# at zero, so the untrained agent is its base; learning starts after 2000 steps of uniform corrections.
+# step per four env steps: 3e5 env steps, the from-scratch SAC's budget (agents/hyperparams/sac.yml),
+# about 8 minutes on one core. The actor's output layer starts at zero, so the untrained agent is its
+# base; learning starts after 2000 steps of uniform corrections.
+#
+# The agent sees e and v_prev of the last 8 observations (history=8; a loaded agent rebuilds them on
+# the plain env). Pilots on the validation list (seed 0, 2e5 steps, validation rmse_ss IQM / median
+# tv_rate; scheme1_aw: 0.0110 / 135 on Example 1, 0.0113 / 111 on the arm):
+#   Example 1, scale 10: present observation 0.0059 / 157; history=8 0.0053 / 143; history=8 with
+#     scale 20 0.0059 / 177; with chatter_weight 1.0 in the training reward 0.0061 / 161; with the
+#     smoothness term (agents.smoothing) 1.0: 0.0090 / 150.
+#   Robot arm: present observation, scale 10: 0.0080 / 194; history=8, scale 10: 0.0075 / 131;
+#     history=8, scale 20: 0.0054 / 155 (best point, at 1e5 steps); with smoothness 0.5: 0.0056 / 154
+#     (6e4 steps); with smoothness 2: 0.0074 / 145; with chatter_weight 1.0: 0.0064 / 238.
+# On the arm the corrections at scale 10 sat at their bound (|a| > 0.95) 17 % of the time.
 backlash_envs/Example1Randomized-v0: &residual-sac-defaults
   residual: scheme1_aw
   residual_scale: 10.0
+  env_kwargs:
+    history: 8
   n_envs: 4
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   learning_rate: !!float 3e-4
-  buffer_size: 200000
+  buffer_size: 300000
   batch_size: 256
   learning_starts: 2000
   gamma: 0.98
@@ -23,3 +37,4 @@ backlash_envs/Example1Randomized-v0: &residual-sac-defaults
 
 backlash_envs/RobotArmRandomized-v0:
   <<: *residual-sac-defaults
+  residual_scale: 20.0
