@@ -19,7 +19,8 @@ def test_agents_are_shipped_for_both_tasks_and_each_trained_on_the_distribution(
     for algo, env_id, seed in SHIPPED:
         metadata = load_pretrained(algo, env_id, seed).metadata
         assert metadata["env_id"] == env_id.replace("-v0", "Randomized-v0") and metadata["seed"] == seed
-        assert metadata["env_kwargs"] == {} and metadata["selected"]["split"] == "validation"
+        # The benchmark's task: at most an observation keyword (the residual SAC sees a history).
+        assert set(metadata["env_kwargs"]) <= {"history"} and metadata["selected"]["split"] == "validation"
 
 
 @pytest.mark.parametrize(("algo", "env_id", "seed"), SHIPPED)

@@ -2,17 +2,18 @@
 # the memory ablation's recurrent agent (python -m agents.memory_ablation). The actuator's u is
 # hidden, so where it sits in its gap is a function of the history of v; an LSTM can carry it.
 # The shipped PPO's settings (agents/hyperparams/ppo.yml: lr 1e-4, 5 epochs, gSDE, normalised
-# rewards) where the LSTM allows them. Backpropagation through time runs along each stored sequence,
-# as long as a rollout (n_steps), one step after another: 1024-step rollouts cost 8 times what
-# 128-step ones do, so the rollouts are 256 steps of 16 envs, four sequences per minibatch, and the
-# critic is an MLP (enable_critic_lstm=False). 1e6 env steps, about 8 minutes on one core (1.5e6,
-# PPO's budget, would take 12). Pilots on the validation list (Example 1, seed 0): 128-step
-# rollouts of 16 envs, 512-sample minibatches, pi=[64]: rmse_ss IQM 0.021 at 7e5 steps, tv_rate
-# rising to 1,730 /s; 512-step rollouts of 8 envs: every validation episode diverged up to 3e5
-# steps; these settings: 0.044 at 6e5 steps, tv_rate 1,470 /s (the shipped PPO: 0.0061, 60 /s).
+# rewards, 1.5e6 env steps) where the LSTM allows them. Backpropagation through time runs along each
+# stored sequence, as long as a rollout (n_steps), one step after another, so the rollouts are 256
+# steps of 16 envs (four sequences per 1024-sample minibatch) rather than PPO's 1024 of 8, and the
+# critic is an MLP (enable_critic_lstm=False): about 7 minutes on one core. Pilots on the
+# validation list (Example 1, seed 0; the shipped PPO: rmse_ss IQM 0.0061, tv_rate 60 /s at 6e5):
+# 128-step rollouts of 16 envs, 512-sample minibatches, pi=[64]: 0.021 at 7e5 steps, tv_rate rising
+# to 1,730 /s; 512-step rollouts of 8 envs: every validation episode diverged up to 3e5 steps;
+# 1024-step rollouts of 8 envs, 2048-sample minibatches, lr 3e-4: 0.47 at 4e5 steps, 14 % diverged;
+# these settings: 0.044 at 6e5 steps and 0.036 at 1e6, tv_rate 1,660 /s.
 backlash_envs/Example1Randomized-v0: &ppo-lstm-defaults
   n_envs: 16
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 1.5e6
   policy: 'MlpLstmPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   env_wrapper:
