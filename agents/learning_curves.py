@@ -1,7 +1,9 @@
 """Learning curves of the shipped agents on the validation list, per task: the rmse_ss IQM against
 env steps, the mean over training seeds with a 95 % bootstrap interval across seeds, and the
 classical controllers (and each residual agent's base) as horizontal lines at their own
-validation IQM.
+validation IQM. The table gives each agent's last point, its shipped (best) point, and for a
+residual agent its worst point over every seed as a multiple of its base's IQM: whether learning
+ever undid the base ("safe learning").
 
 Run: ``python -m agents.learning_curves --out DIR`` (writes ``learning_curves_<task>.png`` and
 ``learning_curves.md``).
@@ -18,7 +20,7 @@ import numpy as np
 from scipy import stats
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.config import AGENT_NAMES
+from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
 from agents.pretrained import pretrained_folder, shipped_seeds
 from agents.validation import read_curve, score_policy
 from backlash_envs.registration import ENV_IDS
@@ -27,6 +29,8 @@ from baselines.output_dir import prepare_output_dir
 
 #: The controllers drawn as horizontal lines.
 REFERENCES = ("scheme1_aw", "pid")
+#: The base of every shipped residual agent (its metadata's ``base``; a test checks them).
+RESIDUAL_BASE = "scheme1_aw"
 
 
 def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
@@ -40,6 +44,8 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
         if not seeds:
             continue
         per_seed = [read_curve(pretrained_folder(name, env_id, seed)) for seed in seeds]
+        every = np.array([point["rmse_ss_iqm"] for curve in per_seed for point in curve])
+        best = np.array([min(point["rmse_ss_iqm"] for point in curve) for curve in per_seed])
         length = min(len(curve) for curve in per_seed)
         steps = np.array([point["timesteps"] for point in per_seed[0][:length]])
         values = np.array([[point["rmse_ss_iqm"] for point in curve[:length]] for curve in per_seed])
@@ -49,7 +55,16 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
                 (values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile", random_state=np.random.default_rng(0)
             )
             low, high = result.confidence_interval.low, result.confidence_interval.high
-        out[name] = {"timesteps": steps, "values": values, "mean": values.mean(axis=0), "low": low, "high": high, "seeds": np.array(seeds)}
+        out[name] = {
+            "timesteps": steps,
+            "values": values,
+            "mean": values.mean(axis=0),
+            "low": low,
+            "high": high,
+            "seeds": np.array(seeds),
+            "best": best,
+            "worst": np.array(every.max()),
+        }
     return out
 
 
@@ -89,20 +104,29 @@ def plot(env_id: str, data: dict[str, dict[str, np.ndarray]], levels: dict[str, 
 
 
 def markdown_table(rows: list[dict[str, Any]]) -> str:
-    """The last point of each agent's curve beside the references.
+    """The last and the shipped point of each agent's curve beside the references.
 
-    :param rows: ``env, policy, seeds, timesteps, rmse_ss_iqm, low, high`` per agent or reference.
+    :param rows: ``env, policy, seeds, timesteps, rmse_ss_iqm, low, high`` per agent or reference,
+        and for an agent ``best`` (mean over seeds of each seed's best point) and ``worst_ratio``
+        (a residual agent's worst point over its base's IQM, else ``None``).
     """
     lines = [
         "Validation list (50 scenarios, never the test list), rmse_ss IQM at the end of training: mean over seeds "
-        "[95 % bootstrap interval across seeds]; the controllers' figure on the same list.",
+        "[95 % bootstrap interval across seeds]; shipped: the mean over seeds of each seed's best point, the model it "
+        "ships; worst / base: a residual agent's worst point over every seed and point, over its base's IQM; the "
+        "controllers' figure on the same list.",
         "",
-        "| env | policy | seeds | env steps | validation rmse_ss IQM |",
-        "|---|---|---|---|---|",
+        "| env | policy | seeds | env steps | validation rmse_ss IQM | shipped | worst / base |",
+        "|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         interval = "" if row["low"] is None else f" [{row['low']:.4f}, {row['high']:.4f}]"
-        lines.append(f"| {row['env'].split('/')[-1]} | {row['policy']} | {row['seeds']} | {row['timesteps']} | {row['rmse_ss_iqm']:.4f}{interval} |")
+        best = "" if row.get("best") is None else f"{row['best']:.4f}"
+        worst = "" if row.get("worst_ratio") is None else f"{row['worst_ratio']:.2f}"
+        lines.append(
+            f"| {row['env'].split('/')[-1]} | {row['policy']} | {row['seeds']} | {row['timesteps']} | "
+            f"{row['rmse_ss_iqm']:.4f}{interval} | {best} | {worst} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -122,6 +146,7 @@ def main(argv: list[str] | None = None) -> int:
         name = env_id.split("/")[-1]
         print(f"wrote {plot(env_id, data, levels, out / f'learning_curves_{name}.png')}")
         for name, curve in data.items():
+            base = RESIDUAL_BASE if name in RESIDUAL_AGENTS else None
             rows.append(
                 {
                     "env": env_id,
@@ -131,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
                     "rmse_ss_iqm": float(curve["mean"][-1]),
                     "low": float(curve["low"][-1]),
                     "high": float(curve["high"][-1]),
+                    "best": float(curve["best"].mean()),
+                    "worst_ratio": None if base is None else float(curve["worst"]) / levels[base],
                 }
             )
         rows += [

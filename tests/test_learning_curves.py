@@ -14,6 +14,11 @@ def shipped():
     return [(env, name) for env in ENV_IDS for name in learning_curves.AGENT_NAMES if shipped_seeds(name, env)]
 
 
+def _row(table, env, policy):
+    row = next(line for line in table.splitlines() if line.startswith(f"| {env.split('/')[1]} | {policy} |"))
+    return [cell.strip() for cell in row.strip("|").split("|")]
+
+
 @pytest.mark.skipif(not shipped(), reason="no shipped agent")
 def test_learning_curves_table_and_plots_come_from_the_shipped_curves(tmp_path, capsys):
     assert learning_curves.main(["--out", str(tmp_path)]) == 0
@@ -22,15 +27,20 @@ def test_learning_curves_table_and_plots_come_from_the_shipped_curves(tmp_path, 
     table = (tmp_path / "learning_curves.md").read_text()
     for env, name in shipped():
         seeds = shipped_seeds(name, env)
-        last = []
+        points = []
         for seed in seeds:
             with open(pretrained_folder(name, env, seed) / "learning_curve.csv") as handle:
-                last.append(float(list(csv.DictReader(handle))[-1]["rmse_ss_iqm"]))
-        row = next(line for line in table.splitlines() if line.startswith(f"| {env.split('/')[1]} | {name} |"))
-        cells = [cell.strip() for cell in row.strip("|").split("|")]
+                points.append([float(row["rmse_ss_iqm"]) for row in csv.DictReader(handle)])
+        cells = _row(table, env, name)
         assert int(cells[2]) == len(seeds)
-        # The table's figure is the mean over seeds of each seed's last validation point.
-        assert float(cells[4].split()[0]) == pytest.approx(np.mean(last), abs=6e-5)
+        # The table's figures: the mean over seeds of each seed's last point, and of its best point.
+        assert float(cells[4].split()[0]) == pytest.approx(np.mean([curve[-1] for curve in points]), abs=6e-5)
+        assert float(cells[5]) == pytest.approx(np.mean([min(curve) for curve in points]), abs=6e-5)
+        if name in learning_curves.RESIDUAL_AGENTS:
+            base = float(_row(table, env, "scheme1_aw (controller)")[4])
+            assert float(cells[6]) == pytest.approx(max(max(curve) for curve in points) / base, rel=0.02)
+        else:
+            assert cells[6] == ""
     for env in ENV_IDS:
         for reference in learning_curves.REFERENCES:
             assert f"| {env.split('/')[1]} | {reference} (controller) | 1 | 0 |" in table
