@@ -88,7 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--tensorboard", help="TensorBoard log folder")
     train.add_argument("--hyperparams", help="YAML file instead of agents/hyperparams/<algo>.yml (residual_<algo>.yml with --residual)")
     train.add_argument("--residual", metavar="BASE", help="train a residual agent on top of this baseline (e.g. scheme1_aw): v = v_base + scale * a")
-    train.add_argument("--residual-scale", type=float, help="the residual correction's bound in units of v (default: the file's residual_scale, else 10)")
+    train.add_argument(
+        "--residual-scale", type=float, help="the residual correction's bound in units of v (default: the file's residual_scale, else 10)"
+    )
     train.add_argument("--threads", type=int, default=1, help="torch threads (default 1: fastest for small MLPs)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(run=_train)

@@ -3,8 +3,9 @@ or the hidden actuator output track better on the test suite than one that sees 
 
 The actuator's ``u`` is hidden (``observe_u=False``): where it sits in its gap is a function of the
 history of ``v``, so a memoryless policy sees a partially observed problem. One algorithm, PPO,
-with the shipped PPO's hyperparameters in every variant, trained on the ``Randomized`` id of a task
-with seeds 0-4; each variant is scored as ``backlash compare`` scores (rmse_ss IQM over seeds x test
+with the shipped PPO's hyperparameters and budget in every variant (the recurrent one with the
+rollouts its LSTM can afford, ``agents/hyperparams/ppo_lstm.yml``), trained on the ``Randomized``
+id of a task with seeds 0-4; each variant is scored as ``backlash compare`` scores (rmse_ss IQM over seeds x test
 scenarios, stratified-bootstrap interval) and as the ratio of its IQM to the memoryless PPO's, with
 a stratified-bootstrap interval of the ratio.
 
@@ -134,8 +135,8 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
         return "n/a" if math.isnan(value) else ("inf" if math.isinf(value) else format(value, digits))
 
     lines = [
-        f"Memory ablation: PPO with the shipped PPO's hyperparameters, trained on the Randomized id, scored on {scenarios} held-out "
-        "test scenarios per seed. rmse_ss IQM over seeds x scenarios [95 % stratified-bootstrap interval]; ratio: the variant's IQM "
+        "Memory ablation: PPO with the shipped PPO's hyperparameters and budget (ppo_lstm: 256-step rollouts of 16 envs), "
+        f"trained on the Randomized id, scored on {scenarios} held-out test scenarios per seed. rmse_ss IQM over seeds x scenarios [95 % stratified-bootstrap interval]; ratio: the variant's IQM "
         f"over the memoryless `{REFERENCE}`'s, [95 % stratified-bootstrap interval] (below 1: memory helps).",
         "",
         "| env | variant | sees | seeds | episodes | diverged | rmse_ss IQM | ratio to ppo | tv_rate median (1/s) |",
