@@ -308,7 +308,9 @@ def compare(
     ray: bool = False,
     address: str | None = None,
 ) -> str:
-    """Run the comparison and write ``results.csv``, ``episodes.csv``, ``results.md`` and the plots.
+    """Run the comparison and write ``results.csv``, ``episodes.csv``, ``results.md``, the plots, and
+    ``residual.md`` (each residual agent against its base, :mod:`agents.residual_table`) when it
+    scored both.
 
     :param env_ids: the tasks.
     :param policies: the policies (``None``: :func:`default_policies`).
@@ -320,6 +322,7 @@ def compare(
     :param address: run the jobs on the Ray cluster at this address.
     :return: the markdown table.
     """
+    from agents import residual_table
     from agents.comparison_plots import plot_distributions, plot_paper_scenario, plot_profiles
 
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
@@ -331,6 +334,9 @@ def compare(
     _write_csv(out / "episodes.csv", rows)
     table = markdown_table(summary, scenarios)
     (out / "results.md").write_text(table)
+    residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
+    if residual:
+        (out / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
     for env_id in env_ids:
         name = env_id.split("/")[-1]
         plot_paper_scenario(paper, env_id, out / f"paper_scenario_{name}.png")

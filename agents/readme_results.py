@@ -102,16 +102,20 @@ def regenerate(out: Path) -> dict[str, Path]:
     if ablation:
         memory_ablation.main(["--out", str(out / "memory-ablation")])
     subprocess.run([sys.executable, "run_all.py", "--out", str((out / "benchmarks.md").resolve())], cwd=ROOT / "benchmarks", check=True)
-    return {
-        "reproduction": out / "reproduction" / "reproduction.md",
-        "reproduction_default_dt": out / "reproduction-default-dt" / "reproduction.md",
-        "robustness": out / "robustness" / "robustness.md",
-        "initial_error": out / "robustness" / "initial_error.md",
-        "held_out": out / "robustness" / "held_out.md",
-        "comparison": out / "comparison" / "results.md",
-        "learning_curves": out / "learning-curves" / "learning_curves.md",
-        "benchmarks": out / "benchmarks.md",
-    } | ({"memory_ablation": out / "memory-ablation" / "memory_ablation.md"} if ablation else {})
+    return (
+        {
+            "reproduction": out / "reproduction" / "reproduction.md",
+            "reproduction_default_dt": out / "reproduction-default-dt" / "reproduction.md",
+            "robustness": out / "robustness" / "robustness.md",
+            "initial_error": out / "robustness" / "initial_error.md",
+            "held_out": out / "robustness" / "held_out.md",
+            "comparison": out / "comparison" / "results.md",
+            "learning_curves": out / "learning-curves" / "learning_curves.md",
+            "benchmarks": out / "benchmarks.md",
+        }
+        | ({"memory_ablation": out / "memory-ablation" / "memory_ablation.md"} if ablation else {})
+        | ({"residual": out / "comparison" / "residual.md"} if (out / "comparison" / "residual.md").is_file() else {})
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from agents.comparison import RESULT_COLUMNS, compare, evaluate_suite, make_jobs
+from agents.pretrained import shipped_seeds
 from backlash_envs.suites import make_suite
 
 ARM, EX1 = "backlash_envs/RobotArm-v0", "backlash_envs/Example1-v0"
@@ -72,6 +73,14 @@ def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
     compare(*arguments, tmp_path / "second", progress=False)
     for name in ("results.csv", "episodes.csv", "results.md"):
         assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "second" / name).read_bytes()
+    assert not (tmp_path / "first" / "residual.md").exists()  # no residual agent scored
+
+
+@pytest.mark.skipif(not shipped_seeds("residual_sac", EX1), reason="no shipped residual_sac")
+def test_compare_writes_each_residual_agent_against_its_base(tmp_path):
+    compare([EX1], ["scheme1_aw", "residual_sac"], 2, tmp_path / "r", progress=False)
+    seeds = len(shipped_seeds("residual_sac", EX1))
+    assert f"| Example1-v0 | residual_sac | scheme1_aw | {seeds} | {2 * seeds} |" in (tmp_path / "r" / "residual.md").read_text()
 
 
 def test_default_policies_run_each_agent_on_the_tasks_it_is_shipped_for(monkeypatch):
