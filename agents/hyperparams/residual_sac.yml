@@ -6,14 +6,16 @@
 # base; learning starts after 2000 steps of uniform corrections.
 #
 # The agent sees e and v_prev of the last 8 observations (history=8; a loaded agent rebuilds them on
-# the plain env). Pilots on the validation list (seed 0, 2e5 steps, validation rmse_ss IQM / median
-# tv_rate; scheme1_aw: 0.0110 / 135 on Example 1, 0.0113 / 111 on the arm):
-#   Example 1, scale 10: present observation 0.0059 / 157; history=8 0.0053 / 143; history=8 with
-#     scale 20 0.0059 / 177; with chatter_weight 1.0 in the training reward 0.0061 / 161; with the
-#     smoothness term (agents.smoothing) 1.0: 0.0090 / 150.
+# the plain env). Pilots on the validation list, seed 0, up to 2e5 steps (those whose trend was
+# plain stopped early), as the best point's rmse_ss IQM / median tv_rate; scheme1_aw: 0.0110 / 135
+# on Example 1, 0.0113 / 111 on the arm:
+#   Example 1, scale 10: present observation 0.0059 / 157; history=8 0.0053 / 143 (chosen);
+#     history=8 at scale 20 0.0059 / 177; history=8 with chatter_weight 1.0 in the training reward
+#     0.0061 / 161; the present observation with chatter_weight 1.0 at chatter_scale 500 0.0083 / 186;
+#     history=8 with the smoothness term (agents.smoothing) 1.0: 0.0090 / 150.
 #   Robot arm: present observation, scale 10: 0.0080 / 194; history=8, scale 10: 0.0075 / 131;
-#     history=8, scale 20: 0.0054 / 155 (best point, at 1e5 steps); with smoothness 0.5: 0.0056 / 154
-#     (6e4 steps); with smoothness 2: 0.0074 / 145; with chatter_weight 1.0: 0.0064 / 238.
+#     history=8, scale 20: 0.0054 / 155 (chosen); with smoothness 0.5: 0.0056 / 154, 2: 0.0074 / 145,
+#     20: 0.0164 / 306; with chatter_weight 1.0: 0.0064 / 238.
 # On the arm the corrections at scale 10 sat at their bound (|a| > 0.95) 17 % of the time.
 backlash_envs/Example1Randomized-v0: &residual-sac-defaults
   residual: scheme1_aw
