@@ -3,7 +3,7 @@ Policies for Smooth Control with Reinforcement Learning", ICRA 2021), on the inp
 
 A deterministic actor can jump between neighbouring states, and the critic, which learns the cost
 of a jump only through the reward, rarely teaches it otherwise. After each of SAC's gradient steps
-on its usual losses, :class:`SmoothSAC` takes one more on
+on its usual losses, :class:`SmoothSAC` takes one more on::
 
     smoothness * mean |dv(s, s') / bound|,   dv = v(s') - v(s),
 
