@@ -256,6 +256,17 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return summary
 
 
+def format_cell(value: float | None, digits: str = ".4f") -> str:
+    """A table's number: ``n/a`` for a missing or undefined value, ``inf`` for a diverged one.
+
+    :param value: the number.
+    :param digits: its format (``".4f"``, ``".0f"``, ...).
+    """
+    if value is None or math.isnan(value):
+        return "n/a"
+    return "inf" if math.isinf(value) else format(value, digits)
+
+
 def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     """The summary as markdown.
 
@@ -273,15 +284,11 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
 
-    def number(value: float) -> str:
-        if value is None or (isinstance(value, float) and math.isnan(value)):
-            return "n/a"
-        if math.isinf(value):
-            return "inf"
-        return f"{value:.2e}" if 0.0 < abs(value) < 1e-3 else f"{value:.4f}"
+    def number(value: float | None) -> str:
+        return format_cell(value, ".2e" if value is not None and 0.0 < abs(value) < 1e-3 else ".4f")
 
     def rate(value: float) -> str:
-        return "n/a" if math.isnan(value) else ("inf" if math.isinf(value) else f"{value:.0f}")
+        return format_cell(value, ".0f")
 
     for entry in summary:
         name = f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]

@@ -22,6 +22,7 @@ from scipy import stats
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
 from agents.pretrained import pretrained_folder, shipped_seeds
+from agents.residual_table import base_of
 from agents.validation import read_curve, score_policy
 from backlash_envs.registration import ENV_IDS
 from baselines import make_policy
@@ -29,8 +30,6 @@ from baselines.output_dir import prepare_output_dir
 
 #: The controllers drawn as horizontal lines.
 REFERENCES = ("scheme1_aw", "pid")
-#: The base of every shipped residual agent (its metadata's ``base``; a test checks them).
-RESIDUAL_BASE = "scheme1_aw"
 
 
 def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
@@ -68,12 +67,13 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
     return out
 
 
-def reference_levels(env_id: str) -> dict[str, float]:
-    """Each reference controller's rmse_ss IQM on the same validation list.
+def reference_levels(env_id: str, names: tuple[str, ...] = REFERENCES) -> dict[str, float]:
+    """Each controller's rmse_ss IQM on the same validation list.
 
     :param env_id: the task.
+    :param names: the controllers (default: :data:`REFERENCES`).
     """
-    return {name: float(score_policy(make_policy(name, gym.make(env_id)), env_id)["rmse_ss_iqm"]) for name in REFERENCES}
+    return {name: float(score_policy(make_policy(name, gym.make(env_id)), env_id)["rmse_ss_iqm"]) for name in names}
 
 
 def plot(env_id: str, data: dict[str, dict[str, np.ndarray]], levels: dict[str, float], path: Path) -> Path:
@@ -142,11 +142,14 @@ def main(argv: list[str] | None = None) -> int:
     out = prepare_output_dir(args.out, args.force)
     rows = []
     for env_id in ENV_IDS:
-        data, levels = curves(env_id), reference_levels(env_id)
+        data = curves(env_id)
+        # Each residual agent's base (its metadata's) is drawn and tabled with the references.
+        bases = {name: base_of(name, env_id) for name in data if name in RESIDUAL_AGENTS}
+        levels = reference_levels(env_id, tuple(dict.fromkeys((*REFERENCES, *bases.values()))))
         name = env_id.split("/")[-1]
         print(f"wrote {plot(env_id, data, levels, out / f'learning_curves_{name}.png')}")
         for name, curve in data.items():
-            base = RESIDUAL_BASE if name in RESIDUAL_AGENTS else None
+            base = bases.get(name)
             rows.append(
                 {
                     "env": env_id,

@@ -24,11 +24,10 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
 from pathlib import Path
 from typing import Any
 
-from agents.comparison import EvaluationJob, evaluate_job, scores, summarize
+from agents.comparison import EvaluationJob, evaluate_job, format_cell, scores, summarize
 from agents.executors import run_jobs
 from agents.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds, trained_seeds
 from backlash_envs.registration import ENV_IDS, base_env_id
@@ -131,9 +130,7 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     :param scenarios: test scenarios per seed.
     """
 
-    def number(value: float, digits: str = ".4f") -> str:
-        return "n/a" if math.isnan(value) else ("inf" if math.isinf(value) else format(value, digits))
-
+    number = format_cell
     lines = [
         "Memory ablation: PPO with the shipped PPO's hyperparameters and budget (ppo_lstm: 256-step rollouts of 16 envs), "
         f"trained on the Randomized id, scored on {scenarios} held-out test scenarios per seed. rmse_ss IQM over seeds x scenarios [95 % stratified-bootstrap interval]; ratio: the variant's IQM "

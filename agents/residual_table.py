@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from agents.agent_policy import METADATA_FILE
-from agents.comparison import scores
+from agents.comparison import format_cell, scores
 from agents.config import RESIDUAL_AGENTS
 from agents.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.statistics import ratio_interval
@@ -93,7 +93,7 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     ]
 
     def number(value: float) -> str:
-        return "n/a" if math.isnan(value) else ("inf" if math.isinf(value) else f"{value:.3f}")
+        return format_cell(value, ".3f")
 
     for entry in summary:
         lines.append(
