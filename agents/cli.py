@@ -1,4 +1,4 @@
-"""The ``backlash`` command: list, train, evaluate, compare, reproduce."""
+"""The ``backlash`` command: list, train, evaluate, compare, score, reproduce."""
 
 from __future__ import annotations
 
@@ -6,14 +6,14 @@ import argparse
 import sys
 from pathlib import Path
 
-from agents.config import ALGOS
+from agents.rl.config import ALGOS
 
 
 def _train(args: argparse.Namespace) -> int:
     import torch
 
-    from agents.grid import TrainJob, train_grid
-    from agents.training import train
+    from agents.rl.grid import TrainJob, train_grid
+    from agents.rl.training import train
 
     command = "backlash " + " ".join(sys.argv[1:])
     name = f"runs/{'residual_' if args.residual else ''}{args.algo}-{args.env.split('/')[-1]}"
@@ -40,7 +40,7 @@ def _train(args: argparse.Namespace) -> int:
             f"max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}"
         )
         return 0
-    from agents.config import check_algo, load_config
+    from agents.rl.config import check_algo, load_config
 
     check_algo(args.algo)
     load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale)
@@ -70,7 +70,7 @@ def _train(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS
-    from baselines.simulation import add_run_arguments
+    from baselines.experiments.simulation import add_run_arguments
 
     parser = argparse.ArgumentParser(prog="backlash", description="Backlash envs, the paper's controllers and RL agents.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -105,7 +105,18 @@ def build_parser() -> argparse.ArgumentParser:
     compare.add_argument("--force", action="store_true", help="write into a non-empty --out")
     compare.set_defaults(run=_compare)
 
-    reproduce = commands.add_parser("reproduce", help="the paper's figures with both schemes (python -m baselines.reproduce)")
+    score = commands.add_parser("score", help="score one policy of your own and place it among the shipped rows")
+    score.add_argument(
+        "policy", metavar="SPEC", help="package.module:factory, path/to/file.py:factory, a published name, a model folder or a built-in name"
+    )
+    score.add_argument("--envs", nargs="+", default=list(ENV_IDS), help=f"task ids (default: {' '.join(ENV_IDS)})")
+    _scenarios_argument(score)
+    score.add_argument("--out", help="also write results.csv (the columns of compare's), episodes.csv and card.md into this new folder")
+    score.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    score.add_argument("--no-progress", action="store_true", help="no progress bar")
+    score.set_defaults(run=_score)
+
+    reproduce = commands.add_parser("reproduce", help="the paper's figures with both schemes (python -m baselines.experiments.reproduce)")
     add_run_arguments(reproduce, "folder for the figures and tables")
     reproduce.set_defaults(run=_reproduce)
     return parser
@@ -119,23 +130,34 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) -> None:
-    from agents.comparison import DEFAULT_SCENARIOS, POLICIES
+    from agents.rl.config import AGENT_NAMES
+    from baselines import POLICY_NAMES
 
     parser.add_argument("--envs", nargs="+", default=list(env_ids), help=f"task ids (default: {' '.join(env_ids)})")
     parser.add_argument(
-        "--policies", nargs="+", help=f"policies among {' '.join(POLICIES)}, or model folders (default: every baseline and every shipped agent)"
+        "--policies",
+        nargs="+",
+        help=f"policies among {' '.join(POLICY_NAMES + AGENT_NAMES)}, model folders, package.module:factory, path/to/file.py:factory, "
+        "or names published under the entry-point group backlash_envs.policies (default: every baseline and every shipped agent)",
     )
+    _scenarios_argument(parser)
+    _executor_arguments(parser)
+
+
+def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
+    from agents.benchmark.jobs import DEFAULT_SCENARIOS
+
     parser.add_argument(
         "--scenarios",
         type=int,
         default=DEFAULT_SCENARIOS,
         help=f"held-out test scenarios besides the paper's (default {DEFAULT_SCENARIOS}; 0: the paper's only)",
     )
-    _executor_arguments(parser)
 
 
 def _list(args: argparse.Namespace) -> int:
-    from agents.pretrained import available_pretrained
+    from agents.benchmark.policies import published_policies
+    from agents.rl.pretrained import available_pretrained
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
     from baselines import POLICY_NAMES
 
@@ -143,6 +165,12 @@ def _list(args: argparse.Namespace) -> int:
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
     print("baselines: " + ", ".join(POLICY_NAMES))
     print("agents:    " + ", ".join(ALGOS) + "; residual agents: backlash train --residual BASE")
+    published = published_policies()
+    print(
+        "published: "
+        + (", ".join(f"{name} ({point.value})" for name, point in published.items()) or "none")
+        + " (entry points of backlash_envs.policies)"
+    )
     print("pretrained:")
     shipped: dict[tuple[str, str], list[int]] = {}
     for algo, env_id, seed, _ in available_pretrained():
@@ -155,7 +183,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from agents.comparison import evaluate_suite, markdown_table, summarize
+    from agents.benchmark.jobs import evaluate_suite
+    from agents.benchmark.summary import summarize
+    from agents.benchmark.tables import markdown_table
 
     rows, _ = evaluate_suite(args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address)
     print(markdown_table(summarize(rows), args.scenarios))
@@ -163,14 +193,21 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from agents.comparison import compare
+    from agents.benchmark.comparison import compare
 
     print(compare(args.envs, args.policies, args.scenarios, Path(args.out), args.force, ray=args.ray, address=args.address))
     return 0
 
 
+def _score(args: argparse.Namespace) -> int:
+    from agents.benchmark.score import score
+
+    print(score(args.policy, args.envs, args.scenarios, Path(args.out) if args.out else None, args.force, progress=not args.no_progress))
+    return 0
+
+
 def _reproduce(args: argparse.Namespace) -> int:
-    from baselines.reproduce import main as reproduce_main
+    from baselines.experiments.reproduce import main as reproduce_main
 
     argv = ["--out", args.out, "--dt", str(args.dt), "--duration", str(args.duration)] + (["--force"] if args.force else [])
     return reproduce_main(argv)

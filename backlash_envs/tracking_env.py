@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -74,7 +75,9 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
 
-    Truncation at ``t = duration``. Termination when a state leaves ``[-x_limit, x_limit]`` or turns
+    Truncation at ``t = duration``, after ``round(duration / dt)`` steps: the env's ``spec.max_episode_steps``
+    (set from the env's own ``dt`` and ``duration``, also when they are passed to ``gym.make``, so that
+    ``TimeLimit``-based wrappers such as ``TimeAwareObservation`` and RL Zoo's time feature read it). Termination when a state leaves ``[-x_limit, x_limit]`` or turns
     non-finite: ``info["diverged"] = True``, the observation is clipped finite, the reward is 0.
 
     ## Arguments
@@ -112,6 +115,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     action_space: spaces.Box
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    _spec: gym.envs.registration.EnvSpec | None = None
 
     def __init__(
         self,
@@ -185,6 +189,17 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last_e = 0.0
         self._lags_e: list[float] = [0.0] * self.history
         self._lags_v: list[float] = [0.0] * self.history
+
+    @property
+    def spec(self) -> gym.envs.registration.EnvSpec | None:
+        """The spec ``gym.make`` made the env from, with ``max_episode_steps = round(duration / dt)``."""
+        return self._spec
+
+    @spec.setter
+    def spec(self, value: gym.envs.registration.EnvSpec | None) -> None:
+        # gym.make sets a spec without an episode limit (the registry has none, since the limit
+        # follows dt and duration); the env knows its own.
+        self._spec = None if value is None else dataclasses.replace(value, max_episode_steps=self.max_steps)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)

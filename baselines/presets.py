@@ -6,7 +6,7 @@ Common to all presets:
   ``epshat = (0.5, 0.8)``, ``thhat = (1, -4, 3)``; Scheme II (Example 1) ``What = (0.4, 12)``,
   ``epshat = (0.1, 0.3)``, ``eta = 0.1``; Scheme II (arm) as Scheme I, but ``eta = 2`` (see below).
 - The rest were tuned on the paper's scenario at ``dt = 1e-3``, 40 s (``python -m
-  baselines.reproduce``), guided by Remark 6 (larger ``k_i, r_i, Gamma_i``, smaller ``a_i,
+  baselines.experiments.reproduce``), guided by Remark 6 (larger ``k_i, r_i, Gamma_i``, smaller ``a_i,
   varsigma_i`` shrink the error) and kept as small as the targets allow, because larger gains
   amplify chattering of ``v`` across the backlash gap.
 """

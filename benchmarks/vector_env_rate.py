@@ -64,7 +64,7 @@ def main() -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from agents.vec_env_adapter import NativeVecEnv
+    from agents.rl.vec_env_adapter import NativeVecEnv
 
     timesteps = 64 * args.ppo_envs * 8
     settings = {"n_steps": 64, "batch_size": 1024, "n_epochs": 2}

@@ -3,8 +3,10 @@ import csv
 import numpy as np
 import pytest
 
-from agents.comparison import RESULT_COLUMNS, compare, evaluate_suite, make_jobs
-from agents.pretrained import shipped_seeds
+from agents.benchmark.comparison import compare
+from agents.benchmark.jobs import evaluate_suite, make_jobs
+from agents.benchmark.summary import RESULT_COLUMNS
+from agents.rl.pretrained import shipped_seeds
 from backlash_envs.suites import make_suite
 
 ARM, EX1 = "backlash_envs/RobotArm-v0", "backlash_envs/Example1-v0"
@@ -43,17 +45,17 @@ def test_every_policy_sees_the_same_held_out_scenarios():
 
 def test_a_policy_giving_up_on_a_scenario_fails_that_scenario_only(tmp_path):
     # Scheme II overflows its Nussbaum gain on some of these arm scenarios (eta_max lowered to make it happen).
-    from agents import comparison
+    from agents.benchmark import jobs, policies
 
     rows, _ = evaluate_suite([ARM], ["scheme2"], 6, progress=False)
     assert all(np.isfinite(row["rmse"]) for row in rows)
-    job = comparison.EvaluationJob(ARM, "scheme2", None, 6)
-    original = comparison.make_policy
-    comparison.make_policy = lambda name, envs: original(name, envs, eta_max=5.0)
+    job = jobs.EvaluationJob(ARM, "scheme2", None, 6)
+    original = policies.make_policy
+    policies.make_policy = lambda name, envs: original(name, envs, eta_max=5.0)
     try:
-        failed = [row for row in comparison.evaluate_job(job)["rows"] if row["reason"].startswith("NussbaumOverflowError")]
+        failed = [row for row in jobs.evaluate_job(job)["rows"] if row["reason"].startswith("NussbaumOverflowError")]
     finally:
-        comparison.make_policy = original
+        policies.make_policy = original
     assert 0 < len(failed) < 7 and all(row["diverged"] == 1.0 for row in failed)
 
 
@@ -84,7 +86,7 @@ def test_compare_writes_each_residual_agent_against_its_base(tmp_path):
 
 
 def test_default_policies_run_each_agent_on_the_tasks_it_is_shipped_for(monkeypatch):
-    from agents import comparison
+    from agents.benchmark import jobs as comparison
 
     shipped = {("residual_ppo", "backlash_envs/Example1-v0"): [0, 1]}
     monkeypatch.setattr(comparison, "shipped_seeds", lambda name, env_id: shipped.get((name, env_id), []))

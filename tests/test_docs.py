@@ -16,7 +16,7 @@ DOCS = ROOT / "docs"
 def test_the_api_reference_documents_every_module():
     listed = set(re.findall(r"automodule:: ([\w.]+)", (DOCS / "api.md").read_text()))
     for package in ("backlash_envs", "baselines", "agents"):
-        modules = {package} | {f"{package}.{info.name}" for info in pkgutil.iter_modules([str(ROOT / package)])}
+        modules = {package} | {info.name for info in pkgutil.walk_packages([str(ROOT / package)], prefix=f"{package}.")}
         assert modules <= listed, f"docs/api.md misses {sorted(modules - listed)}"
 
 

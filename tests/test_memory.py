@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 import backlash_envs  # noqa: F401
-from agents.loading import load_agent
-from agents.training import train
+from agents.rl.loading import load_agent
+from agents.rl.training import train
 from backlash_envs.rollout import run_batch
 from baselines import make_policy
 
@@ -91,7 +91,7 @@ def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
 
 
 def test_an_agent_trained_with_history_is_scored_and_compared_on_envs_with_history(tmp_path):
-    from agents.comparison import evaluate_suite
+    from agents.benchmark.jobs import evaluate_suite
 
     entry = {
         "n_envs": 2,

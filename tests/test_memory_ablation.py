@@ -5,9 +5,9 @@ import dataclasses
 import pytest
 import yaml
 
-from agents import memory_ablation
-from agents.config import load_config
-from agents.training import train
+from agents.benchmark import memory_ablation
+from agents.rl.config import load_config
+from agents.rl.training import train
 from backlash_envs.registration import RANDOMIZED_IDS
 
 ENV = "backlash_envs/RobotArmRandomized-v0"

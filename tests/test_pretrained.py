@@ -3,12 +3,13 @@ import pytest
 import torch
 
 import backlash_envs  # noqa: F401
-from agents import load_pretrained, memory_ablation
-from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
-from agents.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
-from agents.loading import load_agent
-from agents.pretrained import available_pretrained, pretrained_folder, shipped_seeds
-from agents.validation import observation_kwargs
+from agents import load_pretrained
+from agents.benchmark import memory_ablation
+from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
+from agents.rl.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
+from agents.rl.loading import load_agent
+from agents.rl.pretrained import available_pretrained, pretrained_folder, shipped_seeds
+from agents.rl.validation import observation_kwargs
 from backlash_envs.registration import ENV_IDS
 
 SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]
@@ -33,7 +34,7 @@ def test_shipped_network_reproduces_its_probe(algo, env_id, seed):
 @pytest.mark.parametrize(("algo", "env_id", "seed"), SHIPPED)
 def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed):
     # The closed loop amplifies those ulps: each metric is checked against the spread of 16 episodes
-    # whose actions were perturbed by 1e-6 relative at training time (agents.fingerprint).
+    # whose actions were perturbed by 1e-6 relative at training time (agents.rl.fingerprint).
     policy = load_pretrained(algo, env_id, seed)
     metadata = policy.metadata
     assert metadata["algo"] == RESIDUAL_AGENTS.get(algo, algo) and metadata["commit"] != "unknown"

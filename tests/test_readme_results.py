@@ -1,6 +1,6 @@
 import pytest
 
-from agents.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere
+from agents.benchmark.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere, ship_results
 
 
 def test_paste_replaces_only_its_block():
@@ -28,6 +28,7 @@ def test_each_block_goes_to_every_file_that_has_it_with_its_figures(tmp_path):
     made.mkdir()
     (made / "results.md").write_text("| new |\n")
     (made / "held_out.md").write_text("| held |\n")
+    (made / "results.csv").write_text("env,policy\n")
     for name in FIGURES["comparison"]:
         (made / name).write_bytes(b"png " + name.encode())
     argv = [
@@ -36,6 +37,8 @@ def test_each_block_goes_to_every_file_that_has_it_with_its_figures(tmp_path):
         str(page),
         "--figures",
         str(figures),
+        "--shipped",
+        str(tmp_path / "shipped" / "results.csv"),
         "--paste",
         f"comparison={made / 'results.md'}",
         f"held_out={made / 'held_out.md'}",
@@ -45,6 +48,7 @@ def test_each_block_goes_to_every_file_that_has_it_with_its_figures(tmp_path):
     assert "| new |" in page.read_text() and "| held |" in page.read_text()
     assert sorted(path.name for path in figures.iterdir()) == sorted(FIGURES["comparison"])
     assert (figures / FIGURES["comparison"][0]).read_bytes() == b"png " + FIGURES["comparison"][0].encode()
+    assert (tmp_path / "shipped" / "results.csv").read_text() == "env,policy\n"  # what backlash score reads
 
 
 def test_a_block_no_file_has_or_a_missing_figure_is_an_error(tmp_path):
@@ -56,6 +60,9 @@ def test_a_block_no_file_has_or_a_missing_figure_is_an_error(tmp_path):
     table.write_text("| t |\n")
     with pytest.raises(FileNotFoundError, match="profiles_Example1-v0.png"):
         copy_figures("comparison", table, tmp_path / "figures")
+    with pytest.raises(FileNotFoundError, match="results.csv is missing"):
+        ship_results("comparison", table, tmp_path / "shipped.csv")
+    assert ship_results("robustness", table, tmp_path / "shipped.csv") is None
 
 
 def test_the_readme_and_the_results_page_hold_every_block():

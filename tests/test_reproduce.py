@@ -1,9 +1,9 @@
 import pytest
 
 from backlash_envs.actuator import AsymmetricBacklash
-from baselines.reproduce import CASES, main, markdown_table
-from baselines.robustness import Scenario, run_scenario, scenarios
-from baselines.simulation import simulate
+from baselines.experiments.reproduce import CASES, main, markdown_table
+from baselines.experiments.robustness import Scenario, run_scenario, scenarios
+from baselines.experiments.simulation import simulate
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda case: f"{case.env_id.split('/')[-1]}-{case.policy}")

@@ -6,9 +6,9 @@ import pytest
 import yaml
 
 import backlash_envs  # noqa: F401
-from agents.loading import load_agent
-from agents.residual import ResidualVectorWrapper, ResidualWrapper, combine
-from agents.training import train
+from agents.rl.loading import load_agent
+from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, combine
+from agents.rl.training import train
 from backlash_envs.rollout import run_batch, run_episode
 from baselines import make_policy
 

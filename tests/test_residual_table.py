@@ -5,8 +5,8 @@ import csv
 import numpy as np
 import pytest
 
-from agents import residual_table
-from agents.pretrained import shipped_seeds
+from agents.benchmark import residual_table
+from agents.rl.pretrained import shipped_seeds
 from backlash_envs.statistics import iqm
 
 EX1 = "backlash_envs/Example1-v0"

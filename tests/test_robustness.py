@@ -1,7 +1,7 @@
 """The robustness tables: the width/ratio/reference sweep, the initial-error sweep, the held-out table.
 
 Short episodes (12 s; the steady state starts at 10 s) keep these fast; the figures the README
-quotes come from ``python -m baselines.robustness`` at full length.
+quotes come from ``python -m baselines.experiments.robustness`` at full length.
 """
 
 import math
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines import held_out, initial_error, robustness
+from baselines.experiments import held_out, initial_error, robustness
 
 SHORT = 12.0
 

@@ -5,10 +5,10 @@ import pytest
 import torch
 import yaml
 
-from agents.config import load_config
-from agents.loading import load_agent
-from agents.smoothing import SmoothSAC
-from agents.training import make_training_env, model_class_of, train
+from agents.rl.config import load_config
+from agents.rl.loading import load_agent
+from agents.rl.smoothing import SmoothSAC
+from agents.rl.training import make_training_env, model_class_of, train
 
 ARM_RANDOMIZED = "backlash_envs/RobotArmRandomized-v0"
 TINY = {

@@ -16,7 +16,7 @@ from typing import Any
 
 from env_pages import write_env_pages
 
-COMMANDS = ("list", "train", "evaluate", "compare", "reproduce")
+COMMANDS = ("list", "train", "evaluate", "compare", "score", "reproduce")
 
 
 def _write_cli_help(out: Path) -> None:
@@ -28,7 +28,7 @@ def _write_cli_help(out: Path) -> None:
     (out / "backlash.txt").write_text(parser.format_help())
     for command in COMMANDS:
         (out / f"{command}.txt").write_text(subparsers.choices[command].format_help())
-    for module in ("baselines.robustness", "agents.learning_curves", "agents.readme_results"):
+    for module in ("baselines.experiments.robustness", "agents.benchmark.learning_curves", "agents.benchmark.readme_results"):
         buffer = io.StringIO()
         with contextlib.redirect_stdout(buffer), contextlib.suppress(SystemExit):
             __import__(module, fromlist=["main"]).main(["--help"])

@@ -69,7 +69,7 @@ def _adaptive(axis: Any, run: dict[str, Any], key: str, title: str) -> None:
 def scheme_figure(run: dict[str, Any], title: str, band: float, path: Path, nussbaum: Any = None) -> Path:
     """Six panels as Figs. 3 and 4: tracking, error, v and u, the u-v loop, and adaptive parameters.
 
-    :param run: a :func:`baselines.simulation.simulate` result.
+    :param run: a :func:`baselines.experiments.simulation.simulate` result.
     :param title: the figure's title.
     :param band: the error band to draw.
     :param path: where to write the PNG.
@@ -105,7 +105,7 @@ def scheme_figure(run: dict[str, Any], title: str, band: float, path: Path, nuss
 def comparison_figure(runs: dict[str, dict[str, Any]], title: str, band: float, path: Path) -> Path:
     """Three panels as Fig. 6: tracking, errors and control signals of several schemes.
 
-    :param runs: scheme label -> :func:`baselines.simulation.simulate` result.
+    :param runs: scheme label -> :func:`baselines.experiments.simulation.simulate` result.
     :param title: the figure's title.
     :param band: the error band to draw.
     :param path: where to write the PNG.

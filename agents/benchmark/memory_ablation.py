@@ -17,7 +17,7 @@ full-state upper bound). The two env-option variants live in
 ``backlash train --algo ppo --env backlash_envs/<Task>Randomized-v0 --hyperparams
 agents/hyperparams/memory/<variant>.yml --seeds 0 1 2 3 4 --out agents/pretrained/memory/<variant>-<task>``.
 
-Run: ``python -m agents.memory_ablation --out DIR`` (writes ``memory_ablation.md``, ``.csv``).
+Run: ``python -m agents.benchmark.memory_ablation --out DIR`` (writes ``memory_ablation.md``, ``.csv``).
 """
 
 from __future__ import annotations
@@ -27,17 +27,20 @@ import csv
 from pathlib import Path
 from typing import Any
 
-from agents.comparison import EvaluationJob, evaluate_job, format_cell, scores, summarize
+from agents.benchmark.jobs import DEFAULT_SCENARIOS, EvaluationJob, evaluate_job
+from agents.benchmark.summary import scores, summarize
+from agents.benchmark.tables import format_cell
 from agents.executors import run_jobs
-from agents.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds, trained_seeds
+from agents.rl.config import HYPERPARAMS_DIR as CONFIG_DIR
+from agents.rl.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds, trained_seeds
 from backlash_envs.registration import ENV_IDS, base_env_id
 from backlash_envs.statistics import ratio_interval
-from baselines.output_dir import prepare_output_dir
+from baselines.experiments.output_dir import prepare_output_dir
 
 #: Where the env-option variants live.
 MEMORY_DIR = PRETRAINED_DIR / "memory"
 #: Their hyperparameter files.
-HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams" / "memory"
+HYPERPARAMS_DIR = CONFIG_DIR / "memory"
 
 #: variant -> (where its agents are: a shipped algo or a folder under :data:`MEMORY_DIR`, what it sees).
 VARIANTS: dict[str, tuple[str, str]] = {
@@ -99,7 +102,7 @@ def evaluate_variants(
     labelled = []
     for env_id in env_ids:
         if not variant_folders(REFERENCE, env_id):
-            raise ValueError(f"no {REFERENCE} agent for {env_id}: the ablation's reference; train it as agents/memory_ablation.py says")
+            raise ValueError(f"no {REFERENCE} agent for {env_id}: the ablation's reference; train it as agents/benchmark/memory_ablation.py says")
         for variant in VARIANTS:
             folders = variant_folders(variant, env_id)
             labelled += [(variant, seed, EvaluationJob(env_id, str(folder), None, scenarios)) for seed, folder in folders.items()]
@@ -163,9 +166,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    from agents.comparison import DEFAULT_SCENARIOS
-
-    parser = argparse.ArgumentParser(prog="python -m agents.memory_ablation", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.memory_ablation", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder for memory_ablation.md and .csv (new or empty)")
     parser.add_argument("--envs", nargs="+", default=None, help="tasks (default: every task with the memoryless ppo and another variant trained)")
     parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS, help=f"test scenarios per seed (default {DEFAULT_SCENARIOS})")
@@ -173,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     env_ids = args.envs or ablation_tasks()
     if not env_ids:
-        parser.error("no task has the memoryless ppo and another variant trained; see the module docstring of agents.memory_ablation")
+        parser.error("no task has the memoryless ppo and another variant trained; see the module docstring of agents.benchmark.memory_ablation")
     out = prepare_output_dir(args.out, args.force)
     summary = ablation_summary(evaluate_variants(env_ids, args.scenarios))
     with open(out / "memory_ablation.csv", "w", newline="") as handle:

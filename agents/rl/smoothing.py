@@ -9,7 +9,7 @@ on its usual losses, :class:`SmoothSAC` takes one more on::
 
 over transitions ``(s, s')`` drawn from the replay buffer, where ``v`` is the input the current
 actor's mean action gives the env: ``v_max * a`` for a plain agent, and ``v_base + scale * a`` for
-a residual one (``v_base`` is the last entry of its observation, :mod:`agents.residual`), so that
+a residual one (``v_base`` is the last entry of its observation, :mod:`agents.rl.residual`), so that
 the residual is drawn to smooth its base's jumps rather than to add its own. ``bound`` is
 ``v_max`` or ``scale``, so that ``smoothness`` weighs the actor's own units.
 """

@@ -21,14 +21,14 @@ import numpy as np
 from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
-from agents.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy, algorithm_class, observation_scaling
-from agents.config import TrainingConfig, load_config
-from agents.fingerprint import make_probe, paper_episode, rounding_band, write_probe
-from agents.loading import load_agent
-from agents.progress import ProgressBar
-from agents.residual import ResidualVectorWrapper, ResidualWrapper, with_base, zero_residual
-from agents.validation import ValidationCallback, observation_kwargs
-from agents.vec_env_adapter import NativeVecEnv
+from agents.rl.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy, algorithm_class, observation_scaling
+from agents.rl.config import TrainingConfig, load_config
+from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
+from agents.rl.loading import load_agent
+from agents.rl.progress import ProgressBar
+from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, with_base, zero_residual
+from agents.rl.validation import ValidationCallback, observation_kwargs
+from agents.rl.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
 from backlash_envs.suites import check_training_seed
 from backlash_envs.tracking_env import unwrap_tracking_env
@@ -37,8 +37,8 @@ from backlash_envs.tracking_env import unwrap_tracking_env
 def make_training_env(config: TrainingConfig, seed: int) -> Any:
     """The SB3 ``VecEnv`` a config trains on: ``n_envs`` envs, actions in [-1, 1], observations
     normalised (``VecNormalize``). Several envs run as the native batched env through
-    :class:`~agents.vec_env_adapter.NativeVecEnv`; one runs in a ``DummyVecEnv``. With
-    ``config.residual``, each env is the residual task on top of that baseline (:mod:`agents.residual`).
+    :class:`~agents.rl.vec_env_adapter.NativeVecEnv`; one runs in a ``DummyVecEnv``. With
+    ``config.residual``, each env is the residual task on top of that baseline (:mod:`agents.rl.residual`).
 
     :param config: the settings.
     :param seed: the base seed.
@@ -79,7 +79,7 @@ def train(
     """Train ``algo`` on ``env_id`` and save it in ``out``.
 
     The run scores the model on the validation list every ``validation_interval`` steps (default:
-    a tenth of the budget, at least 2048; :mod:`agents.validation`), writes the curve, and ships the best point's
+    a tenth of the budget, at least 2048; :mod:`agents.rl.validation`), writes the curve, and ships the best point's
     model. Nothing is read from the test list.
 
     :param algo: ``ppo``, ``sac``, ``td3`` or ``ppo_lstm``.
@@ -91,8 +91,8 @@ def train(
     :param progress: show a progress bar.
     :param hyperparams: a YAML file to read instead of ``agents/hyperparams/<algo>.yml``.
     :param command: the command line to record (default: ``sys.argv``).
-    :param residual: train a residual agent on top of this baseline (:mod:`agents.residual`).
-    :param residual_scale: the residual correction's bound (default :data:`agents.residual.DEFAULT_SCALE`).
+    :param residual: train a residual agent on top of this baseline (:mod:`agents.rl.residual`).
+    :param residual_scale: the residual correction's bound (default :data:`agents.rl.residual.DEFAULT_SCALE`).
     :return: the metadata written.
     :raises FileExistsError: if ``out`` exists.
     """
@@ -165,7 +165,7 @@ def train(
 
 
 def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, Any]]:
-    """The SB3 class of a run and its constructor's keywords: :class:`~agents.smoothing.SmoothSAC`
+    """The SB3 class of a run and its constructor's keywords: :class:`~agents.rl.smoothing.SmoothSAC`
     for SAC with a ``smoothness`` key, told the residual scale when there is one.
 
     :param algo: the algorithm.
@@ -176,8 +176,8 @@ def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, An
     if "smoothness" not in kwargs:
         return algorithm_class(algo), kwargs
     if algo != "sac":
-        raise ValueError(f"smoothness is a SAC option (agents.smoothing), got algo {algo!r}")
-    from agents.smoothing import SmoothSAC
+        raise ValueError(f"smoothness is a SAC option (agents.rl.smoothing), got algo {algo!r}")
+    from agents.rl.smoothing import SmoothSAC
 
     kwargs["residual_scale"] = config.residual_scale if config.residual is not None else None
     return SmoothSAC, kwargs
@@ -201,7 +201,7 @@ def policy_of(model: Any, venv: Any, v_max: float, config: TrainingConfig | None
 
 def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     """Evaluate the saved agent on the paper's scenario and record what any machine can check:
-    the metrics, their rounding band and the network's probe (:mod:`agents.fingerprint`).
+    the metrics, their rounding band and the network's probe (:mod:`agents.rl.fingerprint`).
 
     :param folder: the model folder (its ``metadata.json`` is rewritten).
     :param metadata: the metadata so far; updated in place.

@@ -10,11 +10,11 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.residual import DEFAULT_SCALE
+from agents.rl.residual import DEFAULT_SCALE
 from backlash_envs.registration import ALL_ENV_IDS
 from backlash_envs.validation import check_choice, check_positive
 
-HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
+HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
 #: Shipped residual agents by name -> the algorithm that trained them (on top of a baseline).
 RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
@@ -52,7 +52,7 @@ class TrainingConfig:
     :param algo_kwargs: keywords for the algorithm's constructor.
     :param validation_interval: env steps between validation points (``None``: a tenth of the budget, at least 2048).
     :param validation_scenarios: validation scenarios per point (``None``: the whole list).
-    :param residual: the base policy of a residual agent (:mod:`agents.residual`), or ``None``.
+    :param residual: the base policy of a residual agent (:mod:`agents.rl.residual`), or ``None``.
     :param residual_scale: the residual correction's bound.
     """
 

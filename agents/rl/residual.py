@@ -158,7 +158,7 @@ class ResidualAgentPolicy:
     An agent trained with ``history=K`` takes the observations of either env: with the history
     entries, or without them (it then rebuilds them, :class:`~backlash_envs.history.ObservationHistory`).
 
-    :param agent: the agent on the residual task (:class:`~agents.agent_policy.AgentPolicy`).
+    :param agent: the agent on the residual task (:class:`~agents.rl.agent_policy.AgentPolicy`).
     :param base: the base policy, built for the env without history.
     :param scale: the correction's bound.
     :param history: the agent's observation history, if it was trained with one.
@@ -204,7 +204,7 @@ def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
     :param metadata: the run's settings: ``env_id``, ``base``, ``residual_scale`` and ``env_kwargs``
         (their observation keywords: ``observe_u`` shapes the base's env too, ``history`` only the agent's).
     """
-    from agents.validation import observation_kwargs
+    from agents.rl.validation import observation_kwargs
     from baselines import make_policy
 
     shape = observation_kwargs(metadata.get("env_kwargs"))

@@ -1,7 +1,7 @@
 """Reproduce the paper's two examples with both schemes: figures as Figs. 3, 4 and 6, and the
 figures of merit beside the paper's claims.
 
-Run: ``python -m baselines.reproduce --out DIR [--dt 1e-3] [--duration 40]``.
+Run: ``python -m baselines.experiments.reproduce --out DIR [--dt 1e-3] [--duration 40]``.
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
+from baselines.experiments.output_dir import prepare_output_dir
+from baselines.experiments.reproduction_figures import comparison_figure, scheme_figure
+from baselines.experiments.simulation import add_run_arguments, simulate
 from baselines.factory import make_policy
-from baselines.output_dir import prepare_output_dir
-from baselines.reproduction_figures import comparison_figure, scheme_figure
 from baselines.scheme2 import SchemeII
-from baselines.simulation import add_run_arguments, simulate
 
 EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
 
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m baselines.reproduce", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.experiments.reproduce", description=__doc__.split("\n\n")[0])
     add_run_arguments(parser, "folder for the figures and tables")
     args = parser.parse_args(argv)
     out = prepare_output_dir(args.out, args.force)

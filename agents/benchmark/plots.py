@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.comparison import profiles, scores
+from agents.benchmark.summary import profiles, scores
 
 #: Thresholds of the performance profiles: rmse_ss from 1e-4 to 1.
 THRESHOLDS = np.logspace(-4, 0, 81)
@@ -17,7 +17,7 @@ THRESHOLDS = np.logspace(-4, 0, 81)
 def plot_paper_scenario(paper: dict[tuple[str, str, int], Any], env_id: str, path: Path) -> Path:
     """Output, error and input of every policy on the paper's scenario of ``env_id`` (first seed of each).
 
-    :param paper: trajectories by ``(env, policy, seed)`` from :func:`agents.comparison.evaluate_suite`.
+    :param paper: trajectories by ``(env, policy, seed)`` from :func:`agents.benchmark.jobs.evaluate_suite`.
     :param env_id: the task.
     :param path: where to write the PNG.
     """
@@ -51,7 +51,7 @@ def plot_paper_scenario(paper: dict[tuple[str, str, int], Any], env_id: str, pat
 def plot_profiles(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """Share of test episodes with rmse_ss <= tau, per policy, with 95 % stratified-bootstrap bands.
 
-    :param rows: from :func:`agents.comparison.evaluate_suite`.
+    :param rows: from :func:`agents.benchmark.jobs.evaluate_suite`.
     :param env_id: the task.
     :param path: where to write the PNG.
     """
@@ -76,7 +76,7 @@ def plot_profiles(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
 def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """Per policy, the distribution of rmse_ss and of tv_rate over the test episodes (diverged: drawn at the top).
 
-    :param rows: from :func:`agents.comparison.evaluate_suite`.
+    :param rows: from :func:`agents.benchmark.jobs.evaluate_suite`.
     :param env_id: the task.
     :param path: where to write the PNG.
     """

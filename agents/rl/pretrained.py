@@ -10,18 +10,18 @@ import re
 from pathlib import Path
 from typing import Any
 
-from agents.agent_policy import MODEL_FILE
-from agents.config import AGENT_NAMES, check_agent_name
-from agents.loading import load_agent
+from agents.rl.agent_policy import MODEL_FILE
+from agents.rl.config import AGENT_NAMES, check_agent_name
+from agents.rl.loading import load_agent
 from backlash_envs.registration import ENV_IDS, base_env_id
 
-PRETRAINED_DIR = Path(__file__).parent / "pretrained"
+PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 
 
 def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
     """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives.
 
-    :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
+    :param algo: one of :data:`agents.rl.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     :param seed: the training seed.
     """
@@ -31,7 +31,7 @@ def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
 def shipped_seeds(algo: str, env_id: str) -> list[int]:
     """The training seeds shipped for ``algo`` on ``env_id``'s task, ascending.
 
-    :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
+    :param algo: one of :data:`agents.rl.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     """
     return trained_seeds(pretrained_folder(algo, env_id).parent)
@@ -62,7 +62,7 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     """The shipped agent ``algo`` for ``env_id``'s task: takes raw env observations, answers SB3's ``predict``
     (a residual agent runs its base inside and returns the total ``v``).
 
-    :param algo: one of :data:`agents.config.AGENT_NAMES` (an algorithm or a residual agent).
+    :param algo: one of :data:`agents.rl.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     :param seed: the training seed (default 0).
     :raises ValueError: on an unknown algo or env id.

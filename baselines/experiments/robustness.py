@@ -3,11 +3,11 @@
 - the paper's schemes over backlash width 0.5x to 2x, slope ratio (both orders of the slopes) and
   other references, on both envs (``robustness.md``, at ``--dt``, default 1e-3);
 - every baseline against the initial error ``e(0)`` from -2 to 2 (``initial_error.md``, at the
-  envs' default ``dt = 0.01``; :mod:`baselines.initial_error`);
+  envs' default ``dt = 0.01``; :mod:`baselines.experiments.initial_error`);
 - every baseline over the 100 held-out randomised scenarios of the test list, at ``dt = 0.01`` and
-  at ``dt = 1e-3`` (``held_out.md``; :mod:`baselines.held_out`).
+  at ``dt = 1e-3`` (``held_out.md``; :mod:`baselines.experiments.held_out`).
 
-Run: ``python -m baselines.robustness --out DIR [--dt 1e-3] [--duration 40] [--workers 2]``.
+Run: ``python -m baselines.experiments.robustness --out DIR [--dt 1e-3] [--duration 40] [--workers 2]``.
 """
 
 from __future__ import annotations
@@ -25,9 +25,9 @@ from tqdm import tqdm
 
 from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.registration import PAPER_SCENARIOS
-from baselines import held_out, initial_error
-from baselines.output_dir import prepare_output_dir
-from baselines.simulation import add_run_arguments, simulate
+from baselines.experiments import held_out, initial_error
+from baselines.experiments.output_dir import prepare_output_dir
+from baselines.experiments.simulation import add_run_arguments, simulate
 
 ENV_IDS = tuple(PAPER_SCENARIOS)
 SCHEMES = ("scheme1", "scheme2")
@@ -186,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m baselines.robustness", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m baselines.experiments.robustness", description=__doc__.split("\n\n")[0])
     add_run_arguments(parser, "folder for the table and plot")
     parser.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     args = parser.parse_args(argv)

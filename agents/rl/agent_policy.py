@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.config import check_algo
+from agents.rl.config import check_algo
 
 MODEL_FILE, STATS_FILE, METADATA_FILE = "model.zip", "vecnormalize.pkl", "metadata.json"
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.agent_policy import AgentPolicy
-from agents.residual import with_base
+from agents.rl.agent_policy import AgentPolicy
+from agents.rl.residual import with_base
 
 
 def load_agent(folder: str | Path) -> Any:

@@ -1,9 +1,11 @@
 """Regenerate the result tables that README.md and the documentation's results page quote, and
 paste them between their ``<!-- results:NAME -->`` markers: every number either quotes comes from a
-project command. The figures beside each table are copied into ``docs/figures``.
+project command. The figures beside each table are copied into ``docs/figures``, and the
+comparison's ``results.csv`` into the package (:data:`agents.benchmark.score.SHIPPED_RESULTS`), where
+``backlash score`` reads the shipped rows.
 
-Run: ``python -m agents.readme_results --out runs/readme`` (about 15 minutes on 2 cores), or paste
-tables already made: ``python -m agents.readme_results --paste reproduction=DIR/reproduction.md ...``
+Run: ``python -m agents.benchmark.readme_results --out runs/readme`` (about 15 minutes on 2 cores), or paste
+tables already made: ``python -m agents.benchmark.readme_results --paste reproduction=DIR/reproduction.md ...``
 (the figures are taken from the folder of each pasted file).
 """
 
@@ -16,7 +18,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from agents.benchmark.score import SHIPPED_RESULTS
+
+ROOT = Path(__file__).resolve().parents[2]
 
 #: The files whose blocks are pasted: the README (the headline table) and the results page.
 TARGETS = (ROOT / "README.md", ROOT / "docs" / "results.md")
@@ -80,17 +84,35 @@ def copy_figures(name: str, table_file: Path, figure_dir: Path) -> list[Path]:
     return copied
 
 
+def ship_results(name: str, table_file: Path, shipped: Path) -> Path | None:
+    """Copy the comparison's ``results.csv`` (beside its pasted table) to ``shipped``.
+
+    :param name: the block's name (only ``comparison`` ships its rows).
+    :param table_file: the pasted table.
+    :param shipped: where ``backlash score`` reads the shipped rows.
+    :raises FileNotFoundError: if the comparison's folder has no ``results.csv``.
+    """
+    if name != "comparison":
+        return None
+    source = table_file.parent / "results.csv"
+    if not source.is_file():
+        raise FileNotFoundError(f"block comparison: {source} is missing (backlash compare writes it beside {table_file.name})")
+    shipped.parent.mkdir(parents=True, exist_ok=True)
+    return Path(shutil.copyfile(source, shipped))
+
+
 def regenerate(out: Path) -> dict[str, Path]:
     """Run every command whose output the README quotes, each into its own folder under ``out``.
 
     :param out: a new or empty folder.
     :return: block name -> the markdown file it takes.
     """
-    from agents import learning_curves, memory_ablation
-    from agents.comparison import DEFAULT_SCENARIOS, compare
+    from agents.benchmark import learning_curves, memory_ablation
+    from agents.benchmark.comparison import compare
+    from agents.benchmark.jobs import DEFAULT_SCENARIOS
     from backlash_envs.registration import ENV_IDS
-    from baselines import reproduce, robustness
-    from baselines.output_dir import prepare_output_dir
+    from baselines.experiments import reproduce, robustness
+    from baselines.experiments.output_dir import prepare_output_dir
 
     out = prepare_output_dir(out)
     reproduce.main(["--out", str(out / "reproduction")])
@@ -123,11 +145,14 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.readme_results", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.readme_results", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--into", nargs="+", default=[str(path) for path in TARGETS], help="the files to paste into (default: README.md, docs/results.md)"
     )
     parser.add_argument("--figures", default=str(FIGURE_DIR), help="where the figures go (default: docs/figures)")
+    parser.add_argument(
+        "--shipped", default=str(SHIPPED_RESULTS), help="where the comparison's results.csv goes (default: the package's, read by backlash score)"
+    )
     group = parser.add_mutually_exclusive_group(required=True)
     group.add_argument("--out", help="regenerate every table into this new folder, then paste")
     group.add_argument("--paste", nargs="+", metavar="NAME=FILE", help="paste tables already made")
@@ -137,6 +162,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, file in blocks.items():
         texts = paste_everywhere(texts, name, file.read_text())
         copy_figures(name, file, Path(args.figures))
+        ship_results(name, file, Path(args.shipped))
     for path, text in texts.items():
         path.write_text(text)
     print(f"pasted {', '.join(blocks)} into {', '.join(str(path) for path in texts)}")

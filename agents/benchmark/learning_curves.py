@@ -5,7 +5,7 @@ validation IQM. The table gives each agent's last point, its shipped (best) poin
 residual agent its worst point over every seed as a multiple of its base's IQM: whether learning
 ever undid the base ("safe learning").
 
-Run: ``python -m agents.learning_curves --out DIR`` (writes ``learning_curves_<task>.png`` and
+Run: ``python -m agents.benchmark.learning_curves --out DIR`` (writes ``learning_curves_<task>.png`` and
 ``learning_curves.md``).
 """
 
@@ -20,13 +20,13 @@ import numpy as np
 from scipy import stats
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.config import AGENT_NAMES, RESIDUAL_AGENTS
-from agents.pretrained import pretrained_folder, shipped_seeds
-from agents.residual_table import base_of
-from agents.validation import read_curve, score_policy
+from agents.benchmark.residual_table import base_of
+from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
+from agents.rl.pretrained import pretrained_folder, shipped_seeds
+from agents.rl.validation import read_curve, score_policy
 from backlash_envs.registration import ENV_IDS
 from baselines import make_policy
-from baselines.output_dir import prepare_output_dir
+from baselines.experiments.output_dir import prepare_output_dir
 
 #: The controllers drawn as horizontal lines.
 REFERENCES = ("scheme1_aw", "pid")
@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.learning_curves", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.learning_curves", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder for the plots and the table (new or empty)")
     parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
     args = parser.parse_args(argv)

@@ -11,8 +11,8 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
-from agents.agent_policy import MODEL_FILE
 from agents.executors import run_jobs
+from agents.rl.agent_policy import MODEL_FILE
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
     """
     import torch
 
-    from agents.training import train
+    from agents.rl.training import train
 
     if (Path(job.out) / MODEL_FILE).is_file():
         return {"seed": job.seed, "out": job.out, "skipped": True}

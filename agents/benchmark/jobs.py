@@ -1,0 +1,154 @@
+"""The benchmark's jobs: one env x policy x training seed over the paper's scenario and the held-out
+test scenarios (:mod:`backlash_envs.suites`), each run on the native batched env (every scenario at
+once; the policy predicts on the whole batch), in-process or on Ray (:mod:`agents.executors`).
+
+Baselines and factories have one seed (they are deterministic); a shipped agent has one per
+training seed. A job's result is its episodes, one row each, and the paper scenario's trajectory.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+
+import backlash_envs  # noqa: F401  (registers the env ids)
+from agents.benchmark.policies import PolicySpec, build_policy, check_policy, spec_kind, spec_name
+from agents.executors import run_jobs
+from agents.rl.config import AGENT_NAMES
+from agents.rl.pretrained import shipped_seeds
+from agents.rl.validation import observation_kwargs
+from backlash_envs.registration import check_env_id
+from backlash_envs.rollout import run_batch
+from backlash_envs.suites import make_suite
+from baselines import POLICY_NAMES
+
+#: Held-out test scenarios per job by default.
+DEFAULT_SCENARIOS = 100
+
+
+@dataclass(frozen=True)
+class EvaluationJob:
+    """One env x policy x seed over the paper's scenario and the test scenarios.
+
+    :param env_id: the task's base id.
+    :param policy: a policy name or a factory (:mod:`agents.benchmark.policies`).
+    :param seed: the agent's training seed (``None`` for everything but the shipped agents).
+    :param scenarios: test scenarios.
+    """
+
+    env_id: str
+    policy: PolicySpec
+    seed: int | None
+    scenarios: int
+
+
+def default_policies(env_ids: list[str]) -> list[str]:
+    """Every baseline and every algo with shipped agents for any of ``env_ids`` (each is then
+    evaluated on the tasks it is shipped for: see ``shipped_only`` of :func:`make_jobs`).
+
+    :param env_ids: the tasks.
+    """
+    return list(POLICY_NAMES) + [name for name in AGENT_NAMES if any(shipped_seeds(name, env_id) for env_id in env_ids)]
+
+
+def make_jobs(env_ids: list[str], policies: list[PolicySpec], scenarios: int, shipped_only: bool = False) -> list[EvaluationJob]:
+    """One job per env, policy and shipped seed.
+
+    :param env_ids: the tasks.
+    :param policies: the policies, by name or as factories.
+    :param scenarios: test scenarios per job, >= 0.
+    :param shipped_only: leave out an algo on a task it has no shipped agent for (the default
+        policies), instead of raising (policies asked for by name).
+    :raises ValueError: on an unknown env or policy, an algo with no shipped agent, or ``scenarios < 0``.
+    """
+    if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
+        raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
+    jobs = []
+    for env_id in env_ids:
+        check_env_id(env_id)
+        for spec in policies:
+            check_policy(spec)
+            if spec_kind(spec) == "shipped":
+                name = str(spec)
+                seeds = shipped_seeds(name, env_id)
+                if not seeds and shipped_only:
+                    continue
+                if not seeds:
+                    raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
+                jobs += [EvaluationJob(env_id, name, seed, scenarios) for seed in seeds]
+            else:
+                jobs.append(EvaluationJob(env_id, spec, None, scenarios))
+    return jobs
+
+
+def plan_jobs(env_ids: list[str], policies: list[PolicySpec] | None, scenarios: int) -> list[EvaluationJob]:
+    """The jobs of a comparison: of ``policies`` as named, or of :func:`default_policies` (``None``),
+    each on the tasks it is shipped for.
+
+    :param env_ids: the tasks.
+    :param policies: the policies, or ``None``.
+    :param scenarios: test scenarios per job, >= 0.
+    """
+    return make_jobs(env_ids, list(default_policies(env_ids)) if policies is None else policies, scenarios, shipped_only=policies is None)
+
+
+def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
+    """Run one job: the paper's scenario, then the test scenarios, each as one batch.
+
+    :param job: the job.
+    :return: ``rows`` (one per episode) and ``paper`` (the paper scenario's trajectory).
+    """
+    rows, paper = [], None
+    suites = [make_suite("paper")] + ([make_suite("test", job.scenarios)] if job.scenarios else [])
+    # An agent carries its observation layout (history, u): it is loaded once, and evaluated on envs
+    # that give it that layout; baselines and factories are built for each suite's env.
+    per_env = spec_kind(job.policy) in ("baseline", "factory")
+    agent = None if per_env else build_policy(job.policy, None, job.env_id, job.seed)
+    shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
+    for suite in suites:
+        envs = gym.make_vec(job.env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
+        policy = agent if agent is not None else build_policy(job.policy, envs, job.env_id, job.seed)
+        trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
+        if suite.name == "paper":
+            length = int(trajectory["length"][0])
+            paper = {key: trajectory[key][:length, 0] for key in ("e", "v", "yr")} | {"t": trajectory["t"][:length]}
+        for label, reset_seed, figures, reason in zip(suite.labels(), suite.seeds, metrics, trajectory["reason"]):
+            rows.append(
+                {
+                    "env": job.env_id,
+                    "policy": spec_name(job.policy),
+                    "seed": -1 if job.seed is None else job.seed,
+                    "split": suite.name,
+                    "scenario": label,
+                    "reset_seed": reset_seed,
+                    **figures,
+                    "reason": str(reason),
+                }
+            )
+    return {"rows": rows, "paper": paper}
+
+
+def evaluate_suite(
+    env_ids: list[str],
+    policies: list[PolicySpec] | None,
+    scenarios: int = DEFAULT_SCENARIOS,
+    progress: bool = True,
+    ray: bool = False,
+    address: str | None = None,
+) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
+    """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
+
+    :param env_ids: the tasks.
+    :param policies: the policies (``None``: :func:`default_policies`, each on the tasks it is shipped for).
+    :param scenarios: test scenarios per job.
+    :param progress: show a progress bar.
+    :param ray: run the jobs on a new local Ray instance.
+    :param address: run the jobs on the Ray cluster at this address.
+    """
+    jobs = plan_jobs(env_ids, policies, scenarios)
+    results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
+    rows = [row for result in results for row in result["rows"]]
+    paper = {(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}
+    return rows, paper

@@ -1,0 +1,127 @@
+"""``backlash score SPEC``: one policy of one's own on the benchmark, placed among the shipped rows.
+
+The policy runs on the paper's scenario and the held-out test list of every task, exactly as
+``backlash compare`` runs each of its policies (:mod:`agents.benchmark.jobs`). The shipped rows are
+not rerun: they are read from :data:`SHIPPED_RESULTS`, the ``results.csv`` of the last full
+``backlash compare``, which ``python -m agents.benchmark.readme_results`` copies there with the
+tables it pastes. Against each shipped row the card says ``better`` or ``worse`` where the two rmse_ss
+IQM intervals (95 % stratified bootstrap) are disjoint, and ``not distinguishable`` where they overlap.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+from agents.benchmark.jobs import DEFAULT_SCENARIOS, evaluate_suite, plan_jobs
+from agents.benchmark.policies import PolicySpec, spec_name
+from agents.benchmark.summary import read_summary, summarize, write_csv
+from agents.benchmark.tables import diverged_cell, format_cell, interval, policy_label
+from backlash_envs.registration import ENV_IDS
+from baselines.experiments.output_dir import prepare_output_dir
+
+#: The shipped policies' rows: the ``results.csv`` of the last full ``backlash compare``.
+SHIPPED_RESULTS = Path(__file__).resolve().parent / "data" / "results.csv"
+
+
+def verdict(yours: dict[str, Any], other: dict[str, Any]) -> str:
+    """``better``, ``worse`` or ``not distinguishable``: ``yours`` against ``other`` on rmse_ss, by
+    whether their IQM intervals are disjoint (a diverged-heavy row's interval reaches +inf).
+
+    :param yours: a summary row.
+    :param other: a summary row of the same task.
+    """
+    if any(math.isnan(row[key]) for row in (yours, other) for key in ("rmse_ss_lo", "rmse_ss_hi")):
+        return "not distinguishable"
+    if yours["rmse_ss_hi"] < other["rmse_ss_lo"]:
+        return "better"
+    if yours["rmse_ss_lo"] > other["rmse_ss_hi"]:
+        return "worse"
+    return "not distinguishable"
+
+
+def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios: int) -> str:
+    """The score card: per task, the policy's row among the shipped rows, best rmse_ss IQM first.
+
+    :param summary: the scored policy's rows (:func:`agents.benchmark.summary.summarize`).
+    :param shipped: the shipped rows (:func:`agents.benchmark.summary.read_summary`).
+    :param scenarios: test scenarios per seed behind the scored rows.
+    """
+    lines = [
+        f"Score card: the paper's scenario and {scenarios} held-out test scenarios per task (`backlash_envs.suites`), default "
+        "env settings. IQM: interquartile mean of rmse_ss over seeds x scenarios [95 % stratified-bootstrap interval], a diverged "
+        "episode counting as +inf. Shipped rows: the last full `backlash compare` (not rerun). Verdict: your rmse_ss interval "
+        "against the row's: better or worse where they are disjoint, otherwise not distinguishable.",
+    ]
+    for yours in summary:
+        others = [row for row in shipped if row["env"] == yours["env"]]
+        episodes = {int(row["episodes"] / row["seeds"]) for row in others if row["seeds"]}
+        lines += ["", f"### {yours['env'].split('/')[-1]}", ""]
+        if episodes and episodes != {scenarios}:
+            lines += [f"The shipped rows stand on {', '.join(map(str, sorted(episodes)))} test scenarios per seed, yours on {scenarios}.", ""]
+        lines += [
+            "| policy | seeds | episodes | diverged | rmse_ss IQM | tv_rate median (1/s) | rmse_ss (paper) | yours against it |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        rows = sorted([yours, *others], key=lambda row: (row["rmse_ss_iqm"], row["rmse_ss_hi"]))
+        for row in rows:
+            mine = row is yours
+            lines.append(
+                f"| {'**' + row['policy'] + '** (yours)' if mine else policy_label(row)} | {row['seeds']:.0f} | {row['episodes']:.0f} | "
+                f"{diverged_cell(row)} | {interval(row, 'rmse_ss')} | {format_cell(row['tv_rate_median'], '.0f')} | "
+                f"{format_cell(row['paper_rmse_ss'])} | {'' if mine else verdict(yours, row)} |"
+            )
+        if not others:
+            lines += ["", f"No shipped rows for {yours['env']} in {SHIPPED_RESULTS.name}."]
+    return "\n".join(lines) + "\n"
+
+
+def failures(rows: list[dict[str, Any]]) -> str:
+    """The episodes that ended early, counted by reason (empty if none did).
+
+    :param rows: episodes.
+    """
+    reasons = Counter((row["env"].split("/")[-1], row["reason"]) for row in rows if row["reason"])
+    if not reasons:
+        return ""
+    return "\nEpisodes that ended early:\n\n" + "\n".join(f"- {env}: {count} x {reason}" for (env, reason), count in reasons.items()) + "\n"
+
+
+def score(
+    policy: PolicySpec,
+    env_ids: list[str] | None = None,
+    scenarios: int = DEFAULT_SCENARIOS,
+    out: Path | None = None,
+    force: bool = False,
+    shipped: Path = SHIPPED_RESULTS,
+    progress: bool = True,
+) -> str:
+    """Score ``policy`` on every task and return its card.
+
+    :param policy: a policy name or a factory (:mod:`agents.benchmark.policies`).
+    :param env_ids: the tasks (default: every task).
+    :param scenarios: test scenarios per seed.
+    :param out: a folder for ``results.csv`` (the columns of ``backlash compare``'s), ``episodes.csv``
+        and ``card.md`` (new or empty unless ``force``), or ``None``.
+    :param force: write into a non-empty ``out``.
+    :param shipped: the shipped rows' ``results.csv``.
+    :param progress: show a progress bar.
+    :raises FileNotFoundError: if ``shipped`` does not exist.
+    """
+    env_ids = list(ENV_IDS) if env_ids is None else env_ids
+    if not shipped.is_file():
+        raise FileNotFoundError(f"no shipped results at {shipped}; write them with backlash compare --out DIR and pass DIR/results.csv")
+    reference = [row for row in read_summary(shipped) if row["policy"] != spec_name(policy)]
+    plan_jobs(env_ids, [policy], scenarios)  # every argument is checked before the folder is made
+    if out is not None:
+        out = prepare_output_dir(out, force)
+    rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress)
+    summary = summarize(rows)
+    text = card(summary, reference, scenarios) + failures(rows)
+    if out is not None:
+        write_csv(out / "results.csv", summary)
+        write_csv(out / "episodes.csv", rows)
+        (out / "card.md").write_text(text)
+    return text

@@ -1,0 +1,123 @@
+"""One row per env and policy from an evaluation's episodes: the statistics that carry a claim
+(:mod:`backlash_envs.statistics`), with diverged episodes as +inf in every one of them."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from backlash_envs.statistics import bootstrap_interval, iqm, performance_profile, wilson_interval
+from baselines import PRIVILEGED
+
+#: The columns of ``results.csv``, in order.
+RESULT_COLUMNS = (
+    "env",
+    "policy",
+    "privileged",
+    "seeds",
+    "episodes",
+    "diverged_rate",
+    "diverged_lo",
+    "diverged_hi",
+    "rmse_ss_iqm",
+    "rmse_ss_lo",
+    "rmse_ss_hi",
+    "rmse_ss_mean",
+    "max_abs_ss_iqm",
+    "max_abs_ss_lo",
+    "max_abs_ss_hi",
+    "tv_rate_median",
+    "peak_v",
+    "paper_rmse_ss",
+    "paper_max_abs_ss",
+    "paper_tv_rate",
+    "paper_diverged",
+)
+
+
+def scores(rows: list[dict[str, Any]], metric: str) -> list[np.ndarray]:
+    """Per seed, the episodes' ``metric`` with diverged episodes as +inf.
+
+    :param rows: the episodes of one env and policy.
+    :param metric: a metric name.
+    """
+    seeds = sorted({row["seed"] for row in rows})
+    return [np.array([np.inf if row["diverged"] else row[metric] for row in rows if row["seed"] == seed], dtype=np.float64) for seed in seeds]
+
+
+def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One row per env and policy with the columns of :data:`RESULT_COLUMNS`.
+
+    :param rows: episodes, as :func:`agents.benchmark.jobs.evaluate_suite` gives them.
+    """
+    summary = []
+    for key in dict.fromkeys((row["env"], row["policy"]) for row in rows):
+        group = [row for row in rows if (row["env"], row["policy"]) == key]
+        test = [row for row in group if row["split"] == "test"]
+        paper = [row for row in group if row["split"] == "paper"]
+        entry: dict[str, Any] = {
+            "env": key[0],
+            "policy": key[1],
+            "privileged": key[1] in PRIVILEGED,
+            "seeds": len({row["seed"] for row in group}),
+            "episodes": len(test),
+        }
+        if test:
+            diverged = sum(int(row["diverged"]) for row in test)
+            entry["diverged_rate"] = diverged / len(test)
+            entry["diverged_lo"], entry["diverged_hi"] = wilson_interval(diverged, len(test))
+            for metric in ("rmse_ss", "max_abs_ss"):
+                per_seed = scores(test, metric)
+                entry[f"{metric}_iqm"] = float(iqm(np.concatenate(per_seed)))
+                entry[f"{metric}_lo"], entry[f"{metric}_hi"] = bootstrap_interval(per_seed)
+            entry["rmse_ss_mean"] = float(np.mean(np.concatenate(scores(test, "rmse_ss"))))
+            entry["tv_rate_median"] = float(np.median(np.concatenate(scores(test, "tv_rate"))))
+            entry["peak_v"] = max(row["peak_v"] for row in test)
+        else:
+            entry |= {column: math.nan for column in RESULT_COLUMNS if column not in entry and not column.startswith("paper_")}
+        for metric in ("rmse_ss", "max_abs_ss", "tv_rate"):
+            entry[f"paper_{metric}"] = float(np.mean(np.concatenate(scores(paper, metric))))
+        entry["paper_diverged"] = float(np.mean([row["diverged"] for row in paper]))
+        summary.append({column: entry[column] for column in RESULT_COLUMNS})
+    return summary
+
+
+def profiles(rows: list[dict[str, Any]], env_id: str, thresholds: Any) -> dict[str, dict[str, np.ndarray]]:
+    """Per policy, the performance profile of rmse_ss on the test split of ``env_id``.
+
+    :param rows: episodes.
+    :param env_id: the task.
+    :param thresholds: the thresholds ``tau``.
+    """
+    test = [row for row in rows if row["env"] == env_id and row["split"] == "test"]
+    return {
+        name: performance_profile(scores([row for row in test if row["policy"] == name], "rmse_ss"), thresholds)
+        for name in dict.fromkeys(row["policy"] for row in test)
+    }
+
+
+def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
+    """Write ``rows`` (dicts with the same keys) as a CSV file with a header.
+
+    :param path: the file.
+    :param rows: at least one row.
+    """
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def read_summary(path: Path) -> list[dict[str, Any]]:
+    """The rows of a ``results.csv`` written by :func:`write_csv`, with numbers as floats.
+
+    :param path: the file.
+    """
+    with open(path, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    text = ("env", "policy")
+    return [{key: (value if key in text else value == "True" if key == "privileged" else float(value)) for key, value in row.items()} for row in rows]

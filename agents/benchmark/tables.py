@@ -1,0 +1,78 @@
+"""Markdown tables of the benchmark's summaries, with one formatter for every number they print."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+def format_cell(value: float | None, digits: str = ".4f") -> str:
+    """A table's number: ``n/a`` for a missing or undefined value, ``inf`` for a diverged one.
+
+    :param value: the number.
+    :param digits: its format (``".4f"``, ``".0f"``, ...).
+    """
+    if value is None or math.isnan(value):
+        return "n/a"
+    return "inf" if math.isinf(value) else format(value, digits)
+
+
+def number(value: float | None) -> str:
+    """An error figure: four decimals, or three significant digits below 1e-3.
+
+    :param value: the number.
+    """
+    return format_cell(value, ".2e" if value is not None and 0.0 < abs(value) < 1e-3 else ".4f")
+
+
+def interval(entry: dict[str, Any], metric: str) -> str:
+    """``IQM [lo, hi]`` of ``metric`` in a summary row.
+
+    :param entry: a row of :func:`agents.benchmark.summary.summarize`.
+    :param metric: ``rmse_ss`` or ``max_abs_ss``.
+    """
+    return f"{number(entry[f'{metric}_iqm'])} [{number(entry[f'{metric}_lo'])}, {number(entry[f'{metric}_hi'])}]"
+
+
+def diverged_cell(entry: dict[str, Any]) -> str:
+    """The share of diverged episodes with its Wilson interval, or ``n/a``.
+
+    :param entry: a row of :func:`agents.benchmark.summary.summarize`.
+    """
+    if math.isnan(entry["diverged_rate"]):
+        return "n/a"
+    return f"{entry['diverged_rate']:.2f} [{entry['diverged_lo']:.2f}, {entry['diverged_hi']:.2f}]"
+
+
+def policy_label(entry: dict[str, Any]) -> str:
+    """The policy's name, marked when it reads the hidden state.
+
+    :param entry: a summary row.
+    """
+    return f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]
+
+
+def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
+    """The summary as markdown.
+
+    :param summary: from :func:`agents.benchmark.summary.summarize`.
+    :param scenarios: test scenarios per seed.
+    """
+    lines = [
+        f"Test split: {scenarios} held-out randomised scenarios per seed (`backlash_envs.suites`, never used for training or "
+        "tuning), default env settings (dt = 0.01 s, 20 s); steady state t >= 10 s. IQM: interquartile mean over seeds x "
+        "scenarios, [95 % stratified-bootstrap interval]; a diverged episode counts as +inf (a row whose IQM is inf diverged on more "
+        "than a quarter of its episodes). Diverged: share with its 95 % Wilson interval. Paper: the paper's scenario, mean over "
+        "seeds. *privileged*: reads the hidden state (a reference, not a controller).",
+        "",
+        "| env | policy | seeds | episodes | diverged | rmse_ss IQM | max_abs_ss IQM | rmse_ss mean | tv_rate median (1/s) | peak v | rmse_ss (paper) | max_abs_ss (paper) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for entry in summary:
+        lines.append(
+            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {diverged_cell(entry)} | "
+            f"{interval(entry, 'rmse_ss')} | {interval(entry, 'max_abs_ss')} | "
+            f"{number(entry['rmse_ss_mean'])} | {format_cell(entry['tv_rate_median'], '.0f')} | {format_cell(entry['peak_v'], '.0f')} | "
+            f"{number(entry['paper_rmse_ss'])} | {number(entry['paper_max_abs_ss'])} |"
+        )
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,48 @@
+"""The examples a user starts from, run as the user runs them: each in a subprocess."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES = ROOT / "examples"
+BACKLASH = Path(sys.executable).parent / "backlash"
+ARM = "backlash_envs/RobotArm-v0"
+
+
+def run(*argv, cwd=ROOT, env=None):
+    result = subprocess.run([str(arg) for arg in argv], capture_output=True, text=True, timeout=600, cwd=cwd, env=env)
+    assert result.returncode == 0, result.stderr[-3000:]
+    return result.stdout
+
+
+def test_the_controller_of_ones_own_fits_in_sixty_lines_and_gets_its_card():
+    assert len((EXAMPLES / "sliding_mode.py").read_text().splitlines()) <= 60
+    out = run(BACKLASH, "score", "examples/sliding_mode.py:make_policy", "--envs", ARM, "--scenarios", "3", "--no-progress")
+    assert "| **examples/sliding_mode.py:make_policy** (yours) |" in out
+    mine = next(line for line in out.splitlines() if "(yours)" in line)
+    assert "| 0.00 [" in mine  # no episode of the paper's scenario or the 3 test scenarios diverged
+    for shipped in ("| scheme1_aw |", "| sac |", "| zero |"):
+        assert shipped in out
+
+
+def test_the_controller_scores_by_its_module_path_too():
+    env = dict(os.environ, PYTHONPATH=str(EXAMPLES))
+    out = run(BACKLASH, "score", "sliding_mode:make_policy", "--envs", ARM, "--scenarios", "1", "--no-progress", env=env)
+    assert "| **sliding_mode:make_policy** (yours) |" in out
+
+
+def test_a_plant_and_a_reference_of_ones_own():
+    out = run(sys.executable, EXAMPLES / "custom_plant.py")
+    lines = dict(line.split(maxsplit=1) for line in out.splitlines())
+    assert set(lines) == {"scheme1_aw", "pid", "uncompensated"}
+    assert "diverged=False" in lines["scheme1_aw"]
+    rmse = float(lines["scheme1_aw"].split()[0].split("=")[1])
+    assert rmse < 0.02  # the adaptive scheme tracks the move on a plant it was never tuned for
+
+
+def test_training_sac_with_sb3_directly_then_scoring_it(tmp_path):
+    out = run(sys.executable, EXAMPLES / "train_sac.py", "--timesteps", "300", "--scenarios", "1", cwd=tmp_path)
+    assert (tmp_path / "runs" / "examples" / "sac_example1.zip").is_file()
+    assert out.count("| **train_sac.py:make_policy** (yours) |") == 2  # one card section per task

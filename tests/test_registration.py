@@ -1,0 +1,72 @@
+"""The registered ids follow Gymnasium's conventions: an episode limit in the spec that follows
+``dt`` and ``duration``, specs that round-trip through ``gym.make``, every vectorisation mode."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.wrappers import TimeAwareObservation
+
+from backlash_envs.registration import ALL_ENV_IDS, registered_kwargs
+
+
+def episode_length(env, seed=0):
+    env.reset(seed=seed)
+    steps, done = 0, False
+    while not done:
+        _, _, terminated, truncated, _ = env.step(np.zeros(1, dtype=np.float32))
+        steps, done = steps + 1, terminated or truncated
+    return steps, terminated
+
+
+@pytest.mark.parametrize("env_id", ALL_ENV_IDS)
+def test_the_spec_carries_duration_over_dt_as_its_episode_limit(env_id):
+    assert gym.make(env_id).spec.max_episode_steps == 2000  # 20 s at 0.01 s
+    assert gym.make(env_id, dt=1e-3).spec.max_episode_steps == 20000
+    assert gym.make(env_id, dt=0.05, duration=3.0).spec.max_episode_steps == 60
+
+
+@pytest.mark.parametrize("env_id", ALL_ENV_IDS)
+def test_time_aware_observation_counts_the_steps_to_the_envs_own_end(env_id):
+    # The arm at rest from rest (it never leaves the bound), whichever id the keywords start from.
+    env = TimeAwareObservation(gym.make(env_id, dt=0.05, duration=2.0, plant="robot_arm", x0=(0.0, 0.0)), normalize_time=True)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (8,) and obs[-1] == 0.0
+    for _ in range(40):
+        obs, _, terminated, truncated, _ = env.step(np.zeros(1, dtype=np.float32))
+    # The time feature reaches 1 exactly when the env truncates itself at t = duration.
+    assert truncated and not terminated and obs[-1] == pytest.approx(1.0)
+
+
+def test_a_limit_from_the_spec_agrees_with_the_envs_own_truncation():
+    # The arm at rest from rest never leaves the bound: the episode is the spec's length, not shorter.
+    env = gym.make("backlash_envs/RobotArm-v0", dt=0.02, duration=4.0, x0=(0.0, 0.0))
+    assert episode_length(env) == (env.spec.max_episode_steps, False) == (200, False)
+
+
+@pytest.mark.parametrize("env_id", ALL_ENV_IDS)
+def test_gym_make_round_trips_the_spec_with_its_keywords(env_id):
+    env = gym.make(env_id, dt=0.02, observation_noise=1e-3)
+    again = gym.make(env.spec)
+    assert again.spec == env.spec
+    assert again.unwrapped.dt == 0.02 and again.unwrapped.observation_noise == 1e-3
+    assert again.spec.kwargs == {**registered_kwargs(env_id), "dt": 0.02, "observation_noise": 1e-3}
+    np.testing.assert_array_equal(env.reset(seed=5)[0], again.reset(seed=5)[0])
+
+
+def test_async_vectorisation_equals_the_native_batched_env():
+    async_envs = gym.make_vec("backlash_envs/Example1Randomized-v0", num_envs=2, vectorization_mode="async")
+    native = gym.make_vec("backlash_envs/Example1Randomized-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    try:
+        first, _ = async_envs.reset(seed=[3, 4])
+        np.testing.assert_allclose(first, native.reset(seed=[3, 4])[0], rtol=1e-6)
+        actions = np.array([[1.0], [-2.0]], dtype=np.float32)
+        np.testing.assert_allclose(async_envs.step(actions)[0], native.step(actions)[0], rtol=1e-5, atol=1e-6)
+    finally:
+        async_envs.close()
+
+
+def test_sb3_contribs_time_feature_reads_the_limit():
+    from sb3_contrib.common.wrappers import TimeFeatureWrapper
+
+    env = TimeFeatureWrapper(gym.make("backlash_envs/RobotArm-v0", dt=0.1))
+    assert env._max_steps == 200
