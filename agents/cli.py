@@ -111,6 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     score.add_argument("--envs", nargs="+", default=list(ENV_IDS), help=f"task ids (default: {' '.join(ENV_IDS)})")
     _scenarios_argument(score)
+    _splits_argument(score)
     score.add_argument("--out", help="also write results.csv (the columns of compare's), episodes.csv and card.md into this new folder")
     score.add_argument("--force", action="store_true", help="write into a non-empty --out")
     score.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -141,7 +142,20 @@ def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) 
         "or names published under the entry-point group backlash_envs.policies (default: every baseline and every shipped agent)",
     )
     _scenarios_argument(parser)
+    _splits_argument(parser)
     _executor_arguments(parser)
+
+
+def _splits_argument(parser: argparse.ArgumentParser) -> None:
+    from backlash_envs.suites import EVALUATION_SPLITS
+
+    parser.add_argument(
+        "--splits",
+        nargs="+",
+        default=["test"],
+        metavar="SPLIT",
+        help=f"held-out splits: {' '.join(EVALUATION_SPLITS)}, or all (default: test; the others lie off the training distribution)",
+    )
 
 
 def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
@@ -185,24 +199,33 @@ def _list(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from agents.benchmark.jobs import evaluate_suite
     from agents.benchmark.summary import summarize
-    from agents.benchmark.tables import markdown_table
+    from agents.benchmark.tables import markdown_table, matrix_tables
+    from backlash_envs.suites import OOD_DESCRIPTIONS
 
-    rows, _ = evaluate_suite(args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address)
-    print(markdown_table(summarize(rows), args.scenarios))
+    rows, _ = evaluate_suite(args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address, splits=tuple(args.splits))
+    summary = summarize(rows)
+    test = [entry for entry in summary if entry["split"] == "test"]
+    print(
+        (markdown_table(test, args.scenarios) if test else "")
+        + (matrix_tables(summary, args.scenarios, OOD_DESCRIPTIONS) if len(args.splits) > 1 or args.splits != ["test"] else "")
+    )
     return 0
 
 
 def _compare(args: argparse.Namespace) -> int:
     from agents.benchmark.comparison import compare
 
-    print(compare(args.envs, args.policies, args.scenarios, Path(args.out), args.force, ray=args.ray, address=args.address))
+    print(
+        compare(args.envs, args.policies, args.scenarios, Path(args.out), args.force, ray=args.ray, address=args.address, splits=tuple(args.splits))
+    )
     return 0
 
 
 def _score(args: argparse.Namespace) -> int:
     from agents.benchmark.score import score
 
-    print(score(args.policy, args.envs, args.scenarios, Path(args.out) if args.out else None, args.force, progress=not args.no_progress))
+    out = Path(args.out) if args.out else None
+    print(score(args.policy, args.envs, args.scenarios, out, args.force, progress=not args.no_progress, splits=tuple(args.splits)))
     return 0
 
 

@@ -12,7 +12,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
-#: Float namespace with NumPy's names: ``exp, sin, cos, tanh, sqrt, abs, minimum, maximum``.
+#: Float namespace with NumPy's names: ``exp, sin, cos, tanh, sqrt, abs, minimum, maximum, floor``.
 SCALAR = SimpleNamespace(
     exp=math.exp,
     sin=math.sin,
@@ -22,6 +22,7 @@ SCALAR = SimpleNamespace(
     abs=abs,
     minimum=min,
     maximum=max,
+    floor=math.floor,
 )
 
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.

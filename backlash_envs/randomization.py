@@ -1,5 +1,12 @@
-"""Domain randomisation: ranges for the backlash, the initial state and a sine reference,
-drawn at reset from the env's own generator."""
+"""Domain randomisation: ranges for the backlash, the initial state and the reference's parameters,
+drawn at reset from the env's own generator.
+
+A range is ``(low, high)``, or relative to the env's nominal value: ``("scale", low, high)`` (a
+factor), ``("shift", low, high)`` (added) or, for ``m_r`` only, ``("ratio", low, high)`` (times
+``m_l``). The reference's parameters are those its family names (:attr:`Reference.RANDOMIZABLE
+<backlash_envs.references.Reference.RANDOMIZABLE>`: a sine's amplitude, frequency, phase and
+offset; a point-to-point move's amplitude, move time, dwell and offset; ...).
+"""
 
 from __future__ import annotations
 
@@ -9,51 +16,56 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.actuator import AsymmetricBacklash
-from backlash_envs.references import Reference, Sine
+from backlash_envs.references import REFERENCES, Reference, Sine
 from backlash_envs.validation import check_range
 
 BACKLASH_KEYS = ("m_l", "m_r", "b_l", "b_r")
-REFERENCE_KEYS = ("amplitude", "frequency", "phase", "offset")
+#: Every parameter name of a reference family that a scenario may draw.
+REFERENCE_KEYS = tuple(dict.fromkeys(key for family in REFERENCES.values() for key in family.RANDOMIZABLE))
 
-#: The ranges that ``randomize=True`` stands for: ``m_l`` nominal, ``m_r`` from 0.95 to 1.10 times
-#: ``m_l`` (both orders of the slopes, yet ``|v*| >= 50`` for the paper's intercepts), intercepts
-#: x0.75 to x1.5, initial state +-0.5 around the nominal one, sine amplitude 0.5 to 1.5, frequency
-#: 0.5 to 1.5 rad/s, any phase.
+#: The ranges that ``randomize=True`` stands for with a sine reference (the training distribution):
+#: ``m_l`` nominal, ``m_r`` from 0.95 to 1.10 times ``m_l`` (both orders of the slopes, yet
+#: ``|v*| >= 50`` for the paper's intercepts), intercepts x0.75 to x1.5, initial state +-0.5 around
+#: the nominal one, sine amplitude 0.5 to 1.5, frequency 0.5 to 1.5 rad/s, any phase. With another
+#: reference family, its own :attr:`~backlash_envs.references.Reference.DEFAULT_RANGES` replace the sine's.
 DEFAULT_RANGES: dict[str, Any] = {
     "m_r": ("ratio", 0.95, 1.10),
     "b_l": ("scale", 0.75, 1.5),
     "b_r": ("scale", 0.75, 1.5),
     "x0": ("shift", -0.5, 0.5),
-    "amplitude": (0.5, 1.5),
-    "frequency": (0.5, 1.5),
-    "phase": (0.0, 2.0 * np.pi),
+    **Sine.DEFAULT_RANGES,
 }
+RELATIVE_MODES = ("scale", "shift", "ratio")
 
 
 class DomainRandomization:
     """Uniform ranges over scenario parameters; keys not given keep the env's nominal value.
 
-    :param ranges: ``True`` for :data:`DEFAULT_RANGES`, or a mapping from ``m_l, m_r, b_l, b_r``,
-        ``amplitude, frequency, phase, offset`` to ``(low, high)``, and from ``x0`` to one
-        ``(low, high)`` for every state or a list of ``n`` of them.
-    :param backlash: the nominal backlash (for the relative ranges of ``True``).
+    :param ranges: ``True`` for :data:`DEFAULT_RANGES` (the reference family's own ranges in place of
+        the sine's), or a mapping from ``m_l, m_r, b_l, b_r``, the reference's parameters and ``x0`` to
+        a range (see the module's docstring; ``x0`` takes one for every state or a list of ``n``).
+    :param backlash: the nominal backlash (for relative ranges).
     :param x0: the nominal initial state.
-    :param reference: the nominal reference; reference ranges need a :class:`Sine`.
+    :param reference: the nominal reference; its family says which parameters may be drawn.
     :raises ValueError: on unknown keys, malformed ranges, or ranges that allow an invalid backlash.
     """
 
     def __init__(self, ranges: bool | Mapping[str, Any], backlash: AsymmetricBacklash, x0: np.ndarray, reference: Reference) -> None:
         if ranges is True:
-            ranges = _resolve_defaults(backlash, x0, reference)
+            ranges = default_ranges(reference)
         if not isinstance(ranges, Mapping):
             raise ValueError(f"randomize must be True or a mapping of parameter ranges, got {ranges!r}")
         unknown = set(ranges) - set(BACKLASH_KEYS) - set(REFERENCE_KEYS) - {"x0"}
         if unknown:
             raise ValueError(f"randomize has unknown keys {sorted(unknown)}; accepted: {list(BACKLASH_KEYS) + ['x0'] + list(REFERENCE_KEYS)}")
-        self.backlash = {key: check_range(f"randomize[{key!r}]", ranges[key]) for key in BACKLASH_KEYS if key in ranges}
-        self.reference = {key: check_range(f"randomize[{key!r}]", ranges[key]) for key in REFERENCE_KEYS if key in ranges}
-        if self.reference and not isinstance(reference, Sine):
-            raise ValueError("randomize: reference ranges need a sine reference")
+        foreign = sorted(key for key in ranges if key in REFERENCE_KEYS and key not in reference.RANDOMIZABLE)
+        if foreign:
+            raise ValueError(
+                f"randomize: {type(reference).__name__} has no parameters {foreign} to draw; its parameters: {list(reference.RANDOMIZABLE)}"
+            )
+        nominal = {**backlash.as_dict(), **reference.params()}
+        self.backlash = {key: _resolve(key, ranges[key], nominal) for key in BACKLASH_KEYS if key in ranges}
+        self.reference = {key: _resolve(key, ranges[key], nominal) for key in reference.RANDOMIZABLE if key in ranges}
         self.x0 = _x0_ranges(ranges.get("x0"), x0)
         self.nominal_backlash, self.nominal_reference = backlash, reference
         # The corner nearest to invalid (smallest slopes and intercept magnitudes) must be a valid backlash.
@@ -78,37 +90,48 @@ class DomainRandomization:
 
         :param rng: the env's generator.
         :param size: number of scenarios for the batched env.
-        :return: backlash parameters, initial states (``(n,)`` or ``(n, size)``), sine parameters.
+        :return: backlash parameters, initial states (``(n,)`` or ``(n, size)``), the reference's
+            parameters (every one of its family's, drawn or nominal).
         """
         backlash = {key: rng.uniform(*bounds, size) for key, bounds in self.backlash_bounds().items()}
         x0 = rng.uniform(self.x0[:, 0], self.x0[:, 1], None if size is None else (size, len(self.x0))).T
-        nominal = self.nominal_reference
-        reference = {key: getattr(nominal, key) for key in REFERENCE_KEYS} if isinstance(nominal, Sine) else {}
+        reference = self.nominal_reference.params() if self.reference else {}
         reference.update({key: rng.uniform(*bounds, size) for key, bounds in self.reference.items()})
         return backlash, x0, reference
 
 
-def _resolve_defaults(backlash: AsymmetricBacklash, x0: np.ndarray, reference: Reference) -> dict[str, Any]:
-    nominal = backlash.as_dict()
-    ranges: dict[str, Any] = {}
-    for key, spec in DEFAULT_RANGES.items():
-        if spec[0] == "ratio":
-            ranges[key] = (nominal["m_l"] * spec[1], nominal["m_l"] * spec[2])
-        elif spec[0] == "scale":
-            ranges[key] = tuple(sorted((nominal[key] * spec[1], nominal[key] * spec[2])))
-        elif spec[0] == "shift":
-            ranges[key] = [(value + spec[1], value + spec[2]) for value in x0]
-        elif isinstance(reference, Sine):
-            ranges[key] = spec
-    return ranges
+def default_ranges(reference: Reference) -> dict[str, Any]:
+    """The mapping ``randomize=True`` stands for: :data:`DEFAULT_RANGES`, with the reference family's
+    own ranges in place of the sine's.
+
+    :param reference: the env's nominal reference.
+    """
+    ranges = {key: value for key, value in DEFAULT_RANGES.items() if key not in Sine.DEFAULT_RANGES}
+    return ranges | type(reference).DEFAULT_RANGES
+
+
+def _resolve(key: str, spec: Any, nominal: Mapping[str, float]) -> tuple[float, float]:
+    name = f"randomize[{key!r}]"
+    if isinstance(spec, (tuple, list)) and len(spec) == 3 and isinstance(spec[0], str):
+        mode, low, high = spec[0], *check_range(name, spec[1:])
+        if mode not in RELATIVE_MODES or (mode == "ratio") != (key == "m_r"):
+            raise ValueError(f"{name}: a relative range is ('scale' | 'shift', low, high), or ('ratio', low, high) for m_r, got {spec!r}")
+        base = nominal["m_l"] if mode == "ratio" else nominal[key]
+        if mode == "shift":
+            return check_range(name, (base + low, base + high))
+        return check_range(name, tuple(sorted((base * low, base * high))))
+    return check_range(name, spec)
 
 
 def _x0_ranges(spec: Any, x0: np.ndarray) -> np.ndarray:
     if spec is None:
         return np.stack([x0, x0], axis=1)
+    if isinstance(spec, (tuple, list)) and len(spec) == 3 and spec[0] == "shift":
+        low, high = check_range("randomize['x0']", spec[1:])
+        return np.stack([x0 + low, x0 + high], axis=1)
     rows = np.asarray(spec, dtype=np.float64)
     if rows.shape == (2,):
         rows = np.tile(rows, (len(x0), 1))
     if rows.shape != (len(x0), 2) or not np.all(np.isfinite(rows)) or np.any(rows[:, 0] > rows[:, 1]):
-        raise ValueError(f"randomize['x0'] must be one (low, high) or {len(x0)} of them with low <= high, got {spec!r}")
+        raise ValueError(f"randomize['x0'] must be one (low, high), ('shift', low, high), or {len(x0)} pairs with low <= high, got {spec!r}")
     return rows

@@ -10,6 +10,13 @@
   episodes continue a generator seeded otherwise. Tuning and model selection use ``validation``;
   only the tables read ``test``.
 
+Out-of-distribution splits (:data:`OOD_SPLITS`) test where a policy would be relied on and was
+never trained: each draws the training distribution's scenarios (``randomize=True``) but moves one
+axis beyond its training range (a faster reference, a farther start, a wider gap, positioning
+moves, sensor noise, a loop delay, a load, wear, an encoder's resolution), with reset seeds of its
+own spawn key above :data:`HELD_OUT_FLOOR`. No agent trains and no preset or model is selected on
+any of them: training uses the ``Randomized`` ids, selection the ``validation`` list.
+
 A suite is versioned: changing its seeds or keywords is a new version, never an edit.
 """
 
@@ -20,19 +27,65 @@ from typing import Any
 
 import numpy as np
 
+from backlash_envs.randomization import DEFAULT_RANGES
 from backlash_envs.validation import check_choice, check_int_at_least
 
 #: The root entropy of every held-out list (fixed forever; a new list is a new spawn key).
 BENCHMARK_ENTROPY = 20161106
-#: Spawn keys of the held-out lists.
-SPAWN_KEYS = {"validation": 1, "test": 2}
+#: The out-of-distribution splits: name -> (keywords on top of ``randomize=True``'s distribution,
+#: what moves and by how much, beside the training range). Training: sine 0.5-1.5 rad/s, x0 +-0.5,
+#: intercepts x0.75-1.5, no noise, no delay, no load, no wear, exact states.
+OOD_SPLITS: dict[str, tuple[dict[str, Any], str]] = {
+    "fast_reference": (
+        {"randomize": {**DEFAULT_RANGES, "frequency": (1.5, 2.5)}},
+        "sine frequency 1.5-2.5 rad/s (train 0.5-1.5): a drive asked to move up to 2.5x as fast",
+    ),
+    "far_start": (
+        {"randomize": {**DEFAULT_RANGES, "x0": ("shift", -1.5, 1.5)}},
+        "initial state +-1.5 around the nominal one (train +-0.5): a start far from the reference, as after a fault or a re-home",
+    ),
+    "wide_backlash": (
+        {"randomize": {**DEFAULT_RANGES, "b_l": ("scale", 1.5, 3.0), "b_r": ("scale", 1.5, 3.0)}},
+        "backlash intercepts x1.5-3 (train x0.75-1.5): a gap up to twice the widest trained, as in a worn or cheaper gearbox",
+    ),
+    "point_to_point": (
+        {"randomize": True, "reference": "point_to_point"},
+        "positioning moves (septic smoothstep, 0.5-1.5 x levels 1, -1, 0.5, -0.5, moves of 1.5-3 s, dwells of 0.5-2 s; train: sines only)",
+    ),
+    "sensor_noise": (
+        {"randomize": True, "observation_noise": 2e-3},
+        "Gaussian noise of sigma 2e-3 on every measured state (train: none), a low-cost sensor's",
+    ),
+    "input_delay": (
+        {"randomize": True, "input_delay": 2},
+        "the command reaches the actuator 2 control periods (20 ms) late (train: at once): a sampled loop's computation and bus time",
+    ),
+    "load_disturbance": (
+        {"randomize": True, "disturbance": {"kind": "step", "amplitude": (-10.0, 10.0), "onset": (5.0, 15.0)}},
+        "a load step of -10 to 10 on the last state equation at t = 5-15 s (train: none): a payload picked up mid-task",
+    ),
+    "backlash_wear": (
+        {"randomize": True, "backlash_drift": (0.02, 0.05)},
+        "the gap's intercepts growing 2-5 % per second (train: constant): 1.4-2x the gap by the episode's end, accelerated wear",
+    ),
+    "quantization": (
+        {"randomize": True, "quantization": 2.0 * np.pi / 4096},
+        "states measured to 2 pi / 4096 = 1.5e-3 (train: exact): a 12-bit encoder",
+    ),
+}
+#: What each out-of-distribution split moves, by how much, and why that much is plausible.
+OOD_DESCRIPTIONS = {name: description for name, (_, description) in OOD_SPLITS.items()}
+#: Spawn keys of the held-out lists (each out-of-distribution split has its own, after ``test``'s).
+SPAWN_KEYS = {"validation": 1, "test": 2} | {name: 3 + k for k, name in enumerate(OOD_SPLITS)}
 #: Every held-out seed is at least this.
 HELD_OUT_FLOOR = 2**32
 #: Training seeds must stay below this.
 TRAINING_SEED_LIMIT = 2**31
 #: Scenarios per held-out list by default.
-DEFAULT_SIZES = {"validation": 50, "test": 100}
-SPLITS = ("paper", "validation", "test")
+DEFAULT_SIZES = {"validation": 50, "test": 100} | {name: 100 for name in OOD_SPLITS}
+SPLITS = ("paper", "validation", "test", *OOD_SPLITS)
+#: The splits a policy is scored on: the test list and the out-of-distribution splits.
+EVALUATION_SPLITS = ("test", *OOD_SPLITS)
 
 
 @dataclass(frozen=True)
@@ -63,7 +116,7 @@ def held_out_seeds(split: str, count: int) -> tuple[int, ...]:
 
     The list for a larger ``count`` starts with the list for a smaller one.
 
-    :param split: ``validation`` or ``test``.
+    :param split: ``validation``, ``test`` or an out-of-distribution split.
     :param count: how many, >= 1.
     """
     check_choice("held-out split", split, tuple(SPAWN_KEYS))
@@ -77,14 +130,15 @@ def held_out_seeds(split: str, count: int) -> tuple[int, ...]:
 def make_suite(split: str, count: int | None = None) -> ScenarioSuite:
     """The suite of a split.
 
-    :param split: ``paper``, ``validation`` or ``test``.
+    :param split: one of :data:`SPLITS`.
     :param count: scenarios of a held-out list (default :data:`DEFAULT_SIZES`); the paper has one.
     """
     check_choice("split", split, SPLITS)
     if split == "paper":
         return ScenarioSuite("paper")
     size = DEFAULT_SIZES[split] if count is None else count
-    return ScenarioSuite(split, {"randomize": True}, held_out_seeds(split, size))
+    env_kwargs = OOD_SPLITS[split][0] if split in OOD_SPLITS else {"randomize": True}
+    return ScenarioSuite(split, dict(env_kwargs), held_out_seeds(split, size))
 
 
 def check_training_seed(seed: int) -> int:

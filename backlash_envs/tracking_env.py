@@ -16,9 +16,13 @@ from backlash_envs.array_ops import FLOAT_ERRORS, SCALAR
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import StrictFeedbackPlant, make_plant
 from backlash_envs.randomization import DomainRandomization
-from backlash_envs.references import Sine, make_reference
+from backlash_envs.references import make_reference
 from backlash_envs.rewards import TrackingReward
 from backlash_envs.validation import check_finite, check_int_at_least, check_positive, check_vector
+from backlash_envs.variants.delay import InputDelay
+from backlash_envs.variants.disturbance import LoadDisturbance
+from backlash_envs.variants.quantization import check_quantization, quantize
+from backlash_envs.variants.wear import BacklashWear
 
 
 class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -89,7 +93,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``plant``           | ``"example1"`` / ``"robot_arm"`` | a name or a :class:`~backlash_envs.plants.StrictFeedbackPlant` (e.g. ``CustomPlant(n, f)``) |
     | ``J, D, M, l, g``   | 1, 2, 2, 1, 9.8              | the arm's parameters (only with ``plant="robot_arm"``) |
     | ``backlash``        | the paper's                  | mapping ``m_l, m_r, b_l, b_r`` or an :class:`~backlash_envs.actuator.AsymmetricBacklash` |
-    | ``reference``       | ``sin t``                    | ``"sine"``, ``"sum_of_sines"``, a mapping with ``kind``, a :class:`~backlash_envs.references.Reference`, or a callable ``t -> (y_r, ..., y_r^(n))`` |
+    | ``reference``       | ``sin t``                    | ``"sine"``, ``"sum_of_sines"``, ``"point_to_point"`` (positioning moves with dwell), a mapping with ``kind`` and parameters, a :class:`~backlash_envs.references.Reference`, or a callable ``t -> (y_r, ..., y_r^(n))`` |
     | ``dt``              | 0.01                         | control period, s (> 0) |
     | ``substeps``        | 1                            | RK4 steps per period (>= 1) |
     | ``duration``        | 20.0                         | episode length, s (> 0) |
@@ -99,16 +103,27 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``observation_noise`` | 0.0                        | std of Gaussian noise on the observed states |
     | ``observe_u``       | False                        | append the actuator output ``u`` (the full-state upper bound) |
     | ``history``         | 0                            | ``K >= 0``: append ``e`` and ``v_prev`` of the last K observations |
+    | ``input_delay``     | 0                            | ``d >= 0``: the command reaches the actuator ``d`` control periods late (``v_prev`` stays the command given) |
+    | ``disturbance``     | None                         | a load on the last state equation: ``"step"``, ``"sine"`` or ``{"kind": ..., "amplitude": ..., "onset": ...}`` / ``{..., "frequency": ..., "phase": ...}`` (:mod:`~backlash_envs.variants.disturbance`) |
+    | ``quantization``    | 0.0                          | ``q >= 0``: the measured states rounded to multiples of ``q`` (an encoder), after ``observation_noise`` |
+    | ``backlash_drift``  | 0.0                          | ``r >= 0``: wear, the intercepts growing as ``B (1 + r t)``; controllers keep the nominal inverse |
     | ``reward``          | the defaults above           | mapping of ``error_scale, chatter_weight, chatter_scale`` or a :class:`~backlash_envs.rewards.TrackingReward` |
-    | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ``(low, high)`` ranges (:class:`~backlash_envs.randomization.DomainRandomization`) |
+    | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ranges, absolute ``(low, high)`` or relative ``("scale" / "shift", low, high)`` (:class:`~backlash_envs.randomization.DomainRandomization`); with another reference family, its own parameters' ranges |
     | ``render_mode``     | None                         | ``"rgb_array"``: y and y_r, e, v and u, and the u-v loop |
 
-    Invalid values raise ``ValueError`` naming the parameter and its accepted range.
+    Invalid values raise ``ValueError`` naming the parameter and its accepted range. The variants
+    (``input_delay``, ``disturbance``, ``quantization``, ``backlash_drift``) are off by default; their
+    numeric parameters (the load's, the drift rate) are numbers or ``(low, high)`` ranges drawn at
+    every reset, after the randomisation's draws; the out-of-distribution splits of
+    :mod:`backlash_envs.suites` use them.
 
     ## Version History
 
     * v0: initial version (its reward defaults were set to the benchmark's, 0.02 / 0.5 / 1000, and
-      the ``Randomized`` ids added, before the first release).
+      the ``Randomized`` ids added, before the first release). Unreleased additions that change no
+      existing id's behaviour: the variants ``input_delay``, ``disturbance``, ``quantization``,
+      ``backlash_drift``, the ``point_to_point`` reference, relative randomisation ranges, and
+      ``spec.max_episode_steps``.
     """
 
     observation_space: spaces.Box
@@ -131,6 +146,10 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         observation_noise: float = 0.0,
         observe_u: bool = False,
         history: int = 0,
+        input_delay: int = 0,
+        disturbance: str | Mapping[str, Any] | None = None,
+        quantization: float = 0.0,
+        backlash_drift: float | tuple[float, float] = 0.0,
         reward: TrackingReward | Mapping[str, float] | None = None,
         randomize: bool | Mapping[str, Any] | None = None,
         render_mode: str | None = None,
@@ -154,6 +173,10 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             raise ValueError(f"observation_noise must be >= 0, got {observation_noise!r}")
         self.observe_u = bool(observe_u)
         self.history = check_int_at_least("history", history, 0)
+        self.delay = InputDelay(input_delay)
+        self.disturbance = None if disturbance is None else LoadDisturbance(disturbance)
+        self.quantization = check_quantization(quantization)
+        self.wear = BacklashWear(backlash_drift)
         self.reward_fn = TrackingReward.from_spec(reward)
         self.randomization = None if not randomize else DomainRandomization(randomize, self.nominal_backlash, self.nominal_x0, self.nominal_reference)
         v_bound = self.nominal_backlash.v_bound if self.randomization is None else self.randomization.v_bound()
@@ -189,6 +212,10 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         self._last_e = 0.0
         self._lags_e: list[float] = [0.0] * self.history
         self._lags_v: list[float] = [0.0] * self.history
+        # The variants' state: commands on their way, this episode's load and wear rate.
+        self._line: list[Any] = self.delay.start()
+        self._load: dict[str, Any] = {}
+        self._wear_rate = 0.0
 
     @property
     def spec(self) -> gym.envs.registration.EnvSpec | None:
@@ -206,10 +233,14 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         x0 = self.nominal_x0
         self.backlash, self.reference = self.nominal_backlash, self.nominal_reference
         if self.randomization is not None:
-            backlash, x0, sine = self.randomization.draw(self.np_random)
+            backlash, x0, params = self.randomization.draw(self.np_random)
             self.backlash = AsymmetricBacklash(**{key: float(value) for key, value in backlash.items()})
-            if sine:
-                self.reference = Sine(**{key: float(value) for key, value in sine.items()})
+            if params:
+                self.reference = self.nominal_reference.with_params(**{key: float(value) for key, value in params.items()})
+        # The variants draw after the randomisation, in this order, as the batched env does.
+        self._load = {} if self.disturbance is None else self.disturbance.draw(self.np_random)
+        self._wear_rate = self.wear.draw(self.np_random) if self.wear.active else 0.0
+        self._line = self.delay.start()
         if options and "x0" in options:
             x0 = self.check_initial_state(options["x0"])
         self._x = [float(value) for value in x0]
@@ -228,10 +259,14 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.history:
             self._lags_e = [self._last_e] + self._lags_e[:-1]
             self._lags_v = [self._v] + self._lags_v[:-1]
+        v_in, self._line = self.delay.push(self._line, v)
         backlash = self.backlash
-        u = backlash_update(self._u, v, backlash.m_l, backlash.m_r, backlash.b_l, backlash.b_r, SCALAR)
+        growth = BacklashWear.growth(self._wear_rate, self._t)
+        u = backlash_update(self._u, v_in, backlash.m_l, backlash.m_r, backlash.b_l * growth, backlash.b_r * growth, SCALAR)
+        # The load enters the last equation beside g u: the plant integrates u + d / g.
+        held = u if self.disturbance is None else u + self.disturbance.value(self._t, self._load, SCALAR) / self.plant.input_gain
         try:
-            x = rk4_hold(self.plant, self._x, u, self.dt, self.substeps, SCALAR)
+            x = rk4_hold(self.plant, self._x, held, self.dt, self.substeps, SCALAR)
             limit = self.x_limit
             # NaN fails both comparisons, so a non-finite state counts as diverged too.
             diverged = not all(-limit <= value <= limit for value in x)
@@ -295,11 +330,13 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         noise = self.observation_noise
         if noise > 0.0:
             x = [value + noise * self.np_random.standard_normal() for value in x]
+        if self.quantization > 0.0:
+            x = [quantize(value, self.quantization, SCALAR) for value in x]
         self._last_e = x[0] - reference[0]
         entries = [*x, *reference, self._last_e, self._v, *self._lags_e, *self._lags_v]
         if self.observe_u:
             entries.append(self._u)
-        if self._diverged or noise > 0.0:
+        if self._diverged or noise > 0.0 or self.quantization > 0.0:
             obs = np.clip(np.nan_to_num(np.array(entries)), self.observation_space.low, self.observation_space.high).astype(np.float32)
         else:
             obs = np.array(entries, dtype=np.float32)

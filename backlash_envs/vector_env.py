@@ -17,8 +17,9 @@ from gymnasium.vector.utils import batch_space
 from backlash_envs.actuator import backlash_update
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.randomization import DomainRandomization
-from backlash_envs.references import Sine
 from backlash_envs.tracking_env import BacklashTrackingEnv
+from backlash_envs.variants.quantization import quantize
+from backlash_envs.variants.wear import BacklashWear
 
 BACKLASH_KEYS = ("m_l", "m_r", "b_l", "b_r")
 
@@ -71,11 +72,17 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._backlash = {key: np.full(size, nominal[key]) for key in BACKLASH_KEYS}
         self._x0 = np.tile(self.template.nominal_x0[:, None], (1, size))
         self.reference = self.template.nominal_reference
-        self._sine: dict[str, np.ndarray] = {}
-        if self.template.randomization is not None and isinstance(self.reference, Sine):
-            # One sine per env; resets write its parameter arrays in place.
-            self._sine = {key: np.full(size, getattr(self.reference, key)) for key in ("amplitude", "frequency", "phase", "offset")}
-            self.reference = Sine.from_arrays(**self._sine)
+        self._reference_params: dict[str, np.ndarray] = {}
+        randomization = self.template.randomization
+        if randomization is not None and randomization.reference:
+            # One reference per env; resets write its parameter arrays in place.
+            self._reference_params = {key: np.full(size, value, dtype=np.float64) for key, value in self.reference.params().items()}
+            self.reference = self.reference.with_params(**self._reference_params)
+        # The variants' state, per env: commands on their way, the load's parameters, the wear rate.
+        template = self.template
+        self._line = template.delay.start(size)
+        self._load = {} if template.disturbance is None else {key: np.zeros(size) for key in template.disturbance.spec}
+        self._wear_rate = np.zeros(size)
 
     # Facts the baselines read, as on the single env.
     @property
@@ -143,9 +150,13 @@ class BacklashTrackingVectorEnv(VectorEnv):
             self._lags_e = np.concatenate([self._last_e[None], self._lags_e[:-1]])
             self._lags_v = np.concatenate([self._v[None], self._lags_v[:-1]])
         template, n, b = self.template, self.template.plant.n, self._backlash
-        u = backlash_update(self._u, v, b["m_l"], b["m_r"], b["b_l"], b["b_r"], np)
+        v_in, self._line = template.delay.push(self._line, v)
+        time = self._time()
+        growth = BacklashWear.growth(self._wear_rate, time)
+        u = backlash_update(self._u, v_in, b["m_l"], b["m_r"], b["b_l"] * growth, b["b_r"] * growth, np)
+        held = u if template.disturbance is None else u + template.disturbance.value(time, self._load, np) / template.plant.input_gain
         with np.errstate(all="ignore"):
-            x = rk4_hold(template.plant, self._x, u, template.dt, template.substeps, np)
+            x = rk4_hold(template.plant, self._x, held, template.dt, template.substeps, np)
             limit = template.x_limit
             inside = np.ones(self.num_envs, dtype=bool)
             for component in x:
@@ -197,9 +208,10 @@ class BacklashTrackingVectorEnv(VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One draw per resetting env from its own generator, in the single env's order.
         randomization = self.template.randomization
-        if randomization is not None:
-            for i in np.flatnonzero(mask):
-                self._draw_scenario(randomization, int(i))
+        for i in np.flatnonzero(mask):
+            self._draw_scenario(randomization, int(i))
+        for entry in self._line:
+            entry[mask] = 0.0
         for component, start in zip(self._x, self._x0):
             component[mask] = start[mask]
         self._u[mask] = 0.0
@@ -208,13 +220,21 @@ class BacklashTrackingVectorEnv(VectorEnv):
         self._diverged[mask] = False
         self._start_history(mask)
 
-    def _draw_scenario(self, randomization: DomainRandomization, i: int) -> None:
-        backlash, x0, sine = randomization.draw(self._rngs[i])
-        for key in BACKLASH_KEYS:
-            self._backlash[key][i] = backlash[key]
-        self._x0[:, i] = x0
-        for key, value in sine.items():
-            self._sine[key][i] = value
+    def _draw_scenario(self, randomization: DomainRandomization | None, i: int) -> None:
+        # The single env's draws, in its order, from env i's generator.
+        rng, template = self._rngs[i], self.template
+        if randomization is not None:
+            backlash, x0, params = randomization.draw(rng)
+            for key in BACKLASH_KEYS:
+                self._backlash[key][i] = backlash[key]
+            self._x0[:, i] = x0
+            for key, value in params.items():
+                self._reference_params[key][i] = value
+        if template.disturbance is not None:
+            for key, value in template.disturbance.draw(rng).items():
+                self._load[key][i] = value
+        if template.wear.active:
+            self._wear_rate[i] = template.wear.draw(rng)
 
     def _start_history(self, mask: np.ndarray) -> None:
         # As the single env: the history begins filled with the initial error and v = 0.
@@ -244,12 +264,14 @@ class BacklashTrackingVectorEnv(VectorEnv):
         if noise > 0.0:
             draws = np.array([rng.standard_normal(n) for rng in self._rngs]).T
             x = [component + noise * draw for component, draw in zip(x, draws)]
+        if template.quantization > 0.0:
+            x = [quantize(component, template.quantization, np) for component in x]
         self._last_e = x[0] - reference[0]
         columns = [*x, *reference, self._last_e, self._v, *self._lags_e, *self._lags_v] + ([self._u] if template.observe_u else [])
         obs = np.empty((self.num_envs, len(columns)), dtype=np.float64)
         for j, column in enumerate(columns):
             obs[:, j] = column
-        if noise > 0.0 or self._diverged.any():
+        if noise > 0.0 or template.quantization > 0.0 or self._diverged.any():
             np.clip(np.nan_to_num(obs), template.observation_space.low, template.observation_space.high, out=obs)
         return obs.astype(np.float32)
 

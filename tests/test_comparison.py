@@ -101,3 +101,38 @@ def test_default_policies_run_each_agent_on_the_tasks_it_is_shipped_for(monkeypa
     # Asked for by name, an agent with no shipped seed on a task is an error.
     with pytest.raises(ValueError, match="no shipped residual_ppo agent for backlash_envs/RobotArm-v0"):
         comparison.make_jobs(env_ids, ["residual_ppo"], 1)
+
+
+def test_compare_over_splits_writes_the_robustness_matrix(tmp_path):
+    table = compare([ARM], ["pid", "zero"], 2, tmp_path, progress=False, splits=("test", "input_delay"))
+    results = read(tmp_path / "results.csv")
+    assert [(row["policy"], row["split"]) for row in results] == [("pid", "test"), ("pid", "input_delay"), ("zero", "test"), ("zero", "input_delay")]
+    episodes = read(tmp_path / "episodes.csv")
+    assert sorted({row["split"] for row in episodes}) == ["input_delay", "paper", "test"]
+    assert sum(row["split"] == "input_delay" for row in episodes) == 2 * 2
+    matrix = (tmp_path / "matrix.md").read_text()
+    assert "| policy | `test` | `input_delay` |" in matrix and "- `input_delay`: the command reaches the actuator 2 control periods" in matrix
+    assert matrix in table and (tmp_path / "matrix_RobotArm-v0.png").stat().st_size > 0
+    # The test split's table is the plain comparison's: the matrix adds to it, it does not change it.
+    assert (tmp_path / "results.md").read_text().startswith("Test split: 2 held-out")
+
+
+def test_splits_are_checked_before_anything_runs(tmp_path):
+    with pytest.raises(ValueError, match="split"):
+        compare([ARM], ["pid"], 1, tmp_path / "never", splits=("tset",))
+    assert not (tmp_path / "never").exists()
+    assert make_jobs([ARM], ["pid"], 1, splits=("all",))[0].splits[-1] == "quantization"
+
+
+def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
+    from agents.benchmark.summary import summarize
+
+    def episode(split, seed, rmse_ss, diverged=False):
+        return {"env": ARM, "policy": "p", "seed": seed, "split": split, "rmse_ss": rmse_ss, "max_abs_ss": 2 * rmse_ss, "tv_rate": 10.0, "peak_v": 5.0, "diverged": float(diverged)}
+
+    rows = [episode("paper", 0, 0.5)] + [episode("test", 0, value) for value in (0.1, 0.2, 0.3, 0.4)] + [episode("test", 0, 0.0, diverged=True)]
+    (entry,) = summarize(rows)
+    assert entry["split"] == "test" and entry["episodes"] == 5 and entry["diverged_rate"] == 0.2
+    # IQM of (0.1, 0.2, 0.3, 0.4, inf): the mean of the middle 50 %, scipy's trim_mean at 0.25 -> (0.2, 0.3, 0.4).
+    assert entry["rmse_ss_iqm"] == pytest.approx(0.3) and entry["rmse_ss_mean"] == np.inf
+    assert entry["paper_rmse_ss"] == 0.5 and entry["max_abs_ss_iqm"] == pytest.approx(0.6)

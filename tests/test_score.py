@@ -39,7 +39,7 @@ def test_score_places_the_policy_among_the_shipped_rows_without_rerunning_them(t
     text = score("scheme1_aw", [ARM], 3, out=tmp_path / "card", shipped=shipped, progress=False)
     lines = [line for line in text.splitlines() if line.startswith("| ")]
 
-    names = [line.split(" | ")[0].lstrip("| ") for line in lines[2:]]
+    names = [line.split(" | ")[0].lstrip("| ") for line in lines[1:]]
     assert names == ["**scheme1_aw** (yours)", "pid", "zero"]  # best rmse_ss IQM first
     zero_line = lines[-1]
     assert zero_line.endswith("| better |")  # zero leaves the arm hanging: its interval lies far above

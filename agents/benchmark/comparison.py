@@ -1,6 +1,8 @@
 """``backlash compare``: every policy on every task over the benchmark's suites, written as one
-result folder: ``results.csv`` (:data:`agents.benchmark.summary.RESULT_COLUMNS`), ``episodes.csv``,
-``results.md``, the figures, and ``residual.md`` when a residual agent and its base were both scored.
+result folder: ``results.csv`` (:data:`agents.benchmark.summary.RESULT_COLUMNS`, one row per env,
+policy and split), ``episodes.csv``, ``results.md`` (the test split), the figures, ``residual.md``
+when a residual agent and its base were both scored, and, over several splits, the robustness
+matrix ``matrix.md`` with its heat maps ``matrix_<task>.png``.
 """
 
 from __future__ import annotations
@@ -8,11 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 
 from agents.benchmark import residual_table
-from agents.benchmark.jobs import evaluate_suite, plan_jobs
-from agents.benchmark.plots import plot_distributions, plot_paper_scenario, plot_profiles
+from agents.benchmark.jobs import check_splits, evaluate_suite, plan_jobs
+from agents.benchmark.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.benchmark.policies import PolicySpec
 from agents.benchmark.summary import summarize, write_csv
-from agents.benchmark.tables import markdown_table
+from agents.benchmark.tables import markdown_table, matrix_tables
+from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import prepare_output_dir
 
 
@@ -25,6 +28,7 @@ def compare(
     progress: bool = True,
     ray: bool = False,
     address: str | None = None,
+    splits: tuple[str, ...] = ("test",),
 ) -> str:
     """Run the comparison and write its folder.
 
@@ -36,24 +40,33 @@ def compare(
     :param progress: show a progress bar.
     :param ray: run the jobs on a new local Ray instance.
     :param address: run the jobs on the Ray cluster at this address.
-    :return: the markdown table.
+    :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
+    :return: the markdown table of the test split (with the matrix after it, over several splits).
     """
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
-    plan_jobs(env_ids, policies, scenarios)
+    splits = check_splits(splits)
+    plan_jobs(env_ids, policies, scenarios, splits)
     out = prepare_output_dir(out, force)
-    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address)
+    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits)
     summary = summarize(rows)
     write_csv(out / "results.csv", summary)
     write_csv(out / "episodes.csv", rows)
-    table = markdown_table(summary, scenarios)
+    test = [entry for entry in summary if entry["split"] == "test"]
+    table = markdown_table(test, scenarios) if test else ""
     (out / "results.md").write_text(table)
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
         (out / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
+    if len(splits) > 1:
+        matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
+        (out / "matrix.md").write_text(matrix)
+        table = table + "\n" + matrix
     for env_id in env_ids:
         name = env_id.split("/")[-1]
         plot_paper_scenario(paper, env_id, out / f"paper_scenario_{name}.png")
-        if scenarios:
+        if scenarios and "test" in splits:
             plot_profiles(rows, env_id, out / f"profiles_{name}.png")
             plot_distributions(rows, env_id, out / f"distributions_{name}.png")
+        if scenarios and len(splits) > 1:
+            plot_matrix(summary, env_id, out / f"matrix_{name}.png")
     return table

@@ -1,5 +1,5 @@
 """The benchmark's jobs: one env x policy x training seed over the paper's scenario and the held-out
-test scenarios (:mod:`backlash_envs.suites`), each run on the native batched env (every scenario at
+splits asked for (the test list, the out-of-distribution splits; :mod:`backlash_envs.suites`), each run on the native batched env (every scenario at
 once; the policy predicts on the whole batch), in-process or on Ray (:mod:`agents.executors`).
 
 Baselines and factories have one seed (they are deterministic); a shipped agent has one per
@@ -16,12 +16,14 @@ import gymnasium as gym
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.benchmark.policies import PolicySpec, build_policy, check_policy, spec_kind, spec_name
 from agents.executors import run_jobs
+from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES
 from agents.rl.pretrained import shipped_seeds
 from agents.rl.validation import observation_kwargs
 from backlash_envs.registration import check_env_id
 from backlash_envs.rollout import run_batch
-from backlash_envs.suites import make_suite
+from backlash_envs.suites import EVALUATION_SPLITS, make_suite
+from backlash_envs.validation import check_choice
 from baselines import POLICY_NAMES
 
 #: Held-out test scenarios per job by default.
@@ -35,13 +37,16 @@ class EvaluationJob:
     :param env_id: the task's base id.
     :param policy: a policy name or a factory (:mod:`agents.benchmark.policies`).
     :param seed: the agent's training seed (``None`` for everything but the shipped agents).
-    :param scenarios: test scenarios.
+    :param scenarios: scenarios of each split.
+    :param splits: the held-out splits besides the paper's scenario (``test`` and the
+        out-of-distribution ones of :data:`backlash_envs.suites.EVALUATION_SPLITS`).
     """
 
     env_id: str
     policy: PolicySpec
     seed: int | None
     scenarios: int
+    splits: tuple[str, ...] = ("test",)
 
 
 def default_policies(env_ids: list[str]) -> list[str]:
@@ -53,18 +58,36 @@ def default_policies(env_ids: list[str]) -> list[str]:
     return list(POLICY_NAMES) + [name for name in AGENT_NAMES if any(shipped_seeds(name, env_id) for env_id in env_ids)]
 
 
-def make_jobs(env_ids: list[str], policies: list[PolicySpec], scenarios: int, shipped_only: bool = False) -> list[EvaluationJob]:
+def check_splits(splits: list[str] | tuple[str, ...]) -> tuple[str, ...]:
+    """``splits`` as a tuple, ``all`` standing for every one of :data:`~backlash_envs.suites.EVALUATION_SPLITS`.
+
+    :param splits: split names.
+    :raises ValueError: naming an unknown split and listing the valid ones.
+    """
+    names = EVALUATION_SPLITS if list(splits) == ["all"] else tuple(dict.fromkeys(splits))
+    for name in names:
+        check_choice("split", name, (*EVALUATION_SPLITS, "all"))
+    if not names:
+        raise ValueError(f"splits must name at least one of {', '.join(EVALUATION_SPLITS)} (or all)")
+    return names
+
+
+def make_jobs(
+    env_ids: list[str], policies: list[PolicySpec], scenarios: int, shipped_only: bool = False, splits: tuple[str, ...] = ("test",)
+) -> list[EvaluationJob]:
     """One job per env, policy and shipped seed.
 
     :param env_ids: the tasks.
     :param policies: the policies, by name or as factories.
-    :param scenarios: test scenarios per job, >= 0.
+    :param scenarios: scenarios of each split per job, >= 0.
     :param shipped_only: leave out an algo on a task it has no shipped agent for (the default
         policies), instead of raising (policies asked for by name).
-    :raises ValueError: on an unknown env or policy, an algo with no shipped agent, or ``scenarios < 0``.
+    :param splits: the held-out splits (:func:`check_splits`).
+    :raises ValueError: on an unknown env, policy or split, an algo with no shipped agent, or ``scenarios < 0``.
     """
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
         raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
+    splits = check_splits(splits)
     jobs = []
     for env_id in env_ids:
         check_env_id(env_id)
@@ -77,31 +100,38 @@ def make_jobs(env_ids: list[str], policies: list[PolicySpec], scenarios: int, sh
                     continue
                 if not seeds:
                     raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
-                jobs += [EvaluationJob(env_id, name, seed, scenarios) for seed in seeds]
+                jobs += [EvaluationJob(env_id, name, seed, scenarios, splits) for seed in seeds]
             else:
-                jobs.append(EvaluationJob(env_id, spec, None, scenarios))
+                jobs.append(EvaluationJob(env_id, spec, None, scenarios, splits))
     return jobs
 
 
-def plan_jobs(env_ids: list[str], policies: list[PolicySpec] | None, scenarios: int) -> list[EvaluationJob]:
+def plan_jobs(env_ids: list[str], policies: list[PolicySpec] | None, scenarios: int, splits: tuple[str, ...] = ("test",)) -> list[EvaluationJob]:
     """The jobs of a comparison: of ``policies`` as named, or of :func:`default_policies` (``None``),
     each on the tasks it is shipped for.
 
     :param env_ids: the tasks.
     :param policies: the policies, or ``None``.
-    :param scenarios: test scenarios per job, >= 0.
+    :param scenarios: scenarios of each split per job, >= 0.
+    :param splits: the held-out splits.
     """
-    return make_jobs(env_ids, list(default_policies(env_ids)) if policies is None else policies, scenarios, shipped_only=policies is None)
+    chosen: list[PolicySpec] = list(default_policies(env_ids)) if policies is None else policies
+    return make_jobs(env_ids, chosen, scenarios, shipped_only=policies is None, splits=splits)
 
 
 def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
-    """Run one job: the paper's scenario, then the test scenarios, each as one batch.
+    """Run one job: the paper's scenario, then the test scenarios, each as one batch, on one torch thread.
 
     :param job: the job.
     :return: ``rows`` (one per episode) and ``paper`` (the paper scenario's trajectory).
     """
+    with one_torch_thread():
+        return _evaluate_job(job)
+
+
+def _evaluate_job(job: EvaluationJob) -> dict[str, Any]:
     rows, paper = [], None
-    suites = [make_suite("paper")] + ([make_suite("test", job.scenarios)] if job.scenarios else [])
+    suites = [make_suite("paper")] + ([make_suite(split, job.scenarios) for split in job.splits] if job.scenarios else [])
     # An agent carries its observation layout (history, u): it is loaded once, and evaluated on envs
     # that give it that layout; baselines and factories are built for each suite's env.
     per_env = spec_kind(job.policy) in ("baseline", "factory")
@@ -137,17 +167,19 @@ def evaluate_suite(
     progress: bool = True,
     ray: bool = False,
     address: str | None = None,
+    splits: tuple[str, ...] = ("test",),
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
     :param env_ids: the tasks.
     :param policies: the policies (``None``: :func:`default_policies`, each on the tasks it is shipped for).
-    :param scenarios: test scenarios per job.
+    :param scenarios: scenarios of each split per job.
     :param progress: show a progress bar.
     :param ray: run the jobs on a new local Ray instance.
     :param address: run the jobs on the Ray cluster at this address.
+    :param splits: the held-out splits.
     """
-    jobs = plan_jobs(env_ids, policies, scenarios)
+    jobs = plan_jobs(env_ids, policies, scenarios, splits)
     results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
     rows = [row for result in results for row in result["rows"]]
     paper = {(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}

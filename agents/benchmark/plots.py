@@ -9,9 +9,26 @@ from typing import Any
 import numpy as np
 
 from agents.benchmark.summary import profiles, scores
+from baselines import POLICY_NAMES, PRIVILEGED
 
 #: Thresholds of the performance profiles: rmse_ss from 1e-4 to 1.
 THRESHOLDS = np.logspace(-4, 0, 81)
+#: Where a log axis of each metric stops: a smaller value (``zero``'s tv_rate of 0) is drawn on the
+#: floor, marked, instead of stretching the axis over decades.
+FLOORS = {"rmse_ss": 1e-7, "tv_rate": 1.0}
+
+
+def line_style(name: str, index: int) -> dict[str, Any]:
+    """One policy's look, so that every policy of a figure is told apart: its own colour (20 of
+    them), solid for a controller, dashed for a learned policy, dotted for a privileged one.
+
+    :param name: the policy.
+    :param index: its position among the figure's policies.
+    """
+    from matplotlib import colormaps
+
+    dashes = ":" if name in PRIVILEGED else "-" if name in POLICY_NAMES else "--"
+    return {"color": colormaps["tab20"](index % 20), "linestyle": dashes}
 
 
 def plot_paper_scenario(paper: dict[tuple[str, str, int], Any], env_id: str, path: Path) -> Path:
@@ -25,15 +42,17 @@ def plot_paper_scenario(paper: dict[tuple[str, str, int], Any], env_id: str, pat
 
     figure = Figure(figsize=(11, 8), dpi=100)
     axes = figure.subplots(3, 1, sharex=True)
-    drawn, first = set(), None
+    drawn: list[str] = []
+    first = None
     for (env, name, _), trajectory in paper.items():
         if env != env_id or name in drawn:
             continue
-        drawn.add(name)
+        style = line_style(name, len(drawn))
+        drawn.append(name)
         first = first or trajectory
-        axes[0].plot(trajectory["t"], trajectory["e"] + trajectory["yr"], lw=1, label=name)
-        axes[1].plot(trajectory["t"], trajectory["e"], lw=1, label=name)
-        axes[2].plot(trajectory["t"], trajectory["v"], lw=0.8, label=name)
+        axes[0].plot(trajectory["t"], trajectory["e"] + trajectory["yr"], lw=1, label=name, **style)
+        axes[1].plot(trajectory["t"], trajectory["e"], lw=1, label=name, **style)
+        axes[2].plot(trajectory["t"], trajectory["v"], lw=0.8, label=name, **style)
     if first is not None:
         axes[0].plot(first["t"], first["yr"], "k--", lw=1, label="y_r")
     axes[0].set_ylabel("y")
@@ -59,15 +78,15 @@ def plot_profiles(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
 
     figure = Figure(figsize=(9, 5.5), dpi=100)
     axis = figure.subplots()
-    for name, profile in profiles(rows, env_id, THRESHOLDS).items():
-        line = axis.semilogx(profile["tau"], profile["share"], lw=1.3, label=name)[0]
-        axis.fill_between(profile["tau"], profile["low"], profile["high"], color=line.get_color(), alpha=0.2, lw=0)
+    for index, (name, profile) in enumerate(profiles(rows, env_id, THRESHOLDS).items()):
+        line = axis.semilogx(profile["tau"], profile["share"], lw=1.3, label=name, **line_style(name, index))[0]
+        axis.fill_between(profile["tau"], profile["low"], profile["high"], color=line.get_color(), alpha=0.15, lw=0)
     axis.set_xlabel("tau (rmse_ss, t >= 10 s)")
     axis.set_ylabel("share of test episodes with rmse_ss <= tau")
     axis.set_ylim(0.0, 1.02)
     axis.grid(True, which="both", alpha=0.3)
     axis.legend(fontsize=7, loc="upper left", ncol=2)
-    axis.set_title(f"{env_id}: performance profiles (diverged episodes never reach any tau)")
+    axis.set_title(f"{env_id}: performance profiles (diverged episodes never reach any tau)\nsolid: controllers, dashed: learned, dotted: privileged")
     figure.tight_layout()
     figure.savefig(path)
     return path
@@ -87,13 +106,64 @@ def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> P
     figure = Figure(figsize=(11, 7), dpi=100)
     axes = figure.subplots(2, 1, sharex=True)
     for axis, metric, ceiling in ((axes[0], "rmse_ss", 10.0), (axes[1], "tv_rate", 1e5)):
+        floor = FLOORS[metric]
         data = [np.minimum(np.concatenate(scores([row for row in test if row["policy"] == name], metric)), ceiling) for name in names]
-        axis.boxplot([np.maximum(values, 1e-8) for values in data], whis=(5, 95), showfliers=True)
+        axis.boxplot([np.maximum(values, floor) for values in data], whis=(5, 95), showfliers=True)
+        for position, values in enumerate(data, start=1):
+            below = int(np.sum(values < floor))
+            if below:
+                axis.annotate(f"{below} below", (position, floor), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
+        axis.axhline(floor, color="0.5", lw=0.8, ls=":")
         axis.set_yscale("log")
-        axis.set_ylabel(f"{metric} (diverged at {ceiling:g})")
+        axis.set_ylabel(f"{metric} (diverged at {ceiling:g}; floor {floor:g})")
         axis.grid(True, which="both", axis="y", alpha=0.3)
     axes[1].set_xticks(range(1, len(names) + 1), names, rotation=30, ha="right")
     axes[0].set_title(f"{env_id}: test episodes per policy (whiskers 5th-95th percentile)")
+    figure.tight_layout()
+    figure.savefig(path)
+    return path
+
+
+def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
+    """The robustness matrix of ``env_id`` as a heat map: policy x split, coloured by the rmse_ss IQM
+    (log scale), each cell labelled with its IQM and, where any episode diverged, its share; a cell
+    whose IQM is inf (more than a quarter diverged) is black.
+
+    :param summary: rows of :func:`agents.benchmark.summary.summarize` over several splits.
+    :param env_id: the task.
+    :param path: where to write the PNG.
+    """
+    from matplotlib import colormaps
+    from matplotlib.colors import LogNorm
+    from matplotlib.figure import Figure
+
+    rows = [entry for entry in summary if entry["env"] == env_id]
+    policies = list(dict.fromkeys(entry["policy"] for entry in rows))
+    splits = list(dict.fromkeys(entry["split"] for entry in rows))
+    cell = {(entry["policy"], entry["split"]): entry for entry in rows}
+    values = np.full((len(policies), len(splits)), np.nan)
+    for (i, name), (j, split) in ((a, b) for a in enumerate(policies) for b in enumerate(splits)):
+        if (name, split) in cell:
+            values[i, j] = cell[name, split]["rmse_ss_iqm"]
+    finite = values[np.isfinite(values) & (values > 0)]
+    colours = colormaps["viridis"].with_extremes(bad="black")
+    figure = Figure(figsize=(1.3 * len(splits) + 3, 0.45 * len(policies) + 2), dpi=100)
+    axis = figure.subplots()
+    norm = LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
+    image = axis.imshow(np.ma.masked_invalid(np.where(values > 0, values, np.nan)), cmap=colours, norm=norm, aspect="auto")
+    for (i, name), (j, split) in ((a, b) for a in enumerate(policies) for b in enumerate(splits)):
+        entry = cell.get((name, split))
+        if entry is None:
+            continue
+        label = "inf" if not np.isfinite(entry["rmse_ss_iqm"]) else f"{entry['rmse_ss_iqm']:.2g}"
+        if entry["diverged_rate"] > 0:
+            label += f"\n{100 * entry['diverged_rate']:.0f}% div"
+        dark = not np.isfinite(values[i, j]) or norm is None or values[i, j] <= 0 or norm(values[i, j]) < 0.5
+        axis.text(j, i, label, ha="center", va="center", fontsize=6.5, color="white" if dark else "black")
+    axis.set_xticks(range(len(splits)), splits, rotation=35, ha="right", fontsize=8)
+    axis.set_yticks(range(len(policies)), policies, fontsize=8)
+    figure.colorbar(image, ax=axis, label="rmse_ss IQM (log)")
+    axis.set_title(f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter diverged)", fontsize=9)
     figure.tight_layout()
     figure.savefig(path)
     return path

@@ -1,7 +1,8 @@
 """``backlash score SPEC``: one policy of one's own on the benchmark, placed among the shipped rows.
 
 The policy runs on the paper's scenario and the held-out test list of every task, exactly as
-``backlash compare`` runs each of its policies (:mod:`agents.benchmark.jobs`). The shipped rows are
+``backlash compare`` runs each of its policies (:mod:`agents.benchmark.jobs`), and with ``--splits``
+on the out-of-distribution splits too. The shipped rows are
 not rerun: they are read from :data:`SHIPPED_RESULTS`, the ``results.csv`` of the last full
 ``backlash compare``, which ``python -m agents.benchmark.readme_results`` copies there with the
 tables it pastes. Against each shipped row the card says ``better`` or ``worse`` where the two rmse_ss
@@ -15,7 +16,7 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from agents.benchmark.jobs import DEFAULT_SCENARIOS, evaluate_suite, plan_jobs
+from agents.benchmark.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suite, plan_jobs
 from agents.benchmark.policies import PolicySpec, spec_name
 from agents.benchmark.summary import read_summary, summarize, write_csv
 from agents.benchmark.tables import diverged_cell, format_cell, interval, policy_label
@@ -56,9 +57,9 @@ def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios
         "against the row's: better or worse where they are disjoint, otherwise not distinguishable.",
     ]
     for yours in summary:
-        others = [row for row in shipped if row["env"] == yours["env"]]
+        others = [row for row in shipped if (row["env"], row["split"]) == (yours["env"], yours["split"])]
         episodes = {int(row["episodes"] / row["seeds"]) for row in others if row["seeds"]}
-        lines += ["", f"### {yours['env'].split('/')[-1]}", ""]
+        lines += ["", f"### {yours['env'].split('/')[-1]}, split `{yours['split']}`", ""]
         if episodes and episodes != {scenarios}:
             lines += [f"The shipped rows stand on {', '.join(map(str, sorted(episodes)))} test scenarios per seed, yours on {scenarios}.", ""]
         lines += [
@@ -74,7 +75,7 @@ def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios
                 f"{format_cell(row['paper_rmse_ss'])} | {'' if mine else verdict(yours, row)} |"
             )
         if not others:
-            lines += ["", f"No shipped rows for {yours['env']} in {SHIPPED_RESULTS.name}."]
+            lines += ["", f"No shipped rows for {yours['env']} on {yours['split']} in {SHIPPED_RESULTS.name}."]
     return "\n".join(lines) + "\n"
 
 
@@ -97,6 +98,7 @@ def score(
     force: bool = False,
     shipped: Path = SHIPPED_RESULTS,
     progress: bool = True,
+    splits: tuple[str, ...] = ("test",),
 ) -> str:
     """Score ``policy`` on every task and return its card.
 
@@ -108,16 +110,18 @@ def score(
     :param force: write into a non-empty ``out``.
     :param shipped: the shipped rows' ``results.csv``.
     :param progress: show a progress bar.
+    :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
     :raises FileNotFoundError: if ``shipped`` does not exist.
     """
     env_ids = list(ENV_IDS) if env_ids is None else env_ids
     if not shipped.is_file():
         raise FileNotFoundError(f"no shipped results at {shipped}; write them with backlash compare --out DIR and pass DIR/results.csv")
     reference = [row for row in read_summary(shipped) if row["policy"] != spec_name(policy)]
-    plan_jobs(env_ids, [policy], scenarios)  # every argument is checked before the folder is made
+    splits = check_splits(splits)
+    plan_jobs(env_ids, [policy], scenarios, splits)  # every argument is checked before the folder is made
     if out is not None:
         out = prepare_output_dir(out, force)
-    rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress)
+    rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits)
     summary = summarize(rows)
     text = card(summary, reference, scenarios) + failures(rows)
     if out is not None:

@@ -17,6 +17,7 @@ from baselines import PRIVILEGED
 RESULT_COLUMNS = (
     "env",
     "policy",
+    "split",
     "privileged",
     "seeds",
     "episodes",
@@ -50,40 +51,50 @@ def scores(rows: list[dict[str, Any]], metric: str) -> list[np.ndarray]:
 
 
 def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """One row per env and policy with the columns of :data:`RESULT_COLUMNS`.
+    """One row per env, policy and held-out split with the columns of :data:`RESULT_COLUMNS` (the
+    paper scenario's figures repeated on each), in the order the episodes came.
 
     :param rows: episodes, as :func:`agents.benchmark.jobs.evaluate_suite` gives them.
     """
     summary = []
-    for key in dict.fromkeys((row["env"], row["policy"]) for row in rows):
+    groups = dict.fromkeys((row["env"], row["policy"]) for row in rows)
+    for key in groups:
         group = [row for row in rows if (row["env"], row["policy"]) == key]
-        test = [row for row in group if row["split"] == "test"]
         paper = [row for row in group if row["split"] == "paper"]
-        entry: dict[str, Any] = {
-            "env": key[0],
-            "policy": key[1],
-            "privileged": key[1] in PRIVILEGED,
-            "seeds": len({row["seed"] for row in group}),
-            "episodes": len(test),
-        }
-        if test:
-            diverged = sum(int(row["diverged"]) for row in test)
-            entry["diverged_rate"] = diverged / len(test)
-            entry["diverged_lo"], entry["diverged_hi"] = wilson_interval(diverged, len(test))
-            for metric in ("rmse_ss", "max_abs_ss"):
-                per_seed = scores(test, metric)
-                entry[f"{metric}_iqm"] = float(iqm(np.concatenate(per_seed)))
-                entry[f"{metric}_lo"], entry[f"{metric}_hi"] = bootstrap_interval(per_seed)
-            entry["rmse_ss_mean"] = float(np.mean(np.concatenate(scores(test, "rmse_ss"))))
-            entry["tv_rate_median"] = float(np.median(np.concatenate(scores(test, "tv_rate"))))
-            entry["peak_v"] = max(row["peak_v"] for row in test)
-        else:
-            entry |= {column: math.nan for column in RESULT_COLUMNS if column not in entry and not column.startswith("paper_")}
-        for metric in ("rmse_ss", "max_abs_ss", "tv_rate"):
-            entry[f"paper_{metric}"] = float(np.mean(np.concatenate(scores(paper, metric))))
-        entry["paper_diverged"] = float(np.mean([row["diverged"] for row in paper]))
-        summary.append({column: entry[column] for column in RESULT_COLUMNS})
+        splits = list(dict.fromkeys(row["split"] for row in group if row["split"] != "paper")) or ["test"]
+        for split in splits:
+            summary.append(_summary_row(key, split, group, [row for row in group if row["split"] == split], paper))
     return summary
+
+
+def _summary_row(
+    key: tuple[str, str], split: str, group: list[dict[str, Any]], held_out: list[dict[str, Any]], paper: list[dict[str, Any]]
+) -> dict[str, Any]:
+    entry: dict[str, Any] = {
+        "env": key[0],
+        "policy": key[1],
+        "split": split,
+        "privileged": key[1] in PRIVILEGED,
+        "seeds": len({row["seed"] for row in group}),
+        "episodes": len(held_out),
+    }
+    if held_out:
+        diverged = sum(int(row["diverged"]) for row in held_out)
+        entry["diverged_rate"] = diverged / len(held_out)
+        entry["diverged_lo"], entry["diverged_hi"] = wilson_interval(diverged, len(held_out))
+        for metric in ("rmse_ss", "max_abs_ss"):
+            per_seed = scores(held_out, metric)
+            entry[f"{metric}_iqm"] = float(iqm(np.concatenate(per_seed)))
+            entry[f"{metric}_lo"], entry[f"{metric}_hi"] = bootstrap_interval(per_seed)
+        entry["rmse_ss_mean"] = float(np.mean(np.concatenate(scores(held_out, "rmse_ss"))))
+        entry["tv_rate_median"] = float(np.median(np.concatenate(scores(held_out, "tv_rate"))))
+        entry["peak_v"] = max(row["peak_v"] for row in held_out)
+    else:
+        entry |= {column: math.nan for column in RESULT_COLUMNS if column not in entry and not column.startswith("paper_")}
+    for metric in ("rmse_ss", "max_abs_ss", "tv_rate"):
+        entry[f"paper_{metric}"] = float(np.mean(np.concatenate(scores(paper, metric))))
+    entry["paper_diverged"] = float(np.mean([row["diverged"] for row in paper]))
+    return {column: entry[column] for column in RESULT_COLUMNS}
 
 
 def profiles(rows: list[dict[str, Any]], env_id: str, thresholds: Any) -> dict[str, dict[str, np.ndarray]]:
@@ -119,5 +130,5 @@ def read_summary(path: Path) -> list[dict[str, Any]]:
     """
     with open(path, newline="") as handle:
         rows = list(csv.DictReader(handle))
-    text = ("env", "policy")
+    text = ("env", "policy", "split")
     return [{key: (value if key in text else value == "True" if key == "privileged" else float(value)) for key, value in row.items()} for row in rows]

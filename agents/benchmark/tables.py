@@ -76,3 +76,38 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
             f"{number(entry['paper_rmse_ss'])} | {number(entry['paper_max_abs_ss'])} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: dict[str, str]) -> str:
+    """The robustness matrix as markdown: per task, policy x split tables of the rmse_ss IQM
+    [95 % interval], the diverged share [Wilson 95 %], and the median tv_rate.
+
+    :param summary: rows of :func:`agents.benchmark.summary.summarize` over several splits.
+    :param scenarios: scenarios per split and seed.
+    :param descriptions: split -> what it moves, and by how much.
+    """
+    splits = list(dict.fromkeys(entry["split"] for entry in summary))
+    lines = [
+        f"Robustness matrix: every policy on {scenarios} held-out scenarios per split and seed. `test` is the training "
+        "distribution; every other split moves one axis beyond it (below); no agent trained and no preset or model was selected "
+        "on any of them. rmse_ss IQM over seeds x scenarios [95 % stratified-bootstrap interval], a diverged episode counting as "
+        "+inf; diverged: share [95 % Wilson interval]; tv_rate: median over episodes, 1/s.",
+        "",
+    ]
+    lines += [f"- `{split}`: {descriptions[split]}" for split in splits if split in descriptions]
+    header = "| policy | " + " | ".join(f"`{split}`" for split in splits) + " |"
+    rule = "|---|" + "---|" * len(splits)
+    figures = (
+        ("rmse_ss IQM", lambda entry: interval(entry, "rmse_ss")),
+        ("diverged", diverged_cell),
+        ("median tv_rate (1/s)", lambda entry: format_cell(entry["tv_rate_median"], ".0f")),
+    )
+    for env_id in dict.fromkeys(entry["env"] for entry in summary):
+        rows = [entry for entry in summary if entry["env"] == env_id]
+        cell = {(entry["policy"], entry["split"]): entry for entry in rows}
+        for title, show in figures:
+            lines += ["", f"{env_id.split('/')[-1]}, {title}:", "", header, rule]
+            for name in dict.fromkeys(entry["policy"] for entry in rows):
+                label = policy_label(next(entry for entry in rows if entry["policy"] == name))
+                lines.append(f"| {label} | " + " | ".join(show(cell[name, split]) if (name, split) in cell else "n/a" for split in splits) + " |")
+    return "\n".join(lines) + "\n"

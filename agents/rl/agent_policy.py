@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import pickle
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -39,6 +41,21 @@ def observation_scaling(normalizer: Any, size: int) -> tuple[np.ndarray, np.ndar
         return np.zeros(size), np.ones(size), np.inf, 0.0
     rms = normalizer.obs_rms
     return rms.mean.copy(), rms.var.copy(), float(normalizer.clip_obs), float(normalizer.epsilon)
+
+
+@contextmanager
+def one_torch_thread() -> Iterator[None]:
+    """Run inference on one torch thread, restoring the count after: small MLPs on small batches are
+    fastest so (threads contend with each other and with the env), and independent jobs run in
+    parallel as processes instead (:mod:`agents.executors`)."""
+    import torch
+
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(threads)
 
 
 def is_recurrent(model: Any) -> bool:
@@ -116,8 +133,7 @@ class AgentPolicy:
         obs = np.asarray(observation, dtype=np.float64)
         normalised = np.clip((obs - self._mean) * self._scale, -self._clip, self._clip).astype(np.float32)
         if not is_recurrent(self.model):
-            action, _ = self.model.predict(normalised, state=state, episode_start=episode_start, deterministic=deterministic)
-            return np.clip(action, -1.0, 1.0)
+            return np.clip(self._feed_forward(normalised, deterministic), -1.0, 1.0)
         # The policy keeps its LSTM state per row, as the baselines keep theirs; a new batch layout starts afresh.
         rows = 1 if obs.ndim == 1 else obs.shape[0]
         if rows != self._rows:
@@ -126,6 +142,20 @@ class AgentPolicy:
         batch = normalised.reshape(rows, -1)
         action, self._recurrent = self.model.predict(batch, state=self._recurrent, episode_start=starts, deterministic=deterministic)
         return np.clip(action, -1.0, 1.0).reshape((1,) if obs.ndim == 1 else (rows, 1))
+
+    def _feed_forward(self, normalised: np.ndarray, deterministic: bool) -> np.ndarray:
+        # SB3's ``predict`` without its per-call overhead (the training-mode switch, the space
+        # checks), the same arithmetic: the policy's ``_predict``, then its squash or clip.
+        import torch
+
+        policy = self.model.policy
+        if policy.training:
+            policy.set_training_mode(False)
+        batch = normalised.reshape(-1, *self.model.observation_space.shape)
+        with torch.no_grad():
+            action = policy._predict(torch.as_tensor(batch), deterministic=deterministic).numpy().reshape(-1, *self.model.action_space.shape)
+        action = policy.unscale_action(action) if policy.squash_output else np.clip(action, self.model.action_space.low, self.model.action_space.high)
+        return action if normalised.ndim == 2 else action[0]
 
     def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
         """SB3's ``predict`` on raw env observations.

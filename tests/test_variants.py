@@ -1,0 +1,153 @@
+"""The realistic variants: each checked against an independent expectation, batched equal to single,
+off by default, and a bad value refused with an error naming it."""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from backlash_envs import BacklashTrackingEnv
+from backlash_envs.plants import CustomPlant
+from backlash_envs.rollout import run_batch, run_episode
+from backlash_envs.suites import OOD_SPLITS
+from baselines import make_policy
+
+EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
+GAP = {"m_l": 1.0, "m_r": 1.0, "b_l": -3.0, "b_r": 4.0}
+
+
+def step_all(env, actions):
+    env.reset(seed=0)
+    return [env.step(np.array([a], dtype=np.float32)) for a in actions]
+
+
+def test_a_delayed_command_reaches_the_actuator_d_periods_late():
+    actions = [20.0, -15.0, 30.0, 5.0, -40.0, 10.0, 0.0, 25.0]
+    delayed = step_all(gym.make(ARM, input_delay=2), actions)
+    shifted = step_all(gym.make(ARM), [0.0, 0.0] + actions[:-2])
+    for (*_, info), (*_, info_ref) in zip(delayed, shifted):
+        assert info["u"] == info_ref["u"] and np.array_equal(info["x"], info_ref["x"])
+    # The policy sees the command it gave, not the one the actuator got.
+    names = gym.make(ARM).unwrapped.obs_names
+    assert [float(step[0][names.index("v_prev")]) for step in delayed] == actions
+
+
+def test_the_delay_line_restarts_empty_at_reset():
+    env = gym.make(ARM, input_delay=3)
+    step_all(env, [30.0] * 5)
+    env.reset(seed=0)
+    info = [env.step(np.zeros(1, dtype=np.float32))[4] for _ in range(3)]
+    assert all(entry["u"] == 0.0 for entry in info)  # zeros in the line, not the last episode's 30s
+
+
+def test_a_step_load_is_the_arms_equation_with_a_constant_added():
+    amplitude = 3.0
+    loaded = step_all(gym.make(ARM, disturbance={"kind": "step", "amplitude": amplitude, "onset": 0.0}), [8.0] * 50)
+    # (58) with the load written into f_2 by hand: q'' = (u - D q' - M g l sin q) / J + d.
+    arm = CustomPlant(2, lambda x: np.stack([np.zeros_like(x[0]), -2.0 * x[1] - 2.0 * 9.8 * np.sin(x[0]) + amplitude]), x0=(0.3, 0.1))
+    by_hand = step_all(BacklashTrackingEnv(plant=arm, backlash={"m_l": 1.0, "m_r": 1.1, "b_l": -3.0, "b_r": 4.0}), [8.0] * 50)
+    for (_, _, _, _, info), (_, _, _, _, info_ref) in zip(loaded, by_hand):
+        np.testing.assert_allclose(info["x"], info_ref["x"], rtol=1e-12, atol=1e-12)
+
+
+def test_a_sine_load_is_sampled_at_each_period_start():
+    # x2' = u + d with u = 0 (v stays in the gap): x2 gains exactly dt * d(t_k) per period.
+    plant = CustomPlant(2, lambda x: np.zeros_like(x), x0=(0.0, 0.0))
+    spec = {"kind": "sine", "amplitude": 2.0, "frequency": 3.0, "phase": 0.5}
+    env = BacklashTrackingEnv(plant=plant, backlash=GAP, disturbance=spec, dt=0.05, x_limit=1e3)
+    steps = step_all(env, [0.0] * 20)
+    x2 = np.array([0.0] + [info["x"][1] for *_, info in steps])
+    t = 0.05 * np.arange(20)
+    np.testing.assert_allclose(np.diff(x2), 0.05 * 2.0 * np.sin(3.0 * t + 0.5), rtol=1e-12, atol=1e-15)
+
+
+def test_a_step_load_before_its_onset_changes_nothing():
+    quiet = step_all(gym.make(ARM), [5.0] * 80)
+    loaded = step_all(gym.make(ARM, disturbance={"kind": "step", "amplitude": 5.0, "onset": 0.5}), [5.0] * 80)
+    assert [info["x"].tolist() for *_, info in quiet[:50]] == [info["x"].tolist() for *_, info in loaded[:50]]
+    assert not np.array_equal(quiet[50][4]["x"], loaded[50][4]["x"])  # the period starting at t = 0.5 s
+
+
+def test_quantised_states_are_multiples_of_the_resolution_near_the_truth():
+    q = 0.01
+    env = gym.make(EX1, quantization=q)
+    names = env.unwrapped.obs_names
+    for obs, _, _, _, info in step_all(env, np.linspace(-30, 30, 40)):
+        measured = obs[[names.index("x1"), names.index("x2")]].astype(np.float64)
+        np.testing.assert_allclose(measured / q, np.round(measured / q), atol=1e-3)
+        assert np.all(np.abs(measured - info["x"]) <= q / 2 + 1e-6)
+        assert obs[names.index("e")] == pytest.approx(measured[0] - obs[names.index("yr")], abs=1e-6)
+
+
+def test_wear_moves_the_engagement_of_a_slow_ramp_where_the_grown_gap_puts_it():
+    # v = c t engages the right line when c t = b_r (1 + r t), at t* = b_r / (c - b_r r).
+    c, r, dt = 2.0, 0.1, 0.001
+    plant = CustomPlant(2, lambda x: np.zeros_like(x), x0=(0.0, 0.0))
+    env = BacklashTrackingEnv(plant=plant, backlash=GAP, backlash_drift=r, dt=dt, duration=10.0, x_limit=1e6, v_max=20.0)
+    env.reset(seed=0)
+    k = 0
+    while env.step(np.array([c * k * dt], dtype=np.float32))[4]["u"] == 0.0:
+        k += 1
+    assert k * dt == pytest.approx(4.0 / (c - 4.0 * r), abs=2 * dt)  # 2.5 s; without wear 2 s
+
+
+def test_every_variant_is_off_by_default():
+    env = gym.make(EX1).unwrapped
+    assert env.delay.periods == 0 and env.disturbance is None and env.quantization == 0.0 and not env.wear.active
+
+
+@pytest.mark.parametrize("env_id", [EX1, ARM])
+@pytest.mark.parametrize("split", ["point_to_point", "input_delay", "load_disturbance", "backlash_wear", "quantization", "sensor_noise"])
+def test_the_batched_env_equals_the_single_env_under_each_variant(env_id, split):
+    kwargs = OOD_SPLITS[split][0]
+    seeds = [5, 17, 2**33 + 1]
+    envs = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs)
+    batch, batch_metrics = run_batch(envs, make_policy("scheme1_aw", envs), seeds)
+    for i, seed in enumerate(seeds):
+        env = gym.make(env_id, **kwargs)
+        single, metrics = run_episode(env, make_policy("scheme1_aw", env), seed=seed)
+        length = int(batch["length"][i])
+        np.testing.assert_allclose(batch["e"][:length, i], single["e"], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(batch["v"][:length, i], single["v"], rtol=1e-9, atol=1e-12)
+        assert metrics["diverged"] == batch_metrics[i]["diverged"]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"input_delay": -1}, "input_delay must be an integer >= 0"),
+        ({"input_delay": 1.5}, "input_delay"),
+        ({"input_delay": True}, "input_delay must be an integer >= 0"),
+        ({"disturbance": "ramp"}, r"disturbance\['kind'\] must be one of \['step', 'sine'\]"),
+        ({"disturbance": 3.0}, "disturbance must be None, a kind"),
+        ({"disturbance": {"kind": "step", "period": 2.0}}, r"has no parameters \['period'\]"),
+        ({"disturbance": {"kind": "step", "onset": -1.0}}, r"disturbance\['onset'\] must be >= 0"),
+        ({"disturbance": {"kind": "sine", "frequency": 0.0}}, r"disturbance\['frequency'\] must be > 0"),
+        ({"disturbance": {"kind": "sine", "amplitude": (3.0, 1.0)}}, "low <= high"),
+        ({"quantization": -0.1}, "quantization must be a resolution >= 0"),
+        ({"quantization": math.nan}, "quantization"),
+        ({"backlash_drift": -0.01}, "backlash_drift must be >= 0"),
+        ({"backlash_drift": (0.05, 0.01)}, "backlash_drift must be a finite"),
+        ({"reference": {"kind": "point_to_point", "move_time": 0.0}}, "move_time"),
+        ({"reference": {"kind": "point_to_point", "dwell": -1.0}}, "dwell must be >= 0"),
+        ({"randomize": {"b_l": ("ratio", 1.0, 2.0)}}, "a relative range is"),
+        ({"reference": "point_to_point", "randomize": {"frequency": (1.0, 2.0)}}, r"PointToPoint has no parameters \['frequency'\]"),
+    ],
+)
+def test_bad_values_are_refused_naming_the_parameter(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make(EX1, **kwargs)
+    with pytest.raises(ValueError, match=message):
+        gym.make_vec(EX1, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+
+
+def test_ranged_parameters_are_drawn_per_reset_from_the_envs_generator():
+    env = gym.make(ARM, disturbance={"kind": "step", "amplitude": (-10.0, 10.0), "onset": (5.0, 15.0)}, backlash_drift=(0.02, 0.05))
+    draws = []
+    for seed in (1, 2, 1):
+        env.reset(seed=seed)
+        inner = env.unwrapped
+        draws.append((inner._load["amplitude"], inner._load["onset"], inner._wear_rate))
+    assert draws[0] == draws[2] != draws[1]
+    assert -10 <= draws[0][0] <= 10 and 5 <= draws[0][1] <= 15 and 0.02 <= draws[0][2] <= 0.05
