@@ -128,7 +128,17 @@ def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
     from agents.benchmark.summary import summarize
 
     def episode(split, seed, rmse_ss, diverged=False):
-        return {"env": ARM, "policy": "p", "seed": seed, "split": split, "rmse_ss": rmse_ss, "max_abs_ss": 2 * rmse_ss, "tv_rate": 10.0, "peak_v": 5.0, "diverged": float(diverged)}
+        return {
+            "env": ARM,
+            "policy": "p",
+            "seed": seed,
+            "split": split,
+            "rmse_ss": rmse_ss,
+            "max_abs_ss": 2 * rmse_ss,
+            "tv_rate": 10.0,
+            "peak_v": 5.0,
+            "diverged": float(diverged),
+        }
 
     rows = [episode("paper", 0, 0.5)] + [episode("test", 0, value) for value in (0.1, 0.2, 0.3, 0.4)] + [episode("test", 0, 0.0, diverged=True)]
     (entry,) = summarize(rows)

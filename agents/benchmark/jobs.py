@@ -17,7 +17,7 @@ import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.benchmark.policies import PolicySpec, build_policy, check_policy, spec_kind, spec_name
 from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
-from agents.rl.config import AGENT_NAMES
+from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.pretrained import shipped_seeds
 from agents.rl.validation import observation_kwargs
 from backlash_envs.registration import check_env_id
@@ -55,7 +55,8 @@ def default_policies(env_ids: list[str]) -> list[str]:
 
     :param env_ids: the tasks.
     """
-    return list(POLICY_NAMES) + [name for name in AGENT_NAMES if any(shipped_seeds(name, env_id) for env_id in env_ids)]
+    agents = AGENT_NAMES + tuple(SUPERVISED_AGENTS)
+    return list(POLICY_NAMES) + [name for name in agents if any(shipped_seeds(name, env_id) for env_id in env_ids)]
 
 
 def check_splits(splits: list[str] | tuple[str, ...]) -> tuple[str, ...]:

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.rl.config import AGENT_NAMES
+from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.loading import load_agent
 from agents.rl.pretrained import load_pretrained
 from baselines import POLICY_NAMES, make_policy
@@ -66,7 +66,7 @@ def spec_kind(spec: PolicySpec) -> str:
         raise ValueError(f"a policy must be a name or a factory (a callable), got {spec!r}")
     if spec in POLICY_NAMES:
         return "baseline"
-    if spec in AGENT_NAMES:
+    if spec in AGENT_NAMES or spec in SUPERVISED_AGENTS:
         return "shipped"
     if ":" in spec or spec in published_policies():
         return "factory"
@@ -74,7 +74,7 @@ def spec_kind(spec: PolicySpec) -> str:
         return "folder"
     published = ", ".join(published_policies()) or "none installed"
     raise ValueError(
-        f"unknown policy {spec!r}; valid: {', '.join(POLICY_NAMES + AGENT_NAMES)}, a model folder written by backlash train, "
+        f"unknown policy {spec!r}; valid: {', '.join(POLICY_NAMES + AGENT_NAMES + tuple(SUPERVISED_AGENTS))}, a model folder written by backlash train, "
         f"package.module:factory, path/to/file.py:factory, or a name of the entry-point group {ENTRY_POINT_GROUP} ({published})"
     )
 

@@ -34,6 +34,7 @@ FIGURES = {
     "robustness": ("robustness.png",),
     "initial_error": ("initial_error.png",),
     "comparison": tuple(f"{kind}_{task}.png" for kind in ("profiles", "distributions") for task in ("Example1-v0", "RobotArm-v0")),
+    "matrix": tuple(f"matrix_{task}.png" for task in ("Example1-v0", "RobotArm-v0")),
     "learning_curves": tuple(f"learning_curves_{task}.png" for task in ("Example1-v0", "RobotArm-v0")),
 }
 
@@ -118,7 +119,7 @@ def regenerate(out: Path) -> dict[str, Path]:
     reproduce.main(["--out", str(out / "reproduction")])
     reproduce.main(["--out", str(out / "reproduction-default-dt"), "--dt", "0.01"])
     robustness.main(["--out", str(out / "robustness")])
-    compare(list(ENV_IDS), None, DEFAULT_SCENARIOS, out / "comparison")
+    compare(list(ENV_IDS), None, DEFAULT_SCENARIOS, out / "comparison", splits=("all",))
     learning_curves.main(["--out", str(out / "learning-curves")])
     ablation = bool(memory_ablation.ablation_tasks())
     if ablation:
@@ -132,6 +133,7 @@ def regenerate(out: Path) -> dict[str, Path]:
             "initial_error": out / "robustness" / "initial_error.md",
             "held_out": out / "robustness" / "held_out.md",
             "comparison": out / "comparison" / "results.md",
+            "matrix": out / "comparison" / "matrix.md",
             "learning_curves": out / "learning-curves" / "learning_curves.md",
             "benchmarks": out / "benchmarks.md",
         }

@@ -20,6 +20,8 @@ ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
 RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
 #: Every shipped agent's name.
 AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
+#: Supervised agents (:mod:`agents.rl.simplex`): name -> the shipped agents that drive under a fallback controller.
+SUPERVISED_AGENTS = {"simplex_sac": "sac"}
 
 #: Keys of RL Zoo's format that describe the run rather than the algorithm.
 RUN_KEYS = {

@@ -11,7 +11,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.rl.agent_policy import MODEL_FILE
-from agents.rl.config import AGENT_NAMES, check_agent_name
+from agents.rl.config import AGENT_NAMES, HYPERPARAMS_DIR, SUPERVISED_AGENTS, check_agent_name
 from agents.rl.loading import load_agent
 from backlash_envs.registration import ENV_IDS, base_env_id
 
@@ -29,11 +29,14 @@ def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
 
 
 def shipped_seeds(algo: str, env_id: str) -> list[int]:
-    """The training seeds shipped for ``algo`` on ``env_id``'s task, ascending.
+    """The training seeds shipped for ``algo`` on ``env_id``'s task, ascending (a supervised agent's
+    are those of the agents it supervises).
 
-    :param algo: one of :data:`agents.rl.config.AGENT_NAMES` (an algorithm or a residual agent).
+    :param algo: one of :data:`agents.rl.config.AGENT_NAMES` or :data:`agents.rl.config.SUPERVISED_AGENTS`.
     :param env_id: a base or randomised env id.
     """
+    if algo in SUPERVISED_AGENTS:
+        return shipped_seeds(SUPERVISED_AGENTS[algo], env_id)
     return trained_seeds(pretrained_folder(algo, env_id).parent)
 
 
@@ -68,9 +71,42 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     :raises ValueError: on an unknown algo or env id.
     :raises FileNotFoundError: if that agent is not shipped, naming the seeds that are.
     """
+    if algo in SUPERVISED_AGENTS:
+        return load_supervised(algo, env_id, seed)
     folder = pretrained_folder(algo, env_id, seed)
     if not (folder / MODEL_FILE).is_file():
         raise FileNotFoundError(
             f"no shipped {algo} agent for {base_env_id(env_id)} with seed {seed} ({folder}); shipped seeds: {shipped_seeds(algo, env_id) or 'none'}"
         )
     return load_agent(folder)
+
+
+def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
+    """A supervised agent (:mod:`agents.rl.simplex`): the shipped agent of seed ``seed`` under its
+    fallback controller, with the settings of ``agents/hyperparams/<name>.yml`` for the task.
+
+    :param name: one of :data:`agents.rl.config.SUPERVISED_AGENTS`.
+    :param env_id: a base or randomised env id.
+    :param seed: the supervised agent's training seed.
+    """
+    import gymnasium as gym
+    import yaml
+
+    from agents.rl.simplex import SimplexPolicy
+    from baselines import make_policy
+
+    task = base_env_id(env_id)
+    settings = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())[task]
+    learned = load_pretrained(settings["learned"], task, seed)
+    env = gym.make(task)
+    names = list(env.unwrapped.obs_names)
+    return SimplexPolicy(
+        learned,
+        make_policy(settings["fallback"], env),
+        names.index("e"),
+        env.unwrapped.dt,
+        settings["bound"],
+        settings["back"],
+        settings["dwell"],
+        metadata=getattr(learned, "metadata", None),
+    )
