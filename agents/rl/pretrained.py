@@ -93,18 +93,19 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
     import yaml
 
     from agents.rl.simplex import SimplexPolicy
+    from backlash_envs.tracking_env import unwrap_tracking_env
     from baselines import make_policy
 
     task = base_env_id(env_id)
     settings = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())[task]
     learned = load_pretrained(settings["learned"], task, seed)
     env = gym.make(task)
-    names = list(env.unwrapped.obs_names)
+    inner = unwrap_tracking_env(env)
     return SimplexPolicy(
         learned,
         make_policy(settings["fallback"], env),
-        names.index("e"),
-        env.unwrapped.dt,
+        inner.obs_names.index("e"),
+        inner.dt,
         settings["bound"],
         settings["back"],
         settings["dwell"],
