@@ -29,7 +29,7 @@ def test_train_with_progress_bar_then_evaluate(tmp_path):
     model = tmp_path / "model"
     result = backlash("train", "--algo", "ppo", "--env", ARM, "--timesteps", "64", "--out", model)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert {"model.zip", "vecnormalize.pkl", "metadata.json", "probe.json"} <= {path.name for path in model.iterdir()}
+    assert {"model.zip", "normalization.json", "metadata.json", "probe.json"} <= {path.name for path in model.iterdir()}
     assert "ppo backlash_envs/RobotArm-v0" in result.stderr  # the bar's label
     assert json.loads((model / "metadata.json").read_text())["timesteps"] == 64
     result = backlash("evaluate", "--policies", "pid", model, "--envs", ARM, "--scenarios", "1")

@@ -51,7 +51,7 @@ def tiny_hyperparams(tmp_path, algo):
 def test_train_save_load_evaluate(tmp_path, algo):
     out = tmp_path / "model"
     metadata = train(algo, ENV, out, seed=1, progress=False, hyperparams=tiny_hyperparams(tmp_path, algo), command="test")
-    assert sorted(path.name for path in out.iterdir()) == ["learning_curve.csv", "metadata.json", "model.zip", "probe.json", "vecnormalize.pkl"]
+    assert sorted(path.name for path in out.iterdir()) == ["learning_curve.csv", "metadata.json", "model.zip", "normalization.json", "probe.json"]
     saved = json.loads((out / "metadata.json").read_text())
     assert METADATA_KEYS <= set(saved) and saved["timesteps"] == TINY[algo]["n_timesteps"] and saved["seed"] == 1
     assert {"torch", "stable_baselines3", "gymnasium", "numpy", "python"} <= set(saved["versions"])
@@ -101,8 +101,8 @@ def test_missing_and_corrupt_model_files_are_named(tmp_path):
     (out / "model.zip").write_bytes(b"not a zip")
     with pytest.raises(ValueError, match="model.zip"):
         AgentPolicy.load(out)
-    (out / "vecnormalize.pkl").unlink()
-    with pytest.raises(FileNotFoundError, match="vecnormalize.pkl"):
+    (out / "normalization.json").unlink()
+    with pytest.raises(FileNotFoundError, match="normalization.json"):
         AgentPolicy.load(out)
 
 

@@ -18,8 +18,8 @@ import numpy as np
 
 from agents.benchmark.summary import scores
 from agents.benchmark.tables import format_cell
-from agents.rl.agent_policy import METADATA_FILE
 from agents.rl.config import RESIDUAL_AGENTS
+from agents.rl.model_files import METADATA_FILE
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.statistics import ratio_interval
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import pickle
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -12,8 +11,7 @@ from typing import Any
 import numpy as np
 
 from agents.rl.config import check_algo
-
-MODEL_FILE, STATS_FILE, METADATA_FILE = "model.zip", "vecnormalize.pkl", "metadata.json"
+from agents.rl.model_files import LEGACY_STATS_FILE, METADATA_FILE, MODEL_FILE, STATS_FILE, check_files, load_model, read_normalization
 
 
 def algorithm_class(algo: str) -> Any:
@@ -93,30 +91,32 @@ class AgentPolicy:
     def load(cls, folder: str | Path) -> AgentPolicy:
         """Load a model folder written by ``backlash train``.
 
-        :param folder: holds ``model.zip``, ``vecnormalize.pkl`` and ``metadata.json``.
+        :param folder: holds ``model.zip``, ``normalization.json`` and ``metadata.json`` (with every
+            file's SHA-256, checked before anything is read; :mod:`agents.rl.model_files`).
         :raises FileNotFoundError: naming a missing file.
         :raises ValueError: naming a file that cannot be read.
         """
         folder = Path(folder)
+        if not (folder / STATS_FILE).is_file() and (folder / LEGACY_STATS_FILE).is_file():
+            raise ValueError(
+                f"{folder / LEGACY_STATS_FILE} is a pickle, which this version never loads (it could run code); "
+                f"the folder needs {STATS_FILE}: retrain it with this version of backlash train"
+            )
         for name in (MODEL_FILE, STATS_FILE, METADATA_FILE):
             if not (folder / name).is_file():
                 raise FileNotFoundError(f"model file missing: {folder / name}")
         try:
             metadata = json.loads((folder / METADATA_FILE).read_text())
             algo = check_algo(metadata["algo"])
-        except (ValueError, KeyError) as error:
+        except (ValueError, KeyError, TypeError) as error:
             raise ValueError(f"cannot read {folder / METADATA_FILE}: {error}") from error
+        check_files(folder, metadata)
         try:
-            model = algorithm_class(algo).load(folder / MODEL_FILE, device="cpu")
+            model = load_model(algorithm_class(algo), folder / MODEL_FILE, metadata.get("policy", "MlpPolicy"))
         except Exception as error:  # SB3 raises many kinds on a corrupt zip
             raise ValueError(f"cannot load model {folder / MODEL_FILE}: {error}") from error
-        try:
-            with open(folder / STATS_FILE, "rb") as handle:
-                normalizer = pickle.load(handle)
-            scaling = observation_scaling(normalizer, int(model.observation_space.shape[0]))
-            return cls(model, *scaling, float(metadata["v_max"]), metadata)
-        except Exception as error:
-            raise ValueError(f"cannot read normalisation statistics {folder / STATS_FILE}: {error}") from error
+        scaling = read_normalization(folder / STATS_FILE, int(model.observation_space.shape[0]))
+        return cls(model, *scaling, float(metadata["v_max"]), metadata)
 
     def reset(self) -> None:
         """Forget the recurrent state (``ppo_lstm``); the MLP policies have none."""

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.executors import run_jobs
-from agents.rl.agent_policy import MODEL_FILE
+from agents.rl.model_files import MODEL_FILE
 
 
 @dataclass(frozen=True)

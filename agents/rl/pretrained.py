@@ -10,9 +10,9 @@ import re
 from pathlib import Path
 from typing import Any
 
-from agents.rl.agent_policy import MODEL_FILE
 from agents.rl.config import AGENT_NAMES, HYPERPARAMS_DIR, SUPERVISED_AGENTS, check_agent_name
 from agents.rl.loading import load_agent
+from agents.rl.model_files import MODEL_FILE
 from backlash_envs.registration import ENV_IDS, base_env_id
 
 PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"

@@ -21,10 +21,11 @@ import numpy as np
 from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
-from agents.rl.agent_policy import METADATA_FILE, MODEL_FILE, STATS_FILE, AgentPolicy, algorithm_class, observation_scaling
+from agents.rl.agent_policy import AgentPolicy, algorithm_class, observation_scaling
 from agents.rl.config import TrainingConfig, load_config
 from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.rl.loading import load_agent
+from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
 from agents.rl.progress import ProgressBar
 from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, with_base, zero_residual
 from agents.rl.validation import ValidationCallback, observation_kwargs
@@ -153,11 +154,13 @@ def train(
         "n_envs": config.n_envs,
         "env_kwargs": config.env_kwargs,
         "v_max": v_max,
+        "policy": config.policy,
         "selected": {"split": "validation", **best},
         **({"base": config.residual, "residual_scale": config.residual_scale} if config.residual is not None else {}),
         "versions": _versions(),
         "commit": _commit(),
     }
+    metadata["files"] = file_digests(staging)
     (staging / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
     record_evaluation(staging, metadata)
     staging.rename(out)
@@ -212,6 +215,7 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     metadata["evaluation"] = {"scenario": "paper", "env_id": task, "seed": 0, **metrics}
     metadata["evaluation_band"] = rounding_band(policy, task, env_kwargs=shape)
     write_probe(folder, make_probe(policy, observations))
+    metadata["files"] = file_digests(folder)  # the probe is new: every file's SHA-256 again
     (folder / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
 
 

@@ -17,6 +17,7 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from agents.rl.model_files import MODEL_FILE, STATS_FILE, write_normalization
 from backlash_envs.registration import base_env_id
 from backlash_envs.rollout import run_batch
 from backlash_envs.statistics import iqm
@@ -100,10 +101,8 @@ class ValidationCallback(BaseCallback):
             self.best = point
             shutil.rmtree(self.best_dir, ignore_errors=True)
             self.best_dir.mkdir(parents=True)
-            self.model.save(self.best_dir / "model.zip")
-            normalizer = self.training_env
-            if hasattr(normalizer, "save"):
-                normalizer.save(str(self.best_dir / "vecnormalize.pkl"))
+            self.model.save(self.best_dir / MODEL_FILE)
+            write_normalization(self.training_env, self.best_dir / STATS_FILE)
 
     def write_curve(self, folder: Path) -> None:
         """Write ``learning_curve.csv``.
