@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
+from typing import Any
 
 from agents.rl.config import ALGOS
 
@@ -236,17 +238,36 @@ def _reproduce(args: argparse.Namespace) -> int:
     return reproduce_main(argv)
 
 
+class Terminated(Exception):
+    """SIGTERM, raised where the command is, so that it unwinds as an interrupt does."""
+
+
+def _terminate(signum: int, frame: Any) -> None:
+    raise Terminated
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line.
+    """Run the command line. An error ends in one line and status 2; SIGINT (Ctrl-C) and SIGTERM in
+    one line and status 130 and 143, after the command has removed what it had not finished (its
+    staging folder: nothing left looks like a result).
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return args.run(args)
+        return int(args.run(args))
     except (ValueError, FileNotFoundError, FileExistsError) as error:
         parser.exit(2, f"backlash {args.command}: error: {error}\n")
+    except KeyboardInterrupt:
+        sys.stderr.write(f"\nbacklash {args.command}: interrupted (SIGINT); nothing unfinished was kept\n")
+        return 130
+    except Terminated:
+        sys.stderr.write(f"\nbacklash {args.command}: terminated (SIGTERM); nothing unfinished was kept\n")
+        return 143
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":

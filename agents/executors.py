@@ -35,7 +35,9 @@ def run_jobs(
     :raises ValueError: if Ray is asked for but not installed.
     """
     if not ray and address is None:
-        return [function(job) for job in tqdm(jobs, desc=description, disable=not progress)]
+        # The bar as a context, so that an interrupt closes it before the command's last line.
+        with tqdm(total=len(jobs), desc=description, disable=not progress) as bar:
+            return [_step(bar, function(job)) for job in jobs]
     with ray_session(address) as ray_module:
         task = ray_module.remote(num_cpus=1)(function)
         pending = [task.remote(job) for job in jobs]
@@ -49,6 +51,11 @@ def run_jobs(
                     results[index[ref]] = ray_module.get(ref)
                     bar.update()
         return [results[i] for i in range(len(pending))]
+
+
+def _step(bar: Any, result: Any) -> Any:
+    bar.update()
+    return result
 
 
 @contextmanager

@@ -16,7 +16,7 @@ from agents.benchmark.policies import PolicySpec
 from agents.benchmark.summary import summarize, write_csv
 from agents.benchmark.tables import markdown_table, matrix_tables
 from backlash_envs.suites import OOD_DESCRIPTIONS
-from baselines.experiments.output_dir import prepare_output_dir
+from baselines.experiments.output_dir import staged_output
 
 
 def compare(
@@ -46,27 +46,40 @@ def compare(
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
     splits = check_splits(splits)
     plan_jobs(env_ids, policies, scenarios, splits)
-    out = prepare_output_dir(out, force)
+    with staged_output(out, force) as staging:
+        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits)
+
+
+def _write(
+    staging: Path,
+    env_ids: list[str],
+    policies: list[PolicySpec] | None,
+    scenarios: int,
+    progress: bool,
+    ray: bool,
+    address: str | None,
+    splits: tuple[str, ...],
+) -> str:
     rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits)
     summary = summarize(rows)
-    write_csv(out / "results.csv", summary)
-    write_csv(out / "episodes.csv", rows)
+    write_csv(staging / "results.csv", summary)
+    write_csv(staging / "episodes.csv", rows)
     test = [entry for entry in summary if entry["split"] == "test"]
     table = markdown_table(test, scenarios) if test else ""
-    (out / "results.md").write_text(table)
+    (staging / "results.md").write_text(table)
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
-        (out / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
+        (staging / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
     if len(splits) > 1:
         matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
-        (out / "matrix.md").write_text(matrix)
+        (staging / "matrix.md").write_text(matrix)
         table = table + "\n" + matrix
     for env_id in env_ids:
         name = env_id.split("/")[-1]
-        plot_paper_scenario(paper, env_id, out / f"paper_scenario_{name}.png")
+        plot_paper_scenario(paper, env_id, staging / f"paper_scenario_{name}.png")
         if scenarios and "test" in splits:
-            plot_profiles(rows, env_id, out / f"profiles_{name}.png")
-            plot_distributions(rows, env_id, out / f"distributions_{name}.png")
+            plot_profiles(rows, env_id, staging / f"profiles_{name}.png")
+            plot_distributions(rows, env_id, staging / f"distributions_{name}.png")
         if scenarios and len(splits) > 1:
-            plot_matrix(summary, env_id, out / f"matrix_{name}.png")
+            plot_matrix(summary, env_id, staging / f"matrix_{name}.png")
     return table

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -21,7 +22,7 @@ from agents.benchmark.policies import PolicySpec, spec_name
 from agents.benchmark.summary import read_summary, summarize, write_csv
 from agents.benchmark.tables import diverged_cell, format_cell, interval, policy_label
 from backlash_envs.registration import ENV_IDS
-from baselines.experiments.output_dir import prepare_output_dir
+from baselines.experiments.output_dir import staged_output
 
 #: The shipped policies' rows: the ``results.csv`` of the last full ``backlash compare``.
 SHIPPED_RESULTS = Path(__file__).resolve().parent / "data" / "results.csv"
@@ -119,13 +120,12 @@ def score(
     reference = [row for row in read_summary(shipped) if row["policy"] != spec_name(policy)]
     splits = check_splits(splits)
     plan_jobs(env_ids, [policy], scenarios, splits)  # every argument is checked before the folder is made
-    if out is not None:
-        out = prepare_output_dir(out, force)
-    rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits)
-    summary = summarize(rows)
-    text = card(summary, reference, scenarios) + failures(rows)
-    if out is not None:
-        write_csv(out / "results.csv", summary)
-        write_csv(out / "episodes.csv", rows)
-        (out / "card.md").write_text(text)
+    with staged_output(out, force) if out is not None else nullcontext(None) as staging:
+        rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits)
+        summary = summarize(rows)
+        text = card(summary, reference, scenarios) + failures(rows)
+        if staging is not None:
+            write_csv(staging / "results.csv", summary)
+            write_csv(staging / "episodes.csv", rows)
+            (staging / "card.md").write_text(text)
     return text

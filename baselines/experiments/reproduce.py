@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-from baselines.experiments.output_dir import prepare_output_dir
+from baselines.experiments.output_dir import staged_output
 from baselines.experiments.reproduction_figures import comparison_figure, scheme_figure
 from baselines.experiments.simulation import add_run_arguments, simulate
 from baselines.factory import make_policy
@@ -133,15 +133,16 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m baselines.experiments.reproduce", description=__doc__.split("\n\n")[0])
     add_run_arguments(parser, "folder for the figures and tables")
     args = parser.parse_args(argv)
-    out = prepare_output_dir(args.out, args.force)
-    rows, runs = reproduce(args.dt, args.duration)
-    table = markdown_table(rows, args.dt, args.duration)
-    (out / "reproduction.md").write_text(table)
-    (out / "reproduction.json").write_text(
-        json.dumps([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()} for row in rows], indent=2)
-    )
-    for path in write_figures(runs, out):
-        print(f"wrote {path}")
+    with staged_output(args.out, args.force) as staging:
+        rows, runs = reproduce(args.dt, args.duration)
+        table = markdown_table(rows, args.dt, args.duration)
+        (staging / "reproduction.md").write_text(table)
+        (staging / "reproduction.json").write_text(
+            json.dumps([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()} for row in rows], indent=2)
+        )
+        figures = write_figures(runs, staging)
+    for path in figures:
+        print(f"wrote {Path(args.out) / path.name}")
     print(table)
     return 0 if all(row["within_bound"] for row in rows) else 1
 

@@ -1,0 +1,55 @@
+"""SIGINT and SIGTERM on the long commands: one line, status 130 or 143, no traceback, and nothing
+left that looks finished (each writes into a hidden staging folder that the interrupt removes)."""
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+BACKLASH = Path(sys.executable).parent / "backlash"
+ARM = "backlash_envs/RobotArm-v0"
+
+COMMANDS = {
+    "compare": ["compare", "--envs", ARM, "--policies", "scheme1", "scheme2", "scheme1_aw", "--splits", "all", "--no-progress"],
+    "score": ["score", "scheme1", "--envs", ARM, "--splits", "all", "--no-progress"],
+    "reproduce": ["reproduce"],
+    "train": ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v0", "--timesteps", "100000", "--no-progress"],
+}
+
+
+def interrupt(command, sig, tmp_path):
+    out = tmp_path / "out"
+    argv = [str(BACKLASH), *COMMANDS[command], "--out", str(out)]
+    if command == "compare":
+        argv.remove("--no-progress")  # compare's bar is on its executor; the flag is score's and train's
+    process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    staging = tmp_path / ".out.partial"
+    deadline = time.time() + 120
+    while not staging.exists() and process.poll() is None and time.time() < deadline:
+        time.sleep(0.05)  # the command has claimed its staging folder: its handlers are in place
+    assert process.poll() is None, process.communicate()
+    time.sleep(0.5)
+    process.send_signal(sig)
+    _, stderr = process.communicate(timeout=120)
+    return process.returncode, stderr, out, staging
+
+
+@pytest.mark.parametrize("command", ["compare", "score", "reproduce", "train"])
+def test_sigint_ends_in_one_line_and_leaves_nothing_finished(command, tmp_path):
+    status, stderr, out, staging = interrupt(command, signal.SIGINT, tmp_path)
+    assert status == 130, stderr
+    assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == f"backlash {command}: interrupted (SIGINT); nothing unfinished was kept"
+    assert not out.exists()
+    if command != "train":  # a training run keeps its partial folder to resume from
+        assert not staging.exists()
+
+
+@pytest.mark.parametrize("command", ["compare", "train"])
+def test_sigterm_ends_in_one_line_with_status_143(command, tmp_path):
+    status, stderr, out, _ = interrupt(command, signal.SIGTERM, tmp_path)
+    assert status == 143 and "Traceback" not in stderr
+    assert stderr.strip().splitlines()[-1] == f"backlash {command}: terminated (SIGTERM); nothing unfinished was kept"
+    assert not out.exists()
