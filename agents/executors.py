@@ -8,7 +8,9 @@ both. ``ray=True`` starts a local Ray instance with one worker per core, bound t
 
 from __future__ import annotations
 
+import logging
 import os
+import socket
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
@@ -71,13 +73,41 @@ def ray_session(address: str | None = None) -> Iterator[Any]:
         yield ray_module
         return
     if address is None:
-        ray_module.init(num_cpus=os.cpu_count() or 1, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False)
+        ray_module.init(
+            num_cpus=os.cpu_count() or 1, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False, logging_level=logging.WARNING
+        )
     else:
-        ray_module.init(address=address, log_to_driver=False)
+        check_reachable(address)
+        try:
+            ray_module.init(address=address, log_to_driver=False, logging_level=logging.WARNING)
+        except Exception as error:  # Ray raises ConnectionError, AuthenticationError, RuntimeError (version) ...
+            raise ValueError(
+                f"cannot join the Ray cluster at {address}: {type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''} "
+                "(is its token in RAY_AUTH_TOKEN_PATH, and are Ray and Python the cluster's versions? see docs/cli)"
+            ) from None
     try:
         yield ray_module
     finally:
         ray_module.shutdown()
+
+
+def check_reachable(address: str, timeout: float = 3.0) -> None:
+    """Fail fast, before Ray retries for minutes, when nothing listens at ``address``.
+
+    :param address: ``HOST:PORT``.
+    :param timeout: seconds to wait for the connection.
+    :raises ValueError: naming the address and what to do, if it is malformed or unreachable.
+    """
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(f"--address must be HOST:PORT of a Ray head (ray start --head --port PORT), got {address!r}")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout):
+            pass
+    except OSError as error:
+        raise ValueError(
+            f"no Ray cluster answers at {address} ({error.strerror or error}); start one with ray start --head (docs/cli) or run without --address"
+        ) from None
 
 
 def _import_ray(local: bool) -> Any:
