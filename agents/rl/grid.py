@@ -2,7 +2,9 @@
 
 ``backlash train --algo A --env E --seeds 0 1 2 3 4 --out DIR`` writes ``DIR/seed<k>`` per seed.
 A seed whose folder already holds a finished model is skipped; an interrupted run leaves only its
-hidden ``.seed<k>.partial`` folder, which the next run starts afresh.
+hidden ``.seed<k>.partial`` folder, which the next run starts afresh. Two grids on one folder
+share the work: a seed another process is training (its lock, :mod:`agents.rl.locks`) is left to
+it on the first pass and waited for on the second, so no seed is trained twice and none is lost.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.executors import run_jobs
+from agents.rl.locks import FolderBusy
 from agents.rl.model_files import MODEL_FILE
 
 
@@ -30,6 +33,7 @@ class TrainJob:
     :param residual: the base of a residual agent, or ``None``.
     :param residual_scale: the residual correction's bound.
     :param progress: show the run's own progress bar (env steps).
+    :param wait: wait for another process that trains this seed, instead of leaving it.
     """
 
     algo: str
@@ -43,34 +47,45 @@ class TrainJob:
     residual: str | None = None
     residual_scale: float | None = None
     progress: bool = False
+    wait: bool = False
 
 
 def run_train_job(job: TrainJob) -> dict[str, Any]:
     """Train one seed unless its model exists.
 
     :param job: the run.
-    :return: ``{"seed", "out", "skipped"}`` and, when trained, the wall time.
+    :return: ``{"seed", "out", "skipped", "held"}`` (``held``: another process trains it) and, when
+        trained, the wall time.
     """
     import torch
 
     from agents.rl.training import train
 
+    skipped = {"seed": job.seed, "out": job.out, "skipped": True, "held": False}
     if (Path(job.out) / MODEL_FILE).is_file():
-        return {"seed": job.seed, "out": job.out, "skipped": True}
+        return skipped
     torch.set_num_threads(job.threads)
-    metadata = train(
-        job.algo,
-        job.env_id,
-        job.out,
-        timesteps=job.timesteps,
-        seed=job.seed,
-        progress=job.progress,
-        hyperparams=job.hyperparams,
-        command=job.command,
-        residual=job.residual,
-        residual_scale=job.residual_scale,
-    )
-    return {"seed": job.seed, "out": job.out, "skipped": False, "wall_time_s": metadata["wall_time_s"]}
+    try:
+        metadata = train(
+            job.algo,
+            job.env_id,
+            job.out,
+            timesteps=job.timesteps,
+            seed=job.seed,
+            progress=job.progress,
+            hyperparams=job.hyperparams,
+            command=job.command,
+            residual=job.residual,
+            residual_scale=job.residual_scale,
+            wait=job.wait,
+        )
+    except FolderBusy:
+        return {**skipped, "skipped": False, "held": True}
+    except FileExistsError:
+        if (Path(job.out) / MODEL_FILE).is_file():  # another process finished it meanwhile
+            return skipped
+        raise
+    return {"seed": job.seed, "out": job.out, "skipped": False, "held": False, "wall_time_s": metadata["wall_time_s"]}
 
 
 def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = None, progress: bool = True) -> list[dict[str, Any]]:
@@ -85,4 +100,11 @@ def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = No
     in_process = not ray and address is None
     if in_process:
         jobs = [replace(job, progress=progress) for job in jobs]
-    return run_jobs(run_train_job, jobs, ray=ray, address=address, progress=progress and (not in_process or len(jobs) > 1), description="train")
+    bar = progress and (not in_process or len(jobs) > 1)
+    results = run_jobs(run_train_job, jobs, ray=ray, address=address, progress=bar, description="train")
+    # Second pass: the seeds another process held, waited for (then skipped, or trained if it died).
+    held = [i for i, result in enumerate(results) if result["held"]]
+    waited = run_jobs(run_train_job, [replace(jobs[i], wait=True) for i in held], ray=ray, address=address, progress=False) if held else []
+    for i, result in zip(held, waited):
+        results[i] = result
+    return results

@@ -25,6 +25,7 @@ from agents.rl.agent_policy import AgentPolicy, algorithm_class, observation_sca
 from agents.rl.config import TrainingConfig, load_config
 from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.rl.loading import load_agent
+from agents.rl.locks import folder_lock
 from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
 from agents.rl.progress import ProgressBar
 from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, with_base, zero_residual
@@ -76,6 +77,7 @@ def train(
     command: str | None = None,
     residual: str | None = None,
     residual_scale: float | None = None,
+    wait: bool = False,
 ) -> dict[str, Any]:
     """Train ``algo`` on ``env_id`` and save it in ``out``.
 
@@ -94,14 +96,32 @@ def train(
     :param command: the command line to record (default: ``sys.argv``).
     :param residual: train a residual agent on top of this baseline (:mod:`agents.rl.residual`).
     :param residual_scale: the residual correction's bound (default :data:`agents.rl.residual.DEFAULT_SCALE`).
+    :param wait: if another process is training into ``out``, wait for it (then ``out`` exists and
+        this raises ``FileExistsError``) instead of raising :class:`~agents.rl.locks.FolderBusy`.
     :return: the metadata written.
     :raises FileExistsError: if ``out`` exists.
+    :raises agents.rl.locks.FolderBusy: if another process is training into ``out`` and ``wait`` is false.
     """
     config = load_config(algo, env_id, hyperparams, residual, residual_scale)
     seed = check_training_seed(seed)
     out = Path(out)
-    if out.exists():
-        raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
+    with folder_lock(out, wait):
+        if out.exists():
+            raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
+        return _train(algo, env_id, out, config, timesteps, seed, tensorboard, progress, command)
+
+
+def _train(
+    algo: str,
+    env_id: str,
+    out: Path,
+    config: TrainingConfig,
+    timesteps: int | None,
+    seed: int,
+    tensorboard: str | Path | None,
+    progress: bool,
+    command: str | None,
+) -> dict[str, Any]:
     budget = int(timesteps if timesteps is not None else config.n_timesteps)
     if budget < 1:
         raise ValueError(f"timesteps must be >= 1, got {budget}")
