@@ -40,22 +40,7 @@ def test_compare_on_ray_writes_what_compare_in_process_writes(local_ray, tmp_pat
 
 
 def test_a_second_process_joins_the_instance_with_address(local_ray, tmp_path):
-    address = local_ray.get_runtime_context().gcs_address
-    command = [
-        str(Path(sys.executable).parent / "backlash"),
-        "compare",
-        "--envs",
-        "backlash_envs/RobotArm-v0",
-        "--policies",
-        "pid",
-        "--scenarios",
-        "2",
-        "--out",
-        str(tmp_path / "joined"),
-        "--address",
-        address,
-    ]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    result = backlash_compare(local_ray.get_runtime_context().gcs_address, tmp_path / "joined", None)
     assert result.returncode == 0, result.stderr[-2000:]
     assert (tmp_path / "joined" / "results.csv").is_file()
 
