@@ -173,6 +173,7 @@ def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
 
 def _list(args: argparse.Namespace) -> int:
     from agents.benchmark.policies import published_policies
+    from agents.rl.config import SUPERVISED_AGENTS
     from agents.rl.pretrained import available_pretrained
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
     from baselines import POLICY_NAMES
@@ -180,7 +181,7 @@ def _list(args: argparse.Namespace) -> int:
     print("envs:      " + ", ".join(ENV_IDS) + " (the paper's scenarios)")
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
     print("baselines: " + ", ".join(POLICY_NAMES))
-    print("agents:    " + ", ".join(ALGOS) + "; residual agents: backlash train --residual BASE")
+    print("agents:    " + ", ".join(ALGOS) + "; residual agents: backlash train --residual BASE; supervised: " + ", ".join(SUPERVISED_AGENTS))
     published = published_policies()
     print(
         "published: "
