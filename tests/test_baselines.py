@@ -191,4 +191,5 @@ def test_policies_read_the_batched_env_and_drive_it():
         action, _ = policy.predict(obs, episode_start=start)
         obs, _, terminated, truncated, info = envs.step(action)
         start = terminated | truncated
-    assert not terminated.any() and np.all(np.abs(info["e"]) < 0.1)
+    # Fig. 6's band for the arm (0.05; the reproduction measures 0.019 after 10 s at this dt).
+    assert not terminated.any() and np.all(np.abs(info["e"]) < 0.05)

@@ -21,7 +21,8 @@ def test_history_appends_the_last_errors_and_inputs():
     assert env.observation_space.high[names.index("v_lag2")] == 50.0
     obs, _ = env.reset(seed=0)
     first_e = obs[names.index("e")]
-    np.testing.assert_allclose(obs[7:10], first_e) and np.testing.assert_allclose(obs[10:], 0.0)
+    np.testing.assert_allclose(obs[7:10], first_e)
+    np.testing.assert_allclose(obs[10:], 0.0)
     seen = [obs]
     for v in (3.0, -2.0, 5.0):
         obs, *_ = env.step(np.array([v], dtype=np.float32))

@@ -17,11 +17,20 @@ def test_paper_figures_of_merit_within_their_bounds(case):
     assert run["trajectory"]["adaptive"]["W"].shape[1] == 2
 
 
-@pytest.mark.parametrize("policy", ["scheme1", "scheme2"])
-@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"])
-def test_presets_stay_bounded_at_the_default_dt(env_id, policy):
+@pytest.mark.parametrize(
+    ("env_id", "policy", "band"),
+    # The paper's bands of the reproduction table at dt = 0.01 (docs/results.md: measured 0.0171,
+    # 0.0386, 0.0192, 0.0269 over 40 s); over 20 s the max after 10 s can only be smaller.
+    [
+        ("backlash_envs/Example1-v0", "scheme1", 0.02),
+        ("backlash_envs/Example1-v0", "scheme2", 0.05),
+        ("backlash_envs/RobotArm-v0", "scheme1", 0.05),
+        ("backlash_envs/RobotArm-v0", "scheme2", 0.05),
+    ],
+)
+def test_presets_stay_in_the_papers_bands_at_the_default_dt(env_id, policy, band):
     metrics = simulate(env_id, policy, env_kwargs={"duration": 20.0})["metrics"]
-    assert metrics["diverged"] == 0.0 and metrics["max_abs_ss"] <= 0.1
+    assert metrics["diverged"] == 0.0 and metrics["max_abs_ss"] <= band
 
 
 def test_reproduce_command_writes_figures_and_refuses_to_overwrite(tmp_path, capsys):
