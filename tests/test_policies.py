@@ -149,3 +149,15 @@ def test_a_guarded_policy_passes_a_good_policy_through_unchanged():
     obs, _ = envs.reset(seed=[3, 4])
     np.testing.assert_array_equal(guarded.predict(obs)[0], plain.predict(obs)[0])
     assert not guarded.failed.any()
+
+
+def test_a_guarded_policy_on_the_single_env_answers_in_its_shape(user_module):
+    import gymnasium as gym
+
+    from backlash_envs.rollout import run_episode
+
+    env = gym.make(ARM, duration=11.0)
+    guarded = GuardedPolicy.build(f"{user_module}:make_policy_pid", env)
+    _, metrics = run_episode(env, guarded, seed=0)
+    _, plain = run_episode(env, make_policy("pid", env), seed=0)
+    assert metrics == plain

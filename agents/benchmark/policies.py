@@ -231,4 +231,5 @@ class GuardedPolicy:
             return np.zeros((size, 1)), state
         action = action.reshape(size, 1)
         self._fail(~np.isfinite(action[:, 0]), "predict returned a non-finite action")
-        return np.where(self.failed[:, None], 0.0, action), state
+        guarded = np.where(self.failed[:, None], 0.0, action)
+        return (guarded[0] if np.ndim(observation) == 1 else guarded), state
