@@ -73,8 +73,14 @@ def ray_session(address: str | None = None) -> Iterator[Any]:
         yield ray_module
         return
     if address is None:
+        # address="local": always a new instance, never a cluster that ray start left on this machine.
         ray_module.init(
-            num_cpus=os.cpu_count() or 1, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False, logging_level=logging.WARNING
+            address="local",
+            num_cpus=os.cpu_count() or 1,
+            include_dashboard=False,
+            _node_ip_address="127.0.0.1",
+            log_to_driver=False,
+            logging_level=logging.WARNING,
         )
     else:
         check_reachable(address)

@@ -101,6 +101,9 @@ def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp
     assert "seed 3:" in captured.out and "seed 4:" in captured.out and "trained in" in captured.out
     # In-process, each run shows its own bar of env steps, and one bar counts the runs.
     assert "sac backlash_envs/Example1Randomized-v0 seed 3" in captured.err and "120/120" in captured.err and "2/2" in captured.err
-    assert sorted(path.name for path in (tmp_path / "grid").iterdir() if not path.name.startswith(".")) == ["seed3", "seed4"]  # and their hidden locks
+    assert sorted(path.name for path in (tmp_path / "grid").iterdir() if not path.name.startswith(".")) == [
+        "seed3",
+        "seed4",
+    ]  # and their hidden locks
     assert main(argv) == 0
     assert captured.out.count("skipped") == 0 and capsys.readouterr().out.count("already there, skipped") == 2

@@ -50,5 +50,18 @@ def test_training_sac_with_sb3_directly_then_scoring_it(tmp_path):
 
 def test_compare_puts_a_builtin_and_ones_own_controller_in_one_table(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(EXAMPLES))
-    out = run(BACKLASH, "compare", "--policies", "scheme1_aw", "sliding_mode:make_policy", "--envs", ARM, "--scenarios", "1", "--out", tmp_path / "c", env=env)
+    out = run(
+        BACKLASH,
+        "compare",
+        "--policies",
+        "scheme1_aw",
+        "sliding_mode:make_policy",
+        "--envs",
+        ARM,
+        "--scenarios",
+        "1",
+        "--out",
+        tmp_path / "c",
+        env=env,
+    )
     assert "| RobotArm-v0 | scheme1_aw | 1 | 1 |" in out and "| RobotArm-v0 | sliding_mode:make_policy | 1 | 1 |" in out

@@ -13,7 +13,9 @@ from agents.rl.locks import FolderBusy, folder_lock
 
 ENV = "backlash_envs/RobotArmRandomized-v0"
 BACKLASH = Path(sys.executable).parent / "backlash"
-HOLD = "import sys, time\nfrom agents.rl.locks import folder_lock\nwith folder_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n"
+HOLD = (
+    "import sys, time\nfrom agents.rl.locks import folder_lock\nwith folder_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n"
+)
 
 
 def test_a_live_holder_is_named_and_a_dead_ones_lock_is_free(tmp_path):

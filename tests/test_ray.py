@@ -66,8 +66,10 @@ def token_head(tmp_path_factory):
     processes (and only they) are ended by id afterwards."""
     import os
     import secrets
+    import shutil
     import signal
     import socket
+    import tempfile
 
     folder = tmp_path_factory.mktemp("head")
     token = folder / "token"
@@ -78,6 +80,7 @@ def token_head(tmp_path_factory):
     env = dict(os.environ, RAY_AUTH_TOKEN_PATH=str(token), RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER="0")
     before = set(ray_processes())
     ray = str(Path(sys.executable).parent / "ray")
+    temp_dir = tempfile.mkdtemp(prefix="rayhead", dir="/tmp")  # short: Ray's socket paths must fit 107 bytes
     started = subprocess.run(
         [
             ray,
@@ -115,6 +118,7 @@ def token_head(tmp_path_factory):
                 os.kill(pid, signal.SIGKILL)
             except ProcessLookupError:
                 pass
+        shutil.rmtree(temp_dir, ignore_errors=True)
 
 
 def backlash_compare(address, out, env):
