@@ -20,7 +20,7 @@ from typing import Any
 from agents.benchmark.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suite, plan_jobs
 from agents.benchmark.policies import PolicySpec, spec_name
 from agents.benchmark.summary import read_summary, summarize, write_csv
-from agents.benchmark.tables import diverged_cell, format_cell, interval, policy_label
+from agents.benchmark.tables import diverged_cell, format_cell, interval, number, policy_label
 from backlash_envs.registration import ENV_IDS
 from baselines.experiments.output_dir import staged_output
 
@@ -73,7 +73,7 @@ def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios
             lines.append(
                 f"| {'**' + row['policy'] + '** (yours)' if mine else policy_label(row)} | {row['seeds']:.0f} | {row['episodes']:.0f} | "
                 f"{diverged_cell(row)} | {interval(row, 'rmse_ss')} | {format_cell(row['tv_rate_median'], '.0f')} | "
-                f"{format_cell(row['paper_rmse_ss'])} | {'' if mine else verdict(yours, row)} |"
+                f"{number(row['paper_rmse_ss'])} | {'' if mine else verdict(yours, row)} |"
             )
         if not others:
             lines += ["", f"No shipped rows for {yours['env']} on {yours['split']} in {SHIPPED_RESULTS.name}."]
