@@ -259,10 +259,13 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         if self.history:
             self._lags_e = [self._last_e] + self._lags_e[:-1]
             self._lags_v = [self._v] + self._lags_v[:-1]
-        v_in, self._line = self.delay.push(self._line, v)
+        v_in, self._line = self.delay.push(self._line, v) if self.delay.periods else (v, self._line)
         backlash = self.backlash
-        growth = BacklashWear.growth(self._wear_rate, self._t)
-        u = backlash_update(self._u, v_in, backlash.m_l, backlash.m_r, backlash.b_l * growth, backlash.b_r * growth, SCALAR)
+        b_l, b_r = backlash.b_l, backlash.b_r
+        if self._wear_rate:
+            growth = BacklashWear.growth(self._wear_rate, self._t)
+            b_l, b_r = b_l * growth, b_r * growth
+        u = backlash_update(self._u, v_in, backlash.m_l, backlash.m_r, b_l, b_r, SCALAR)
         # The load enters the last equation beside g u: the plant integrates u + d / g.
         held = u if self.disturbance is None else u + self.disturbance.value(self._t, self._load, SCALAR) / self.plant.input_gain
         try:
