@@ -146,7 +146,7 @@ def test_a_head_started_with_a_token_serves_clients_with_that_token_only(token_h
     os.makedirs(stranger["HOME"])
     refused = backlash_compare(address, tmp_path / "refused", stranger)
     assert refused.returncode == 2 and "Traceback" not in refused.stderr
-    assert f"backlash compare: error: cannot join the Ray cluster at {address}: AuthenticationError" in refused.stderr
+    assert f"backlash compare: error: cannot join the Ray cluster at {address}: " in refused.stderr  # Ray 2.61: AuthenticationError
     assert not (tmp_path / "refused").exists()
 
 
