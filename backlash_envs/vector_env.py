@@ -152,8 +152,11 @@ class BacklashTrackingVectorEnv(VectorEnv):
         template, n, b = self.template, self.template.plant.n, self._backlash
         v_in, self._line = template.delay.push(self._line, v)
         time = self._time()
-        growth = BacklashWear.growth(self._wear_rate, time)
-        u = backlash_update(self._u, v_in, b["m_l"], b["m_r"], b["b_l"] * growth, b["b_r"] * growth, np)
+        b_l, b_r = b["b_l"], b["b_r"]
+        if template.wear.active:
+            growth = BacklashWear.growth(self._wear_rate, time)
+            b_l, b_r = b_l * growth, b_r * growth
+        u = backlash_update(self._u, v_in, b["m_l"], b["m_r"], b_l, b_r, np)
         held = u if template.disturbance is None else u + template.disturbance.value(time, self._load, np) / template.plant.input_gain
         with np.errstate(all="ignore"):
             x = rk4_hold(template.plant, self._x, held, template.dt, template.substeps, np)
