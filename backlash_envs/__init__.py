@@ -1,12 +1,12 @@
 """Gymnasium envs of strict-feedback plants behind an asymmetric backlash actuator (Lai et al. 2016).
 
 ``import backlash_envs`` registers ``backlash_envs/Example1-v0`` and ``backlash_envs/RobotArm-v0``
-(the paper's scenarios) and their randomised training ids ``backlash_envs/Example1Randomized-v0``
-and ``backlash_envs/RobotArmRandomized-v0``.
+(the paper's scenarios), ``backlash_envs/MotorArm-v0`` (the arm with its motor's armature, order 3)
+and their randomised training ids ``backlash_envs/<Name>Randomized-v0``.
 """
 
 from backlash_envs.actuator import AsymmetricBacklash, backlash_update
-from backlash_envs.plants import CustomPlant, Example1, RobotArm, StrictFeedbackPlant
+from backlash_envs.plants import CustomPlant, Example1, MotorArm, RobotArm, StrictFeedbackPlant
 from backlash_envs.references import CallableReference, Reference, Sine, SumOfSines
 from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS, PAPER_SCENARIOS, RANDOMIZED_IDS, register_envs
 from backlash_envs.rewards import TrackingReward
@@ -28,6 +28,7 @@ __all__ = [
     "CustomPlant",
     "Example1",
     "Reference",
+    "MotorArm",
     "RobotArm",
     "Sine",
     "StrictFeedbackPlant",

@@ -89,6 +89,69 @@ class RobotArm(StrictFeedbackPlant):
         return np.array([0.3, 0.1])
 
 
+class MotorArm(StrictFeedbackPlant):
+    """The single-link arm (58) driven by a brush DC motor whose armature dynamics are kept, order 3.
+
+    ``J q'' + D q' + M g l sin(q) = K_t i`` and ``L i' + R i + K_b q' = u`` (the armature voltage,
+    the actuator's output), the "robotic load turned by a brush DC motor" of Dawson, Carroll and
+    Schneider (IEEE Trans. Control Syst. Technol. 2(3), 1994), the standard third-order example of
+    integrator backstepping. With ``x = (q, q', K_t i / J)`` it is of the class (1) with unit gains
+    in the first two equations:
+
+    ``x_1' = x_2``, ``x_2' = x_3 - (D / J) x_2 - (M g l / J) sin(x_1)``,
+    ``x_3' = (K_t / (J L)) u - (R / L) x_3 - (K_t K_b / (J L)) x_2``.
+
+    The mechanical constants are the paper's (58). The armature's are normalised (``K_t = K_b = 1``,
+    ``L = 1``, ``R = 1``: input gain 1, electrical pole at 1 rad/s), so that the current is a state
+    the controller must steer inside the tracking band; a physical ``L / R`` of milliseconds would
+    make the current an algebraic function of ``u`` at ``dt = 0.01`` and the plant the arm again.
+    Holding the link at ``q`` takes ``x_3 = 19.6 sin q`` and ``u = R x_3 / K_t``: up to about 20.
+
+    :param J: rotational inertia, > 0.
+    :param D: damping coefficient, > 0.
+    :param M: mass, > 0.
+    :param l: distance from the joint to the centre of mass, > 0.
+    :param g: gravitational acceleration, > 0.
+    :param K_t: torque constant, > 0.
+    :param K_b: back-EMF constant, > 0.
+    :param L: armature inductance, > 0.
+    :param R: armature resistance, > 0.
+    """
+
+    n = 3
+
+    def __init__(
+        self,
+        J: float = 1.0,
+        D: float = 2.0,
+        M: float = 2.0,
+        l: float = 1.0,
+        g: float = 9.8,
+        K_t: float = 1.0,
+        K_b: float = 1.0,
+        L: float = 1.0,
+        R: float = 1.0,
+    ) -> None:
+        self.J, self.D = check_positive("J", J), check_positive("D", D)
+        self.M, self.l, self.g = check_positive("M", M), check_positive("l", l), check_positive("g", g)
+        self.K_t, self.K_b = check_positive("K_t", K_t), check_positive("K_b", K_b)
+        self.L, self.R = check_positive("L", L), check_positive("R", R)
+        self.input_gain = self.K_t / (self.J * self.L)
+        self._gravity = self.M * self.g * self.l / self.J
+        self._damping = self.D / self.J
+        self._resistive = self.R / self.L
+        self._back_emf = self.K_t * self.K_b / (self.J * self.L)
+
+    def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
+        # The link's equation divided by J, the armature's multiplied by K_t / (J L).
+        dx2 = x[2] - self._damping * x[1] - self._gravity * xp.sin(x[0])
+        dx3 = self.input_gain * u - self._resistive * x[2] - self._back_emf * x[1]
+        return [x[1], dx2, dx3]
+
+    def default_x0(self) -> np.ndarray:
+        return np.array([0.3, 0.1, 0.0])
+
+
 class CustomPlant(StrictFeedbackPlant):
     """A user's plant: its order ``n`` and a NumPy function ``f(x) -> (f_1, ..., f_n)``.
 
@@ -129,14 +192,14 @@ class CustomPlant(StrictFeedbackPlant):
         return self._x0.copy()
 
 
-PLANTS: dict[str, type[StrictFeedbackPlant]] = {"example1": Example1, "robot_arm": RobotArm}
+PLANTS: dict[str, type[StrictFeedbackPlant]] = {"example1": Example1, "robot_arm": RobotArm, "motor_arm": MotorArm}
 
 
 def make_plant(spec: str | StrictFeedbackPlant, **params: float) -> StrictFeedbackPlant:
     """Return a plant from a name in :data:`PLANTS` with keyword parameters, or an instance as is.
 
-    :param spec: ``"example1"``, ``"robot_arm"`` or a :class:`StrictFeedbackPlant`.
-    :param params: the plant's parameters (for ``robot_arm``: ``J, D, M, l, g``).
+    :param spec: ``"example1"``, ``"robot_arm"``, ``"motor_arm"`` or a :class:`StrictFeedbackPlant`.
+    :param params: the plant's parameters (``robot_arm``: ``J, D, M, l, g``; ``motor_arm``: those and ``K_t, K_b, L, R``).
     :raises ValueError: on an unknown name or parameter.
     """
     if isinstance(spec, StrictFeedbackPlant):

@@ -30,6 +30,14 @@ PAPER_SCENARIOS: dict[str, dict[str, Any]] = {
         "backlash": {"m_l": 1.0, "m_r": 1.1, "b_l": -3.0, "b_r": 4.0},
         "x0": (0.3, 0.1),
     },
+    # The arm of (58) with its motor's armature (order 3), behind the arm's backlash. The current
+    # state reaches about 30 at the training distribution's fastest sines: the bound is 50.
+    "backlash_envs/MotorArm-v0": {
+        "plant": "motor_arm",
+        "backlash": {"m_l": 1.0, "m_r": 1.1, "b_l": -3.0, "b_r": 4.0},
+        "x0": (0.3, 0.1, 0.0),
+        "x_limit": 50.0,
+    },
 }
 
 #: The tasks: one base id per plant.

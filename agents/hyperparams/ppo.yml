@@ -29,9 +29,16 @@ backlash_envs/Example1Randomized-v0: &ppo-defaults
 backlash_envs/RobotArmRandomized-v0:
   <<: *ppo-defaults
 
+# The arm with its motor's armature (order 3): the same design, not retuned.
+backlash_envs/MotorArmRandomized-v0:
+  <<: *ppo-defaults
+
 # The paper's scenario alone (not what the shipped agents train on).
 backlash_envs/Example1-v0:
   <<: *ppo-defaults
 
 backlash_envs/RobotArm-v0:
+  <<: *ppo-defaults
+
+backlash_envs/MotorArm-v0:
   <<: *ppo-defaults
