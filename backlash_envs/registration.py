@@ -2,9 +2,10 @@
 
 - ``backlash_envs/Example1-v0``, ``backlash_envs/RobotArm-v0``: the paper's plant, backlash,
   initial state and reference ``sin t`` (the ``paper`` split).
-- ``backlash_envs/Example1Randomized-v0``, ``backlash_envs/RobotArmRandomized-v0``: the same with
-  ``randomize=True`` (the ``train`` split), so that ``gym.make``, RL Zoo and SB3 train on the
-  distribution with no keywords. The held-out lists are :mod:`backlash_envs.suites`.
+- ``backlash_envs/MotorArm-v0``: the arm with its motor's armature (order 3,
+  :class:`~backlash_envs.plants.MotorArm`), behind the arm's backlash, reference ``sin t``.
+- ``backlash_envs/<Name>Randomized-v0``: each with ``randomize=True`` (the ``train`` split), so
+  that ``gym.make``, RL Zoo and SB3 train on the distribution with no keywords. The held-out lists are :mod:`backlash_envs.suites`.
 """
 
 from __future__ import annotations
@@ -42,6 +43,9 @@ PAPER_SCENARIOS: dict[str, dict[str, Any]] = {
 
 #: The tasks: one base id per plant.
 ENV_IDS = tuple(PAPER_SCENARIOS)
+
+#: The paper's own two plants (its reproduction and robustness studies run on these only).
+PAPER_ENV_IDS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
 
 #: The training ids: randomised id -> its base id.
 RANDOMIZED_IDS: dict[str, str] = {env_id.replace("-v0", "Randomized-v0"): env_id for env_id in ENV_IDS}

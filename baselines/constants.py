@@ -162,13 +162,20 @@ class CommandLimits:
 
     :param alpha_max: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}``, > 0 (one,
         or one per virtual control).
+    :param tau_alpha: time constant, >= 0, of the command filter whose rate ``alpha_i^c'`` is fed
+        forward into ``alpha_{i+1}`` (Farrell et al. 2009); 0 (the default) feeds nothing forward,
+        as the paper's steps, whose fuzzy terms absorb ``alpha_i'``.
     """
 
     alpha_max: Any = 5.0
+    tau_alpha: float = 0.0
 
     def check_limits(self) -> None:
-        """Validate ``alpha_max`` (called by the schemes' ``__post_init__``)."""
+        """Validate ``alpha_max`` and ``tau_alpha`` (called by the schemes' ``__post_init__``)."""
         object.__setattr__(self, "alpha_max", _positive("alpha_max", self.alpha_max))
+        if isinstance(self.tau_alpha, bool) or not isinstance(self.tau_alpha, (int, float)) or not 0.0 <= self.tau_alpha < np.inf:
+            raise ValueError(f"tau_alpha must be a finite number >= 0, got {self.tau_alpha!r}")
+        object.__setattr__(self, "tau_alpha", float(self.tau_alpha))
 
     def command_limits(self, n: int) -> tuple[float, ...]:
         """The limits of ``alpha_1..alpha_{n-1}``.
@@ -235,16 +242,25 @@ class PIDConstants:
     the measurable part of the error's rate); ``I`` stops integrating while ``v`` is saturated and
     the error would push it further.
 
+    For a plant of order 3 or more, ``kdd`` adds ``- kdd (x3 - yr'')``, the measurable part of
+    ``e''`` (a PID with acceleration feedback: the current of a motor drive); 0 leaves the PID.
+
     :param kp: proportional gain, > 0.
     :param ki: integral gain, > 0.
     :param kd: derivative gain, > 0.
+    :param kdd: acceleration gain, >= 0 (read only for plants of order >= 3).
     """
 
     kp: float = 60.0
     ki: float = 40.0
     kd: float = 15.0
+    kdd: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd"):
             (value,) = _positive(name, getattr(self, name))
             object.__setattr__(self, name, value)
+        (kdd,) = _per_step("kdd", self.kdd)
+        if kdd < 0.0:
+            raise ValueError(f"kdd must be >= 0, got {self.kdd!r}")
+        object.__setattr__(self, "kdd", kdd)

@@ -27,7 +27,7 @@ BASELINES: dict[str, tuple[Callable[..., BaselinePolicy], dict[str, Any], Any]] 
     "pid": (PID, presets.PID_GAINS, PIDConstants()),
     "uncompensated": (Uncompensated, presets.SCHEME_I, SchemeIConstants()),
     "zero": (Zero, {}, None),
-    "oracle": (Oracle, {}, OracleConstants()),
+    "oracle": (Oracle, presets.ORACLE, OracleConstants()),
 }
 
 #: Baselines that read the env's hidden state (marked privileged in every table).

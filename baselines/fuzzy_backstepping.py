@@ -86,7 +86,7 @@ class FuzzyBackstepping(BaselinePolicy):
         return {"W": list(self.constants.step("W0", n)), "eps": list(self.constants.step("eps0", n))}
 
     def backstep(
-        self, obs: dict[str, Any], state: State, xp: Any, limits: Sequence[float] | None = None
+        self, obs: dict[str, Any], state: State, xp: Any, limits: Sequence[float] | None = None, tau_alpha: float = 0.0
     ) -> tuple[Any, list[tuple[Any, Any, Any]], list[Any]]:
         """The steps ``i = 1..n``.
 
@@ -95,13 +95,18 @@ class FuzzyBackstepping(BaselinePolicy):
         :param xp: the array namespace.
         :param limits: magnitude limits of the virtual controls ``alpha_1..alpha_{n-1}`` (the
             saturation-aware schemes' command limits), or ``None`` for the paper's laws.
+        :param tau_alpha: with limits, the command filter's time constant: ``tau_alpha > 0`` adds the
+            filtered rate of the limited ``alpha_i`` (a dirty derivative; its state is
+            ``state["alpha_filter"]`` and ``state["alpha_fresh"]``, 1 until the first sample) to
+            ``alpha_{i+1}``, and ``y_r'`` to ``alpha_1``; 0 adds nothing.
         :return: ``alpha_n``; per step, ``(z_i, phi_i^T phi_i, tanh(z_i / varsigma_i))``; per step
             ``i < n``, the excess ``alpha_i^c - alpha_i`` of the limited virtual control (0 without limits).
         """
         x = [obs[name] for name in self._x_names]
         yr, yr_d1 = obs["yr"], obs["yr_d1"]
         W, eps = state["W"], state["eps"]
-        alpha, terms, excess = yr, [], []
+        # With the command filter, alpha_0 = y_r's rate is y_r', known: fed forward into alpha_1.
+        alpha, terms, excess, rate = yr, [], [], (yr_d1 if tau_alpha > 0.0 else 0.0)
         last = len(self._steps) - 1
         # phi_i^T phi_i is the product of per-input factors and Z_i is contained in Z_{i+1}, so each
         # step multiplies in only its new inputs x_i, epshat_{i-1}, What_{i-1}.
@@ -111,14 +116,27 @@ class FuzzyBackstepping(BaselinePolicy):
             if i > 0:
                 phi_sq = phi_sq * self._mu_x.factor(x[i], xp) * self._mu_eps.factor(eps[i - 1], xp) * self._mu_W.factor(W[i - 1], xp)
             smooth_sign = xp.tanh(z * inv_varsigma)
-            # (15)/(43): the virtual control of step i.
-            alpha = -k * z - z * W[i] * phi_sq * half_inv_a2 - eps[i] * smooth_sign
+            # (15)/(43): the virtual control of step i, plus the command filter's rate of alpha_{i-1}.
+            alpha = -k * z - z * W[i] * phi_sq * half_inv_a2 - eps[i] * smooth_sign + rate
             terms.append((z, phi_sq, smooth_sign))
             if i < last:
                 limited = alpha if limits is None else xp.minimum(xp.maximum(alpha, -limits[i]), limits[i])
                 excess.append(limited - alpha)
                 alpha = limited
+                if tau_alpha > 0.0:
+                    rate = self._filter_rate(state, i, alpha, tau_alpha)
+        if tau_alpha > 0.0:
+            state["alpha_fresh"][0] = 0.0 * state["alpha_fresh"][0]
         return alpha, terms, excess
+
+    def _filter_rate(self, state: State, i: int, alpha: Any, tau: float) -> Any:
+        """The dirty derivative ``(alpha_i - a_i) / (tau + dt)``; advances the filter's state ``a_i``
+        (which the first sample sets to ``alpha_i`` itself: rate 0)."""
+        fresh, memory = state["alpha_fresh"][0], state["alpha_filter"]
+        previous = fresh * alpha + (1.0 - fresh) * memory[i]
+        rate = (alpha - previous) / (tau + self.facts.dt)
+        memory[i] = previous + rate * self.facts.dt
+        return rate
 
     def adapt(self, terms: list[tuple[Any, Any, Any]], state: State) -> None:
         """One forward-Euler step of (23)-(24) over the control period.

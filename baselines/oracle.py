@@ -16,13 +16,22 @@ from baselines.constants import OracleConstants
 from baselines.policy import BaselinePolicy, EnvFacts, State
 
 
+#: The orders the oracle's surface is written for.
+ORDERS = (2, 3)
+#: Step of the central difference that gives ``y''`` from the model.
+DIFFERENCE_STEP = 1e-5
+
+
 class Oracle(BaselinePolicy):
-    """Model-based discrete-time law with the exact backlash inverse, for plants of order 2.
+    """Model-based discrete-time law with the exact backlash inverse, for plants of order 2 and 3.
 
     - **Law.** With the model's exact rate ``e' = f_1(x_1) + x_2 - y_r'``, the sliding variable
-      ``s = e' + rate_max tanh(lam e / rate_max)`` (a surface whose demanded ``|e'|`` is bounded by
+      ``s_1 = e' + rate_max tanh(lam e / rate_max)`` (a surface whose demanded ``|e'|`` is bounded by
       ``rate_max``, so a large initial error never asks ``x_2`` for more than the input can hold) is
-      driven as ``s_{k+1} = exp(-c dt) s_k``. The actuator output ``u`` that achieves it is found on
+      driven as ``s_{k+1} = exp(-c dt) s_k`` with ``s = s_1`` for order 2 and, for order 3,
+      ``s = s_1' + lam s_1 = e'' + lam sech^2(lam e / rate_max) e' + lam s_1`` (``s_1`` then decays at
+      ``lam`` once ``s`` is held near 0). ``y'' `` is the model's: the central difference of
+      ``y' = f_1(x_1) + x_2`` along ``x'`` (``y'`` does not depend on ``x_3`` or ``u``). The actuator output ``u`` that achieves it is found on
       the model itself: the env's RK4 predicts ``x_{k+1}`` for two trial outputs, and two secant
       steps solve for ``u`` (``s_{k+1}`` is nearly affine in ``u``).
     - **Exact inverse.** Knowing ``u_{k-1}`` and the backlash, the input that makes the actuator
@@ -32,12 +41,12 @@ class Oracle(BaselinePolicy):
     :param facts: the env's facts.
     :param constants: the law's constants.
     :param source: the unwrapped env (``privileged_state()``), single or batched.
-    :raises ValueError: if the plant's order is not 2 or the env offers no privileged state.
+    :raises ValueError: if the plant's order is not 2 or 3, or the env offers no privileged state.
     """
 
     def __init__(self, facts: EnvFacts, constants: OracleConstants, source: Any) -> None:
-        if facts.n != 2:
-            raise ValueError(f"the oracle supports plants of order 2, got order {facts.n}")
+        if facts.n not in ORDERS:
+            raise ValueError(f"the oracle supports plants of order 2 or 3, got order {facts.n}")
         if not hasattr(source, "privileged_state"):
             raise ValueError(f"the oracle needs a backlash env with privileged_state(), got {source!r}")
         self.constants, self.source = constants, source
@@ -50,14 +59,14 @@ class Oracle(BaselinePolicy):
         c, dt = self.constants, self.facts.dt
         truth = self.source.privileged_state()
         x, u_prev, t = truth["x"], truth["u"], truth["t"]
-        plant, substeps = self.source.plant, self._substeps()
-        reference_now = truth["reference"].derivatives(t, 1, xp)
-        reference_next = truth["reference"].derivatives(t + dt, 1, xp)
-        target = math.exp(-c.c * dt) * self._sliding(plant.derivatives(x, 0.0 * u_prev, xp)[0], x[0], reference_now, xp)
+        plant, substeps, order = self.source.plant, self._substeps(), self.facts.n - 1
+        reference_now = truth["reference"].derivatives(t, order, xp)
+        reference_next = truth["reference"].derivatives(t + dt, order, xp)
+        target = math.exp(-c.c * dt) * self._surface(plant, x, reference_now, xp)
 
         def miss(u: Any) -> Any:
             x_next = rk4_hold(plant, x, u, dt, substeps, xp)
-            return self._sliding(plant.derivatives(x_next, 0.0 * u, xp)[0], x_next[0], reference_next, xp) - target
+            return self._surface(plant, x_next, reference_next, xp) - target
 
         # Two secant steps from u_{k-1} and u_{k-1} + 1: s_{k+1}(u) is affine up to O(dt^2) terms.
         u_a, u_b = u_prev, u_prev + 1.0
@@ -68,9 +77,21 @@ class Oracle(BaselinePolicy):
             u_a, f_a, u_b, f_b = u_b, f_b, u_c, miss(u_c)
         return self._inverse(u_b, u_prev, obs["v_prev"], truth["backlash"], xp)
 
-    def _sliding(self, x1_rate: Any, x1: Any, reference: list[Any], xp: Any) -> Any:
+    def _surface(self, plant: Any, x: Any, reference: list[Any], xp: Any) -> Any:
+        """``s`` at the state ``x`` and the reference's derivatives ``y_r .. y_r^(n-1)``."""
         c = self.constants
-        return (x1_rate - reference[1]) + c.rate_max * xp.tanh(c.lam * (x1 - reference[0]) / c.rate_max)
+        x_rate = plant.derivatives(x, 0.0 * x[0], xp)
+        e, e_rate = x[0] - reference[0], x_rate[0] - reference[1]
+        bounded = xp.tanh(c.lam * e / c.rate_max)
+        s_1 = e_rate + c.rate_max * bounded
+        if self.facts.n == 2:
+            return s_1
+        # y'' = d/dt y'(x): central difference along x' (y' reads x_1, x_2 only, so u does not enter).
+        h = DIFFERENCE_STEP
+        ahead = plant.derivatives([xi + h * dxi for xi, dxi in zip(x, x_rate)], 0.0 * x[0], xp)[0]
+        behind = plant.derivatives([xi - h * dxi for xi, dxi in zip(x, x_rate)], 0.0 * x[0], xp)[0]
+        e_accel = (ahead - behind) / (2.0 * h) - reference[2]
+        return e_accel + c.lam * (1.0 - bounded * bounded) * e_rate + c.lam * s_1
 
     def _inverse(self, u: Any, u_prev: Any, v_prev: Any, backlash: dict[str, Any], xp: Any) -> Any:
         m_l, m_r, b_l, b_r = backlash["m_l"], backlash["m_r"], backlash["b_l"], backlash["b_r"]

@@ -13,11 +13,18 @@ Common to all presets:
 
 from __future__ import annotations
 
-from baselines.constants import PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
+from baselines.constants import OracleConstants, PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
 
 #: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
 PAPER_W0 = (0.4, 0.5)
 PAPER_EPS0 = (0.5, 0.8)
+#: The third plant (``MotorArm-v0``, order 3): the paper gives no constants for it. Its paper-form
+#: presets (``scheme1``, ``scheme2``) are the arm's, the last step's entries repeated for step 3
+#: (the paper's laws as they are, whatever they do). Its saturation-aware presets and PID were tuned
+#: on its validation seeds only, like the arm's.
+MOTOR = "backlash_envs/MotorArm-v0"
+MOTOR_W0 = (*PAPER_W0, PAPER_W0[-1])
+MOTOR_EPS0 = (*PAPER_EPS0, PAPER_EPS0[-1])
 
 #: Scheme I. ``k = (60, 30)``: the steady error scales as about ``1/k_1`` (step 1 has to
 #: dominate ``f_1 - y_r'``); 60 gives the paper's 0.02 band with margin, and ``k_2 = 30`` keeps
@@ -31,6 +38,7 @@ PAPER_EPS0 = (0.5, 0.8)
 SCHEME_I = {
     "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
     "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
+    MOTOR: SchemeIConstants(k=(60.0, 30.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=MOTOR_W0, eps0=MOTOR_EPS0),
 }
 
 #: Scheme II. ``gamma = 0.01``: ``eta`` only grows (``z_n Q >= 0``) and must settle in the first
@@ -50,14 +58,20 @@ SCHEME_I = {
 SCHEME_II = {
     "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
     "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, W0=PAPER_W0, eps0=PAPER_EPS0),
+    MOTOR: SchemeIIConstants(k=(40.0, 10.0, 10.0), gamma=0.01, eta0=2.0, W0=MOTOR_W0, eps0=MOTOR_EPS0),
 }
 
 #: PID, tuned by hand on the paper's scenario at ``dt = 1e-3``: ``kp = 400`` for a tight band,
 #: ``kd = 40`` for damping (``kd dt`` stays below 1 at the default ``dt = 0.01``), ``ki = 1000`` to
 #: remove the bias the backlash gap leaves behind.
+#: MotorArm (validation seeds, dt = 0.01): the arm's PID reads no current and leaves the median
+#: ``max|e|`` (t >= 10 s) at 0.55 (also with ``kp, ki, kd`` from 60 to 400); the acceleration term
+#: ``kdd = 5`` on ``x3 - yr''`` with ``kd = 100`` brings it to 0.12 (``tv_rate`` 99 /s; ``kp = 800,
+#: kd = 150``: 0.11 at 236 /s).
 PID_GAINS = {
     "backlash_envs/Example1-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
     "backlash_envs/RobotArm-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
+    MOTOR: PIDConstants(kp=400.0, ki=1000.0, kd=100.0, kdd=5.0),
 }
 
 #: Saturation-aware Scheme I (``scheme1_aw``), designed over the randomised distribution
@@ -85,7 +99,33 @@ SCHEME_I_AW = {
     "backlash_envs/RobotArm-v0": SchemeIAWConstants(
         k=(80.0, 15.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
     ),
+    MOTOR: SchemeIAWConstants(
+        k=(5.0, 10.0, 10.0),
+        Gamma_theta=(1e-4, 1.0, 1.0),
+        kappa=1.0,
+        tau_d=0.02,
+        alpha_max=(5.0, 40.0),
+        tau_alpha=0.02,
+        varsigma=(0.5, 0.15, 1.0),
+        k_0=0.01,
+        W0=MOTOR_W0,
+        eps0=(0.5, 20.0, 5.0),
+    ),
 }
+
+#: MotorArm's ``scheme1_aw`` (validation seeds, dt = 0.01, 20 s; median / 90th percentile of
+#: ``max|e|`` after 10 s). With the arm's design (``tau_alpha = 0``) no gains track: ``e`` lags by
+#: ``f_2 / (k_1 k_2)`` with ``f_2 = -2 x_2 - 19.6 sin x_1`` unknown, and the product ``k_1 k_2 k_3``
+#: that would shrink it (over 1,000) asks for more than the bounded input can slew the current, so
+#: the loop falls into a relay cycle at +-v_max (median 0.8 to 1.6 for ``k`` from 5 to 50 per step).
+#: What works: the command filter's rates fed forward (``tau_alpha = 0.02``: ``y_r'`` into
+#: ``alpha_1``, the filtered ``alpha_1'`` into ``alpha_2``; 0.05 or more makes 8 to 44 of 50 runs
+#: diverge), small linear gains ``k = (5, 10, 10)`` and the robust terms sized to the drive's
+#: unknowns instead: ``epshat_2(0) = 20`` (gravity's 19.6) on a narrow ``varsigma_2 = 0.15``, with a
+#: slow leak ``k_0 = 0.01`` (median 0.066 with the paper's ``epshat(0)``, 0.058 with 20 and
+#: ``varsigma_2 = 0.5``, 0.030 with 0.2, 0.026 with 0.15 and ``epshat_3(0) = 5``). The price is
+#: chatter: ``tv_rate`` 825 /s median, against 111 on the arm. Limits: ``alpha_1`` (the rate) 5,
+#: ``alpha_2`` (the current) 40, beyond the 30 the fastest trained sines need.
 
 #: Saturation-aware Scheme II (``scheme2_aw``), tuned like ``scheme1_aw`` on the validation seeds.
 #: ``alpha_max = 5`` as for ``scheme1_aw``. Example 1: ``eta(0) = 2`` (inside the first negative lobe
@@ -102,4 +142,26 @@ SCHEME_II_AW = {
         k=(40.0, 10.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3), eta0=2.0, alpha_max=5.0
     ),
     "backlash_envs/RobotArm-v0": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0),
+    MOTOR: SchemeIIAWConstants(
+        k=(5.0, 10.0, 5.0),
+        gamma=1e-4,
+        eta0=2.0,
+        alpha_max=(5.0, 40.0),
+        tau_alpha=0.02,
+        varsigma=(0.5, 0.15, 1.0),
+        k_0=0.01,
+        W0=MOTOR_W0,
+        eps0=(0.5, 20.0, 0.5),
+    ),
 }
+
+#: MotorArm's ``scheme2_aw``: ``scheme1_aw``'s steps, with ``k_3 = 5`` (times ``|N(eta)|``),
+#: ``gamma = 1e-4`` and ``epshat_3(0) = 0.5``: on the validation seeds 0 of 50 diverge, median
+#: ``max|e|`` 0.022 but 90th percentile 0.74 and ``tv_rate`` 1,746 /s; with ``gamma = 0.01`` all 50
+#: diverge, with ``1e-3`` and ``k_3`` 3 or 10, 19 or 24 do.
+
+#: The oracle's law by env id (the generic :class:`~baselines.constants.OracleConstants` elsewhere).
+#: MotorArm: ``lam = 10``, ``c = 20``; with the generic 20 and 30, the order-3 surface's weight
+#: ``lam^2`` on ``e`` asks a far start for more than ``v_max``, and the input saturates (median
+#: ``max|e|`` 0.81 on the validation seeds, against 2e-6).
+ORACLE = {MOTOR: OracleConstants(lam=10.0, c=20.0)}

@@ -75,5 +75,8 @@ class SaturationAware:
 
     def initial_state(self) -> dict[str, list[float]]:
         state = super().initial_state()  # type: ignore[misc]
-        state["xi"] = [0.0] * self.facts.n  # type: ignore[attr-defined]
+        n = self.facts.n  # type: ignore[attr-defined]
+        state["xi"] = [0.0] * n
+        if self.constants.tau_alpha > 0.0:  # type: ignore[attr-defined]
+            state.update(alpha_filter=[0.0] * (n - 1), alpha_fresh=[1.0])
         return state

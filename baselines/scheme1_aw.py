@@ -34,7 +34,7 @@ class SchemeIAW(SaturationAware, SchemeI):
     constants: SchemeIAWConstants
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        u_d, terms, excess = self.backstep(obs, state, xp, self.limits)
+        u_d, terms, excess = self.backstep(obs, state, xp, self.limits, self.constants.tau_alpha)
         demanded, x_r, x_l, scale = self.smooth_inverse(u_d, state, xp)
         v = xp.minimum(xp.maximum(demanded, -self.facts.v_max), self.facts.v_max)
         # The smooth model's output for the clipped input, less u_d (what the bound withholds).

@@ -31,7 +31,7 @@ class SchemeIIAW(SaturationAware, SchemeII):
     constants: SchemeIIAWConstants
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        alpha_n, terms, excess = self.backstep(obs, state, xp, self.limits)
+        alpha_n, terms, excess = self.backstep(obs, state, xp, self.limits, self.constants.tau_alpha)
         q = -alpha_n
         eta = state["eta"][0]
         demanded = self.nussbaum(eta, xp) * q

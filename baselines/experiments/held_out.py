@@ -11,7 +11,7 @@ import gymnasium as gym
 import numpy as np
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from backlash_envs.registration import ENV_IDS
+from backlash_envs.registration import PAPER_ENV_IDS
 from backlash_envs.rollout import run_batch
 from backlash_envs.suites import make_suite
 from baselines.factory import PRIVILEGED, make_policy
@@ -29,7 +29,7 @@ def held_out_figures(dt: float = 0.01, duration: float = 20.0, count: int = 100,
     """
     suite = make_suite("test", count)
     rows = []
-    for env_id in ENV_IDS:
+    for env_id in PAPER_ENV_IDS:
         for name in policies:
             envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", dt=dt, duration=duration, **suite.env_kwargs)
             trajectory, metrics = run_batch(envs, make_policy(name, envs), list(suite.seeds))

@@ -14,7 +14,7 @@ import gymnasium as gym
 import numpy as np
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from backlash_envs.registration import PAPER_SCENARIOS
+from backlash_envs.registration import PAPER_ENV_IDS, PAPER_SCENARIOS
 from backlash_envs.rollout import run_batch
 from baselines.factory import make_policy
 
@@ -31,7 +31,8 @@ def initial_error_sweep(dt: float = 0.01, duration: float = 20.0, policies: tupl
     """
     rows = []
     errors = np.array(INITIAL_ERRORS)
-    for env_id, scenario in PAPER_SCENARIOS.items():
+    for env_id in PAPER_ENV_IDS:
+        scenario = PAPER_SCENARIOS[env_id]
         x0 = np.stack([errors, np.full_like(errors, scenario["x0"][1])], axis=1)
         for name in policies:
             envs = gym.make_vec(env_id, num_envs=len(errors), vectorization_mode="vector_entry_point", dt=dt, duration=duration)

@@ -24,12 +24,13 @@ import numpy as np
 from tqdm import tqdm
 
 from backlash_envs.actuator import AsymmetricBacklash
-from backlash_envs.registration import PAPER_SCENARIOS
+from backlash_envs.registration import PAPER_ENV_IDS, PAPER_SCENARIOS
 from baselines.experiments import held_out, initial_error
 from baselines.experiments.output_dir import prepare_output_dir
 from baselines.experiments.simulation import add_run_arguments, simulate
 
-ENV_IDS = tuple(PAPER_SCENARIOS)
+#: The paper's plants: the robustness study is the paper's, on its two examples.
+ENV_IDS = PAPER_ENV_IDS
 SCHEMES = ("scheme1", "scheme2")
 WIDTH_SCALES = (0.5, 1.0, 1.5, 2.0)
 SLOPE_RATIOS = (0.95, 1.0, 1.05, 1.1)
