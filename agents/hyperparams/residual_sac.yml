@@ -40,3 +40,8 @@ backlash_envs/Example1Randomized-v0: &residual-sac-defaults
 backlash_envs/RobotArmRandomized-v0:
   <<: *residual-sac-defaults
   residual_scale: 20.0
+
+# The arm with its motor's armature (order 3): the arm's design, not piloted.
+backlash_envs/MotorArmRandomized-v0:
+  <<: *residual-sac-defaults
+  residual_scale: 20.0
