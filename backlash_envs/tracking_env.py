@@ -33,7 +33,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     an asymmetric backlash (eq. 2). The agent sets the actuator input ``v``; the plant receives
     ``u = B(v)``, which stays put while ``v`` crosses the gap between the two lines. The goal is
     ``y = x_1`` following a reference ``y_r``. ``backlash_envs/Example1-v0`` is the paper's
-    Example 1 (56); ``backlash_envs/RobotArm-v0`` its single-link arm (58).
+    Example 1 (56); ``backlash_envs/RobotArm-v0`` its single-link arm (58);
+    ``backlash_envs/MotorArm-v0`` that arm with its motor's armature (order 3, not in the paper).
 
     Each step: the action is clipped to ``[-v_max, v_max]``; the backlash updates once,
     ``u_k = min(max(u_{k-1}, m_r (v_k - b_r)), m_l (v_k - b_l))``; ``u_k`` is held while the plant is
@@ -90,8 +91,9 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     | keyword             | default                      | meaning |
     |---------------------|------------------------------|---------|
-    | ``plant``           | ``"example1"`` / ``"robot_arm"`` | a name or a :class:`~backlash_envs.plants.StrictFeedbackPlant` (e.g. ``CustomPlant(n, f)``) |
-    | ``J, D, M, l, g``   | 1, 2, 2, 1, 9.8              | the arm's parameters (only with ``plant="robot_arm"``) |
+    | ``plant``           | ``"example1"`` / ``"robot_arm"`` / ``"motor_arm"`` | a name or a :class:`~backlash_envs.plants.StrictFeedbackPlant` (e.g. ``CustomPlant(n, f)``) |
+    | ``J, D, M, l, g``   | 1, 2, 2, 1, 9.8              | the arm's parameters (``plant="robot_arm"`` or ``"motor_arm"``) |
+    | ``K_t, K_b, L, R``  | 1, 1, 1, 1                   | the armature's (``plant="motor_arm"`` only) |
     | ``backlash``        | the paper's                  | mapping ``m_l, m_r, b_l, b_r`` or an :class:`~backlash_envs.actuator.AsymmetricBacklash` |
     | ``reference``       | ``sin t``                    | ``"sine"``, ``"sum_of_sines"``, ``"point_to_point"`` (positioning moves with dwell), a mapping with ``kind`` and parameters, a :class:`~backlash_envs.references.Reference`, or a callable ``t -> (y_r, ..., y_r^(n))`` |
     | ``dt``              | 0.01                         | control period, s (> 0) |

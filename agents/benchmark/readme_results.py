@@ -19,6 +19,7 @@ import sys
 from pathlib import Path
 
 from agents.benchmark.score import SHIPPED_RESULTS
+from backlash_envs.registration import ENV_IDS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -28,14 +29,16 @@ TARGETS = (ROOT / "README.md", ROOT / "docs" / "results.md")
 #: Where the results page finds its figures.
 FIGURE_DIR = ROOT / "docs" / "figures"
 
+#: The tasks' short names, as the figures' file names carry them.
+TASKS = tuple(env_id.split("/")[-1] for env_id in ENV_IDS)
 #: The figures beside each block's table, by file name in that table's folder.
 FIGURES = {
     "reproduction": ("fig3_example1_scheme1.png", "fig4_example1_scheme2.png", "fig6_robot_arm.png"),
     "robustness": ("robustness.png",),
     "initial_error": ("initial_error.png",),
-    "comparison": tuple(f"{kind}_{task}.png" for kind in ("profiles", "distributions") for task in ("Example1-v0", "RobotArm-v0")),
-    "matrix": tuple(f"matrix_{task}.png" for task in ("Example1-v0", "RobotArm-v0")),
-    "learning_curves": tuple(f"learning_curves_{task}.png" for task in ("Example1-v0", "RobotArm-v0")),
+    "comparison": tuple(f"{kind}_{task}.png" for kind in ("profiles", "distributions") for task in TASKS),
+    "matrix": tuple(f"matrix_{task}.png" for task in TASKS),
+    "learning_curves": tuple(f"learning_curves_{task}.png" for task in TASKS),
 }
 
 
@@ -111,7 +114,6 @@ def regenerate(out: Path) -> dict[str, Path]:
     from agents.benchmark import learning_curves, memory_ablation
     from agents.benchmark.comparison import compare
     from agents.benchmark.jobs import DEFAULT_SCENARIOS
-    from backlash_envs.registration import ENV_IDS
     from baselines.experiments import reproduce, robustness
     from baselines.experiments.output_dir import prepare_output_dir
 

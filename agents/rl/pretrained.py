@@ -36,8 +36,21 @@ def shipped_seeds(algo: str, env_id: str) -> list[int]:
     :param env_id: a base or randomised env id.
     """
     if algo in SUPERVISED_AGENTS:
-        return shipped_seeds(SUPERVISED_AGENTS[algo], env_id)
+        return shipped_seeds(SUPERVISED_AGENTS[algo], env_id) if supervised_settings(algo, env_id) is not None else []
     return trained_seeds(pretrained_folder(algo, env_id).parent)
+
+
+def supervised_settings(name: str, env_id: str) -> dict[str, Any] | None:
+    """A supervised agent's settings for ``env_id``'s task from ``agents/hyperparams/<name>.yml``, or
+    ``None`` if it is not set up for that task.
+
+    :param name: one of :data:`agents.rl.config.SUPERVISED_AGENTS`.
+    :param env_id: a base or randomised env id.
+    """
+    import yaml
+
+    settings = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())
+    return settings.get(base_env_id(env_id))
 
 
 def trained_seeds(parent: Path) -> list[int]:
@@ -90,14 +103,15 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
     :param seed: the supervised agent's training seed.
     """
     import gymnasium as gym
-    import yaml
 
     from agents.rl.simplex import SimplexPolicy
     from backlash_envs.tracking_env import unwrap_tracking_env
     from baselines import make_policy
 
     task = base_env_id(env_id)
-    settings = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())[task]
+    settings = supervised_settings(name, task)
+    if settings is None:
+        raise FileNotFoundError(f"no shipped {name} agent for {task}: agents/hyperparams/{name}.yml does not set it up for that task")
     learned = load_pretrained(settings["learned"], task, seed)
     env = gym.make(task)
     inner = unwrap_tracking_env(env)
