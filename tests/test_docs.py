@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import backlash_envs
-from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS
+from backlash_envs.registration import ALL_ENV_IDS, PAPER_ENV_IDS
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -58,5 +58,5 @@ def test_the_changelog_names_every_env_with_its_current_version(load_repo_module
     for env_id in ALL_ENV_IDS:
         assert env_id.endswith(f"-{versions[-1]}")
         assert re.search(rf"`{re.escape(env_id)}`\s+\({versions[-1]}\)", changelog), f"CHANGELOG.md lacks `{env_id}` ({versions[-1]})"
-    for env_id in ENV_IDS:
+    for env_id in PAPER_ENV_IDS:
         assert f"`{env_id}` ({versions[-1]})" in released  # the paper's envs shipped in 0.1.0

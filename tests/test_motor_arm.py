@@ -72,3 +72,38 @@ def test_the_ids_are_order_three_behind_the_arms_backlash():
 def test_a_non_positive_constant_is_refused_by_name(name):
     with pytest.raises(ValueError, match=name):
         make_plant("motor_arm", **{name: 0.0})
+
+
+def run_on_test_list(name, count, **overrides):
+    from backlash_envs.rollout import run_batch
+    from backlash_envs.suites import make_suite
+    from baselines import make_policy
+
+    suite = make_suite("test", count)
+    envs = gym.make_vec(MOTOR, num_envs=count, vectorization_mode="vector_entry_point", **suite.env_kwargs)
+    _, metrics = run_batch(envs, make_policy(name, envs, **overrides), list(suite.seeds))
+    return np.array([m["diverged"] for m in metrics]), np.array([m["max_abs_ss"] for m in metrics])
+
+
+def test_the_saturation_aware_scheme_tracks_the_drive_only_with_its_command_filter():
+    # Documented on the 100 test scenarios: 0 diverged, median max|e| (t >= 10 s) 0.028. On the
+    # first 12 the median must stay within 0.04; without the rates fed forward it does not track.
+    diverged, max_e = run_on_test_list("scheme1_aw", 12)
+    assert not diverged.any() and np.median(max_e) < 0.04
+    _, lagging = run_on_test_list("scheme1_aw", 12, tau_alpha=0.0)
+    assert np.median(lagging) > 0.1
+
+
+def test_the_pid_reads_the_current_through_its_acceleration_term():
+    # Documented: median max|e| 0.12 with kdd = 5, 0.55 with the arm's PID that reads no current.
+    _, with_current = run_on_test_list("pid", 12)
+    _, without = run_on_test_list("pid", 12, kdd=0.0, kd=40.0)
+    assert np.median(with_current) < 0.2 < 0.4 < np.median(without)
+
+
+@pytest.mark.parametrize(("name", "keyword", "value"), [("scheme1_aw", "tau_alpha", -0.1), ("scheme2_aw", "tau_alpha", float("nan")), ("pid", "kdd", -1.0)])
+def test_bad_new_constants_are_refused_by_name(name, keyword, value):
+    from baselines import make_policy
+
+    with pytest.raises(ValueError, match=keyword):
+        make_policy(name, gym.make(MOTOR), **{keyword: value})

@@ -12,9 +12,10 @@ from baselines import make_policy
 
 EX1 = "backlash_envs/Example1-v0"
 ARM = "backlash_envs/RobotArm-v0"
+MOTOR = "backlash_envs/MotorArm-v0"
 
 
-@pytest.mark.parametrize("env_id", [EX1, ARM])
+@pytest.mark.parametrize("env_id", [EX1, ARM, MOTOR])
 def test_oracle_tracks_the_paper_scenario_almost_exactly(env_id):
     env = gym.make(env_id, duration=12.0)
     _, metrics = run_episode(env, make_policy("oracle", env), seed=0)
@@ -48,5 +49,13 @@ def test_oracle_refuses_what_it_cannot_read():
 
     with pytest.raises(ValueError, match="native batched env"):
         make_policy("oracle", make_vec_env(EX1, n_envs=3))
-    with pytest.raises(ValueError, match="order 2"):
-        make_policy("oracle", BacklashTrackingEnv(plant=CustomPlant(3, lambda x: -x), v_max=10.0))
+    with pytest.raises(ValueError, match="order 2 or 3"):
+        make_policy("oracle", BacklashTrackingEnv(plant=CustomPlant(4, lambda x: -x), v_max=10.0))
+
+
+def test_order_three_oracle_holds_its_surface_on_a_custom_chain():
+    # A third-order chain of the class (1) with f_1 = sin x_1: y'' then needs the model's f_1' = cos(x_1) x_1'.
+    plant = CustomPlant(3, lambda x: np.stack([0.5 * np.sin(x[0]), -x[1], -x[2]]), x0=(0.2, 0.0, 0.0))
+    env = BacklashTrackingEnv(plant=plant, reference={"kind": "sine", "amplitude": 0.5}, duration=12.0)
+    _, metrics = run_episode(env, make_policy("oracle", env, lam=10.0, c=20.0), seed=0)
+    assert metrics["diverged"] == 0.0 and metrics["max_abs_ss"] < 1e-4
