@@ -105,6 +105,11 @@ def build_parser() -> argparse.ArgumentParser:
     _suite_arguments(compare, ENV_IDS)
     compare.add_argument("--out", default="results", help="folder for results.csv, results.md and the plot (default results)")
     compare.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    compare.add_argument(
+        "--reuse",
+        metavar="DIR",
+        help="take over the held-out episodes an earlier compare folder holds for the same jobs (run only the rest): for a new task or policy, while the others' code is unchanged",
+    )
     compare.set_defaults(run=_compare)
 
     score = commands.add_parser("score", help="score one policy of your own and place it among the shipped rows")
@@ -219,7 +224,17 @@ def _compare(args: argparse.Namespace) -> int:
     from agents.benchmark.comparison import compare
 
     print(
-        compare(args.envs, args.policies, args.scenarios, Path(args.out), args.force, ray=args.ray, address=args.address, splits=tuple(args.splits))
+        compare(
+            args.envs,
+            args.policies,
+            args.scenarios,
+            Path(args.out),
+            args.force,
+            ray=args.ray,
+            address=args.address,
+            splits=tuple(args.splits),
+            reuse=args.reuse,
+        )
     )
     return 0
 

@@ -146,3 +146,34 @@ def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
     # IQM of (0.1, 0.2, 0.3, 0.4, inf): the mean of the middle 50 %, scipy's trim_mean at 0.25 -> (0.2, 0.3, 0.4).
     assert entry["rmse_ss_iqm"] == pytest.approx(0.3) and entry["rmse_ss_mean"] == np.inf
     assert entry["paper_rmse_ss"] == 0.5 and entry["max_abs_ss_iqm"] == pytest.approx(0.6)
+
+
+def test_reuse_takes_over_the_held_out_episodes_it_holds_and_runs_the_rest(tmp_path):
+    compare([EX1], ["pid"], 3, tmp_path / "first", progress=False, splits=("test", "far_start"))
+    compare([EX1], ["pid"], 3, tmp_path / "again", progress=False, splits=("test", "far_start"), reuse=tmp_path / "first")
+    for name in ("results.csv", "episodes.csv"):
+        assert (tmp_path / "first" / name).read_bytes() == (tmp_path / "again" / name).read_bytes()
+    # The reused rows are read, not recomputed: a marked value in the earlier file comes through,
+    # while the paper's scenario and a policy the file lacks are run.
+    episodes = read(tmp_path / "first" / "episodes.csv")
+    marked = next(row for row in episodes if row["split"] == "far_start")
+    marked["rmse_ss"] = "12.5"
+    with open(tmp_path / "first" / "episodes.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(episodes[0]))
+        writer.writeheader()
+        writer.writerows(episodes)
+    compare([EX1], ["pid", "zero"], 3, tmp_path / "third", progress=False, splits=("test", "far_start"), reuse=tmp_path / "first")
+    third = read(tmp_path / "third" / "episodes.csv")
+    assert [row["rmse_ss"] for row in third if row["scenario"] == marked["scenario"] and row["policy"] == "pid" and row["split"] == "far_start"] == ["12.5"]
+    paper = [row for row in third if row["split"] == "paper" and row["policy"] == "pid"]
+    assert paper and paper[0]["rmse_ss"] == next(row["rmse_ss"] for row in episodes if row["split"] == "paper")
+    assert len([row for row in third if row["policy"] == "zero"]) == 1 + 2 * 3
+    # Asking for more scenarios than the file holds runs the job in full.
+    compare([EX1], ["pid"], 4, tmp_path / "fourth", progress=False, splits=("test", "far_start"), reuse=tmp_path / "first")
+    assert "12.5" not in {row["rmse_ss"] for row in read(tmp_path / "fourth" / "episodes.csv")}
+
+
+def test_reuse_of_a_folder_without_episodes_is_refused_before_anything_runs(tmp_path):
+    with pytest.raises(FileNotFoundError, match="episodes.csv"):
+        compare([EX1], ["pid"], 3, tmp_path / "out", progress=False, reuse=tmp_path)
+    assert not (tmp_path / "out").exists()

@@ -29,6 +29,7 @@ def compare(
     ray: bool = False,
     address: str | None = None,
     splits: tuple[str, ...] = ("test",),
+    reuse: str | Path | None = None,
 ) -> str:
     """Run the comparison and write its folder.
 
@@ -41,13 +42,15 @@ def compare(
     :param ray: run the jobs on a new local Ray instance.
     :param address: run the jobs on the Ray cluster at this address.
     :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
+    :param reuse: an earlier comparison's folder: the jobs whose held-out episodes it holds take
+        them over and run their paper scenario only (:mod:`agents.benchmark.reuse`).
     :return: the markdown table of the test split (with the matrix after it, over several splits).
     """
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
     splits = check_splits(splits)
-    plan_jobs(env_ids, policies, scenarios, splits)
+    plan_jobs(env_ids, policies, scenarios, splits, reuse)
     with staged_output(out, force) as staging:
-        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits)
+        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits, reuse)
 
 
 def _write(
@@ -59,8 +62,9 @@ def _write(
     ray: bool,
     address: str | None,
     splits: tuple[str, ...],
+    reuse: str | Path | None,
 ) -> str:
-    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits)
+    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits, reuse)
     summary = summarize(rows)
     write_csv(staging / "results.csv", summary)
     write_csv(staging / "episodes.csv", rows)

@@ -8,13 +8,15 @@ training seed. A job's result is its episodes, one row each, and the paper scena
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.benchmark.policies import PolicySpec, build_policy, check_policy, spec_kind, spec_name
+from agents.benchmark.reuse import read_episodes, reusable_rows
 from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
@@ -40,6 +42,8 @@ class EvaluationJob:
     :param scenarios: scenarios of each split.
     :param splits: the held-out splits besides the paper's scenario (``test`` and the
         out-of-distribution ones of :data:`backlash_envs.suites.EVALUATION_SPLITS`).
+    :param reused: held-out episodes taken over from an earlier comparison (:mod:`agents.benchmark.reuse`):
+        the job then runs the paper's scenario only.
     """
 
     env_id: str
@@ -47,6 +51,7 @@ class EvaluationJob:
     seed: int | None
     scenarios: int
     splits: tuple[str, ...] = ("test",)
+    reused: tuple[dict[str, Any], ...] = field(default=(), compare=False, repr=False)
 
 
 def default_policies(env_ids: list[str]) -> list[str]:
@@ -107,7 +112,13 @@ def make_jobs(
     return jobs
 
 
-def plan_jobs(env_ids: list[str], policies: list[PolicySpec] | None, scenarios: int, splits: tuple[str, ...] = ("test",)) -> list[EvaluationJob]:
+def plan_jobs(
+    env_ids: list[str],
+    policies: list[PolicySpec] | None,
+    scenarios: int,
+    splits: tuple[str, ...] = ("test",),
+    reuse: str | Path | None = None,
+) -> list[EvaluationJob]:
     """The jobs of a comparison: of ``policies`` as named, or of :func:`default_policies` (``None``),
     each on the tasks it is shipped for.
 
@@ -115,9 +126,15 @@ def plan_jobs(env_ids: list[str], policies: list[PolicySpec] | None, scenarios: 
     :param policies: the policies, or ``None``.
     :param scenarios: scenarios of each split per job, >= 0.
     :param splits: the held-out splits.
+    :param reuse: an earlier comparison's folder whose held-out episodes the jobs it covers take over.
     """
     chosen: list[PolicySpec] = list(default_policies(env_ids)) if policies is None else policies
-    return make_jobs(env_ids, chosen, scenarios, shipped_only=policies is None, splits=splits)
+    jobs = make_jobs(env_ids, chosen, scenarios, shipped_only=policies is None, splits=splits)
+    if reuse is None:
+        return jobs
+    episodes = read_episodes(reuse)
+    keys = [(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed) for job in jobs]
+    return [replace(job, reused=reusable_rows(episodes, key, job.splits, job.scenarios)) for job, key in zip(jobs, keys)]
 
 
 def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
@@ -132,7 +149,8 @@ def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
 
 def _evaluate_job(job: EvaluationJob) -> dict[str, Any]:
     rows, paper = [], None
-    suites = [make_suite("paper")] + ([make_suite(split, job.scenarios) for split in job.splits] if job.scenarios else [])
+    held_out = job.scenarios and not job.reused
+    suites = [make_suite("paper")] + ([make_suite(split, job.scenarios) for split in job.splits] if held_out else [])
     # An agent carries its observation layout (history, u): it is loaded once, and evaluated on envs
     # that give it that layout; baselines and factories are built for each suite's env.
     per_env = spec_kind(job.policy) in ("baseline", "factory")
@@ -158,7 +176,7 @@ def _evaluate_job(job: EvaluationJob) -> dict[str, Any]:
                     "reason": str(reason),
                 }
             )
-    return {"rows": rows, "paper": paper}
+    return {"rows": rows + [dict(row) for row in job.reused], "paper": paper}
 
 
 def evaluate_suite(
@@ -169,6 +187,7 @@ def evaluate_suite(
     ray: bool = False,
     address: str | None = None,
     splits: tuple[str, ...] = ("test",),
+    reuse: str | Path | None = None,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
@@ -179,8 +198,9 @@ def evaluate_suite(
     :param ray: run the jobs on a new local Ray instance.
     :param address: run the jobs on the Ray cluster at this address.
     :param splits: the held-out splits.
+    :param reuse: an earlier comparison's folder whose held-out episodes the jobs it covers take over.
     """
-    jobs = plan_jobs(env_ids, policies, scenarios, splits)
+    jobs = plan_jobs(env_ids, policies, scenarios, splits, reuse)
     results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
     rows = [row for result in results for row in result["rows"]]
     paper = {(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}
