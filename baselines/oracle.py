@@ -15,7 +15,6 @@ from backlash_envs.integrators import rk4_hold
 from baselines.constants import OracleConstants
 from baselines.policy import BaselinePolicy, EnvFacts, State
 
-
 #: The orders the oracle's surface is written for.
 ORDERS = (2, 3)
 #: Step of the central difference that gives ``y''`` from the model.

@@ -92,6 +92,19 @@ PID_GAINS = {
 #: adaptation itself starts to chatter on some runs (90th percentile of ``tv_rate`` 335 /s).
 #: ``kappa = 1``, ``tau_d = 0.02`` s: a softer switch on a faster derivative; ``kappa`` from 0.3 to 10
 #: changes little, ``tau_d = 0.2`` doubles ``tv_rate``.
+#: MotorArm (``backlash_envs/MotorArm-v0``, order 3; validation seeds, dt = 0.01, 20 s; median
+#: ``max|e|`` after 10 s). With the arm's design (``tau_alpha = 0``) no gains track: ``e`` lags by
+#: ``f_2 / (k_1 k_2)`` with ``f_2 = -2 x_2 - 19.6 sin x_1`` unknown, and the product ``k_1 k_2 k_3``
+#: that would shrink it (over 1,000) asks for more than the bounded input can slew the current, so
+#: the loop falls into a relay cycle at +-v_max (median 0.8 to 1.6 for ``k`` from 5 to 50 per step).
+#: What works: the command filter's rates fed forward (``tau_alpha = 0.02``: ``y_r'`` into
+#: ``alpha_1``, the filtered ``alpha_1'`` into ``alpha_2``; 0.05 or more makes 8 to 44 of 50 runs
+#: diverge), small linear gains ``k = (5, 10, 10)`` and the robust terms sized to the drive's
+#: unknowns instead: ``epshat_2(0) = 20`` (gravity's 19.6) on a narrow ``varsigma_2 = 0.15``, with a
+#: slow leak ``k_0 = 0.01`` (median 0.066 with the paper's ``epshat(0)``, 0.058 with 20 and
+#: ``varsigma_2 = 0.5``, 0.030 with 0.2, 0.026 with 0.15 and ``epshat_3(0) = 5``). The price is
+#: chatter: ``tv_rate`` 825 /s median, against 111 on the arm. Limits: ``alpha_1`` (the rate) 5,
+#: ``alpha_2`` (the current) 40, beyond the 30 the fastest trained sines need.
 SCHEME_I_AW = {
     "backlash_envs/Example1-v0": SchemeIAWConstants(
         k=(70.0, 10.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
@@ -113,20 +126,6 @@ SCHEME_I_AW = {
     ),
 }
 
-#: MotorArm's ``scheme1_aw`` (validation seeds, dt = 0.01, 20 s; median / 90th percentile of
-#: ``max|e|`` after 10 s). With the arm's design (``tau_alpha = 0``) no gains track: ``e`` lags by
-#: ``f_2 / (k_1 k_2)`` with ``f_2 = -2 x_2 - 19.6 sin x_1`` unknown, and the product ``k_1 k_2 k_3``
-#: that would shrink it (over 1,000) asks for more than the bounded input can slew the current, so
-#: the loop falls into a relay cycle at +-v_max (median 0.8 to 1.6 for ``k`` from 5 to 50 per step).
-#: What works: the command filter's rates fed forward (``tau_alpha = 0.02``: ``y_r'`` into
-#: ``alpha_1``, the filtered ``alpha_1'`` into ``alpha_2``; 0.05 or more makes 8 to 44 of 50 runs
-#: diverge), small linear gains ``k = (5, 10, 10)`` and the robust terms sized to the drive's
-#: unknowns instead: ``epshat_2(0) = 20`` (gravity's 19.6) on a narrow ``varsigma_2 = 0.15``, with a
-#: slow leak ``k_0 = 0.01`` (median 0.066 with the paper's ``epshat(0)``, 0.058 with 20 and
-#: ``varsigma_2 = 0.5``, 0.030 with 0.2, 0.026 with 0.15 and ``epshat_3(0) = 5``). The price is
-#: chatter: ``tv_rate`` 825 /s median, against 111 on the arm. Limits: ``alpha_1`` (the rate) 5,
-#: ``alpha_2`` (the current) 40, beyond the 30 the fastest trained sines need.
-
 #: Saturation-aware Scheme II (``scheme2_aw``), tuned like ``scheme1_aw`` on the validation seeds.
 #: ``alpha_max = 5`` as for ``scheme1_aw``. Example 1: ``eta(0) = 2`` (inside the first negative lobe
 #: of ``eta^2 cos eta``, as the paper's arm preset already needs): with the virtual control limited,
@@ -137,6 +136,10 @@ SCHEME_I_AW = {
 #: start-up ``Q``) brings the 90th percentile of ``max|e|`` to 0.049; ``gamma = 0.01`` as for Scheme II.
 #: Arm: Scheme II's preset as it is; the limits alone take it from ``max|e|`` 1.4 (median, does not
 #: track) to 0.031.
+#: MotorArm's: ``scheme1_aw``'s steps, with ``k_3 = 5`` (times ``|N(eta)|``),
+#: ``gamma = 1e-4`` and ``epshat_3(0) = 0.5``: on the validation seeds 0 of 50 diverge, median
+#: ``max|e|`` 0.022 but 90th percentile 0.74 and ``tv_rate`` 1,746 /s; with ``gamma = 0.01`` all 50
+#: diverge, with ``1e-3`` and ``k_3`` 3 or 10, 19 or 24 do.
 SCHEME_II_AW = {
     "backlash_envs/Example1-v0": SchemeIIAWConstants(
         k=(40.0, 10.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3), eta0=2.0, alpha_max=5.0
@@ -154,11 +157,6 @@ SCHEME_II_AW = {
         eps0=(0.5, 20.0, 0.5),
     ),
 }
-
-#: MotorArm's ``scheme2_aw``: ``scheme1_aw``'s steps, with ``k_3 = 5`` (times ``|N(eta)|``),
-#: ``gamma = 1e-4`` and ``epshat_3(0) = 0.5``: on the validation seeds 0 of 50 diverge, median
-#: ``max|e|`` 0.022 but 90th percentile 0.74 and ``tv_rate`` 1,746 /s; with ``gamma = 0.01`` all 50
-#: diverge, with ``1e-3`` and ``k_3`` 3 or 10, 19 or 24 do.
 
 #: The oracle's law by env id (the generic :class:`~baselines.constants.OracleConstants` elsewhere).
 #: MotorArm: ``lam = 10``, ``c = 20``; with the generic 20 and 30, the order-3 surface's weight

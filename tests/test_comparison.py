@@ -164,7 +164,9 @@ def test_reuse_takes_over_the_held_out_episodes_it_holds_and_runs_the_rest(tmp_p
         writer.writerows(episodes)
     compare([EX1], ["pid", "zero"], 3, tmp_path / "third", progress=False, splits=("test", "far_start"), reuse=tmp_path / "first")
     third = read(tmp_path / "third" / "episodes.csv")
-    assert [row["rmse_ss"] for row in third if row["scenario"] == marked["scenario"] and row["policy"] == "pid" and row["split"] == "far_start"] == ["12.5"]
+    assert [row["rmse_ss"] for row in third if row["scenario"] == marked["scenario"] and row["policy"] == "pid" and row["split"] == "far_start"] == [
+        "12.5"
+    ]
     paper = [row for row in third if row["split"] == "paper" and row["policy"] == "pid"]
     assert paper and paper[0]["rmse_ss"] == next(row["rmse_ss"] for row in episodes if row["split"] == "paper")
     assert len([row for row in third if row["policy"] == "zero"]) == 1 + 2 * 3

@@ -50,7 +50,7 @@ def test_the_env_follows_an_independent_integration_of_the_drive(dt):
         # The actuator's output, held over the period, drives the physical equations.
         voltage = info["u"]
         solution = solve_ivp(
-            lambda _, y: physical_rates(y[0], y[1], y[2], voltage, p), (0.0, base.dt), [q, q_rate, current], rtol=1e-11, atol=1e-12
+            lambda _, y, held=voltage: physical_rates(y[0], y[1], y[2], held, p), (0.0, base.dt), [q, q_rate, current], rtol=1e-11, atol=1e-12
         )
         q, q_rate, current = solution.y[:, -1]
         np.testing.assert_allclose(info["x"], [q, q_rate, p["K_t"] * current / p["J"]], rtol=1e-6, atol=1e-7)
@@ -101,7 +101,9 @@ def test_the_pid_reads_the_current_through_its_acceleration_term():
     assert np.median(with_current) < 0.2 < 0.4 < np.median(without)
 
 
-@pytest.mark.parametrize(("name", "keyword", "value"), [("scheme1_aw", "tau_alpha", -0.1), ("scheme2_aw", "tau_alpha", float("nan")), ("pid", "kdd", -1.0)])
+@pytest.mark.parametrize(
+    ("name", "keyword", "value"), [("scheme1_aw", "tau_alpha", -0.1), ("scheme2_aw", "tau_alpha", float("nan")), ("pid", "kdd", -1.0)]
+)
 def test_bad_new_constants_are_refused_by_name(name, keyword, value):
     from baselines import make_policy
 

@@ -37,7 +37,9 @@ def read_episodes(folder: str | Path) -> dict[Key, list[dict[str, Any]]]:
     with path.open(newline="") as handle:
         for number, raw in enumerate(csv.DictReader(handle), start=2):
             try:
-                row = {key: (value if key in TEXT_COLUMNS else int(value) if key in INTEGER_COLUMNS else float(value)) for key, value in raw.items()}
+                row: dict[str, Any] = {
+                    key: (value if key in TEXT_COLUMNS else int(value) if key in INTEGER_COLUMNS else float(value)) for key, value in raw.items()
+                }
             except (TypeError, ValueError) as error:
                 raise ValueError(f"--reuse: {path} line {number} is not an episode row of backlash compare ({error})") from error
             if row["split"] != "paper":
