@@ -2,7 +2,8 @@
 
 ``backlash train --algo A --env E --seeds 0 1 2 3 4 --out DIR`` writes ``DIR/seed<k>`` per seed.
 A seed whose folder already holds a finished model is skipped; an interrupted run leaves only its
-hidden ``.seed<k>.partial`` folder, which the next run starts afresh. Two grids on one folder
+hidden ``.seed<k>.partial`` folder, whose last checkpoint the next run resumes from
+(:mod:`agents.rl.checkpoints`). Two grids on one folder
 share the work: a seed another process is training (its lock, :mod:`agents.rl.locks`) is left to
 it on the first pass and waited for on the second, so no seed is trained twice and none is lost.
 """

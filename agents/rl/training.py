@@ -1,11 +1,14 @@
 """``backlash train``: an SB3 agent on a backlash env, saved with its normalisation and metadata.
 
 The run writes into a hidden temporary folder beside ``out`` and renames it to ``out`` only when
-everything is saved, so an interrupted run leaves nothing that looks like a finished model.
+everything is saved, so an interrupted run leaves nothing that looks like a finished model. At each
+validation point it checkpoints there (:mod:`agents.rl.checkpoints`), and the same command run
+again resumes from the last checkpoint instead of starting over.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import platform
 import shutil
@@ -22,6 +25,7 @@ from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
 from agents.rl.agent_policy import AgentPolicy, algorithm_class, observation_scaling
+from agents.rl.checkpoints import CHECKPOINT_DIR, read_checkpoint, restore_checkpoint, save_checkpoint
 from agents.rl.config import TrainingConfig, load_config
 from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.rl.loading import load_agent
@@ -126,8 +130,18 @@ def _train(
     if budget < 1:
         raise ValueError(f"timesteps must be >= 1, got {budget}")
     staging = out.parent / f".{out.name}.partial"
-    shutil.rmtree(staging, ignore_errors=True)
-    staging.mkdir(parents=True)
+    run = {
+        "algo": algo,
+        "env_id": env_id,
+        "seed": seed,
+        "timesteps": budget,
+        "config": json.loads(json.dumps(dataclasses.asdict(config), default=repr)),
+    }
+    # A checkpoint of this very run (same arguments and settings) is resumed; anything else there is stale.
+    resumed = read_checkpoint(staging, run) if staging.is_dir() else None
+    if resumed is None:
+        shutil.rmtree(staging, ignore_errors=True)
+        staging.mkdir(parents=True)
     venv = make_training_env(config, seed)
     model_class, algo_kwargs = model_class_of(algo, config)
     model = model_class(
@@ -151,11 +165,17 @@ def _train(
         staging / "best",
         config.validation_scenarios,
         config.env_kwargs,
+        after_point=lambda: save_checkpoint(staging, model, venv, validation, run, before + time.time() - start),
     )
+    before, remaining = 0.0, budget
+    if resumed is not None:
+        restore_checkpoint(resumed, model, venv, validation, seed)
+        before, remaining = resumed["elapsed_s"], max(budget - resumed["num_timesteps"], 1)
+        print(f"resumed {algo} {env_id} seed {seed} from its checkpoint at step {resumed['num_timesteps']} of {budget}", file=sys.stderr)
     callbacks = [validation] + ([ProgressBar(f"{algo} {env_id} seed {seed}")] if progress else [])
     start = time.time()
-    model.learn(total_timesteps=budget, callback=callbacks)
-    wall = time.time() - start
+    model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=resumed is None)
+    wall = before + time.time() - start
     best = validation.best
     if best is None:
         raise RuntimeError("training ended before its first validation point")
@@ -163,6 +183,7 @@ def _train(
     for name in (MODEL_FILE, STATS_FILE):
         (staging / "best" / name).rename(staging / name)
     shutil.rmtree(staging / "best")
+    shutil.rmtree(staging / CHECKPOINT_DIR, ignore_errors=True)
     validation.write_curve(staging)
     metadata = {
         "algo": algo,
@@ -171,6 +192,7 @@ def _train(
         "seed": seed,
         "timesteps": budget,
         "wall_time_s": round(wall, 1),
+        **({"resumed_from_step": int(resumed["num_timesteps"])} if resumed is not None else {}),
         "n_envs": config.n_envs,
         "env_kwargs": config.env_kwargs,
         "v_max": v_max,

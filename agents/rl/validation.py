@@ -65,12 +65,21 @@ class ValidationCallback(BaseCallback):
     :param best_dir: where the best model and its normalisation are saved.
     :param count: validation scenarios per point.
     :param env_kwargs: the run's env keywords (the observation ones are kept).
+    :param after_point: called after each point reached during training (the run's checkpoint).
     """
 
     def __init__(
-        self, env_id: str, make_policy: Any, interval: int, best_dir: Path, count: int | None = None, env_kwargs: dict[str, Any] | None = None
+        self,
+        env_id: str,
+        make_policy: Any,
+        interval: int,
+        best_dir: Path,
+        count: int | None = None,
+        env_kwargs: dict[str, Any] | None = None,
+        after_point: Any = None,
     ) -> None:
         super().__init__()
+        self.after_point = after_point
         self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
         self.env_kwargs = observation_kwargs(env_kwargs)
         self.curve: list[dict[str, float]] = []
@@ -81,6 +90,8 @@ class ValidationCallback(BaseCallback):
         if self.num_timesteps >= self._next:
             self._next += self.interval
             self.evaluate()
+            if self.after_point is not None:
+                self.after_point()
         return True
 
     def _on_training_end(self) -> None:
