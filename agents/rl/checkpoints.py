@@ -128,7 +128,8 @@ def restore_checkpoint(state: dict[str, Any], model: Any, venv: Any, validation:
     model._n_updates = state["n_updates"]
     model._episode_num = state["episode_num"]
     _restore_normalizer(venv, state["normalizer"])
-    np.random.set_state(_numpy_tuple(state["numpy_rng"]))
+    # SB3 samples its replay buffer from NumPy's global generator (seeded by set_random_seed).
+    np.random.set_state(_numpy_tuple(state["numpy_rng"]))  # noqa: NPY002
     random.setstate(_python_tuple(state["python_rng"]))
     validation.curve = state["validation"]["curve"]
     validation.best = state["validation"]["best"]
@@ -160,7 +161,7 @@ def _restore_normalizer(venv: Any, state: dict[str, Any]) -> None:
 
 
 def _numpy_state() -> list[Any]:
-    kind, keys, position, has_gauss, cached = np.random.get_state()
+    kind, keys, position, has_gauss, cached = np.random.get_state()  # noqa: NPY002  (SB3's global generator)
     return [kind, np.asarray(keys).tolist(), int(position), int(has_gauss), float(cached)]
 
 

@@ -158,6 +158,7 @@ def _train(
     v_max = unwrap_tracking_env(gym.make(env_id)).v_max
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
+    before, remaining, start = 0.0, budget, time.time()
     validation = ValidationCallback(
         env_id,
         lambda trained, env: policy_of(trained, env, v_max, config),
@@ -167,7 +168,6 @@ def _train(
         config.env_kwargs,
         after_point=lambda: save_checkpoint(staging, model, venv, validation, run, before + time.time() - start),
     )
-    before, remaining = 0.0, budget
     if resumed is not None:
         restore_checkpoint(resumed, model, venv, validation, seed)
         before, remaining = resumed["elapsed_s"], max(budget - resumed["num_timesteps"], 1)
