@@ -166,7 +166,7 @@ def _train(
         staging / "best",
         config.validation_scenarios,
         config.env_kwargs,
-        after_point=lambda: save_checkpoint(staging, model, venv, validation, run, before + time.time() - start),
+        after_point=lambda callback: save_checkpoint(staging, model, venv, callback, run, before + time.time() - start),
     )
     if resumed is not None:
         restore_checkpoint(resumed, model, venv, validation, seed)

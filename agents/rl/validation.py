@@ -65,7 +65,7 @@ class ValidationCallback(BaseCallback):
     :param best_dir: where the best model and its normalisation are saved.
     :param count: validation scenarios per point.
     :param env_kwargs: the run's env keywords (the observation ones are kept).
-    :param after_point: called after each point reached during training (the run's checkpoint).
+    :param after_point: called with the callback after each point reached during training (the run's checkpoint).
     """
 
     def __init__(
@@ -91,7 +91,7 @@ class ValidationCallback(BaseCallback):
             self._next += self.interval
             self.evaluate()
             if self.after_point is not None:
-                self.after_point()
+                self.after_point(self)
         return True
 
     def _on_training_end(self) -> None:
