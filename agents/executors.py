@@ -4,6 +4,9 @@ A job is a plain function of its inputs that writes its own result folder atomic
 list of such jobs. The executor is a choice, not a second code path: the same function runs in
 both. ``ray=True`` starts a local Ray instance with one worker per core, bound to loopback only
 (Ray's single-machine mode); ``address="HOST:PORT"`` joins an existing cluster (``ray start --head``).
+A task whose worker dies (killed, out of memory) is run again, up to :data:`RETRIES` times: a job
+writes its result atomically and a training job resumes from its checkpoint, so a retry finishes
+what the dead worker started and the results equal those of an uninterrupted run.
 """
 
 from __future__ import annotations
@@ -16,6 +19,10 @@ from contextlib import contextmanager
 from typing import Any
 
 from tqdm import tqdm
+
+
+#: How often Ray runs a task again after its worker died.
+RETRIES = 3
 
 
 def run_jobs(
@@ -41,7 +48,7 @@ def run_jobs(
         with tqdm(total=len(jobs), desc=description, disable=not progress) as bar:
             return [_step(bar, function(job)) for job in jobs]
     with ray_session(address) as ray_module:
-        task = ray_module.remote(num_cpus=1)(function)
+        task = ray_module.remote(num_cpus=1, max_retries=RETRIES)(function)
         pending = [task.remote(job) for job in jobs]
         index = {ref: i for i, ref in enumerate(pending)}
         results: dict[int, Any] = {}

@@ -1,6 +1,7 @@
 """Grids on Ray: a real local instance (loopback only), the same results as in-process."""
 
 import importlib.util
+import os
 import subprocess
 import sys
 import textwrap
@@ -35,6 +36,33 @@ def test_compare_on_ray_writes_what_compare_in_process_writes(local_ray, tmp_pat
     arguments = (["backlash_envs/RobotArm-v0"], ["pid", "scheme1_aw", "oracle"], 3)
     compare(*arguments, tmp_path / "local", progress=False)
     compare(*arguments, tmp_path / "ray", progress=False, ray=True)
+    for name in ("results.csv", "episodes.csv"):
+        assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+
+
+KILLER = """
+import os, signal, pathlib
+from baselines import make_policy as make_baseline
+
+MARK = pathlib.Path({mark!r})
+
+
+def make_policy(env):
+    if not MARK.exists():  # the first worker to build it dies at once, as with kill -9
+        MARK.write_text(str(os.getpid()))
+        os.kill(os.getpid(), signal.SIGKILL)
+    return make_baseline("pid", env)
+"""
+
+
+def test_a_worker_killed_during_compare_is_retried_and_the_results_equal_in_process(local_ray, tmp_path):
+    mark = tmp_path / "killed"
+    factory = tmp_path / "killer.py"
+    factory.write_text(KILLER.format(mark=str(mark)))
+    arguments = (["backlash_envs/RobotArm-v0"], [f"{factory}:make_policy", "scheme1_aw"], 3)
+    compare(*arguments, tmp_path / "ray", progress=False, ray=True)
+    assert mark.is_file() and int(mark.read_text()) != os.getpid()  # a worker, not this process, was killed
+    compare(*arguments, tmp_path / "local", progress=False)
     for name in ("results.csv", "episodes.csv"):
         assert (tmp_path / "ray" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
 
