@@ -20,7 +20,6 @@ from typing import Any
 
 from tqdm import tqdm
 
-
 #: How often Ray runs a task again after its worker died.
 RETRIES = 3
 

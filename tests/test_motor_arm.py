@@ -109,3 +109,36 @@ def test_bad_new_constants_are_refused_by_name(name, keyword, value):
 
     with pytest.raises(ValueError, match=keyword):
         make_policy(name, gym.make(MOTOR), **{keyword: value})
+
+
+def test_the_papers_plants_right_hand_sides_at_a_point():
+    from backlash_envs.plants import Example1, RobotArm
+
+    x1, x2, u = 0.7, -0.4, 3.0
+    # (56), written from the paper's equations, not from the package.
+    dx1 = x2 + 0.1 * x1 * np.exp(-0.5 * x1**2) * np.cos(x1) + x1**3 / (1 + x1**2)
+    dx2 = u + x2 * np.sin(x1**4 * np.sin(x2) / (1 + x1**2)) + 0.2 / (1 + x1**2)
+    np.testing.assert_allclose(Example1().derivatives([x1, x2], u, SCALAR), [dx1, dx2], rtol=1e-14)
+    # (58): J q'' + D q' + M g l sin q = u, with J = 1, D = 2, M = 2, l = 1, g = 9.8, and others.
+    np.testing.assert_allclose(RobotArm().derivatives([x1, x2], u, SCALAR), [x2, u - 2 * x2 - 19.6 * np.sin(x1)], rtol=1e-14)
+    J, D, M, l, g = 2.0, 0.5, 1.5, 0.4, 9.81
+    np.testing.assert_allclose(RobotArm(J, D, M, l, g).derivatives([x1, x2], u, SCALAR), [x2, (u - D * x2 - M * g * l * np.sin(x1)) / J], rtol=1e-14)
+
+
+def test_substeps_converge_at_fourth_order_to_the_held_input_solution():
+    # The drive at a coarse period, its input held: k RK4 steps per period converge as h^4.
+    errors = []
+    p = {"J": 1.0, "D": 2.0, "M": 2.0, "l": 1.0, "g": 9.8, "K_t": 1.0, "K_b": 1.0, "L": 1.0, "R": 1.0}
+    for substeps in (1, 2, 4):
+        env = gym.make(MOTOR, dt=0.1, substeps=substeps, observe_u=True)
+        env.reset(seed=0)
+        worst, state = 0.0, [0.3, 0.1, 0.0]
+        for k in range(10):
+            _, _, _, _, info = env.step(np.array([20.0 * np.sin(0.7 * k)], dtype=np.float32))
+            voltage = info["u"]
+            exact = solve_ivp(lambda _, y, held=voltage: physical_rates(*y, held, p), (0.0, 0.1), state, rtol=1e-12, atol=1e-13).y[:, -1]
+            worst = max(worst, float(np.max(np.abs(np.asarray(info["x"]) - exact))))
+            state = list(info["x"])  # one period at a time, from the env's state
+        errors.append(worst)
+    assert errors[0] > errors[1] > errors[2] > 0.0
+    assert 10.0 < errors[0] / errors[1] < 25.0 and 10.0 < errors[1] / errors[2] < 25.0

@@ -80,3 +80,32 @@ def test_bad_keywords_raise_value_error():
         BacklashTrackingVectorEnv(num_envs=0)
     with pytest.raises(ValueError, match="dt"):
         BacklashTrackingVectorEnv(num_envs=2, dt=-1.0)
+
+
+def test_sb3s_native_adapter_equals_sb3s_dummy_vec_env_step_for_step():
+    # The SB3 path of a training run with n_envs > 1 against SB3's own path with one env per process.
+    from gymnasium.wrappers import RescaleAction
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from agents.rl.vec_env_adapter import NativeVecEnv
+
+    env_id, kwargs, count = "backlash_envs/Example1Randomized-v0", {"duration": 0.3}, 3
+    native = NativeVecEnv(env_id, count, kwargs)
+    dummy = DummyVecEnv([lambda: RescaleAction(gym.make(env_id, **kwargs), np.float32(-1.0), np.float32(1.0)) for _ in range(count)])
+    native.seed(11)
+    dummy.seed(11)
+    np.testing.assert_allclose(native.reset(), dummy.reset(), rtol=1e-6)
+    rng = np.random.default_rng(0)
+    ends = 0
+    for _ in range(70):  # two episodes of 30 steps and the start of a third
+        actions = rng.uniform(-1.2, 1.2, (count, 1)).astype(np.float32)  # beyond [-1, 1]: both clip
+        obs_n, reward_n, done_n, info_n = native.step(actions)
+        obs_d, reward_d, done_d, info_d = dummy.step(actions)
+        np.testing.assert_allclose(obs_n, obs_d, rtol=1e-5, atol=1e-6)
+        np.testing.assert_allclose(reward_n, reward_d, rtol=1e-5, atol=1e-7)
+        assert np.array_equal(done_n, done_d)
+        for i in np.flatnonzero(done_n):
+            ends += 1
+            np.testing.assert_allclose(info_n[i]["terminal_observation"], info_d[i]["terminal_observation"], rtol=1e-5, atol=1e-6)
+            assert info_n[i]["TimeLimit.truncated"] == info_d[i]["TimeLimit.truncated"] is True
+    assert ends == 2 * count

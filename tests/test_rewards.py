@@ -1,0 +1,48 @@
+"""The reward's documented values, computed by hand from its docstring."""
+
+import numpy as np
+import pytest
+
+from backlash_envs.array_ops import SCALAR
+from backlash_envs.rewards import TrackingReward
+
+REWARD = TrackingReward()
+DT = 0.01
+
+
+@pytest.mark.parametrize(("error", "tracking"), [(0.0, 1.0), (0.01, 0.8), (-0.01, 0.8), (0.02, 0.5), (0.04, 0.2)])
+def test_the_tracking_factor_is_one_over_one_plus_the_squared_scaled_error(error, tracking):
+    assert REWARD(error, 0.0, DT, SCALAR) == pytest.approx(tracking, rel=1e-12)
+
+
+def test_the_chatter_costs_of_the_docstring():
+    # A smooth tracker's 20 to 50 /s loses 1 to 2.5 %; a jump of 7 in one step (700 /s) 35 %;
+    # bang-bang (1e4 /s, beyond the scale) exactly half: the cost saturates at chatter_weight.
+    assert REWARD(0.0, 20.0 * DT, DT, SCALAR) == pytest.approx(0.99)
+    assert REWARD(0.0, 50.0 * DT, DT, SCALAR) == pytest.approx(0.975)
+    assert REWARD(0.0, 7.0, DT, SCALAR) == pytest.approx(0.65)
+    assert REWARD(0.0, -100.0, DT, SCALAR) == REWARD(0.0, 1e4 * DT, DT, SCALAR) == pytest.approx(0.5)
+    # Both factors multiply: 0.8 at |e| = 0.01 times 0.65 for the jump.
+    assert REWARD(0.01, 7.0, DT, SCALAR) == pytest.approx(0.8 * 0.65)
+
+
+def test_the_scales_move_the_half_points():
+    custom = TrackingReward(error_scale=0.1, chatter_weight=1.0, chatter_scale=50.0)
+    assert custom(0.1, 0.0, DT, SCALAR) == pytest.approx(0.5)
+    assert custom(0.0, 25.0 * DT, DT, SCALAR) == pytest.approx(0.5)
+    assert custom(0.0, 50.0 * DT, DT, SCALAR) == 0.0
+
+
+def test_arrays_give_the_scalar_values_elementwise():
+    errors, changes = np.array([0.0, 0.01, 0.02, 0.3]), np.array([0.0, 7.0, 0.5, 100.0])
+    batch = REWARD(errors, changes, DT, np)
+    assert np.allclose(batch, [REWARD(e, dv, DT, SCALAR) for e, dv in zip(errors, changes)], rtol=0, atol=1e-15)
+    assert np.all((batch >= 0.0) & (batch <= 1.0))
+
+
+@pytest.mark.parametrize(
+    ("spec", "name"), [({"error_scale": 0.0}, "error_scale"), ({"chatter_weight": 1.5}, "chatter_weight"), ({"scale": 1.0}, "unknown")]
+)
+def test_bad_weights_are_refused_by_name(spec, name):
+    with pytest.raises(ValueError, match=name):
+        TrackingReward.from_spec(spec)
