@@ -121,8 +121,9 @@ def test_the_papers_plants_right_hand_sides_at_a_point():
     np.testing.assert_allclose(Example1().derivatives([x1, x2], u, SCALAR), [dx1, dx2], rtol=1e-14)
     # (58): J q'' + D q' + M g l sin q = u, with J = 1, D = 2, M = 2, l = 1, g = 9.8, and others.
     np.testing.assert_allclose(RobotArm().derivatives([x1, x2], u, SCALAR), [x2, u - 2 * x2 - 19.6 * np.sin(x1)], rtol=1e-14)
-    J, D, M, l, g = 2.0, 0.5, 1.5, 0.4, 9.81
-    np.testing.assert_allclose(RobotArm(J, D, M, l, g).derivatives([x1, x2], u, SCALAR), [x2, (u - D * x2 - M * g * l * np.sin(x1)) / J], rtol=1e-14)
+    inertia, damping, mass, length, gravity = 2.0, 0.5, 1.5, 0.4, 9.81
+    got = RobotArm(inertia, damping, mass, length, gravity).derivatives([x1, x2], u, SCALAR)
+    np.testing.assert_allclose(got, [x2, (u - damping * x2 - mass * gravity * length * np.sin(x1)) / inertia], rtol=1e-14)
 
 
 def test_substeps_converge_at_fourth_order_to_the_held_input_solution():
