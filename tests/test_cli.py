@@ -107,3 +107,39 @@ def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp
     ]  # and their hidden locks
     assert main(argv) == 0
     assert captured.out.count("skipped") == 0 and capsys.readouterr().out.count("already there, skipped") == 2
+
+
+def test_train_residual_scale_threads_and_tensorboard_reach_the_run(capsys, tmp_path):
+    import json
+
+    import torch
+    import yaml
+
+    hyperparams = tmp_path / "residual_sac.yml"
+    entry = {"policy": "MlpPolicy", "n_timesteps": 100, "learning_starts": 40, "buffer_size": 500, "batch_size": 16, "validation_scenarios": 2}
+    hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
+    threads = torch.get_num_threads()
+    argv = ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v0", "--residual", "scheme1_aw", "--residual-scale", "7.5"]
+    argv += ["--threads", "1", "--tensorboard", str(tmp_path / "tb"), "--out", str(tmp_path / "m"), "--hyperparams", str(hyperparams), "--no-progress"]
+    try:
+        torch.set_num_threads(2)
+        assert main(argv) == 0
+        assert torch.get_num_threads() == 1  # the run's torch threads
+    finally:
+        torch.set_num_threads(threads)
+    metadata = json.loads((tmp_path / "m" / "metadata.json").read_text())
+    assert metadata["base"] == "scheme1_aw" and metadata["residual_scale"] == 7.5
+    assert any(path.name.startswith("events.out.tfevents") for path in (tmp_path / "tb").rglob("*"))
+    code, err = run(capsys, *argv[:-6], "--residual-scale", "-1", "--out", str(tmp_path / "n"), "--hyperparams", str(hyperparams), "--no-progress")
+    assert code == 2 and "residual" in err and not (tmp_path / "n").exists()
+
+
+def test_compare_force_writes_into_a_non_empty_folder_and_refuses_without_it(capsys, tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("mine")
+    base = ["compare", "--envs", "backlash_envs/RobotArm-v0", "--policies", "zero", "--scenarios", "2", "--out", str(out)]
+    code, err = run(capsys, *base)
+    assert code == 2 and "--force" in err and not (out / "results.csv").exists()
+    assert main(base + ["--force"]) == 0
+    assert (out / "results.csv").is_file() and (out / "keep.txt").read_text() == "mine"
