@@ -23,12 +23,12 @@ def exact_zoh(plant, x0, inputs, dt):
     return np.array(states)
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", backlash_envs.ALL_ENV_IDS)
 def test_gymnasium_check_env(env_id):
     gym_check_env(gym.make(env_id).unwrapped, skip_render_check=True)
 
 
-@pytest.mark.parametrize("env_id", IDS)
+@pytest.mark.parametrize("env_id", backlash_envs.ALL_ENV_IDS)
 def test_sb3_check_env(env_id):
     from stable_baselines3.common.env_checker import check_env
 
