@@ -34,3 +34,7 @@ backlash_envs/Example1Randomized-v0: &ppo-lstm-defaults
 
 backlash_envs/RobotArmRandomized-v0:
   <<: *ppo-lstm-defaults
+
+# The arm with its motor's armature (order 3): the same design, not tuned (no agent of this kind is shipped for it).
+backlash_envs/MotorArmRandomized-v0:
+  <<: *ppo-lstm-defaults

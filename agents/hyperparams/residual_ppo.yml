@@ -23,3 +23,7 @@ backlash_envs/Example1Randomized-v0: &residual-ppo-defaults
 
 backlash_envs/RobotArmRandomized-v0:
   <<: *residual-ppo-defaults
+
+# The arm with its motor's armature (order 3): the same design, not tuned (no agent of this kind is shipped for it).
+backlash_envs/MotorArmRandomized-v0:
+  <<: *residual-ppo-defaults

@@ -24,9 +24,16 @@ backlash_envs/Example1Randomized-v0: &td3-defaults
 backlash_envs/RobotArmRandomized-v0:
   <<: *td3-defaults
 
+# The arm with its motor's armature (order 3): the same design, not tuned (no agent of this kind is shipped for it).
+backlash_envs/MotorArmRandomized-v0:
+  <<: *td3-defaults
+
 # The paper's scenario alone (not what the shipped agents train on).
 backlash_envs/Example1-v0:
   <<: *td3-defaults
 
 backlash_envs/RobotArm-v0:
+  <<: *td3-defaults
+
+backlash_envs/MotorArm-v0:
   <<: *td3-defaults
