@@ -27,3 +27,7 @@ backlash_envs/Example1Randomized-v0: &ppo-history8
 
 backlash_envs/RobotArmRandomized-v0:
   <<: *ppo-history8
+
+# The arm with its motor's armature: the same variant (no agent of it is shipped for that task).
+backlash_envs/MotorArmRandomized-v0:
+  <<: *ppo-history8
