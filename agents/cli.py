@@ -254,6 +254,13 @@ def _reproduce(args: argparse.Namespace) -> int:
     return reproduce_main(argv)
 
 
+def _what_was_kept(command: str) -> str:
+    # A training run keeps its hidden partial folder, whose last checkpoint the same command resumes.
+    if command == "train":
+        return "nothing unfinished was kept but the last checkpoint; the same command resumes from it"
+    return "nothing unfinished was kept"
+
+
 class Terminated(Exception):
     """SIGTERM, raised where the command is, so that it unwinds as an interrupt does."""
 
@@ -277,10 +284,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError, FileExistsError) as error:
         parser.exit(2, f"backlash {args.command}: error: {error}\n")
     except KeyboardInterrupt:
-        sys.stderr.write(f"\nbacklash {args.command}: interrupted (SIGINT); nothing unfinished was kept\n")
+        sys.stderr.write(f"\nbacklash {args.command}: interrupted (SIGINT); {_what_was_kept(args.command)}\n")
         return 130
     except Terminated:
-        sys.stderr.write(f"\nbacklash {args.command}: terminated (SIGTERM); nothing unfinished was kept\n")
+        sys.stderr.write(f"\nbacklash {args.command}: terminated (SIGTERM); {_what_was_kept(args.command)}\n")
         return 143
     finally:
         signal.signal(signal.SIGTERM, previous)

@@ -120,7 +120,17 @@ def test_train_residual_scale_threads_and_tensorboard_reach_the_run(capsys, tmp_
     hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
     threads = torch.get_num_threads()
     argv = ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v0", "--residual", "scheme1_aw", "--residual-scale", "7.5"]
-    argv += ["--threads", "1", "--tensorboard", str(tmp_path / "tb"), "--out", str(tmp_path / "m"), "--hyperparams", str(hyperparams), "--no-progress"]
+    argv += [
+        "--threads",
+        "1",
+        "--tensorboard",
+        str(tmp_path / "tb"),
+        "--out",
+        str(tmp_path / "m"),
+        "--hyperparams",
+        str(hyperparams),
+        "--no-progress",
+    ]
     try:
         torch.set_num_threads(2)
         assert main(argv) == 0

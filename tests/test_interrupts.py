@@ -41,7 +41,8 @@ def interrupt(command, sig, tmp_path):
 def test_sigint_ends_in_one_line_and_leaves_nothing_finished(command, tmp_path):
     status, stderr, out, staging = interrupt(command, signal.SIGINT, tmp_path)
     assert status == 130, stderr
-    assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == f"backlash {command}: interrupted (SIGINT); nothing unfinished was kept"
+    kept = "nothing unfinished was kept" + ("" if command != "train" else " but the last checkpoint; the same command resumes from it")
+    assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == f"backlash {command}: interrupted (SIGINT); {kept}"
     assert not out.exists()
     if command != "train":  # a training run keeps its partial folder to resume from
         assert not staging.exists()
@@ -51,5 +52,6 @@ def test_sigint_ends_in_one_line_and_leaves_nothing_finished(command, tmp_path):
 def test_sigterm_ends_in_one_line_with_status_143(command, tmp_path):
     status, stderr, out, _ = interrupt(command, signal.SIGTERM, tmp_path)
     assert status == 143 and "Traceback" not in stderr
-    assert stderr.strip().splitlines()[-1] == f"backlash {command}: terminated (SIGTERM); nothing unfinished was kept"
+    kept = "nothing unfinished was kept" + ("" if command != "train" else " but the last checkpoint; the same command resumes from it")
+    assert stderr.strip().splitlines()[-1] == f"backlash {command}: terminated (SIGTERM); {kept}"
     assert not out.exists()
