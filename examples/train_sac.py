@@ -1,10 +1,11 @@
 """Train SAC with Stable-Baselines3 directly (no ``backlash`` command) on a randomised id, then score it.
 
     python examples/train_sac.py --timesteps 30000       # about 10 minutes of one core
-    backlash score examples/train_sac.py:make_policy     # the same card, later, from the saved model
+    backlash score examples/train_sac.py:make_policy --envs backlash_envs/Example1-v0 backlash_envs/RobotArm-v0
 
 The agent trains on ``Example1Randomized-v0`` (the training distribution) only; the card scores it on
-the paper's scenario and the held-out test list of both tasks (on the arm it has never seen).
+the paper's scenario and the held-out test list of the paper's two tasks (on the arm it has never
+seen; the third task's observation, of an order-3 plant, has two more entries).
 """
 
 import argparse
@@ -15,6 +16,7 @@ from stable_baselines3 import SAC
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.benchmark.score import score
+from backlash_envs.registration import PAPER_ENV_IDS
 
 MODEL = Path("runs/examples/sac_example1.zip")
 
@@ -36,7 +38,7 @@ def main(argv=None):
     model.learn(total_timesteps=args.timesteps)
     MODEL.parent.mkdir(parents=True, exist_ok=True)
     model.save(MODEL)
-    print(score(make_policy, scenarios=args.scenarios, progress=False))
+    print(score(make_policy, list(PAPER_ENV_IDS), scenarios=args.scenarios, progress=False))
 
 
 if __name__ == "__main__":
