@@ -89,7 +89,7 @@ class RobotArm(StrictFeedbackPlant):
         return np.array([0.3, 0.1])
 
 
-class MotorArm(StrictFeedbackPlant):
+class MotorArm(RobotArm):
     """The single-link arm (58) driven by a brush DC motor whose armature dynamics are kept, order 3.
 
     ``J q'' + D q' + M g l sin(q) = K_t i`` and ``L i' + R i + K_b q' = u`` (the armature voltage,
@@ -118,7 +118,7 @@ class MotorArm(StrictFeedbackPlant):
     :param R: armature resistance, > 0.
     """
 
-    n = 3
+    n = 3  # the link of RobotArm (its constants checked there) and the armature's current
 
     def __init__(
         self,
@@ -132,13 +132,10 @@ class MotorArm(StrictFeedbackPlant):
         L: float = 1.0,
         R: float = 1.0,
     ) -> None:
-        self.J, self.D = check_positive("J", J), check_positive("D", D)
-        self.M, self.l, self.g = check_positive("M", M), check_positive("l", l), check_positive("g", g)
+        super().__init__(J, D, M, l, g)
         self.K_t, self.K_b = check_positive("K_t", K_t), check_positive("K_b", K_b)
         self.L, self.R = check_positive("L", L), check_positive("R", R)
         self.input_gain = self.K_t / (self.J * self.L)
-        self._gravity = self.M * self.g * self.l / self.J
-        self._damping = self.D / self.J
         self._resistive = self.R / self.L
         self._back_emf = self.K_t * self.K_b / (self.J * self.L)
 

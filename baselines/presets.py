@@ -13,6 +13,8 @@ Common to all presets:
 
 from __future__ import annotations
 
+from typing import Any
+
 from baselines.constants import OracleConstants, PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
 
 #: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
@@ -25,6 +27,10 @@ PAPER_EPS0 = (0.5, 0.8)
 MOTOR = "backlash_envs/MotorArm-v0"
 MOTOR_W0 = (*PAPER_W0, PAPER_W0[-1])
 MOTOR_EPS0 = (*PAPER_EPS0, PAPER_EPS0[-1])
+#: What MotorArm's two saturation-aware presets share (the reasons are with ``SCHEME_I_AW``): the
+#: command filter's rates fed forward, the limits of the rate and the current, the narrow robust
+#: term of step 2 and the slow leak of the ``epshat`` estimates.
+MOTOR_COMMAND_FILTER: dict[str, Any] = {"alpha_max": (5.0, 40.0), "tau_alpha": 0.02, "varsigma": (0.5, 0.15, 1.0), "k_0": 0.01, "W0": MOTOR_W0}
 
 #: Scheme I. ``k = (60, 30)``: the steady error scales as about ``1/k_1`` (step 1 has to
 #: dominate ``f_1 - y_r'``); 60 gives the paper's 0.02 band with margin, and ``k_2 = 30`` keeps
@@ -113,16 +119,7 @@ SCHEME_I_AW = {
         k=(80.0, 15.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
     ),
     MOTOR: SchemeIAWConstants(
-        k=(5.0, 10.0, 10.0),
-        Gamma_theta=(1e-4, 1.0, 1.0),
-        kappa=1.0,
-        tau_d=0.02,
-        alpha_max=(5.0, 40.0),
-        tau_alpha=0.02,
-        varsigma=(0.5, 0.15, 1.0),
-        k_0=0.01,
-        W0=MOTOR_W0,
-        eps0=(0.5, 20.0, 5.0),
+        k=(5.0, 10.0, 10.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, eps0=(0.5, 20.0, 5.0), **MOTOR_COMMAND_FILTER
     ),
 }
 
@@ -145,17 +142,7 @@ SCHEME_II_AW = {
         k=(40.0, 10.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3), eta0=2.0, alpha_max=5.0
     ),
     "backlash_envs/RobotArm-v0": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0),
-    MOTOR: SchemeIIAWConstants(
-        k=(5.0, 10.0, 5.0),
-        gamma=1e-4,
-        eta0=2.0,
-        alpha_max=(5.0, 40.0),
-        tau_alpha=0.02,
-        varsigma=(0.5, 0.15, 1.0),
-        k_0=0.01,
-        W0=MOTOR_W0,
-        eps0=(0.5, 20.0, 0.5),
-    ),
+    MOTOR: SchemeIIAWConstants(k=(5.0, 10.0, 5.0), gamma=1e-4, eta0=2.0, eps0=(0.5, 20.0, 0.5), **MOTOR_COMMAND_FILTER),
 }
 
 #: The oracle's law by env id (the generic :class:`~baselines.constants.OracleConstants` elsewhere).
