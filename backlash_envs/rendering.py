@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from backlash_envs.actuator import AsymmetricBacklash
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 
 def render_episode(history: Mapping[str, Sequence[float]], backlash: AsymmetricBacklash, v_max: float) -> np.ndarray:
-    """Draw the episode so far as an RGB image.
+    """Draw the episode so far as an RGB image (:func:`episode_figure`, rasterised).
 
     :param history: lists ``t, y, yr, v, u`` of the steps so far.
     :param backlash: the actuator, whose two lines frame the u-v loop.
@@ -20,13 +24,28 @@ def render_episode(history: Mapping[str, Sequence[float]], backlash: AsymmetricB
     """
     try:
         from matplotlib.backends.backend_agg import FigureCanvasAgg
-        from matplotlib.figure import Figure
     except ImportError as error:
         raise DependencyNotInstalled('matplotlib is needed to render: pip install "backlash-envs[render]"') from error
 
+    figure = episode_figure(history, backlash, v_max)
+    canvas = FigureCanvasAgg(figure)
+    canvas.draw()
+    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+
+def episode_figure(history: Mapping[str, Sequence[float]], backlash: AsymmetricBacklash, v_max: float) -> Figure:
+    """The frame's figure: tracking (``y``, ``y_r``), error, actuator input and output over time, and
+    the u-v loop between the backlash's two lines, drawn for ``|v| <= min(v_max, max(1.2 max(1, max|v|),
+    |b_l| + 1, b_r + 1))``.
+
+    :param history: lists ``t, y, yr, v, u`` of the steps so far.
+    :param backlash: the actuator.
+    :param v_max: the action bound.
+    """
+    from matplotlib.figure import Figure
+
     t, y, yr, v, u = (np.asarray(history[key], dtype=np.float64) for key in ("t", "y", "yr", "v", "u"))
     figure = Figure(figsize=(8, 6), dpi=80)
-    canvas = FigureCanvasAgg(figure)
     axes = figure.subplots(2, 2)
     axes[0, 0].plot(t, y, label="y")
     axes[0, 0].plot(t, yr, "--", label="y_r")
@@ -49,5 +68,4 @@ def render_episode(history: Mapping[str, Sequence[float]], backlash: AsymmetricB
         axis.set_xlabel("t [s]")
     axes[1, 1].set_xlabel("v")
     figure.tight_layout()
-    canvas.draw()
-    return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+    return figure

@@ -111,21 +111,6 @@ def test_bad_new_constants_are_refused_by_name(name, keyword, value):
         make_policy(name, gym.make(MOTOR), **{keyword: value})
 
 
-def test_the_papers_plants_right_hand_sides_at_a_point():
-    from backlash_envs.plants import Example1, RobotArm
-
-    x1, x2, u = 0.7, -0.4, 3.0
-    # (56), written from the paper's equations, not from the package.
-    dx1 = x2 + 0.1 * x1 * np.exp(-0.5 * x1**2) * np.cos(x1) + x1**3 / (1 + x1**2)
-    dx2 = u + x2 * np.sin(x1**4 * np.sin(x2) / (1 + x1**2)) + 0.2 / (1 + x1**2)
-    np.testing.assert_allclose(Example1().derivatives([x1, x2], u, SCALAR), [dx1, dx2], rtol=1e-14)
-    # (58): J q'' + D q' + M g l sin q = u, with J = 1, D = 2, M = 2, l = 1, g = 9.8, and others.
-    np.testing.assert_allclose(RobotArm().derivatives([x1, x2], u, SCALAR), [x2, u - 2 * x2 - 19.6 * np.sin(x1)], rtol=1e-14)
-    inertia, damping, mass, length, gravity = 2.0, 0.5, 1.5, 0.4, 9.81
-    got = RobotArm(inertia, damping, mass, length, gravity).derivatives([x1, x2], u, SCALAR)
-    np.testing.assert_allclose(got, [x2, (u - damping * x2 - mass * gravity * length * np.sin(x1)) / inertia], rtol=1e-14)
-
-
 def test_substeps_converge_at_fourth_order_to_the_held_input_solution():
     # The drive at a coarse period, its input held: k RK4 steps per period converge as h^4.
     errors = []

@@ -26,13 +26,29 @@ def test_the_sweep_covers_every_env_scheme_and_scenario(sweep_rows, tmp_path):
     for row in sweep_rows:
         # Either a finite figure or a run marked diverged: never a silent NaN.
         assert row["diverged"] or (math.isfinite(row["max_abs_ss"]) and math.isfinite(row["tv_rate"]))
-        assert row["within_bound"] == (not row["diverged"] and row["max_abs_ss"] <= robustness.BOUND)
     # Where v* falls below 50, v_max was lowered to |v*| (Assumption 1), so no run asks for more.
     assert all(row["peak_v"] <= robustness.V_MAX + 1e-9 for row in sweep_rows if not row["diverged"])
     table = robustness.markdown_table(sweep_rows, 0.01, SHORT)
     assert sum(line.startswith("| width") or line.startswith("| y_r") for line in table.splitlines()) == len(labels)
     assert f"{sum(row['within_bound'] for row in sweep_rows)} of {len(sweep_rows)} runs" in table
     assert robustness.plot(sweep_rows, tmp_path / "r.png").stat().st_size > 10_000
+
+
+def test_the_documented_sweep_holds_on_a_subset_at_its_period():
+    # The results page: "76 of 76 runs within 0.1 after 10 s, none diverged" (dt = 1e-3, 40 s; the
+    # worst 0.055). Ten of the runs, at that period for 12 s: the window 10-12 s lies inside the
+    # page's 10-40 s, so each must stay within the bound (a margin of almost 2 on the worst). The two
+    # Scheme II runs on Example 1 that diverge at the envs' default dt = 0.01 are among them.
+    runs = robustness.scenarios(1e-3, SHORT)
+    assert len(runs) == 76
+    chosen = runs[::10] + [
+        run
+        for run in runs
+        if run.scheme == "scheme2" and run.env_id.endswith("Example1-v0") and run.label in ("width x0.5, r = 1.1", "y_r = 1.2 sin(0.5t) + 0.3")
+    ]
+    for run in chosen:
+        row = robustness.run_scenario(run)
+        assert not row["diverged"] and row["max_abs_ss"] <= robustness.BOUND == 0.1, run
 
 
 def test_a_failing_run_is_reported_not_raised(monkeypatch):

@@ -1,0 +1,75 @@
+"""The mutation-testing command (.ci/mutation.py): its groups and its report on hand-made mutmut results."""
+
+import json
+
+import pytest
+
+pytest.importorskip("mutmut", reason="the mutation extra is not installed")
+
+
+@pytest.fixture
+def mutation(load_repo_module):
+    return load_repo_module(".ci/mutation.py")
+
+
+def write_meta(root, path, codes):
+    meta = root / f"{path}.meta"
+    meta.parent.mkdir(parents=True, exist_ok=True)
+    meta.write_text(json.dumps({"exit_code_by_key": codes}))
+
+
+@pytest.fixture
+def results(tmp_path):
+    # mutmut's exit codes: 1 killed, 0 survived, 36 timeout, 33 no tests, 34 skipped.
+    write_meta(tmp_path / "g1" / "mutants", "pkg/a.py", {"pkg.a.x_f__mutmut_1": 1, "pkg.a.x_f__mutmut_2": 1, "pkg.a.x_f__mutmut_3": 36, "pkg.a.x_f__mutmut_4": 0})
+    codes = {"pkg.sub.b.x_g__mutmut_1": 1, "pkg.sub.b.x_g__mutmut_2": 0, "pkg.sub.b.x_g__mutmut_3": 33, "pkg.sub.b.x_g__mutmut_4": 34}
+    write_meta(tmp_path / "g2" / "mutants", "pkg/sub/b.py", codes)
+    return tmp_path
+
+
+def test_every_module_to_mutate_is_in_exactly_one_group(mutation):
+    mutation.check_groups()  # raises SystemExit naming the modules otherwise
+    modules = [module for modules, _ in mutation.GROUPS.values() for module in modules]
+    assert "backlash_envs/tracking_env.py" in modules and "baselines/scheme1.py" in modules
+    for _, tests in mutation.GROUPS.values():
+        assert all((mutation.ROOT / test).is_file() for test in tests)
+
+
+def test_scores_count_timeouts_as_killed_and_leave_out_skipped_and_equivalent(mutation, results):
+    statuses = mutation.read_statuses([results / "g1" / "mutants", results / "g2" / "mutants"])
+    rows = {row["module"]: row for row in mutation.score_rows(statuses, {"pkg.a.x_f__mutmut_4": "same"})}
+    assert rows["pkg.a"]["score"] == pytest.approx(100.0)  # 3 killed (one by timeout), the survivor equivalent
+    assert (rows["pkg.a"]["mutants"], rows["pkg.a"]["equivalent"]) == (4, 1)
+    assert rows["pkg.sub.b"]["score"] == pytest.approx(100 / 3)  # killed 1 of 3: a survivor and an untested one
+    assert (rows["pkg.sub.b"]["survived"], rows["pkg.sub.b"]["untested"], rows["pkg.sub.b"]["mutants"]) == (1, 1, 3)
+    assert rows["total"]["score"] == pytest.approx(100 * 4 / 6)
+
+
+def report(mutation, results, *floors):
+    return mutation.main(["--report-only", "--module-floor", floors[0], "--overall-floor", floors[1]])
+
+
+def test_the_report_fails_below_a_floor_on_a_stale_entry_and_on_an_unchecked_mutant(mutation, results, monkeypatch, capsys):
+    equivalent = results / "equivalent.txt"
+    monkeypatch.setattr(mutation, "EQUIVALENT_FILE", equivalent)
+    monkeypatch.setattr(mutation, "WORK", results)
+    monkeypatch.setattr(mutation, "GROUPS", {"g1": ((), ()), "g2": ((), ())})
+    monkeypatch.setattr(mutation, "check_groups", lambda: None)
+    equivalent.write_text("# reviewed\npkg.a.x_f__mutmut_4  # returns the same value either way\n")
+    assert report(mutation, results, "30", "60") == 0
+    assert report(mutation, results, "40", "60") == 1
+    assert "pkg.sub.b: 33.3 % < 40 %" in capsys.readouterr().err
+    equivalent.write_text("pkg.a.x_f__mutmut_1  # killed, so not equivalent\n")
+    assert report(mutation, results, "0", "0") == 1
+    assert "pkg.a.x_f__mutmut_1 is no surviving mutant" in capsys.readouterr().err
+    equivalent.write_text("")
+    write_meta(results / "g2" / "mutants", "pkg/c.py", {"pkg.c.x_h__mutmut_1": None})
+    assert report(mutation, results, "0", "0") == 1
+    assert "1 mutants were not checked" in capsys.readouterr().err
+
+
+def test_an_entry_without_a_reason_is_refused(mutation, tmp_path):
+    path = tmp_path / "equivalent.txt"
+    path.write_text("pkg.a.x_f__mutmut_4\n")
+    with pytest.raises(SystemExit, match="gives no reason"):
+        mutation.read_equivalent(path)

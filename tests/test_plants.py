@@ -1,0 +1,98 @@
+"""The plants' right-hand sides, written from the paper's equations, and the plant constructors' checks."""
+
+import numpy as np
+import pytest
+
+from backlash_envs.array_ops import SCALAR
+from backlash_envs.plants import PLANTS, CustomPlant, Example1, MotorArm, RobotArm, StrictFeedbackPlant, make_plant
+
+
+def test_the_papers_plants_right_hand_sides_at_a_point():
+    x1, x2, u = 0.7, -0.4, 3.0
+    # (56), written from the paper's equations, not from the package.
+    dx1 = x2 + 0.1 * x1 * np.exp(-0.5 * x1**2) * np.cos(x1) + x1**3 / (1 + x1**2)
+    dx2 = u + x2 * np.sin(x1**4 * np.sin(x2) / (1 + x1**2)) + 0.2 / (1 + x1**2)
+    np.testing.assert_allclose(Example1().derivatives([x1, x2], u, SCALAR), [dx1, dx2], rtol=1e-14)
+    # (58): J q'' + D q' + M g l sin q = u, with J = 1, D = 2, M = 2, l = 1, g = 9.8, and others.
+    np.testing.assert_allclose(RobotArm().derivatives([x1, x2], u, SCALAR), [x2, u - 2 * x2 - 19.6 * np.sin(x1)], rtol=1e-14)
+    inertia, damping, mass, length, gravity = 2.0, 0.5, 1.5, 0.4, 9.81
+    got = RobotArm(inertia, damping, mass, length, gravity).derivatives([x1, x2], u, SCALAR)
+    np.testing.assert_allclose(got, [x2, (u - damping * x2 - mass * gravity * length * np.sin(x1)) / inertia], rtol=1e-14)
+
+
+@pytest.mark.parametrize("plant", [Example1(), RobotArm(J=2.0), MotorArm(K_t=2.0, L=0.5)], ids=["example1", "robot_arm", "motor_arm"])
+def test_a_batch_of_states_gives_each_states_right_hand_side(plant):
+    # The batched env passes each component as an array over envs (state index first).
+    states = np.array([[0.7, -0.4, 1.0], [-1.2, 0.3, 0.0], [2.0, 1.5, -3.0]])[: plant.n]
+    inputs = np.array([3.0, -2.0, 0.5])
+    batch = np.array(plant.derivatives(list(states), inputs, np))
+    for k in range(3):
+        np.testing.assert_allclose(batch[:, k], plant.derivatives(list(states[:, k]), inputs[k], SCALAR), rtol=1e-14)
+
+
+def test_the_input_gain_is_the_inverse_inertia_of_the_arm_and_kt_over_jl_of_the_drive():
+    # (58) divided by J puts 1/J before u; the drive's armature puts K_t / (J L).
+    assert RobotArm(J=4.0).input_gain == pytest.approx(0.25)
+    assert MotorArm(J=2.0, K_t=3.0, L=0.5).input_gain == pytest.approx(3.0)
+    assert Example1().input_gain == 1.0
+
+
+def test_default_initial_states_are_the_papers():
+    # Example 1 starts at x(0) = (0.5, 0.4), the arm at (0.3, 0.1), the drive with no current.
+    np.testing.assert_array_equal(Example1().default_x0(), [0.5, 0.4])
+    np.testing.assert_array_equal(RobotArm().default_x0(), [0.3, 0.1])
+    np.testing.assert_array_equal(MotorArm().default_x0(), [0.3, 0.1, 0.0])
+
+
+@pytest.mark.parametrize("name", ["J", "D", "M", "l", "g"])
+@pytest.mark.parametrize("value", [0.0, -1.0])
+def test_the_arms_constants_must_be_positive(name, value):
+    with pytest.raises(ValueError, match=rf"^{name} must be a finite number > 0, got {value!r}$"):
+        RobotArm(**{name: value})
+
+
+def test_a_custom_plant_chains_its_nonlinearities_as_in_1():
+    # x_i' = f_i(x) + x_{i+1}, x_n' = f_n(x) + g u.
+    plant = CustomPlant(3, lambda x: np.array([x[0] ** 2, np.sin(x[1]), -x[2]]), input_gain=2.0, x0=(0.1, 0.2, 0.3))
+    got = plant.derivatives([0.5, -1.0, 2.0], 4.0, SCALAR)
+    np.testing.assert_allclose(got, [0.25 - 1.0, np.sin(-1.0) + 2.0, -2.0 + 2.0 * 4.0])
+    x0 = plant.default_x0()
+    np.testing.assert_array_equal(x0, [0.1, 0.2, 0.3])
+    x0[0] = 9.0  # a copy: the plant's own initial state is not changed
+    np.testing.assert_array_equal(plant.default_x0(), [0.1, 0.2, 0.3])
+    np.testing.assert_array_equal(CustomPlant(2, lambda x: np.zeros(2)).default_x0(), [0.0, 0.0])
+    # Given in integers, the initial state is still a float state; the input gain is 1 by default.
+    assert CustomPlant(2, lambda x: np.zeros(2), x0=(1, 2)).default_x0().dtype == np.float64
+    assert CustomPlant(1, lambda x: -x).derivatives([0.5], 2.0, SCALAR) == [-0.5 + 2.0]
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"n": 0, "f": lambda x: x}, r"^n must be an integer >= 1, got 0$"),
+        ({"n": 2, "f": "not callable"}, "f must be a callable"),
+        ({"n": 2, "f": lambda x: np.zeros(3)}, r"f must return 2 finite values"),
+        ({"n": 2, "f": lambda x: np.array([np.nan, 0.0])}, r"f must return 2 finite values"),
+        ({"n": 2, "f": lambda x: [None, None]}, r"f must return 2 finite values"),
+        ({"n": 2, "f": lambda x: np.zeros(2), "input_gain": 0.0}, r"^input_gain must be a finite number > 0, got 0.0$"),
+    ],
+)
+def test_a_custom_plant_refuses_what_it_cannot_integrate(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        CustomPlant(**kwargs)
+
+
+def test_make_plant_by_name_with_parameters_or_as_an_instance():
+    assert set(PLANTS) == {"example1", "robot_arm", "motor_arm"}
+    arm = make_plant("robot_arm", J=2.0)
+    assert isinstance(arm, RobotArm) and arm.J == 2.0
+    assert isinstance(make_plant("motor_arm"), MotorArm) and isinstance(make_plant("example1"), Example1)
+    plant = CustomPlant(1, lambda x: -x)
+    assert make_plant(plant) is plant
+    with pytest.raises(ValueError, match=r"plant parameters \['J'\] given with a plant instance"):
+        make_plant(plant, J=2.0)
+    with pytest.raises(ValueError, match=r"unknown plant 'crane'; accepted: \['example1', 'motor_arm', 'robot_arm'\]"):
+        make_plant("crane")
+    with pytest.raises(ValueError, match=r"invalid parameters \['mass'\] for plant 'robot_arm'"):
+        make_plant("robot_arm", mass=2.0)
+    assert issubclass(CustomPlant, StrictFeedbackPlant)

@@ -1,0 +1,154 @@
+"""The README's reading of its tables, sentence by sentence, on a subset of the test list.
+
+Each test re-runs the policies a sentence ranks (an agent's first two shipped seeds; the
+controllers) on the first 30 scenarios of the held-out test list and checks the sentence with a
+margin, so that a change that breaks a printed claim fails here and not only in the next
+regenerated table. The margins were set on the episodes of the last full comparison restricted to
+the same subset (named in each test); a diverged episode counts as +inf, as in the tables.
+"""
+
+from __future__ import annotations
+
+from functools import cache
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from agents.benchmark.policies import build_policy
+from agents.rl.agent_policy import one_torch_thread
+from agents.rl.pretrained import shipped_seeds
+from agents.rl.validation import observation_kwargs
+from backlash_envs.rollout import run_batch
+from backlash_envs.statistics import iqm
+from backlash_envs.suites import make_suite
+
+SCENARIOS = 30
+SEEDS = 2
+PAPER_TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
+MOTOR = "backlash_envs/MotorArm-v0"
+CONTROLLERS = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "pid", "uncompensated")
+FEED_FORWARD_AGENTS = ("ppo", "sac", "td3", "residual_sac", "residual_ppo", "simplex_sac")
+
+
+@cache
+def episodes(env_id: str, policy: str) -> dict[str, np.ndarray]:
+    """``policy``'s episodes on the subset (its first :data:`SEEDS` shipped seeds for an agent):
+    ``rmse_ss`` and ``max_abs_ss`` (+inf where diverged), ``diverged``, ``tv_rate``."""
+    suite = make_suite("test", SCENARIOS)
+    seeds = shipped_seeds(policy, env_id)[:SEEDS] if policy in FEED_FORWARD_AGENTS + ("ppo_lstm",) else [None]
+    if not seeds:
+        pytest.skip(f"no {policy} agent is shipped for {env_id}")
+    rows: list[dict[str, float]] = []
+    with one_torch_thread():
+        for seed in seeds:
+            agent = None if seed is None else build_policy(policy, None, env_id, seed)
+            shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
+            envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
+            acting = agent if agent is not None else build_policy(policy, envs, env_id, None)
+            rows += run_batch(envs, acting, list(suite.seeds))[1]
+    diverged = np.array([row["diverged"] > 0 for row in rows])
+    return {
+        "rmse_ss": np.where(diverged, np.inf, [row["rmse_ss"] for row in rows]),
+        "max_abs_ss": np.where(diverged, np.inf, [row["max_abs_ss"] for row in rows]),
+        "diverged": diverged,
+        "tv_rate": np.array([row["tv_rate"] for row in rows]),
+    }
+
+
+def score(env_id: str, policy: str) -> float:
+    """rmse_ss IQM over seeds x scenarios, as the tables give it."""
+    return float(iqm(episodes(env_id, policy)["rmse_ss"]))
+
+
+def activity(env_id: str, policy: str) -> float:
+    """Median tv_rate, 1/s."""
+    return float(np.median(episodes(env_id, policy)["tv_rate"]))
+
+
+@pytest.mark.parametrize("env_id", PAPER_TASKS)
+def test_every_feed_forward_agent_beats_every_controller(env_id):
+    # "every feed-forward agent trained on the distribution beats every controller on both tasks".
+    # On the subset the worst agent's IQM was at most 0.62 of the best controller's (residual_ppo
+    # against scheme1_aw on the arm); the margin asks for 0.8.
+    best_controller = min(score(env_id, policy) for policy in CONTROLLERS)
+    for agent in FEED_FORWARD_AGENTS:
+        assert score(env_id, agent) <= 0.8 * best_controller, agent
+
+
+@pytest.mark.parametrize("env_id", PAPER_TASKS)
+def test_sac_is_the_best_agent_and_never_diverges(env_id):
+    # "SAC is the best and never diverges" (simplex_sac is SAC under a supervisor, read separately).
+    # On the subset SAC's IQM was at most 0.77 of any other agent's (TD3 on Example 1); margin 0.9.
+    assert not episodes(env_id, "sac")["diverged"].any()
+    for agent in FEED_FORWARD_AGENTS + ("ppo_lstm",):
+        if agent not in ("sac", "simplex_sac"):
+            assert score(env_id, "sac") <= 0.9 * score(env_id, agent), agent
+
+
+@pytest.mark.parametrize("env_id", PAPER_TASKS)
+def test_the_recurrent_ppo_does_not_learn_the_task_reliably(env_id):
+    # "the recurrent ppo_lstm does not learn the task reliably": where the feed-forward agents beat
+    # every controller, its IQM was 2.3 times the best controller's on Example 1 and +inf on the arm
+    # (half its episodes diverged); checked as at least 1.5 times.
+    assert score(env_id, "ppo_lstm") >= 1.5 * min(score(env_id, policy) for policy in CONTROLLERS)
+
+
+@pytest.mark.parametrize("env_id", PAPER_TASKS)
+def test_td3_is_accurate_but_chatters(env_id):
+    # "TD3 is accurate but chatters": its IQM was at most 0.40 of the best controller's and its
+    # median tv_rate 19 to 62 times SAC's; checked as at most 0.5 and at least 5 times.
+    assert score(env_id, "td3") <= 0.5 * min(score(env_id, policy) for policy in CONTROLLERS)
+    assert activity(env_id, "td3") >= 5 * activity(env_id, "sac")
+
+
+@pytest.mark.parametrize("env_id", PAPER_TASKS)
+@pytest.mark.parametrize("agent", ["residual_sac", "residual_ppo"])
+def test_the_residual_agents_keep_their_base_and_cut_its_error(env_id, agent):
+    # "the residual agents keep their base's robustness and cut its error by a third to a half, at a
+    # higher input activity than the base's": IQM ratios 0.47 to 0.62 and activity 1.10 to 1.66
+    # times the base's on the subset; checked as no divergence, a ratio of at most 0.75 (a cut of a
+    # quarter at least) and a higher median tv_rate.
+    assert not episodes(env_id, agent)["diverged"].any()
+    assert score(env_id, agent) <= 0.75 * score(env_id, "scheme1_aw")
+    assert activity(env_id, agent) > activity(env_id, "scheme1_aw")
+
+
+@pytest.mark.parametrize("env_id", PAPER_TASKS)
+def test_the_supervised_sac_tracks_as_sac_does(env_id):
+    # "simplex_sac tracks as SAC does": IQM ratios 1.00 and 1.03 on the subset; checked within 15 %.
+    assert score(env_id, "simplex_sac") == pytest.approx(score(env_id, "sac"), rel=0.15)
+
+
+def test_the_papers_schemes_fail_on_the_third_task_as_printed():
+    # "Scheme I lags by an rmse_ss of 1.3, Scheme II diverges on 97 of 100 scenarios": 1.3 and 29
+    # of 30 on the subset; checked as above 1.0 and at least 80 %.
+    assert score(MOTOR, "scheme1") > 1.0
+    assert episodes(MOTOR, "scheme2")["diverged"].mean() >= 0.8
+
+
+def test_the_saturation_aware_scheme_tracks_the_third_task_at_a_chattering_input():
+    # "scheme1_aw tracks (0 diverged, median max|e| after 10 s 0.028) ... at a chattering input
+    # (median tv_rate 801 /s)": 0.026 and 801 /s on the subset; checked as at most 0.03 (the
+    # issue's target) and at least 400 /s.
+    assert not episodes(MOTOR, "scheme1_aw")["diverged"].any()
+    assert np.median(episodes(MOTOR, "scheme1_aw")["max_abs_ss"]) <= 0.03
+    assert activity(MOTOR, "scheme1_aw") >= 400
+
+
+def test_pid_with_its_acceleration_term_stays_near_0_07():
+    # "PID with its acceleration term stays near 0.07": 0.076 on the subset; checked in [0.04, 0.12].
+    assert 0.04 <= score(MOTOR, "pid") <= 0.12
+
+
+@pytest.mark.parametrize("agent", ["ppo", "sac"])
+def test_ppo_and_sac_beat_every_controller_on_the_third_task(agent):
+    # "PPO and SAC beat every controller": at most 0.60 of the best controller's IQM (scheme2_aw)
+    # on the subset; checked as at most 0.8.
+    assert score(MOTOR, agent) <= 0.8 * min(score(MOTOR, policy) for policy in CONTROLLERS)
+
+
+def test_the_residual_sac_barely_improves_its_base_on_the_third_task():
+    # "the residual SAC barely improves on its base (IQM ratio 0.94 [0.84, 1.07])": 0.97 on the
+    # subset; checked in [0.8, 1.1].
+    assert 0.8 <= score(MOTOR, "residual_sac") / score(MOTOR, "scheme1_aw") <= 1.1

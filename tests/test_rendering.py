@@ -1,0 +1,61 @@
+"""What a rendered frame shows: the episode's signals and the backlash's two lines."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import backlash_envs  # noqa: F401  (registers the ids)
+from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.rendering import episode_figure, render_episode
+
+BACKLASH = AsymmetricBacklash(m_l=1.5, m_r=0.5, b_l=-0.4, b_r=0.6)
+HISTORY = {"t": [0.0, 0.1, 0.2], "y": [0.0, 0.5, 0.9], "yr": [0.1, 0.4, 1.0], "v": [2.0, -3.0, 1.0], "u": [0.0, -0.2, 0.1]}
+
+
+def lines(axis):
+    return [np.asarray(line.get_xydata()) for line in axis.get_lines()]
+
+
+def test_the_frame_draws_the_episodes_signals_in_their_panels():
+    axes = episode_figure(HISTORY, BACKLASH, v_max=50.0).axes
+    titles = [axis.get_title() for axis in axes]
+    assert titles == ["tracking", "error e = y - y_r", "actuator input v and output u", "backlash loop u(v)"]
+    t = np.array(HISTORY["t"])
+    y, yr = lines(axes[0])
+    np.testing.assert_array_equal(y, np.column_stack([t, HISTORY["y"]]))
+    np.testing.assert_array_equal(yr, np.column_stack([t, HISTORY["yr"]]))
+    assert [text.get_text() for text in axes[0].get_legend().get_texts()] == ["y", "y_r"]
+    (error,) = lines(axes[1])
+    np.testing.assert_allclose(error, np.column_stack([t, [-0.1, 0.1, -0.1]]))
+    v, u = lines(axes[2])
+    np.testing.assert_array_equal(v[:, 1], HISTORY["v"])
+    np.testing.assert_array_equal(u[:, 1], HISTORY["u"])
+    assert [text.get_text() for text in axes[2].get_legend().get_texts()] == ["v", "u"]
+    assert [axis.get_xlabel() for axis in axes] == ["t [s]", "t [s]", "t [s]", "v"]
+
+
+def test_the_loop_lies_between_the_two_lines_drawn_past_the_largest_input():
+    axes = episode_figure(HISTORY, BACKLASH, v_max=50.0).axes
+    left, right, loop = lines(axes[3])
+    # u = m_l (v - b_l) and u = m_r (v - b_r), over |v| <= 1.2 max|v| = 3.6.
+    np.testing.assert_allclose(left, [[-3.6, 1.5 * (-3.6 + 0.4)], [3.6, 1.5 * (3.6 + 0.4)]])
+    np.testing.assert_allclose(right, [[-3.6, 0.5 * (-3.6 - 0.6)], [3.6, 0.5 * (3.6 - 0.6)]])
+    np.testing.assert_array_equal(loop, np.column_stack([HISTORY["v"], HISTORY["u"]]))
+    # The span is cut at v_max, and reaches one past the wider intercept when the inputs are small.
+    assert lines(episode_figure(HISTORY, BACKLASH, v_max=2.5).axes[3])[0][:, 0] == pytest.approx([-2.5, 2.5])
+    small = dict(HISTORY, v=[0.1, -0.2, 0.1])
+    wide = AsymmetricBacklash(b_l=-3.0, b_r=2.0)
+    assert lines(episode_figure(small, wide, v_max=50.0).axes[3])[0][:, 0] == pytest.approx([-4.0, 4.0])
+    assert lines(episode_figure(small, AsymmetricBacklash(b_l=-0.1, b_r=2.5), v_max=50.0).axes[3])[0][:, 0] == pytest.approx([-3.5, 3.5])
+    assert lines(episode_figure(small, AsymmetricBacklash(b_l=-0.1, b_r=0.1), v_max=50.0).axes[3])[0][:, 0] == pytest.approx([-1.2, 1.2])
+
+
+def test_a_frame_is_the_figure_rasterised_and_follows_the_episode():
+    frame = render_episode(HISTORY, BACKLASH, v_max=50.0)
+    assert frame.dtype == np.uint8 and frame.shape == (480, 640, 3)
+    env = gym.make("backlash_envs/Example1-v0", render_mode="rgb_array", duration=1.0)
+    env.reset(seed=0)
+    first = env.render()
+    for _ in range(20):
+        env.step(env.action_space.sample())
+    assert first.shape == frame.shape and not np.array_equal(first, env.render())
