@@ -38,7 +38,7 @@ def run(backlash, inputs, u0=0.0):
     ],
 )
 def test_invalid_parameters_name_the_parameter(params, name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=rf"^{name} must be "):
         AsymmetricBacklash(**params)
 
 
@@ -54,6 +54,27 @@ def test_intersection_matches_the_paper():
 def test_from_spec_rejects_unknown_keys():
     with pytest.raises(ValueError, match="unknown keys"):
         AsymmetricBacklash.from_spec({"m_l": 1.0, "slope": 2.0})
+    with pytest.raises(ValueError, match=r"^backlash must be a mapping of m_l, m_r, b_l, b_r or an AsymmetricBacklash, got \(1, 2\)$"):
+        AsymmetricBacklash.from_spec((1, 2))
+
+
+def test_a_spec_round_trips_through_its_dict_and_json():
+    import json
+
+    backlash = AsymmetricBacklash(m_l=np.float32(1.5), m_r=2, b_l=np.int64(-3), b_r=np.float64(0.5))
+    # Stored as Python floats, so that the dict serialises (NumPy scalars would not).
+    assert all(type(value) is float for value in backlash.as_dict().values())
+    assert json.loads(json.dumps(backlash.as_dict())) == {"m_l": 1.5, "m_r": 2.0, "b_l": -3.0, "b_r": 0.5}
+    assert AsymmetricBacklash.from_spec(backlash.as_dict()) == backlash
+    assert AsymmetricBacklash.from_spec({"m_l": 1.5, "m_r": 2.0, "b_l": -3.0, "b_r": 0.5}) == backlash
+    assert AsymmetricBacklash.from_spec(backlash) is backlash
+
+
+def test_the_update_keeps_the_namespace_of_its_inputs():
+    backlash = AsymmetricBacklash()
+    # The scalar path returns plain floats (the single env's hot loop); NumPy arrays stay arrays.
+    assert type(backlash.update(0.0, 10.0, SCALAR)) is float
+    assert isinstance(backlash.update(np.zeros(2), np.array([10.0, -10.0])), np.ndarray)
 
 
 def test_update_follows_the_lines_and_holds():

@@ -24,3 +24,47 @@ def test_steady_state_of_a_short_episode_is_nan_not_a_number_made_up():
     result = metrics.episode_metrics({"t": t, "e": np.zeros_like(t), "v": np.zeros_like(t), "diverged": [False, True]})
     assert set(result) == set(metrics.METRIC_NAMES)
     assert result["diverged"] == 1.0 and result["tv_rate"] == 0.0
+
+
+def test_each_figure_of_an_episode_by_hand():
+    # Five samples a quarter second apart from t = 1 s, steady state from 1.5 s.
+    t = [1.0, 1.25, 1.5, 1.75, 2.0]
+    e = [0.4, -0.2, 0.1, -0.3, 0.2]
+    v = [0.0, 2.0, -1.0, -1.0, 3.0]
+    figures = metrics.episode_metrics({"t": t, "e": e, "v": v}, t_ss=1.5)
+    assert figures["rmse"] == pytest.approx(np.sqrt((0.16 + 0.04 + 0.01 + 0.09 + 0.04) / 5))
+    assert figures["rmse_ss"] == pytest.approx(np.sqrt((0.01 + 0.09 + 0.04) / 3))
+    assert figures["max_abs_ss"] == pytest.approx(0.3)
+    # Trapezoids of 0.25 s: |e| = .4 .2 .1 .3 .2 and t |e| = .4 .25 .15 .525 .4.
+    assert figures["iae"] == pytest.approx(0.125 * (0.4 + 2 * 0.2 + 2 * 0.1 + 2 * 0.3 + 0.2))
+    assert figures["itae"] == pytest.approx(0.125 * (0.4 + 2 * 0.25 + 2 * 0.15 + 2 * 0.525 + 0.4))
+    # Total variation 2 + 3 + 0 + 4 = 9 over the 1 s the samples span (not their last time stamp).
+    assert figures["tv_rate"] == pytest.approx(9.0)
+    assert figures["peak_v"] == 3.0
+    assert figures["diverged"] == 0.0  # no flag recorded: not diverged
+    assert metrics.episode_metrics({"t": t, "e": e, "v": v})["rmse_ss"] != figures["rmse_ss"]  # t_ss is passed on
+
+
+def test_the_input_activity_of_short_recordings():
+    # Two samples half a second apart: the rate is their jump over 0.5 s; one sample has no rate.
+    assert metrics.tv_rate([0.0, 0.5], [1.0, 2.0]) == pytest.approx(2.0)
+    assert metrics.tv_rate([3.0], [1.0]) == 0.0
+    assert metrics.tv_rate([3.0, 3.0], [1.0, 2.0]) == 0.0  # no time elapsed
+    assert metrics.peak_v([], []) == 0.0
+    assert np.isnan(metrics.rmse([], []))
+
+
+def test_figures_are_computed_in_double_precision_whatever_the_recording_holds():
+    rng = np.random.default_rng(0)
+    t = np.linspace(0.0, 20.0, 20001)
+    e, v = rng.normal(0.0, 1e-3, t.size) + 1.0, rng.normal(0.0, 1.0, t.size)
+    exact = metrics.episode_metrics({"t": t, "e": e, "v": v})
+    single = metrics.episode_metrics({"t": t.astype(np.float32), "e": e.astype(np.float32), "v": v.astype(np.float32)})
+    # The float32 samples, read exactly and summed in float64, agree to float32's rounding of the
+    # samples; summing in float32 would lose several more digits.
+    for name in metrics.METRIC_NAMES:
+        assert single[name] == pytest.approx(exact[name], rel=1e-6), name
+    as_double = metrics.episode_metrics(
+        {"t": t.astype(np.float32).astype(np.float64), "e": e.astype(np.float32).astype(np.float64), "v": v.astype(np.float32).astype(np.float64)}
+    )
+    assert single == as_double

@@ -21,7 +21,11 @@ def write_meta(root, path, codes):
 @pytest.fixture
 def results(tmp_path):
     # mutmut's exit codes: 1 killed, 0 survived, 36 timeout, 33 no tests, 34 skipped.
-    write_meta(tmp_path / "g1" / "mutants", "pkg/a.py", {"pkg.a.x_f__mutmut_1": 1, "pkg.a.x_f__mutmut_2": 1, "pkg.a.x_f__mutmut_3": 36, "pkg.a.x_f__mutmut_4": 0})
+    write_meta(
+        tmp_path / "g1" / "mutants",
+        "pkg/a.py",
+        {"pkg.a.x_f__mutmut_1": 1, "pkg.a.x_f__mutmut_2": 1, "pkg.a.x_f__mutmut_3": 36, "pkg.a.x_f__mutmut_4": 0},
+    )
     codes = {"pkg.sub.b.x_g__mutmut_1": 1, "pkg.sub.b.x_g__mutmut_2": 0, "pkg.sub.b.x_g__mutmut_3": 33, "pkg.sub.b.x_g__mutmut_4": 34}
     write_meta(tmp_path / "g2" / "mutants", "pkg/sub/b.py", codes)
     return tmp_path

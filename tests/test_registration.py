@@ -70,3 +70,31 @@ def test_sb3_contribs_time_feature_reads_the_limit():
 
     env = TimeFeatureWrapper(gym.make("backlash_envs/RobotArm-v0", dt=0.1))
     assert env._max_steps == 200
+
+
+def test_registering_again_is_idempotent_and_restores_a_missing_id():
+    from backlash_envs.registration import ENTRY_POINT, VECTOR_ENTRY_POINT, register_envs, registered_kwargs
+
+    env_id = "backlash_envs/RobotArmRandomized-v0"
+    saved = gym.registry.pop(env_id)
+    try:
+        register_envs()
+        spec = gym.spec(env_id)
+        assert (spec.entry_point, spec.vector_entry_point) == (ENTRY_POINT, VECTOR_ENTRY_POINT)
+        assert spec.kwargs == registered_kwargs(env_id) and spec.kwargs["randomize"] is True
+        register_envs()  # nothing registered twice
+        assert gym.spec(env_id) is spec
+    finally:
+        gym.registry[env_id] = saved
+
+
+def test_ids_are_checked_by_name():
+    from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS, base_env_id, check_env_id, registered_kwargs
+
+    assert check_env_id("backlash_envs/MotorArm-v0") == "backlash_envs/MotorArm-v0"
+    for check, valid in ((check_env_id, ENV_IDS), (base_env_id, ALL_ENV_IDS), (registered_kwargs, ALL_ENV_IDS)):
+        with pytest.raises(ValueError) as raised:
+            check("backlash_envs/Crane-v0")
+        assert str(raised.value) == f"unknown env id 'backlash_envs/Crane-v0'; valid: {', '.join(valid)}"
+    with pytest.raises(ValueError, match="unknown env id"):
+        check_env_id("backlash_envs/RobotArmRandomized-v0")  # a training id, not a task

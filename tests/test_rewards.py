@@ -41,8 +41,27 @@ def test_arrays_give_the_scalar_values_elementwise():
 
 
 @pytest.mark.parametrize(
-    ("spec", "name"), [({"error_scale": 0.0}, "error_scale"), ({"chatter_weight": 1.5}, "chatter_weight"), ({"scale": 1.0}, "unknown")]
+    ("spec", "message"),
+    [
+        ({"error_scale": 0.0}, "error_scale must be a finite number > 0, got 0.0"),
+        ({"chatter_scale": -1.0}, "chatter_scale must be a finite number > 0, got -1.0"),
+        ({"chatter_weight": float("inf")}, "chatter_weight must be a finite number"),
+        ({"chatter_weight": 1.5}, "chatter_weight must be in [0, 1], got 1.5"),
+        ({"chatter_weight": -0.1}, "chatter_weight must be in [0, 1], got -0.1"),
+        ({"scale": 1.0, "error_scale": 0.1}, "reward has unknown keys ['scale']; accepted: error_scale, chatter_weight, chatter_scale"),
+        ([0.02, 0.5], "reward must be a mapping of error_scale, chatter_weight, chatter_scale, got [0.02, 0.5]"),
+    ],
 )
-def test_bad_weights_are_refused_by_name(spec, name):
-    with pytest.raises(ValueError, match=name):
+def test_bad_weights_are_refused_by_name_with_the_accepted_range(spec, message):
+    with pytest.raises(ValueError) as raised:
         TrackingReward.from_spec(spec)
+    assert str(raised.value).startswith(message)
+
+
+def test_a_spec_takes_each_weight_by_name_and_the_ends_of_the_weights_range():
+    spec = {"error_scale": 0.05, "chatter_weight": 0.25, "chatter_scale": 200.0}
+    assert TrackingReward.from_spec(spec) == TrackingReward(0.05, 0.25, 200.0)
+    assert TrackingReward.from_spec(None) == TrackingReward() and TrackingReward.from_spec(TrackingReward(0.1)) == TrackingReward(0.1)
+    # A weight of 0 turns the chatter cost off, a weight of 1 lets it take the whole reward.
+    assert TrackingReward(chatter_weight=0.0)(0.0, 100.0, 0.01, np) == 1.0
+    assert TrackingReward(chatter_weight=1.0)(0.0, 100.0, 0.01, np) == 0.0

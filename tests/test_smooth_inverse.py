@@ -36,7 +36,13 @@ def test_exact_inverse_lands_on_the_right_line():
     assert backlash.update(0.0, v) == pytest.approx(2.0)
 
 
+def test_exact_inverse_picks_a_line_by_the_sign_of_the_rate_and_averages_them_at_rest():
+    backlash = AsymmetricBacklash(1.0, 2.0, -3.0, 4.0)
+    right, left = 2.0 / 2.0 + 4.0, 2.0 / 1.0 - 3.0
+    np.testing.assert_allclose(exact_inverse(np.array([2.0, 2.0, 2.0]), np.array([0.5, -0.5, 0.0]), backlash), [right, left, 0.5 * (right + left)])
+
+
 def test_kappa_must_be_positive():
-    with pytest.raises(ValueError, match="kappa"):
+    with pytest.raises(ValueError, match=r"^kappa must be a finite number > 0, got 0.0$"):
         smooth_inverse(1.0, 1.0, AsymmetricBacklash(), 0.0)
     assert np.isfinite(smooth_inverse(1.0, 1.0, AsymmetricBacklash(), 5.0))

@@ -43,3 +43,29 @@ def test_training_seed_check():
     for bad in (-1, 2**31, 1.5, True):
         with pytest.raises(ValueError, match="seed"):
             check_training_seed(bad)
+
+
+def test_the_lists_accept_one_scenario_and_name_what_they_refuse():
+    assert len(held_out_seeds("test", 1)) == 1 and check_training_seed(0) == 0
+    assert make_suite("paper").labels() == ["paper"] and make_suite("paper").name == "paper"
+    with pytest.raises(ValueError, match=r"^count must be an integer >= 1, got 0$"):
+        held_out_seeds("test", 0)
+    with pytest.raises(ValueError, match=r"^unknown held-out split 'paper'; valid: validation, test, "):
+        held_out_seeds("paper", 3)
+    with pytest.raises(ValueError, match=r"^unknown split 'train'; valid: paper, validation, test, "):
+        make_suite("train")
+
+
+def test_held_out_seeds_draw_both_32_bit_halves():
+    # Each seed is two random 32-bit halves, the high one at least 1: they spread far above 2**33.
+    seeds = held_out_seeds("test", 100)
+    assert all(HELD_OUT_FLOOR <= seed < 2**64 for seed in seeds)
+    assert sum(seed >= 2**40 for seed in seeds) > 90 and len({seed & 0xFFFFFFFF for seed in seeds}) == 100
+
+
+def test_an_out_of_distribution_split_moves_its_axis():
+    from backlash_envs.suites import OOD_SPLITS
+
+    assert make_suite("input_delay", 2).env_kwargs == OOD_SPLITS["input_delay"][0] != {"randomize": True}
+    assert make_suite("input_delay", 2).env_kwargs["input_delay"] == 2
+    assert make_suite("fast_reference", 2).env_kwargs["randomize"]["frequency"] == (1.5, 2.5)
