@@ -16,7 +16,7 @@ Exit status 1 when a module scores below ``--module-floor`` or the whole below `
 when a mutant was left unchecked, when an entry of the equivalent-mutants file names no surviving
 mutant (stale: the code or the tests changed), or when an entry gives no reason.
 
-Usage: ``python .ci/mutation.py [--groups NAME ...] [--report-only] [--module-floor PCT]
+Usage: ``python .ci/mutation.py [--groups NAME ... | --ci] [--report-only] [--module-floor PCT]
 [--overall-floor PCT] [--markdown FILE]``
 """
 
@@ -74,6 +74,12 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "history": (("backlash_envs/history.py", "backlash_envs/wrappers.py"), ("tests/test_history.py", "tests/test_wrappers.py")),
     "actuator": (("backlash_envs/actuator.py", "backlash_envs/smooth_inverse.py"), ("tests/test_actuator.py", "tests/test_smooth_inverse.py")),
 }
+
+
+#: The groups CI runs (``--ci``): those whose own tests are fast enough for CI's budget (about 14
+#: minutes on 2 cores). The others (the envs, the variants and the controllers, whose tests drive
+#: whole episodes) run with the full command.
+CI_GROUPS = ("statistics", "references", "plants", "suites", "metrics", "history", "actuator")
 
 
 def project_config() -> dict[str, object]:
@@ -212,6 +218,7 @@ def check_groups() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--groups", nargs="+", choices=sorted(GROUPS), help="run these groups only (default: all)")
+    parser.add_argument("--ci", action="store_true", help=f"run CI's groups: {', '.join(CI_GROUPS)}")
     parser.add_argument("--report-only", action="store_true", help="do not run mutmut: report the results already in .mutation/")
     parser.add_argument("--jobs", type=int, default=2, help="groups run at once (default 2, one per core)")
     parser.add_argument("--module-floor", type=float, default=TARGET_MODULE, help=f"least score of each module, percent (default {TARGET_MODULE:g})")
@@ -219,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--markdown", type=Path, help="also write the table to this file")
     args = parser.parse_args(argv)
     check_groups()
-    names = args.groups or list(GROUPS)
+    names = list(CI_GROUPS) if args.ci else args.groups or list(GROUPS)
     if not args.report_only:
         start = time.perf_counter()
         os.environ.setdefault("PYTHONHASHSEED", "0")
@@ -238,7 +245,7 @@ def main(argv: list[str] | None = None) -> int:
     print(table)
     if args.markdown:
         args.markdown.write_text(table + "\n")
-    found = failures(rows, stale_entries(statuses, equivalent) if not args.groups else [], args.module_floor, args.overall_floor)
+    found = failures(rows, stale_entries(statuses, equivalent) if names == list(GROUPS) else [], args.module_floor, args.overall_floor)
     for failure in found:
         print(f"mutation: {failure}", file=sys.stderr)
     return 1 if found else 0

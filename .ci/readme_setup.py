@@ -2,7 +2,7 @@
 
 The README's "Set-up" section holds bash blocks whose lines end in a comment naming their role:
 ``# install ...``, ``# the main job ...``, ``# the tests ...``, then the checks ``# the lint``,
-``# the type check``, ``# the docs`` and ``# the RL Zoo test``. Usage: ``python .ci/readme_setup.py ROLE``.
+``# the type check``, ``# the docs``, ``# the RL Zoo test`` and ``# the mutation test``. Usage: ``python .ci/readme_setup.py ROLE``.
 """
 
 from __future__ import annotations
@@ -22,10 +22,11 @@ ROLES = {
     "types": "# the type check",
     "docs": "# the docs",
     "zoo": "# the RL Zoo test",
+    "mutation": "# the mutation test",
 }
 
 #: The roles CI runs, in this order (the main job is the user's, not CI's).
-CI_ROLES = ("install", "test", "lint", "types", "docs", "zoo")
+CI_ROLES = ("install", "test", "lint", "types", "docs", "zoo", "mutation")
 
 
 def setup_commands(text: str) -> dict[str, str]:

@@ -17,6 +17,7 @@ def test_ci_runs_the_readme_lines_in_order(load_repo_module):
     assert commands["main"].startswith("backlash compare")
     assert "[zoo]" in commands["zoo"] and "pytest" in commands["zoo"]
     assert commands["lint"] == "ruff check . && ruff format --check ."
+    assert "[mutation]" in commands["mutation"] and ".ci/mutation.py --ci" in commands["mutation"]
     ci_lines = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line and not line.startswith("#")]
     # CI runs exactly the README's lines, in the README's order, after making its venv.
     count = len(setup.CI_ROLES)
@@ -28,6 +29,6 @@ def test_readme_setup_rejects_a_missing_or_doubled_role(load_repo_module):
     setup = load_repo_module(".ci/readme_setup.py")
     with pytest.raises(ValueError, match="# the main job', found 0"):
         setup.setup_commands("```bash\npip install x   # install\n```\n")
-    doubled = "```bash\na  # install\nb  # install\nc  # the main job\nd  # the tests\nf  # the lint\ng  # the type check\nh  # the docs\ne  # the RL Zoo test\n```\n"
+    doubled = "```bash\na  # install\nb  # install\nc  # the main job\nd  # the tests\nf  # the lint\ng  # the type check\nh  # the docs\ne  # the RL Zoo test\nm  # the mutation test\n```\n"
     with pytest.raises(ValueError, match="found 2"):
         setup.setup_commands(doubled)

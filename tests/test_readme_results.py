@@ -78,6 +78,7 @@ def test_the_readme_and_the_results_page_hold_every_block():
         "benchmarks",
         "memory_ablation",
         "residual",
+        "mutation",
     ):
         assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
     # The README keeps the headline table; the results page has every one, and the figures they show.

@@ -1,12 +1,15 @@
 """References: exact derivatives (against finite differences), the positioning family's shape, and
 parameters drawn per scenario."""
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
+from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.randomization import DEFAULT_RANGES, DomainRandomization
-from backlash_envs.references import PointToPoint, Sine, SumOfSines, make_reference
+from backlash_envs.references import CallableReference, PointToPoint, Sine, SumOfSines, make_reference
 from backlash_envs.suites import DEFAULT_SIZES, HELD_OUT_FLOOR, OOD_SPLITS, make_suite
 
 
@@ -86,3 +89,143 @@ def test_each_out_of_distribution_split_is_its_own_held_out_list():
         seen |= set(suite.seeds)
         for env_id in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"):
             gym.make(env_id, **suite.env_kwargs).reset(seed=suite.seeds[0])
+
+
+ACCEPTED = "accepted: ['point_to_point', 'sine', 'sum_of_sines'], a Reference or a callable"
+
+
+def test_a_reference_is_built_from_a_name_a_mapping_an_instance_or_a_function():
+    assert isinstance(make_reference(None, 2), Sine) and isinstance(make_reference("point_to_point", 2), PointToPoint)
+    sine = make_reference({"amplitude": 0.5, "frequency": 2.0}, 2)  # no kind: a sine
+    assert (type(sine), sine.amplitude, sine.frequency) == (Sine, 0.5, 2.0)
+    steps = make_reference({"kind": "sum_of_sines", "amplitudes": (1.0,), "frequencies": (3.0,)}, 2)
+    assert steps.derivatives(0.1, 0, np)[0] == pytest.approx(np.sin(0.3))
+    instance = PointToPoint()
+    assert make_reference(instance, 3) is instance
+    custom = make_reference(lambda t: np.array([t, 1.0, 0.0]), 2)
+    assert custom.order == 2 and custom.derivatives(0.5, 2) == [0.5, 1.0, 0.0]
+    with pytest.raises(ValueError, match=rf"^unknown reference 'square'; {re.escape(ACCEPTED)}$"):
+        make_reference("square", 2)
+    with pytest.raises(ValueError, match=rf"^unknown reference 3; {re.escape(ACCEPTED)}$"):
+        make_reference(3, 2)
+    with pytest.raises(ValueError, match=r"^invalid parameters \['period'\] for reference 'sine': "):
+        make_reference({"kind": "sine", "period": 2.0}, 2)
+
+
+def test_a_users_function_gives_its_values_for_one_time_or_many():
+    reference = CallableReference(lambda t: [np.cos(t), -np.sin(t), -np.cos(t), np.sin(t)], order=2)
+    assert reference.derivatives(0.3, 2) == pytest.approx([np.cos(0.3), -np.sin(0.3), -np.cos(0.3)])
+    assert all(type(value) is float for value in reference.derivatives(0.3, 1))
+    times = np.array([0.0, 0.5, 1.0])
+    batch = reference.derivatives(times, 1, np)
+    assert len(batch) == 2
+    np.testing.assert_allclose(batch[0], np.cos(times))
+    np.testing.assert_allclose(batch[1], -np.sin(times))
+    np.testing.assert_allclose(reference(0.5, 2), [np.cos(0.5), -np.sin(0.5), -np.cos(0.5)])  # y_r(t) as an array
+    for bad, message in (
+        ("not callable", r"^reference must be callable t -> array, got 'not callable'$"),
+        (lambda t: [0.0], r"^reference\(t\) must return y_r and its derivatives up to order 2 \(3 finite values\), got array\(\[0\.\]\)$"),
+        (lambda t: [0.0, np.nan, 1.0], r"up to order 2 \(3 finite values\)"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            CallableReference(bad, order=2)
+    with pytest.raises(ValueError, match=r"^order must be an integer >= 0, got -1$"):
+        CallableReference(lambda t: [0.0], order=-1)
+    assert CallableReference(lambda t: [1.0], order=0).derivatives(2.0, 0) == [1.0]
+
+
+@pytest.mark.parametrize(
+    ("build", "message"),
+    [
+        (lambda: Sine(amplitude=np.inf), r"^amplitude must be a finite number"),
+        (lambda: Sine(frequency=0.0), r"^frequency must be a finite number > 0"),
+        (lambda: Sine(phase=np.nan), r"^phase must be a finite number"),
+        (lambda: Sine(offset=np.inf), r"^offset must be a finite number"),
+        (
+            lambda: SumOfSines(amplitudes=(1.0, 2.0), frequencies=(1.0,)),
+            r"^amplitudes, frequencies and phases must be non-empty and of the same length$",
+        ),
+        (lambda: SumOfSines(amplitudes=(), frequencies=()), r"must be non-empty"),
+        (lambda: SumOfSines(phases=(0.0,)), r"of the same length"),
+        (lambda: SumOfSines(offset=np.inf), r"^offset must be"),
+        (lambda: SumOfSines(amplitude=np.nan), r"^amplitude must be"),
+        (lambda: SumOfSines(frequency=-1.0), r"^frequency must be a finite number > 0"),
+        (lambda: SumOfSines(phase=np.inf), r"^phase must be"),
+        (lambda: PointToPoint(amplitude=np.inf), r"^amplitude must be"),
+        (lambda: PointToPoint(move_time=0.0), r"^move_time must be a finite number > 0"),
+        (lambda: PointToPoint(dwell=-0.5), r"^dwell must be >= 0, got -0.5$"),
+        (lambda: PointToPoint(dwell=np.inf), r"^dwell must be a finite number"),
+        (lambda: PointToPoint(offset=np.nan), r"^offset must be"),
+        (lambda: PointToPoint(levels=()), r"^levels must be a non-empty sequence of finite numbers, got \(\)$"),
+        (lambda: PointToPoint(levels=(1.0, np.inf)), r"^levels must be a non-empty sequence of finite numbers"),
+    ],
+)
+def test_bad_reference_parameters_are_refused_by_name(build, message):
+    with pytest.raises(ValueError, match=message):
+        build()
+
+
+def test_the_default_references_are_the_documented_ones():
+    t = 0.7
+    assert Sine().derivatives(t, 0, np)[0] == pytest.approx(np.sin(t))  # the paper's sin t
+    assert SumOfSines().derivatives(t, 0, np)[0] == pytest.approx(np.sin(t) + 0.5 * np.sin(2.3 * t))
+    moves = PointToPoint()  # levels 1, -1, 0.5, -0.5, 2 s moves, 1 s dwells
+    assert [moves.derivatives(t, 0, np)[0] for t in (1.0, 3.0, 6.0, 9.0, 12.0)] == pytest.approx([0.0, 1.0, -1.0, 0.5, -0.5])
+    assert Sine(0.5, 2.0, 1.0, 0.25).params() == {"amplitude": 0.5, "frequency": 2.0, "phase": 1.0, "offset": 0.25}
+    with pytest.raises(ValueError, match=r"^Sine has no parameters \['dwell'\]; it has \['amplitude', 'frequency', 'phase', 'offset'\]$"):
+        Sine().with_params(dwell=1.0)
+
+
+NOMINAL_BACKLASH = AsymmetricBacklash(m_l=2.0, m_r=2.1, b_l=-3.0, b_r=4.0)
+
+
+def ranges_of(ranges, reference=None, x0=(0.3, 0.1)):
+    return DomainRandomization(ranges, NOMINAL_BACKLASH, np.array(x0), reference or Sine(0.7, 1.4, 2.0, 0.3))
+
+
+def test_relative_ranges_scale_shift_or_ratio_the_nominal_value():
+    drawn = ranges_of({"b_l": ("scale", 0.5, 2.0), "m_r": ("ratio", 0.9, 1.2), "offset": ("shift", -0.1, 0.2), "amplitude": (0.5, 1.0)})
+    assert drawn.backlash == {"b_l": (-6.0, -1.5), "m_r": (1.8, 2.4)}
+    assert drawn.reference["offset"] == pytest.approx((0.2, 0.5)) and drawn.reference["amplitude"] == (0.5, 1.0)
+    assert drawn.backlash_bounds()["b_r"] == (4.0, 4.0)  # not randomised: its nominal value
+    backlash, x0, reference = drawn.draw(np.random.default_rng(0), size=200)
+    assert np.all((-6.0 <= backlash["b_l"]) & (backlash["b_l"] <= -1.5)) and np.all(backlash["m_l"] == 2.0)
+    assert np.all((0.2 <= reference["offset"]) & (reference["offset"] <= 0.5)) and np.all(reference["frequency"] == 1.4)
+    np.testing.assert_array_equal(x0, np.tile([[0.3], [0.1]], (1, 200)))  # x0 not randomised
+    assert ranges_of({}).draw(np.random.default_rng(0))[2] == {}  # nothing of the reference drawn
+
+
+def test_initial_state_ranges_shift_or_bound_each_state():
+    np.testing.assert_allclose(ranges_of({"x0": ("shift", -1.0, 0.5)}).x0, [[-0.7, 0.8], [-0.9, 0.6]])
+    np.testing.assert_array_equal(ranges_of({"x0": (-2.0, 2.0)}).x0, [[-2.0, 2.0], [-2.0, 2.0]])
+    np.testing.assert_array_equal(ranges_of({"x0": [(0.0, 1.0), (-1.0, 0.0)]}).x0, [[0.0, 1.0], [-1.0, 0.0]])
+    np.testing.assert_array_equal(ranges_of({}).x0, [[0.3, 0.3], [0.1, 0.1]])
+    with pytest.raises(ValueError, match=r"^randomize\['x0'\] must be one \(low, high\), \('shift', low, high\), or 2 pairs with low <= high"):
+        ranges_of({"x0": [(0.0, 1.0), (1.0, 0.0)]})
+
+
+@pytest.mark.parametrize(
+    ("ranges", "message"),
+    [
+        ([0.5, 1.5], r"^randomize must be True or a mapping of parameter ranges, got \[0.5, 1.5\]$"),
+        ({"gap": (1, 2)}, r"^randomize has unknown keys \['gap'\]; accepted: \['m_l', 'm_r', 'b_l', 'b_r', 'x0', 'amplitude', "),
+        (
+            {"dwell": (0.5, 1.0)},
+            r"^randomize: Sine has no parameters \['dwell'\] to draw; its parameters: \['amplitude', 'frequency', 'phase', 'offset'\]$",
+        ),
+        (
+            {"b_l": ("ratio", 0.5, 2.0)},
+            r"^randomize\['b_l'\]: a relative range is \('scale' \| 'shift', low, high\), or \('ratio', low, high\) for m_r",
+        ),
+        ({"m_r": ("scale", 0.5, 2.0)}, r"^randomize\['m_r'\]: a relative range is"),
+        ({"b_l": ("scale", 2.0, 0.5)}, r"^randomize\['b_l'\] must be a finite \(low, high\) pair with low <= high"),
+        ({"amplitude": (1.0, 0.5)}, r"^randomize\['amplitude'\] must be a finite"),
+        ({"b_r": ("shift", -5.0, 1.0)}, r"^b_r must be > 0"),  # allows a gap that closes
+        ({"m_l": (-1.0, 2.0)}, r"^m_l must be a finite number > 0"),
+        ({"m_r": (0.0, 2.0)}, r"^m_r must be a finite number > 0"),
+        ({"b_l": (-3.0, 0.5)}, r"^b_l must be < 0"),
+    ],
+)
+def test_bad_ranges_are_refused_by_name(ranges, message):
+    with pytest.raises(ValueError, match=message):
+        ranges_of(ranges)
