@@ -74,8 +74,9 @@ def bootstrap_interval(
     :return: ``(low, high)``; both ``+inf`` where the statistic is.
     """
     samples = [np.asarray(sample, dtype=np.float64) for sample in per_seed]
-    if all(sample.size == 1 for sample in samples) and len(samples) == 1:
-        value = float(statistic(samples[0], axis=-1))
+    if all(sample.size == 1 for sample in samples):
+        # One score per seed: each stratum resamples to itself, so the interval is the point.
+        value = float(statistic(np.concatenate(samples), axis=-1))
         return value, value
     # Rank-based statistics and +inf: resample finite surrogates, map the top values back to +inf.
     finite = np.concatenate(samples)

@@ -60,3 +60,84 @@ def test_ratio_interval_of_two_iqms():
     diverging = [np.where(np.arange(100) < 60, np.inf, 0.005) for _ in range(5)]
     assert ratio_interval(diverging, base)[0] == np.inf and ratio_interval(diverging, base)[2] == np.inf
     assert all(np.isnan(value) for value in ratio_interval(base, diverging))
+
+
+def stratified_percentile_bootstrap(per_seed, statistic, confidence, resamples, seed):
+    """A stratified percentile bootstrap written out: each seed's scores resampled on their own."""
+    rng = np.random.default_rng(seed)
+    draws = [statistic(np.concatenate([sample[rng.integers(0, sample.size, sample.size)] for sample in per_seed])) for _ in range(resamples)]
+    alpha = (1.0 - confidence) / 2.0
+    return np.quantile(draws, alpha), np.quantile(draws, 1.0 - alpha)
+
+
+@pytest.mark.parametrize("confidence", [0.95, 0.6])
+def test_the_interval_is_the_stratified_percentile_bootstrap(confidence):
+    rng = np.random.default_rng(4)
+    per_seed = [rng.lognormal(-4.0 + 0.2 * k, 0.5, 60) for k in range(4)]
+    low, high = bootstrap_interval(per_seed, confidence=confidence, resamples=4000)
+    expected = stratified_percentile_bootstrap(per_seed, iqm, confidence, 4000, seed=123)
+    # Two Monte Carlo estimates of the same interval: they agree to a few per cent of its width.
+    width = expected[1] - expected[0]
+    assert low == pytest.approx(expected[0], abs=0.1 * width) and high == pytest.approx(expected[1], abs=0.1 * width)
+    assert bootstrap_interval(per_seed, statistic=np.median) != bootstrap_interval(per_seed)  # the statistic is used
+    assert bootstrap_interval(per_seed) == bootstrap_interval(per_seed, seed=0) != bootstrap_interval(per_seed, seed=1)
+
+
+def test_one_score_is_its_own_interval_and_one_seed_still_has_a_spread():
+    assert bootstrap_interval([[0.3]]) == (0.3, 0.3)
+    one_seed = [np.linspace(0.01, 0.05, 40)]
+    low, high = bootstrap_interval(one_seed)
+    assert low < iqm(one_seed[0]) < high
+    # One scenario per seed (``compare --scenarios 1``): each stratum of one resamples to itself.
+    assert bootstrap_interval([np.array([0.2]), np.array([0.4]), np.array([0.9])]) == pytest.approx((0.5, 0.5))  # three values: none trimmed
+
+
+def test_divergences_are_ranked_worst_at_any_scale_of_the_scores():
+    # Scores around 1000 (a badly tracking policy) with one diverged episode in ten: still finite.
+    rng = np.random.default_rng(5)
+    per_seed = [np.r_[rng.uniform(900.0, 1100.0, 45), np.full(5, np.inf)] for _ in range(3)]
+    low, high = bootstrap_interval(per_seed)
+    assert 900.0 < low < high < 1100.0
+    # Small scores, none diverged: the interval is not cut at 1 (the scale floor).
+    small = [rng.uniform(0.2, 0.4, 50) for _ in range(3)]
+    assert 0.2 < bootstrap_interval(small)[0] < bootstrap_interval(small)[1] < 0.4
+    # Everything diverged: +inf both ends.
+    assert bootstrap_interval([np.full(10, np.inf), np.full(10, np.inf)]) == (np.inf, np.inf)
+
+
+def test_the_profile_band_is_the_stratified_bootstrap_of_the_shares():
+    rng = np.random.default_rng(6)
+    per_seed = [rng.uniform(0.0, 1.0, 50), np.r_[rng.uniform(0.0, 2.0, 45), np.full(5, np.inf)]]
+    tau = np.array([0.25, 0.5, 1.0, 1.5])
+    profile = performance_profile(per_seed, tau, confidence=0.9, resamples=3000)
+    pooled = np.concatenate(per_seed)
+    np.testing.assert_allclose(profile["share"], [(pooled <= t).mean() for t in tau])
+    np.testing.assert_array_equal(profile["tau"], tau)
+    for k, t in enumerate(tau):
+        low, high = stratified_percentile_bootstrap(per_seed, lambda x, t=t: (x <= t).mean(), 0.9, 3000, seed=7)
+        assert profile["low"][k] == pytest.approx(low, abs=0.02) and profile["high"][k] == pytest.approx(high, abs=0.02)
+    narrow = performance_profile(per_seed, tau, confidence=0.5, resamples=3000)
+    assert np.all(narrow["high"] - narrow["low"] < profile["high"] - profile["low"])
+    assert (
+        performance_profile(per_seed, tau, resamples=50)["low"].tolist() == performance_profile(per_seed, tau, resamples=50, seed=0)["low"].tolist()
+    )
+
+
+def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
+    rng = np.random.default_rng(8)
+    policy = [rng.uniform(0.004, 0.008, 60) for _ in range(3)]
+    base = [rng.uniform(0.008, 0.012, 60) for _ in range(3)]
+    ratio, low, high = ratio_interval(policy, base, confidence=0.9, resamples=4000)
+    draws_rng = np.random.default_rng(9)
+    draws = []
+    for _ in range(4000):
+        a = np.concatenate([s[draws_rng.integers(0, s.size, s.size)] for s in policy])
+        b = np.concatenate([s[draws_rng.integers(0, s.size, s.size)] for s in base])
+        draws.append(iqm(a) / iqm(b))
+    expected = np.quantile(draws, [0.05, 0.95])
+    width = expected[1] - expected[0]
+    assert low == pytest.approx(expected[0], abs=0.1 * width) and high == pytest.approx(expected[1], abs=0.1 * width)
+    assert ratio_interval(policy, base)[1:] == ratio_interval(policy, base, seed=0)[1:]
+    # Twice the policy's scores: twice the ratio and its interval.
+    doubled = ratio_interval([2.0 * s for s in policy], base, confidence=0.9, resamples=4000)
+    assert doubled == pytest.approx((2.0 * ratio, 2.0 * low, 2.0 * high), rel=1e-9)
