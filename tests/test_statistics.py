@@ -74,8 +74,8 @@ def stratified_percentile_bootstrap(per_seed, statistic, confidence, resamples, 
 def test_the_interval_is_the_stratified_percentile_bootstrap(confidence):
     rng = np.random.default_rng(4)
     per_seed = [rng.lognormal(-4.0 + 0.2 * k, 0.5, 60) for k in range(4)]
-    low, high = bootstrap_interval(per_seed, confidence=confidence, resamples=4000)
-    expected = stratified_percentile_bootstrap(per_seed, iqm, confidence, 4000, seed=123)
+    low, high = bootstrap_interval(per_seed, confidence=confidence, resamples=2000)
+    expected = stratified_percentile_bootstrap(per_seed, iqm, confidence, 2000, seed=123)
     # Two Monte Carlo estimates of the same interval: they agree to a few per cent of its width.
     width = expected[1] - expected[0]
     assert low == pytest.approx(expected[0], abs=0.1 * width) and high == pytest.approx(expected[1], abs=0.1 * width)
@@ -109,14 +109,14 @@ def test_the_profile_band_is_the_stratified_bootstrap_of_the_shares():
     rng = np.random.default_rng(6)
     per_seed = [rng.uniform(0.0, 1.0, 50), np.r_[rng.uniform(0.0, 2.0, 45), np.full(5, np.inf)]]
     tau = np.array([0.25, 0.5, 1.0, 1.5])
-    profile = performance_profile(per_seed, tau, confidence=0.9, resamples=3000)
+    profile = performance_profile(per_seed, tau, confidence=0.9, resamples=2000)
     pooled = np.concatenate(per_seed)
     np.testing.assert_allclose(profile["share"], [(pooled <= t).mean() for t in tau])
     np.testing.assert_array_equal(profile["tau"], tau)
     for k, t in enumerate(tau):
-        low, high = stratified_percentile_bootstrap(per_seed, lambda x, t=t: (x <= t).mean(), 0.9, 3000, seed=7)
+        low, high = stratified_percentile_bootstrap(per_seed, lambda x, t=t: (x <= t).mean(), 0.9, 2000, seed=7)
         assert profile["low"][k] == pytest.approx(low, abs=0.02) and profile["high"][k] == pytest.approx(high, abs=0.02)
-    narrow = performance_profile(per_seed, tau, confidence=0.5, resamples=3000)
+    narrow = performance_profile(per_seed, tau, confidence=0.5, resamples=2000)
     assert np.all(narrow["high"] - narrow["low"] < profile["high"] - profile["low"])
     assert (
         performance_profile(per_seed, tau, resamples=50)["low"].tolist() == performance_profile(per_seed, tau, resamples=50, seed=0)["low"].tolist()
@@ -127,10 +127,10 @@ def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
     rng = np.random.default_rng(8)
     policy = [rng.uniform(0.004, 0.008, 60) for _ in range(3)]
     base = [rng.uniform(0.008, 0.012, 60) for _ in range(3)]
-    ratio, low, high = ratio_interval(policy, base, confidence=0.9, resamples=4000)
+    ratio, low, high = ratio_interval(policy, base, confidence=0.9, resamples=2000)
     draws_rng = np.random.default_rng(9)
     draws = []
-    for _ in range(4000):
+    for _ in range(2000):
         a = np.concatenate([s[draws_rng.integers(0, s.size, s.size)] for s in policy])
         b = np.concatenate([s[draws_rng.integers(0, s.size, s.size)] for s in base])
         draws.append(iqm(a) / iqm(b))
@@ -139,5 +139,5 @@ def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
     assert low == pytest.approx(expected[0], abs=0.1 * width) and high == pytest.approx(expected[1], abs=0.1 * width)
     assert ratio_interval(policy, base)[1:] == ratio_interval(policy, base, seed=0)[1:]
     # Twice the policy's scores: twice the ratio and its interval.
-    doubled = ratio_interval([2.0 * s for s in policy], base, confidence=0.9, resamples=4000)
+    doubled = ratio_interval([2.0 * s for s in policy], base, confidence=0.9, resamples=2000)
     assert doubled == pytest.approx((2.0 * ratio, 2.0 * low, 2.0 * high), rel=1e-9)
