@@ -68,3 +68,10 @@ def test_figures_are_computed_in_double_precision_whatever_the_recording_holds()
         {"t": t.astype(np.float32).astype(np.float64), "e": e.astype(np.float32).astype(np.float64), "v": v.astype(np.float32).astype(np.float64)}
     )
     assert single == as_double
+    # Each figure's own function too, called on the float32 recording.
+    t32, e32, v32 = t.astype(np.float32), e.astype(np.float32), v.astype(np.float32)
+    t64, e64, v64 = t32.astype(np.float64), e32.astype(np.float64), v32.astype(np.float64)
+    for name in ("rmse", "rmse_ss", "max_abs_ss", "iae", "itae"):
+        assert getattr(metrics, name)(t32, e32) == getattr(metrics, name)(t64, e64), name
+    for name in ("tv_rate", "peak_v"):
+        assert getattr(metrics, name)(t32, v32) == getattr(metrics, name)(t64, v64), name

@@ -96,3 +96,23 @@ def test_make_plant_by_name_with_parameters_or_as_an_instance():
     with pytest.raises(ValueError, match=r"invalid parameters \['mass'\] for plant 'robot_arm'"):
         make_plant("robot_arm", mass=2.0)
     assert issubclass(CustomPlant, StrictFeedbackPlant)
+
+
+@pytest.mark.parametrize("name", ["K_t", "K_b", "L", "R"])
+def test_the_drives_armature_constants_must_be_positive(name):
+    with pytest.raises(ValueError, match=rf"^{name} must be a finite number > 0, got -1.0$"):
+        MotorArm(**{name: -1.0})
+
+
+def test_a_plant_of_ones_own_starts_at_rest_and_a_custom_f_reads_float_states():
+    class Chain(StrictFeedbackPlant):
+        n = 3
+
+        def derivatives(self, x, u, xp):
+            return [x[1], x[2], u]
+
+    np.testing.assert_array_equal(Chain().default_x0(), np.zeros(3))
+    seen = []
+    plant = CustomPlant(2, lambda x: seen.append(x.dtype) or np.zeros(2))
+    plant.derivatives([1, 2], 0, SCALAR)  # integer states: f still gets floats
+    assert seen[-1] == np.float64
