@@ -35,6 +35,7 @@ def run(backlash, inputs, u0=0.0):
         ({"b_l": 0.0}, "b_l"),
         ({"b_r": 0.0}, "b_r"),
         ({"b_r": float("nan")}, "b_r"),
+        ({"b_l": float("-inf")}, "b_l"),
     ],
 )
 def test_invalid_parameters_name_the_parameter(params, name):

@@ -229,3 +229,45 @@ def test_initial_state_ranges_shift_or_bound_each_state():
 def test_bad_ranges_are_refused_by_name(ranges, message):
     with pytest.raises(ValueError, match=message):
         ranges_of(ranges)
+
+
+@pytest.mark.parametrize("reference", [Sine(0.7, 1.4, 2.0, 0.3), SumOfSines(amplitude=1.2, frequency=0.8, phase=0.3)])
+def test_smooth_references_give_exact_derivatives_beyond_the_third(reference):
+    # The sines' derivatives cycle with period four: the fourth and fifth close the cycle.
+    for t in np.linspace(0.1, 9.0, 13):
+        for order in (4, 5):
+            expected = finite_difference(reference, float(t), order)
+            assert reference.derivatives(float(t), order, np)[order] == pytest.approx(expected, rel=1e-4, abs=1e-3 * max(1.0, abs(expected)))
+
+
+def test_an_offset_lifts_the_reference_and_the_repr_names_the_levels():
+    assert Sine(0.5, 2.0, 1.0, 0.25).derivatives(0.3, 1, np) == pytest.approx([0.5 * np.sin(1.6) + 0.25, np.cos(1.6)])
+    assert repr(PointToPoint(levels=(1, 2))) == "PointToPoint(amplitude=1.0, move_time=2.0, dwell=1.0, offset=0.0, levels=(1.0, 2.0))"
+    assert reference_call_is_an_array(PointToPoint())
+
+
+def reference_call_is_an_array(reference):
+    values = reference(4.0, 3)
+    return values.dtype == np.float64 and values.shape == (4,) and values.tolist() == reference.derivatives(4.0, 3, np)
+
+
+def test_the_gap_bound_holds_for_every_backlash_the_ranges_allow():
+    ranges = ranges_of({"m_l": (0.9, 1.1), "m_r": ("ratio", 0.95, 1.1), "b_l": ("scale", 0.75, 1.5), "b_r": ("scale", 0.75, 1.5)})
+    bounds = ranges.backlash_bounds()
+    # |v*| over a grid of the box, corners included: the bound is below every one of them.
+    grid = [np.linspace(*bounds[key], 7) for key in ("m_l", "m_r", "b_l", "b_r")]
+    smallest = min(AsymmetricBacklash(ml, mr, bl, br).v_bound for ml in grid[0] for mr in grid[1] for bl in grid[2] for br in grid[3])
+    assert 0.0 < ranges.v_bound() <= smallest
+    # By hand (m_r from 0.95 to 1.1 times the nominal m_l = 2, the intercepts x0.75 to x1.5 of -3 and 4):
+    # (m_r,lo b_r,lo - m_l,lo b_l,hi) / max(|m_r,hi - m_l,lo|, |m_l,hi - m_r,lo|).
+    assert bounds["m_r"] == pytest.approx((1.9, 2.2)) and bounds["b_l"] == (-4.5, -2.25) and bounds["b_r"] == (3.0, 6.0)
+    assert ranges.v_bound() == pytest.approx((1.9 * 3.0 - 0.9 * -2.25) / max(abs(2.2 - 0.9), abs(1.1 - 1.9)))
+    parallel = DomainRandomization({}, AsymmetricBacklash(1.0, 1.0, -3.0, 4.0), np.zeros(2), Sine())
+    assert parallel.v_bound() == np.inf  # equal slopes never meet
+
+
+def test_a_positioning_reference_at_rest_has_no_derivative_of_any_order():
+    moves = PointToPoint(amplitude=1.5, move_time=2.0, dwell=1.0)
+    for t in (0.5, 3.4, 6.2):  # inside dwells
+        assert moves.derivatives(t, 4, np)[1:] == [0.0, 0.0, 0.0, 0.0]
+    assert moves.derivatives(1.5, 4, np)[4] != 0.0  # while moving, the fourth is not
