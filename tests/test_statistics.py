@@ -37,6 +37,8 @@ def test_wilson_interval_matches_scipy_and_is_not_degenerate_at_zero():
     assert low == 0.0 and 0.0 < high < 0.01
     expected = stats.binomtest(7, 100).proportion_ci(method="wilson")
     assert wilson_interval(7, 100) == pytest.approx((expected.low, expected.high))
+    half = stats.binomtest(7, 100).proportion_ci(confidence_level=0.5, method="wilson")
+    assert wilson_interval(7, 100, confidence=0.5) == pytest.approx((half.low, half.high))
 
 
 def test_performance_profile_counts_and_bands():
@@ -58,7 +60,7 @@ def test_ratio_interval_of_two_iqms():
     assert same == 1.0 and same_low < 1.0 < same_high
     # A policy that diverges on most episodes has an infinite ratio; an infinite reference has none.
     diverging = [np.where(np.arange(100) < 60, np.inf, 0.005) for _ in range(5)]
-    assert ratio_interval(diverging, base)[0] == np.inf and ratio_interval(diverging, base)[2] == np.inf
+    assert ratio_interval(diverging, base) == (np.inf, np.inf, np.inf)
     assert all(np.isnan(value) for value in ratio_interval(base, diverging))
 
 
@@ -81,6 +83,7 @@ def test_the_interval_is_the_stratified_percentile_bootstrap(confidence):
     assert low == pytest.approx(expected[0], abs=0.1 * width) and high == pytest.approx(expected[1], abs=0.1 * width)
     assert bootstrap_interval(per_seed, statistic=np.median) != bootstrap_interval(per_seed)  # the statistic is used
     assert bootstrap_interval(per_seed) == bootstrap_interval(per_seed, seed=0) != bootstrap_interval(per_seed, seed=1)
+    assert bootstrap_interval(per_seed, resamples=50) != bootstrap_interval(per_seed, resamples=51)  # the resamples asked for
 
 
 def test_one_score_is_its_own_interval_and_one_seed_still_has_a_spread():
@@ -107,15 +110,18 @@ def test_divergences_are_ranked_worst_at_any_scale_of_the_scores():
 
 def test_the_profile_band_is_the_stratified_bootstrap_of_the_shares():
     rng = np.random.default_rng(6)
-    per_seed = [rng.uniform(0.0, 1.0, 50), np.r_[rng.uniform(0.0, 2.0, 45), np.full(5, np.inf)]]
-    tau = np.array([0.25, 0.5, 1.0, 1.5])
+    # Scores on a grid of 0.1, so that many sit exactly on a threshold: "at most" counts them.
+    per_seed = [np.round(rng.uniform(0.0, 1.0, 50), 1), np.r_[np.round(rng.uniform(0.0, 2.0, 45), 1), np.full(5, np.inf)]]
+    tau = np.array([0.2, 0.5, 1.0, 1.5])
     profile = performance_profile(per_seed, tau, confidence=0.9, resamples=2000)
     pooled = np.concatenate(per_seed)
     np.testing.assert_allclose(profile["share"], [(pooled <= t).mean() for t in tau])
     np.testing.assert_array_equal(profile["tau"], tau)
     for k, t in enumerate(tau):
-        low, high = stratified_percentile_bootstrap(per_seed, lambda x, t=t: (x <= t).mean(), 0.9, 2000, seed=7)
-        assert profile["low"][k] == pytest.approx(low, abs=0.02) and profile["high"][k] == pytest.approx(high, abs=0.02)
+        # The written-out bootstrap draws its resamples in the same order from the same seed: the
+        # same band, to rounding.
+        low, high = stratified_percentile_bootstrap(per_seed, lambda x, t=t: (x <= t).mean(), 0.9, 2000, seed=0)
+        assert profile["low"][k] == pytest.approx(low, abs=1e-12) and profile["high"][k] == pytest.approx(high, abs=1e-12)
     narrow = performance_profile(per_seed, tau, confidence=0.5, resamples=2000)
     assert np.all(narrow["high"] - narrow["low"] < profile["high"] - profile["low"])
     assert (
@@ -125,8 +131,8 @@ def test_the_profile_band_is_the_stratified_bootstrap_of_the_shares():
 
 def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
     rng = np.random.default_rng(8)
-    policy = [rng.uniform(0.004, 0.008, 60) for _ in range(3)]
-    base = [rng.uniform(0.008, 0.012, 60) for _ in range(3)]
+    policy = [rng.uniform(0.0045, 0.0055, 60) for _ in range(3)]  # the base's spread dominates the ratio's
+    base = [rng.uniform(0.005, 0.015, 60) for _ in range(3)]
     ratio, low, high = ratio_interval(policy, base, confidence=0.9, resamples=2000)
     draws_rng = np.random.default_rng(9)
     draws = []
@@ -136,7 +142,7 @@ def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
         draws.append(iqm(a) / iqm(b))
     expected = np.quantile(draws, [0.05, 0.95])
     width = expected[1] - expected[0]
-    assert low == pytest.approx(expected[0], abs=0.1 * width) and high == pytest.approx(expected[1], abs=0.1 * width)
+    assert low == pytest.approx(expected[0], abs=0.05 * width) and high == pytest.approx(expected[1], abs=0.05 * width)
     assert ratio_interval(policy, base)[1:] == ratio_interval(policy, base, seed=0)[1:]
     # Twice the policy's scores: twice the ratio and its interval.
     doubled = ratio_interval([2.0 * s for s in policy], base, confidence=0.9, resamples=2000)
