@@ -271,3 +271,20 @@ def test_a_positioning_reference_at_rest_has_no_derivative_of_any_order():
     for t in (0.5, 3.4, 6.2):  # inside dwells
         assert moves.derivatives(t, 4, np)[1:] == [0.0, 0.0, 0.0, 0.0]
     assert moves.derivatives(1.5, 4, np)[4] != 0.0  # while moving, the fourth is not
+
+
+def test_what_the_last_review_of_the_references_found():
+    # Back-to-back moves (no dwell) are a positioning reference too.
+    assert PointToPoint(dwell=0.0).derivatives(1.0, 0, np)[0] == pytest.approx(0.5)  # half-way through the first move
+    # A user's function is checked at t = 0, where the episode starts.
+    with pytest.raises(ValueError, match=r"finite values\)"):
+        CallableReference(lambda t: [1.0 / t if t else np.inf, 0.0, 0.0], order=2)
+    # A batch of scenarios draws one value per scenario, for every drawn parameter.
+    backlash, x0, reference = ranges_of({"b_l": ("scale", 0.5, 2.0), "offset": (0.0, 1.0), "x0": (-1.0, 1.0)}).draw(np.random.default_rng(1), size=5)
+    assert backlash["b_l"].shape == (5,) and reference["offset"].shape == (5,) and x0.shape == (2, 5)
+    assert len(set(backlash["b_l"])) == 5 and len(set(reference["offset"])) == 5
+    # Malformed ranges name their parameter.
+    with pytest.raises(ValueError, match=r"^randomize\['x0'\] must be a finite \(low, high\) pair with low <= high, got \(1.0, 0.5\)$"):
+        ranges_of({"x0": ("shift", 1.0, 0.5)})
+    with pytest.raises(ValueError, match=r"^randomize\['offset'\] must be a \(low, high\) pair of numbers, got \('scale', 0.5\)$"):
+        ranges_of({"offset": ("scale", 0.5)})
