@@ -151,3 +151,37 @@ def test_ranged_parameters_are_drawn_per_reset_from_the_envs_generator():
         draws.append((inner._load["amplitude"], inner._load["onset"], inner._wear_rate))
     assert draws[0] == draws[2] != draws[1]
     assert -10 <= draws[0][0] <= 10 and 5 <= draws[0][1] <= 15 and 0.02 <= draws[0][2] <= 0.05
+
+
+def test_a_variants_parameters_are_checked_and_drawn_per_scenario():
+    from backlash_envs.variants.delay import InputDelay
+    from backlash_envs.variants.parameters import check_parameter, draw_parameters
+
+    assert check_parameter("load", 2) == 2.0 and check_parameter("load", (1, 3)) == (1.0, 3.0)
+    for value, message in (
+        ("heavy", r"^load must be a number or a \(low, high\) range, got 'heavy'$"),
+        (float("nan"), r"^load must be a finite number or a \(low, high\) range, got nan$"),
+        (True, r"^load must be a finite number or a \(low, high\) range, got True$"),
+        (-1.0, r"^load must be >= 0 \(a number or a \(low, high\) range\), got -1.0$"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            check_parameter("load", value, low=0.0)
+    rng = np.random.default_rng(0)
+    one = draw_parameters({"a": (1.0, 2.0), "b": 5.0}, rng)
+    assert type(one["a"]) is float and 1.0 <= one["a"] <= 2.0 and one["b"] == 5.0
+    many = draw_parameters({"a": (1.0, 2.0), "b": 5.0}, rng, size=4)
+    assert many["a"].shape == (4,) and len(set(many["a"])) == 4 and np.all((1.0 <= many["a"]) & (many["a"] <= 2.0))
+    np.testing.assert_array_equal(many["b"], np.full(4, 5.0))
+    # The delay line starts at rest (zeros), copies a batch's commands, and hands them out in order.
+    delay = InputDelay(2)
+    assert delay.start() == [0.0, 0.0]
+    line = delay.start(size=2)
+    commands = np.array([1.0, 2.0])
+    out, line = delay.push(line, commands)
+    commands[:] = 9.0  # the caller reuses its array: the line kept its own copy
+    np.testing.assert_array_equal(out, [0.0, 0.0])
+    out, line = delay.push(line, np.array([3.0, 4.0]))
+    out, line = delay.push(line, np.array([5.0, 6.0]))
+    np.testing.assert_array_equal(out, [1.0, 2.0])
+    assert delay.push([0.0, 7.0], 8)[1] == [7.0, 8] and InputDelay(0).push([], 3.0) == (3.0, [])
+    assert type(delay.push([0.0, 7.0], 8.5)[1][-1]) is float  # the single env's floats stay floats (its hot loop)
