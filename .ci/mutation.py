@@ -60,10 +60,13 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     ),
     "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_variants.py", "tests/test_history.py")),
     "variants": (("backlash_envs/variants/*",), ("tests/test_variants.py",)),
-    "fuzzy": (("baselines/fuzzy.py", "baselines/fuzzy_backstepping.py"), ("tests/test_fuzzy.py", "tests/test_baselines.py")),
+    "fuzzy": (
+        ("baselines/fuzzy.py", "baselines/fuzzy_backstepping.py"),
+        ("tests/test_fuzzy.py", "tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),
+    ),
     "schemes": (
         ("baselines/scheme1.py", "baselines/scheme2.py", "baselines/scheme1_aw.py", "baselines/scheme2_aw.py", "baselines/saturation.py"),
-        ("tests/test_baselines.py", "tests/test_saturation.py"),
+        ("tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),
     ),
     "classical": (("baselines/oracle.py", "baselines/classical.py"), ("tests/test_oracle.py", "tests/test_baselines.py", "tests/test_motor_arm.py")),
     "statistics": (("backlash_envs/statistics.py",), ("tests/test_statistics.py",)),
