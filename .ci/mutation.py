@@ -33,6 +33,7 @@ import time
 from collections import Counter
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import tomllib
 
@@ -85,7 +86,7 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 CI_GROUPS = ("statistics", "references", "plants", "suites", "metrics", "history", "actuator")
 
 
-def project_config() -> dict[str, object]:
+def project_config() -> dict[str, Any]:
     """The project's ``[tool.mutmut]`` table."""
     return dict(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"])
 
@@ -154,9 +155,9 @@ def outcome(status: str, equivalent: bool) -> str:
     return "killed" if status in KILLED else "untested" if status == "no tests" else "survived"
 
 
-def score_rows(statuses: dict[str, dict[str, str]], equivalent: dict[str, str]) -> list[dict[str, object]]:
+def score_rows(statuses: dict[str, dict[str, str]], equivalent: dict[str, str]) -> list[dict[str, Any]]:
     """One row per module, then ``total``: counts by outcome and the score in percent."""
-    rows: list[dict[str, object]] = []
+    rows: list[dict[str, Any]] = []
     overall: Counter[str] = Counter()
     for module, by_name in statuses.items():
         counts = Counter(outcome(status, name in equivalent) for name, status in by_name.items() if status != "skipped")
@@ -166,7 +167,7 @@ def score_rows(statuses: dict[str, dict[str, str]], equivalent: dict[str, str]) 
     return rows
 
 
-def _with_score(counts: Counter[str]) -> dict[str, object]:
+def _with_score(counts: Counter[str]) -> dict[str, Any]:
     scored = counts["killed"] + counts["survived"] + counts["untested"]
     return {
         "mutants": scored + counts["equivalent"] + counts["unchecked"],
@@ -185,22 +186,22 @@ def stale_entries(statuses: dict[str, dict[str, str]], equivalent: dict[str, str
     return sorted(set(equivalent) - survived)
 
 
-def markdown_table(rows: list[dict[str, object]]) -> str:
+def markdown_table(rows: list[dict[str, Any]]) -> str:
     """The rows as a Markdown table."""
     lines = ["| module | mutants | killed | survived | untested | equivalent | score |", "|---|---:|---:|---:|---:|---:|---:|"]
     lines += [
-        f"| {r['module']} | {r['mutants']} | {r['killed']} | {r['survived']} | {r['untested']} | {r['equivalent']} | {float(str(r['score'])):.1f} % |"
+        f"| {r['module']} | {r['mutants']} | {r['killed']} | {r['survived']} | {r['untested']} | {r['equivalent']} | {r['score']:.1f} % |"
         for r in rows
     ]
     return "\n".join(lines)
 
 
-def failures(rows: list[dict[str, object]], stale: list[str], module_floor: float, overall_floor: float) -> list[str]:
+def failures(rows: list[dict[str, Any]], stale: list[str], module_floor: float, overall_floor: float) -> list[str]:
     """What fails the check: a module or the whole below its floor, an unchecked mutant, a stale entry."""
-    found = [f"{r['module']}: {float(str(r['score'])):.1f} % < {module_floor:g} %" for r in rows[:-1] if float(str(r["score"])) < module_floor]
+    found = [f"{r['module']}: {r['score']:.1f} % < {module_floor:g} %" for r in rows[:-1] if r["score"] < module_floor]
     total = rows[-1]
-    if float(str(total["score"])) < overall_floor:
-        found.append(f"overall: {float(str(total['score'])):.1f} % < {overall_floor:g} %")
+    if total["score"] < overall_floor:
+        found.append(f"overall: {total['score']:.1f} % < {overall_floor:g} %")
     if total["unchecked"]:
         found.append(f"{total['unchecked']} mutants were not checked (an interrupted run: run it again)")
     return found + [f"{EQUIVALENT_FILE.name}: {name} is no surviving mutant (stale entry)" for name in stale]

@@ -11,15 +11,12 @@ from __future__ import annotations
 
 from functools import cache
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
-from agents.benchmark.policies import build_policy
+from agents.benchmark.jobs import load_agent, run_suite
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.pretrained import shipped_seeds
-from agents.rl.validation import observation_kwargs
-from backlash_envs.rollout import run_batch
 from backlash_envs.statistics import iqm
 from backlash_envs.suites import make_suite
 
@@ -42,11 +39,7 @@ def episodes(env_id: str, policy: str) -> dict[str, np.ndarray]:
     rows: list[dict[str, float]] = []
     with one_torch_thread():
         for seed in seeds:
-            agent = None if seed is None else build_policy(policy, None, env_id, seed)
-            shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
-            envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
-            acting = agent if agent is not None else build_policy(policy, envs, env_id, None)
-            rows += run_batch(envs, acting, list(suite.seeds))[1]
+            rows += run_suite(env_id, policy, seed, suite, load_agent(policy, env_id, seed))[1]
     diverged = np.array([row["diverged"] > 0 for row in rows])
     return {
         "rmse_ss": np.where(diverged, np.inf, [row["rmse_ss"] for row in rows]),

@@ -243,12 +243,9 @@ def test_smooth_references_give_exact_derivatives_beyond_the_third(reference):
 def test_an_offset_lifts_the_reference_and_the_repr_names_the_levels():
     assert Sine(0.5, 2.0, 1.0, 0.25).derivatives(0.3, 1, np) == pytest.approx([0.5 * np.sin(1.6) + 0.25, np.cos(1.6)])
     assert repr(PointToPoint(levels=(1, 2))) == "PointToPoint(amplitude=1.0, move_time=2.0, dwell=1.0, offset=0.0, levels=(1.0, 2.0))"
-    assert reference_call_is_an_array(PointToPoint())
-
-
-def reference_call_is_an_array(reference):
-    values = reference(4.0, 3)
-    return values.dtype == np.float64 and values.shape == (4,) and values.tolist() == reference.derivatives(4.0, 3, np)
+    moves = PointToPoint()
+    values = moves(4.0, 3)  # y_r and its derivatives as an array
+    assert values.dtype == np.float64 and values.shape == (4,) and values.tolist() == moves.derivatives(4.0, 3, np)
 
 
 def test_the_gap_bound_holds_for_every_backlash_the_ranges_allow():

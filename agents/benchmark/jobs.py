@@ -24,7 +24,7 @@ from agents.rl.pretrained import shipped_seeds
 from agents.rl.validation import observation_kwargs
 from backlash_envs.registration import check_env_id
 from backlash_envs.rollout import run_batch
-from backlash_envs.suites import EVALUATION_SPLITS, make_suite
+from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from backlash_envs.validation import check_choice
 from baselines import POLICY_NAMES
 
@@ -151,15 +151,9 @@ def _evaluate_job(job: EvaluationJob) -> dict[str, Any]:
     rows, paper = [], None
     held_out = job.scenarios and not job.reused
     suites = [make_suite("paper")] + ([make_suite(split, job.scenarios) for split in job.splits] if held_out else [])
-    # An agent carries its observation layout (history, u): it is loaded once, and evaluated on envs
-    # that give it that layout; baselines and factories are built for each suite's env.
-    per_env = spec_kind(job.policy) in ("baseline", "factory")
-    agent = None if per_env else build_policy(job.policy, None, job.env_id, job.seed)
-    shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
+    agent = load_agent(job.policy, job.env_id, job.seed)
     for suite in suites:
-        envs = gym.make_vec(job.env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
-        policy = agent if agent is not None else build_policy(job.policy, envs, job.env_id, job.seed)
-        trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
+        trajectory, metrics = run_suite(job.env_id, job.policy, job.seed, suite, agent)
         if suite.name == "paper":
             length = int(trajectory["length"][0])
             paper = {key: trajectory[key][:length, 0] for key in ("e", "v", "yr")} | {"t": trajectory["t"][:length]}
@@ -177,6 +171,38 @@ def _evaluate_job(job: EvaluationJob) -> dict[str, Any]:
                 }
             )
     return {"rows": rows + [dict(row) for row in job.reused], "paper": paper}
+
+
+def load_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:
+    """The agent ``spec`` names, loaded once for every suite it is run on; ``None`` for a baseline or
+    a factory, which are built for each suite's env (:func:`run_suite`).
+
+    :param spec: a policy name or a factory.
+    :param env_id: the task.
+    :param seed: the agent's training seed.
+    """
+    return None if spec_kind(spec) in ("baseline", "factory") else build_policy(spec, None, env_id, seed)
+
+
+def run_suite(
+    env_id: str, spec: PolicySpec, seed: int | None, suite: ScenarioSuite, agent: Any = None
+) -> tuple[dict[str, Any], list[dict[str, float]]]:
+    """Every scenario of ``suite`` at once on the native batched env: its trajectories and metrics
+    (:func:`backlash_envs.rollout.run_batch`).
+
+    An agent carries its observation layout (history, u) and is evaluated on envs that give it that
+    layout; a baseline or factory is built for the suite's env.
+
+    :param env_id: the task.
+    :param spec: a policy name or a factory.
+    :param seed: the agent's training seed.
+    :param suite: the scenarios.
+    :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory).
+    """
+    shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
+    envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
+    policy = agent if agent is not None else build_policy(spec, envs, env_id, seed)
+    return run_batch(envs, policy, list(suite.seeds))
 
 
 def evaluate_suite(
