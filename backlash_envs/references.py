@@ -148,6 +148,9 @@ class SumOfSines(Reference):
 #: The septic smoothstep ``s(tau) = 35 tau^4 - 84 tau^5 + 70 tau^6 - 20 tau^7`` (highest power
 #: first): rises from 0 to 1 on [0, 1] with zero first, second and third derivatives at both ends.
 SMOOTHSTEP = np.poly1d([-20.0, 70.0, -84.0, 35.0, 0.0, 0.0, 0.0, 0.0])
+#: The smoothstep's derivatives, the k-th at index k - 1 (computed once: a ``deriv`` per step would
+#: cost more than the rest of the reference); from the 8th on they vanish.
+SMOOTHSTEP_DERIVATIVES = tuple(SMOOTHSTEP.deriv(k) for k in range(1, 9))
 
 
 class PointToPoint(Reference):
@@ -199,9 +202,8 @@ class PointToPoint(Reference):
         moving = (raw > 0.0) & (raw < 1.0)
         step = self.amplitude * (ends - starts)
         values = [self.offset + self.amplitude * starts + step * SMOOTHSTEP(tau)]
-        derivative = SMOOTHSTEP
         for k in range(1, order + 1):
-            derivative = derivative.deriv()
+            derivative = SMOOTHSTEP_DERIVATIVES[min(k, len(SMOOTHSTEP_DERIVATIVES)) - 1]
             values.append(np.where(moving, step * derivative(tau) / np.asarray(self.move_time) ** k, 0.0))
         return [float(value) for value in values] if np.ndim(t) == 0 else values
 

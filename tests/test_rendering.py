@@ -59,3 +59,32 @@ def test_a_frame_is_the_figure_rasterised_and_follows_the_episode():
     for _ in range(20):
         env.step(env.action_space.sample())
     assert first.shape == frame.shape and not np.array_equal(first, env.render())
+
+
+def test_each_signal_is_drawn_against_time_and_the_reference_and_the_two_lines_stand_apart():
+    axes = episode_figure(HISTORY, BACKLASH, v_max=50.0).axes
+    for line in axes[2].get_lines():
+        np.testing.assert_array_equal(line.get_xdata(), HISTORY["t"])
+    y, yr = axes[0].get_lines()
+    assert y.get_linestyle() == "-" and yr.get_linestyle() == "--"
+    left, right, loop = axes[3].get_lines()
+    # The backlash's lines are one colour, dotted, unlike the loop drawn between them.
+    assert left.get_color() == right.get_color() != loop.get_color()
+    assert left.get_linestyle() == right.get_linestyle() == ":" and loop.get_linestyle() == "-"
+
+
+def test_the_legends_keep_their_place_from_frame_to_frame():
+    # "best" would move a legend as the curves move, so a rendered video's legend would jump.
+    other = dict(HISTORY, y=[2.0, -1.0, 3.0], v=[-9.0, 8.0, 0.0])
+    places = [[axis.get_legend()._loc for axis in episode_figure(h, BACKLASH, v_max=50.0).axes if axis.get_legend()] for h in (HISTORY, other)]
+    assert places[0] == places[1] == [1, 1]  # matplotlib's code of "upper right"
+
+
+def test_rendering_without_matplotlib_says_how_to_install_it(monkeypatch):
+    import sys
+
+    from gymnasium.error import DependencyNotInstalled
+
+    monkeypatch.setitem(sys.modules, "matplotlib.backends.backend_agg", None)
+    with pytest.raises(DependencyNotInstalled, match=r'^matplotlib is needed to render: pip install "backlash-envs\[render\]"$'):
+        render_episode(HISTORY, BACKLASH, v_max=50.0)

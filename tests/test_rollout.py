@@ -86,3 +86,68 @@ def test_a_row_the_policy_gives_up_on_ends_with_its_reason_while_the_others_go_o
 def test_the_batch_needs_one_seed_per_env():
     with pytest.raises(ValueError, match=r"seeds must hold one seed per env \(2\), got 3"):
         run_batch(batch(ARM, 2), Constant(0.0), [0, 1, 2])
+
+
+class Recorder(Constant):
+    """Answers 0 and records what each call was given; its state counts the calls since the episode began."""
+
+    def __init__(self, size=1):
+        super().__init__(0.0)
+        self.size, self.calls = size, []
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=False):
+        self.calls.append(
+            {"state": state, "episode_start": None if episode_start is None else np.array(episode_start), "deterministic": deterministic}
+        )
+        action = np.zeros((self.size, 1), dtype=np.float32) if self.size > 1 else np.zeros(1, dtype=np.float32)
+        return action, (0 if state is None else state + 1)
+
+
+def test_an_episode_hands_a_recurrent_policy_its_state_back_and_marks_only_its_first_step():
+    policy = Recorder()
+    trajectory, _ = run_episode(gym.make(ARM, duration=0.05), policy, seed=0)  # 5 periods of 0.01 s
+    assert policy.resets == 1 and len(trajectory["e"]) == 6 and len(policy.calls) == 5
+    assert [call["state"] for call in policy.calls] == [None, 0, 1, 2, 3]
+    assert [call["episode_start"].tolist() for call in policy.calls] == [[True], [False], [False], [False], [False]]
+    assert all(call["deterministic"] is True for call in policy.calls)
+
+
+def test_a_batch_starts_where_options_say_and_marks_the_first_step_and_each_row_just_restarted():
+    # Row 0 starts by the bound x_limit = 3 and leaves it at its fifth point; row 1 runs the 0.5 s out.
+    policy = Recorder(size=2)
+    x0 = np.array([[2.9, 0.0], [0.0, 0.0]])
+    trajectory, _ = run_batch(batch("backlash_envs/Example1-v0", 2, x_limit=3.0, duration=0.5), policy, [0, 1], options={"x0": x0})
+    np.testing.assert_array_equal(trajectory["e"][0], x0[:, 0] - trajectory["yr"][0])
+    assert list(trajectory["length"]) == [5, 51] and list(trajectory["diverged"]) == [True, False]
+    starts = [call["episode_start"] for call in policy.calls]
+    assert all(start.dtype == bool for start in starts) and all(call["deterministic"] is True for call in policy.calls)
+    assert starts[0].tolist() == [True, True] and starts[4].tolist() == [True, False]
+    assert not any(start.any() for k, start in enumerate(starts) if k not in (0, 4))
+    # Nothing is recorded of a row past its end: its error, input and reference stay 0.
+    for key in ("e", "v", "yr"):
+        assert np.all(trajectory[key][5:, 0] == 0.0)
+    assert np.any(trajectory["yr"][5:, 1] != 0.0)
+
+
+class GivesUpSilently(GivesUp):
+    """Gives up on row 1 as :class:`GivesUp` does, without saying why."""
+
+    def __init__(self):
+        super().__init__()
+        self.failure_reasons = {}
+
+
+class FailsAsASingleEnvPolicy(Constant):
+    """Flags a failure of shape (1,): a single env's flag, which says nothing about a batch's rows."""
+
+    failed = np.array([True])
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.zeros((2, 1), dtype=np.float32), state
+
+
+def test_a_row_given_up_without_a_reason_says_so_and_a_flag_of_another_shape_ends_no_row():
+    trajectory, _ = run_batch(batch(ARM, 2, duration=0.5), GivesUpSilently(), [0, 1])
+    assert list(trajectory["reason"]) == ["", "the policy gave up"] and list(trajectory["length"]) == [51, 5]
+    trajectory, _ = run_batch(batch(ARM, 2, duration=0.5), FailsAsASingleEnvPolicy(0.0), [0, 1])
+    assert list(trajectory["length"]) == [51, 51] and not trajectory["diverged"].any()

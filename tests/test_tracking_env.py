@@ -271,3 +271,34 @@ def test_render_rgb_array():
     frame = env.render()
     assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3
     assert frame.std() > 0
+
+
+def test_the_privileged_state_is_the_truth_behind_a_noisy_observation():
+    env = gym.make("backlash_envs/RobotArm-v0", randomize=True, observation_noise=0.05)
+    obs, _ = env.reset(seed=3)
+    for _ in range(7):
+        obs, _, _, _, info = env.step(np.array([4.0], dtype=np.float32))
+    base = env.unwrapped
+    truth = base.privileged_state()
+    assert set(truth) == {"x", "u", "t", "backlash", "reference"}
+    assert truth["x"] == list(info["x"]) and not np.allclose(obs[:2], truth["x"], atol=1e-3)
+    assert truth["u"] == info["u"] and truth["t"] == pytest.approx(0.07)
+    # This episode's drawn gap and reference, not the nominal ones.
+    assert truth["backlash"] == base.backlash.as_dict() != base.nominal_backlash.as_dict()
+    assert truth["reference"] is base.reference and truth["reference"] != base.nominal_reference
+
+
+def test_render_without_a_render_mode_warns_how_to_ask_for_frames():
+    env = gym.make("backlash_envs/Example1-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match=r"render\(\) called without a render_mode; pass render_mode='rgb_array' to the env"):
+        assert env.render() is None
+
+
+def test_the_tracking_env_is_found_under_wrappers_and_anything_else_is_refused_by_type():
+    from backlash_envs.tracking_env import unwrap_tracking_env
+
+    env = gym.make("backlash_envs/Example1-v0")
+    assert unwrap_tracking_env(gym.wrappers.RecordEpisodeStatistics(env)) is env.unwrapped
+    with pytest.raises(TypeError, match=r"^env must be a backlash_envs env \(a BacklashTrackingEnv under its wrappers\), got CartPoleEnv$"):
+        unwrap_tracking_env(gym.make("CartPole-v1"))

@@ -1,5 +1,5 @@
-"""The realistic variants: each checked against an independent expectation, batched equal to single,
-off by default, and a bad value refused with an error naming it."""
+"""The realistic variants: each checked against an independent expectation, off by default, and a bad
+value refused with an error naming it (the batched env under each: tests/test_vector_env.py)."""
 
 import math
 
@@ -9,9 +9,6 @@ import pytest
 
 from backlash_envs import BacklashTrackingEnv
 from backlash_envs.plants import CustomPlant
-from backlash_envs.rollout import run_batch, run_episode
-from backlash_envs.suites import OOD_SPLITS
-from baselines import make_policy
 
 EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
 GAP = {"m_l": 1.0, "m_r": 1.0, "b_l": -3.0, "b_r": 4.0}
@@ -92,25 +89,14 @@ def test_wear_moves_the_engagement_of_a_slow_ramp_where_the_grown_gap_puts_it():
     assert k * dt == pytest.approx(4.0 / (c - 4.0 * r), abs=2 * dt)  # 2.5 s; without wear 2 s
 
 
+def test_a_kind_named_alone_takes_its_default_parameters():
+    assert gym.make(EX1, disturbance="sine").unwrapped.disturbance.spec == {"amplitude": 1.0, "frequency": 1.0, "phase": 0.0}
+    assert gym.make(EX1, disturbance="step").unwrapped.disturbance.spec == {"amplitude": 1.0, "onset": 5.0}
+
+
 def test_every_variant_is_off_by_default():
     env = gym.make(EX1).unwrapped
     assert env.delay.periods == 0 and env.disturbance is None and env.quantization == 0.0 and not env.wear.active
-
-
-@pytest.mark.parametrize("env_id", [EX1, ARM])
-@pytest.mark.parametrize("split", ["point_to_point", "input_delay", "load_disturbance", "backlash_wear", "quantization", "sensor_noise"])
-def test_the_batched_env_equals_the_single_env_under_each_variant(env_id, split):
-    kwargs = OOD_SPLITS[split][0]
-    seeds = [5, 17, 2**33 + 1]
-    envs = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs)
-    batch, batch_metrics = run_batch(envs, make_policy("scheme1_aw", envs), seeds)
-    for i, seed in enumerate(seeds):
-        env = gym.make(env_id, **kwargs)
-        single, metrics = run_episode(env, make_policy("scheme1_aw", env), seed=seed)
-        length = int(batch["length"][i])
-        np.testing.assert_allclose(batch["e"][:length, i], single["e"], rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(batch["v"][:length, i], single["v"], rtol=1e-9, atol=1e-12)
-        assert metrics["diverged"] == batch_metrics[i]["diverged"]
 
 
 @pytest.mark.parametrize(
@@ -120,13 +106,14 @@ def test_the_batched_env_equals_the_single_env_under_each_variant(env_id, split)
         ({"input_delay": 1.5}, "input_delay"),
         ({"input_delay": True}, "input_delay must be an integer >= 0"),
         ({"disturbance": "ramp"}, r"disturbance\['kind'\] must be one of \['step', 'sine'\]"),
-        ({"disturbance": 3.0}, "disturbance must be None, a kind"),
+        ({"disturbance": {"amplitude": 2.0}}, r"^disturbance\['kind'\] must be one of \['step', 'sine'\], got None$"),
+        ({"disturbance": 3.0}, r"^disturbance must be None, a kind \(step, sine\) or a mapping \{'kind': \.\.\., \*\*parameters\}, got 3\.0$"),
         ({"disturbance": {"kind": "step", "period": 2.0}}, r"has no parameters \['period'\]"),
         ({"disturbance": {"kind": "step", "onset": -1.0}}, r"disturbance\['onset'\] must be >= 0"),
         ({"disturbance": {"kind": "sine", "frequency": 0.0}}, r"disturbance\['frequency'\] must be > 0"),
         ({"disturbance": {"kind": "sine", "amplitude": (3.0, 1.0)}}, "low <= high"),
         ({"quantization": -0.1}, "quantization must be a resolution >= 0"),
-        ({"quantization": math.nan}, "quantization"),
+        ({"quantization": math.nan}, r"^quantization must be a finite number, got nan$"),
         ({"backlash_drift": -0.01}, "backlash_drift must be >= 0"),
         ({"backlash_drift": (0.05, 0.01)}, "backlash_drift must be a finite"),
         ({"reference": {"kind": "point_to_point", "move_time": 0.0}}, "move_time"),
@@ -169,9 +156,7 @@ def test_a_variants_parameters_are_checked_and_drawn_per_scenario():
     rng = np.random.default_rng(0)
     one = draw_parameters({"a": (1.0, 2.0), "b": 5.0}, rng)
     assert type(one["a"]) is float and 1.0 <= one["a"] <= 2.0 and one["b"] == 5.0
-    many = draw_parameters({"a": (1.0, 2.0), "b": 5.0}, rng, size=4)
-    assert many["a"].shape == (4,) and len(set(many["a"])) == 4 and np.all((1.0 <= many["a"]) & (many["a"] <= 2.0))
-    np.testing.assert_array_equal(many["b"], np.full(4, 5.0))
+    assert draw_parameters({"a": (1.0, 2.0), "b": 5.0}, rng)["a"] != one["a"]  # a new draw from the same generator
     # The delay line starts at rest (zeros), copies a batch's commands, and hands them out in order.
     delay = InputDelay(2)
     assert delay.start() == [0.0, 0.0]

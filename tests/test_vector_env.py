@@ -3,7 +3,10 @@ import numpy as np
 import pytest
 
 import backlash_envs  # noqa: F401
+from backlash_envs.rollout import run_batch, run_episode
+from backlash_envs.suites import OOD_SPLITS
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
+from baselines import make_policy
 
 IDS = backlash_envs.ENV_IDS
 
@@ -109,3 +112,20 @@ def test_sb3s_native_adapter_equals_sb3s_dummy_vec_env_step_for_step():
             np.testing.assert_allclose(info_n[i]["terminal_observation"], info_d[i]["terminal_observation"], rtol=1e-5, atol=1e-6)
             assert info_n[i]["TimeLimit.truncated"] == info_d[i]["TimeLimit.truncated"] is True
     assert ends == 2 * count
+
+
+@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"])
+@pytest.mark.parametrize("split", ["point_to_point", "input_delay", "load_disturbance", "backlash_wear", "quantization", "sensor_noise"])
+def test_batched_env_equals_single_envs_under_each_variant(env_id, split):
+    # 16 s: the load step's onset is drawn in 5-15 s. One seed beyond 2**32, as the held-out lists'.
+    kwargs = {**OOD_SPLITS[split][0], "duration": 16.0}
+    seeds = [5, 17, 2**33 + 1]
+    envs = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs)
+    batch, batch_metrics = run_batch(envs, make_policy("pid", envs), seeds)
+    for i, seed in enumerate(seeds):
+        env = gym.make(env_id, **kwargs)
+        single, metrics = run_episode(env, make_policy("pid", env), seed=seed)
+        length = int(batch["length"][i])
+        np.testing.assert_allclose(batch["e"][:length, i], single["e"], rtol=1e-9, atol=1e-12)
+        np.testing.assert_allclose(batch["v"][:length, i], single["v"], rtol=1e-9, atol=1e-12)
+        assert metrics["diverged"] == batch_metrics[i]["diverged"]

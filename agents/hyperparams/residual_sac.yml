@@ -42,8 +42,8 @@ backlash_envs/RobotArmRandomized-v0:
   residual_scale: 20.0
 
 # The arm with its motor's armature (order 3): the arm's design, not piloted, at 9e4 env steps: seeds 0
-# and 1, trained to 3e5, had their best validation point at 9e4 and 3e4 steps (rmse_ss IQM 0.0172 and
-# 0.0181, scheme1_aw's 0.0183), and a run's first 9e4 steps do not depend on its budget (constant rates).
+# and 1, trained to 3e5 (validated every 3e4 steps), had their best validation point at 9e4 and 3e4
+# steps (rmse_ss IQM 0.0172 and 0.0181, scheme1_aw's 0.0183); later points were no better.
 backlash_envs/MotorArmRandomized-v0:
   <<: *residual-sac-defaults
   residual_scale: 20.0

@@ -48,13 +48,12 @@ class LoadDisturbance:
             for key, default in KINDS[kind].items()
         }
 
-    def draw(self, rng: np.random.Generator, size: int | None = None) -> dict[str, Any]:
-        """A scenario's parameters (``size`` of them for the batched env).
+    def draw(self, rng: np.random.Generator) -> dict[str, float]:
+        """A scenario's parameters.
 
         :param rng: the env's generator.
-        :param size: number of envs.
         """
-        return draw_parameters(self.spec, rng, size)
+        return draw_parameters(self.spec, rng)
 
     def value(self, t: Any, params: Mapping[str, Any], xp: Any) -> Any:
         """``d(t)`` for a scenario's parameters.

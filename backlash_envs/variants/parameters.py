@@ -37,18 +37,10 @@ def check_parameter(name: str, value: Any, low: float = -math.inf, strict: bool 
     return (numbers[0], numbers[1]) if len(numbers) == 2 else numbers[0]
 
 
-def draw_parameters(spec: Mapping[str, float | tuple[float, float]], rng: np.random.Generator, size: int | None = None) -> dict[str, Any]:
-    """One scenario's values (``size=None``, floats) or ``size`` scenarios' (arrays): a range is
-    drawn, in the mapping's order, from ``rng``; a number is kept.
+def draw_parameters(spec: Mapping[str, float | tuple[float, float]], rng: np.random.Generator) -> dict[str, float]:
+    """One scenario's values: a range is drawn, in the mapping's order, from ``rng``; a number is kept.
 
     :param spec: parameter name -> number or ``(low, high)``.
-    :param rng: the env's generator.
-    :param size: number of scenarios for the batched env.
+    :param rng: the env's generator (each env of the batched env draws from its own).
     """
-    values: dict[str, Any] = {}
-    for key, value in spec.items():
-        if isinstance(value, tuple):
-            values[key] = float(rng.uniform(*value)) if size is None else rng.uniform(*value, size)
-        else:
-            values[key] = value if size is None else np.full(size, value)
-    return values
+    return {key: float(rng.uniform(*value)) if isinstance(value, tuple) else value for key, value in spec.items()}

@@ -26,13 +26,12 @@ class BacklashWear:
         """Whether the gap grows at all."""
         return self.spec["rate"] != 0.0
 
-    def draw(self, rng: np.random.Generator, size: int | None = None) -> Any:
-        """A scenario's rate (``size`` of them for the batched env).
+    def draw(self, rng: np.random.Generator) -> float:
+        """A scenario's rate.
 
         :param rng: the env's generator.
-        :param size: number of envs.
         """
-        return draw_parameters(self.spec, rng, size)["rate"]
+        return draw_parameters(self.spec, rng)["rate"]
 
     @staticmethod
     def growth(rate: Any, t: Any) -> Any:
