@@ -58,8 +58,8 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ),
         ("tests/test_tracking_env.py", "tests/test_rollout.py", "tests/test_rendering.py", "tests/test_variants.py", "tests/test_history.py"),
     ),
-    "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_variants.py", "tests/test_history.py")),
-    "variants": (("backlash_envs/variants/*",), ("tests/test_variants.py",)),
+    "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_history.py")),
+    "variants": (("backlash_envs/variants/*",), ("tests/test_variants.py", "tests/test_vector_env.py")),
     "fuzzy": (
         ("baselines/fuzzy.py", "baselines/fuzzy_backstepping.py"),
         ("tests/test_fuzzy.py", "tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),
