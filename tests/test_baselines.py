@@ -99,6 +99,35 @@ def test_pid_and_uncompensated_and_zero_by_hand():
     assert make_policy("zero", env).predict(OBS)[0][0] == 0.0
 
 
+def obs_of(env, **entries):
+    """An observation of ``env`` holding ``entries`` by name, zeros elsewhere."""
+    names = env.unwrapped.obs_names
+    obs = np.zeros(len(names), dtype=np.float32)
+    for name, value in entries.items():
+        obs[names.index(name)] = value
+    return obs
+
+
+def test_pid_adds_the_current_term_on_order_three_and_has_no_rate_term_on_order_one():
+    # v = -(kp e + ki I + kd (x2 - yr')) - kdd (x3 - yr''), the docstring's law, with I = 0 at the first step.
+    motor = gym.make("backlash_envs/MotorArm-v0")
+    pid = make_policy("pid", motor)
+    c = pid.constants
+    obs = obs_of(motor, e=0.001, x2=0.3, yr_d1=0.1, x3=0.5, yr_d2=-0.2)
+    assert pid.predict(obs)[0][0] == pytest.approx(-(c.kp * 0.001 + c.kd * 0.2) - c.kdd * 0.7, rel=1e-5)
+    first = BacklashTrackingEnv(plant=CustomPlant(1, lambda x: np.zeros_like(x), x0=(0.0,)))
+    pid = make_policy("pid", first)
+    assert pid.required_entries() == ["e", "yr_d1"]
+    assert pid.predict(obs_of(first, e=0.1, yr_d1=0.7))[0][0] == pytest.approx(-pid.constants.kp * 0.1, rel=1e-5)
+
+
+def test_zero_is_zero_even_where_the_error_is():
+    env = gym.make(EX1)
+    assert make_policy("zero", env).predict(obs_of(env, e=0.0))[0][0] == 0.0
+    batch = np.stack([obs_of(env, e=0.0), obs_of(env, e=-2.0)])
+    np.testing.assert_array_equal(make_policy("zero", env).predict(batch)[0], [[0.0], [0.0]])
+
+
 #: Every controller that reads only its observation (the oracle reads its env: tests/test_oracle.py).
 CONTROLLERS = [name for name in POLICY_NAMES if name not in PRIVILEGED]
 

@@ -60,3 +60,32 @@ def test_the_paper_grid_sizes_and_membership_counts():
 def test_invalid_widths_name_the_input():
     with pytest.raises(ValueError, match="widths"):
         FuzzySystem([(0.0, 1.0)], [0.0])
+
+
+def test_each_steps_phi_squared_is_the_brute_force_sum_over_its_rules():
+    # Scheme I on the third-order arm, 3 memberships per input, the adaptive parameters off their
+    # start so that each step's new inputs (x_i, epshat_{i-1}, What_{i-1}) all matter.
+    import gymnasium as gym
+
+    import backlash_envs  # noqa: F401
+    from backlash_envs.array_ops import SCALAR
+    from baselines import make_policy
+
+    policy = make_policy("scheme1", gym.make("backlash_envs/MotorArm-v0"), memberships=3)
+    obs = {"x1": 0.3, "x2": -0.7, "x3": 1.1, "yr": 0.2, "yr_d1": 0.9, "e": 0.1}
+    state = {"W": [-0.4, -1.3, -2.2], "eps": [-0.2, -0.9, -1.7]}
+    _, terms, _ = policy.backstep(obs, state, SCALAR)
+    for i, (_, phi_sq, _) in enumerate(terms, start=1):
+        # Z_i = (x_1..x_i, epshat_1..epshat_{i-1}, What_1..What_{i-1}, y_r, y_r'); Z_1 = (y, y_r, y_r').
+        xs = [obs[f"x{j}"] for j in range(1, i + 1)]
+        z = [obs["x1"], obs["yr"], obs["yr_d1"]] if i == 1 else [*xs, *state["eps"][: i - 1], *state["W"][: i - 1], obs["yr"], obs["yr_d1"]]
+        basis = make_fuzzy_system(i, 3).basis(z)
+        assert phi_sq == pytest.approx(float(np.sum(basis**2)), rel=1e-10)
+
+
+def test_a_system_needs_inputs_with_one_width_entry_each_and_names_the_input_at_fault():
+    for centres, widths in (([], []), ([(0.0, 1.0)], [1.0, 2.0]), ([(0.0,), (1.0,)], [1.0])):
+        with pytest.raises(ValueError, match=r"^centres and widths must be non-empty and give one entry per input$"):
+            FuzzySystem(centres, widths)
+    with pytest.raises(ValueError, match=r"^widths of input 1 must be a finite number > 0, got -1\.0$"):
+        FuzzySystem([(0.0, 1.0), (2.0,)], [1.0, -1.0])

@@ -36,12 +36,17 @@ def test_oracle_on_the_batched_env_acts_as_on_single_envs():
 def test_exact_inverse_holds_the_actuator_in_its_gap_without_a_jump():
     env = gym.make(EX1)
     policy = make_policy("oracle", env)
-    backlash = {"m_l": 1.0, "m_r": 1.05, "b_l": -3.0, "b_r": 4.0}
-    # u = 2.1 is held by any v in [2.1 - 3, 2.1 / 1.05 + 4] = [-0.9, 6]: the last input 1.0 stays.
+    backlash = {"m_l": 0.8, "m_r": 1.05, "b_l": -3.0, "b_r": 4.0}
+    # u = 2.1 is held by any v in [2.1 / 0.8 - 3, 2.1 / 1.05 + 4] = [-0.375, 6]: the last input 1.0 stays.
     assert policy._inverse(2.1, 2.1, 1.0, backlash, np) == pytest.approx(1.0)
     assert policy._inverse(2.1, 2.1, 9.0, backlash, np) == pytest.approx(6.0)
+    assert policy._inverse(2.1, 2.1, -2.0, backlash, np) == pytest.approx(-0.375)
     assert policy._inverse(3.15, 2.1, 1.0, backlash, np) == pytest.approx(3.15 / 1.05 + 4.0)
-    assert policy._inverse(1.0, 2.1, 1.0, backlash, np) == pytest.approx(1.0 - 3.0)
+    assert policy._inverse(1.0, 2.1, 1.0, backlash, np) == pytest.approx(1.0 / 0.8 - 3.0)
+    # A change of the output by at most hold_tolerance is a hold, not a move.
+    loose = make_policy("oracle", env, hold_tolerance=0.5)
+    assert loose._inverse(2.5, 2.0, 1.0, backlash, np) == loose._inverse(1.5, 2.0, 1.0, backlash, np) == pytest.approx(1.0)
+    assert loose._inverse(2.5 + 1e-9, 2.0, 1.0, backlash, np) == pytest.approx((2.5 + 1e-9) / 1.05 + 4.0)
 
 
 def test_oracle_refuses_what_it_cannot_read():
@@ -59,3 +64,73 @@ def test_order_three_oracle_holds_its_surface_on_a_custom_chain():
     env = BacklashTrackingEnv(plant=plant, reference={"kind": "sine", "amplitude": 0.5}, duration=12.0)
     _, metrics = run_episode(env, make_policy("oracle", env, lam=10.0, c=20.0), seed=0)
     assert metrics["diverged"] == 0.0 and metrics["max_abs_ss"] < 1e-4
+
+
+def chain_surface(x, reference, c):
+    """The docstring's surface on the chain f = (0.5 sin x_1, -x_2, -x_3), its y'' derived by hand:
+    y' = 0.5 sin x_1 + x_2, so y'' = 0.5 cos(x_1) (0.5 sin x_1 + x_2) - x_2 + x_3."""
+    e, e_rate = x[0] - reference[0], 0.5 * np.sin(x[0]) + x[1] - reference[1]
+    e_accel = 0.5 * np.cos(x[0]) * (0.5 * np.sin(x[0]) + x[1]) - x[1] + x[2] - reference[2]
+    s_1 = e_rate + c.rate_max * np.tanh(c.lam * e / c.rate_max)
+    return e_accel + c.lam * e_rate / np.cosh(c.lam * e / c.rate_max) ** 2 + c.lam * s_1
+
+
+def example1_surface(x, reference, c):
+    """The docstring's surface of order 2, with Example 1's x_1' = f_1(x_1) + x_2 of the model."""
+    e, e_rate = x[0] - reference[0], EX1_PLANT.derivatives(np.asarray(x), 0.0, np)[0] - reference[1]
+    return e_rate + c.rate_max * np.tanh(c.lam * e / c.rate_max)
+
+
+EX1_PLANT = gym.make(EX1).unwrapped.plant
+CHAIN = CustomPlant(3, lambda x: np.stack([0.5 * np.sin(x[0]), -x[1], -x[2]]), x0=(0.3, 0.0, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("env", "surface", "dt"),
+    [
+        (gym.make(EX1, duration=1.0).unwrapped, example1_surface, 0.01),
+        (BacklashTrackingEnv(plant=CHAIN, duration=1.0, dt=0.001), chain_surface, 0.001),
+    ],
+    ids=["order 2", "order 3"],
+)
+def test_each_unsaturated_step_shrinks_the_surface_by_exp_of_minus_c_dt(env, surface, dt):
+    # The law: s_{k+1} = exp(-c dt) s_k, solved exactly for u on the model (the first steps saturate at v_max).
+    policy = make_policy("oracle", env, lam=10.0, c=20.0)
+    c = policy.constants
+    obs, _ = env.reset(seed=0)
+
+    def now():
+        truth = env.privileged_state()
+        return surface(truth["x"], truth["reference"].derivatives(truth["t"], env.plant.n - 1), c)
+
+    checked = 0
+    for _ in range(int(round(1.0 / dt))):
+        before = now()
+        action, _ = policy.predict(obs)
+        obs, *_ = env.step(action)
+        if abs(float(action[0])) < env.v_max and abs(before) > 1e-4:
+            assert now() == pytest.approx(np.exp(-c.c * dt) * before, rel=1e-5, abs=1e-8)
+            checked += 1
+    assert checked > 10
+
+
+def test_the_oracle_starts_from_rest_at_the_origin():
+    # x_1 = 0 exactly at the first step: the model is evaluated at u = 0 there, never at 0 / x_1.
+    env = gym.make(MOTOR, duration=2.0)
+    policy = make_policy("oracle", env)
+    obs, _ = env.reset(seed=0, options={"x0": [0.0, 0.0, 0.0]})
+    for _ in range(200):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, _, info = env.step(action)
+        assert not terminated
+    assert abs(info["e"]) < 1e-3
+
+
+def test_the_oracle_names_what_it_needs_of_its_source():
+    from baselines.factory import preset_constants
+    from baselines.oracle import Oracle
+    from baselines.policy import EnvFacts
+
+    env = gym.make(EX1)
+    with pytest.raises(ValueError, match=r"^the oracle needs a backlash env with privileged_state\(\), got 'an env'$"):
+        Oracle(EnvFacts.of(env), preset_constants("oracle", EX1), "an env")

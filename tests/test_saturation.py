@@ -101,3 +101,21 @@ def test_robust_schemes_meet_their_targets_on_the_test_list(env_id, name, diverg
     errors = np.array([np.inf if m["diverged"] else m["max_abs_ss"] for m in metrics])
     assert trajectory["diverged"].mean() <= diverged_share
     assert np.median(errors) <= median and np.percentile(errors, 90) <= p90
+
+
+def test_the_command_filter_is_a_dirty_derivative_starting_at_rest():
+    # tau a' = alpha - a by backward Euler gives rate = (alpha - a) / (tau + dt): its response to a unit
+    # step of alpha is (tau / (tau + dt))^k / (tau + dt), and to a ramp, the ramp's slope once settled.
+    env = gym.make("backlash_envs/MotorArm-v0")
+    policy = make_policy("scheme1_aw", env)
+    tau, dt = 0.05, env.unwrapped.dt
+    state = {"alpha_filter": [0.0, 0.0], "alpha_fresh": [1.0]}
+    assert policy._filter_rate(state, 0, 0.7, tau) == 0.0  # the first sample sets the filter's state
+    state["alpha_fresh"][0] = 0.0
+    rates = [policy._filter_rate(state, 0, 1.7, tau) for _ in range(5)]
+    np.testing.assert_allclose(rates, [(tau / (tau + dt)) ** k / (tau + dt) for k in range(5)], rtol=1e-12)
+    state = {"alpha_filter": [0.0, 0.0], "alpha_fresh": [1.0]}
+    for k in range(400):
+        rate = policy._filter_rate(state, 1, -3.0 * k * dt, tau)
+        state["alpha_fresh"][0] = 0.0
+    assert rate == pytest.approx(-3.0, rel=1e-9) and state["alpha_filter"][0] == 0.0
