@@ -65,8 +65,11 @@ def test_same_step_autoreset_reports_the_final_observation():
     env.reset(seed=0)
     for _ in range(5):
         obs, reward, terminated, truncated, info = env.step(np.zeros((2, 1)))
-    assert truncated.all() and info["_final_obs"].all()
+    assert truncated.all() and info["_final_obs"].all() and info["_final_info"].all()
     assert np.all(info["t"] == 0.0) and info["final_info"]["t"][0] == pytest.approx(0.05)
+    # Gymnasium's layout: one object entry per env (None where it did not end), masks named "_<key>".
+    assert info["final_obs"].dtype == object and info["final_obs"][1].shape == (7,)
+    np.testing.assert_array_equal(info["final_info"]["_t"], [True, True])
     np.testing.assert_allclose(obs[:, :2], [[0.5, 0.4], [0.5, 0.4]])
 
 
@@ -129,3 +132,47 @@ def test_batched_env_equals_single_envs_under_each_variant(env_id, split):
         np.testing.assert_allclose(batch["e"][:length, i], single["e"], rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(batch["v"][:length, i], single["v"], rtol=1e-9, atol=1e-12)
         assert metrics["diverged"] == batch_metrics[i]["diverged"]
+
+
+def test_every_info_entry_and_the_privileged_state_are_the_single_envs_row_by_row():
+    seeds = [4, 9, 2**33]
+    batched, singles = paired("backlash_envs/MotorArm-v0", 3, randomize=True, duration=0.2, v_max=20.0)
+    batched.reset(seed=seeds)
+    singles.reset(seed=seeds)
+    actions = np.array([[60.0], [-60.0], [3.0]])  # beyond v_max both ways: clipped as each single env clips
+    for _ in range(5):
+        *_, info_b = batched.step(actions)
+        *_, info_s = singles.step(actions)
+    assert info_b["x"].shape == (3, 3)
+    for key in ("t", "x", "u", "v", "yr", "e", "diverged"):
+        np.testing.assert_allclose(np.asarray(info_b[key], dtype=float), np.asarray(info_s[key], dtype=float), rtol=1e-9, atol=1e-12)
+    np.testing.assert_array_equal(info_b["v"], [20.0, -20.0, 3.0])
+    truth = batched.privileged_state()
+    for i, env in enumerate(singles.envs):
+        single = env.unwrapped.privileged_state()
+        np.testing.assert_allclose([component[i] for component in truth["x"]], single["x"], rtol=1e-9)
+        assert truth["u"][i] == pytest.approx(single["u"]) and truth["t"][i] == pytest.approx(single["t"])
+        assert {key: value[i] for key, value in truth["backlash"].items()} == pytest.approx(single["backlash"])
+        np.testing.assert_allclose(
+            [derivative[i] for derivative in truth["reference"].derivatives(truth["t"], 3)],
+            single["reference"].derivatives(single["t"], 3),
+            rtol=1e-12,
+        )
+
+
+def test_the_batch_is_built_as_asked_or_refused_with_what_it_accepts():
+    env = BacklashTrackingVectorEnv()
+    single = gym.make("backlash_envs/Example1-v0").unwrapped
+    assert env.num_envs == 1 and env.render_mode is None and env.obs_names == single.obs_names
+    assert gym.make_vec("backlash_envs/Example1-v0", num_envs=4, vectorization_mode="vector_entry_point").observation_space.shape == (4, 7)
+    assert BacklashTrackingVectorEnv(num_envs=4).action_space.shape == (4, 1)
+    for bad in (0, True, 1.5):
+        with pytest.raises(ValueError, match=rf"^num_envs must be an integer >= 1, got {bad!r}$"):
+            BacklashTrackingVectorEnv(num_envs=bad)
+    with pytest.raises(ValueError, match=r"^render_mode must be None for the batched env; render a single env instead$"):
+        BacklashTrackingVectorEnv(num_envs=2, render_mode="rgb_array")
+    with pytest.raises(ValueError, match=r"^autoreset_mode must be NextStep or SameStep$"):
+        BacklashTrackingVectorEnv(num_envs=2, autoreset_mode="Disabled")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"^actions must be finite$"):
+        env.step(np.array([[np.inf]]))
