@@ -61,3 +61,20 @@ def test_curves_bootstrap_across_seeds_only_when_there_are_several(monkeypatch, 
     assert np.all(curve["low"] <= curve["mean"]) and np.all(curve["mean"] <= curve["high"])
     # A percentile interval of the mean of three values lies within their range.
     assert np.all(curve["low"] >= np.array([0.02, 0.01]) - 1e-12) and np.all(curve["high"] <= np.array([0.03, 0.012]) + 1e-12)
+
+
+def test_seeds_of_different_budgets_are_compared_at_the_steps_they_share(monkeypatch):
+    curves = {0: {30: 0.02, 60: 0.01, 90: 0.015}, 1: {15: 0.05, 30: 0.03, 45: 0.02, 60: 0.012}, 2: {30: 0.04}}
+    monkeypatch.setattr(learning_curves, "AGENT_NAMES", ("sac",))
+    monkeypatch.setattr(learning_curves, "pretrained_folder", lambda name, env, seed: seed)
+    monkeypatch.setattr(learning_curves, "read_curve", lambda seed: [{"timesteps": t, "rmse_ss_iqm": v} for t, v in curves[seed].items()])
+    monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 1])
+    curve = learning_curves.curves("backlash_envs/Example1-v0")["sac"]
+    assert curve["timesteps"].tolist() == [30, 60]
+    np.testing.assert_allclose(curve["values"], [[0.02, 0.01], [0.03, 0.012]])
+    # Each seed's best point is its own, wherever it lies.
+    np.testing.assert_allclose(curve["best"], [0.01, 0.012])
+    curves[2] = {45: 0.04}
+    monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 2])
+    with pytest.raises(ValueError, match=r"the seeds \[0, 2\] of sac on backlash_envs/Example1-v0 share no validation point"):
+        learning_curves.curves("backlash_envs/Example1-v0")

@@ -45,9 +45,12 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
         per_seed = [read_curve(pretrained_folder(name, env_id, seed)) for seed in seeds]
         every = np.array([point["rmse_ss_iqm"] for curve in per_seed for point in curve])
         best = np.array([min(point["rmse_ss_iqm"] for point in curve) for curve in per_seed])
-        length = min(len(curve) for curve in per_seed)
-        steps = np.array([point["timesteps"] for point in per_seed[0][:length]])
-        values = np.array([[point["rmse_ss_iqm"] for point in curve[:length]] for curve in per_seed])
+        # Seeds trained with different budgets validate at different steps: keep the steps they share.
+        by_step = [{point["timesteps"]: point["rmse_ss_iqm"] for point in curve} for curve in per_seed]
+        steps = np.array(sorted(set.intersection(*(set(points) for points in by_step))))
+        if not steps.size:
+            raise ValueError(f"the seeds {seeds} of {name} on {env_id} share no validation point: train them with one budget")
+        values = np.array([[points[step] for step in steps] for points in by_step])
         low, high = values.min(axis=0), values.max(axis=0)
         if len(seeds) > 1 and np.isfinite(values).all():
             result = stats.bootstrap(
