@@ -121,8 +121,9 @@ def test_pid_adds_the_current_term_on_order_three_and_has_no_rate_term_on_order_
     assert pid.predict(obs_of(first, e=0.1, yr_d1=0.7))[0][0] == pytest.approx(-pid.constants.kp * 0.1, rel=1e-5)
 
 
-def test_zero_is_zero_even_where_the_error_is():
+def test_zero_and_pid_answer_an_observation_with_no_error():
     env = gym.make(EX1)
+    assert make_policy("pid", env).predict(obs_of(env, e=0.0, x2=0.0, yr_d1=0.0))[0][0] == 0.0
     assert make_policy("zero", env).predict(obs_of(env, e=0.0))[0][0] == 0.0
     batch = np.stack([obs_of(env, e=0.0), obs_of(env, e=-2.0)])
     np.testing.assert_array_equal(make_policy("zero", env).predict(batch)[0], [[0.0], [0.0]])
