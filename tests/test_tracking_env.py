@@ -111,12 +111,13 @@ def test_info_keys_and_truncation():
     env = gym.make("backlash_envs/RobotArm-v0", dt=0.05, duration=1.0)
     _, info = env.reset(seed=0)
     assert set(info) >= {"t", "x", "u", "v", "yr", "e", "diverged"}
-    steps, truncated = 0, False
-    while not truncated:
+    # A bounded loop: an env that never truncated would fail here, not hang.
+    for steps in range(1, 31):
         _, _, terminated, truncated, info = env.step(np.array([0.0], dtype=np.float32))
-        steps += 1
         assert not terminated
-    assert steps == 20 and info["t"] == pytest.approx(1.0)
+        if truncated:
+            break
+    assert truncated and steps == 20 and info["t"] == pytest.approx(1.0)
 
 
 def test_action_is_clipped_to_v_max():
@@ -159,22 +160,27 @@ def test_reward_is_bounded_and_ending_early_never_pays():
     for _ in range(3):
         env.reset(seed=int(rng.integers(1000)))
         done = False
-        while not done:
+        for _ in range(env.unwrapped.max_steps):
             _, reward, terminated, truncated, info = env.step(env.action_space.sample())
             assert 0.0 <= reward <= 1.0
             if terminated:
                 assert reward == 0.0
             done = terminated or truncated
+            if done:
+                break
+        assert done
 
     # A policy that diverges at once earns less than one that stays alive and tracks badly.
     def total(action, **kwargs):
         env = gym.make("backlash_envs/RobotArm-v0", duration=5.0, **kwargs)
         env.reset(seed=0)
-        rewards, done = [], False
-        while not done:
+        rewards = []
+        for _ in range(env.unwrapped.max_steps):
             _, reward, terminated, truncated, _ = env.step(np.array([action], dtype=np.float32))
             rewards.append(reward)
-            done = terminated or truncated
+            if terminated or truncated:
+                break
+        assert terminated or truncated
         return sum(rewards), terminated
 
     diverging, ended = total(50.0, x_limit=1.5)
