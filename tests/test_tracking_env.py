@@ -112,8 +112,10 @@ def test_info_keys_and_truncation():
     _, info = env.reset(seed=0)
     assert set(info) >= {"t", "x", "u", "v", "yr", "e", "diverged"}
     # A bounded loop: an env that never truncated would fail here, not hang.
-    for steps in range(1, 31):
+    steps = 0
+    for _ in range(30):
         _, _, terminated, truncated, info = env.step(np.array([0.0], dtype=np.float32))
+        steps += 1
         assert not terminated
         if truncated:
             break
