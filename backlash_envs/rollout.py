@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from backlash_envs.metrics import T_SS, episode_metrics
+from backlash_envs.tracking_env import unwrap_tracking_env
 from backlash_envs.wrappers import TrajectoryRecorder
 
 
@@ -19,16 +20,22 @@ def run_episode(env: gym.Env, policy: Any, seed: int | None = None, t_ss: float 
     :param seed: the reset seed.
     :param t_ss: start of the steady state for the metrics, s.
     :return: the trajectory (``t, x, obs, yr, e, u, v, diverged, reward``) and its metrics.
+    :raises RuntimeError: if the env has not ended the episode after its ``max_steps`` steps.
     """
     recorder = TrajectoryRecorder(env)
     obs, _ = recorder.reset(seed=seed)
     if hasattr(policy, "reset"):
         policy.reset()
-    state, start, done = None, np.array([True]), False
-    while not done:
+    state, start = None, np.array([True])
+    limit = unwrap_tracking_env(env).max_steps
+    for _ in range(limit):
         action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
         obs, _, terminated, truncated, _ = recorder.step(action)
-        start, done = np.array([False]), terminated or truncated
+        start = np.array([False])
+        if terminated or truncated:
+            break
+    else:
+        raise RuntimeError(f"the episode did not end within the env's max_steps = {limit} steps")
     trajectory = recorder.trajectory()
     return trajectory, episode_metrics(trajectory, t_ss)
 

@@ -151,3 +151,16 @@ def test_a_row_given_up_without_a_reason_says_so_and_a_flag_of_another_shape_end
     assert list(trajectory["reason"]) == ["", "the policy gave up"] and list(trajectory["length"]) == [51, 5]
     trajectory, _ = run_batch(batch(ARM, 2, duration=0.5), FailsAsASingleEnvPolicy(0.0), [0, 1])
     assert list(trajectory["length"]) == [51, 51] and not trajectory["diverged"].any()
+
+
+class NeverEnds(gym.Wrapper):
+    """Hides the env's truncation: an episode that would never end."""
+
+    def step(self, action):
+        obs, reward, terminated, _, info = self.env.step(action)
+        return obs, reward, terminated, False, info
+
+
+def test_an_episode_that_never_ends_is_an_error_not_a_hang():
+    with pytest.raises(RuntimeError, match=r"^the episode did not end within the env's max_steps = 5 steps$"):
+        run_episode(NeverEnds(gym.make(ARM, duration=0.05)), Constant(0.0), seed=0)
