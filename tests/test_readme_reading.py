@@ -29,17 +29,18 @@ FEED_FORWARD_AGENTS = ("ppo", "sac", "td3", "residual_sac", "residual_ppo", "sim
 
 
 @cache
-def episodes(env_id: str, policy: str) -> dict[str, np.ndarray]:
-    """``policy``'s episodes on the subset (its first :data:`SEEDS` shipped seeds for an agent):
-    ``rmse_ss`` and ``max_abs_ss`` (+inf where diverged), ``diverged``, ``tv_rate``."""
-    suite = make_suite("test", SCENARIOS)
-    seeds = shipped_seeds(policy, env_id)[:SEEDS] if policy in FEED_FORWARD_AGENTS + ("ppo_lstm",) else [None]
-    if not seeds:
-        pytest.skip(f"no {policy} agent is shipped for {env_id}")
-    rows: list[dict[str, float]] = []
+def episodes(env_id: str, policy: str, seed: int | None = None) -> dict[str, np.ndarray]:
+    """``policy``'s episodes on the subset (training seed ``seed``, or an agent's first :data:`SEEDS`
+    shipped seeds together; a controller has none): ``rmse_ss`` and ``max_abs_ss`` (+inf where
+    diverged), ``diverged``, ``tv_rate``."""
+    if seed is None and policy in FEED_FORWARD_AGENTS + ("ppo_lstm",):
+        seeds = shipped_seeds(policy, env_id)[:SEEDS]
+        if not seeds:
+            pytest.skip(f"no {policy} agent is shipped for {env_id}")
+        runs = [episodes(env_id, policy, k) for k in seeds]
+        return {key: np.concatenate([run[key] for run in runs]) for key in runs[0]}
     with one_torch_thread():
-        for seed in seeds:
-            rows += run_suite(env_id, policy, seed, suite, load_agent(policy, env_id, seed))[1]
+        rows = run_suite(env_id, policy, seed, make_suite("test", SCENARIOS), load_agent(policy, env_id, seed))[1]
     diverged = np.array([row["diverged"] > 0 for row in rows])
     return {
         "rmse_ss": np.where(diverged, np.inf, [row["rmse_ss"] for row in rows]),
@@ -49,9 +50,9 @@ def episodes(env_id: str, policy: str) -> dict[str, np.ndarray]:
     }
 
 
-def score(env_id: str, policy: str) -> float:
-    """rmse_ss IQM over seeds x scenarios, as the tables give it."""
-    return float(iqm(episodes(env_id, policy)["rmse_ss"]))
+def score(env_id: str, policy: str, seed: int | None = None) -> float:
+    """rmse_ss IQM over seeds x scenarios (or one seed's scenarios), as the tables give it."""
+    return float(iqm(episodes(env_id, policy, seed)["rmse_ss"]))
 
 
 def activity(env_id: str, policy: str) -> float:
