@@ -117,7 +117,9 @@ def test_pid_adds_the_current_term_on_order_three_and_has_no_rate_term_on_order_
     assert pid.predict(obs)[0][0] == pytest.approx(-(c.kp * 0.001 + c.kd * 0.2) - c.kdd * 0.7, rel=1e-5)
     example = gym.make(EX1)  # order 2: no current term, the rate term unsaturated here
     c = make_policy("pid", example).constants
-    assert make_policy("pid", example).predict(obs_of(example, e=0.001, x2=0.3, yr_d1=0.1))[0][0] == pytest.approx(-(c.kp * 0.001 + c.kd * 0.2), rel=1e-5)
+    assert make_policy("pid", example).predict(obs_of(example, e=0.001, x2=0.3, yr_d1=0.1))[0][0] == pytest.approx(
+        -(c.kp * 0.001 + c.kd * 0.2), rel=1e-5
+    )
     first = BacklashTrackingEnv(plant=CustomPlant(1, lambda x: np.zeros_like(x), x0=(0.0,)))
     pid = make_policy("pid", first)
     assert pid.required_entries() == ["e", "yr_d1"]

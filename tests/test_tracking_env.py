@@ -299,7 +299,7 @@ def test_the_privileged_state_is_the_truth_behind_a_noisy_observation():
 def test_render_without_a_render_mode_warns_how_to_ask_for_frames():
     env = gym.make("backlash_envs/Example1-v0").unwrapped
     env.reset(seed=0)
-    with pytest.warns(UserWarning, match=r"render\(\) called without a render_mode; pass render_mode='rgb_array' to the env"):
+    with pytest.warns(UserWarning, match=r"WARN: render\(\) called without a render_mode; pass render_mode='rgb_array' to the env\x1b"):
         assert env.render() is None
 
 
@@ -310,3 +310,124 @@ def test_the_tracking_env_is_found_under_wrappers_and_anything_else_is_refused_b
     assert unwrap_tracking_env(gym.wrappers.RecordEpisodeStatistics(env)) is env.unwrapped
     with pytest.raises(TypeError, match=r"^env must be a backlash_envs env \(a BacklashTrackingEnv under its wrappers\), got CartPoleEnv$"):
         unwrap_tracking_env(gym.make("CartPole-v1"))
+
+
+def rest_env(**kwargs):
+    """A first-order plant that stays where it is (x' = u with a gap wider than any input here)."""
+    plant = CustomPlant(1, lambda x: np.zeros_like(x), x0=kwargs.pop("x0", (0.0,)), input_gain=kwargs.pop("input_gain", 1.0))
+    gap = kwargs.pop("backlash", {"m_l": 1.0, "m_r": 1.0, "b_l": -100.0, "b_r": 100.0})
+    return BacklashTrackingEnv(plant=plant, backlash=gap, **kwargs)
+
+
+def test_the_reward_is_the_documented_one_of_the_new_error_and_the_input_change():
+    # r = (1 - 0.5 min(|dv| / (dt 1000), 1)) / (1 + (e / 0.02)^2): e = x_1 - y_r after the step.
+    env = gym.make("backlash_envs/Example1-v0")
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([2.0], dtype=np.float32))
+    _, reward, _, _, info = env.step(np.array([5.0], dtype=np.float32))
+    assert reward == pytest.approx((1.0 - 0.5 * min(3.0 / (0.01 * 1000.0), 1.0)) / (1.0 + (info["e"] / 0.02) ** 2), rel=1e-12)
+
+
+def test_an_initial_state_is_taken_from_options_within_the_state_bound_only():
+    env = gym.make("backlash_envs/Example1-v0", x_limit=2.0)
+    obs, info = env.reset(seed=0, options={"x0": [2.0, -2.0]})  # the bound itself is inside
+    np.testing.assert_array_equal(info["x"], [2.0, -2.0])
+    np.testing.assert_array_equal(obs[:2], [2.0, -2.0])
+    with pytest.raises(ValueError, match=r"^x0 must lie within \[-x_limit, x_limit\] = \[-2\.0, 2\.0\], got \[ 2\.5 -1\. \]$"):
+        env.reset(seed=0, options={"x0": [2.5, -1.0]})
+    with pytest.raises(ValueError, match=r"^x0 must be 2 finite numbers, got "):
+        env.reset(seed=0, options={"x0": [1.0]})
+    _, info = env.reset(seed=0, options={"other": 1})
+    np.testing.assert_array_equal(info["x"], env.unwrapped.nominal_x0)
+
+
+@pytest.mark.parametrize("action", [[30.0], 30.0, np.array(30.0), np.array([30.0], dtype=np.float64), [-30.0], np.float32(-30.0)])
+def test_an_action_in_any_numeric_form_is_read_and_clipped_to_v_max(action):
+    env = gym.make("backlash_envs/Example1-v0", v_max=10.0)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(action)
+    assert info["v"] == 10.0 * np.sign(np.ravel(action)[0])
+
+
+def test_the_defaults_are_example_1_at_one_substep():
+    env = BacklashTrackingEnv()
+    assert isinstance(env.plant, Example1) and env.substeps == 1
+
+
+def test_a_state_on_the_bound_is_inside_and_a_nan_state_is_reported_at_the_upper_bound():
+    for x0 in (1.0, -1.0):
+        env = rest_env(x0=(x0,), x_limit=1.0)
+        env.reset(seed=0)
+        assert not env.step(np.array([0.0]))[2]
+    # Diverging downwards: the state reported is clipped to -x_limit, and a NaN state to +x_limit.
+    env = rest_env(x0=(-0.9,), x_limit=1.0, v_max=1000.0, dt=1.0, backlash={"m_l": 1.0, "m_r": 1.0, "b_l": -0.1, "b_r": 0.1})
+    env.reset(seed=0)
+    _, _, terminated, _, info = env.step(np.array([-500.0]))
+    assert terminated and info["x"][0] == -1.0
+    plant = CustomPlant(1, lambda x: np.where(np.abs(x) < 0.55, 0.0, np.nan), x0=(0.5,))
+    env = BacklashTrackingEnv(plant=plant, backlash={"m_l": 1.0, "m_r": 1.0, "b_l": -0.1, "b_r": 0.1})
+    env.reset(seed=0)
+    with np.errstate(all="ignore"):
+        obs, _, terminated, _, info = env.step(np.array([50.0]))
+    assert terminated and info["x"][0] == env.x_limit and np.isfinite(obs).all()
+
+
+def test_noisy_or_quantised_observations_stay_in_the_observation_space():
+    for kwargs in ({"observation_noise": 0.5}, {"quantization": 0.5}):
+        env = rest_env(x0=(0.8,), x_limit=0.9, **kwargs)
+        env.reset(seed=0)
+        seen = [env.step(np.array([0.0]))[0][0] for _ in range(40)]
+        assert all(-0.9 <= value <= 0.9 for value in seen) and (0.9 in seen)
+    env = rest_env(x0=(-0.8,), x_limit=0.9, observation_noise=0.5)
+    env.reset(seed=0)
+    assert -0.9 in [env.step(np.array([0.0]))[0][0] for _ in range(40)]
+
+
+def test_a_load_enters_as_d_over_the_input_gain_and_the_gap_grows_on_both_sides():
+    # x' = g (u + d / g) = g u + d: with u = 0 in the gap, x grows by d dt per step whatever g is.
+    env = rest_env(input_gain=4.0, disturbance={"kind": "step", "amplitude": 2.0, "onset": 0.0}, dt=0.01)
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.array([0.0]))
+    assert info["x"][0] == pytest.approx(2.0 * 0.01, rel=1e-9)
+    # v = -c t engages the left line when -c t = b_l (1 + r t), at t* = -b_l / (c + b_l r).
+    c, r, dt = 2.0, 0.1, 0.001
+    env = BacklashTrackingEnv(
+        plant=CustomPlant(2, lambda x: np.zeros_like(x), x0=(0.0, 0.0)),
+        backlash={"m_l": 1.0, "m_r": 1.0, "b_l": -3.0, "b_r": 4.0},
+        backlash_drift=r,
+        dt=dt,
+        duration=10.0,
+        x_limit=1e6,
+        v_max=20.0,
+    )
+    env.reset(seed=0)
+    k = 0
+    while env.step(np.array([-c * k * dt], dtype=np.float32))[4]["u"] == 0.0:
+        k += 1
+    assert k * dt == pytest.approx(3.0 / (c - 3.0 * r), abs=2 * dt)  # 1.76 s; without wear 1.5 s
+
+
+def test_the_history_starts_from_the_first_error_against_the_reference():
+    env = gym.make("backlash_envs/Example1-v0", history=2, reference={"kind": "sine", "offset": 0.3})
+    obs, info = env.reset(seed=0)
+    names = env.unwrapped.obs_names
+    assert obs[names.index("e_lag1")] == obs[names.index("e_lag2")] == pytest.approx(info["x"][0] - 0.3, abs=1e-6)
+
+
+def test_a_frame_draws_the_observed_output_against_the_reference(monkeypatch):
+    import backlash_envs.rendering
+
+    drawn = {}
+    monkeypatch.setattr(
+        backlash_envs.rendering, "render_episode", lambda history, backlash, v_max: drawn.update(history) or np.zeros((2, 2, 3), np.uint8)
+    )
+    env = gym.make("backlash_envs/RobotArm-v0", render_mode="rgb_array", observation_noise=0.01)
+    obs, info = env.reset(seed=0)
+    ys, yrs = [float(obs[0])], [info["yr"]]
+    for _ in range(3):
+        obs, _, _, _, info = env.step(np.array([1.0], dtype=np.float32))
+        ys.append(float(obs[0]))
+        yrs.append(info["yr"])
+    env.render()
+    np.testing.assert_allclose(drawn["y"], ys, atol=1e-6)
+    np.testing.assert_allclose(drawn["yr"], yrs)
