@@ -70,8 +70,9 @@ def test_seeds_of_different_budgets_are_compared_at_the_steps_they_share(monkeyp
     monkeypatch.setattr(learning_curves, "read_curve", lambda seed: [{"timesteps": t, "rmse_ss_iqm": v} for t, v in curves[seed].items()])
     monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 1])
     curve = learning_curves.curves("backlash_envs/Example1-v0")["sac"]
-    assert curve["timesteps"].tolist() == [30, 60]
-    np.testing.assert_allclose(curve["values"], [[0.02, 0.01], [0.03, 0.012]])
+    # The shared steps 30 and 60, then the end of each run (its last point) at the longest run's last step.
+    assert curve["timesteps"].tolist() == [30, 60, 90]
+    np.testing.assert_allclose(curve["values"], [[0.02, 0.01, 0.015], [0.03, 0.012, 0.012]])
     # Each seed's best point is its own, wherever it lies.
     np.testing.assert_allclose(curve["best"], [0.01, 0.012])
     curves[2] = {45: 0.04}

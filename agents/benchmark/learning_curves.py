@@ -45,12 +45,18 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
         per_seed = [read_curve(pretrained_folder(name, env_id, seed)) for seed in seeds]
         every = np.array([point["rmse_ss_iqm"] for curve in per_seed for point in curve])
         best = np.array([min(point["rmse_ss_iqm"] for point in curve) for curve in per_seed])
-        # Seeds trained with different budgets validate at different steps: keep the steps they share.
+        # Seeds may validate at different steps (another budget; a resumed on-policy run ends on its own
+        # rollout boundary): the curve keeps the steps they share, then each seed's last point as the end.
         by_step = [{point["timesteps"]: point["rmse_ss_iqm"] for point in curve} for curve in per_seed]
-        steps = np.array(sorted(set.intersection(*(set(points) for points in by_step))))
-        if not steps.size:
+        shared = sorted(set.intersection(*(set(points) for points in by_step)))
+        if not shared:
             raise ValueError(f"the seeds {seeds} of {name} on {env_id} share no validation point: train them with one budget")
-        values = np.array([[points[step] for step in steps] for points in by_step])
+        rows = [[points[step] for step in shared] for points in by_step]
+        ends = [curve[-1] for curve in per_seed]
+        if any(end["timesteps"] != shared[-1] for end in ends):
+            shared.append(max(end["timesteps"] for end in ends))
+            rows = [row + [end["rmse_ss_iqm"]] for row, end in zip(rows, ends)]
+        steps, values = np.array(shared), np.array(rows)
         low, high = values.min(axis=0), values.max(axis=0)
         if len(seeds) > 1 and np.isfinite(values).all():
             result = stats.bootstrap(
