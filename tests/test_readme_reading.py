@@ -135,14 +135,21 @@ def test_pid_with_its_acceleration_term_stays_near_0_07():
     assert 0.04 <= score(MOTOR, "pid") <= 0.12
 
 
-@pytest.mark.parametrize("agent", ["ppo", "sac"])
-def test_ppo_and_sac_beat_every_controller_on_the_third_task(agent):
-    # "PPO and SAC beat every controller": at most 0.60 of the best controller's IQM (scheme2_aw)
-    # on the subset; checked as at most 0.8.
-    assert score(MOTOR, agent) <= 0.8 * min(score(MOTOR, policy) for policy in CONTROLLERS)
+def test_ppo_beats_every_controller_on_the_third_task():
+    # "PPO beats every controller": 0.22 of the best controller's IQM (scheme2_aw) on the subset;
+    # checked as at most 0.8.
+    assert score(MOTOR, "ppo") <= 0.8 * min(score(MOTOR, policy) for policy in CONTROLLERS)
+
+
+def test_sac_learned_the_third_task_on_one_seed_and_not_on_the_other():
+    # "SAC learned on one of its two seeds and not on the other (seed 0: 0.0090; seed 1: 3.6, worse
+    # than the uncompensated loop's 1.26)": on the subset seed 0 is at 0.60 of the best controller's
+    # IQM (checked as at most 0.8) and seed 1 at 3.1 times the uncompensated loop's (at least 1.5).
+    assert score(MOTOR, "sac", 0) <= 0.8 * min(score(MOTOR, policy) for policy in CONTROLLERS)
+    assert score(MOTOR, "sac", 1) >= 1.5 * score(MOTOR, "uncompensated")
 
 
 def test_the_residual_sac_barely_improves_its_base_on_the_third_task():
-    # "the residual SAC barely improves on its base (IQM ratio 0.94 [0.84, 1.07])": 0.97 on the
-    # subset; checked in [0.8, 1.1].
+    # "the residual SAC barely improves on its base (IQM ratio 0.94 [0.86, 1.04], 5 seeds)": 0.96 on
+    # the subset (its first two seeds); checked in [0.8, 1.1].
     assert 0.8 <= score(MOTOR, "residual_sac") / score(MOTOR, "scheme1_aw") <= 1.1
