@@ -41,9 +41,10 @@ backlash_envs/RobotArmRandomized-v0:
   <<: *residual-sac-defaults
   residual_scale: 20.0
 
-# The arm with its motor's armature (order 3): the arm's design, not piloted, at 9e4 env steps: seeds 0
-# and 1, trained to 3e5 (validated every 3e4 steps), had their best validation point at 9e4 and 3e4
-# steps (rmse_ss IQM 0.0172 and 0.0181, scheme1_aw's 0.0183); later points were no better.
+# The arm with its motor's armature (order 3): the arm's design, not piloted, at 9e4 env steps: two
+# first runs to 3e5 (validated every 3e4 steps) had their best validation point at 9e4 and 3e4 steps
+# (rmse_ss IQM 0.0172 and 0.0181, scheme1_aw's 0.0183) and no better one later. The five shipped seeds
+# ran at 9e4, 631 to 1,179 s each on a core shared with other jobs.
 backlash_envs/MotorArmRandomized-v0:
   <<: *residual-sac-defaults
   residual_scale: 20.0
