@@ -383,28 +383,12 @@ def test_noisy_or_quantised_observations_stay_in_the_observation_space():
     assert -0.9 in [env.step(np.array([0.0]))[0][0] for _ in range(40)]
 
 
-def test_a_load_enters_as_d_over_the_input_gain_and_the_gap_grows_on_both_sides():
+def test_a_load_enters_as_d_over_the_input_gain():
     # x' = g (u + d / g) = g u + d: with u = 0 in the gap, x grows by d dt per step whatever g is.
     env = rest_env(input_gain=4.0, disturbance={"kind": "step", "amplitude": 2.0, "onset": 0.0}, dt=0.01)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([0.0]))
     assert info["x"][0] == pytest.approx(2.0 * 0.01, rel=1e-9)
-    # v = -c t engages the left line when -c t = b_l (1 + r t), at t* = -b_l / (c + b_l r).
-    c, r, dt = 2.0, 0.1, 0.001
-    env = BacklashTrackingEnv(
-        plant=CustomPlant(2, lambda x: np.zeros_like(x), x0=(0.0, 0.0)),
-        backlash={"m_l": 1.0, "m_r": 1.0, "b_l": -3.0, "b_r": 4.0},
-        backlash_drift=r,
-        dt=dt,
-        duration=10.0,
-        x_limit=1e6,
-        v_max=20.0,
-    )
-    env.reset(seed=0)
-    k = 0
-    while env.step(np.array([-c * k * dt], dtype=np.float32))[4]["u"] == 0.0:
-        k += 1
-    assert k * dt == pytest.approx(3.0 / (c - 3.0 * r), abs=2 * dt)  # 1.76 s; without wear 1.5 s
 
 
 def test_the_history_starts_from_the_first_error_against_the_reference():

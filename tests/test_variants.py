@@ -77,16 +77,16 @@ def test_quantised_states_are_multiples_of_the_resolution_near_the_truth():
         assert obs[names.index("e")] == pytest.approx(measured[0] - obs[names.index("yr")], abs=1e-6)
 
 
-def test_wear_moves_the_engagement_of_a_slow_ramp_where_the_grown_gap_puts_it():
-    # v = c t engages the right line when c t = b_r (1 + r t), at t* = b_r / (c - b_r r).
+@pytest.mark.parametrize(("sign", "intercept"), [(1.0, 4.0), (-1.0, 3.0)], ids=["right line", "left line"])
+def test_wear_moves_the_engagement_of_a_slow_ramp_where_the_grown_gap_puts_it(sign, intercept):
+    # v = +-c t engages a line when c t = |b| (1 + r t), at t* = |b| / (c - |b| r).
     c, r, dt = 2.0, 0.1, 0.001
     plant = CustomPlant(2, lambda x: np.zeros_like(x), x0=(0.0, 0.0))
     env = BacklashTrackingEnv(plant=plant, backlash=GAP, backlash_drift=r, dt=dt, duration=10.0, x_limit=1e6, v_max=20.0)
     env.reset(seed=0)
-    k = 0
-    while env.step(np.array([c * k * dt], dtype=np.float32))[4]["u"] == 0.0:
-        k += 1
-    assert k * dt == pytest.approx(4.0 / (c - 4.0 * r), abs=2 * dt)  # 2.5 s; without wear 2 s
+    # Bounded: a gap that never engaged would fail here, not hang.
+    k = next(k for k in range(10_000) if env.step(np.array([sign * c * k * dt], dtype=np.float32))[4]["u"] != 0.0)
+    assert k * dt == pytest.approx(intercept / (c - intercept * r), abs=2 * dt)  # 2.5 s and 1.76 s; without wear 2 and 1.5 s
 
 
 def test_a_kind_named_alone_takes_its_default_parameters():
