@@ -4,8 +4,16 @@ The modules are those ``[tool.mutmut] only_mutate`` of ``pyproject.toml`` names:
 ``backlash_envs`` and the controllers of ``baselines``. :data:`GROUPS` splits them into groups, each
 with the test files written for it; a group runs as its own ``mutmut run`` in
 ``.mutation/<group>/`` (the repository's packages and tests linked in, a ``pyproject.toml`` whose
-``[tool.mutmut]`` is the project's with the group's modules and tests), two groups at a time. Its
-results stay there, so a second run re-tests only the functions that changed.
+``[tool.mutmut]`` is the project's with the group's modules and tests), two groups at a time.
+
+Incremental, with a committed record: after a run, a group's mutmut state (each mutant's verdict,
+each function's hash, which tests reach which function; :data:`RECORD`) is written to
+``.ci/mutation_record/<group>.json`` with a fingerprint of everything the verdicts depend on (the
+group's modules, its test files and the tests' helpers, its mutmut configuration, mutmut's
+version). A run, in a clean clone too, starts from that record: a group whose fingerprint is
+unchanged is not run again, and a changed one is re-tested by mutmut only where it changed (the
+functions whose code changed, and those an edited test file reaches). ``--fresh`` ignores the
+record and re-tests every mutant.
 
 Then one row per module: mutants, killed, survived, untested (no test reaches the mutated
 function), equivalent, score. A timeout counts as killed (the mutant hung a test), as mutmut
@@ -16,14 +24,15 @@ Exit status 1 when a module scores below ``--module-floor`` or the whole below `
 when a mutant was left unchecked, when an entry of the equivalent-mutants file names no surviving
 mutant (stale: the code or the tests changed), or when an entry gives no reason.
 
-Usage: ``python .ci/mutation.py [--groups NAME ... | --ci] [--report-only] [--module-floor PCT]
-[--overall-floor PCT] [--markdown FILE]``
+Usage: ``python .ci/mutation.py [--groups NAME ... | --ci] [--report-only] [--fresh]
+[--module-floor PCT] [--overall-floor PCT] [--markdown FILE]``
 """
 
 from __future__ import annotations
 
 import argparse
 import fnmatch
+import hashlib
 import json
 import os
 import shutil
@@ -39,6 +48,8 @@ import tomllib
 
 ROOT = Path(__file__).resolve().parent.parent
 WORK = ROOT / ".mutation"
+#: The committed record of each group's last complete run (see the module's docstring).
+RECORD = ROOT / ".ci" / "mutation_record"
 EQUIVALENT_FILE = ROOT / "tests" / "equivalent_mutants.txt"
 KILLED = {"killed", "timeout", "caught by type check"}
 #: What the project aims at (issue 21): every module and the whole.
@@ -89,12 +100,6 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
 }
 
 
-#: The groups CI runs (``--ci``): those whose own tests are fast enough for CI's budget (about 14
-#: minutes on 2 cores). The others (the envs, the variants and the controllers, whose tests drive
-#: whole episodes) run with the full command.
-CI_GROUPS = ("statistics", "references", "plants", "suites", "metrics", "history", "actuator")
-
-
 def project_config() -> dict[str, Any]:
     """The project's ``[tool.mutmut]`` table."""
     return dict(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["mutmut"])
@@ -108,14 +113,79 @@ def group_config(name: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_group(name: str, children: int) -> float:
-    """``mutmut run`` in group ``name``'s folder (made if missing); returns its wall time, s."""
+def group_inputs(name: str) -> list[Path]:
+    """The files group ``name``'s verdicts depend on: its modules, its test files, the tests' helpers."""
+    modules, tests = GROUPS[name]
+    sources = sorted({path for pattern in modules for path in ROOT.glob(pattern) if path.suffix == ".py"})
+    helpers = sorted(path for path in (ROOT / "tests").glob("*.py") if not path.name.startswith("test_"))
+    return sources + [ROOT / test for test in tests] + helpers
+
+
+def fingerprint(name: str) -> str:
+    """A hash of group ``name``'s inputs, its configuration and mutmut's version."""
+    from importlib.metadata import version
+
+    digest = hashlib.sha256(f"mutmut {version('mutmut')}\n{group_config(name)}".encode())
+    for path in group_inputs(name):
+        digest.update(f"\n{path.relative_to(ROOT)}\n".encode() + path.read_bytes())
+    return digest.hexdigest()
+
+
+def save_record(name: str, stamp: str) -> None:
+    """Write group ``name``'s mutmut state to its record, stamped with the fingerprint of what it tested."""
+    mutants = WORK / name / "mutants"
+    metas = {}
+    for meta in sorted(mutants.rglob("*.py.meta")):
+        data = json.loads(meta.read_text())
+        metas[str(meta.relative_to(mutants))] = {
+            key: data.get(key, {}) for key in ("exit_code_by_key", "hash_by_function_name", "type_check_error_by_key")
+        }
+    record = {"fingerprint": stamp, "stats": json.loads((mutants / "mutmut-stats.json").read_text()), "meta": metas}
+    RECORD.mkdir(parents=True, exist_ok=True)
+    (RECORD / f"{name}.json").write_text(json.dumps(record, indent=0, sort_keys=True) + "\n")
+
+
+def restore_record(name: str) -> bool:
+    """Put group ``name``'s record into its folder unless the folder has results; return whether it did."""
+    path, mutants = RECORD / f"{name}.json", WORK / name / "mutants"
+    if mutants.is_dir() or not path.is_file():
+        return False
+    record = json.loads(path.read_text())
+    mutants.mkdir(parents=True)
+    (mutants / "mutmut-stats.json").write_text(json.dumps(record["stats"]))
+    for relative, meta in record["meta"].items():
+        (mutants / relative).parent.mkdir(parents=True, exist_ok=True)
+        (mutants / relative).write_text(json.dumps(meta | {"durations_by_key": {}, "estimated_durations_by_key": {}}))
+    (WORK / name / "fingerprint").write_text(record["fingerprint"])
+    return True
+
+
+def prepare_group(name: str, restore: bool = True) -> Path:
+    """Group ``name``'s folder: the packages and tests linked in, its configuration, its record (if ``restore``)."""
     folder = WORK / name
     folder.mkdir(parents=True, exist_ok=True)
     for link in LINKED:
         if not (folder / link).exists():
             (folder / link).symlink_to(ROOT / link)
     (folder / "pyproject.toml").write_text(group_config(name))
+    if restore:
+        restore_record(name)
+    return folder
+
+
+def run_group(name: str, children: int, fresh: bool = False) -> float:
+    """``mutmut run`` in group ``name``'s folder, then its record; returns the wall time, s.
+
+    :param fresh: forget earlier results and the record: re-test every mutant.
+    """
+    if fresh:
+        shutil.rmtree(WORK / name, ignore_errors=True)
+    folder = prepare_group(name, restore=not fresh)
+    stamp = fingerprint(name)
+    last = folder / "fingerprint"
+    if last.is_file() and last.read_text() == stamp:
+        print(f"mutation: group {name}: unchanged since its last run (its record); not re-tested", flush=True)
+        return 0.0
     start = time.perf_counter()
     with open(folder / "mutmut.log", "w") as log:
         completed = subprocess.run(
@@ -123,6 +193,9 @@ def run_group(name: str, children: int) -> float:
         )
     elapsed = time.perf_counter() - start
     print(f"mutation: group {name}: mutmut exit {completed.returncode} in {elapsed:.0f} s (log: {folder / 'mutmut.log'})", flush=True)
+    if completed.returncode == 0:
+        last.write_text(stamp)
+        save_record(name, stamp)
     return elapsed
 
 
@@ -231,25 +304,34 @@ def check_groups() -> None:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--groups", nargs="+", choices=sorted(GROUPS), help="run these groups only (default: all)")
-    parser.add_argument("--ci", action="store_true", help=f"run CI's groups: {', '.join(CI_GROUPS)}")
-    parser.add_argument("--report-only", action="store_true", help="do not run mutmut: report the results already in .mutation/")
+    parser.add_argument("--ci", action="store_true", help="CI's run: every group, from its record; a group without one is an error")
+    parser.add_argument("--report-only", action="store_true", help="do not run mutmut: report the results in .mutation/ (or the record)")
+    parser.add_argument("--fresh", action="store_true", help="ignore earlier results and the record: re-test every mutant")
     parser.add_argument("--jobs", type=int, default=2, help="groups run at once (default 2, one per core)")
     parser.add_argument("--module-floor", type=float, default=TARGET_MODULE, help=f"least score of each module, percent (default {TARGET_MODULE:g})")
     parser.add_argument("--overall-floor", type=float, default=TARGET_OVERALL, help=f"least overall score, percent (default {TARGET_OVERALL:g})")
     parser.add_argument("--markdown", type=Path, help="also write the table to this file")
     args = parser.parse_args(argv)
     check_groups()
-    names = list(CI_GROUPS) if args.ci else args.groups or list(GROUPS)
-    if not args.report_only:
+    names = list(GROUPS) if args.ci else args.groups or list(GROUPS)
+    if args.ci and (missing := [name for name in names if not (RECORD / f"{name}.json").is_file()]):
+        print(
+            f"mutation: no record for {', '.join(missing)}: run python .ci/mutation.py --groups {' '.join(missing)} and commit {RECORD.relative_to(ROOT)}/",
+            file=sys.stderr,
+        )
+        return 1
+    if args.report_only:
+        for name in names:
+            prepare_group(name)
+    else:
         start = time.perf_counter()
         os.environ.setdefault("PYTHONHASHSEED", "0")
-        # The slowest groups first, so the two slots finish together.
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            list(pool.map(lambda name: run_group(name, 1), names))
+            list(pool.map(lambda name: run_group(name, 1, args.fresh), names))
         print(f"mutation: {len(names)} groups in {time.perf_counter() - start:.0f} s", flush=True)
     dirs = [WORK / name / "mutants" for name in names if (WORK / name / "mutants").is_dir()]
     if not dirs:
-        print("mutation: no results in .mutation/; run without --report-only first", file=sys.stderr)
+        print("mutation: no results in .mutation/ and no record; run without --report-only first", file=sys.stderr)
         return 1
     statuses = read_statuses(dirs)
     equivalent = read_equivalent(EQUIVALENT_FILE)

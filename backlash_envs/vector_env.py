@@ -125,14 +125,14 @@ class BacklashTrackingVectorEnv(VectorEnv):
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self._reset_envs(np.ones(self.num_envs, dtype=bool))
         if options and "x0" in options:
-            rows = np.asarray(options["x0"], dtype=np.float64)
+            rows = np.asarray(options["x0"])  # each row is checked as the single env checks it
             n = self.template.plant.n
             rows = np.tile(rows, (self.num_envs, 1)) if rows.shape == (n,) else rows
             if rows.shape != (self.num_envs, n):
                 raise ValueError(f"x0 must have shape ({n},) or ({self.num_envs}, {n}), got {rows.shape}")
-            for i, row in enumerate(rows):
-                self._x0[:, i] = self.template.check_initial_state(row)
-            for component, start in zip(self._x, self._x0):
+            # This reset's start only, as on the single env: later resets start from the drawn or nominal x0.
+            starts = np.array([self.template.check_initial_state(row) for row in rows])
+            for component, start in zip(self._x, starts.T):
                 component[:] = start
             self._start_history(np.ones(self.num_envs, dtype=bool))
         self._pending_reset[:] = False
@@ -198,7 +198,7 @@ class BacklashTrackingVectorEnv(VectorEnv):
     ) -> tuple:
         obs, info = self._observe(reference), self._info(reference)
         if done.any():
-            final_obs = np.full(self.num_envs, None, dtype=object)
+            final_obs = np.full(self.num_envs, None)  # an object array: a filler of None makes one
             for i in np.flatnonzero(done):
                 final_obs[i] = obs[i].copy()
             final_info = {**info, "_t": done.copy()}

@@ -1,6 +1,8 @@
 """The mutation-testing command (.ci/mutation.py): its groups and its report on hand-made mutmut results."""
 
 import json
+import shutil
+import subprocess
 
 import pytest
 
@@ -77,3 +79,78 @@ def test_an_entry_without_a_reason_is_refused(mutation, tmp_path):
     path.write_text("pkg.a.x_f__mutmut_4\n")
     with pytest.raises(SystemExit, match="gives no reason"):
         mutation.read_equivalent(path)
+
+
+@pytest.fixture
+def project(tmp_path, mutation, monkeypatch):
+    """A repository of one group (a module, its test, a helper) with mutmut's results of a finished run."""
+    for relative, text in {
+        "pyproject.toml": '[tool.mutmut]\nsource_paths = ["pkg"]\n',
+        "pkg/a.py": "def f(x):\n    return x + 1\n",
+        "pkg/other.py": "def g():\n    return 0\n",
+        "tests/test_a.py": "def test_f():\n    assert f(1) == 2\n",
+        "tests/helpers.py": "ONE = 1\n",
+    }.items():
+        (tmp_path / relative).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / relative).write_text(text)
+    for name, value in {"ROOT": tmp_path, "WORK": tmp_path / ".mutation", "RECORD": tmp_path / ".ci" / "record", "LINKED": ("tests",)}.items():
+        monkeypatch.setattr(mutation, name, value)
+    monkeypatch.setattr(mutation, "GROUPS", {"g": (("pkg/a.py",), ("tests/test_a.py",))})
+    mutants = tmp_path / ".mutation" / "g" / "mutants"
+    write_meta(mutants, "pkg/a.py", {"pkg.a.x_f__mutmut_1": 1, "pkg.a.x_f__mutmut_2": 0})
+    (mutants / "mutmut-stats.json").write_text(json.dumps({"tests_by_mangled_function_name": {"pkg.a.x_f": ["tests/test_a.py::test_f"]}}))
+    return tmp_path
+
+
+class FakeMutmut:
+    """Stands in for ``mutmut run``: records each call (its folder, whether earlier results were there) and succeeds."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __call__(self, command, cwd, **kwargs):
+        mutants = cwd / "mutants"
+        self.calls.append((cwd, mutants.is_dir()))
+        if not mutants.is_dir():
+            write_meta(mutants, "pkg/a.py", {"pkg.a.x_f__mutmut_1": 1})
+            (mutants / "mutmut-stats.json").write_text("{}")
+        return subprocess.CompletedProcess(command, 0)
+
+
+def test_a_group_starts_from_its_record_and_is_re_tested_only_when_an_input_changed(mutation, project, monkeypatch):
+    mutmut = FakeMutmut()
+    monkeypatch.setattr(mutation.subprocess, "run", mutmut)
+    mutation.run_group("g", 1)  # no fingerprint yet: mutmut runs, then the record is written
+    assert mutmut.calls == [(project / ".mutation" / "g", True)] and (project / ".ci" / "record" / "g.json").is_file()
+    shutil.rmtree(project / ".mutation")  # a clean clone: only the record
+    mutation.run_group("g", 1)
+    assert len(mutmut.calls) == 1  # unchanged: not re-tested
+    statuses = mutation.read_statuses([project / ".mutation" / "g" / "mutants"])
+    assert statuses == {"pkg.a": {"pkg.a.x_f__mutmut_1": "killed", "pkg.a.x_f__mutmut_2": "survived"}}
+    stats = json.loads((project / ".mutation" / "g" / "mutants" / "mutmut-stats.json").read_text())
+    assert stats["tests_by_mangled_function_name"] == {"pkg.a.x_f": ["tests/test_a.py::test_f"]}
+    (project / "pkg" / "other.py").write_text("def g():\n    return 1\n")  # not the group's
+    mutation.run_group("g", 1)
+    assert len(mutmut.calls) == 1
+    for changed in ("tests/test_a.py", "tests/helpers.py", "pkg/a.py"):
+        (project / changed).write_text((project / changed).read_text() + "\n# edited\n")
+        mutation.run_group("g", 1)
+        assert mutmut.calls[-1] == (project / ".mutation" / "g", True)  # from the earlier results
+    assert len(mutmut.calls) == 4
+    mutation.run_group("g", 1, fresh=True)
+    assert mutmut.calls[-1] == (project / ".mutation" / "g", False)  # every mutant re-tested
+    record = json.loads((project / ".ci" / "record" / "g.json").read_text())
+    assert record["meta"]["pkg/a.py.meta"]["exit_code_by_key"] == {"pkg.a.x_f__mutmut_1": 1}
+
+
+def test_a_failed_run_leaves_the_record_as_it_was(mutation, project, monkeypatch):
+    monkeypatch.setattr(mutation.subprocess, "run", lambda command, **kwargs: subprocess.CompletedProcess(command, 1))
+    mutation.run_group("g", 1)
+    assert not (project / ".ci" / "record").exists() and not (project / ".mutation" / "g" / "fingerprint").exists()
+
+
+def test_ci_refuses_a_group_without_a_record(mutation, project, monkeypatch, capsys):
+    monkeypatch.setattr(mutation, "check_groups", lambda: None)
+    monkeypatch.setattr(mutation.subprocess, "run", FakeMutmut())
+    assert mutation.main(["--ci"]) == 1
+    assert "no record for g" in capsys.readouterr().err

@@ -3,7 +3,9 @@ import numpy as np
 import pytest
 
 import backlash_envs  # noqa: F401
+from backlash_envs.references import Reference
 from backlash_envs.rollout import run_batch, run_episode
+from backlash_envs.tracking_env import BacklashTrackingEnv
 from backlash_envs.suites import OOD_SPLITS
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
 from baselines import make_policy
@@ -176,3 +178,56 @@ def test_the_batch_is_built_as_asked_or_refused_with_what_it_accepts():
     env.reset(seed=0)
     with pytest.raises(ValueError, match=r"^actions must be finite$"):
         env.step(np.array([[np.inf]]))
+
+
+def test_initial_states_from_options_hold_for_that_reset_only_as_on_single_envs():
+    # history=2: the lags start from the initial error, as the single env's do.
+    batched, singles = paired("backlash_envs/Example1-v0", 2, duration=0.05, history=2)
+    start = np.array([0.3, -0.2])
+    np.testing.assert_allclose(batched.reset(seed=3, options={"x0": start})[0], singles.reset(seed=3, options={"x0": start})[0], rtol=1e-6)
+    for _ in range(8):  # across the episode's end at step 5: the autoreset starts from the nominal x0
+        obs_b, *_, info_b = batched.step(np.full((2, 1), 2.0))
+        obs_s, *_, info_s = singles.step(np.full((2, 1), 2.0))
+        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(info_b["x"], info_s["x"], rtol=1e-9)
+    rows = np.array([[0.3, -0.2], [-0.1, 0.4]])  # one start per env
+    obs, info = batched.reset(options={"x0": rows})
+    np.testing.assert_array_equal(info["x"], rows)
+    for i, env in enumerate(singles.envs):
+        np.testing.assert_allclose(obs[i], env.reset(options={"x0": rows[i]})[0], rtol=1e-6)
+    with pytest.raises(ValueError, match=r"^x0 must have shape \(2,\) or \(2, 2\), got \(3,\)$"):
+        batched.reset(options={"x0": [0.1, 0.2, 0.3]})
+    with pytest.raises(ValueError, match=r"^x0 must lie within \[-x_limit, x_limit\]"):
+        batched.reset(options={"x0": [[0.1, 0.2], [0.1, 99.0]]})
+    with pytest.raises(ValueError, match=r"^x0 must be 2 finite numbers"):
+        batched.reset(options={"x0": ["a", "b"]})
+
+
+def test_seeds_are_one_int_or_one_per_env():
+    batched, singles = paired("backlash_envs/Example1-v0", 2, randomize=True, duration=0.1)
+    np.testing.assert_allclose(batched.reset(seed=[5, 11])[0], singles.reset(seed=[5, 11])[0], rtol=1e-6)
+    np.testing.assert_allclose(batched.reset(seed=5)[0], singles.reset(seed=[5, 6])[0], rtol=1e-6)
+    with pytest.raises(ValueError, match=r"^seed must be an int or 2 seeds, got 3$"):
+        batched.reset(seed=[1, 2, 3])
+
+
+class SineOfItsOwn(Reference):
+    """A user's reference whose ``derivatives`` needs the array namespace it is passed (no default)."""
+
+    def derivatives(self, t, order, xp):
+        sin, cos = xp.sin(0.8 * t), xp.cos(0.8 * t)
+        return [0.5 * 0.8**k * (sin, cos, -sin, -cos)[k % 4] for k in range(order + 1)]
+
+
+@pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
+def test_a_users_reference_is_passed_numpy_in_every_step_and_reset(mode):
+    batched = BacklashTrackingVectorEnv(num_envs=2, reference=SineOfItsOwn(), duration=0.05, history=1, autoreset_mode=mode)
+    singles = gym.vector.SyncVectorEnv(
+        [lambda: BacklashTrackingEnv(reference=SineOfItsOwn(), duration=0.05, history=1)] * 2, autoreset_mode=mode
+    )
+    np.testing.assert_allclose(batched.reset(seed=0)[0], singles.reset(seed=0)[0], rtol=1e-6)
+    for _ in range(12):  # two episode ends
+        obs_b, *_, info_b = batched.step(np.full((2, 1), 1.0))
+        obs_s, *_, info_s = singles.step(np.full((2, 1), 1.0))
+        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-6, atol=1e-7)
+        np.testing.assert_allclose(info_b["yr"], info_s["yr"], rtol=1e-9)
