@@ -5,8 +5,8 @@ import pytest
 import backlash_envs  # noqa: F401
 from backlash_envs.references import Reference
 from backlash_envs.rollout import run_batch, run_episode
-from backlash_envs.tracking_env import BacklashTrackingEnv
 from backlash_envs.suites import OOD_SPLITS
+from backlash_envs.tracking_env import BacklashTrackingEnv
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
 from baselines import make_policy
 
@@ -222,9 +222,7 @@ class SineOfItsOwn(Reference):
 @pytest.mark.parametrize("mode", ["NextStep", "SameStep"])
 def test_a_users_reference_is_passed_numpy_in_every_step_and_reset(mode):
     batched = BacklashTrackingVectorEnv(num_envs=2, reference=SineOfItsOwn(), duration=0.05, history=1, autoreset_mode=mode)
-    singles = gym.vector.SyncVectorEnv(
-        [lambda: BacklashTrackingEnv(reference=SineOfItsOwn(), duration=0.05, history=1)] * 2, autoreset_mode=mode
-    )
+    singles = gym.vector.SyncVectorEnv([lambda: BacklashTrackingEnv(reference=SineOfItsOwn(), duration=0.05, history=1)] * 2, autoreset_mode=mode)
     np.testing.assert_allclose(batched.reset(seed=0)[0], singles.reset(seed=0)[0], rtol=1e-6)
     for _ in range(12):  # two episode ends
         obs_b, *_, info_b = batched.step(np.full((2, 1), 1.0))
