@@ -84,7 +84,7 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     ),
     "schemes": (
         ("baselines/scheme1.py", "baselines/scheme2.py", "baselines/scheme1_aw.py", "baselines/scheme2_aw.py", "baselines/saturation.py"),
-        ("tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),
+        ("tests/test_schemes.py", "tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),
     ),
     "classical": (("baselines/oracle.py", "baselines/classical.py"), ("tests/test_oracle.py", "tests/test_baselines.py", "tests/test_motor_arm.py")),
     "statistics": (("backlash_envs/statistics.py",), ("tests/test_statistics.py",)),
