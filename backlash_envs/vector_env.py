@@ -156,7 +156,7 @@ class BacklashTrackingVectorEnv(VectorEnv):
         if template.wear.active:
             growth = BacklashWear.growth(self._wear_rate, time)
             b_l, b_r = b_l * growth, b_r * growth
-        u = backlash_update(self._u, v_in, b["m_l"], b["m_r"], b_l, b_r, np)
+        u = backlash_update(self._u, v_in, b["m_l"], b["m_r"], b_l, b_r)
         held = u if template.disturbance is None else u + template.disturbance.value(time, self._load, np) / template.plant.input_gain
         with np.errstate(all="ignore"):
             x = rk4_hold(template.plant, self._x, held, template.dt, template.substeps, np)

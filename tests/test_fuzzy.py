@@ -89,3 +89,27 @@ def test_a_system_needs_inputs_with_one_width_entry_each_and_names_the_input_at_
             FuzzySystem(centres, widths)
     with pytest.raises(ValueError, match=r"^widths of input 1 must be a finite number > 0, got -1\.0$"):
         FuzzySystem([(0.0, 1.0), (2.0,)], [1.0, -1.0])
+
+
+def test_a_first_order_loop_is_the_papers_virtual_control_and_laws_with_every_constant_off_one():
+    # n = 1: u_d = alpha_1 = -k z - z What phi^T phi / (2 a^2) - epshat tanh(z / varsigma) (18), and
+    # one Euler step of (23)-(24); every constant away from 1 so that each enters where the paper puts it.
+    from backlash_envs.array_ops import SCALAR
+    from backlash_envs.plants import CustomPlant
+    from backlash_envs.tracking_env import BacklashTrackingEnv
+    from baselines import make_policy
+
+    env = BacklashTrackingEnv(plant=CustomPlant(1, lambda x: -x), v_max=10.0)
+    constants = {"k": 3.0, "a": 2.0, "r": 0.7, "Gamma": 1.5, "varsigma": 0.4, "sigma_0": 0.2, "k_0": 0.3}
+    policy = make_policy("scheme1", env, **constants)
+    obs = {"x1": 0.9, "yr": 0.2, "yr_d1": 0.5, "e": 0.7}
+    state = {"W": [0.8], "eps": [0.6]}
+    u_d, terms, excess = policy.backstep(obs, state, SCALAR)
+    z, phi_sq, smooth_sign = terms[0]
+    assert z == pytest.approx(0.7) and smooth_sign == pytest.approx(np.tanh(0.7 / 0.4)) and excess == []
+    assert 0.0 < phi_sq <= 1.0
+    assert u_d == pytest.approx(-3.0 * z - z * 0.8 * phi_sq / (2 * 2.0**2) - 0.6 * smooth_sign, rel=1e-12)
+    policy.adapt(terms, state)
+    dt = env.dt
+    assert state["W"][0] == pytest.approx(0.8 + dt * (0.7 * z * z * phi_sq / (2 * 2.0**2) - 0.2 * 0.8), rel=1e-12)
+    assert state["eps"][0] == pytest.approx(0.6 + dt * (1.5 * z * smooth_sign - 0.3 * 0.6), rel=1e-12)

@@ -154,3 +154,12 @@ def test_ci_refuses_a_group_without_a_record(mutation, project, monkeypatch, cap
     monkeypatch.setattr(mutation.subprocess, "run", FakeMutmut())
     assert mutation.main(["--ci"]) == 1
     assert "no record for g" in capsys.readouterr().err
+
+
+def test_the_results_pages_table_is_the_committed_records(mutation, tmp_path, monkeypatch):
+    # The record of every group is committed, and the page shows what it scores (read into a scratch folder).
+    monkeypatch.setattr(mutation, "WORK", tmp_path)
+    assert all(mutation.restore_record(name) for name in mutation.GROUPS), "a group has no record in .ci/mutation_record/"
+    statuses = mutation.read_statuses([tmp_path / name / "mutants" for name in mutation.GROUPS])
+    table = mutation.markdown_table(mutation.score_rows(statuses, mutation.read_equivalent(mutation.EQUIVALENT_FILE)))
+    assert table in (mutation.ROOT / "docs" / "results.md").read_text()

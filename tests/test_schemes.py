@@ -112,3 +112,31 @@ def test_the_compensating_filters_start_at_rest_and_carry_what_the_limits_withho
     k = policy.filter_gains
     gain = [(1.0 - math.exp(-k_i * env.dt)) / k_i for k_i in k]
     assert state["xi"] == pytest.approx([gain[0] * excess[0], gain[1] * withheld(v)], rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["scheme2", "scheme2_aw"])
+def test_scheme2s_argument_follows_the_last_steps_error_on_the_third_order_plant(name):
+    # eta' = gamma z_n Q with n = 3 (the saturation-aware scheme: zbar_3 = z_3 - xi_3, and xi starts at 0).
+    env = gym.make("backlash_envs/MotorArm-v0").unwrapped
+    policy = make_policy(name, env)
+    obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
+    state = policy.initial_state()
+    args = (policy.limits, policy.constants.tau_alpha) if name == "scheme2_aw" else ()
+    alpha_n, terms, _ = policy.backstep(obs, copy.deepcopy(state), SCALAR, *args)
+    eta = state["eta"][0]
+    policy.control(obs, state, SCALAR)
+    assert terms[-1][0] != terms[1][0]
+    assert state["eta"][0] == pytest.approx(eta + env.dt * policy.constants.gamma * terms[-1][0] * -alpha_n, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["scheme1_aw", "scheme2_aw"])
+def test_the_third_plants_saturation_aware_presets_run_their_command_filter(name):
+    # Their presets set tau_alpha = 0.02: the first sample starts the filter at the limited alpha_i.
+    env = gym.make("backlash_envs/MotorArm-v0").unwrapped
+    policy = make_policy(name, env)
+    assert policy.constants.tau_alpha == 0.02
+    obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
+    state = policy.initial_state()
+    assert state["alpha_filter"] == [0.0, 0.0] and state["alpha_fresh"] == [1.0]
+    policy.control(obs, state, SCALAR)
+    assert state["alpha_fresh"] == [0.0] and all(value != 0.0 for value in state["alpha_filter"])

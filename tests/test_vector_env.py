@@ -1,8 +1,11 @@
+import warnings
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import backlash_envs  # noqa: F401
+from backlash_envs.plants import CustomPlant
 from backlash_envs.references import Reference
 from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import OOD_SPLITS
@@ -229,3 +232,32 @@ def test_a_users_reference_is_passed_numpy_in_every_step_and_reset(mode):
         obs_s, *_, info_s = singles.step(np.full((2, 1), 1.0))
         np.testing.assert_allclose(obs_b, obs_s, rtol=1e-6, atol=1e-7)
         np.testing.assert_allclose(info_b["yr"], info_s["yr"], rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "load", [{"kind": "step", "amplitude": 3.0, "onset": 0.1}, {"kind": "sine", "amplitude": 3.0, "frequency": 9.0, "phase": 0.5}]
+)
+def test_a_load_enters_a_users_plant_over_its_input_gain_as_on_the_single_env(load):
+    # The registered plants have unit input gains; this one's is 2.5, so the load d acts as u + d / 2.5.
+    plant = CustomPlant(2, lambda x: np.array([0.0 * x[0], -x[1]]), input_gain=2.5)
+    kwargs = {"plant": plant, "disturbance": load, "duration": 0.5}
+    batched = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
+    singles = gym.vector.SyncVectorEnv([lambda: BacklashTrackingEnv(**kwargs)] * 2)
+    obs_b, _ = batched.reset(seed=0)
+    singles.reset(seed=0)
+    for _ in range(40):  # past the step's onset
+        actions = np.clip(-4.0 * obs_b[:, :1], -10.0, 10.0)
+        obs_b, *_, info_b = batched.step(actions)
+        *_, info_s = singles.step(actions)
+        np.testing.assert_allclose(info_b["x"], info_s["x"], rtol=1e-9, atol=1e-12)
+
+
+def test_a_blow_up_inside_a_step_ends_the_episode_with_its_flag_and_no_warning():
+    # The state overflows to inf and nan within one RK4 step: the row is flagged, clipped and quiet.
+    plant = CustomPlant(1, lambda x: 1e200 * x**3, x0=[0.5])
+    env = BacklashTrackingVectorEnv(num_envs=2, plant=plant)
+    env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        obs, reward, terminated, truncated, info = env.step(np.zeros((2, 1)))
+    assert terminated.all() and info["diverged"].all() and np.isfinite(obs).all() and np.all(reward == 0.0)
