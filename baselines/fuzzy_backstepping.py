@@ -77,7 +77,6 @@ class FuzzyBackstepping(BaselinePolicy):
         by_kind = memberships_by_kind(constants.memberships)
         self._mu_x1, self._mu_x, self._mu_yr = by_kind["x1"], by_kind["x"], by_kind["yr"]
         self._mu_yr_d1, self._mu_W, self._mu_eps = by_kind["yr_d1"], by_kind["W"], by_kind["eps"]
-        self.fuzzy = [FuzzySystem.of([by_kind[kind] for kind in input_kinds(i)]) for i in range(1, n + 1)]
         super().__init__(facts)
         self._x_names = [f"x{i + 1}" for i in range(n)]
 

@@ -261,3 +261,17 @@ def test_a_blow_up_inside_a_step_ends_the_episode_with_its_flag_and_no_warning()
         warnings.simplefilter("error")
         obs, reward, terminated, truncated, info = env.step(np.zeros((2, 1)))
     assert terminated.all() and info["diverged"].all() and np.isfinite(obs).all() and np.all(reward == 0.0)
+    assert np.all(np.abs(info["x"]) == env.template.x_limit)  # the state kept at the bound it left, as on the single env
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_a_state_on_the_bound_is_inside_as_on_the_single_env(side):
+    plant = CustomPlant(1, lambda x: 0.0 * x)  # x' = u: at rest with u = 0
+    kwargs = {"plant": plant, "x_limit": 2.0, "x0": [2.0 * side], "duration": 0.1}
+    batched = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
+    single = BacklashTrackingEnv(**kwargs)
+    batched.reset(seed=0)
+    single.reset(seed=0)
+    *_, terminated, _, info = batched.step(np.zeros((2, 1)))
+    *_, single_terminated, _, single_info = single.step(np.zeros(1))
+    assert not terminated.any() and not single_terminated and np.all(info["x"] == 2.0 * side) and single_info["x"][0] == 2.0 * side
