@@ -275,3 +275,14 @@ def test_a_state_on_the_bound_is_inside_as_on_the_single_env(side):
     *_, terminated, _, info = batched.step(np.zeros((2, 1)))
     *_, single_terminated, _, single_info = single.step(np.zeros(1))
     assert not terminated.any() and not single_terminated and np.all(info["x"] == 2.0 * side) and single_info["x"][0] == 2.0 * side
+
+
+def test_a_state_that_leaves_the_bound_below_is_kept_at_it_as_on_the_single_env():
+    kwargs = {"plant": CustomPlant(1, lambda x: 0.0 * x), "x_limit": 1.0, "x0": [-0.95], "duration": 0.1, "v_max": 100.0}
+    batched = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
+    single = BacklashTrackingEnv(**kwargs)
+    batched.reset(seed=0)
+    single.reset(seed=0)
+    *_, terminated, _, info = batched.step(np.full((2, 1), -100.0))  # x' = u = -97: 0.97 past x0 in one period
+    *_, single_terminated, _, single_info = single.step(np.array([-100.0]))
+    assert terminated.all() and single_terminated and np.all(info["x"] == -1.0) and single_info["x"][0] == -1.0
