@@ -138,5 +138,36 @@ def test_the_third_plants_saturation_aware_presets_run_their_command_filter(name
     obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
     state = policy.initial_state()
     assert state["alpha_filter"] == [0.0, 0.0] and state["alpha_fresh"] == [1.0]
+    _, terms, _ = policy.backstep(obs, copy.deepcopy(state), SCALAR, policy.limits, 0.02)
     policy.control(obs, state, SCALAR)
-    assert state["alpha_fresh"] == [0.0] and all(value != 0.0 for value in state["alpha_filter"])
+    assert state["alpha_fresh"] == [0.0]
+    # (15) at step 1 with y_r' fed forward, limited: the filter's state after its first sample (rate 0).
+    c = policy.constants
+    z, phi_sq, smooth_sign = terms[0]
+    k, a, W, eps = c.step("k", 3)[0], c.step("a", 3)[0], c.step("W0", 3)[0], c.step("eps0", 3)[0]
+    alpha_1 = -k * z - z * W * phi_sq / (2 * a**2) - eps * smooth_sign + obs["yr_d1"]
+    limit = policy.limits[0]
+    assert state["alpha_filter"][0] == pytest.approx(min(max(alpha_1, -limit), limit), rel=1e-12)
+    assert state["alpha_filter"][1] != 0.0
+
+
+def test_without_the_command_filter_no_filter_state_is_kept(env):
+    policy = make_policy("scheme1_aw", env, tau_alpha=0.0)
+    assert set(policy.initial_state()) == {"W", "eps", "theta", "ud_filter", "ud_fresh", "xi"}
+
+
+def test_scheme1_aws_estimate_follows_the_last_steps_compensated_error_on_the_third_order_plant():
+    # (25) on zbar_n = z_n - xi_n with n = 3 (xi starts at 0), at the first sample (X_r = X_l = 1/2).
+    env = gym.make("backlash_envs/MotorArm-v0").unwrapped
+    policy = make_policy("scheme1_aw", env)
+    obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
+    state = policy.initial_state()
+    _, terms, _ = policy.backstep(obs, copy.deepcopy(state), SCALAR, policy.limits, policy.constants.tau_alpha)
+    v = policy.control(obs, state, SCALAR)
+    c, theta = policy.constants, np.array(policy.constants.theta0)
+    scale = 0.5 + env.nominal_backlash.ratio * 0.5
+    w_d = np.array([v, 0.5, 0.5]) / scale
+    expected = theta + env.dt * np.array(c.Gamma_theta) @ (c.gamma * terms[-1][0] * w_d - c.sigma * theta)
+    expected[0] = max(expected[0], c.theta_floor)
+    assert terms[-1][0] != terms[1][0]
+    np.testing.assert_allclose(state["theta"], expected, rtol=1e-12)
