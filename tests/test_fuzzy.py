@@ -39,6 +39,14 @@ def test_far_from_every_centre_it_is_finite():
     value = system.phi_squared([1e6, -1e6])
     assert np.isfinite(value) and 0.0 < value <= 1.0
     assert np.all(np.isfinite(system.basis([1e3, -1e3])))
+    # Where every membership degree underflows (exp(-(z - a)^2 / b) < 1e-150), still the sum over rules.
+    for z in ([40.0, -35.0], [-50.0, 0.5], [3.0, 60.0]):
+        assert system.phi_squared(z) == pytest.approx(float(np.sum(system.basis(z) ** 2)), rel=1e-9)
+    # There one membership dominates, unless two are equally far in the widths' units: centres +-100
+    # with widths 2 and 3 at z where (z + 100)^2 / 2 = (z - 100)^2 / 3 (z = -990), two equal degrees.
+    wide = FuzzySystem([(-100.0, 100.0)], [(2.0, 3.0)])
+    z = -100.0 * (np.sqrt(2.0) + np.sqrt(3.0)) / (np.sqrt(3.0) - np.sqrt(2.0))
+    assert wide.phi_squared([z]) == pytest.approx(0.5, rel=1e-9) == float(np.sum(wide.basis([z]) ** 2))
 
 
 def test_batch_equals_scalar():
@@ -55,6 +63,7 @@ def test_the_paper_grid_sizes_and_membership_counts():
     assert make_fuzzy_system(2, 3).n_rules == 729
     assert make_fuzzy_system(2, 5).n_rules == 15625
     assert membership_grid(-2.0, 2.0, 3) == (2.0, 0.0, -2.0)
+    assert membership_grid(-1.0, 3.0, 2) == (3.0, -1.0) and membership_grid(-1.0, 3.0, 1) == (1.0,)  # one: midway
 
 
 def test_invalid_widths_name_the_input():
