@@ -171,7 +171,8 @@ class BacklashTrackingVectorEnv(VectorEnv):
         reward = np.where(diverged, 0.0, reward)
         rows = np.flatnonzero(diverged)
         for component in x if rows.size else ():
-            component[rows] = np.clip(np.nan_to_num(component[rows], nan=limit, posinf=limit, neginf=-limit), -limit, limit)
+            # NaN to +x_limit as on the single env; +-inf to +-the largest float, then clipped to the bound.
+            component[rows] = np.clip(np.nan_to_num(component[rows], nan=limit), -limit, limit)
         self._x, self._u, self._v, self._diverged = x, u, v, diverged
         terminated = diverged.copy()
         truncated = (self._steps >= template.max_steps) & ~diverged

@@ -78,7 +78,7 @@ def test_same_step_autoreset_reports_the_final_observation():
     np.testing.assert_allclose(obs[:, :2], [[0.5, 0.4], [0.5, 0.4]])
 
 
-@pytest.mark.parametrize("actions", [np.zeros((3, 2)), np.zeros(4), np.full((3, 1), np.nan), "a"])
+@pytest.mark.parametrize("actions", [np.zeros((3, 2)), np.zeros(4), np.full((3, 1), np.nan), "a", [["a"], ["b"], ["c"]]])
 def test_bad_actions_raise_value_error(actions):
     env = BacklashTrackingVectorEnv(num_envs=3)
     env.reset(seed=0)
@@ -252,18 +252,6 @@ def test_a_load_enters_a_users_plant_over_its_input_gain_as_on_the_single_env(lo
         np.testing.assert_allclose(info_b["x"], info_s["x"], rtol=1e-9, atol=1e-12)
 
 
-def test_a_blow_up_inside_a_step_ends_the_episode_with_its_flag_and_no_warning():
-    # The state overflows to inf and nan within one RK4 step: the row is flagged, clipped and quiet.
-    plant = CustomPlant(1, lambda x: 1e200 * x**3, x0=[0.5])
-    env = BacklashTrackingVectorEnv(num_envs=2, plant=plant)
-    env.reset(seed=0)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        obs, reward, terminated, truncated, info = env.step(np.zeros((2, 1)))
-    assert terminated.all() and info["diverged"].all() and np.isfinite(obs).all() and np.all(reward == 0.0)
-    assert np.all(np.abs(info["x"]) == env.template.x_limit)  # the state kept at the bound it left, as on the single env
-
-
 @pytest.mark.parametrize("side", [1.0, -1.0])
 def test_a_state_on_the_bound_is_inside_as_on_the_single_env(side):
     plant = CustomPlant(1, lambda x: 0.0 * x)  # x' = u: at rest with u = 0
@@ -277,12 +265,59 @@ def test_a_state_on_the_bound_is_inside_as_on_the_single_env(side):
     assert not terminated.any() and not single_terminated and np.all(info["x"] == 2.0 * side) and single_info["x"][0] == 2.0 * side
 
 
-def test_a_state_that_leaves_the_bound_below_is_kept_at_it_as_on_the_single_env():
-    kwargs = {"plant": CustomPlant(1, lambda x: 0.0 * x), "x_limit": 1.0, "x0": [-0.95], "duration": 0.1, "v_max": 100.0}
+def stay(x):
+    return 0.0 * x  # x' = u
+
+
+@pytest.mark.parametrize(
+    "f, x0, action, kept_at",
+    [
+        (stay, 0.95, 100.0, 1.0),  # past the upper bound by 0.02 in one period (x' = u = 97)
+        (stay, -0.95, -100.0, -1.0),
+        (lambda x: 1e200 * x**3, 0.5, 0.0, 1.0),  # overflows to +inf within the RK4 step
+        (lambda x: 1e200 * x**3, -0.5, 0.0, -1.0),  # to -inf
+        (lambda x: np.log(1.0 + x), -0.9, -100.0, 1.0),  # the log of a negative number: NaN, kept at +x_limit
+    ],
+)
+def test_a_state_that_leaves_the_bound_or_blows_up_is_flagged_and_kept_at_it_quietly_as_on_the_single_env(f, x0, action, kept_at):
+    kwargs = {"plant": CustomPlant(1, f), "x_limit": 1.0, "x0": [x0], "duration": 0.1, "v_max": 100.0}
     batched = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
     single = BacklashTrackingEnv(**kwargs)
     batched.reset(seed=0)
     single.reset(seed=0)
-    *_, terminated, _, info = batched.step(np.full((2, 1), -100.0))  # x' = u = -97: 0.97 past x0 in one period
-    *_, single_terminated, _, single_info = single.step(np.array([-100.0]))
-    assert terminated.all() and single_terminated and np.all(info["x"] == -1.0) and single_info["x"][0] == -1.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the batched env is quiet (the single env leaves NumPy's warnings to the user's f)
+        obs, reward, terminated, _, info = batched.step(np.full((2, 1), action))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        *_, single_terminated, _, single_info = single.step(np.array([action]))
+    assert terminated.all() and info["diverged"].all() and single_terminated and np.all(reward == 0.0) and np.isfinite(obs).all()
+    assert np.all(info["x"] == kept_at) and single_info["x"][0] == kept_at
+
+
+def test_the_first_state_alone_leaving_the_bound_ends_the_episode_as_on_the_single_env():
+    # x1' = x2, x2' = u = 0 from (5.999, 0.5): x1 leaves [-6, 6] within the period (by 0.004), x2 stays at 0.5.
+    kwargs = {"plant": CustomPlant(2, stay), "x_limit": 6.0, "x0": [5.999, 0.5], "duration": 0.1}
+    batched = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
+    single = BacklashTrackingEnv(**kwargs)
+    batched.reset(seed=0)
+    single.reset(seed=0)
+    *_, terminated, _, info = batched.step(np.zeros((2, 1)))
+    *_, single_terminated, _, single_info = single.step(np.zeros(1))
+    assert terminated.all() and single_terminated and np.all(info["x"] == [6.0, 0.5]) and list(single_info["x"]) == [6.0, 0.5]
+
+
+def test_the_delay_line_starts_at_rest_on_every_reset_as_on_the_single_env():
+    # A narrow gap (|b| = 0.1), so a command left in the line would move u; two episodes end in the loop.
+    kwargs = {"input_delay": 3, "backlash": {"m_l": 1.0, "m_r": 1.0, "b_l": -0.1, "b_r": 0.1}, "duration": 0.05}
+    batched = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
+    singles = gym.vector.SyncVectorEnv([lambda: BacklashTrackingEnv(**kwargs)] * 2)
+    obs_b, info_b = batched.reset(seed=0)
+    _, info_s = singles.reset(seed=0)
+    assert not info_b["diverged"].any() and not info_s["diverged"].any()
+    for step in range(14):
+        actions = np.full((2, 1), 5.0 if step % 2 else -5.0)
+        obs_b, *_, info_b = batched.step(actions)
+        *_, info_s = singles.step(actions)
+        np.testing.assert_allclose(info_b["u"], info_s["u"], rtol=1e-12)
+        assert not info_b["diverged"].any()
