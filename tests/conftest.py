@@ -1,6 +1,7 @@
 """Test-wide settings and fixtures."""
 
 import importlib.util
+import json
 import os
 from pathlib import Path
 
@@ -25,3 +26,14 @@ def load_repo_module():
         return module
 
     return load
+
+
+def pytest_collection_modifyitems(items):
+    """Under mutmut (which sets ``MUTANT_UNDER_TEST`` and runs in its ``mutants/`` folder, beside its
+    ``mutmut-stats.json``), run a mutant's tests fastest first: mutmut stops at the first failure, so
+    a mutant costs the time of its quickest failing test instead of whichever test came first."""
+    stats = Path.cwd() / "mutmut-stats.json"
+    if not os.environ.get("MUTANT_UNDER_TEST") or not stats.is_file():
+        return
+    durations = json.loads(stats.read_text()).get("duration_by_test", {})
+    items.sort(key=lambda item: durations.get(item.nodeid, 0.0))
