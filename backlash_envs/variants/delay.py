@@ -38,4 +38,4 @@ class InputDelay:
         """
         if not self.periods:
             return v, line
-        return line[0], [*line[1:], v if np.ndim(v) == 0 else np.array(v, dtype=np.float64)]
+        return line[0], [*line[1:], v if np.ndim(v) == 0 else np.array(v)]  # a copy: the caller may reuse its array
