@@ -76,7 +76,7 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "tests/test_vector_env.py",
         ),
     ),
-    "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_history.py")),
+    "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_vector_env_observations.py", "tests/test_history.py")),
     "variants": (("backlash_envs/variants/*",), ("tests/test_variants.py", "tests/test_vector_env.py")),
     "fuzzy": (
         ("baselines/fuzzy.py", "baselines/fuzzy_backstepping.py"),

@@ -272,7 +272,7 @@ class BacklashTrackingVectorEnv(VectorEnv):
             x = [quantize(component, template.quantization, np) for component in x]
         self._last_e = x[0] - reference[0]
         columns = [*x, *reference, self._last_e, self._v, *self._lags_e, *self._lags_v] + ([self._u] if template.observe_u else [])
-        obs = np.empty((self.num_envs, len(columns)), dtype=np.float64)
+        obs = np.empty((self.num_envs, len(columns)))  # float64, cast to float32 at the end
         for j, column in enumerate(columns):
             obs[:, j] = column
         if noise > 0.0 or template.quantization > 0.0 or self._diverged.any():

@@ -1,0 +1,52 @@
+"""The batched env's observations against single envs: the layout options (``observe_u``,
+``history``) across episodes that end at different steps, and the space's bounds under noise and
+quantisation."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from backlash_envs.plants import CustomPlant
+from backlash_envs.tracking_env import BacklashTrackingEnv
+from backlash_envs.vector_env import BacklashTrackingVectorEnv
+
+
+def paired(num_envs, **kwargs):
+    batched = BacklashTrackingVectorEnv(num_envs=num_envs, **kwargs)
+    singles = gym.vector.SyncVectorEnv([lambda: BacklashTrackingEnv(**kwargs)] * num_envs)
+    return batched, singles
+
+
+def test_u_and_the_history_in_the_observation_as_single_envs_give_them_across_staggered_episode_ends():
+    batched, singles = paired(4, observe_u=True, history=2, x_limit=1.2, duration=1.0)
+    assert batched.single_observation_space.shape == (12,) and batched.obs_names[-1] == "u"  # 7 + 2 lags of e and v + u
+    obs_b, _ = batched.reset(seed=3)
+    obs_s, _ = singles.reset(seed=3)
+    rng = np.random.default_rng(1)
+    ends = []
+    for step in range(150):
+        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-5, atol=1e-6)
+        # A bounded random input around a stabilising feedback: the envs leave x_limit at different steps.
+        actions = np.clip(-8 * obs_s[:, :1] - 4 * obs_s[:, 1:2] + rng.normal(0, 10, (4, 1)), -50, 50).astype(np.float32)
+        obs_b, _, terminated, truncated, _ = batched.step(actions)
+        obs_s, *_ = singles.step(actions)
+        ends += [(step, i) for i in np.flatnonzero(terminated | truncated)]
+    assert len({step for step, _ in ends}) >= 3  # the rows reset at different steps, each alone
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+@pytest.mark.parametrize("variant", [{"observation_noise": 0.5}, {"quantization": 0.6}])
+def test_observations_at_the_bound_stay_in_the_space_as_on_single_envs(variant, side):
+    # At rest on x = +-x_limit: noise of 0.5 and rounding to 0.6 (1.0 -> 1.2) both reach past the bound.
+    kwargs = {"plant": CustomPlant(1, lambda x: 0.0 * x), "x_limit": 1.0, "x0": [side], "duration": 0.1, **variant}
+    batched, singles = paired(3, **kwargs)
+    obs_b, _ = batched.reset(seed=2)
+    obs_s, _ = singles.reset(seed=2)
+    clipped = 0
+    for _ in range(5):
+        assert batched.observation_space.contains(obs_b)
+        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-6)
+        clipped += int(np.sum(obs_b[:, 0] == side))
+        obs_b, *_ = batched.step(np.zeros((3, 1)))
+        obs_s, *_ = singles.step(np.zeros((3, 1)))
+    assert clipped >= 3
