@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from baselines.fuzzy import FuzzySystem, membership_grid
+from baselines.fuzzy import FuzzySystem, Memberships, membership_grid
 from baselines.fuzzy_backstepping import make_fuzzy_system
 
 values = st.floats(-6.0, 6.0)
@@ -47,6 +47,11 @@ def test_far_from_every_centre_it_is_finite():
     wide = FuzzySystem([(-100.0, 100.0)], [(2.0, 3.0)])
     z = -100.0 * (np.sqrt(2.0) + np.sqrt(3.0)) / (np.sqrt(3.0) - np.sqrt(2.0))
     assert wide.phi_squared([z]) == pytest.approx(0.5, rel=1e-9) == float(np.sum(wide.basis([z]) ** 2))
+    # Three degrees exp(-400), exp(-401), exp(-403) at z = -1000 (widths 900^2/400, 1000^2/401, 1100^2/403):
+    # (1 + e^-2 + e^-6) / (1 + e^-1 + e^-3)^2, which no relabelling of the three gives.
+    three = FuzzySystem([(-100.0, 0.0, 100.0)], [(900.0**2 / 400, 1000.0**2 / 401, 1100.0**2 / 403)])
+    expected = (1 + np.exp(-2) + np.exp(-6)) / (1 + np.exp(-1) + np.exp(-3)) ** 2
+    assert three.phi_squared([-1000.0]) == pytest.approx(expected, rel=1e-9)
 
 
 def test_batch_equals_scalar():
@@ -64,6 +69,13 @@ def test_the_paper_grid_sizes_and_membership_counts():
     assert make_fuzzy_system(2, 5).n_rules == 15625
     assert membership_grid(-2.0, 2.0, 3) == (2.0, 0.0, -2.0)
     assert membership_grid(-1.0, 3.0, 2) == (3.0, -1.0) and membership_grid(-1.0, 3.0, 1) == (1.0,)  # one: midway
+
+
+def test_memberships_without_a_name_are_called_input_in_their_errors():
+    with pytest.raises(ValueError, match=r"^input has no membership$"):
+        Memberships((), 1.0)
+    with pytest.raises(ValueError, match=r"^input: widths must be one number or one per centre$"):
+        Memberships((0.0, 1.0), (1.0, 2.0, 3.0))
 
 
 def test_invalid_widths_name_the_input():
