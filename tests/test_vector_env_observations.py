@@ -18,7 +18,8 @@ def paired(num_envs, **kwargs):
 
 
 def test_u_and_the_history_in_the_observation_as_single_envs_give_them_across_staggered_episode_ends():
-    batched, singles = paired(4, observe_u=True, history=2, x_limit=1.2, duration=1.0)
+    # Randomised: the reference's phase is drawn, so y_r(0) != 0 and the history starts from e(0) = x_1(0) - y_r(0).
+    batched, singles = paired(4, observe_u=True, history=2, x_limit=1.2, duration=1.0, randomize=True)
     assert batched.single_observation_space.shape == (12,) and batched.obs_names[-1] == "u"  # 7 + 2 lags of e and v + u
     obs_b, _ = batched.reset(seed=3)
     obs_s, _ = singles.reset(seed=3)
