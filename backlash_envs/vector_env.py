@@ -285,7 +285,7 @@ class BacklashTrackingVectorEnv(VectorEnv):
             "x": np.stack(self._x, axis=1),
             "u": self._u.copy(),
             "v": self._v.copy(),
-            "yr": np.asarray(reference[0], dtype=np.float64) * np.ones(self.num_envs),
+            "yr": np.zeros(self.num_envs) + reference[0],  # one per env, whether y_r is shared or per env
             "e": self._x[0] - reference[0],
             "diverged": self._diverged.copy(),
         }
