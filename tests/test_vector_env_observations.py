@@ -1,6 +1,6 @@
-"""The batched env's observations against single envs: the layout options (``observe_u``,
-``history``) across episodes that end at different steps, and the space's bounds under noise and
-quantisation."""
+"""The batched env's observations and info against single envs: the layout options (``observe_u``,
+``history``) across episodes that end at different steps, the space's bounds under noise and
+quantisation, and what a reset without a seed gives."""
 
 import gymnasium as gym
 import numpy as np
@@ -51,3 +51,10 @@ def test_observations_at_the_bound_stay_in_the_space_as_on_single_envs(variant, 
         obs_b, *_ = batched.step(np.zeros((3, 1)))
         obs_s, *_ = singles.step(np.zeros((3, 1)))
     assert clipped >= 3
+
+
+def test_a_reset_without_a_seed_draws_a_scenario_per_env_and_flags_no_divergence():
+    env = BacklashTrackingVectorEnv(num_envs=3, randomize=True)
+    obs, info = env.reset()  # each env's own unseeded generator
+    assert env.observation_space.contains(obs) and len({tuple(row) for row in obs[:, :2]}) == 3
+    assert info["diverged"].dtype == bool and not info["diverged"].any()
