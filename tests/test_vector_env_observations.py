@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from backlash_envs.plants import CustomPlant
+from backlash_envs.references import Reference
 from backlash_envs.tracking_env import BacklashTrackingEnv
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
 
@@ -58,3 +59,28 @@ def test_a_reset_without_a_seed_draws_a_scenario_per_env_and_flags_no_divergence
     obs, info = env.reset()  # each env's own unseeded generator
     assert env.observation_space.contains(obs) and len({tuple(row) for row in obs[:, :2]}) == 3
     assert info["diverged"].dtype == bool and not info["diverged"].any()
+
+
+class IntegerSine(Reference):
+    """A user's reference family that keeps its amplitude as given (here an int): ``a sin t``."""
+
+    RANDOMIZABLE = ("amplitude",)
+    DEFAULT_RANGES = {"amplitude": (0.5, 1.5)}
+
+    def __init__(self, amplitude=1):
+        self.amplitude = amplitude
+
+    def derivatives(self, t, order, xp=np):
+        sin, cos = xp.sin(t), xp.cos(t)
+        return [self.amplitude * (sin, cos, -sin, -cos)[k % 4] for k in range(order + 1)]
+
+
+def test_a_users_reference_family_with_integer_parameters_is_drawn_per_env_as_single_envs_draw_it():
+    batched, singles = paired(3, reference=IntegerSine(), randomize=True, duration=0.2)
+    batched.reset(seed=4)
+    singles.reset(seed=4)
+    for _ in range(10):
+        *_, info_b = batched.step(np.zeros((3, 1)))
+        *_, info_s = singles.step(np.zeros((3, 1)))
+        np.testing.assert_allclose(info_b["yr"], info_s["yr"], rtol=1e-12)
+    assert len(set(np.round(info_b["yr"], 9))) == 3  # three drawn amplitudes, none truncated to an integer
