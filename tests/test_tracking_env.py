@@ -1,3 +1,4 @@
+import math
 import pickle
 
 import gymnasium as gym
@@ -206,6 +207,7 @@ def test_reward_is_bounded_and_ending_early_never_pays():
         ({"x_limit": 0.0}, "x_limit"),
         ({"x_limit": 1e38}, "x_limit"),
         ({"observation_noise": -0.1}, "observation_noise"),
+        ({"observation_noise": float("nan")}, "observation_noise"),
         ({"J": 0.0}, "J"),
         ({"stiffness": 3.0}, "stiffness"),
         ({"randomize": {"m_l": (0.5, 0.4)}}, "m_l"),
@@ -216,7 +218,7 @@ def test_reward_is_bounded_and_ending_early_never_pays():
     ],
 )
 def test_invalid_keywords_raise_value_error_naming_them(kwargs, name):
-    with pytest.raises(ValueError, match=name):
+    with pytest.raises(ValueError, match=rf"(?<!\w){name}(?!\w)"):  # the name as a word of its own
         gym.make("backlash_envs/Example1-v0", **kwargs)
 
 
@@ -352,6 +354,19 @@ def test_an_action_in_any_numeric_form_is_read_and_clipped_to_v_max(action):
 def test_the_defaults_are_example_1_at_one_substep():
     env = BacklashTrackingEnv()
     assert isinstance(env.plant, Example1) and env.substeps == 1
+    # The documented defaults: 20 s at dt 0.01 (2000 steps), states bounded by 10.
+    assert (env.duration, env.dt, env.max_steps, env.x_limit) == (20.0, 0.01, 2000, 10.0)
+    assert BacklashTrackingEnv(duration=0.004).max_steps == 1  # an episode shorter than dt is one step
+    assert env.reset(seed=0)[1]["diverged"] is False
+
+
+def test_a_plant_that_raises_overflow_error_ends_the_episode_at_the_bound():
+    # A user's f with math.exp: exp(100 x) at x = 8 overflows (OverflowError, not inf).
+    env = BacklashTrackingEnv(plant=CustomPlant(1, lambda x: np.array([math.exp(100.0 * x[0])])), x0=[8.0])
+    env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.zeros(1))
+    assert terminated and not truncated and info["diverged"] and reward == 0.0 and info["x"][0] == env.x_limit
+    assert env.observation_space.contains(obs)
 
 
 def test_a_state_on_the_bound_is_inside_and_a_nan_state_is_reported_at_the_upper_bound():
