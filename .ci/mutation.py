@@ -170,6 +170,11 @@ def prepare_group(name: str, restore: bool = True) -> Path:
     (folder / "pyproject.toml").write_text(group_config(name))
     if restore:
         restore_record(name)
+    # A run stopped while mutmut wrote a mutated module leaves it empty, and newer than its source,
+    # so the next run would take it as made: removed, mutmut makes it again (its verdicts are kept).
+    for torn in (folder / "mutants").rglob("*.py") if (folder / "mutants").is_dir() else ():
+        if torn.stat().st_size == 0:
+            torn.unlink()
     return folder
 
 

@@ -163,3 +163,12 @@ def test_the_results_pages_table_is_the_committed_records(mutation, tmp_path, mo
     statuses = mutation.read_statuses([tmp_path / name / "mutants" for name in mutation.GROUPS])
     table = mutation.markdown_table(mutation.score_rows(statuses, mutation.read_equivalent(mutation.EQUIVALENT_FILE)))
     assert table in (mutation.ROOT / "docs" / "results.md").read_text()
+
+
+def test_a_mutated_module_left_empty_by_a_stopped_run_is_made_again(mutation, project):
+    torn = project / ".mutation" / "g" / "mutants" / "pkg" / "a.py"
+    torn.write_text("")
+    kept = project / ".mutation" / "g" / "mutants" / "pkg" / "b.py"
+    kept.write_text("def h():\n    return 2\n")
+    mutation.prepare_group("g")
+    assert not torn.exists() and kept.exists() and (torn.parent / "a.py.meta").exists()  # the verdicts stay
