@@ -75,3 +75,12 @@ def test_figures_are_computed_in_double_precision_whatever_the_recording_holds()
         assert getattr(metrics, name)(t32, e32) == getattr(metrics, name)(t64, e64), name
     for name in ("tv_rate", "peak_v"):
         assert getattr(metrics, name)(t32, v32) == getattr(metrics, name)(t64, v64), name
+
+
+def test_float32_trajectories_are_integrated_in_double_precision():
+    # Observations are float32; the figures are the same as from the float64 trajectory they round to.
+    t32 = np.linspace(0.0, 20.0, 2001, dtype=np.float32)
+    e32 = (0.3 * np.sin(1.7 * t32.astype(np.float64)) * np.exp(-0.1 * t32.astype(np.float64))).astype(np.float32)
+    t64, e64 = t32.astype(np.float64), e32.astype(np.float64)
+    for figure in (metrics.iae, metrics.itae, metrics.tv_rate):
+        assert figure(t32, e32) == pytest.approx(figure(t64, e64), rel=1e-12)

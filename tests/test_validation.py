@@ -30,6 +30,8 @@ def test_a_vector_must_have_its_size_and_finite_entries():
     for bad in ([1.0], [1.0, math.nan], "ab"):
         with pytest.raises(ValueError, match=r"^x0 must be 2 finite numbers, got "):
             check_vector("x0", bad, 2)
+    with pytest.raises(ValueError, match=r"^x0 must be 2 finite numbers, got \['a', 'b'\]$"):
+        check_vector("x0", ["a", "b"], 2)  # of the right size, but no numbers
 
 
 def test_a_range_may_be_a_single_value_and_is_refused_with_its_shape_or_order_named():
