@@ -146,11 +146,21 @@ def save_record(name: str, stamp: str) -> None:
 
 
 def restore_record(name: str) -> bool:
-    """Put group ``name``'s record into its folder unless the folder has results; return whether it did."""
-    path, mutants = RECORD / f"{name}.json", WORK / name / "mutants"
-    if mutants.is_dir() or not path.is_file():
+    """Put group ``name``'s record into its folder unless the folder has results of its own that
+    the record does not supersede; return whether it did.
+
+    Local results give way to the record when the record is of the current inputs and they are not
+    (older results, or none stamped), as after pulling a newer record.
+    """
+    path, mutants, stamp = RECORD / f"{name}.json", WORK / name / "mutants", WORK / name / "fingerprint"
+    if not path.is_file():
         return False
     record = json.loads(path.read_text())
+    if mutants.is_dir():
+        current = fingerprint(name)
+        if record["fingerprint"] != current or (stamp.is_file() and stamp.read_text() == current):
+            return False
+        shutil.rmtree(mutants)
     mutants.mkdir(parents=True)
     (mutants / "mutmut-stats.json").write_text(json.dumps(record["stats"]))
     for relative, meta in record["meta"].items():

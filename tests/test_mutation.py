@@ -172,3 +172,17 @@ def test_a_mutated_module_left_empty_by_a_stopped_run_is_made_again(mutation, pr
     kept.write_text("def h():\n    return 2\n")
     mutation.prepare_group("g")
     assert not torn.exists() and kept.exists() and (torn.parent / "a.py.meta").exists()  # the verdicts stay
+
+
+def test_local_results_give_way_to_a_record_of_the_current_inputs_only(mutation, project, monkeypatch):
+    monkeypatch.setattr(mutation.subprocess, "run", FakeMutmut())
+    mutation.run_group("g", 1)  # the record, of the current inputs
+    meta = project / ".mutation" / "g" / "mutants" / "pkg" / "a.py.meta"
+    write_meta(project / ".mutation" / "g" / "mutants", "pkg/a.py", {"pkg.a.x_f__mutmut_1": 0})  # older local results
+    (project / ".mutation" / "g" / "fingerprint").write_text("an older run")
+    mutation.prepare_group("g")
+    assert json.loads(meta.read_text())["exit_code_by_key"] == {"pkg.a.x_f__mutmut_1": 1, "pkg.a.x_f__mutmut_2": 0}
+    write_meta(project / ".mutation" / "g" / "mutants", "pkg/a.py", {"pkg.a.x_f__mutmut_1": 0})
+    (project / "pkg" / "a.py").write_text("def f(x):\n    return x + 2\n")  # now the record is stale too
+    mutation.prepare_group("g")
+    assert json.loads(meta.read_text())["exit_code_by_key"] == {"pkg.a.x_f__mutmut_1": 0}  # kept: mutmut goes on from them
