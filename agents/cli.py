@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from agents.executors import WorkerDied
 from agents.rl.config import ALGOS
 
 
@@ -121,6 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     _splits_argument(score)
     score.add_argument("--out", help="also write results.csv (the columns of compare's), episodes.csv and card.md into this new folder")
     score.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    _workers_argument(score)
     score.add_argument("--no-progress", action="store_true", help="no progress bar")
     score.set_defaults(run=_score)
 
@@ -151,6 +153,19 @@ def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) 
     _scenarios_argument(parser)
     _splits_argument(parser)
     _executor_arguments(parser)
+    _workers_argument(parser)
+
+
+def _workers_argument(parser: argparse.ArgumentParser) -> None:
+    from agents.executors import available_cores
+
+    cores = available_cores()
+    parser.add_argument(
+        "--workers",
+        type=int,
+        default=cores,
+        help=f"worker processes that run the jobs, one per core (default: this machine's {cores}; 1: in this process; ignored with --ray or --address)",
+    )
 
 
 def _splits_argument(parser: argparse.ArgumentParser) -> None:
@@ -210,7 +225,9 @@ def _evaluate(args: argparse.Namespace) -> int:
     from agents.benchmark.tables import markdown_table, matrix_tables
     from backlash_envs.suites import OOD_DESCRIPTIONS
 
-    rows, _ = evaluate_suite(args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address, splits=tuple(args.splits))
+    rows, _ = evaluate_suite(
+        args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address, splits=tuple(args.splits), workers=args.workers
+    )
     summary = summarize(rows)
     test = [entry for entry in summary if entry["split"] == "test"]
     print(
@@ -234,6 +251,7 @@ def _compare(args: argparse.Namespace) -> int:
             address=args.address,
             splits=tuple(args.splits),
             reuse=args.reuse,
+            workers=args.workers,
         )
     )
     return 0
@@ -243,7 +261,9 @@ def _score(args: argparse.Namespace) -> int:
     from agents.benchmark.score import score
 
     out = Path(args.out) if args.out else None
-    print(score(args.policy, args.envs, args.scenarios, out, args.force, progress=not args.no_progress, splits=tuple(args.splits)))
+    print(
+        score(args.policy, args.envs, args.scenarios, out, args.force, progress=not args.no_progress, splits=tuple(args.splits), workers=args.workers)
+    )
     return 0
 
 
@@ -281,7 +301,7 @@ def main(argv: list[str] | None = None) -> int:
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args.run(args))
-    except (ValueError, FileNotFoundError, FileExistsError) as error:
+    except (ValueError, FileNotFoundError, FileExistsError, WorkerDied) as error:
         parser.exit(2, f"backlash {args.command}: error: {error}\n")
     except KeyboardInterrupt:
         sys.stderr.write(f"\nbacklash {args.command}: interrupted (SIGINT); {_what_was_kept(args.command)}\n")

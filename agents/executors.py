@@ -1,8 +1,12 @@
-"""Running independent jobs: in-process one after another, or as Ray tasks.
+"""Running independent jobs: in-process one after another, in worker processes of this machine, or
+as Ray tasks.
 
 A job is a plain function of its inputs that writes its own result folder atomically; a grid is a
 list of such jobs. The executor is a choice, not a second code path: the same function runs in
-both. ``ray=True`` starts a local Ray instance with one worker per core, bound to loopback only
+each. ``workers=N`` runs the jobs in ``N`` fresh worker processes (spawned, so nothing of the
+caller's threads or torch state is inherited; the function and each job travel by cloudpickle, so
+a lambda or a script's function works too); a worker that dies ends the run with an error naming
+the job, and an interrupt ends the workers with it. ``ray=True`` starts a local Ray instance with one worker per core, bound to loopback only
 (Ray's single-machine mode); ``address="HOST:PORT"`` joins an existing cluster (``ray start --head``).
 A task whose worker dies (killed, out of memory) is run again, up to :data:`RETRIES` times: a job
 writes its result atomically and a training job resumes from its checkpoint, so a retry finishes
@@ -12,16 +16,42 @@ what the dead worker started and the results equal those of an uninterrupted run
 from __future__ import annotations
 
 import logging
+import multiprocessing
 import os
+import signal
 import socket
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Any
 
+import cloudpickle
 from tqdm import tqdm
 
 #: How often Ray runs a task again after its worker died.
 RETRIES = 3
+
+
+class WorkerDied(RuntimeError):
+    """A worker process of :func:`run_jobs` ended without its job's result (killed, out of memory)."""
+
+
+def available_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform has one)."""
+    affinity = getattr(os, "sched_getaffinity", None)
+    return len(affinity(0)) if affinity is not None else os.cpu_count() or 1
+
+
+def check_workers(workers: int) -> int:
+    """``workers`` if it is an integer >= 1.
+
+    :param workers: worker processes.
+    :raises ValueError: naming the parameter and the accepted range otherwise.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1 (this machine has {available_cores()} cores), got {workers!r}")
+    return workers
 
 
 def run_jobs(
@@ -31,8 +61,9 @@ def run_jobs(
     address: str | None = None,
     progress: bool = True,
     description: str = "jobs",
+    workers: int = 1,
 ) -> list[Any]:
-    """``[function(job) for job in jobs]``, in-process or as Ray tasks, in the jobs' order.
+    """``[function(job) for job in jobs]``, in-process, in worker processes or as Ray tasks, in the jobs' order.
 
     :param function: the job function (importable at module level, for Ray).
     :param jobs: its inputs.
@@ -40,9 +71,14 @@ def run_jobs(
     :param address: run on the Ray cluster at ``HOST:PORT`` (implies Ray).
     :param progress: show a progress bar.
     :param description: the bar's label.
-    :raises ValueError: if Ray is asked for but not installed.
+    :param workers: without Ray, run the jobs in this many worker processes (1: in this process).
+    :raises ValueError: if Ray is asked for but not installed, or on ``workers < 1``.
+    :raises WorkerDied: if a worker process died.
     """
+    check_workers(workers)
     if not ray and address is None:
+        if workers > 1 and len(jobs) > 1:
+            return _run_in_processes(function, jobs, min(workers, len(jobs)), progress, description)
         # The bar as a context, so that an interrupt closes it before the command's last line.
         with tqdm(total=len(jobs), desc=description, disable=not progress) as bar:
             return [_step(bar, function(job)) for job in jobs]
@@ -64,6 +100,53 @@ def run_jobs(
 def _step(bar: Any, result: Any) -> Any:
     bar.update()
     return result
+
+
+def _run_in_processes(function: Callable[[Any], Any], jobs: Sequence[Any], workers: int, progress: bool, description: str) -> list[Any]:
+    payloads = [cloudpickle.dumps((function, job)) for job in jobs]
+    results: dict[int, Any] = {}
+    executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_sigint)
+    try:
+        with tqdm(total=len(jobs), desc=f"{description} ({workers} processes)", disable=not progress) as bar:
+            futures: dict[Future[Any], int] = {executor.submit(_run_payload, payload): i for i, payload in enumerate(payloads)}
+            remaining = set(futures)
+            while remaining:
+                done, remaining = wait(remaining, return_when=FIRST_COMPLETED)
+                for future in done:
+                    results[futures[future]] = _result(future)
+                    bar.update()
+    except BaseException:
+        _end_workers(executor)
+        raise
+    executor.shutdown()
+    return [results[i] for i in range(len(jobs))]
+
+
+def _ignore_sigint() -> None:
+    # Ctrl-C reaches the whole process group: the caller alone handles it (and ends the workers).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_payload(payload: bytes) -> Any:
+    function, job = cloudpickle.loads(payload)
+    return function(job)
+
+
+def _result(future: Future[Any]) -> Any:
+    try:
+        return future.result()
+    except BrokenProcessPool:
+        raise WorkerDied(
+            "a worker process died (killed, or out of memory) while the jobs ran; run again, with fewer workers, or on Ray (which retries)"
+        ) from None
+
+
+def _end_workers(executor: ProcessPoolExecutor) -> None:
+    # No waiting for running jobs: the workers are ended (ProcessPoolExecutor has no public way before Python 3.14).
+    processes = list((getattr(executor, "_processes", None) or {}).values())
+    executor.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        process.terminate()
 
 
 @contextmanager

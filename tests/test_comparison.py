@@ -179,3 +179,39 @@ def test_reuse_of_a_folder_without_episodes_is_refused_before_anything_runs(tmp_
     with pytest.raises(FileNotFoundError, match="episodes.csv"):
         compare([EX1], ["pid"], 3, tmp_path / "out", progress=False, reuse=tmp_path)
     assert not (tmp_path / "out").exists()
+
+
+def same_rows(first, second):
+    # Row by row, NaN equal to NaN (a diverged episode's steady-state figures).
+    return len(first) == len(second) and all(
+        a.keys() == b.keys() and all(a[key] == b[key] or (a[key] != a[key] and b[key] != b[key]) for key in a) for a, b in zip(first, second)
+    )
+
+
+def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
+    from agents.benchmark.jobs import EvaluationJob, group_jobs
+
+    jobs = make_jobs([ARM, EX1], ["pid", "sac", "ppo"], 2)
+    groups = group_jobs(jobs)
+    assert [job for group in groups for job in group] == jobs
+    assert [(group[0].env_id, group[0].policy, len(group)) for group in groups] == [
+        (env, name, len(shipped_seeds(name, env)) if name != "pid" else 1) for env in (ARM, EX1) for name in ("pid", "sac", "ppo")
+    ]
+    # Only jobs that differ in their seed alone share a batch: not a baseline's, not another split's or count's.
+    pid = EvaluationJob(ARM, "pid", None, 2)
+    sac = [EvaluationJob(ARM, "sac", seed, 2) for seed in (0, 1)]
+    assert [
+        len(group) for group in group_jobs([pid, pid, *sac, EvaluationJob(ARM, "sac", 2, 3), EvaluationJob(ARM, "sac", 3, 3, ("far_start",))])
+    ] == [1, 1, 2, 1, 1]
+
+
+@pytest.mark.parametrize(("env_id", "name"), [("backlash_envs/MotorArm-v0", "sac"), (ARM, "ppo_lstm"), (ARM, "residual_sac")])
+def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name):
+    from agents.benchmark.jobs import evaluate_job, evaluate_jobs
+
+    jobs = tuple(make_jobs([env_id], [name], 2)[:2])
+    together = evaluate_jobs(jobs)
+    for job, result in zip(jobs, together):
+        alone = evaluate_job(job)
+        assert same_rows(result["rows"], alone["rows"]) and {row["seed"] for row in result["rows"]} == {job.seed}
+        assert all(np.array_equal(result["paper"][key], alone["paper"][key]) for key in ("t", "e", "v", "yr"))

@@ -32,9 +32,43 @@ def interrupt(command, sig, tmp_path):
         time.sleep(0.05)  # the command has claimed its staging folder: its handlers are in place
     assert process.poll() is None, process.communicate()
     time.sleep(0.5)
+    workers = children(process.pid)
+    while command == "compare" and not workers and process.poll() is None and time.time() < deadline:
+        time.sleep(0.05)  # compare's worker processes have started: the interrupt must end them too
+        workers = children(process.pid)
     process.send_signal(sig)
-    _, stderr = process.communicate(timeout=120)
+    # compare's running jobs (every split of a task) take minutes: its workers are ended, not waited for.
+    _, stderr = process.communicate(timeout=60 if command == "compare" else 120)
+    if command == "compare":
+        assert workers and not any(alive(pid, within=10.0) for pid in workers), workers
     return process.returncode, stderr, out, staging
+
+
+def children(pid):
+    # The processes whose parent is ``pid`` (Linux's /proc).
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+def alive(pid, within):
+    # Whether ``pid`` still runs (not a zombie) after waiting up to ``within`` seconds for it to end.
+    deadline = time.time() + within
+    while time.time() < deadline:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            return False
+        if state == "Z":
+            return False
+        time.sleep(0.05)
+    return True
 
 
 @pytest.mark.parametrize("command", ["compare", "score", "reproduce", "train"])

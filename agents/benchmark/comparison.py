@@ -15,6 +15,7 @@ from agents.benchmark.plots import plot_distributions, plot_matrix, plot_paper_s
 from agents.benchmark.policies import PolicySpec
 from agents.benchmark.summary import summarize, write_csv
 from agents.benchmark.tables import markdown_table, matrix_tables
+from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
 
@@ -30,6 +31,7 @@ def compare(
     address: str | None = None,
     splits: tuple[str, ...] = ("test",),
     reuse: str | Path | None = None,
+    workers: int = 1,
 ) -> str:
     """Run the comparison and write its folder.
 
@@ -44,13 +46,15 @@ def compare(
     :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
     :param reuse: an earlier comparison's folder: the jobs whose held-out episodes it holds take
         them over and run their paper scenario only (:mod:`agents.benchmark.reuse`).
+    :param workers: without Ray, the worker processes that run the jobs (1: in this process).
     :return: the markdown table of the test split (with the matrix after it, over several splits).
     """
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
     splits = check_splits(splits)
+    check_workers(workers)
     plan_jobs(env_ids, policies, scenarios, splits, reuse)
     with staged_output(out, force) as staging:
-        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits, reuse)
+        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers)
 
 
 def _write(
@@ -63,8 +67,9 @@ def _write(
     address: str | None,
     splits: tuple[str, ...],
     reuse: str | Path | None,
+    workers: int,
 ) -> str:
-    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits, reuse)
+    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers)
     summary = summarize(rows)
     write_csv(staging / "results.csv", summary)
     write_csv(staging / "episodes.csv", rows)

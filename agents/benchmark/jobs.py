@@ -1,9 +1,11 @@
 """The benchmark's jobs: one env x policy x training seed over the paper's scenario and the held-out
 splits asked for (the test list, the out-of-distribution splits; :mod:`backlash_envs.suites`), each run on the native batched env (every scenario at
-once; the policy predicts on the whole batch), in-process or on Ray (:mod:`agents.executors`).
+once; the policy predicts on the whole batch), in-process, in worker processes or on Ray (:mod:`agents.executors`).
 
 Baselines and factories have one seed (they are deterministic); a shipped agent has one per
 training seed. A job's result is its episodes, one row each, and the paper scenario's trajectory.
+The seeds of one agent on one task run side by side in one batched env (:func:`group_jobs`), each
+seed's result as it is alone.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ from typing import Any
 import gymnasium as gym
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.benchmark.policies import PolicySpec, build_policy, check_policy, spec_kind, spec_name
+from agents.benchmark.policies import PolicySpec, StackedPolicy, build_policy, check_policy, spec_kind, spec_name
 from agents.benchmark.reuse import read_episodes, reusable_rows
 from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
@@ -137,40 +139,80 @@ def plan_jobs(
     return [replace(job, reused=reusable_rows(episodes, key, job.splits, job.scenarios)) for job, key in zip(jobs, keys)]
 
 
+def group_jobs(jobs: list[EvaluationJob]) -> list[tuple[EvaluationJob, ...]]:
+    """The jobs as they run: the consecutive training seeds of one shipped agent on one task
+    together (:func:`evaluate_jobs` steps them in one batched env), every other job alone.
+
+    :param jobs: the jobs, in their order; the groups keep it.
+    """
+    groups: list[list[EvaluationJob]] = []
+    for job in jobs:
+        previous = groups[-1][0] if groups else None
+        if previous is not None and spec_kind(job.policy) == "shipped" and _batch_key(previous) == _batch_key(job):
+            groups[-1].append(job)
+        else:
+            groups.append([job])
+    return [tuple(group) for group in groups]
+
+
+def _batch_key(job: EvaluationJob) -> tuple[Any, ...]:
+    return (job.env_id, job.policy, job.scenarios, job.splits, bool(job.reused))
+
+
 def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
-    """Run one job: the paper's scenario, then the test scenarios, each as one batch, on one torch thread.
+    """Run one job: the paper's scenario, then the held-out scenarios, each as one batch, on one torch thread.
 
     :param job: the job.
     :return: ``rows`` (one per episode) and ``paper`` (the paper scenario's trajectory).
     """
+    return evaluate_jobs((job,))[0]
+
+
+def evaluate_jobs(jobs: tuple[EvaluationJob, ...]) -> list[dict[str, Any]]:
+    """Run jobs of one policy on one task that differ only in the agent's training seed (a group of
+    :func:`group_jobs`) side by side: each suite's scenarios of every seed in one batched env, each
+    seed's agent on its own rows, so the env's step is paid once for all seeds. Each job's result
+    equals :func:`evaluate_job`'s of it alone (tests/test_comparison.py).
+
+    :param jobs: the jobs.
+    :return: one result per job, as :func:`evaluate_job` returns it.
+    """
     with one_torch_thread():
-        return _evaluate_job(job)
+        agents = [load_agent(job.policy, job.env_id, job.seed) for job in jobs]
+        layouts = {repr(_layout(agent)) for agent in agents}
+        if len(jobs) > 1 and len(layouts) > 1:  # seeds trained on different observations: one at a time
+            return [_evaluate_jobs((job,), [agent])[0] for job, agent in zip(jobs, agents)]
+        return _evaluate_jobs(jobs, agents)
 
 
-def _evaluate_job(job: EvaluationJob) -> dict[str, Any]:
-    rows, paper = [], None
-    held_out = job.scenarios and not job.reused
-    suites = [make_suite("paper")] + ([make_suite(split, job.scenarios) for split in job.splits] if held_out else [])
-    agent = load_agent(job.policy, job.env_id, job.seed)
+def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[dict[str, Any]]:
+    first = jobs[0]
+    rows: list[list[dict[str, Any]]] = [[] for _ in jobs]
+    paper: list[Any] = [None] * len(jobs)
+    held_out = first.scenarios and not first.reused
+    suites = [make_suite("paper")] + ([make_suite(split, first.scenarios) for split in first.splits] if held_out else [])
     for suite in suites:
-        trajectory, metrics = run_suite(job.env_id, job.policy, job.seed, suite, agent)
-        if suite.name == "paper":
-            length = int(trajectory["length"][0])
-            paper = {key: trajectory[key][:length, 0] for key in ("e", "v", "yr")} | {"t": trajectory["t"][:length]}
-        for label, reset_seed, figures, reason in zip(suite.labels(), suite.seeds, metrics, trajectory["reason"]):
-            rows.append(
-                {
-                    "env": job.env_id,
-                    "policy": spec_name(job.policy),
-                    "seed": -1 if job.seed is None else job.seed,
-                    "split": suite.name,
-                    "scenario": label,
-                    "reset_seed": reset_seed,
-                    **figures,
-                    "reason": str(reason),
-                }
-            )
-    return {"rows": rows + [dict(row) for row in job.reused], "paper": paper}
+        trajectory, metrics = run_suite(first.env_id, first.policy, [job.seed for job in jobs], suite, agents)
+        size = len(suite)
+        for k, job in enumerate(jobs):
+            if suite.name == "paper":
+                length = int(trajectory["length"][k])
+                paper[k] = {key: trajectory[key][:length, k] for key in ("e", "v", "yr")} | {"t": trajectory["t"][:length]}
+            mine = slice(k * size, (k + 1) * size)
+            for label, reset_seed, figures, reason in zip(suite.labels(), suite.seeds, metrics[mine], trajectory["reason"][mine]):
+                rows[k].append(
+                    {
+                        "env": job.env_id,
+                        "policy": spec_name(job.policy),
+                        "seed": -1 if job.seed is None else job.seed,
+                        "split": suite.name,
+                        "scenario": label,
+                        "reset_seed": reset_seed,
+                        **figures,
+                        "reason": str(reason),
+                    }
+                )
+    return [{"rows": mine + [dict(row) for row in job.reused], "paper": trajectory} for mine, job, trajectory in zip(rows, jobs, paper)]
 
 
 def load_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:
@@ -184,25 +226,38 @@ def load_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:
     return None if spec_kind(spec) in ("baseline", "factory") else build_policy(spec, None, env_id, seed)
 
 
+def _layout(agent: Any) -> dict[str, Any]:
+    # The observation keywords an agent was trained with (history, u); none for a baseline or factory.
+    return observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
+
+
 def run_suite(
-    env_id: str, spec: PolicySpec, seed: int | None, suite: ScenarioSuite, agent: Any = None
+    env_id: str, spec: PolicySpec, seed: int | None | list[int | None], suite: ScenarioSuite, agent: Any = None
 ) -> tuple[dict[str, Any], list[dict[str, float]]]:
     """Every scenario of ``suite`` at once on the native batched env: its trajectories and metrics
     (:func:`backlash_envs.rollout.run_batch`).
 
     An agent carries its observation layout (history, u) and is evaluated on envs that give it that
-    layout; a baseline or factory is built for the suite's env.
+    layout; a baseline or factory is built for the suite's env. Several agents of one layout (a
+    list of seeds and a list of agents) run side by side: agent ``k`` on envs ``k * len(suite)`` to
+    ``(k + 1) * len(suite) - 1``, which hold the suite's scenarios in its order.
 
     :param env_id: the task.
     :param spec: a policy name or a factory.
-    :param seed: the agent's training seed.
+    :param seed: the agent's training seed, or one per agent.
     :param suite: the scenarios.
-    :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory).
+    :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory), or a list of them.
     """
-    shape = observation_kwargs(agent.metadata.get("env_kwargs")) if agent is not None else {}
-    envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **shape)
-    policy = agent if agent is not None else build_policy(spec, envs, env_id, seed)
-    return run_batch(envs, policy, list(suite.seeds))
+    agents = agent if isinstance(agent, list) else [agent]
+    seeds = seed if isinstance(seed, list) else [seed]
+    if len(agents) != len(seeds):
+        raise ValueError(f"run_suite needs one seed per agent, got {len(seeds)} seeds for {len(agents)} agents")
+    envs = gym.make_vec(env_id, num_envs=len(suite) * len(agents), vectorization_mode="vector_entry_point", **suite.env_kwargs, **_layout(agents[0]))
+    if agents[0] is None:
+        policy = build_policy(spec, envs, env_id, seeds[0])
+    else:
+        policy = agents[0] if len(agents) == 1 else StackedPolicy(agents, len(suite))
+    return run_batch(envs, policy, list(suite.seeds) * len(agents))
 
 
 def evaluate_suite(
@@ -214,6 +269,7 @@ def evaluate_suite(
     address: str | None = None,
     splits: tuple[str, ...] = ("test",),
     reuse: str | Path | None = None,
+    workers: int = 1,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
@@ -225,9 +281,11 @@ def evaluate_suite(
     :param address: run the jobs on the Ray cluster at this address.
     :param splits: the held-out splits.
     :param reuse: an earlier comparison's folder whose held-out episodes the jobs it covers take over.
+    :param workers: without Ray, the worker processes that run the jobs (1: in this process; :func:`agents.executors.run_jobs`).
     """
     jobs = plan_jobs(env_ids, policies, scenarios, splits, reuse)
-    results = run_jobs(evaluate_job, jobs, ray=ray, address=address, progress=progress, description="compare")
+    groups = run_jobs(evaluate_jobs, group_jobs(jobs), ray=ray, address=address, progress=progress, description="compare", workers=workers)
+    results = [result for group in groups for result in group]
     rows = [row for result in results for row in result["rows"]]
     paper = {(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}
     return rows, paper

@@ -233,3 +233,37 @@ class GuardedPolicy:
         self._fail(~np.isfinite(action[:, 0]), "predict returned a non-finite action")
         guarded = np.where(self.failed[:, None], 0.0, action)
         return (guarded[0] if np.ndim(observation) == 1 else guarded), state
+
+
+class StackedPolicy:
+    """Policies side by side on one batch: rows ``k * rows`` to ``(k + 1) * rows - 1`` are policy ``k``'s,
+    each asked on exactly its rows (as it would be on a batch of its own).
+
+    :param policies: anything with SB3's ``predict`` on a batch (and ``reset`` if it has state).
+    :param rows: each policy's rows.
+    """
+
+    def __init__(self, policies: list[Any], rows: int) -> None:
+        self.policies, self.rows = list(policies), rows
+
+    def reset(self) -> None:
+        """Reset every policy that has state."""
+        for policy in self.policies:
+            if hasattr(policy, "reset"):
+                policy.reset()
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """Each policy's actions on its rows, stacked in row order.
+
+        :param observation: ``(len(policies) * rows, obs_dim)``.
+        :param state: unused (each policy keeps its own).
+        :param episode_start: per-row flags, passed to each policy for its rows.
+        :param deterministic: passed on.
+        """
+        parts = [slice(k * self.rows, (k + 1) * self.rows) for k in range(len(self.policies))]
+        starts = [None if episode_start is None else np.asarray(episode_start)[part] for part in parts]
+        actions = [
+            policy.predict(observation[part], episode_start=start, deterministic=deterministic)[0]
+            for policy, part, start in zip(self.policies, parts, starts)
+        ]
+        return np.concatenate(actions, axis=0), None

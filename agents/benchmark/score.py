@@ -21,6 +21,7 @@ from agents.benchmark.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suit
 from agents.benchmark.policies import PolicySpec, spec_name
 from agents.benchmark.summary import read_summary, summarize, write_csv
 from agents.benchmark.tables import diverged_cell, format_cell, interval, number, policy_label
+from agents.executors import check_workers
 from backlash_envs.registration import ENV_IDS
 from baselines.experiments.output_dir import staged_output
 
@@ -100,6 +101,7 @@ def score(
     shipped: Path = SHIPPED_RESULTS,
     progress: bool = True,
     splits: tuple[str, ...] = ("test",),
+    workers: int = 1,
 ) -> str:
     """Score ``policy`` on every task and return its card.
 
@@ -112,6 +114,7 @@ def score(
     :param shipped: the shipped rows' ``results.csv``.
     :param progress: show a progress bar.
     :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
+    :param workers: the worker processes that run its jobs (1: in this process).
     :raises FileNotFoundError: if ``shipped`` does not exist.
     """
     env_ids = list(ENV_IDS) if env_ids is None else env_ids
@@ -119,9 +122,10 @@ def score(
         raise FileNotFoundError(f"no shipped results at {shipped}; write them with backlash compare --out DIR and pass DIR/results.csv")
     reference = [row for row in read_summary(shipped) if row["policy"] != spec_name(policy)]
     splits = check_splits(splits)
+    check_workers(workers)
     plan_jobs(env_ids, [policy], scenarios, splits)  # every argument is checked before the folder is made
     with staged_output(out, force) if out is not None else nullcontext(None) as staging:
-        rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits)
+        rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits, workers=workers)
         summary = summarize(rows)
         text = card(summary, reference, scenarios) + failures(rows)
         if staging is not None:

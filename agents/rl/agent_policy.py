@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from agents.rl.config import check_algo
+from agents.rl.deterministic_forward import deterministic_forward
 from agents.rl.model_files import LEGACY_STATS_FILE, METADATA_FILE, MODEL_FILE, STATS_FILE, check_files, load_model, read_normalization
 
 
@@ -86,6 +87,8 @@ class AgentPolicy:
         # A recurrent model's LSTM state, one row per observation of the current batch.
         self._recurrent: Any = None
         self._rows: int | None = None
+        # The deterministic action without SB3's per-step overhead, where the policy allows it.
+        self._deterministic = None if is_recurrent(model) else deterministic_forward(model.policy)
 
     @classmethod
     def load(cls, folder: str | Path) -> AgentPolicy:
@@ -145,15 +148,21 @@ class AgentPolicy:
 
     def _feed_forward(self, normalised: np.ndarray, deterministic: bool) -> np.ndarray:
         # SB3's ``predict`` without its per-call overhead (the training-mode switch, the space
-        # checks), the same arithmetic: the policy's ``_predict``, then its squash or clip.
+        # checks, and for a deterministic action the distribution: agents.rl.deterministic_forward),
+        # the same arithmetic: the policy's ``_predict``, then its squash or clip.
         import torch
 
         policy = self.model.policy
         if policy.training:
             policy.set_training_mode(False)
-        batch = normalised.reshape(-1, *self.model.observation_space.shape)
+        batch = torch.as_tensor(normalised.reshape(-1, *self.model.observation_space.shape))
         with torch.no_grad():
-            action = policy._predict(torch.as_tensor(batch), deterministic=deterministic).numpy().reshape(-1, *self.model.action_space.shape)
+            output = (
+                self._deterministic(batch)
+                if deterministic and self._deterministic is not None
+                else policy._predict(batch, deterministic=deterministic)
+            )
+        action = output.numpy().reshape(-1, *self.model.action_space.shape)
         action = policy.unscale_action(action) if policy.squash_output else np.clip(action, self.model.action_space.low, self.model.action_space.high)
         return action if normalised.ndim == 2 else action[0]
 

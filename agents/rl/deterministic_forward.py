@@ -1,0 +1,91 @@
+"""The deterministic action of an SB3 MLP policy as a chain of plain tensor operations.
+
+SB3's ``policy._predict(obs, deterministic=True)`` calls a dozen modules and builds an action
+distribution every step only to take its mode; on the benchmark's batches that costs more than the
+env's step. The chain here runs the same layers in the same order on the same tensors (``F.linear``
+with the layers' own weights, the same activations, SAC's ``tanh`` of the mean), so its actions equal
+SB3's bit for bit (tests/test_deterministic_forward.py). A policy it does not know (a recurrent one,
+gSDE on SAC, another features extractor or layer type) gets ``None``: its caller then asks SB3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+from typing import Any
+
+
+def deterministic_forward(policy: Any) -> Callable[[Any], Any] | None:
+    """A function from a batch of (normalised) observations to the deterministic actions of
+    ``policy``, equal to ``policy._predict(obs, deterministic=True)``; ``None`` if ``policy`` is not
+    an MLP policy of SAC, TD3 or PPO made of the layers this module knows.
+
+    :param policy: an SB3 policy (``model.policy``).
+    """
+    chain = _actor_chain(policy)
+    if chain is None:
+        return None
+    steps: list[Callable[[Any], Any]] = []
+    for module in chain:
+        flat = _steps(module)
+        if flat is None:
+            return None
+        steps += flat
+
+    def forward(observation: Any) -> Any:
+        x = observation.float()  # SB3's preprocess_obs of a Box observation
+        for step in steps:
+            x = step(x)
+        return x
+
+    return forward
+
+
+def _actor_chain(policy: Any) -> list[Any] | None:
+    import torch
+    from gymnasium import spaces
+    from stable_baselines3.common.distributions import DiagGaussianDistribution, StateDependentNoiseDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.sac.policies import SACPolicy
+    from stable_baselines3.td3.policies import TD3Policy
+
+    if not isinstance(policy.observation_space, spaces.Box):
+        return None
+    if isinstance(policy, SACPolicy):
+        actor = policy.actor
+        # The mode of SAC's squashed Gaussian is tanh of its mean (gSDE's is not handled here).
+        return None if actor.use_sde else [actor.features_extractor, actor.latent_pi, actor.mu, torch.nn.Tanh()]
+    if isinstance(policy, TD3Policy):
+        return [policy.actor.features_extractor, policy.actor.mu]
+    if type(policy) is ActorCriticPolicy and not policy.squash_output:
+        # The mode of PPO's Gaussian (plain or gSDE, unsquashed) is its mean: action_net of the actor's latent.
+        if not isinstance(policy.action_dist, (DiagGaussianDistribution, StateDependentNoiseDistribution)):
+            return None
+        return [policy.pi_features_extractor, policy.mlp_extractor.policy_net, policy.action_net]
+    return None
+
+
+def _steps(module: Any) -> list[Callable[[Any], Any]] | None:
+    import torch
+    import torch.nn.functional as F
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    if isinstance(module, FlattenExtractor):
+        module = module.flatten
+    if isinstance(module, torch.nn.Sequential):
+        steps: list[Callable[[Any], Any]] = []
+        for child in module:
+            flat = _steps(child)
+            if flat is None:
+                return None
+            steps += flat
+        return steps
+    if isinstance(module, torch.nn.Linear):
+        return [partial(F.linear, weight=module.weight, bias=module.bias)]
+    if isinstance(module, torch.nn.ReLU):
+        return [F.relu]
+    if isinstance(module, torch.nn.Tanh):
+        return [torch.tanh]
+    if isinstance(module, torch.nn.Flatten):
+        return [partial(torch.flatten, start_dim=module.start_dim, end_dim=module.end_dim)]
+    return None
