@@ -205,11 +205,18 @@ def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
     ] == [1, 1, 2, 1, 1]
 
 
-@pytest.mark.parametrize(("env_id", "name"), [("backlash_envs/MotorArm-v0", "sac"), (ARM, "ppo_lstm"), (ARM, "residual_sac")])
-def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name):
-    from agents.benchmark.jobs import evaluate_job, evaluate_jobs
+@pytest.mark.parametrize(
+    ("env_id", "name", "shared"),
+    [("backlash_envs/MotorArm-v0", "sac", False), (ARM, "ppo_lstm", False), (ARM, "residual_sac", True), (EX1, "simplex_sac", True)],
+)
+def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, shared):
+    from agents.benchmark.jobs import evaluate_job, evaluate_jobs, load_agent
+    from agents.benchmark.policies import StackedPolicy
 
     jobs = tuple(make_jobs([env_id], [name], 2)[:2])
+    # Residual and supervised agents share one copy of their base over every seed's rows.
+    stacked = StackedPolicy([load_agent(job.policy, job.env_id, job.seed) for job in jobs], 2)
+    assert (stacked.shared_base is not None) == shared
     together = evaluate_jobs(jobs)
     for job, result in zip(jobs, together):
         alone = evaluate_job(job)

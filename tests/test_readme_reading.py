@@ -142,8 +142,8 @@ def test_ppo_beats_every_controller_on_the_third_task():
 
 
 def test_sac_learned_the_third_task_on_one_seed_and_not_on_the_other():
-    # "SAC learned on two of its three seeds and not on the other (seeds 0 and 2: 0.0090 and 0.0114;
-    # seed 1: 3.6, worse than the uncompensated loop's 1.26)": on the subset (the first two seeds)
+    # "SAC learned on four of its five seeds and not on the other (seeds 0, 2, 3 and 4: 0.0090, 0.0114,
+    # 0.0194 and 0.0058; seed 1: 3.6, worse than the uncompensated loop's 1.26)": on the subset (the first two seeds)
     # seed 0 is at 0.60 of the best controller's IQM (checked as at most 0.8) and seed 1 at 3.1 times
     # the uncompensated loop's (at least 1.5).
     assert score(MOTOR, "sac", 0) <= 0.8 * min(score(MOTOR, policy) for policy in CONTROLLERS)

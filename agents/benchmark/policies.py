@@ -239,12 +239,20 @@ class StackedPolicy:
     """Policies side by side on one batch: rows ``k * rows`` to ``(k + 1) * rows - 1`` are policy ``k``'s,
     each asked on exactly its rows (as it would be on a batch of its own).
 
+    Policies that run a baseline inside them every step (residual agents, supervised agents) and
+    share its make (their ``base_key``) share one copy of it over all the rows: each policy's
+    ``before_base`` says what its base is asked on, the one base answers for every row at once, and
+    each policy's ``after_base`` finishes its own rows. A baseline keeps its state row by row, so
+    each row's actions are those of the policy's own base.
+
     :param policies: anything with SB3's ``predict`` on a batch (and ``reset`` if it has state).
     :param rows: each policy's rows.
     """
 
     def __init__(self, policies: list[Any], rows: int) -> None:
         self.policies, self.rows = list(policies), rows
+        keys = {getattr(policy, "base_key", None) for policy in self.policies}
+        self.shared_base = self.policies[0].base if len(keys) == 1 and None not in keys else None
 
     def reset(self) -> None:
         """Reset every policy that has state."""
@@ -262,8 +270,19 @@ class StackedPolicy:
         """
         parts = [slice(k * self.rows, (k + 1) * self.rows) for k in range(len(self.policies))]
         starts = [None if episode_start is None else np.asarray(episode_start)[part] for part in parts]
-        actions = [
-            policy.predict(observation[part], episode_start=start, deterministic=deterministic)[0]
-            for policy, part, start in zip(self.policies, parts, starts)
-        ]
+        if self.shared_base is None:
+            actions = [
+                policy.predict(observation[part], episode_start=start, deterministic=deterministic)[0]
+                for policy, part, start in zip(self.policies, parts, starts)
+            ]
+            return np.concatenate(actions, axis=0), None
+        halves = [policy.before_base(observation[part], start) for policy, part, start in zip(self.policies, parts, starts)]
+        flags = [half[1] for half in halves]
+        base_starts = (
+            None
+            if all(flag is None for flag in flags)
+            else np.concatenate([np.zeros(self.rows, dtype=bool) if flag is None else np.asarray(flag, dtype=bool).reshape(-1) for flag in flags])
+        )
+        base_actions, _ = self.shared_base.predict(np.concatenate([half[0] for half in halves], axis=0), episode_start=base_starts)
+        actions = [policy.after_base(half[2], base_actions[part], deterministic) for policy, half, part in zip(self.policies, halves, parts)]
         return np.concatenate(actions, axis=0), None

@@ -115,7 +115,7 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
     learned = load_pretrained(settings["learned"], task, seed)
     env = gym.make(task)
     inner = unwrap_tracking_env(env)
-    return SimplexPolicy(
+    policy = SimplexPolicy(
         learned,
         make_policy(settings["fallback"], env),
         inner.obs_names.index("e"),
@@ -125,3 +125,5 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
         settings["dwell"],
         metadata=getattr(learned, "metadata", None),
     )
+    policy.base_key = (settings["fallback"], task)
+    return policy

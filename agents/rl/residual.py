@@ -164,10 +164,13 @@ class ResidualAgentPolicy:
     :param history: the agent's observation history, if it was trained with one.
     """
 
-    def __init__(self, agent: Any, base: Any, scale: float, history: ObservationHistory | None = None) -> None:
+    def __init__(self, agent: Any, base: Any, scale: float, history: ObservationHistory | None = None, base_key: Any = None) -> None:
         self.agent, self.base, self.scale, self.history = agent, base, float(scale), history
         self.metadata = agent.metadata
         self.v_max = agent.v_max
+        #: What the base was built from (name, task, layout): agents of one key may share one base
+        #: over all their rows (:class:`agents.benchmark.policies.StackedPolicy`); ``None``: never.
+        self.base_key = base_key
 
     def reset(self) -> None:
         """Reset the base's adaptive state and the rebuilt history (every row)."""
@@ -184,6 +187,18 @@ class ResidualAgentPolicy:
         :param deterministic: the agent's mean action.
         :return: ``v`` of shape ``(1,)`` or ``(N, 1)``, and ``None``.
         """
+        base_observation, base_start, seen = self.before_base(observation, episode_start)
+        v_base, _ = self.base.predict(base_observation, episode_start=base_start)
+        return self.after_base(seen, v_base, deterministic), None
+
+    def before_base(self, observation: Any, episode_start: Any = None) -> tuple[np.ndarray, Any, np.ndarray]:
+        """The first half of :meth:`predict`: what the base is asked on, and what the agent will see.
+
+        :param observation: the env's observation(s), without ``v_base``.
+        :param episode_start: per-row flags.
+        :return: the base's observation, its episode-start flags, and the agent's observation (the
+            context of :meth:`after_base`).
+        """
         obs = np.asarray(observation, dtype=np.float32)
         plain = seen = obs
         if self.history is not None:
@@ -191,10 +206,18 @@ class ResidualAgentPolicy:
                 plain = self.history.strip(obs)
             else:
                 seen = self.history.extend(obs, episode_start)
-        v_base, _ = self.base.predict(plain, episode_start=episode_start)
+        return plain, episode_start, seen
+
+    def after_base(self, seen: np.ndarray, v_base: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """The second half of :meth:`predict`: the total ``v`` from the base's ``v_base``.
+
+        :param seen: the agent's observation (from :meth:`before_base`).
+        :param v_base: the base's action on the observation :meth:`before_base` gave it.
+        :param deterministic: the agent's mean action.
+        """
         augmented = np.concatenate([seen, v_base.astype(np.float32)], axis=-1)
         action = self.agent.raw_action(augmented, deterministic=deterministic)
-        return combine(v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32), None
+        return combine(v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32)
 
 
 def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
@@ -211,7 +234,8 @@ def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
     lags = int(shape.pop("history", 0))
     task = gym.make(base_env_id(metadata["env_id"]), **shape)
     history = ObservationHistory(unwrap_tracking_env(task).obs_names, lags) if lags else None
-    return ResidualAgentPolicy(agent, make_policy(metadata["base"], task), metadata["residual_scale"], history)
+    base_key = (metadata["base"], base_env_id(metadata["env_id"]), repr(sorted(shape.items())))
+    return ResidualAgentPolicy(agent, make_policy(metadata["base"], task), metadata["residual_scale"], history, base_key)
 
 
 def zero_residual(model: Any) -> None:

@@ -52,6 +52,14 @@ class SimplexPolicy:
         self.metadata = {**(metadata or {}), "supervisor": {"fallback": type(fallback).__name__, "bound": bound, "back": back, "dwell": dwell}}
         self._fallback_on: np.ndarray | None = None
         self._calm: np.ndarray | None = None
+        #: What the fallback was built from: supervisors of one key may share one fallback over all
+        #: their rows (:class:`agents.benchmark.policies.StackedPolicy`); ``None``: never.
+        self.base_key: Any = None
+
+    @property
+    def base(self) -> Any:
+        """The fallback: the base the supervisor runs on every step (:meth:`before_base`)."""
+        return self.fallback
 
     def reset(self) -> None:
         """Reset both policies and give every row to the learned one."""
@@ -73,6 +81,19 @@ class SimplexPolicy:
         :param episode_start: which rows start an episode (they start with the learned policy).
         :param deterministic: passed to the learned policy.
         """
+        obs, starts, _ = self.before_base(observation, episode_start)
+        fallback, _ = self.fallback.predict(obs, episode_start=starts)
+        action = self.after_base((obs, starts), fallback, deterministic)
+        return (action if np.ndim(observation) == 2 else action[0]), None
+
+    def before_base(self, observation: Any, episode_start: Any = None) -> tuple[np.ndarray, np.ndarray, tuple[np.ndarray, np.ndarray]]:
+        """The first half of :meth:`predict`: rows that start an episode go to the learned policy,
+        and what the fallback is asked on.
+
+        :param observation: shape ``(obs_dim,)`` or ``(N, obs_dim)``.
+        :param episode_start: which rows start an episode.
+        :return: the fallback's observations ``(N, obs_dim)``, its episode-start flags, and the context of :meth:`after_base`.
+        """
         obs = np.atleast_2d(np.asarray(observation, dtype=np.float32))
         rows = obs.shape[0]
         starts = np.ones(rows, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(rows)
@@ -80,11 +101,21 @@ class SimplexPolicy:
             self._fallback_on, self._calm, starts = np.zeros(rows, dtype=bool), np.zeros(rows, dtype=np.int64), np.ones(rows, dtype=bool)
         assert self._calm is not None
         self._fallback_on[starts], self._calm[starts] = False, 0
+        return obs, starts, (obs, starts)
+
+    def after_base(self, context: tuple[np.ndarray, np.ndarray], fallback: np.ndarray, deterministic: bool = True) -> np.ndarray:
+        """The second half of :meth:`predict`: each row's action, ``(N, 1)``, from the fallback's.
+
+        :param context: the observations and flags :meth:`before_base` returned.
+        :param fallback: the fallback's actions on them.
+        :param deterministic: passed to the learned policy.
+        """
+        obs, starts = context
+        rows = obs.shape[0]
+        assert self._fallback_on is not None and self._calm is not None
         learned, _ = self.learned.predict(obs, episode_start=starts, deterministic=deterministic)
-        fallback, _ = self.fallback.predict(obs, episode_start=starts)
         error = np.abs(obs[:, self.e_index])
         # Hand over outside the bound; hand back after dwell_steps within back * bound.
         self._calm = np.where(error <= self.back * self.bound, self._calm + 1, 0)
         self._fallback_on = np.where(self._fallback_on, self._calm <= self.dwell_steps, error > self.bound)
-        action = np.where(self._fallback_on[:, None], np.reshape(fallback, (rows, 1)), np.reshape(learned, (rows, 1))).astype(np.float32)
-        return (action if np.ndim(observation) == 2 else action[0]), None
+        return np.where(self._fallback_on[:, None], np.reshape(fallback, (rows, 1)), np.reshape(learned, (rows, 1))).astype(np.float32)
