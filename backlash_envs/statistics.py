@@ -148,9 +148,17 @@ def performance_profile(
     pooled = np.concatenate(samples)
     share = (pooled[:, None] <= tau[None, :]).mean(axis=0)
     rng = np.random.default_rng(seed)
-    draws = np.empty((resamples, tau.size))
-    for b in range(resamples):
-        resampled = np.concatenate([sample[rng.integers(0, sample.size, sample.size)] for sample in samples])
-        draws[b] = (resampled[:, None] <= tau[None, :]).mean(axis=0)
+    picks = [np.empty((resamples, sample.size), dtype=np.int64) for sample in samples]
+    for b in range(resamples):  # the draws in the order of one resample after another, seed by seed
+        for pick, sample in zip(picks, samples):
+            pick[b] = rng.integers(0, sample.size, sample.size)
+    # A resample's count under each tau: how often it drew each scenario times the scenario's 0/1
+    # row, summed; integers, exact in float64, so each share equals the resample's mean of 0/1.
+    counts = np.zeros((resamples, tau.size))
+    for pick, sample in zip(picks, samples):
+        offsets = np.arange(resamples)[:, None] * sample.size
+        drawn = np.bincount((pick + offsets).ravel(), minlength=resamples * sample.size).reshape(resamples, sample.size)
+        counts += drawn.astype(np.float64) @ (sample[:, None] <= tau[None, :]).astype(np.float64)
+    draws = counts / pooled.size
     alpha = (1.0 - confidence) / 2.0
     return {"tau": tau, "share": share, "low": np.quantile(draws, alpha, axis=0), "high": np.quantile(draws, 1.0 - alpha, axis=0)}
