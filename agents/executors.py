@@ -5,8 +5,9 @@ A job is a plain function of its inputs that writes its own result folder atomic
 list of such jobs. The executor is a choice, not a second code path: the same function runs in
 each. ``workers=N`` runs the jobs in ``N`` fresh worker processes (spawned, so nothing of the
 caller's threads or torch state is inherited; the function and each job travel by cloudpickle, so
-a lambda or a script's function works too); a worker that dies ends the run with an error naming
-the job, and an interrupt ends the workers with it. ``ray=True`` starts a local Ray instance with one worker per core, bound to loopback only
+a lambda or a script's function works too, and a script that asks for workers guards its entry point
+with ``if __name__ == "__main__":``, as for any spawned process); a worker that dies ends the run
+with an error saying so, and an interrupt ends the workers with it. ``ray=True`` starts a local Ray instance with one worker per core, bound to loopback only
 (Ray's single-machine mode); ``address="HOST:PORT"`` joins an existing cluster (``ray start --head``).
 A task whose worker dies (killed, out of memory) is run again, up to :data:`RETRIES` times: a job
 writes its result atomically and a training job resumes from its checkpoint, so a retry finishes

@@ -212,7 +212,7 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
                         "reason": str(reason),
                     }
                 )
-    return [{"rows": mine + [dict(row) for row in job.reused], "paper": trajectory} for mine, job, trajectory in zip(rows, jobs, paper)]
+    return [{"rows": episodes + [dict(row) for row in job.reused], "paper": run} for episodes, job, run in zip(rows, jobs, paper)]
 
 
 def load_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:

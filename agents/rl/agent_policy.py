@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from agents.rl.config import check_algo
-from agents.rl.deterministic_forward import deterministic_forward
+from agents.rl.deterministic_forward import deterministic_forward, recurrent_deterministic_forward
 from agents.rl.model_files import LEGACY_STATS_FILE, METADATA_FILE, MODEL_FILE, STATS_FILE, check_files, load_model, read_normalization
 
 
@@ -89,6 +89,7 @@ class AgentPolicy:
         self._rows: int | None = None
         # The deterministic action without SB3's per-step overhead, where the policy allows it.
         self._deterministic = None if is_recurrent(model) else deterministic_forward(model.policy)
+        self._recurrent_step = recurrent_deterministic_forward(model.policy) if is_recurrent(model) else None
 
     @classmethod
     def load(cls, folder: str | Path) -> AgentPolicy:
@@ -143,8 +144,27 @@ class AgentPolicy:
             self._recurrent, self._rows, episode_start = None, rows, np.ones(rows, dtype=bool)
         starts = np.zeros(rows, dtype=bool) if episode_start is None else np.asarray(episode_start, dtype=bool).reshape(rows)
         batch = normalised.reshape(rows, -1)
-        action, self._recurrent = self.model.predict(batch, state=self._recurrent, episode_start=starts, deterministic=deterministic)
+        if deterministic and self._recurrent_step is not None:
+            action = self._recurrent_action(batch, starts)
+        else:
+            state = None if self._recurrent is None else tuple(np.asarray(part) for part in self._recurrent)
+            action, self._recurrent = self.model.predict(batch, state=state, episode_start=starts, deterministic=deterministic)
         return np.clip(action, -1.0, 1.0).reshape((1,) if obs.ndim == 1 else (rows, 1))
+
+    def _recurrent_action(self, batch: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        # RecurrentPPO's predict, one step, its LSTM states kept as tensors (the same arithmetic).
+        import torch
+
+        policy = self.model.policy
+        if policy.training:
+            policy.set_training_mode(False)
+        assert self._recurrent_step is not None
+        if self._recurrent is not None and not isinstance(self._recurrent[0], torch.Tensor):
+            self._recurrent = tuple(torch.as_tensor(state, dtype=torch.float32) for state in self._recurrent)
+        with torch.no_grad():
+            output, self._recurrent = self._recurrent_step(torch.as_tensor(batch), self._recurrent, torch.as_tensor(starts))
+        action = output.numpy().reshape(-1, *self.model.action_space.shape)
+        return np.clip(action, self.model.action_space.low, self.model.action_space.high)
 
     def _feed_forward(self, normalised: np.ndarray, deterministic: bool) -> np.ndarray:
         # SB3's ``predict`` without its per-call overhead (the training-mode switch, the space

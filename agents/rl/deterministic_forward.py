@@ -41,6 +41,44 @@ def deterministic_forward(policy: Any) -> Callable[[Any], Any] | None:
     return forward
 
 
+def recurrent_deterministic_forward(policy: Any) -> Callable[[Any, Any, Any], tuple[Any, Any]] | None:
+    """For sb3-contrib's recurrent PPO policy: a function ``(observations, states, starts) ->
+    (actions, states)``, one step of ``policy.predict(obs, state, episode_start, deterministic=True)``
+    with the LSTM's states kept as tensors between steps (``None`` at the start): the same LSTM call
+    (the policy's own ``_process_sequence``), then the actor's layers as for :func:`deterministic_forward`;
+    ``None`` for any other policy.
+
+    :param policy: an SB3 policy (``model.policy``).
+    """
+    import torch
+    from gymnasium import spaces
+    from stable_baselines3.common.distributions import DiagGaussianDistribution, StateDependentNoiseDistribution
+
+    if not hasattr(policy, "lstm_actor") or not isinstance(policy.observation_space, spaces.Box) or policy.squash_output:
+        return None
+    if not isinstance(policy.action_dist, (DiagGaussianDistribution, StateDependentNoiseDistribution)):
+        return None
+    head = [_steps(module) for module in (policy.pi_features_extractor, policy.mlp_extractor.policy_net, policy.action_net)]
+    if any(steps is None for steps in head):
+        return None
+    features, actor = head[0] or [], (head[1] or []) + (head[2] or [])
+    shape = policy.lstm_hidden_state_shape
+
+    def forward(observation: Any, states: Any, starts: Any) -> tuple[Any, Any]:
+        x = observation.float()
+        for step in features:
+            x = step(x)
+        if states is None:  # predict's zeros, one column per row
+            zeros = torch.zeros((shape[0], x.shape[0], shape[2]), dtype=torch.float32)
+            states = (zeros, zeros.clone())
+        latent, states = policy._process_sequence(x, states, starts.float(), policy.lstm_actor)
+        for step in actor:
+            latent = step(latent)
+        return latent, states
+
+    return forward
+
+
 def _actor_chain(policy: Any) -> list[Any] | None:
     import torch
     from gymnasium import spaces
