@@ -23,14 +23,9 @@ def deterministic_forward(policy: Any) -> Callable[[Any], Any] | None:
     :param policy: an SB3 policy (``model.policy``).
     """
     chain = _actor_chain(policy)
-    if chain is None:
+    steps = None if chain is None else _chain_steps(chain)
+    if steps is None:
         return None
-    steps: list[Callable[[Any], Any]] = []
-    for module in chain:
-        flat = _steps(module)
-        if flat is None:
-            return None
-        steps += flat
 
     def forward(observation: Any) -> Any:
         x = observation.float()  # SB3's preprocess_obs of a Box observation
@@ -58,10 +53,9 @@ def recurrent_deterministic_forward(policy: Any) -> Callable[[Any, Any, Any], tu
         return None
     if not isinstance(policy.action_dist, (DiagGaussianDistribution, StateDependentNoiseDistribution)):
         return None
-    head = [_steps(module) for module in (policy.pi_features_extractor, policy.mlp_extractor.policy_net, policy.action_net)]
-    if any(steps is None for steps in head):
+    features, actor = _chain_steps([policy.pi_features_extractor]), _chain_steps([policy.mlp_extractor.policy_net, policy.action_net])
+    if features is None or actor is None:
         return None
-    features, actor = head[0] or [], (head[1] or []) + (head[2] or [])
     shape = policy.lstm_hidden_state_shape
 
     def forward(observation: Any, states: Any, starts: Any) -> tuple[Any, Any]:
@@ -103,6 +97,17 @@ def _actor_chain(policy: Any) -> list[Any] | None:
     return None
 
 
+def _chain_steps(modules: Any) -> list[Callable[[Any], Any]] | None:
+    # The steps of modules applied one after another; None if one of them is not known.
+    steps: list[Callable[[Any], Any]] = []
+    for module in modules:
+        flat = _steps(module)
+        if flat is None:
+            return None
+        steps += flat
+    return steps
+
+
 def _steps(module: Any) -> list[Callable[[Any], Any]] | None:
     import torch
     import torch.nn.functional as F
@@ -111,13 +116,7 @@ def _steps(module: Any) -> list[Callable[[Any], Any]] | None:
     if isinstance(module, FlattenExtractor):
         module = module.flatten
     if isinstance(module, torch.nn.Sequential):
-        steps: list[Callable[[Any], Any]] = []
-        for child in module:
-            flat = _steps(child)
-            if flat is None:
-                return None
-            steps += flat
-        return steps
+        return _chain_steps(module)
     if isinstance(module, torch.nn.Linear):
         return [partial(F.linear, weight=module.weight, bias=module.bias)]
     if isinstance(module, torch.nn.ReLU):
