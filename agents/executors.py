@@ -129,6 +129,8 @@ def _ignore_sigint() -> None:
 
 
 def _run_payload(payload: bytes) -> Any:
+    # Bytes the calling process made a moment ago (_run_in_processes) and sent down the pool's own
+    # pipe, which pickles every argument anyway: never a file, nothing a user was handed.
     function, job = cloudpickle.loads(payload)
     return function(job)
 

@@ -192,7 +192,10 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
     held_out = first.scenarios and not first.reused
     suites = [make_suite("paper")] + ([make_suite(split, first.scenarios) for split in first.splits] if held_out else [])
     for suite in suites:
-        trajectory, metrics = run_suite(first.env_id, first.policy, [job.seed for job in jobs], suite, agents)
+        if len(jobs) == 1:
+            trajectory, metrics = run_suite(first.env_id, first.policy, first.seed, suite, agents[0])
+        else:
+            trajectory, metrics = run_side_by_side(first.env_id, suite, agents)
         size = len(suite)
         for k, job in enumerate(jobs):
             if suite.name == "paper":
@@ -232,32 +235,41 @@ def _layout(agent: Any) -> dict[str, Any]:
 
 
 def run_suite(
-    env_id: str, spec: PolicySpec, seed: int | None | list[int | None], suite: ScenarioSuite, agent: Any = None
+    env_id: str, spec: PolicySpec, seed: int | None, suite: ScenarioSuite, agent: Any = None
 ) -> tuple[dict[str, Any], list[dict[str, float]]]:
     """Every scenario of ``suite`` at once on the native batched env: its trajectories and metrics
     (:func:`backlash_envs.rollout.run_batch`).
 
     An agent carries its observation layout (history, u) and is evaluated on envs that give it that
-    layout; a baseline or factory is built for the suite's env. Several agents of one layout (a
-    list of seeds and a list of agents) run side by side: agent ``k`` on envs ``k * len(suite)`` to
-    ``(k + 1) * len(suite) - 1``, which hold the suite's scenarios in its order.
+    layout; a baseline or factory is built for the suite's env.
 
     :param env_id: the task.
     :param spec: a policy name or a factory.
-    :param seed: the agent's training seed, or one per agent.
+    :param seed: the agent's training seed.
     :param suite: the scenarios.
-    :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory), or a list of them.
+    :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory).
     """
-    agents = agent if isinstance(agent, list) else [agent]
-    seeds = seed if isinstance(seed, list) else [seed]
-    if len(agents) != len(seeds):
-        raise ValueError(f"run_suite needs one seed per agent, got {len(seeds)} seeds for {len(agents)} agents")
-    envs = gym.make_vec(env_id, num_envs=len(suite) * len(agents), vectorization_mode="vector_entry_point", **suite.env_kwargs, **_layout(agents[0]))
-    if agents[0] is None:
-        policy = build_policy(spec, envs, env_id, seeds[0])
-    else:
-        policy = agents[0] if len(agents) == 1 else StackedPolicy(agents, len(suite))
-    return run_batch(envs, policy, list(suite.seeds) * len(agents))
+    envs = _suite_envs(env_id, suite, agent, 1)
+    policy = agent if agent is not None else build_policy(spec, envs, env_id, seed)
+    return run_batch(envs, policy, list(suite.seeds))
+
+
+def run_side_by_side(env_id: str, suite: ScenarioSuite, agents: list[Any]) -> tuple[dict[str, Any], list[dict[str, float]]]:
+    """:func:`run_suite` for several loaded agents of one observation layout at once: agent ``k`` on
+    envs ``k * len(suite)`` to ``(k + 1) * len(suite) - 1``, which hold the suite's scenarios in its
+    order (:class:`~agents.benchmark.policies.StackedPolicy`).
+
+    :param env_id: the task.
+    :param suite: the scenarios.
+    :param agents: the agents.
+    """
+    envs = _suite_envs(env_id, suite, agents[0], len(agents))
+    return run_batch(envs, StackedPolicy(agents, len(suite)), list(suite.seeds) * len(agents))
+
+
+def _suite_envs(env_id: str, suite: ScenarioSuite, agent: Any, copies: int) -> Any:
+    # ``copies`` times the suite's scenarios, with the agent's observation layout.
+    return gym.make_vec(env_id, num_envs=len(suite) * copies, vectorization_mode="vector_entry_point", **suite.env_kwargs, **_layout(agent))
 
 
 def evaluate_suite(
