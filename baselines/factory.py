@@ -1,11 +1,13 @@
-"""``make_policy(name, env, **overrides)``: every baseline by name, with its preset for the env."""
+"""``make_policy(name, env, **overrides)``: every baseline by name, with its preset for the env's task."""
 
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections.abc import Callable
 from typing import Any
 
+from backlash_envs.registration import RANDOMIZED_IDS
 from backlash_envs.validation import check_choice
 from baselines import presets
 from baselines.classical import PID, Zero
@@ -18,7 +20,7 @@ from baselines.scheme1_aw import SchemeIAW
 from baselines.scheme2 import SchemeII
 from baselines.scheme2_aw import SchemeIIAW
 
-#: name -> (class, presets by env id, the constants used for an env without a preset).
+#: name -> (class, presets by task (its base id), the constants used for an env of no task).
 BASELINES: dict[str, tuple[Callable[..., BaselinePolicy], dict[str, Any], Any]] = {
     "scheme1": (SchemeI, presets.SCHEME_I, SchemeIConstants()),
     "scheme2": (SchemeII, presets.SCHEME_II, SchemeIIConstants()),
@@ -36,27 +38,49 @@ PRIVILEGED = ("oracle",)
 POLICY_NAMES = tuple(BASELINES)
 
 
-def preset_constants(name: str, env_id: str | None) -> Any:
-    """The preset constants of baseline ``name`` for ``env_id`` (the generic ones if it has none).
+class GenericPresetWarning(UserWarning):
+    """A baseline built for an env of no known task: it runs with the generic constants."""
+
+
+def preset_constants(name: str, task: str | None) -> Any:
+    """The preset constants of baseline ``name`` for ``task`` (the generic ones if it has none).
 
     :param name: a baseline name.
-    :param env_id: the env id, or ``None``.
+    :param task: a task's base id (:func:`~baselines.policy.task_of`; a ``Randomized`` id stands for
+        its base), or ``None``.
     """
-    _, by_env, generic = BASELINES[check_policy_name(name)]
-    return generic if env_id is None else by_env.get(env_id, generic)
+    _, by_task, generic = BASELINES[check_policy_name(name)]
+    if task is None:
+        return generic
+    return by_task.get(RANDOMIZED_IDS.get(task, task), generic)
 
 
 def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
-    """Build baseline ``name`` for ``env`` from its preset, with constants overridden by keyword.
+    """Build baseline ``name`` for ``env`` from the preset of the env's task, with constants
+    overridden by keyword.
+
+    The task is the env's plant (:func:`~baselines.policy.task_of`), so every way of making an env of
+    a task gets its preset: the base or ``Randomized`` id, ``gym.make`` with keywords, ``make_vec``,
+    the native batched env, an SB3 ``VecEnv``, ``BacklashTrackingEnv(plant=...)``. An env of a
+    plant of no task (a user's) gets the generic constants, with a :class:`GenericPresetWarning`.
+    The policy answers in the env's action space: ``v`` on the env, ``v / v_max`` on one that scales
+    actions from [-1, 1] (the SB3 adapter, ``RescaleAction``).
 
     :param name: one of :data:`POLICY_NAMES`.
     :param env: the env (or SB3 VecEnv) the policy will act on.
     :param overrides: constants to replace (``memberships=5`` for five memberships per input).
     :raises ValueError: on an unknown name or constant, or an invalid value.
     """
-    cls, _, _ = BASELINES[check_policy_name(name)]
+    cls, _, generic = BASELINES[check_policy_name(name)]
     facts = EnvFacts.of(env)
-    constants = preset_constants(name, facts.env_id)
+    constants = preset_constants(name, facts.task)
+    if facts.task is None and generic is not None:
+        warnings.warn(
+            f"make_policy({name!r}): the env's plant ({type(unwrapped_env(env).plant).__name__}) is of no known task, so the generic "
+            f"{type(generic).__name__}() constants are used; pass yours as keywords, e.g. make_policy({name!r}, env, k=(...))",
+            GenericPresetWarning,
+            stacklevel=2,
+        )
     if constants is None:
         if overrides:
             raise ValueError(f"policy {name!r} takes no constants, got {sorted(overrides)}")

@@ -12,9 +12,12 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from backlash_envs.array_ops import SCALAR
+from backlash_envs.plants import PLANTS
+from backlash_envs.registration import PAPER_SCENARIOS
 
 State = dict[str, list[Any]]
 
@@ -29,6 +32,10 @@ class EnvFacts:
     :param dt: the control period, s.
     :param v_max: the action bound.
     :param ratio: the nominal slope ratio ``r = m_r / m_l`` (Assumption 2).
+    :param task: the base id of the task whose plant the env drives (:func:`task_of`), ``None`` for
+        a plant of no known task; the presets follow it, whatever id or wrapper made the env.
+    :param action_bound: the bound of the action space the policy answers in: ``v_max`` on the env
+        itself, 1 on an env that takes actions in [-1, 1] (the SB3 adapter, ``RescaleAction``).
     """
 
     env_id: str | None
@@ -37,6 +44,8 @@ class EnvFacts:
     dt: float
     v_max: float
     ratio: float
+    task: str | None = None
+    action_bound: float | None = None
 
     @classmethod
     def of(cls, env: Any) -> EnvFacts:
@@ -56,12 +65,47 @@ class EnvFacts:
             dt=float(base.dt),
             v_max=float(base.v_max),
             ratio=float(base.nominal_backlash.ratio),
+            task=task_of(base.plant),
+            action_bound=action_bound(env, float(base.v_max)),
         )
+
+
+def task_of(plant: Any) -> str | None:
+    """The base id of the task whose plant ``plant`` is (its exact class: the paper's Example 1, the
+    arm, the motor-driven arm), or ``None`` for a plant of no task (a user's, or a subclass).
+
+    :param plant: the env's plant.
+    """
+    for env_id, kwargs in PAPER_SCENARIOS.items():
+        if type(plant) is PLANTS[kwargs["plant"]]:
+            return env_id
+    return None
+
+
+def action_bound(env: Any, v_max: float) -> float:
+    """The bound of the (symmetric) action space ``env`` takes: ``v_max`` for a backlash env, 1 for
+    one that scales actions in [-1, 1] to ``v`` (the SB3 adapter of the batched env, ``RescaleAction``).
+
+    :param env: the env the policy acts on, as the user passes it.
+    :param v_max: the backlash env's action bound.
+    :raises ValueError: if the action space is not a symmetric interval.
+    """
+    space = getattr(env, "single_action_space", None)
+    space = getattr(env, "action_space", None) if space is None else space
+    low, high = getattr(space, "low", None), getattr(space, "high", None)
+    if low is None or high is None:
+        return v_max
+    bound = float(np.max(high))
+    if not (np.all(np.asarray(high) == bound) and np.all(np.asarray(low) == -bound) and 0.0 < bound < math.inf):
+        raise ValueError(
+            f"a baseline acts on a symmetric action space [-b, b] with 0 < b < inf (b = v_max, or 1 when scaled); got low {low}, high {high}"
+        )
+    return bound
 
 
 def unwrapped_env(env: Any) -> Any:
     """The backlash env behind ``env``: the batched env behind the SB3 adapter, the first env of a
-    ``SyncVectorEnv`` or an SB3 ``DummyVecEnv``, or ``env.unwrapped``.
+    ``SyncVectorEnv``, an ``AsyncVectorEnv`` (a copy from its worker) or an SB3 ``VecEnv``, or ``env.unwrapped``.
 
     :param env: a Gymnasium env or vector env, or an SB3 ``VecEnv``.
     """
@@ -69,6 +113,8 @@ def unwrapped_env(env: Any) -> Any:
         return env.get_attr("unwrapped", [0])[0]
     if hasattr(env, "envs"):  # a Gymnasium SyncVectorEnv
         return env.envs[0].unwrapped
+    if isinstance(env, gym.vector.AsyncVectorEnv):
+        return env.get_attr("unwrapped")[0]
     return getattr(env, "unwrapped", env)
 
 
@@ -93,6 +139,9 @@ class BaselinePolicy(ABC):
         self._layout: tuple[bool, int] | None = None
         self._failed = np.zeros(0, dtype=bool)
         self.failure_reasons: dict[int, str] = {}
+        bound = facts.v_max if facts.action_bound is None else facts.action_bound
+        #: ``v`` to the env's action units: ``None`` when the env takes ``v`` itself.
+        self._action_gain = None if bound == facts.v_max else bound / facts.v_max
 
     def required_entries(self) -> list[str]:
         """The observation entries the controller reads (default: states and ``yr, yr_d1``)."""
@@ -149,7 +198,9 @@ class BaselinePolicy(ABC):
         :param state: ignored (the adaptive state lives in the policy, one per row).
         :param episode_start: per-row flags; a true flag resets that row first.
         :param deterministic: ignored (the controllers are deterministic).
-        :return: the action, shape ``(1,)`` or ``(N, 1)``, float32, and ``None``.
+        :return: the action in the env's action space, shape ``(1,)`` or ``(N, 1)``, and ``None``: ``v``
+            in ``[-v_max, v_max]`` as float32, or on an env whose actions are scaled from [-1, 1], ``v / v_max``
+            as float64 (the float32 ``v`` scaled, so that the env's ``a * v_max`` gives it back).
         :raises ValueError: on a wrong shape or a non-finite observation.
         """
         obs = observation if isinstance(observation, np.ndarray) else np.asarray(observation, dtype=np.float64)
@@ -172,12 +223,18 @@ class BaselinePolicy(ABC):
             v = self.control({name: values[i] for name, i in self._index.items()}, self._state, SCALAR)
             if not math.isfinite(v):
                 raise FloatingPointError(f"{type(self).__name__} computed a non-finite input v = {v}")
-            return np.array([min(max(v, -bound), bound)], dtype=np.float32), None
+            action = np.array([min(max(v, -bound), bound)], dtype=np.float32)
+            return action if self._action_gain is None else self._scaled(action), None
         with np.errstate(all="ignore"):
             v = self.control({name: values[:, i] for name, i in self._index.items()}, self._state, np) + np.zeros(rows)
         self.fail_rows(~np.isfinite(v), f"{type(self).__name__} computed a non-finite input v")
-        v = np.where(self._failed, 0.0, v)
-        return np.clip(v, -bound, bound).astype(np.float32).reshape(rows, 1), None
+        action = np.clip(np.where(self._failed, 0.0, v), -bound, bound).astype(np.float32).reshape(rows, 1)
+        return action if self._action_gain is None else self._scaled(action), None
+
+    def _scaled(self, action: np.ndarray) -> np.ndarray:
+        # float64, so that the env's scaling back (a * v_max) gives the float32 v the env itself would
+        # get to within one float64 rounding, not one float32 rounding (which a closed loop amplifies).
+        return action.astype(np.float64) * float(self._action_gain or 1.0)
 
     def _fresh_state(self, single: bool, rows: int) -> State:
         if single:

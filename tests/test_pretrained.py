@@ -57,12 +57,16 @@ def test_the_checks_catch_a_corrupted_or_swapped_model():
         for parameter in corrupted.model.policy.parameters():
             parameter.mul_(1.0 + 1e-3 * torch.randn(parameter.shape, generator=generator))
     assert probe_error(corrupted, probe) > 10 * PROBE_RTOL
-    swapped_key = next((other for other in others if other[1] == env_id), None)
-    if swapped_key is not None:
+    swapped_keys = [other for other in others if other[:2] == (algo, env_id)]
+    assert swapped_keys
+    caught_by_band = []
+    for swapped_key in swapped_keys:
         swapped = load_pretrained(*swapped_key)
-        assert probe_error(swapped, probe) > 10 * PROBE_RTOL
+        assert probe_error(swapped, probe) > 10 * PROBE_RTOL  # the probe tells every other seed apart
         _, metrics = paper_episode(swapped, env_id)
-        assert not all(within_band(metrics[name], band[name]) for name in BAND_METRICS)
+        caught_by_band.append(not all(within_band(metrics[name], band[name]) for name in BAND_METRICS))
+    # The band is the coarse check (two seeds may track the paper's scenario alike): it catches some.
+    assert any(caught_by_band)
 
 
 def test_within_band_widens_by_half_the_width_and_two_percent():

@@ -5,16 +5,20 @@
 # out-of-distribution split was run: bound = 2 x the 99th percentile, over the 5 SAC seeds x 50
 # validation scenarios, of each episode's max |e| on t >= 5 s (Example 1: 0.0190 -> 0.038, rounded
 # to 0.04; the arm: 0.0120 -> 0.024, rounded to 0.025): in distribution the learned policy keeps the
-# wheel. back = 0.5 and dwell = 1 s are round values, not tuned.
+# wheel. back = 0.5 and dwell = 1 s are round values, not tuned. fallback_digest: the digest of
+# the fallback's constants the bound was chosen with (agents.rl.residual.base_record); loading
+# refuses a fallback built with other constants.
 backlash_envs/Example1-v0:
   learned: sac
   fallback: scheme1_aw
+  fallback_digest: c56f8c6d9bc6c3c8
   bound: 0.04
   back: 0.5
   dwell: 1.0
 backlash_envs/RobotArm-v0:
   learned: sac
   fallback: scheme1_aw
+  fallback_digest: 056f2c7d011286bc
   bound: 0.025
   back: 0.5
   dwell: 1.0

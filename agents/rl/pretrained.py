@@ -104,6 +104,7 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
     """
     import gymnasium as gym
 
+    from agents.rl.residual import check_base
     from agents.rl.simplex import SimplexPolicy
     from backlash_envs.tracking_env import unwrap_tracking_env
     from baselines import make_policy
@@ -115,9 +116,13 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
     learned = load_pretrained(settings["learned"], task, seed)
     env = gym.make(task)
     inner = unwrap_tracking_env(env)
+    fallback = make_policy(settings["fallback"], env)
+    if "fallback_digest" in settings:
+        recorded = {"name": settings["fallback"], "digest": settings["fallback_digest"]}
+        check_base(recorded, settings["fallback"], fallback, f"{name}'s supervisor for {task} (agents/hyperparams/{name}.yml)")
     policy = SimplexPolicy(
         learned,
-        make_policy(settings["fallback"], env),
+        fallback,
         inner.obs_names.index("e"),
         inner.dt,
         settings["bound"],

@@ -15,6 +15,9 @@ at zero (:func:`zero_residual`), so before it has learnt anything the policy *is
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import json
 from typing import Any
 
 import gymnasium as gym
@@ -220,12 +223,48 @@ class ResidualAgentPolicy:
         return combine(v_base.astype(np.float64), action, self.scale, self.v_max).astype(np.float32)
 
 
+def base_record(name: str, policy: Any) -> dict[str, Any]:
+    """What a learned policy's base (or fallback) controller was built with, for its metadata: the
+    name, the constants and their digest (the first 16 hex digits of the SHA-256 of both as JSON).
+
+    :param name: the baseline's name.
+    :param policy: the baseline, as :func:`baselines.make_policy` built it.
+    """
+    constants = getattr(policy, "constants", None)
+    values = None if constants is None else json.loads(json.dumps(dataclasses.asdict(constants)))
+    digest = hashlib.sha256(json.dumps({"name": name, "constants": values}, sort_keys=True).encode()).hexdigest()[:16]
+    return {"name": name, "constants": values, "digest": digest}
+
+
+def check_base(recorded: dict[str, Any] | None, name: str, policy: Any, what: str) -> None:
+    """Refuse to run a learned policy on a base other than the one it was made with.
+
+    :param recorded: the base record of its metadata (:func:`base_record`); ``None`` for a folder
+        written before bases were recorded (nothing to check).
+    :param name: the base's name.
+    :param policy: the base as built now.
+    :param what: the learned policy, as the error names it.
+    :raises ValueError: naming both digests when they differ.
+    """
+    if recorded is None:
+        return
+    current = base_record(name, policy)
+    if current["digest"] != recorded["digest"]:
+        given = f" {recorded['constants']}" if recorded.get("constants") is not None else ""
+        raise ValueError(
+            f"{what} was made on base {recorded['name']} with constants {recorded['digest']}, but {name} is built here with "
+            f"{current['digest']} (the task's preset changed?): make it again on this base, or build the base with the recorded constants{given}"
+        )
+
+
 def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
     """A residual agent with its base inside, the base built for the task without history.
 
     :param agent: the agent on the residual task.
     :param metadata: the run's settings: ``env_id``, ``base``, ``residual_scale`` and ``env_kwargs``
-        (their observation keywords: ``observe_u`` shapes the base's env too, ``history`` only the agent's).
+        (their observation keywords: ``observe_u`` shapes the base's env too, ``history`` only the
+        agent's), and ``base_constants`` (:func:`base_record`), which the base built here must match.
+    :raises ValueError: if the base built here is not the one recorded.
     """
     from agents.rl.validation import observation_kwargs
     from baselines import make_policy
@@ -235,7 +274,11 @@ def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
     task = gym.make(base_env_id(metadata["env_id"]), **shape)
     history = ObservationHistory(unwrap_tracking_env(task).obs_names, lags) if lags else None
     base_key = (metadata["base"], base_env_id(metadata["env_id"]), repr(sorted(shape.items())))
-    return ResidualAgentPolicy(agent, make_policy(metadata["base"], task), metadata["residual_scale"], history, base_key)
+    base = make_policy(metadata["base"], task)
+    check_base(
+        metadata.get("base_constants"), metadata["base"], base, f"the residual agent ({metadata.get('algo', 'agent')}, seed {metadata.get('seed')})"
+    )
+    return ResidualAgentPolicy(agent, base, metadata["residual_scale"], history, base_key)
 
 
 def zero_residual(model: Any) -> None:

@@ -32,7 +32,7 @@ from agents.rl.loading import load_agent
 from agents.rl.locks import folder_lock
 from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
 from agents.rl.progress import ProgressBar
-from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, with_base, zero_residual
+from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, base_record, with_base, zero_residual
 from agents.rl.validation import ValidationCallback, observation_kwargs
 from agents.rl.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
@@ -198,7 +198,7 @@ def _train(
         "v_max": v_max,
         "policy": config.policy,
         "selected": {"split": "validation", **best},
-        **({"base": config.residual, "residual_scale": config.residual_scale} if config.residual is not None else {}),
+        **(_base_settings(config) if config.residual is not None else {}),
         "versions": _versions(),
         "commit": _commit(),
     }
@@ -207,6 +207,14 @@ def _train(
     record_evaluation(staging, metadata)
     staging.rename(out)
     return metadata
+
+
+def _base_settings(config: TrainingConfig) -> dict[str, Any]:
+    # The base the training envs were wrapped with: the preset of the task (the Randomized id's too).
+    from baselines import make_policy
+
+    base = make_policy(str(config.residual), gym.make(config.env_id))
+    return {"base": config.residual, "residual_scale": config.residual_scale, "base_constants": base_record(str(config.residual), base)}
 
 
 def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, Any]]:
