@@ -8,16 +8,27 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agents.executors import WorkerDied
-from agents.rl.config import ALGOS
+# Nothing heavy at start-up: each command imports what it runs (``--help``, ``list``, an argument
+# error and a controller's ``score`` never import torch), and Ctrl-C is caught from the first line of
+# :func:`main` on.
 
 
 def _train(args: argparse.Namespace) -> int:
+    from agents.rl.config import check_algo, load_config
+    from backlash_envs.suites import check_training_seed
+
+    # The arguments first, before torch: a mistake costs no import.
+    check_algo(args.algo)
+    config = load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale)
+    for seed in args.seeds if args.seeds is not None else [args.seed]:
+        check_training_seed(seed)
+
     import torch
 
     from agents.rl.grid import TrainJob, train_grid
-    from agents.rl.training import train
+    from agents.rl.training import check_budget, model_class_of, train
 
+    check_budget(args.timesteps if args.timesteps is not None else config.n_timesteps, *model_class_of(args.algo, config), config.n_envs)
     command = "backlash " + " ".join(sys.argv[1:])
     name = f"runs/{'residual_' if args.residual else ''}{args.algo}-{args.env.split('/')[-1]}"
     if args.seeds is None and not (args.ray or args.address):
@@ -43,10 +54,6 @@ def _train(args: argparse.Namespace) -> int:
             f"max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}"
         )
         return 0
-    from agents.rl.config import check_algo, load_config
-
-    check_algo(args.algo)
-    load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale)
     out = Path(args.out or name)
     seeds = args.seeds if args.seeds is not None else [args.seed]
     jobs = [
@@ -66,14 +73,22 @@ def _train(args: argparse.Namespace) -> int:
     ]
     for result in train_grid(jobs, ray=args.ray, address=args.address, progress=not args.no_progress):
         state = "already there, skipped" if result["skipped"] else f"trained in {result['wall_time_s']} s"
-        print(f"seed {result['seed']}: {result['out']} ({state})")
+        print(f"seed {result['seed']}: {result['out']} ({state})" + (f"; warning: {result['warning']}" if result.get("warning") else ""))
     return 0
 
 
+def env_id(value: str) -> str:
+    """An env id as typed: the package's own ids may leave out their namespace (``Example1-v0``).
+
+    :param value: the id.
+    """
+    return value if "/" in value else f"backlash_envs/{value}"
+
+
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of every subcommand."""
-    from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS
-    from baselines.experiments.simulation import add_run_arguments
+    """The argument parser of every subcommand (it imports no simulation, no NumPy and no torch)."""
+    from agents.rl.names import ALGOS
+    from baselines.experiments.arguments import add_run_arguments
 
     parser = argparse.ArgumentParser(prog="backlash", description="Backlash envs, the paper's controllers and RL agents.")
     commands = parser.add_subparsers(dest="command", required=True)
@@ -82,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = commands.add_parser("train", help="train an SB3 agent")
     train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    train.add_argument("--env", required=True, help=f"one of {', '.join(ALL_ENV_IDS)}")
+    train.add_argument("--env", required=True, type=env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)")
     train.add_argument("--timesteps", type=int, help="budget (default: the hyperparameter file's n_timesteps)")
     train.add_argument("--seed", type=int, default=0, help="training seed, in [0, 2**31) (default 0)")
     train.add_argument("--seeds", type=int, nargs="+", help="a grid: one run per seed, into OUT/seed<k>; finished seeds are skipped")
@@ -98,12 +113,12 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.set_defaults(run=_train)
 
-    evaluate = commands.add_parser("evaluate", help="evaluate policies on the evaluation suite")
-    _suite_arguments(evaluate, ENV_IDS)
+    evaluate = commands.add_parser("evaluate", help="evaluate policies on the held-out suites and print the tables")
+    _suite_arguments(evaluate)
     evaluate.set_defaults(run=_evaluate)
 
-    compare = commands.add_parser("compare", help="compare every policy on both envs: table, CSV, plot")
-    _suite_arguments(compare, ENV_IDS)
+    compare = commands.add_parser("compare", help="compare every policy on every task: tables, CSV, plots")
+    _suite_arguments(compare)
     compare.add_argument("--out", default="results", help="folder for results.csv, results.md and the plot (default results)")
     compare.add_argument("--force", action="store_true", help="write into a non-empty --out")
     compare.add_argument(
@@ -117,7 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
     score.add_argument(
         "policy", metavar="SPEC", help="package.module:factory, path/to/file.py:factory, a published name, a model folder or a built-in name"
     )
-    score.add_argument("--envs", nargs="+", default=list(ENV_IDS), help=f"task ids (default: {' '.join(ENV_IDS)})")
+    _envs_argument(score)
     _scenarios_argument(score)
     _splits_argument(score)
     score.add_argument("--out", help="also write results.csv (the columns of compare's), episodes.csv and card.md into this new folder")
@@ -139,15 +154,21 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--address", help="run the jobs on the Ray cluster at HOST:PORT (ray start --head)")
 
 
-def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) -> None:
-    from agents.rl.config import AGENT_NAMES
-    from baselines import POLICY_NAMES
+def _envs_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--envs",
+        nargs="+",
+        type=env_id,
+        help="task ids, with or without their namespace: Example1-v0 RobotArm-v0 MotorArm-v0 (default: every task; backlash list)",
+    )
 
-    parser.add_argument("--envs", nargs="+", default=list(env_ids), help=f"task ids (default: {' '.join(env_ids)})")
+
+def _suite_arguments(parser: argparse.ArgumentParser) -> None:
+    _envs_argument(parser)
     parser.add_argument(
         "--policies",
         nargs="+",
-        help=f"policies among {' '.join(POLICY_NAMES + AGENT_NAMES)}, model folders, package.module:factory, path/to/file.py:factory, "
+        help="baselines and agents by name (backlash list), model folders, package.module:factory, path/to/file.py:factory, "
         "or names published under the entry-point group backlash_envs.policies (default: every baseline and every shipped agent)",
     )
     _scenarios_argument(parser)
@@ -157,31 +178,25 @@ def _suite_arguments(parser: argparse.ArgumentParser, env_ids: tuple[str, ...]) 
 
 
 def _workers_argument(parser: argparse.ArgumentParser) -> None:
-    from agents.executors import available_cores
-
-    cores = available_cores()
     parser.add_argument(
         "--workers",
         type=int,
-        default=cores,
-        help=f"worker processes that run the jobs, one per core (default: this machine's {cores}; 1: in this process; ignored with --ray or --address)",
+        help="worker processes that run the jobs, one per core (default: this machine's cores; 1: in this process; ignored with --ray or --address)",
     )
 
 
 def _splits_argument(parser: argparse.ArgumentParser) -> None:
-    from backlash_envs.suites import EVALUATION_SPLITS
-
     parser.add_argument(
         "--splits",
         nargs="+",
         default=["test"],
         metavar="SPLIT",
-        help=f"held-out splits: {' '.join(EVALUATION_SPLITS)}, or all (default: test; the others lie off the training distribution)",
+        help="held-out splits (backlash list), or all (default: test; the others lie off the training distribution)",
     )
 
 
 def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
-    from agents.benchmark.jobs import DEFAULT_SCENARIOS
+    from agents.benchmark.settings import DEFAULT_SCENARIOS
 
     parser.add_argument(
         "--scenarios",
@@ -195,11 +210,14 @@ def _list(args: argparse.Namespace) -> int:
     from agents.benchmark.policies import published_policies
     from agents.rl.config import SUPERVISED_AGENTS
     from agents.rl.pretrained import available_pretrained
+    from agents.rl.names import ALGOS
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
+    from backlash_envs.suites import EVALUATION_SPLITS
     from baselines import POLICY_NAMES
 
     print("envs:      " + ", ".join(ENV_IDS) + " (the paper's scenarios)")
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
+    print("splits:    " + ", ".join(EVALUATION_SPLITS) + " (held out; --splits all: every one)")
     print("baselines: " + ", ".join(POLICY_NAMES))
     print("agents:    " + ", ".join(ALGOS) + "; residual agents: backlash train --residual BASE; supervised: " + ", ".join(SUPERVISED_AGENTS))
     published = published_policies()
@@ -289,25 +307,46 @@ def _terminate(signum: int, frame: Any) -> None:
     raise Terminated
 
 
+def _fill_defaults(args: argparse.Namespace) -> None:
+    # The defaults that need the package (its tasks, this machine's cores), once a command runs.
+    if getattr(args, "envs", ()) is None:
+        from backlash_envs.registration import ENV_IDS
+
+        args.envs = list(ENV_IDS)
+    if getattr(args, "workers", 1) is None:
+        from agents.executors import available_cores
+
+        args.workers = available_cores()
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line. An error ends in one line and status 2; SIGINT (Ctrl-C) and SIGTERM in
-    one line and status 130 and 143, after the command has removed what it had not finished (its
-    staging folder: nothing left looks like a result).
+    one line and status 130 and 143, at any moment from start-up on, after the command has removed
+    what it had not finished (its staging folder: nothing left looks like a result).
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else argv
+    command = next((word for word in words if not word.startswith("-")), "")
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
-        return int(args.run(args))
-    except (ValueError, FileNotFoundError, FileExistsError, WorkerDied) as error:
-        parser.exit(2, f"backlash {args.command}: error: {error}\n")
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        command = args.command
+        _fill_defaults(args)
+        try:
+            return int(args.run(args))
+        except Exception as error:
+            from agents.executors import WorkerDied
+
+            if isinstance(error, (ValueError, FileNotFoundError, FileExistsError, WorkerDied)):
+                parser.exit(2, f"backlash {args.command}: error: {error}\n")
+            raise
     except KeyboardInterrupt:
-        sys.stderr.write(f"\nbacklash {args.command}: interrupted (SIGINT); {_what_was_kept(args.command)}\n")
+        sys.stderr.write(f"\nbacklash {command}: interrupted (SIGINT); {_what_was_kept(command)}\n".replace("backlash :", "backlash:"))
         return 130
     except Terminated:
-        sys.stderr.write(f"\nbacklash {args.command}: terminated (SIGTERM); {_what_was_kept(args.command)}\n")
+        sys.stderr.write(f"\nbacklash {command}: terminated (SIGTERM); {_what_was_kept(command)}\n".replace("backlash :", "backlash:"))
         return 143
     finally:
         signal.signal(signal.SIGTERM, previous)

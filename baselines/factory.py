@@ -64,7 +64,8 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
     the native batched env, an SB3 ``VecEnv``, ``BacklashTrackingEnv(plant=...)``. An env of a
     plant of no task (a user's) gets the generic constants, with a :class:`GenericPresetWarning`.
     The policy answers in the env's action space: ``v`` on the env, ``v / v_max`` on one that scales
-    actions from [-1, 1] (the SB3 adapter, ``RescaleAction``).
+    actions from [-1, 1] (the SB3 adapter, ``RescaleAction``); and it starts a row afresh when the
+    env starts a new episode there (:meth:`~baselines.policy.BaselinePolicy.follow_episodes`).
 
     :param name: one of :data:`POLICY_NAMES`.
     :param env: the env (or SB3 VecEnv) the policy will act on.
@@ -84,15 +85,17 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
     if constants is None:
         if overrides:
             raise ValueError(f"policy {name!r} takes no constants, got {sorted(overrides)}")
-        return cls(facts)
+        policy = cls(facts)
+        policy.follow_episodes(env)
+        return policy
     valid = [item.name for item in dataclasses.fields(constants)]
     unknown = sorted(set(overrides) - set(valid))
     if unknown:
         raise ValueError(f"unknown constants {unknown} for policy {name!r}; valid: {valid}")
     constants = dataclasses.replace(constants, **overrides)
-    if name in PRIVILEGED:
-        return cls(facts, constants, _privileged_source(env))
-    return cls(facts, constants)
+    policy = cls(facts, constants, _privileged_source(env)) if name in PRIVILEGED else cls(facts, constants)
+    policy.follow_episodes(env)
+    return policy
 
 
 def _privileged_source(env: Any) -> Any:
@@ -111,4 +114,9 @@ def check_policy_name(name: str) -> str:
     :param name: the name to check.
     :raises ValueError: listing the valid names otherwise.
     """
+    if name not in POLICY_NAMES and isinstance(name, str):
+        raise ValueError(
+            f"unknown policy {name!r}; baselines: {', '.join(POLICY_NAMES)} "
+            f"(a learned agent such as sac or ppo is loaded with agents.load_pretrained({name!r}, env_id, seed=0))"
+        )
     return check_choice("policy", name, POLICY_NAMES)

@@ -8,6 +8,7 @@ row, resets rows on ``episode_start`` and answers ``predict``.
 from __future__ import annotations
 
 import math
+import weakref
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import Any
@@ -139,6 +140,9 @@ class BaselinePolicy(ABC):
         self._layout: tuple[bool, int] | None = None
         self._failed = np.zeros(0, dtype=bool)
         self.failure_reasons: dict[int, str] = {}
+        #: The env whose episodes the rows follow (:meth:`follow_episodes`), and which rows were mid-episode.
+        self._episode_env: Any = None
+        self._running: np.ndarray | None = None
         bound = facts.v_max if facts.action_bound is None else facts.action_bound
         #: ``v`` to the env's action units: ``None`` when the env takes ``v`` itself.
         self._action_gain = None if bound == facts.v_max else bound / facts.v_max
@@ -163,6 +167,37 @@ class BaselinePolicy(ABC):
     def reset(self) -> None:
         """Reset the adaptive state of every row."""
         self._layout = None
+        self._running = None
+
+    def follow_episodes(self, env: Any) -> None:
+        """Start a row afresh when ``env`` starts a new episode in it, as ``episode_start`` would: the
+        hand-written loop ``obs, _ = env.reset()`` then ``predict(obs)`` needs no ``reset()`` between
+        episodes. It reads the step count of the backlash env behind ``env`` (a single env, for a
+        single observation; the native batched env, for its whole batch); with any other batch it
+        does nothing (SB3's loops pass ``episode_start``). :func:`~baselines.make_policy` calls it.
+
+        :param env: the env the policy was built for.
+        """
+        base = unwrapped_env(env)
+        self._episode_env = weakref.ref(base) if hasattr(base, "_steps") and not isinstance(env, gym.vector.AsyncVectorEnv) else None
+        self._running = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # A weak reference does not pickle: a copy sent elsewhere follows no env.
+        return {**self.__dict__, "_episode_env": None}
+
+    def _restarted_rows(self, single: bool, rows: int) -> np.ndarray | None:
+        # The rows that were mid-episode at the last call and are at step 0 of the followed env now.
+        env = None if self._episode_env is None else self._episode_env()
+        steps = None if env is None else env._steps  # the env's step count in its episode
+        if single and isinstance(steps, int):
+            running = np.array([steps > 0])
+        elif not single and isinstance(steps, np.ndarray) and steps.shape == (rows,):
+            running = steps > 0
+        else:
+            return None
+        previous, self._running = self._running, running
+        return None if previous is None or previous.shape != running.shape else previous & ~running
 
     @property
     def failed(self) -> np.ndarray:
@@ -196,7 +231,8 @@ class BaselinePolicy(ABC):
 
         :param observation: raw env observation(s).
         :param state: ignored (the adaptive state lives in the policy, one per row).
-        :param episode_start: per-row flags; a true flag resets that row first.
+        :param episode_start: per-row flags; a true flag resets that row first (as does a new
+            episode of the env the policy follows, :meth:`follow_episodes`).
         :param deterministic: ignored (the controllers are deterministic).
         :return: the action in the env's action space, shape ``(1,)`` or ``(N, 1)``, and ``None``: ``v``
             in ``[-v_max, v_max]`` as float32, or on an env whose actions are scaled from [-1, 1], ``v / v_max``
@@ -212,12 +248,16 @@ class BaselinePolicy(ABC):
         values = obs.tolist() if single else obs.astype(np.float64)
         if not (all(map(math.isfinite, values)) if single else np.isfinite(values).all()):
             raise ValueError("observation must be finite")
+        restarted = None if self._episode_env is None else self._restarted_rows(single, rows)
         if self._layout != (single, rows):
             self._state = self._fresh_state(single, rows)
             self._layout = (single, rows)
             self._failed, self.failure_reasons = np.zeros(0 if single else rows, dtype=bool), {}
-        elif episode_start is not None:
-            self._reset_rows(np.asarray(episode_start, dtype=bool).reshape(-1), single)
+        else:
+            if episode_start is not None:
+                self._reset_rows(np.asarray(episode_start, dtype=bool).reshape(-1), single)
+            if restarted is not None:
+                self._reset_rows(restarted, single)
         bound = self.facts.v_max
         if single:
             v = self.control({name: values[i] for name, i in self._index.items()}, self._state, SCALAR)

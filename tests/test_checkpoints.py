@@ -83,7 +83,7 @@ def test_restored_state_equals_the_saved_one(tmp_path):
     from agents.rl.checkpoints import read_checkpoint, restore_checkpoint, save_checkpoint
     from agents.rl.config import load_config
     from agents.rl.training import make_training_env, model_class_of
-    from agents.rl.validation import ValidationCallback
+    from agents.rl.validation_callback import ValidationCallback
 
     config = load_config("sac", ENV, tiny_sac(tmp_path))
     venv = make_training_env(config, 0)

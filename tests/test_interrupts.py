@@ -89,3 +89,24 @@ def test_sigterm_ends_in_one_line_with_status_143(command, tmp_path):
     kept = "nothing unfinished was kept" + ("" if command != "train" else " but the last checkpoint; the same command resumes from it")
     assert stderr.strip().splitlines()[-1] == f"backlash {command}: terminated (SIGTERM); {kept}"
     assert not out.exists()
+
+
+def test_sigint_at_any_moment_of_start_up_and_work_is_one_line(tmp_path):
+    # 1, 3 and 6 s after start: in the imports, in the first jobs, in the work. All nine run at once.
+    started = {}
+    for command in ("compare", "train", "score"):
+        for delay in (1.0, 3.0, 6.0):
+            argv = [str(BACKLASH), *COMMANDS[command], "--out", str(tmp_path / f"{command}-{delay}")]
+            if command == "compare":
+                argv.remove("--no-progress")
+            started[(command, delay)] = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    begin = time.time()
+    for (command, delay), process in sorted(started.items(), key=lambda item: item[0][1]):
+        time.sleep(max(0.0, begin + delay - time.time()))
+        process.send_signal(signal.SIGINT)
+    for (command, delay), process in started.items():
+        _, stderr = process.communicate(timeout=120)
+        assert process.returncode == 130, (command, delay, stderr)
+        assert "Traceback" not in stderr, (command, delay, stderr)
+        assert stderr.strip().splitlines()[-1].startswith(f"backlash {command}: interrupted (SIGINT)"), (command, delay, stderr)
+        assert not (tmp_path / f"{command}-{delay}").exists()

@@ -158,3 +158,63 @@ def test_an_asymmetric_action_space_is_refused_in_one_line():
     env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1-v0"), 0.0, 1.0)
     with pytest.raises(ValueError, match=r"symmetric action space \[-b, b\]"):
         make_policy("pid", env)
+
+
+def _episode(env, policy, seed, steps=300):
+    obs, _ = env.reset(seed=seed)
+    actions = []
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        actions.append(action.copy())
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            break
+    return np.concatenate(actions)
+
+
+@pytest.mark.parametrize("name", ["scheme1_aw", "scheme2", "pid"])
+def test_a_hand_written_loop_starts_the_controller_afresh_at_each_reset(name):
+    env = gym.make("backlash_envs/Example1Randomized-v0", duration=3.0)
+    policy = make_policy(name, env)
+    first = _episode(env, policy, seed=5)
+    again = _episode(env, policy, seed=5)  # no reset(), no episode_start: the env's new episode is enough
+    np.testing.assert_array_equal(first, again)
+    # The same with reset() (the documented call), and with a fresh policy.
+    policy.reset()
+    np.testing.assert_array_equal(_episode(env, policy, seed=5), first)
+    np.testing.assert_array_equal(_episode(env, make_policy(name, env), seed=5), first)
+
+
+def test_a_policy_following_no_stepped_env_keeps_its_state():
+    # Built on a template env that is never stepped, used on another: nothing resets behind its back.
+    template, env = gym.make("backlash_envs/Example1-v0"), gym.make("backlash_envs/Example1-v0", duration=3.0)
+    policy = make_policy("scheme1_aw", template)
+    first, carried = _episode(env, policy, seed=0), _episode(env, policy, seed=0)
+    assert not np.array_equal(first, carried)  # the adaptive state carried over, as before
+    policy.reset()
+    np.testing.assert_array_equal(_episode(env, policy, seed=0), first)
+
+
+def test_the_native_batched_env_restarts_each_row_with_its_episode():
+    envs = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=3, vectorization_mode="vector_entry_point", duration=2.0)
+    policy = make_policy("scheme1_aw", envs)
+
+    def run():
+        obs, _ = envs.reset(seed=[1, 2, 3])
+        actions = []
+        for _ in range(150):
+            action, _ = policy.predict(obs)
+            actions.append(action)
+            obs, *_ = envs.step(action)
+        return np.stack(actions)
+
+    np.testing.assert_array_equal(run(), run())
+
+
+def test_a_policy_pickles_without_its_env():
+    import pickle
+
+    env = gym.make("backlash_envs/Example1-v0")
+    policy = pickle.loads(pickle.dumps(make_policy("scheme1_aw", env)))
+    obs, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(policy.predict(obs)[0], make_policy("scheme1_aw", env).predict(obs)[0])

@@ -19,6 +19,7 @@ import gymnasium as gym
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.benchmark.policies import PolicySpec, StackedPolicy, build_policy, check_policy, spec_kind, spec_name
 from agents.benchmark.reuse import read_episodes, reusable_rows
+from agents.benchmark.settings import DEFAULT_SCENARIOS as DEFAULT_SCENARIOS  # re-exported
 from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
@@ -29,9 +30,6 @@ from backlash_envs.rollout import run_batch
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from backlash_envs.validation import check_choice
 from baselines import POLICY_NAMES
-
-#: Held-out test scenarios per job by default.
-DEFAULT_SCENARIOS = 100
 
 
 @dataclass(frozen=True)
@@ -177,8 +175,8 @@ def evaluate_jobs(jobs: tuple[EvaluationJob, ...]) -> list[dict[str, Any]]:
     :param jobs: the jobs.
     :return: one result per job, as :func:`evaluate_job` returns it.
     """
-    with one_torch_thread():
-        agents = [load_agent(job.policy, job.env_id, job.seed) for job in jobs]
+    agents = [load_agent(job.policy, job.env_id, job.seed) for job in jobs]  # torch is imported only by a policy that uses it
+    with one_torch_thread(if_imported=True):
         layouts = {repr(_layout(agent)) for agent in agents}
         if len(jobs) > 1 and len(layouts) > 1:  # seeds trained on different observations: one at a time
             return [_evaluate_jobs((job,), [agent])[0] for job, agent in zip(jobs, agents)]

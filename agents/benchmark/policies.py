@@ -72,6 +72,8 @@ def spec_kind(spec: PolicySpec) -> str:
         return "factory"
     if Path(spec).is_dir():
         return "folder"
+    if spec.endswith(".py"):
+        raise ValueError(f"policy {spec!r}: a file needs the name of its factory after a colon, e.g. {spec}:make_policy")
     published = ", ".join(published_policies()) or "none installed"
     raise ValueError(
         f"unknown policy {spec!r}; valid: {', '.join(POLICY_NAMES + AGENT_NAMES + tuple(SUPERVISED_AGENTS))}, a model folder written by backlash train, "
@@ -122,10 +124,24 @@ def _load_file(path: Path) -> Any:
     sys.modules[name] = module
     try:
         loader.loader.exec_module(module)
+    except Exception as error:
+        del sys.modules[name]
+        raise ValueError(f"policy file {_where_it_failed(path, error)}: {type(error).__name__}: {error}") from None
     except BaseException:
         del sys.modules[name]
         raise
     return module
+
+
+def _where_it_failed(path: Path, error: Exception) -> str:
+    # ``file:line`` of the user's file where importing it failed: the syntax error's line, or the
+    # last frame of the traceback that lies in the file.
+    if isinstance(error, SyntaxError) and error.lineno is not None:
+        return f"{path}:{error.lineno}"
+    import traceback
+
+    lines = [frame.lineno for frame in traceback.extract_tb(error.__traceback__) if Path(frame.filename).resolve() == path.resolve()]
+    return f"{path}:{lines[-1]}" if lines else str(path)
 
 
 def check_policy(spec: PolicySpec) -> PolicySpec:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -43,10 +44,17 @@ def observation_scaling(normalizer: Any, size: int) -> tuple[np.ndarray, np.ndar
 
 
 @contextmanager
-def one_torch_thread() -> Iterator[None]:
+def one_torch_thread(if_imported: bool = False) -> Iterator[None]:
     """Run inference on one torch thread, restoring the count after: small MLPs on small batches are
     fastest so (threads contend with each other and with the env), and independent jobs run in
-    parallel as processes instead (:mod:`agents.executors`)."""
+    parallel as processes instead (:mod:`agents.executors`).
+
+    :param if_imported: do nothing unless torch is imported already (the policies were loaded and
+        none of them uses torch: a controller's run never imports it).
+    """
+    if if_imported and "torch" not in sys.modules:
+        yield
+        return
     import torch
 
     threads = torch.get_num_threads()

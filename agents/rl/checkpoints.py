@@ -41,7 +41,7 @@ def save_checkpoint(folder: Path, model: Any, venv: Any, validation: Any, run: d
     :param folder: the run's partial folder.
     :param model: the SB3 model.
     :param venv: its training ``VecEnv`` (a ``VecNormalize``).
-    :param validation: the run's :class:`~agents.rl.validation.ValidationCallback`.
+    :param validation: the run's :class:`~agents.rl.validation_callback.ValidationCallback`.
     :param run: what identifies the run (a resumed run must have the same).
     :param elapsed: the run's training time so far, s.
     :return: the checkpoint's folder.

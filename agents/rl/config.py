@@ -10,18 +10,15 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.rl.names import AGENT_NAMES as AGENT_NAMES  # re-exported: the names live where nothing is imported
+from agents.rl.names import ALGOS as ALGOS
+from agents.rl.names import RESIDUAL_AGENTS as RESIDUAL_AGENTS
+from agents.rl.names import SUPERVISED_AGENTS as SUPERVISED_AGENTS
 from agents.rl.residual import DEFAULT_SCALE
 from backlash_envs.registration import ALL_ENV_IDS
 from backlash_envs.validation import check_choice, check_positive
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
-ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
-#: Shipped residual agents by name -> the algorithm that trained them (on top of a baseline).
-RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
-#: Every shipped agent's name.
-AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
-#: Supervised agents (:mod:`agents.rl.simplex`): name -> the shipped agents that drive under a fallback controller.
-SUPERVISED_AGENTS = {"simplex_sac": "sac"}
 
 #: Keys of RL Zoo's format that describe the run rather than the algorithm.
 RUN_KEYS = {

@@ -33,7 +33,8 @@ from agents.rl.locks import folder_lock
 from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
 from agents.rl.progress import ProgressBar
 from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, base_record, with_base, zero_residual
-from agents.rl.validation import ValidationCallback, observation_kwargs
+from agents.rl.validation import observation_kwargs
+from agents.rl.validation_callback import ValidationCallback
 from agents.rl.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
 from backlash_envs.suites import check_training_seed
@@ -108,6 +109,11 @@ def train(
     """
     config = load_config(algo, env_id, hyperparams, residual, residual_scale)
     seed = check_training_seed(seed)
+    budget = int(timesteps if timesteps is not None else config.n_timesteps)
+    if budget < 1:
+        raise ValueError(f"timesteps must be >= 1, got {budget}")
+    model_class, algo_kwargs = model_class_of(algo, config)
+    check_budget(budget, model_class, algo_kwargs, config.n_envs)
     out = Path(out)
     with folder_lock(out, wait):
         if out.exists():
@@ -127,8 +133,7 @@ def _train(
     command: str | None,
 ) -> dict[str, Any]:
     budget = int(timesteps if timesteps is not None else config.n_timesteps)
-    if budget < 1:
-        raise ValueError(f"timesteps must be >= 1, got {budget}")
+    model_class, algo_kwargs = model_class_of(algo, config)
     staging = out.parent / f".{out.name}.partial"
     run = {
         "algo": algo,
@@ -143,7 +148,6 @@ def _train(
         shutil.rmtree(staging, ignore_errors=True)
         staging.mkdir(parents=True)
     venv = make_training_env(config, seed)
-    model_class, algo_kwargs = model_class_of(algo, config)
     model = model_class(
         config.policy,
         venv,
@@ -202,11 +206,47 @@ def _train(
         "versions": _versions(),
         "commit": _commit(),
     }
+    if best["diverged_rate"] >= 1.0:
+        metadata["warning"] = (
+            f"the selected model (step {best['timesteps']}) diverged on every validation scenario: it has not learnt to track; "
+            "train longer or check the hyperparameters"
+        )
+        print(f"warning: {out}: {metadata['warning']}", file=sys.stderr)
     metadata["files"] = file_digests(staging)
     (staging / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
     record_evaluation(staging, metadata)
     staging.rename(out)
     return metadata
+
+
+def check_budget(budget: int, model_class: Any, algo_kwargs: dict[str, Any], n_envs: int) -> None:
+    """Refuse a budget with which the algorithm would never update its networks.
+
+    :param budget: the run's env steps.
+    :param model_class: the SB3 class.
+    :param algo_kwargs: its keywords (``learning_starts``, ``n_steps``; else the class's defaults).
+    :param n_envs: the envs stepped together.
+    :raises ValueError: with the numbers, for an off-policy budget at or below ``learning_starts``,
+        or an on-policy one below one rollout (``n_steps x n_envs``).
+    """
+    import inspect
+
+    defaults: dict[str, Any] = {}
+    for cls in reversed(model_class.__mro__):  # a subclass (SmoothSAC) passes its parents' keywords on
+        if "__init__" in vars(cls):
+            defaults.update({name: p.default for name, p in inspect.signature(cls.__init__).parameters.items() if p.default is not p.empty})
+    if "learning_starts" in defaults:
+        starts = int(algo_kwargs.get("learning_starts", defaults["learning_starts"]))
+        if budget <= starts:
+            raise ValueError(
+                f"timesteps {budget} is at or below learning_starts {starts}: no gradient step would run; give --timesteps above {starts}"
+            )
+    elif "n_steps" in defaults:
+        rollout = int(algo_kwargs.get("n_steps", defaults["n_steps"])) * n_envs
+        if budget < rollout:
+            raise ValueError(
+                f"timesteps {budget} is below one rollout (n_steps x n_envs = {rollout}): no update would run; give --timesteps of at least {rollout}"
+            )
 
 
 def _base_settings(config: TrainingConfig) -> dict[str, Any]:

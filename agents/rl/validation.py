@@ -3,24 +3,21 @@
 Every ``interval`` env steps the model being trained acts on the validation scenarios of its task
 (the native batched env, deterministic actions, the training run's current normalisation), and
 the curve gains a point: env steps, rmse_ss IQM (a diverged episode counts as +inf), divergence
-rate, median tv_rate. The best point's model is kept; it is the one a training run ships.
+rate, median tv_rate. The best point's model is kept (:class:`~agents.rl.validation_callback.ValidationCallback`);
+it is the one a training run ships.
 """
 
 from __future__ import annotations
 
 import csv
-import shutil
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.rl.model_files import MODEL_FILE, STATS_FILE, write_normalization
 from backlash_envs.registration import base_env_id
 from backlash_envs.rollout import run_batch
-from backlash_envs.statistics import iqm
 from backlash_envs.suites import make_suite
 
 CURVE_FILE = "learning_curve.csv"
@@ -47,6 +44,8 @@ def score_policy(policy: Any, env_id: str, count: int | None = None, env_kwargs:
     :param count: scenarios (default: the whole list).
     :param env_kwargs: observation keywords of the policy (``history``, ``observe_u``).
     """
+    from backlash_envs.statistics import iqm
+
     suite = make_suite("validation", count)
     kwargs = {**suite.env_kwargs, **observation_kwargs(env_kwargs)}
     envs = gym.make_vec(base_env_id(env_id), num_envs=len(suite), vectorization_mode="vector_entry_point", **kwargs)
@@ -54,76 +53,6 @@ def score_policy(policy: Any, env_id: str, count: int | None = None, env_kwargs:
     rmse = np.array([np.inf if m["diverged"] else m["rmse_ss"] for m in metrics])
     rates = np.array([np.inf if m["diverged"] else m["tv_rate"] for m in metrics])
     return {"rmse_ss_iqm": iqm(rmse), "diverged_rate": float(trajectory["diverged"].mean()), "tv_rate_median": float(np.median(rates))}
-
-
-class ValidationCallback(BaseCallback):
-    """Score the model on the validation list every ``interval`` steps; keep the best model.
-
-    :param env_id: the id trained on.
-    :param make_policy: ``model, venv -> policy`` with raw-observation ``predict`` (the normalisation applied).
-    :param interval: env steps between points.
-    :param best_dir: where the best model and its normalisation are saved.
-    :param count: validation scenarios per point.
-    :param env_kwargs: the run's env keywords (the observation ones are kept).
-    :param after_point: called with the callback after each point reached during training (the run's checkpoint).
-    """
-
-    def __init__(
-        self,
-        env_id: str,
-        make_policy: Any,
-        interval: int,
-        best_dir: Path,
-        count: int | None = None,
-        env_kwargs: dict[str, Any] | None = None,
-        after_point: Any = None,
-    ) -> None:
-        super().__init__()
-        self.after_point = after_point
-        self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
-        self.env_kwargs = observation_kwargs(env_kwargs)
-        self.curve: list[dict[str, float]] = []
-        self.best: dict[str, float] | None = None
-        self._next = interval
-
-    def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.interval
-            self.evaluate()
-            if self.after_point is not None:
-                self.after_point(self)
-        return True
-
-    def _on_training_end(self) -> None:
-        if not self.curve or self.curve[-1]["timesteps"] != self.num_timesteps:
-            self.evaluate()
-
-    def evaluate(self) -> None:
-        """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences)."""
-        point = {
-            "timesteps": int(self.num_timesteps),
-            **score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count, self.env_kwargs),
-        }
-        self.curve.append(point)
-        # Written at every point, so a long run's progress can be read while it trains.
-        self.write_curve(self.best_dir.parent)
-        key = (point["diverged_rate"], point["rmse_ss_iqm"])
-        if self.best is None or key < (self.best["diverged_rate"], self.best["rmse_ss_iqm"]):
-            self.best = point
-            shutil.rmtree(self.best_dir, ignore_errors=True)
-            self.best_dir.mkdir(parents=True)
-            self.model.save(self.best_dir / MODEL_FILE)
-            write_normalization(self.training_env, self.best_dir / STATS_FILE)
-
-    def write_curve(self, folder: Path) -> None:
-        """Write ``learning_curve.csv``.
-
-        :param folder: the model folder.
-        """
-        with open(Path(folder) / CURVE_FILE, "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(CURVE_COLUMNS))
-            writer.writeheader()
-            writer.writerows(self.curve)
 
 
 def read_curve(folder: str | Path) -> list[dict[str, float]]:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 from typing import Any
 
 import gymnasium as gym
@@ -12,6 +11,7 @@ import backlash_envs  # noqa: F401  (registers the env ids)
 from backlash_envs.metrics import episode_metrics
 from backlash_envs.tracking_env import unwrap_tracking_env
 from backlash_envs.wrappers import TrajectoryRecorder
+from baselines.experiments.arguments import add_run_arguments as add_run_arguments  # re-exported
 from baselines.factory import make_policy
 
 
@@ -46,13 +46,3 @@ def simulate(env_id: str, policy_name: str, seed: int = 0, env_kwargs: dict[str,
     }
 
 
-def add_run_arguments(parser: argparse.ArgumentParser, out_help: str) -> None:
-    """The arguments every simulation command shares: ``--out``, ``--dt``, ``--duration``, ``--force``.
-
-    :param parser: the command's parser.
-    :param out_help: what ``--out`` receives.
-    """
-    parser.add_argument("--out", required=True, help=f"{out_help} (must be new or empty)")
-    parser.add_argument("--dt", type=float, default=1e-3, help="control period, s (default 1e-3)")
-    parser.add_argument("--duration", type=float, default=40.0, help="episode length, s (default 40)")
-    parser.add_argument("--force", action="store_true", help="write into a non-empty --out")

@@ -1,0 +1,85 @@
+"""Model selection while training: the SB3 callback that scores the model on the validation list
+every ``interval`` steps (:func:`agents.rl.validation.score_policy`) and keeps the best model."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+from pathlib import Path
+from typing import Any
+
+from stable_baselines3.common.callbacks import BaseCallback
+
+from agents.rl import validation
+from agents.rl.model_files import MODEL_FILE, STATS_FILE, write_normalization
+from agents.rl.validation import CURVE_COLUMNS, CURVE_FILE
+
+
+class ValidationCallback(BaseCallback):
+    """Score the model on the validation list every ``interval`` steps; keep the best model.
+
+    :param env_id: the id trained on.
+    :param make_policy: ``model, venv -> policy`` with raw-observation ``predict`` (the normalisation applied).
+    :param interval: env steps between points.
+    :param best_dir: where the best model and its normalisation are saved.
+    :param count: validation scenarios per point.
+    :param env_kwargs: the run's env keywords (the observation ones are kept).
+    :param after_point: called with the callback after each point reached during training (the run's checkpoint).
+    """
+
+    def __init__(
+        self,
+        env_id: str,
+        make_policy: Any,
+        interval: int,
+        best_dir: Path,
+        count: int | None = None,
+        env_kwargs: dict[str, Any] | None = None,
+        after_point: Any = None,
+    ) -> None:
+        super().__init__()
+        self.after_point = after_point
+        self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
+        self.env_kwargs = observation_kwargs(env_kwargs)
+        self.curve: list[dict[str, float]] = []
+        self.best: dict[str, float] | None = None
+        self._next = interval
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self._next:
+            self._next += self.interval
+            self.evaluate()
+            if self.after_point is not None:
+                self.after_point(self)
+        return True
+
+    def _on_training_end(self) -> None:
+        if not self.curve or self.curve[-1]["timesteps"] != self.num_timesteps:
+            self.evaluate()
+
+    def evaluate(self) -> None:
+        """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences)."""
+        point = {
+            "timesteps": int(self.num_timesteps),
+            **validation.score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count, self.env_kwargs),
+        }
+        self.curve.append(point)
+        # Written at every point, so a long run's progress can be read while it trains.
+        self.write_curve(self.best_dir.parent)
+        key = (point["diverged_rate"], point["rmse_ss_iqm"])
+        if self.best is None or key < (self.best["diverged_rate"], self.best["rmse_ss_iqm"]):
+            self.best = point
+            shutil.rmtree(self.best_dir, ignore_errors=True)
+            self.best_dir.mkdir(parents=True)
+            self.model.save(self.best_dir / MODEL_FILE)
+            write_normalization(self.training_env, self.best_dir / STATS_FILE)
+
+    def write_curve(self, folder: Path) -> None:
+        """Write ``learning_curve.csv``.
+
+        :param folder: the model folder.
+        """
+        with open(Path(folder) / CURVE_FILE, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(CURVE_COLUMNS))
+            writer.writeheader()
+            writer.writerows(self.curve)
