@@ -137,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     _splits_argument(score)
     score.add_argument("--out", help="also write results.csv (the columns of compare's), episodes.csv and card.md into this new folder")
     score.add_argument("--force", action="store_true", help="write into a non-empty --out")
-    _workers_argument(score)
+    _workers_argument(score, ray=False)
     score.add_argument("--no-progress", action="store_true", help="no progress bar")
     score.set_defaults(run=_score)
 
@@ -177,11 +177,12 @@ def _suite_arguments(parser: argparse.ArgumentParser) -> None:
     _workers_argument(parser)
 
 
-def _workers_argument(parser: argparse.ArgumentParser) -> None:
+def _workers_argument(parser: argparse.ArgumentParser, ray: bool = True) -> None:
     parser.add_argument(
         "--workers",
         type=int,
-        help="worker processes that run the jobs, one per core (default: this machine's cores; 1: in this process; ignored with --ray or --address)",
+        help="worker processes that run the jobs, one per core (default: this machine's cores; 1: in this process"
+        + ("; ignored with --ray or --address)" if ray else ")"),
     )
 
 

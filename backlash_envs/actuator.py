@@ -60,10 +60,10 @@ class AsymmetricBacklash:
 
     @classmethod
     def from_spec(cls, spec: AsymmetricBacklash | Mapping[str, float]) -> AsymmetricBacklash:
-        """Build from an instance (returned as is) or a mapping with keys ``m_l, m_r, b_l, b_r``.
+        """Build from an instance (returned as is) or a mapping with all four keys ``m_l, m_r, b_l, b_r``.
 
         :param spec: an :class:`AsymmetricBacklash` or a mapping of its four parameters.
-        :raises ValueError: on unknown keys or invalid values.
+        :raises ValueError: on unknown or missing keys, or invalid values.
         """
         if isinstance(spec, cls):
             return spec
@@ -72,6 +72,9 @@ class AsymmetricBacklash:
         unknown = set(spec) - {"m_l", "m_r", "b_l", "b_r"}
         if unknown:
             raise ValueError(f"backlash has unknown keys {sorted(unknown)}; accepted: m_l, m_r, b_l, b_r")
+        missing = [key for key in ("m_l", "m_r", "b_l", "b_r") if key not in spec]
+        if missing:
+            raise ValueError(f"backlash lacks {missing}: a mapping gives all of m_l, m_r, b_l, b_r (or pass an AsymmetricBacklash)")
         return cls(**spec)
 
     @property

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import dataclasses
+import difflib
+import inspect
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -14,7 +16,7 @@ from gymnasium import spaces
 from backlash_envs.actuator import AsymmetricBacklash, backlash_update
 from backlash_envs.array_ops import FLOAT_ERRORS, SCALAR
 from backlash_envs.integrators import rk4_hold
-from backlash_envs.plants import StrictFeedbackPlant, make_plant
+from backlash_envs.plants import PLANTS, StrictFeedbackPlant, make_plant
 from backlash_envs.randomization import DomainRandomization
 from backlash_envs.references import make_reference
 from backlash_envs.rewards import TrackingReward
@@ -74,8 +76,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Starting State
 
-    ``x = x0`` (the paper's: ``(0.5, 0.4)`` for Example 1, ``(0.3, 0.1)`` for the arm), ``u = 0``,
-    ``v = 0``, ``t = 0``; with ``randomize``, backlash, ``x0`` and sine reference drawn from their
+    ``x = x0`` (the paper's: ``(0.5, 0.4)`` for Example 1, ``(0.3, 0.1)`` for the arm; ``(0.3, 0.1, 0)``
+    for the motor-driven arm, at rest current), ``u = 0``, ``v = 0``, ``t = 0``; with ``randomize``, backlash, ``x0`` and sine reference drawn from their
     ranges with the env's generator. ``reset(options={"x0": x})`` starts from ``x`` instead.
 
     ## Episode End
@@ -113,7 +115,8 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ranges, absolute ``(low, high)`` or relative ``("scale" / "shift", low, high)`` (:class:`~backlash_envs.randomization.DomainRandomization`); with another reference family, its own parameters' ranges |
     | ``render_mode``     | None                         | ``"rgb_array"``: y and y_r, e, v and u, and the u-v loop |
 
-    Invalid values raise ``ValueError`` naming the parameter and its accepted range. The variants
+    Invalid values raise ``ValueError`` naming the parameter and its accepted range; an unknown
+    keyword names itself and the nearest valid one, and a ``backlash`` mapping gives all four keys. The variants
     (``input_delay``, ``disturbance``, ``quantization``, ``backlash_drift``) are off by default; their
     numeric parameters (the load's, the drift rate) are numbers or ``(low, high)`` ranges drawn at
     every reset, after the randomisation's draws; the out-of-distribution splits of
@@ -157,6 +160,7 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         **plant_params: float,
     ) -> None:
+        check_keywords(plant, plant_params)
         self.plant = make_plant(plant, **plant_params)
         n = self.plant.n
         self.nominal_backlash = AsymmetricBacklash() if backlash is None else AsymmetricBacklash.from_spec(backlash)
@@ -372,3 +376,27 @@ def unwrap_tracking_env(env: gym.Env) -> BacklashTrackingEnv:
     if not isinstance(inner, BacklashTrackingEnv):
         raise TypeError(f"env must be a backlash_envs env (a BacklashTrackingEnv under its wrappers), got {type(inner).__name__}")
     return inner
+
+
+def check_keywords(plant: Any, params: Mapping[str, Any]) -> None:
+    """Refuse a keyword that is neither the env's nor its named plant's, suggesting the nearest valid one.
+
+    :param plant: the env's ``plant`` argument (a name of :data:`~backlash_envs.plants.PLANTS`, or an
+        instance, which takes no keywords).
+    :param params: the keywords left over for the plant.
+    :raises ValueError: naming the first unknown keyword, the nearest valid one and every accepted one.
+    """
+    if not params or (isinstance(plant, str) and plant not in PLANTS):
+        return  # an unknown plant name is make_plant's error
+    accepted = [] if not isinstance(plant, str) else [name for name in inspect.signature(PLANTS[plant]).parameters]
+    unknown = [name for name in params if name not in accepted]
+    if not unknown:
+        return
+    env_keywords = [name for name in inspect.signature(BacklashTrackingEnv).parameters if name != "plant_params"]
+    near = difflib.get_close_matches(unknown[0], env_keywords + accepted, n=1)
+    owner = f"plant {plant!r}" if isinstance(plant, str) else "a plant instance"
+    raise ValueError(
+        f"unknown keyword {unknown[0]!r}"
+        + (f"; did you mean {near[0]!r}?" if near else "")
+        + f" (the env takes {', '.join(env_keywords)}; {owner} takes {', '.join(accepted) or 'none'})"
+    )

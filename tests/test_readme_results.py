@@ -79,6 +79,7 @@ def test_the_readme_and_the_results_page_hold_every_block():
         "memory_ablation",
         "residual",
         "mutation",
+        "holds_everywhere",
     ):
         assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
     # The README keeps the headline table; the results page has every one, and the figures they show.
@@ -87,3 +88,35 @@ def test_the_readme_and_the_results_page_hold_every_block():
     for figures in FIGURES.values():
         for name in figures:
             assert f"figures/{name}" in page and (FIGURE_DIR / name).is_file()
+
+
+def test_the_readme_counts_the_cells_that_hold_from_the_shipped_results():
+    # The count the README prints is the comparison's own, on the rows backlash score ships.
+    import re
+
+    from agents.benchmark.score import SHIPPED_RESULTS
+    from agents.benchmark.summary import read_summary
+    from agents.benchmark.tables import holds_everywhere
+
+    readme = TARGETS[0].read_text()
+    block = re.search(r"<!-- results:holds_everywhere -->\n(.*?)\n<!-- /results:holds_everywhere -->", readme, re.S)
+    assert block is not None and block.group(1) == holds_everywhere(read_summary(SHIPPED_RESULTS))
+
+
+def test_holds_everywhere_counts_by_the_stated_rule():
+    from agents.benchmark.tables import holds_everywhere
+
+    def row(env, policy, split, diverged, rmse, tv):
+        return {"env": env, "policy": policy, "split": split, "diverged_rate": diverged, "rmse_ss_iqm": rmse, "tv_rate_median": tv}
+
+    summary = [
+        row("a/A-v0", "scheme1_aw", "test", 0.0, 0.02, 100.0),
+        row("a/A-v0", "simplex_sac", "test", 0.0, 0.01, 150.0),  # exactly at both bounds: met
+        row("a/A-v0", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
+        row("a/A-v0", "simplex_sac", "noise", 0.01, 0.001, 10.0),  # one divergence: missed
+        row("a/B-v0", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
+        row("a/B-v0", "simplex_sac", "noise", 0.0, 0.0101, 10.0),  # above half the error: missed
+    ]
+    assert holds_everywhere(summary) == "`simplex_sac` meets it on 1 of the 3 split x task cells and misses on `noise` (A-v0, B-v0)."
+    assert holds_everywhere(summary[:2]) == "`simplex_sac` meets it on 1 of the 1 split x task cells."
+    assert holds_everywhere([row("a/A-v0", "pid", "test", 0.0, 0.1, 1.0)]) == ""

@@ -14,7 +14,7 @@ from agents.benchmark.jobs import check_splits, evaluate_suite, plan_jobs
 from agents.benchmark.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.benchmark.policies import PolicySpec
 from agents.benchmark.summary import summarize, write_csv
-from agents.benchmark.tables import markdown_table, matrix_tables
+from agents.benchmark.tables import holds_everywhere, markdown_table, matrix_tables
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
@@ -82,6 +82,7 @@ def _write(
     if len(splits) > 1:
         matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
         (staging / "matrix.md").write_text(matrix)
+        (staging / "holds_everywhere.md").write_text(holds_everywhere(summary) + "\n")
         table = table + "\n" + matrix
     for env_id in env_ids:
         name = env_id.split("/")[-1]

@@ -136,6 +136,7 @@ def regenerate(out: Path) -> dict[str, Path]:
             "held_out": out / "robustness" / "held_out.md",
             "comparison": out / "comparison" / "results.md",
             "matrix": out / "comparison" / "matrix.md",
+            "holds_everywhere": out / "comparison" / "holds_everywhere.md",
             "learning_curves": out / "learning-curves" / "learning_curves.md",
             "benchmarks": out / "benchmarks.md",
         }

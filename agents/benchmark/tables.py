@@ -111,3 +111,36 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
                 label = policy_label(next(entry for entry in rows if entry["policy"] == name))
                 lines.append(f"| {label} | " + " | ".join(show(cell[name, split]) if (name, split) in cell else "n/a" for split in splits) + " |")
     return "\n".join(lines) + "\n"
+
+
+#: The target of a policy that holds everywhere, against ``scheme1_aw`` on the same task and split:
+#: no divergence, at most this share of its rmse_ss IQM, at most this multiple of its median tv_rate.
+HOLDS_ERROR, HOLDS_ACTIVITY = 0.5, 1.5
+
+
+def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac", reference: str = "scheme1_aw") -> str:
+    """The sentence that counts the split x task cells where ``policy`` meets the target of a policy
+    that holds everywhere (:data:`HOLDS_ERROR`, :data:`HOLDS_ACTIVITY`, no divergence) against
+    ``reference``, and names the misses; empty if the summary has no cell of ``policy``.
+
+    :param summary: the comparison's rows (:func:`agents.benchmark.summary.summarize`, or ``results.csv`` read back).
+    :param policy: the policy judged.
+    :param reference: the controller it is judged against.
+    """
+    rows = {(entry["env"], entry["policy"], entry["split"]): entry for entry in summary}
+    cells = [(env, split) for env, name, split in rows if name == policy and (env, reference, split) in rows]
+    misses: dict[str, list[str]] = {}
+    for env, split in cells:
+        mine, theirs = rows[(env, policy, split)], rows[(env, reference, split)]
+        met = (
+            mine["diverged_rate"] == 0.0
+            and mine["rmse_ss_iqm"] <= HOLDS_ERROR * theirs["rmse_ss_iqm"]
+            and mine["tv_rate_median"] <= HOLDS_ACTIVITY * theirs["tv_rate_median"]
+        )
+        if not met:
+            misses.setdefault(split, []).append(env.split("/")[-1])
+    if not cells:
+        return ""
+    met_count = len(cells) - sum(map(len, misses.values()))
+    missed = "; ".join(f"`{split}` ({', '.join(envs)})" for split, envs in misses.items())
+    return f"`{policy}` meets it on {met_count} of the {len(cells)} split x task cells" + (f" and misses on {missed}." if misses else ".")

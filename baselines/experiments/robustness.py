@@ -1,7 +1,7 @@
 """Robustness of the baselines, three ways, each a table and a plot:
 
 - the paper's schemes over backlash width 0.5x to 2x, slope ratio (both orders of the slopes) and
-  other references, on both envs (``robustness.md``, at ``--dt``, default 1e-3);
+  other references, on the paper's two envs (``robustness.md``, at ``--dt``, default 1e-3);
 - every baseline against the initial error ``e(0)`` from -2 to 2 (``initial_error.md``, at the
   envs' default ``dt = 0.01``; :mod:`baselines.experiments.initial_error`);
 - every baseline over the 100 held-out randomised scenarios of the test list, at ``dt = 0.01`` and
