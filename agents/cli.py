@@ -97,7 +97,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     train = commands.add_parser("train", help="train an SB3 agent")
     train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    train.add_argument("--env", required=True, type=env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)")
+    train.add_argument(
+        "--env", required=True, type=env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)"
+    )
     train.add_argument("--timesteps", type=int, help="budget (default: the hyperparameter file's n_timesteps)")
     train.add_argument("--seed", type=int, default=0, help="training seed, in [0, 2**31) (default 0)")
     train.add_argument("--seeds", type=int, nargs="+", help="a grid: one run per seed, into OUT/seed<k>; finished seeds are skipped")
@@ -210,8 +212,8 @@ def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
 def _list(args: argparse.Namespace) -> int:
     from agents.benchmark.policies import published_policies
     from agents.rl.config import SUPERVISED_AGENTS
-    from agents.rl.pretrained import available_pretrained
     from agents.rl.names import ALGOS
+    from agents.rl.pretrained import available_pretrained
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
     from backlash_envs.suites import EVALUATION_SPLITS
     from baselines import POLICY_NAMES

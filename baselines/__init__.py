@@ -27,7 +27,10 @@ _HOMES = {
     "PRIVILEGED": "baselines.factory",
     "make_policy": "baselines.factory",
     "BaselinePolicy": "baselines.policy",
-    **{name: "baselines.constants" for name in ("OracleConstants", "PIDConstants", "SchemeIAWConstants", "SchemeIConstants", "SchemeIIAWConstants", "SchemeIIConstants")},
+    **{
+        name: "baselines.constants"
+        for name in ("OracleConstants", "PIDConstants", "SchemeIAWConstants", "SchemeIConstants", "SchemeIIAWConstants", "SchemeIIConstants")
+    },
 }
 
 __all__ = [

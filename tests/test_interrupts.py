@@ -101,7 +101,7 @@ def test_sigint_at_any_moment_of_start_up_and_work_is_one_line(tmp_path):
                 argv.remove("--no-progress")
             started[(command, delay)] = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     begin = time.time()
-    for (command, delay), process in sorted(started.items(), key=lambda item: item[0][1]):
+    for (_, delay), process in sorted(started.items(), key=lambda item: item[0][1]):
         time.sleep(max(0.0, begin + delay - time.time()))
         process.send_signal(signal.SIGINT)
     for (command, delay), process in started.items():

@@ -31,7 +31,10 @@ def test_an_off_policy_budget_at_or_below_learning_starts_is_refused(tmp_path, c
         cli.main(["train", "--algo", "sac", "--env", EX1, "--timesteps", "3000", "--out", str(tmp_path / "m"), "--no-progress"])
     assert stopped.value.code == 2
     message = capsys.readouterr().err.strip()
-    assert message == "backlash train: error: timesteps 3000 is at or below learning_starts 5000: no gradient step would run; give --timesteps above 5000"
+    assert (
+        message
+        == "backlash train: error: timesteps 3000 is at or below learning_starts 5000: no gradient step would run; give --timesteps above 5000"
+    )
     assert not (tmp_path / "m").exists() and not list(tmp_path.iterdir())
 
 

@@ -86,7 +86,14 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
         if (Path(job.out) / MODEL_FILE).is_file():  # another process finished it meanwhile
             return skipped
         raise
-    return {"seed": job.seed, "out": job.out, "skipped": False, "held": False, "wall_time_s": metadata["wall_time_s"], "warning": metadata.get("warning")}
+    return {
+        "seed": job.seed,
+        "out": job.out,
+        "skipped": False,
+        "held": False,
+        "wall_time_s": metadata["wall_time_s"],
+        "warning": metadata.get("warning"),
+    }
 
 
 def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = None, progress: bool = True) -> list[dict[str, Any]]:

@@ -12,7 +12,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from agents.rl import validation
 from agents.rl.model_files import MODEL_FILE, STATS_FILE, write_normalization
-from agents.rl.validation import CURVE_COLUMNS, CURVE_FILE
+from agents.rl.validation import CURVE_COLUMNS, CURVE_FILE, observation_kwargs
 
 
 class ValidationCallback(BaseCallback):

@@ -44,5 +44,3 @@ def simulate(env_id: str, policy_name: str, seed: int = 0, env_kwargs: dict[str,
         "metrics": episode_metrics(trajectory),
         "backlash": unwrap_tracking_env(env).backlash,
     }
-
-
