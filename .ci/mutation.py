@@ -74,6 +74,8 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "tests/test_variants.py",
             "tests/test_history.py",
             "tests/test_vector_env.py",
+            "tests/test_user_mistakes.py",
+            "tests/test_step_records.py",
         ),
     ),
     "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_vector_env_observations.py", "tests/test_history.py")),
@@ -86,7 +88,10 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("baselines/scheme1.py", "baselines/scheme2.py", "baselines/scheme1_aw.py", "baselines/scheme2_aw.py", "baselines/saturation.py"),
         ("tests/test_schemes.py", "tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),
     ),
-    "classical": (("baselines/oracle.py", "baselines/classical.py"), ("tests/test_oracle.py", "tests/test_baselines.py", "tests/test_motor_arm.py")),
+    "classical": (
+        ("baselines/oracle.py", "baselines/classical.py"),
+        ("tests/test_oracle.py", "tests/test_oracle_secant.py", "tests/test_baselines.py", "tests/test_motor_arm.py"),
+    ),
     "statistics": (("backlash_envs/statistics.py",), ("tests/test_statistics.py",)),
     "references": (("backlash_envs/references.py", "backlash_envs/randomization.py"), ("tests/test_references.py", "tests/test_suites.py")),
     "plants": (("backlash_envs/plants.py", "backlash_envs/integrators.py"), ("tests/test_plants.py", "tests/test_motor_arm.py")),
@@ -95,8 +100,14 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("tests/test_suites.py", "tests/test_registration.py", "tests/test_validation.py"),
     ),
     "metrics": (("backlash_envs/metrics.py", "backlash_envs/rewards.py"), ("tests/test_metrics.py", "tests/test_rewards.py")),
-    "history": (("backlash_envs/history.py", "backlash_envs/wrappers.py"), ("tests/test_history.py", "tests/test_wrappers.py")),
-    "actuator": (("backlash_envs/actuator.py", "backlash_envs/smooth_inverse.py"), ("tests/test_actuator.py", "tests/test_smooth_inverse.py")),
+    "history": (
+        ("backlash_envs/history.py", "backlash_envs/wrappers.py"),
+        ("tests/test_history.py", "tests/test_history_reset.py", "tests/test_wrappers.py"),
+    ),
+    "actuator": (
+        ("backlash_envs/actuator.py", "backlash_envs/smooth_inverse.py"),
+        ("tests/test_actuator.py", "tests/test_smooth_inverse.py", "tests/test_user_mistakes.py"),
+    ),
 }
 
 

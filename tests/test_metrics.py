@@ -84,3 +84,38 @@ def test_float32_trajectories_are_integrated_in_double_precision():
     t64, e64 = t32.astype(np.float64), e32.astype(np.float64)
     for figure in (metrics.iae, metrics.itae, metrics.tv_rate):
         assert figure(t32, e32) == pytest.approx(figure(t64, e64), rel=1e-12)
+
+
+def test_float32_times_of_different_magnitudes_are_subtracted_in_double_precision():
+    # Sterbenz makes the differences of nearby float32 times exact: these are far apart, so a
+    # difference taken in float32 would round (iae, itae and tv_rate read t as float64 first).
+    t32 = np.array([0.1, 1000.3, 2000.7, 4000.9], dtype=np.float32)
+    e = np.array([0.5, -0.25, 0.125, 1.0])
+    t64 = t32.astype(np.float64)
+    for figure in (metrics.iae, metrics.itae, metrics.tv_rate):
+        assert figure(t32, e) == figure(t64, e), figure.__name__
+
+
+def test_empty_and_degenerate_recordings_give_their_documented_figures_without_a_warning():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert metrics.tv_rate([], []) == 0.0 and metrics.peak_v([], []) == 0.0
+        assert metrics.tv_rate([np.inf], [1.0]) == 0.0  # one sample: no span taken, so no inf - inf
+        assert np.isnan(metrics.rmse_ss([0.0, 1.0], [0.1, 0.2]))  # ends before t_ss: NaN, no "mean of empty slice"
+        assert np.isnan(metrics.rmse([], []))
+
+
+def test_the_steady_state_starts_at_t_ss_to_within_a_nanosecond_in_double_precision():
+    # A float64 time just below t_ss - 1e-9 is not steady (it would round to t_ss in float32).
+    assert metrics.max_abs_ss([9.9999999985, 10.5], [5.0, 1.0]) == 1.0
+    # A float32 time compared with the float64 threshold: t_ss - 1e-9 lies 1e-13 above it.
+    t32 = np.array([0.3, 0.6], dtype=np.float32)
+    t_ss = float(t32[0]) + 1e-9 + 1e-13
+    assert metrics.max_abs_ss(t32, [5.0, 1.0], t_ss=t_ss) == 1.0
+
+
+def test_the_peak_of_integer_inputs_is_taken_after_reading_them_as_float64():
+    # |int64 min| overflows in int64: read as float64 first, it is 2**63.
+    assert metrics.peak_v(None, np.array([np.iinfo(np.int64).min, 3])) == 2.0**63

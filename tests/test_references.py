@@ -285,3 +285,41 @@ def test_what_the_last_review_of_the_references_found():
         ranges_of({"x0": ("shift", 1.0, 0.5)})
     with pytest.raises(ValueError, match=r"^randomize\['offset'\] must be a \(low, high\) pair of numbers, got \('scale', 0.5\)$"):
         ranges_of({"offset": ("scale", 0.5)})
+
+
+def test_a_reference_called_evaluates_in_the_scalar_namespace():
+    # __call__ is the single env's path: Python's math, which refuses an infinite time instead of
+    # NumPy's NaN and warning.
+    np.testing.assert_array_equal(Sine()(0.5, 2), [np.sin(0.5), np.cos(0.5), -np.sin(0.5)])
+    with pytest.raises(ValueError, match="math domain error"):
+        Sine()(np.inf)
+
+
+def test_a_move_starts_at_rest_in_every_derivative():
+    # At the exact start of a move (raw = 0) the reference still dwells: every derivative is 0,
+    # the fourth too (the smoothstep's fourth derivative is not 0 there).
+    reference = PointToPoint(move_time=2.0, dwell=1.0)
+    for start in (1.0, 4.0, 7.0):
+        values = reference.derivatives(start, 4, np)
+        assert values[1:] == [0.0, 0.0, 0.0, 0.0], start
+        assert reference.derivatives(start + 1e-6, 4, np)[4] != 0.0
+
+
+def test_a_callable_reference_of_non_numbers_is_a_value_error():
+    with pytest.raises(ValueError, match="could not convert string to float"):
+        CallableReference(lambda t: ["a", "b", "c"], 2)
+
+
+def test_a_relative_range_that_overflows_is_refused_by_its_name():
+    nominal = AsymmetricBacklash(1.0, 1.05, -3.0, 1e308)
+    with pytest.raises(ValueError, match=r"^randomize\['b_r'\] must be a finite \(low, high\) pair"):
+        DomainRandomization({"b_r": ("scale", 1.0, 1e308)}, AsymmetricBacklash(), np.zeros(2), Sine())
+    with pytest.raises(ValueError, match=r"^randomize\['b_r'\] must be a finite \(low, high\) pair"):
+        DomainRandomization({"b_r": ("shift", 0.0, 1.7e308)}, nominal, np.zeros(2), Sine())
+
+
+def test_initial_state_ranges_are_float64_pairs_and_non_numbers_a_value_error():
+    draws = DomainRandomization({"x0": [(0, 1), (0, 2)]}, AsymmetricBacklash(), np.zeros(2), Sine())
+    assert draws.x0.dtype == np.float64 and draws.x0.tolist() == [[0.0, 1.0], [0.0, 2.0]]
+    with pytest.raises(ValueError, match="could not convert string to float"):
+        DomainRandomization({"x0": [("a", "b"), ("c", "d")]}, AsymmetricBacklash(), np.zeros(2), Sine())

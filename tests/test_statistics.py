@@ -147,3 +147,44 @@ def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
     # Twice the policy's scores: twice the ratio and its interval.
     doubled = ratio_interval([2.0 * s for s in policy], base, confidence=0.9, resamples=2000)
     assert doubled == pytest.approx((2.0 * ratio, 2.0 * low, 2.0 * high), rel=1e-9)
+
+
+def test_float32_scores_with_divergences_give_the_float64_intervals():
+    # The +inf of a diverged run becomes the surrogate 1e300, which float32 cannot hold: the scores
+    # are read as float64 first, so a float32 recording gives the float64 interval exactly.
+    rng = np.random.default_rng(3)
+    scores = [np.append(rng.uniform(0.01, 0.02, 19), np.inf).astype(np.float32) for _ in range(3)]
+    as_double = [sample.astype(np.float64) for sample in scores]
+    assert bootstrap_interval(scores, resamples=200) == bootstrap_interval(as_double, resamples=200)
+    reference = [rng.uniform(0.02, 0.04, 20) for _ in range(2)]
+    assert ratio_interval(scores, reference, resamples=200) == ratio_interval(as_double, reference, resamples=200)
+    reference32 = [np.append(sample[:-1], np.inf).astype(np.float32) for sample in reference]
+    assert ratio_interval(as_double, reference32, resamples=200) == ratio_interval(
+        as_double, [r.astype(np.float64) for r in reference32], resamples=200
+    )
+
+
+def test_divergences_raise_no_floating_point_warning():
+    import warnings
+
+    scores = [np.array([0.01, 0.02, np.inf, np.inf]), np.array([0.015, np.inf, 0.03, 0.02])]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        low, high = bootstrap_interval(scores, resamples=100)
+        ratio = ratio_interval(scores, [np.array([0.01, 0.02, 0.03, 0.04])], resamples=100)
+    assert low <= high and ratio[1] <= ratio[2]
+
+
+def test_a_statistic_of_the_documented_form_f_values_axis_is_called_with_its_axis():
+    def mean(values, axis):  # axis is required: the documented signature
+        return np.mean(values, axis=axis)
+
+    assert bootstrap_interval([np.array([1.0]), np.array([3.0])], statistic=mean) == (2.0, 2.0)
+    low, high = bootstrap_interval([np.array([1.0, 2.0]), np.array([3.0, 4.0])], statistic=mean, resamples=100)
+    assert 1.0 <= low <= high <= 4.0
+
+
+def test_integer_thresholds_give_a_float64_profile():
+    profile = performance_profile([np.array([0.5, 1.5, 2.5])], [0, 1, 2, 3], resamples=20)
+    assert profile["tau"].dtype == np.float64 and profile["tau"].tolist() == [0.0, 1.0, 2.0, 3.0]
+    assert profile["share"].tolist() == [0.0, 1 / 3, 2 / 3, 1.0]
