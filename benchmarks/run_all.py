@@ -11,7 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-SCRIPTS = ("env_step_rate.py", "policy_cost.py", "training_throughput.py", "vector_env_rate.py")
+SCRIPTS = ("env_step_rate.py", "policy_cost.py", "training_throughput.py", "vector_env_rate.py", "startup_time.py")
 
 
 def main() -> None:
