@@ -1,0 +1,29 @@
+"""Every link of README.md resolves where people read it: a relative link names a file of the
+repository (and its anchor, a heading there), so nothing is dead on GitHub."""
+
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)\)")
+
+
+def anchors(path: Path) -> set[str]:
+    # GitHub's anchors: headings lower-cased, punctuation but - and _ dropped, spaces to -.
+    headings = re.findall(r"^#+\s+(.*)$", path.read_text(), re.M)
+    return {re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-") for heading in headings}
+
+
+def test_every_relative_link_of_the_readme_resolves():
+    readme = ROOT / "README.md"
+    links = LINK.findall(readme.read_text())
+    assert links
+    for link in links:
+        if re.match(r"^[a-z]+://", link) or link.startswith("mailto:"):
+            continue
+        target, _, anchor = link.partition("#")
+        path = (readme.parent / target).resolve() if target else readme
+        assert path.is_file(), f"README.md links {link!r}: {path.relative_to(ROOT)} is not a file of the repository"
+        assert ROOT in path.parents or path == readme
+        if anchor:
+            assert anchor in anchors(path), f"README.md links {link!r}: no heading {anchor!r} in {path.name}"
