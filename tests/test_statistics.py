@@ -149,19 +149,24 @@ def test_the_ratio_interval_is_the_bootstrap_of_the_ratio_of_the_two_groups():
     assert doubled == pytest.approx((2.0 * ratio, 2.0 * low, 2.0 * high), rel=1e-9)
 
 
-def test_float32_scores_with_divergences_give_the_float64_intervals():
-    # The +inf of a diverged run becomes the surrogate 1e300, which float32 cannot hold: the scores
-    # are read as float64 first, so a float32 recording gives the float64 interval exactly.
+def test_float32_scores_with_divergences_give_the_float64_intervals_without_a_warning():
+    # The +inf of a diverged run becomes the surrogate 1e300, which float32 cannot hold (casting it
+    # overflows, with a warning): the scores are read as float64 first, so a float32 recording gives
+    # the float64 interval exactly and warns of nothing.
+    import warnings
+
     rng = np.random.default_rng(3)
     scores = [np.append(rng.uniform(0.01, 0.02, 19), np.inf).astype(np.float32) for _ in range(3)]
     as_double = [sample.astype(np.float64) for sample in scores]
-    assert bootstrap_interval(scores, resamples=200) == bootstrap_interval(as_double, resamples=200)
     reference = [rng.uniform(0.02, 0.04, 20) for _ in range(2)]
-    assert ratio_interval(scores, reference, resamples=200) == ratio_interval(as_double, reference, resamples=200)
     reference32 = [np.append(sample[:-1], np.inf).astype(np.float32) for sample in reference]
-    assert ratio_interval(as_double, reference32, resamples=200) == ratio_interval(
-        as_double, [r.astype(np.float64) for r in reference32], resamples=200
-    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert bootstrap_interval(scores, resamples=200) == bootstrap_interval(as_double, resamples=200)
+        assert ratio_interval(scores, reference, resamples=200) == ratio_interval(as_double, reference, resamples=200)
+        assert ratio_interval(as_double, reference32, resamples=200) == ratio_interval(
+            as_double, [r.astype(np.float64) for r in reference32], resamples=200
+        )
 
 
 def test_divergences_raise_no_floating_point_warning():
