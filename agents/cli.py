@@ -121,7 +121,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     compare = commands.add_parser("compare", help="compare every policy on every task: tables, CSV, plots")
     _suite_arguments(compare)
-    compare.add_argument("--out", default="results", help="folder for results.csv, episodes.csv, results.md (with --splits: matrix.md) and the figures (default results)")
+    compare.add_argument(
+        "--out",
+        default="results",
+        help="folder for results.csv, episodes.csv, results.md (with --splits: matrix.md) and the figures (default results)",
+    )
     compare.add_argument("--force", action="store_true", help="write into a non-empty --out")
     compare.add_argument(
         "--reuse",

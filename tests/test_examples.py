@@ -5,6 +5,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
+import numpy as np
+
+import backlash_envs  # noqa: F401
+from backlash_envs.rollout import run_batch
+
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
 BACKLASH = Path(sys.executable).parent / "backlash"
@@ -65,3 +71,22 @@ def test_compare_puts_a_builtin_and_ones_own_controller_in_one_table(tmp_path):
         env=env,
     )
     assert "| RobotArm-v0 | scheme1_aw | 1 | 1 |" in out and "| RobotArm-v0 | sliding_mode:make_policy | 1 | 1 |" in out
+
+
+def test_training_ppo_without_sb3_on_the_native_batched_env_then_scoring_it(tmp_path):
+    # The CleanRL-style loop: two rollouts of 16 envs x 64 steps, saved as a state dict, scored.
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("cleanrl_ppo", EXAMPLES / "cleanrl_ppo.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    stats = module.train(2048, num_envs=16, steps=64, out=tmp_path / "ppo.pt")
+    assert 0.0 <= stats["mean_reward_per_step"] <= 1.0 and (tmp_path / "ppo.pt").is_file()
+    module.MODEL = tmp_path / "ppo.pt"
+    envs = gym.make_vec("backlash_envs/Example1-v0", num_envs=2, vectorization_mode="vector_entry_point", duration=1.0)
+    policy = module.make_policy(envs)
+    obs, _ = envs.reset(seed=0)
+    action, _ = policy.predict(obs)
+    assert action.shape == (2, 1) and np.all(np.abs(action) <= 50.0)
+    trajectory, _ = run_batch(envs, policy, [0, 1])
+    assert trajectory["v"].shape[1] == 2

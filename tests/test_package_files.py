@@ -1,8 +1,8 @@
 """A published package's files: the licence pyproject names, a citation entry with the paper, one version."""
 
-import tomllib
 from pathlib import Path
 
+import tomllib
 import yaml
 
 import backlash_envs

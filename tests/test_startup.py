@@ -18,8 +18,8 @@ try:
     code = main(sys.argv[1:])
 except SystemExit as stop:
     code = stop.code
-print(json.dumps({"code": code, "loaded": [name for name in %r if name in sys.modules]}), file=sys.stderr)
-""" % (HEAVY + ("numpy", "gymnasium"),)
+print(json.dumps({{"code": code, "loaded": [name for name in {!r} if name in sys.modules]}}), file=sys.stderr)
+""".format(HEAVY + ("numpy", "gymnasium"))
 
 
 def run(*argv):
