@@ -11,7 +11,7 @@ def test_ci_runs_the_readme_lines_in_order(load_repo_module):
     setup = load_repo_module(".ci/readme_setup.py")
     commands = setup.setup_commands((ROOT / "README.md").read_text())
     assert commands["install"] == 'pip install torch==2.13.0 && pip install -e ".[test]"'
-    assert commands["test"] == "python -m pytest -q --cov"
+    assert commands["test"] == "python -m pytest -q --cov -n auto --dist loadfile"
     assert commands["types"] == "mypy"
     assert "[docs]" in commands["docs"] and "sphinx -W" in commands["docs"]
     assert commands["main"].startswith("backlash compare")

@@ -8,7 +8,7 @@ README = Path(__file__).resolve().parent.parent / "README.md"
 
 def test_quickstart_code_runs_as_printed():
     text = README.read_text()
-    quickstart = text[text.index("## Quickstart") : text.index("## Environments")]
+    quickstart = text[text.index("## Quickstart") : text.index("## Tasks")]
     blocks = re.findall(r"```python\n(.*?)```", quickstart, re.S)
     assert len(blocks) == 2
     namespace: dict = {}

@@ -1,3 +1,5 @@
+import re
+
 import pytest
 
 from agents.benchmark.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere, ship_results
@@ -80,10 +82,14 @@ def test_the_readme_and_the_results_page_hold_every_block():
         "residual",
         "mutation",
         "holds_everywhere",
+        "headline",
     ):
         assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
-    # The README keeps the headline table; the results page has every one, and the figures they show.
-    assert "<!-- results:comparison -->" in TARGETS[0].read_text()
+    # The README keeps the headline table and the heat maps; the results page has every table, and the figures.
+    readme = TARGETS[0].read_text()
+    assert "<!-- results:headline -->" in readme and "<!-- results:comparison -->" in TARGETS[1].read_text()
+    for name in FIGURES["matrix"]:
+        assert f"](docs/figures/{name})" in readme
     page = TARGETS[1].read_text()
     for figures in FIGURES.values():
         for name in figures:
@@ -120,3 +126,22 @@ def test_holds_everywhere_counts_by_the_stated_rule():
     assert holds_everywhere(summary) == "`simplex_sac` meets it on 1 of the 3 split x task cells and misses on `noise` (A-v0, B-v0)."
     assert holds_everywhere(summary[:2]) == "`simplex_sac` meets it on 1 of the 1 split x task cells."
     assert holds_everywhere([row("a/A-v0", "pid", "test", 0.0, 0.1, 1.0)]) == ""
+
+
+def test_the_readmes_headline_table_is_the_shipped_results():
+    import re
+
+    from agents.benchmark.score import SHIPPED_RESULTS
+    from agents.benchmark.summary import read_summary
+    from agents.benchmark.tables import headline_table
+
+    readme = TARGETS[0].read_text()
+    block = re.search(r"<!-- results:headline -->\n(.*?)<!-- /results:headline -->", readme, re.S)
+    assert block is not None and block.group(1) == headline_table(read_summary(SHIPPED_RESULTS))
+
+
+def test_the_readme_is_the_short_tour():
+    readme = TARGETS[0].read_text()
+    assert len(readme.splitlines()) <= 250
+    sections = re.findall(r"^## (.*)$", readme, re.M)
+    assert sections[:2] == ["Set-up", "Quickstart"]

@@ -14,7 +14,7 @@ from agents.benchmark.jobs import check_splits, evaluate_suite, plan_jobs
 from agents.benchmark.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.benchmark.policies import PolicySpec
 from agents.benchmark.summary import summarize, write_csv
-from agents.benchmark.tables import holds_everywhere, markdown_table, matrix_tables
+from agents.benchmark.tables import headline_table, holds_everywhere, markdown_table, matrix_tables
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
@@ -76,6 +76,8 @@ def _write(
     test = [entry for entry in summary if entry["split"] == "test"]
     table = markdown_table(test, scenarios) if test else ""
     (staging / "results.md").write_text(table)
+    if test:
+        (staging / "headline.md").write_text(headline_table(test))
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
         (staging / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))

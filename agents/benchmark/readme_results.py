@@ -135,6 +135,7 @@ def regenerate(out: Path) -> dict[str, Path]:
             "initial_error": out / "robustness" / "initial_error.md",
             "held_out": out / "robustness" / "held_out.md",
             "comparison": out / "comparison" / "results.md",
+            "headline": out / "comparison" / "headline.md",
             "matrix": out / "comparison" / "matrix.md",
             "holds_everywhere": out / "comparison" / "holds_everywhere.md",
             "learning_curves": out / "learning-curves" / "learning_curves.md",

@@ -144,3 +144,31 @@ def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac",
     met_count = len(cells) - sum(map(len, misses.values()))
     missed = "; ".join(f"`{split}` ({', '.join(envs)})" for split, envs in misses.items())
     return f"`{policy}` meets it on {met_count} of the {len(cells)} split x task cells" + (f" and misses on {missed}." if misses else ".")
+
+
+def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tuple[str, ...] = ("scheme1_aw", "oracle")) -> str:
+    """The README's compact table: per task, on the test split, the ``best`` policies by rmse_ss IQM
+    (the privileged ones aside) and the ``references`` (the strongest controller, the oracle's bound).
+
+    :param summary: the comparison's rows.
+    :param best: how many of the best non-privileged policies per task.
+    :param references: policies shown whatever their rank.
+    """
+    lines = [
+        "| task | policy | seeds | diverged | rmse_ss IQM [95 % CI] | tv_rate median (1/s) |",
+        "|---|---|---|---|---|---|",
+    ]
+    tasks = list(dict.fromkeys(entry["env"] for entry in summary if entry.get("split", "test") == "test"))
+    for task in tasks:
+        rows = sorted(
+            (entry for entry in summary if entry["env"] == task and entry.get("split", "test") == "test"),
+            key=lambda entry: (entry["rmse_ss_iqm"], entry["policy"]),
+        )
+        leaders = [entry["policy"] for entry in rows if not entry["privileged"]][:best]
+        for entry in rows:
+            if entry["policy"] in leaders or entry["policy"] in references:
+                lines.append(
+                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {entry['seeds']:.0f} | {diverged_cell(entry)} | "
+                    f"{interval(entry, 'rmse_ss')} | {format_cell(entry['tv_rate_median'], '.0f')} |"
+                )
+    return "\n".join(lines) + "\n"
