@@ -160,12 +160,40 @@ def _executor_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--address", help="run the jobs on the Ray cluster at HOST:PORT (ray start --head)")
 
 
+def env_keyword(text: str) -> tuple[str, object]:
+    """One ``--env-kwargs`` item, ``key=value``, its value read as a Python literal (RL Zoo's
+    convention; a value that is no literal stays a string).
+
+    :param text: the item.
+    :raises argparse.ArgumentTypeError: naming the item if it has no ``=`` or no key.
+    """
+    import ast
+
+    key, sign, value = text.partition("=")
+    if not sign or not key.isidentifier():
+        raise argparse.ArgumentTypeError(f"{text!r} is not key=value (e.g. input_delay=1, reward={{'error_scale': 0.05}})")
+    try:
+        return key, ast.literal_eval(value)
+    except (ValueError, SyntaxError):
+        return key, value
+
+
 def _envs_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--envs",
         nargs="+",
         type=env_id,
-        help="task ids, with or without their namespace: Example1-v0 RobotArm-v0 MotorArm-v0 (default: every task; backlash list)",
+        help="task ids, with or without their namespace: Example1-v0 RobotArm-v0 MotorArm-v0 (default: every task; backlash list), "
+        "or an id of yours registered with gym.register",
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        nargs="+",
+        type=env_keyword,
+        default=[],
+        metavar="KEY=VALUE",
+        help="env keywords on top of each split's, values as Python literals: e.g. input_delay=1 observation_noise=0.01 "
+        "(recorded in settings.json and the card; the shipped rows keep the registered settings)",
     )
 
 
@@ -251,7 +279,14 @@ def _evaluate(args: argparse.Namespace) -> int:
     from backlash_envs.suites import OOD_DESCRIPTIONS
 
     rows, _ = evaluate_suite(
-        args.envs, args.policies or None, args.scenarios, ray=args.ray, address=args.address, splits=tuple(args.splits), workers=args.workers
+        args.envs,
+        args.policies or None,
+        args.scenarios,
+        ray=args.ray,
+        address=args.address,
+        splits=tuple(args.splits),
+        workers=args.workers,
+        env_kwargs=dict(args.env_kwargs),
     )
     summary = summarize(rows)
     test = [entry for entry in summary if entry["split"] == "test"]
@@ -277,6 +312,7 @@ def _compare(args: argparse.Namespace) -> int:
             splits=tuple(args.splits),
             reuse=args.reuse,
             workers=args.workers,
+            env_kwargs=dict(args.env_kwargs),
         )
     )
     return 0
@@ -287,7 +323,17 @@ def _score(args: argparse.Namespace) -> int:
 
     out = Path(args.out) if args.out else None
     print(
-        score(args.policy, args.envs, args.scenarios, out, args.force, progress=not args.no_progress, splits=tuple(args.splits), workers=args.workers)
+        score(
+            args.policy,
+            args.envs,
+            args.scenarios,
+            out,
+            args.force,
+            progress=not args.no_progress,
+            splits=tuple(args.splits),
+            workers=args.workers,
+            env_kwargs=dict(args.env_kwargs),
+        )
     )
     return 0
 

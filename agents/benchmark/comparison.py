@@ -8,12 +8,13 @@ matrix ``matrix.md`` with its heat maps ``matrix_<task>.png``.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from agents.benchmark import residual_table
 from agents.benchmark.jobs import check_splits, evaluate_suite, plan_jobs
 from agents.benchmark.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.benchmark.policies import PolicySpec
-from agents.benchmark.summary import summarize, write_csv
+from agents.benchmark.summary import summarize, write_csv, write_settings
 from agents.benchmark.tables import headline_table, holds_everywhere, markdown_table, matrix_tables
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
@@ -32,8 +33,10 @@ def compare(
     splits: tuple[str, ...] = ("test",),
     reuse: str | Path | None = None,
     workers: int = 1,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> str:
-    """Run the comparison and write its folder.
+    """Run the comparison and write its folder (with ``settings.json``: the splits, the scenarios and
+    the env keywords it ran with).
 
     :param env_ids: the tasks.
     :param policies: the policies, by name or as factories (``None``: :func:`agents.benchmark.jobs.default_policies`).
@@ -47,14 +50,16 @@ def compare(
     :param reuse: an earlier comparison's folder: the jobs whose held-out episodes it holds take
         them over and run their paper scenario only (:mod:`agents.benchmark.reuse`).
     :param workers: without Ray, the worker processes that run the jobs (1: in this process).
+    :param env_kwargs: env keywords of the user's for every job (``--env-kwargs``; default: the registered settings).
     :return: the markdown table of the test split (with the matrix after it, over several splits).
     """
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
     splits = check_splits(splits)
     check_workers(workers)
-    plan_jobs(env_ids, policies, scenarios, splits, reuse)
+    plan_jobs(env_ids, policies, scenarios, splits, reuse, env_kwargs)
     with staged_output(out, force) as staging:
-        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers)
+        write_settings(staging, splits, scenarios, env_kwargs)
+        return _write(staging, env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers, env_kwargs)
 
 
 def _write(
@@ -68,8 +73,9 @@ def _write(
     splits: tuple[str, ...],
     reuse: str | Path | None,
     workers: int,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> str:
-    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers)
+    rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers, env_kwargs)
     summary = summarize(rows)
     write_csv(staging / "results.csv", summary)
     write_csv(staging / "episodes.csv", rows)

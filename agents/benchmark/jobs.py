@@ -25,7 +25,7 @@ from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.pretrained import shipped_seeds
 from agents.rl.validation import observation_kwargs
-from backlash_envs.registration import check_env_id
+from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
 from backlash_envs.rollout import run_batch
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from backlash_envs.validation import check_choice
@@ -44,6 +44,7 @@ class EvaluationJob:
         out-of-distribution ones of :data:`backlash_envs.suites.EVALUATION_SPLITS`).
     :param reused: held-out episodes taken over from an earlier comparison (:mod:`agents.benchmark.reuse`):
         the job then runs the paper's scenario only.
+    :param env_kwargs: env keywords of the user's, on top of each suite's, as ``(key, value)`` pairs.
     """
 
     env_id: str
@@ -52,6 +53,54 @@ class EvaluationJob:
     scenarios: int
     splits: tuple[str, ...] = ("test",)
     reused: tuple[dict[str, Any], ...] = field(default=(), compare=False, repr=False)
+    env_kwargs: tuple[tuple[str, Any], ...] = ()
+
+
+#: The entry point of a registered env the benchmark can run without a vector entry point of its own.
+SINGLE_ENTRY_POINT = "backlash_envs.tracking_env:BacklashTrackingEnv"
+
+
+def check_task_id(env_id: str) -> str:
+    """The task ``env_id`` names: a task's base id, the base id of a ``Randomized`` one (the suites
+    randomise anyway), or any id registered with ``gym.register`` whose env is a backlash env
+    (its entry point :data:`SINGLE_ENTRY_POINT`, or with a vector entry point).
+
+    :param env_id: the id.
+    :raises ValueError: in one line naming the id and what is accepted.
+    """
+    if env_id in ENV_IDS:
+        return env_id
+    if env_id in RANDOMIZED_IDS:
+        return RANDOMIZED_IDS[env_id]
+    spec = gym.registry.get(env_id)
+    if spec is None:
+        raise ValueError(f"unknown env id {env_id!r}; the tasks: {', '.join(ENV_IDS)}, or an id of yours registered with gym.register")
+    made = gym.make(env_id)
+    backlash_env = hasattr(made.unwrapped, "obs_names") and hasattr(made.unwrapped, "plant")
+    made.close()
+    if not backlash_env or (spec.vector_entry_point is None and spec.entry_point != SINGLE_ENTRY_POINT):
+        raise ValueError(
+            f"env id {env_id!r} is not a backlash env: register it with the entry point {SINGLE_ENTRY_POINT!r} (your plant as a keyword), "
+            "or with a vector_entry_point, both making backlash envs"
+        )
+    return env_id
+
+
+def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any], splits: tuple[str, ...]) -> tuple[tuple[str, Any], ...]:
+    """The user's env keywords as the jobs carry them, checked on one env of the task.
+
+    :param env_id: a task (:func:`check_task_id`).
+    :param env_kwargs: the keywords.
+    :param splits: the held-out splits, whose own keywords may not be overridden.
+    :raises ValueError: on a keyword a split sets, or one the env refuses (its one-line error).
+    """
+    for split in ("paper", *splits):
+        taken = sorted(set(env_kwargs) & set(make_suite(split, 1).env_kwargs))
+        if taken:
+            raise ValueError(f"--env-kwargs {', '.join(taken)}: set by the split {split!r} itself; leave it out or choose other splits")
+    if env_kwargs:
+        gym.make(env_id, **env_kwargs).close()
+    return tuple(sorted(env_kwargs.items()))
 
 
 def default_policies(env_ids: list[str]) -> list[str]:
@@ -79,24 +128,30 @@ def check_splits(splits: list[str] | tuple[str, ...]) -> tuple[str, ...]:
 
 
 def make_jobs(
-    env_ids: list[str], policies: list[PolicySpec], scenarios: int, shipped_only: bool = False, splits: tuple[str, ...] = ("test",)
+    env_ids: list[str],
+    policies: list[PolicySpec],
+    scenarios: int,
+    shipped_only: bool = False,
+    splits: tuple[str, ...] = ("test",),
+    env_kwargs: dict[str, Any] | None = None,
 ) -> list[EvaluationJob]:
     """One job per env, policy and shipped seed.
 
-    :param env_ids: the tasks.
+    :param env_ids: the tasks (:func:`check_task_id`).
     :param policies: the policies, by name or as factories.
     :param scenarios: scenarios of each split per job, >= 0.
     :param shipped_only: leave out an algo on a task it has no shipped agent for (the default
         policies), instead of raising (policies asked for by name).
     :param splits: the held-out splits (:func:`check_splits`).
-    :raises ValueError: on an unknown env, policy or split, an algo with no shipped agent, or ``scenarios < 0``.
+    :param env_kwargs: env keywords of the user's for every job (:func:`check_env_kwargs`).
+    :raises ValueError: on an unknown env, policy, split or env keyword, an algo with no shipped agent, or ``scenarios < 0``.
     """
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
         raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
     splits = check_splits(splits)
     jobs = []
-    for env_id in env_ids:
-        check_env_id(env_id)
+    for env_id in map(check_task_id, env_ids):
+        settings = check_env_kwargs(env_id, dict(env_kwargs or {}), splits)
         for spec in policies:
             check_policy(spec)
             if spec_kind(spec) == "shipped":
@@ -106,9 +161,9 @@ def make_jobs(
                     continue
                 if not seeds:
                     raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
-                jobs += [EvaluationJob(env_id, name, seed, scenarios, splits) for seed in seeds]
+                jobs += [EvaluationJob(env_id, name, seed, scenarios, splits, env_kwargs=settings) for seed in seeds]
             else:
-                jobs.append(EvaluationJob(env_id, spec, None, scenarios, splits))
+                jobs.append(EvaluationJob(env_id, spec, None, scenarios, splits, env_kwargs=settings))
     return jobs
 
 
@@ -118,6 +173,7 @@ def plan_jobs(
     scenarios: int,
     splits: tuple[str, ...] = ("test",),
     reuse: str | Path | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> list[EvaluationJob]:
     """The jobs of a comparison: of ``policies`` as named, or of :func:`default_policies` (``None``),
     each on the tasks it is shipped for.
@@ -127,11 +183,15 @@ def plan_jobs(
     :param scenarios: scenarios of each split per job, >= 0.
     :param splits: the held-out splits.
     :param reuse: an earlier comparison's folder whose held-out episodes the jobs it covers take over.
+    :param env_kwargs: env keywords of the user's for every job.
+    :raises ValueError: on ``reuse`` with ``env_kwargs`` (the earlier episodes ran under other settings).
     """
-    chosen: list[PolicySpec] = list(default_policies(env_ids)) if policies is None else policies
-    jobs = make_jobs(env_ids, chosen, scenarios, shipped_only=policies is None, splits=splits)
+    chosen: list[PolicySpec] = list(default_policies([check_task_id(env_id) for env_id in env_ids])) if policies is None else policies
+    jobs = make_jobs(env_ids, chosen, scenarios, shipped_only=policies is None, splits=splits, env_kwargs=env_kwargs)
     if reuse is None:
         return jobs
+    if env_kwargs:
+        raise ValueError("--reuse takes over episodes run with the default env settings: not with --env-kwargs")
     episodes = read_episodes(reuse)
     keys = [(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed) for job in jobs]
     return [replace(job, reused=reusable_rows(episodes, key, job.splits, job.scenarios)) for job, key in zip(jobs, keys)]
@@ -154,7 +214,7 @@ def group_jobs(jobs: list[EvaluationJob]) -> list[tuple[EvaluationJob, ...]]:
 
 
 def _batch_key(job: EvaluationJob) -> tuple[Any, ...]:
-    return (job.env_id, job.policy, job.scenarios, job.splits, bool(job.reused))
+    return (job.env_id, job.policy, job.scenarios, job.splits, bool(job.reused), job.env_kwargs)
 
 
 def evaluate_job(job: EvaluationJob) -> dict[str, Any]:
@@ -190,10 +250,11 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
     held_out = first.scenarios and not first.reused
     suites = [make_suite("paper")] + ([make_suite(split, first.scenarios) for split in first.splits] if held_out else [])
     for suite in suites:
+        settings = dict(first.env_kwargs)
         if len(jobs) == 1:
-            trajectory, metrics = run_suite(first.env_id, first.policy, first.seed, suite, agents[0])
+            trajectory, metrics = run_suite(first.env_id, first.policy, first.seed, suite, agents[0], settings)
         else:
-            trajectory, metrics = run_side_by_side(first.env_id, suite, agents)
+            trajectory, metrics = run_side_by_side(first.env_id, suite, agents, settings)
         size = len(suite)
         for k, job in enumerate(jobs):
             if suite.name == "paper":
@@ -233,7 +294,7 @@ def _layout(agent: Any) -> dict[str, Any]:
 
 
 def run_suite(
-    env_id: str, spec: PolicySpec, seed: int | None, suite: ScenarioSuite, agent: Any = None
+    env_id: str, spec: PolicySpec, seed: int | None, suite: ScenarioSuite, agent: Any = None, env_kwargs: dict[str, Any] | None = None
 ) -> tuple[dict[str, Any], list[dict[str, float]]]:
     """Every scenario of ``suite`` at once on the native batched env: its trajectories and metrics
     (:func:`backlash_envs.rollout.run_batch`).
@@ -246,13 +307,16 @@ def run_suite(
     :param seed: the agent's training seed.
     :param suite: the scenarios.
     :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory).
+    :param env_kwargs: env keywords of the user's, on top of the suite's.
     """
-    envs = _suite_envs(env_id, suite, agent, 1)
+    envs = _suite_envs(env_id, suite, agent, 1, env_kwargs)
     policy = agent if agent is not None else build_policy(spec, envs, env_id, seed)
     return run_batch(envs, policy, list(suite.seeds))
 
 
-def run_side_by_side(env_id: str, suite: ScenarioSuite, agents: list[Any]) -> tuple[dict[str, Any], list[dict[str, float]]]:
+def run_side_by_side(
+    env_id: str, suite: ScenarioSuite, agents: list[Any], env_kwargs: dict[str, Any] | None = None
+) -> tuple[dict[str, Any], list[dict[str, float]]]:
     """:func:`run_suite` for several loaded agents of one observation layout at once: agent ``k`` on
     envs ``k * len(suite)`` to ``(k + 1) * len(suite) - 1``, which hold the suite's scenarios in its
     order (:class:`~agents.benchmark.policies.StackedPolicy`).
@@ -260,14 +324,22 @@ def run_side_by_side(env_id: str, suite: ScenarioSuite, agents: list[Any]) -> tu
     :param env_id: the task.
     :param suite: the scenarios.
     :param agents: the agents.
+    :param env_kwargs: env keywords of the user's, on top of the suite's.
     """
-    envs = _suite_envs(env_id, suite, agents[0], len(agents))
+    envs = _suite_envs(env_id, suite, agents[0], len(agents), env_kwargs)
     return run_batch(envs, StackedPolicy(agents, len(suite)), list(suite.seeds) * len(agents))
 
 
-def _suite_envs(env_id: str, suite: ScenarioSuite, agent: Any, copies: int) -> Any:
-    # ``copies`` times the suite's scenarios, with the agent's observation layout.
-    return gym.make_vec(env_id, num_envs=len(suite) * copies, vectorization_mode="vector_entry_point", **suite.env_kwargs, **_layout(agent))
+def _suite_envs(env_id: str, suite: ScenarioSuite, agent: Any, copies: int, env_kwargs: dict[str, Any] | None = None) -> Any:
+    # ``copies`` times the suite's scenarios, with the agent's observation layout; a user's id
+    # registered without a vector entry point runs as the native batched env of its keywords.
+    kwargs = {**suite.env_kwargs, **(env_kwargs or {}), **_layout(agent)}
+    spec = gym.registry[env_id]
+    if spec.vector_entry_point is None:
+        from backlash_envs.vector_env import BacklashTrackingVectorEnv
+
+        return BacklashTrackingVectorEnv(len(suite) * copies, **{**spec.kwargs, **kwargs})
+    return gym.make_vec(env_id, num_envs=len(suite) * copies, vectorization_mode="vector_entry_point", **kwargs)
 
 
 def evaluate_suite(
@@ -280,6 +352,7 @@ def evaluate_suite(
     splits: tuple[str, ...] = ("test",),
     reuse: str | Path | None = None,
     workers: int = 1,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
@@ -292,8 +365,9 @@ def evaluate_suite(
     :param splits: the held-out splits.
     :param reuse: an earlier comparison's folder whose held-out episodes the jobs it covers take over.
     :param workers: without Ray, the worker processes that run the jobs (1: in this process; :func:`agents.executors.run_jobs`).
+    :param env_kwargs: env keywords of the user's for every job (``--env-kwargs``).
     """
-    jobs = plan_jobs(env_ids, policies, scenarios, splits, reuse)
+    jobs = plan_jobs(env_ids, policies, scenarios, splits, reuse, env_kwargs)
     groups = run_jobs(evaluate_jobs, group_jobs(jobs), ray=ray, address=address, progress=progress, description="compare", workers=workers)
     results = [result for group in groups for result in group]
     rows = [row for result in results for row in result["rows"]]

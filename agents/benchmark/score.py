@@ -19,7 +19,7 @@ from typing import Any
 
 from agents.benchmark.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suite, plan_jobs
 from agents.benchmark.policies import PolicySpec, spec_name
-from agents.benchmark.summary import read_summary, summarize, write_csv
+from agents.benchmark.summary import read_summary, summarize, write_csv, write_settings
 from agents.benchmark.tables import diverged_cell, format_cell, interval, number, policy_label
 from agents.executors import check_workers
 from backlash_envs.registration import ENV_IDS
@@ -45,16 +45,23 @@ def verdict(yours: dict[str, Any], other: dict[str, Any]) -> str:
     return "not distinguishable"
 
 
-def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios: int) -> str:
+def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios: int, env_kwargs: dict[str, Any] | None = None) -> str:
     """The score card: per task, the policy's row among the shipped rows, best rmse_ss IQM first.
 
     :param summary: the scored policy's rows (:func:`agents.benchmark.summary.summarize`).
     :param shipped: the shipped rows (:func:`agents.benchmark.summary.read_summary`).
     :param scenarios: test scenarios per seed behind the scored rows.
+    :param env_kwargs: the user's env keywords, if any.
     """
+    settings = (
+        "env settings "
+        + ", ".join(f"`{key}={value!r}`" for key, value in sorted(env_kwargs.items()))
+        + " (yours; the shipped rows ran with the registered ones)"
+        if env_kwargs
+        else "default env settings"
+    )
     lines = [
-        f"Score card: the paper's scenario and {scenarios} held-out test scenarios per task (`backlash_envs.suites`), default "
-        "env settings. IQM: interquartile mean of rmse_ss over seeds x scenarios [95 % stratified-bootstrap interval], a diverged "
+        f"Score card: the paper's scenario and {scenarios} held-out test scenarios per task (`backlash_envs.suites`), {settings}. IQM: interquartile mean of rmse_ss over seeds x scenarios [95 % stratified-bootstrap interval], a diverged "
         "episode counting as +inf. Shipped rows: the last full `backlash compare` (not rerun). Verdict: your rmse_ss interval "
         "against the row's: better or worse where they are disjoint, otherwise not distinguishable.",
     ]
@@ -102,6 +109,7 @@ def score(
     progress: bool = True,
     splits: tuple[str, ...] = ("test",),
     workers: int = 1,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> str:
     """Score ``policy`` on every task and return its card.
 
@@ -115,6 +123,8 @@ def score(
     :param progress: show a progress bar.
     :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
     :param workers: the worker processes that run its jobs (1: in this process).
+    :param env_kwargs: env keywords of the user's (``--env-kwargs``): the card names them, and that the
+        shipped rows ran with the registered settings.
     :raises FileNotFoundError: if ``shipped`` does not exist.
     """
     env_ids = list(ENV_IDS) if env_ids is None else env_ids
@@ -123,12 +133,13 @@ def score(
     reference = [row for row in read_summary(shipped) if row["policy"] != spec_name(policy)]
     splits = check_splits(splits)
     check_workers(workers)
-    plan_jobs(env_ids, [policy], scenarios, splits)  # every argument is checked before the folder is made
+    plan_jobs(env_ids, [policy], scenarios, splits, env_kwargs=env_kwargs)  # every argument is checked before the folder is made
     with staged_output(out, force) if out is not None else nullcontext(None) as staging:
-        rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits, workers=workers)
+        rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits, workers=workers, env_kwargs=env_kwargs)
         summary = summarize(rows)
-        text = card(summary, reference, scenarios) + failures(rows)
+        text = card(summary, reference, scenarios, env_kwargs) + failures(rows)
         if staging is not None:
+            write_settings(staging, splits, scenarios, env_kwargs)
             write_csv(staging / "results.csv", summary)
             write_csv(staging / "episodes.csv", rows)
             (staging / "card.md").write_text(text)

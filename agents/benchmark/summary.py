@@ -132,3 +132,34 @@ def read_summary(path: Path) -> list[dict[str, Any]]:
         rows = list(csv.DictReader(handle))
     text = ("env", "policy", "split")
     return [{key: (value if key in text else value == "True" if key == "privileged" else float(value)) for key, value in row.items()} for row in rows]
+
+
+def write_settings(folder: Path, splits: tuple[str, ...], scenarios: int, env_kwargs: dict[str, Any] | None) -> None:
+    """``settings.json``: what a comparison or a score card ran with (the env keywords as ``repr``s).
+
+    :param folder: the output folder.
+    :param splits: the held-out splits.
+    :param scenarios: scenarios per split.
+    :param env_kwargs: the user's env keywords.
+    """
+    import json
+    import sys
+
+    settings = {
+        "command": "backlash " + " ".join(sys.argv[1:]) if Path(sys.argv[0]).name == "backlash" else None,
+        "splits": list(splits),
+        "scenarios": scenarios,
+        "env_kwargs": {key: _as_json(value) for key, value in sorted((env_kwargs or {}).items())},
+    }
+    (folder / "settings.json").write_text(json.dumps(settings, indent=2) + "\n")
+
+
+def _as_json(value: Any) -> Any:
+    # A keyword's value as JSON holds it, else its repr.
+    import json
+
+    try:
+        json.dumps(value)
+    except (TypeError, ValueError):
+        return repr(value)
+    return value
