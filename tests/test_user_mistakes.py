@@ -23,9 +23,11 @@ def test_an_unknown_env_keyword_names_itself_and_the_nearest_one():
     for make in (lambda: gym.make(EX1, dtt=0.01), lambda: BacklashTrackingEnv(dtt=0.01), lambda: BacklashTrackingVectorEnv(2, dtt=0.01)):
         with pytest.raises(ValueError) as caught:
             make()
-        message = one_line(caught)
-        assert message.startswith("unknown keyword 'dtt'; did you mean 'dt'? (the env takes plant, backlash, reference, dt, ")
-        assert message.endswith("; plant 'example1' takes none)")
+        assert one_line(caught) == (
+            "unknown keyword 'dtt'; did you mean 'dt'? (the env takes plant, backlash, reference, dt, substeps, duration, v_max, "
+            "x_limit, x0, observation_noise, observe_u, history, input_delay, disturbance, quantization, backlash_drift, reward, "
+            "randomize, render_mode; plant 'example1' takes none)"
+        )
 
 
 def test_a_plant_keyword_typo_suggests_the_plant_parameter():
