@@ -218,3 +218,18 @@ def test_a_policy_pickles_without_its_env():
     policy = pickle.loads(pickle.dumps(make_policy("scheme1_aw", env)))
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(policy.predict(obs)[0], make_policy("scheme1_aw", env).predict(obs)[0])
+
+
+def test_rescale_action_gives_an_env_in_minus_one_one_that_sb3_checks_without_a_warning():
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1Randomized-v0"), np.float32(-1.0), np.float32(1.0))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env)
+    assert not [str(w.message) for w in caught]
+    # The raw env's [-v_max, v_max] is what SB3 warns about.
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(gym.make("backlash_envs/Example1Randomized-v0"))
+    assert any("symmetric and normalized" in str(w.message) for w in caught)
