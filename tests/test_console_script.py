@@ -25,13 +25,16 @@ def test_list():
 
 
 def test_train_with_progress_bar_then_evaluate(tmp_path):
-    # The shipped hyperparameters with a tiny budget, progress bar on (the default).
+    # The shipped hyperparameters with the least budget they take (one rollout, 8 envs x 1024 steps:
+    # a smaller one is refused), progress bar on (the default).
     model = tmp_path / "model"
-    result = backlash("train", "--algo", "ppo", "--env", ARM, "--timesteps", "64", "--out", model)
+    refused = backlash("train", "--algo", "ppo", "--env", ARM, "--timesteps", "64", "--out", model)
+    assert refused.returncode == 2 and "below one rollout (n_steps x n_envs = 8192)" in refused.stderr and not model.exists()
+    result = backlash("train", "--algo", "ppo", "--env", ARM, "--timesteps", "8192", "--out", model)
     assert result.returncode == 0, result.stderr[-2000:]
     assert {"model.zip", "normalization.json", "metadata.json", "probe.json"} <= {path.name for path in model.iterdir()}
     assert "ppo backlash_envs/RobotArm-v0" in result.stderr  # the bar's label
-    assert json.loads((model / "metadata.json").read_text())["timesteps"] == 64
+    assert json.loads((model / "metadata.json").read_text())["timesteps"] == 8192
     result = backlash("evaluate", "--policies", "pid", model, "--envs", ARM, "--scenarios", "1")
     assert result.returncode == 0, result.stderr[-2000:]
     assert "| RobotArm-v0 | pid | 1 | 1 |" in result.stdout and f"| RobotArm-v0 | {model} | 1 | 1 |" in result.stdout
