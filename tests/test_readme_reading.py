@@ -99,10 +99,10 @@ def test_td3_is_accurate_but_chatters(env_id):
 @pytest.mark.parametrize("env_id", PAPER_TASKS)
 @pytest.mark.parametrize("agent", ["residual_sac", "residual_ppo"])
 def test_the_residual_agents_keep_their_base_and_cut_its_error(env_id, agent):
-    # "the residual agents keep their base's robustness and cut its error by a third to a half, at a
-    # higher input activity than the base's": IQM ratios 0.47 to 0.62 and activity 1.10 to 1.66
-    # times the base's on the subset; checked as no divergence, a ratio of at most 0.75 (a cut of a
-    # quarter at least) and a higher median tv_rate.
+    # "the residual agents keep their base's robustness and cut its error by 40 to 60 %, at a
+    # higher input activity than the base's": IQM ratios 0.40 to 0.60 on the test list (residual_ppo
+    # retrained on its task's preset); checked on the subset as no divergence, a ratio of at most
+    # 0.75 (a cut of a quarter at least) and a higher median tv_rate.
     assert not episodes(env_id, agent)["diverged"].any()
     assert score(env_id, agent) <= 0.75 * score(env_id, "scheme1_aw")
     assert activity(env_id, agent) > activity(env_id, "scheme1_aw")
