@@ -14,6 +14,7 @@ from _timing import best_rate
 
 import backlash_envs  # noqa: F401
 from baselines import make_policy
+from baselines.fuzzy_backstepping import make_fuzzy_system
 
 ENV_ID = "backlash_envs/Example1-v0"
 
@@ -41,7 +42,7 @@ def main() -> None:
     costs = {}
     for memberships in (3, 5):
         policy = make_policy("scheme1", env, memberships=memberships)
-        rules = policy.fuzzy[-1].n_rules
+        rules = make_fuzzy_system(policy.facts.n, memberships).n_rules
         costs[memberships] = cost_us(lambda policy=policy: policy.predict(obs), 20000)
         print(f"scheme1 predict, one observation, memberships={memberships} ({rules} rules for Z_2): {costs[memberships]:.1f} us")
     print(f"memberships=5 / memberships=3: {costs[5] / costs[3]:.2f}x (target <= 1.5x)")
