@@ -5,7 +5,7 @@ workers, the second says how fast this machine is against the one the README's f
 on (Pendulum-v1 at 103,269 steps/s there; the results page's speed figures).
 
 Run: ``python benchmarks/compare_time.py`` (about twice the compare's time; ``--skip-serial`` for
-the default run alone). Target (issue 18): the default compare within 3 minutes on 2 cores.
+the default run alone). Targets: the default compare within 120 s on 2 cores, the full matrix (`--splits all`) within 15 minutes.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def main() -> None:
     args = parser.parse_args()
     pendulum = step_rate("Pendulum-v1", 20000)
     default = compare_seconds()
-    print(f"backlash compare (defaults: every policy, every task, the test split): {default:.0f} s (target <= 180 s on 2 cores)")
+    print(f"backlash compare (defaults: every policy, every task, the test split): {default:.0f} s (target <= 120 s on 2 cores)")
     if not args.skip_serial:
         serial = compare_seconds("--workers", "1")
         print(f"the same with --workers 1: {serial:.0f} s; the default takes {default / serial:.2f}x its time")
