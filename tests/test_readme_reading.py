@@ -99,13 +99,15 @@ def test_td3_is_accurate_but_chatters(env_id):
 @pytest.mark.parametrize("env_id", PAPER_TASKS)
 @pytest.mark.parametrize("agent", ["residual_sac", "residual_ppo"])
 def test_the_residual_agents_keep_their_base_and_cut_its_error(env_id, agent):
-    # "the residual agents keep their base's robustness and cut its error by 40 to 60 %, at a
-    # higher input activity than the base's": IQM ratios 0.40 to 0.60 on the test list (residual_ppo
-    # retrained on its task's preset); checked on the subset as no divergence, a ratio of at most
-    # 0.75 (a cut of a quarter at least) and a higher median tv_rate.
+    # "the residual agents keep their base's robustness and cut its error by 40 to 60 %, at an input
+    # activity of 0.8 to 1.45 times the base's": IQM ratios 0.40 to 0.60 and tv_rate ratios 0.79 to
+    # 1.44 on the test list (residual_ppo and Example 1's residual_sac retrained on their task's
+    # preset); on the subset the IQM ratios are 0.42 to 0.59 and the tv_rate ratios 0.82 to 1.93;
+    # checked as no divergence, a ratio of at most 0.75 (a cut of a quarter at least) and a median
+    # tv_rate within 0.5 to 2.5 times the base's.
     assert not episodes(env_id, agent)["diverged"].any()
     assert score(env_id, agent) <= 0.75 * score(env_id, "scheme1_aw")
-    assert activity(env_id, agent) > activity(env_id, "scheme1_aw")
+    assert 0.5 * activity(env_id, "scheme1_aw") <= activity(env_id, agent) <= 2.5 * activity(env_id, "scheme1_aw")
 
 
 @pytest.mark.parametrize("env_id", PAPER_TASKS)
