@@ -135,7 +135,7 @@ def read_summary(path: Path) -> list[dict[str, Any]]:
 
 
 def write_settings(folder: Path, splits: tuple[str, ...], scenarios: int, env_kwargs: dict[str, Any] | None) -> None:
-    """``settings.json``: what a comparison or a score card ran with (the env keywords as ``repr``s).
+    """``settings.json``: what a comparison or a score card ran with (each env keyword as JSON, or its repr).
 
     :param folder: the output folder.
     :param splits: the held-out splits.
