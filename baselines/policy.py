@@ -22,6 +22,9 @@ from backlash_envs.registration import PAPER_SCENARIOS
 
 State = dict[str, list[Any]]
 
+#: The restart mask of a single observation's row.
+ONE_ROW = np.ones(1, dtype=bool)
+
 
 @dataclass(frozen=True)
 class EnvFacts:
@@ -142,7 +145,7 @@ class BaselinePolicy(ABC):
         self.failure_reasons: dict[int, str] = {}
         #: The env whose episodes the rows follow (:meth:`follow_episodes`), and which rows were mid-episode.
         self._episode_env: Any = None
-        self._running: np.ndarray | None = None
+        self._running: bool | np.ndarray | None = None
         bound = facts.v_max if facts.action_bound is None else facts.action_bound
         #: ``v`` to the env's action units: ``None`` when the env takes ``v`` itself.
         self._action_gain = None if bound == facts.v_max else bound / facts.v_max
@@ -190,14 +193,13 @@ class BaselinePolicy(ABC):
         # The rows that were mid-episode at the last call and are at step 0 of the followed env now.
         env = None if self._episode_env is None else self._episode_env()
         steps = None if env is None else env._steps  # the env's step count in its episode
-        if single and isinstance(steps, int):
-            running = np.array([steps > 0])
-        elif not single and isinstance(steps, np.ndarray) and steps.shape == (rows,):
-            running = steps > 0
-        else:
+        if single and isinstance(steps, int):  # the hot path of a hand-written loop: no array made
+            previous, self._running = self._running, steps > 0
+            return ONE_ROW if previous is True and steps == 0 else None
+        if single or not isinstance(steps, np.ndarray) or steps.shape != (rows,):
             return None
-        previous, self._running = self._running, running
-        return None if previous is None or previous.shape != running.shape else previous & ~running
+        previous, self._running = self._running, steps > 0
+        return previous & (steps == 0) if isinstance(previous, np.ndarray) and previous.shape == steps.shape else None
 
     @property
     def failed(self) -> np.ndarray:
