@@ -19,7 +19,7 @@ def _train(args: argparse.Namespace) -> int:
 
     # The arguments first, before torch: a mistake costs no import.
     check_algo(args.algo)
-    config = load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale)
+    config = load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale, args.backend)
     for seed in args.seeds if args.seeds is not None else [args.seed]:
         check_training_seed(seed)
 
@@ -46,6 +46,7 @@ def _train(args: argparse.Namespace) -> int:
             command=command,
             residual=args.residual,
             residual_scale=args.residual_scale,
+            backend=args.backend,
         )
         evaluation, selected = metadata["evaluation"], metadata["selected"]
         print(
@@ -68,6 +69,7 @@ def _train(args: argparse.Namespace) -> int:
             args.threads,
             args.residual,
             args.residual_scale,
+            backend=args.backend,
         )
         for seed in seeds
     ]
@@ -110,6 +112,11 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--residual", metavar="BASE", help="train a residual agent on top of this baseline (e.g. scheme1_aw): v = v_base + scale * a")
     train.add_argument(
         "--residual-scale", type=float, help="the residual correction's bound in units of v (default: the file's residual_scale, else 10)"
+    )
+    train.add_argument(
+        "--backend",
+        choices=("sb3", "sbx"),
+        help="the training library: sb3 (torch) or sbx (JAX, the [jax] extra); default: the hyperparameter file's. The model file is SB3's either way",
     )
     train.add_argument("--threads", type=int, default=1, help="torch threads (default 1: fastest for small MLPs)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -264,3 +264,47 @@ class PIDConstants:
         if kdd < 0.0:
             raise ValueError(f"kdd must be >= 0, got {self.kdd!r}")
         object.__setattr__(self, "kdd", kdd)
+
+
+@dataclass(frozen=True)
+class NMPCConstants:
+    """The nonlinear MPC (:class:`baselines.nmpc.NMPC`): horizon, weights, estimator and inverse.
+
+    The cost over the horizon is ``sum_k q_e (x1_k - yr_k)^2 + q_v (x2_k - yr'_k)^2 + r_du (u_k - u_{k-1})^2``.
+
+    :param horizon: prediction steps of the control period, an integer >= 2.
+    :param q_e: weight of the tracking error, > 0.
+    :param q_v: weight of the velocity error ``x2 - yr'`` (read for plants of order >= 2), >= 0.
+    :param r_du: weight of the actuator output's change per period, > 0.
+    :param iterations: Gauss-Newton iterations per period (1: the real-time iteration), an integer >= 1.
+    :param d_gain: the input-disturbance estimator's gain per period, in (0, 1]: the share of the
+        last period's unexplained input that enters the estimate (offset-free MPC).
+    :param deadband: the change of the actuator output below which the inverse holds ``v`` in the gap, >= 0.
+    """
+
+    horizon: int = 15
+    q_e: float = 1.0e4
+    q_v: float = 10.0
+    r_du: float = 1.0e-2
+    iterations: int = 1
+    d_gain: float = 0.5
+    deadband: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, low in (("horizon", 2), ("iterations", 1)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            object.__setattr__(self, name, int(value))
+        for name in ("q_e", "r_du"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        for name in ("q_v", "deadband"):
+            (value,) = _per_step(name, getattr(self, name))
+            if value < 0.0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+            object.__setattr__(self, name, value)
+        (gain,) = _per_step("d_gain", self.d_gain)
+        if not 0.0 < gain <= 1.0:
+            raise ValueError(f"d_gain must be in (0, 1], got {self.d_gain!r}")
+        object.__setattr__(self, "d_gain", gain)

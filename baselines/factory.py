@@ -11,8 +11,18 @@ from backlash_envs.registration import RANDOMIZED_IDS
 from backlash_envs.validation import check_choice
 from baselines import presets
 from baselines.classical import PID, Zero
-from baselines.constants import OracleConstants, PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
+from baselines.constants import (
+    NMPCConstants,
+    OracleConstants,
+    PIDConstants,
+    SchemeIAWConstants,
+    SchemeIConstants,
+    SchemeIIAWConstants,
+    SchemeIIConstants,
+)
+from baselines.delay_predictor import DelayPredictor
 from baselines.fuzzy_backstepping import Uncompensated
+from baselines.nmpc import NMPC
 from baselines.oracle import Oracle
 from baselines.policy import BaselinePolicy, EnvFacts, unwrapped_env
 from baselines.scheme1 import SchemeI
@@ -30,12 +40,25 @@ BASELINES: dict[str, tuple[Callable[..., BaselinePolicy], dict[str, Any], Any]] 
     "uncompensated": (Uncompensated, presets.SCHEME_I, SchemeIConstants()),
     "zero": (Zero, {}, None),
     "oracle": (Oracle, presets.ORACLE, OracleConstants()),
+    "nmpc": (NMPC, presets.NMPC, NMPCConstants()),
 }
 
 #: Baselines that read the env's hidden state (marked privileged in every table).
 PRIVILEGED = ("oracle",)
 
-POLICY_NAMES = tuple(BASELINES)
+#: The controllers told the loop's input delay: ``<name>_told`` is ``<name>`` built with
+#: ``delay=`` the env's ``input_delay`` (behind a model predictor when it is not 0). The benchmark
+#: scores them on the splits with a delay, beside the untold rows. PID has none: it barely notices
+#: two periods of delay, and the predictor buys it nothing (``tests/test_nmpc.py``).
+TOLD = {"nmpc_told": "nmpc", "scheme1_aw_told": "scheme1_aw"}
+
+#: Baselines that need an optional extra, and the module it installs.
+OPTIONAL = {"nmpc": "casadi", "nmpc_told": "casadi"}
+
+#: Baselines built on the env's nominal model (its plant class and parameters, its nominal backlash).
+MODEL_BASED = ("nmpc",)
+
+POLICY_NAMES = (*BASELINES, *TOLD)
 
 
 class GenericPresetWarning(UserWarning):
@@ -49,7 +72,7 @@ def preset_constants(name: str, task: str | None) -> Any:
     :param task: a task's base id (:func:`~baselines.policy.task_of`; a ``Randomized`` id stands for
         its base), or ``None``.
     """
-    _, by_task, generic = BASELINES[check_policy_name(name)]
+    _, by_task, generic = BASELINES[TOLD.get(check_policy_name(name), name)]
     if task is None:
         return generic
     return by_task.get(RANDOMIZED_IDS.get(task, task), generic)
@@ -69,9 +92,25 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
 
     :param name: one of :data:`POLICY_NAMES`.
     :param env: the env (or SB3 VecEnv) the policy will act on.
-    :param overrides: constants to replace (``memberships=5`` for five memberships per input).
+    :param overrides: constants to replace (``memberships=5`` for five memberships per input), and
+        ``delay=k``: the loop's input delay in periods, which the controller is told; it then runs
+        behind a model predictor (:class:`~baselines.delay_predictor.DelayPredictor`).
     :raises ValueError: on an unknown name or constant, or an invalid value.
     """
+    if check_policy_name(name) in TOLD:
+        if "delay" in overrides:
+            raise ValueError(f"delay: {name!r} is told the env's own input_delay; pass delay= to {TOLD[name]!r} instead")
+        return make_policy(TOLD[name], env, delay=_single_env(env).delay.periods, **overrides)
+    delay = overrides.pop("delay", 0)
+    if delay:
+        if name in ("zero", *PRIVILEGED):
+            raise ValueError(
+                f"delay: policy {name!r} takes no delay (it needs no prediction); delay= is for {', '.join(n for n in BASELINES if n not in ('zero', *PRIVILEGED))}"
+            )
+        inner = make_policy(name, env, **overrides)
+        policy: BaselinePolicy = DelayPredictor(inner, delay, *nominal_model(env))
+        policy.follow_episodes(env)
+        return policy
     cls, _, generic = BASELINES[check_policy_name(name)]
     facts = EnvFacts.of(env)
     constants = preset_constants(name, facts.task)
@@ -93,9 +132,30 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
     if unknown:
         raise ValueError(f"unknown constants {unknown} for policy {name!r}; valid: {valid}")
     constants = dataclasses.replace(constants, **overrides)
-    policy = cls(facts, constants, _privileged_source(env)) if name in PRIVILEGED else cls(facts, constants)
+    if name in PRIVILEGED:
+        policy = cls(facts, constants, _privileged_source(env))
+    elif name in MODEL_BASED:
+        policy = cls(facts, constants, *nominal_model(env), x_limit=float(_single_env(env).x_limit))
+    else:
+        policy = cls(facts, constants)
     policy.follow_episodes(env)
     return policy
+
+
+def nominal_model(env: Any) -> tuple[Any, Any, int]:
+    """What a model-based controller may know of ``env``: its plant (class and parameters, which
+    neither the randomisation nor any split moves), its nominal backlash and its RK4 substeps.
+
+    :param env: the env (or SB3 VecEnv) the policy will act on.
+    """
+    single = _single_env(env)
+    return single.plant, single.nominal_backlash, int(single.substeps)
+
+
+def _single_env(env: Any) -> Any:
+    # The backlash env behind ``env``; the batched env keeps a single env as its template.
+    base = unwrapped_env(env)
+    return getattr(base, "template", base)
 
 
 def _privileged_source(env: Any) -> Any:
@@ -106,6 +166,16 @@ def _privileged_source(env: Any) -> Any:
             f"the oracle reads one backlash env, or the native batched env, not {batch} separate envs; use gym.make_vec(..., vectorization_mode='vector_entry_point')"
         )
     return source
+
+
+def is_available(name: str) -> bool:
+    """Whether baseline ``name`` can be built here (the extra it needs, :data:`OPTIONAL`, is installed).
+
+    :param name: a baseline name.
+    """
+    import importlib.util
+
+    return name not in OPTIONAL or importlib.util.find_spec(OPTIONAL[name]) is not None
 
 
 def check_policy_name(name: str) -> str:

@@ -15,7 +15,15 @@ from __future__ import annotations
 
 from typing import Any
 
-from baselines.constants import OracleConstants, PIDConstants, SchemeIAWConstants, SchemeIConstants, SchemeIIAWConstants, SchemeIIConstants
+from baselines.constants import (
+    NMPCConstants,
+    OracleConstants,
+    PIDConstants,
+    SchemeIAWConstants,
+    SchemeIConstants,
+    SchemeIIAWConstants,
+    SchemeIIConstants,
+)
 
 #: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
 PAPER_W0 = (0.4, 0.5)
@@ -150,3 +158,17 @@ SCHEME_II_AW = {
 #: ``lam^2`` on ``e`` asks a far start for more than ``v_max``, and the input saturates (median
 #: ``max|e|`` 0.81 on the validation seeds, against 2e-6).
 ORACLE = {MOTOR: OracleConstants(lam=10.0, c=20.0)}
+
+#: The nonlinear MPC (:class:`baselines.nmpc.NMPC`), chosen on each task's validation list only
+#: (``python -m baselines.experiments.nmpc_tuning --env ID``: divergences first, then rmse_ss IQM;
+#: the grids and their scores are in docs/policies.md). Example 1: horizon 15 (0.15 s), ``q_v = 10``,
+#: ``r_du = 0.01``, ``d_gain = 1``: IQM 0.00038, none diverged (``d_gain = 0.3``: 0.00048; ``r_du = 0.03``:
+#: 0.00043 to 0.00057; ``q_v = 100``: 0.015, the velocity term fighting the position one; horizon 25:
+#: 0.0005-0.0006 with 12 % diverged before the state-bound penalty). The arm: the same. MotorArm (order 3,
+#: the current between the input and the link): horizon 30 (0.3 s); at 15 the plan cannot see the link
+#: move before its end (IQM 0.42).
+NMPC: dict[str, NMPCConstants] = {
+    "backlash_envs/Example1-v0": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
+    "backlash_envs/RobotArm-v0": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
+    MOTOR: NMPCConstants(horizon=30, q_v=10.0, r_du=0.01, d_gain=1.0),
+}

@@ -1,45 +1,81 @@
-"""PPO training throughput on Example1-v0 as a ratio to PPO on Pendulum-v1 with the same settings,
-measured in the same run: the env must not be what slows training.
+"""Training throughput, in env steps per second of learning, of the old and the new training path,
+on one core, in the same run: SB3's SAC with the settings of 0.1.0 (4 envs, 2 gradient steps per 4
+env steps), SB3's SAC with today's settings (16 envs, 8 gradient steps per 16: the same ratio of
+updates to samples), SBX's SAC with them (the shipped path, ``agents/hyperparams/sac.yml``), and the
+same for PPO; beside Pendulum-v1's step rate, which says how fast this machine is (the results page's
+reference machine: 103,269 steps/s).
 
-Run: ``python benchmarks/training_throughput.py [--timesteps N]``.
+What is timed is ``model.learn`` after the warm-up (SAC's ``learning_starts``, JAX's compilation),
+on the native batched env of ``backlash_envs/Example1Randomized-v0`` with its normalisation, as
+``backlash train`` builds it; the validation points are not part of it.
+
+Run: ``python benchmarks/training_throughput.py [--steps N]`` (about 3 minutes). Target (issue 32):
+the new SAC at least 4x SB3's SAC of 0.1.0.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import os
 import time
 
-import torch
-from stable_baselines3 import PPO
-from stable_baselines3.common.env_util import make_vec_env
+from env_step_rate import step_rate
 
-import backlash_envs  # noqa: F401
+ENV = "backlash_envs/Example1Randomized-v0"
 
 
-def ppo_rate(venv: object, timesteps: int, **settings: int) -> float:
-    """Env steps per second of PPO learning on an SB3 ``VecEnv``.
+def learn_rate(algo: str, steps: int, backend: str, **overrides: int) -> float:
+    """Env steps per second of ``model.learn(steps)`` after a warm-up, for the shipped settings of
+    ``algo`` with ``overrides`` on ``backend``.
 
-    :param venv: the vec env.
-    :param timesteps: the budget.
-    :param settings: PPO keywords (default ``n_steps=512, batch_size=256``).
+    :param algo: ``sac`` or ``ppo``.
+    :param steps: the timed env steps.
+    :param backend: ``sb3`` or ``sbx``.
+    :param overrides: settings replaced (``n_envs`` or an algorithm's keyword).
     """
-    settings = {"n_steps": 512, "batch_size": 256, **settings}
-    model = PPO("MlpPolicy", venv, seed=0, device="cpu", verbose=0, **settings)
+    from agents.rl.config import load_config
+    from agents.rl.training import make_training_env, model_class_of
+
+    config = load_config(algo, ENV, backend=backend)
+    n_envs = int(overrides.pop("n_envs", config.n_envs))
+    kwargs = {key: value for key, value in config.algo_kwargs.items() if not (backend == "sbx" and key in ("use_sde", "sde_sample_freq"))}
+    config = dataclasses.replace(config, n_envs=n_envs, algo_kwargs=kwargs | overrides)
+    venv = make_training_env(config, 0)
+    cls, kwargs = model_class_of(algo, config)
+    model = cls(config.policy, venv, seed=0, device="cpu", verbose=0, **kwargs)
+    warm_up = int(kwargs.get("learning_starts", 0)) + 4 * n_envs * int(kwargs.get("n_steps", 64))
+    model.learn(warm_up)
     start = time.perf_counter()
-    model.learn(timesteps)
-    return timesteps / (time.perf_counter() - start)
+    model.learn(steps, reset_num_timesteps=False)
+    return steps / (time.perf_counter() - start)
 
 
 def main() -> None:
+    import torch
+
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--timesteps", type=int, default=40960)
-    parser.add_argument("--n-envs", type=int, default=4)
+    parser.add_argument("--steps", type=int, default=32768, help="timed env steps per SAC run (PPO: 8x)")
     args = parser.parse_args()
+    # One core for everything (torch, XLA's threads, the env), as a training run of a grid has.
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     torch.set_num_threads(1)
-    reference = max(ppo_rate(make_vec_env("Pendulum-v1", n_envs=args.n_envs, seed=0), args.timesteps) for _ in range(2))
-    ours = max(ppo_rate(make_vec_env("backlash_envs/Example1-v0", n_envs=args.n_envs, seed=0), args.timesteps) for _ in range(2))
-    print(f"PPO on Pendulum-v1: {reference:,.0f} env-steps/s")
-    print(f"PPO on backlash_envs/Example1-v0: {ours:,.0f} env-steps/s = {ours / reference:.2f}x Pendulum-v1")
+    pendulum = step_rate("Pendulum-v1", 20000)
+    rates = {
+        "SB3 SAC, 0.1.0 settings (4 envs, 2 updates / 4 steps)": learn_rate("sac", args.steps, "sb3", n_envs=4, gradient_steps=2),
+        "SB3 SAC, today's settings (16 envs, 8 updates / 16 steps)": learn_rate("sac", args.steps, "sb3"),
+        "SBX SAC, today's settings (the shipped path)": learn_rate("sac", args.steps, "sbx"),
+        "SB3 PPO, 0.1.0 settings (gSDE)": learn_rate("ppo", 8 * args.steps, "sb3"),
+        "SBX PPO, today's settings": learn_rate("ppo", 8 * args.steps, "sbx"),
+    }
+    sac, ppo = next(iter(rates.values())), rates["SB3 PPO, 0.1.0 settings (gSDE)"]
+    for name, rate in rates.items():
+        base = sac if "SAC" in name else ppo
+        print(f"{name}: {rate:,.0f} env-steps/s = {rate / base:.2f}x SB3's {'SAC' if 'SAC' in name else 'PPO'} of 0.1.0")
+    new_sac = rates["SBX SAC, today's settings (the shipped path)"] / sac
+    print(f"new SAC / SB3 SAC of 0.1.0: {new_sac:.2f}x (target >= 4x): {'met' if new_sac >= 4 else 'NOT met'}")
+    print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s = {pendulum / 103269:.2f}x the results page's reference machine")
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ from backlash_envs.rollout import run_batch
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from backlash_envs.validation import check_choice
 from baselines import POLICY_NAMES
+from baselines.factory import TOLD
 
 
 @dataclass(frozen=True)
@@ -104,13 +105,30 @@ def check_env_kwargs(env_id: str, env_kwargs: dict[str, Any], splits: tuple[str,
 
 
 def default_policies(env_ids: list[str]) -> list[str]:
-    """Every baseline and every algo with shipped agents for any of ``env_ids`` (each is then
-    evaluated on the tasks it is shipped for: see ``shipped_only`` of :func:`make_jobs`).
+    """Every baseline whose extra is installed (``nmpc`` needs ``[mpc]``; a note says when it is
+    left out) and every algo with shipped agents for any of ``env_ids`` (each is then evaluated on
+    the tasks it is shipped for: see ``shipped_only`` of :func:`make_jobs`).
 
     :param env_ids: the tasks.
     """
+    import sys
+
+    from baselines.factory import OPTIONAL, is_available
+
+    missing = [name for name in POLICY_NAMES if not is_available(name)]
+    if missing:
+        print(f"note: {', '.join(missing)} left out: {OPTIONAL[missing[0]]} is not installed (pip install 'backlash-envs[mpc]')", file=sys.stderr)
     agents = AGENT_NAMES + tuple(SUPERVISED_AGENTS)
-    return list(POLICY_NAMES) + [name for name in agents if any(shipped_seeds(name, env_id) for env_id in env_ids)]
+    baselines = [name for name in POLICY_NAMES if name not in missing]
+    return baselines + [name for name in agents if any(shipped_seeds(name, env_id) for env_id in env_ids)]
+
+
+def delayed_splits(splits: tuple[str, ...]) -> tuple[str, ...]:
+    """The splits of ``splits`` whose loop has an input delay: where a told controller is scored.
+
+    :param splits: held-out splits.
+    """
+    return tuple(split for split in splits if make_suite(split, 1).env_kwargs.get("input_delay", 0))
 
 
 def check_splits(splits: list[str] | tuple[str, ...]) -> tuple[str, ...]:
@@ -162,6 +180,15 @@ def make_jobs(
                 if not seeds:
                     raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
                 jobs += [EvaluationJob(env_id, name, seed, scenarios, splits, env_kwargs=settings) for seed in seeds]
+            elif spec in TOLD:
+                # Told the delay: scored where there is one (elsewhere it is its untold row).
+                told = delayed_splits(splits)
+                if not told and not shipped_only:
+                    raise ValueError(
+                        f"{spec} is scored on the splits with an input delay ({', '.join(delayed_splits(EVALUATION_SPLITS))}); add one to --splits"
+                    )
+                if told:
+                    jobs.append(EvaluationJob(env_id, spec, None, scenarios, told, env_kwargs=settings))
             else:
                 jobs.append(EvaluationJob(env_id, spec, None, scenarios, splits, env_kwargs=settings))
     return jobs

@@ -1,12 +1,14 @@
 # PPO hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/ppo.yml).
-# The shipped agents train on the Randomized ids with the env's default reward. Eight envs of the
-# native batched env; 1.5e6 env steps, about 5 minutes on one core. gSDE with a small initial std:
+# The shipped agents train on the Randomized ids with the env's default reward. 32 envs of the native
+# batched env, 256-step rollouts (issue 32: 0.1.0 had 8 envs and 1024 steps, the same 8192 samples and the same
+# updates per rollout, with a quarter of the policy's calls): 1.5e6 env steps, about 2 minutes on one core
+# (0.1.0: 3-5). Pilot, Example 1, seed 0: validation IQM 0.0039 in 130 s (0.1.0's seed 0: 0.0052 in 292 s). gSDE with a small initial std:
 # PPO's Gaussian exploration at +-v_max otherwise settles into bang-bang control. Pilots on the
 # validation list (Example 1, 6e5 steps, seed 0): RL Zoo's usual lr 3e-4 with 10 epochs of 512-step
 # rollouts peaks at 1e5 steps and then drifts into chattering (IQM 0.04 -> 0.22, tv_rate 87 -> 1,970 /s);
 # lr 1e-4, 5 epochs of 1024-step rollouts and normalised rewards learn steadily (IQM 0.0063, tv_rate 60 /s).
 backlash_envs/Example1Randomized-v0: &ppo-defaults
-  n_envs: 8
+  n_envs: 32
   n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
@@ -14,7 +16,7 @@ backlash_envs/Example1Randomized-v0: &ppo-defaults
     - gymnasium.wrappers.RescaleAction:
         min_action: -1.0
         max_action: 1.0
-  n_steps: 1024
+  n_steps: 256
   batch_size: 512
   gae_lambda: 0.95
   gamma: 0.99

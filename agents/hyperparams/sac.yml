@@ -1,9 +1,13 @@
-# SAC hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/sac.yml).
-# The shipped agents train on the Randomized ids (the benchmark's train split) with the env's default
-# reward (the benchmark's reward): no reward overrides. Four envs of the native batched env, two
-# gradient steps per four env steps: 3e5 env steps (1.5e5 updates), about 12 minutes on one core.
+# SAC hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/sac.yml). The shipped agents train on the Randomized ids (the benchmark's train split) with the
+# env's default reward (the benchmark's reward): no reward overrides.
+# The fast path (issue 32): SBX's SAC (JAX, backlash train's default backend for SAC; agents/rl/jax_backend.py) on 16 envs of the native
+# batched env with 8 gradient steps per 16 env steps: the same ratio of updates to samples as 0.1.0's 4 envs and 2
+# steps per 4, in a quarter of the calls. 3e5 env steps, about 3.5 minutes on one core with the validation points
+# (0.1.0: SB3 on 4 envs, 13-22 minutes). Pilots on the validation list, seed 0, 3e5 steps: Example 1 16 envs / 8
+# steps 0.0029 in 206 s, 8 envs / 4 steps 0.0064 in 225 s, 16 envs / 16 steps 0.0030 at 2.4e5; the arm 16 / 8 0.0034
+# in 196 s (0.1.0's seed 0: 0.0025 and 0.0030).
 backlash_envs/Example1Randomized-v0: &sac-defaults
-  n_envs: 4
+  n_envs: 16
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
@@ -18,7 +22,7 @@ backlash_envs/Example1Randomized-v0: &sac-defaults
   gamma: 0.99
   tau: 0.01
   train_freq: 1
-  gradient_steps: 2
+  gradient_steps: 8
   policy_kwargs: "dict(net_arch=[64, 64])"
 
 backlash_envs/RobotArmRandomized-v0:

@@ -2,8 +2,8 @@
 
 A run trains in its hidden ``.<out>.partial`` folder (:mod:`agents.rl.training`); at every
 validation point it writes ``checkpoint/`` there: the networks and optimisers
-(``parameters.pt``, ``torch.save`` of state dicts, read back with ``weights_only=True``), an
-off-policy algorithm's replay buffer (``replay_buffer.npz``, arrays only), the normaliser's
+(``parameters.pt``, ``torch.save`` of state dicts, read back with ``weights_only=True``; a JAX
+run's in ``jax_state.msgpack``, Flax's msgpack: :mod:`agents.rl.jax_backend`), an off-policy algorithm's replay buffer (``replay_buffer.npz``, arrays only), the normaliser's
 statistics and the step counters, the validation curve's state and the random generators' states
 (``state.json``, ``rng.npz``). Nothing in it is a pickle. A new checkpoint is written beside the
 old one and swapped in by renames, so a kill at any moment leaves the last complete one.
@@ -24,6 +24,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from agents.rl.jax_backend import is_jax_model, restore_jax_state, save_jax_state
 
 #: The folder of the last complete checkpoint, inside the run's partial folder.
 CHECKPOINT_DIR = "checkpoint"
@@ -56,6 +58,8 @@ def save_checkpoint(folder: Path, model: Any, venv: Any, validation: Any, run: d
         {"params": model.get_parameters(), "variables": {name: _getattr(model, name).detach().clone() for name in variables}},
         fresh / PARAMETERS_FILE,
     )
+    if is_jax_model(model):
+        save_jax_state(model, fresh)
     buffer = getattr(model, "replay_buffer", None)
     if buffer is not None:
         arrays = {name: getattr(buffer, name) for name in BUFFER_ARRAYS if isinstance(getattr(buffer, name, None), np.ndarray)}
@@ -115,6 +119,8 @@ def restore_checkpoint(state: dict[str, Any], model: Any, venv: Any, validation:
     model.set_parameters(saved["params"], exact_match=True, device="cpu")
     for name, value in saved["variables"].items():
         _getattr(model, name).data.copy_(value)
+    if is_jax_model(model):
+        restore_jax_state(model, folder)
     buffer = getattr(model, "replay_buffer", None)
     if buffer is not None and (folder / BUFFER_FILE).is_file():
         with np.load(folder / BUFFER_FILE) as arrays:

@@ -20,6 +20,11 @@ from backlash_envs.validation import check_choice, check_positive
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 
+#: The training library of an algorithm whose settings name none (a file's ``backend`` key, or
+#: ``--backend``, chooses otherwise): SAC trains on SBX (JAX, :mod:`agents.rl.jax_backend`), a
+#: residual agent and everything else on SB3. The files stay RL Zoo's, which knows no ``backend``.
+DEFAULT_BACKENDS = {"sac": "sbx"}
+
 #: Keys of RL Zoo's format that describe the run rather than the algorithm.
 RUN_KEYS = {
     "n_envs",
@@ -34,6 +39,7 @@ RUN_KEYS = {
     "validation_scenarios",
     "residual",
     "residual_scale",
+    "backend",
 }
 
 
@@ -53,6 +59,7 @@ class TrainingConfig:
     :param validation_scenarios: validation scenarios per point (``None``: the whole list).
     :param residual: the base policy of a residual agent (:mod:`agents.rl.residual`), or ``None``.
     :param residual_scale: the residual correction's bound.
+    :param backend: the training library, ``sb3`` (torch) or ``sbx`` (JAX; :mod:`agents.rl.jax_backend`).
     """
 
     algo: str
@@ -67,6 +74,7 @@ class TrainingConfig:
     validation_scenarios: int | None = None
     residual: str | None = None
     residual_scale: float = DEFAULT_SCALE
+    backend: str = "sb3"
 
 
 def check_agent_name(name: str) -> str:
@@ -88,7 +96,12 @@ def check_algo(algo: str) -> str:
 
 
 def load_config(
-    algo: str, env_id: str, path: str | Path | None = None, residual: str | None = None, residual_scale: float | None = None
+    algo: str,
+    env_id: str,
+    path: str | Path | None = None,
+    residual: str | None = None,
+    residual_scale: float | None = None,
+    backend: str | None = None,
 ) -> TrainingConfig:
     """Read the settings of ``algo`` for ``env_id``.
 
@@ -98,7 +111,10 @@ def load_config(
         (``residual_<algo>.yml`` for a residual agent).
     :param residual: train a residual agent on top of this baseline (overrides the file's ``residual``).
     :param residual_scale: the residual correction's bound (overrides the file's ``residual_scale``).
-    :raises ValueError: on an unknown algo, env id or base, or an env id the file has no entry for.
+    :param backend: the training library (overrides the file's ``backend``; default
+        :data:`DEFAULT_BACKENDS`' for a plain agent, else ``sb3``).
+    :raises ValueError: on an unknown algo, env id, base or backend, an env id the file has no entry
+        for, or a backend that cannot train these settings.
     """
     check_algo(algo)
     check_choice("env id", env_id, ALL_ENV_IDS)
@@ -129,6 +145,10 @@ def load_config(
             raise ValueError(f"residual base {base!r} reads the env's hidden state; choose a controller that reads only its observation")
         scale = residual_scale if residual_scale is not None else entry.get("residual_scale", DEFAULT_SCALE)
         entry["residual"], entry["residual_scale"] = base, check_positive("residual_scale", scale)
+    from agents.rl.jax_backend import check_backend
+
+    default = DEFAULT_BACKENDS.get(algo, "sb3") if base is None and "smoothness" not in algo_kwargs else "sb3"
+    chosen = check_backend(backend if backend is not None else entry.get("backend", default), algo, algo_kwargs)
     return TrainingConfig(
         algo=algo,
         env_id=env_id,
@@ -142,6 +162,7 @@ def load_config(
         validation_scenarios=None if entry.get("validation_scenarios") is None else int(entry["validation_scenarios"]),
         residual=entry.get("residual"),
         residual_scale=float(entry.get("residual_scale", DEFAULT_SCALE)),
+        backend=chosen,
     )
 
 

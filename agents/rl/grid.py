@@ -35,6 +35,7 @@ class TrainJob:
     :param residual_scale: the residual correction's bound.
     :param progress: show the run's own progress bar (env steps).
     :param wait: wait for another process that trains this seed, instead of leaving it.
+    :param backend: the training library (``None``: the hyperparameter file's).
     """
 
     algo: str
@@ -49,6 +50,7 @@ class TrainJob:
     residual_scale: float | None = None
     progress: bool = False
     wait: bool = False
+    backend: str | None = None
 
 
 def run_train_job(job: TrainJob) -> dict[str, Any]:
@@ -79,6 +81,7 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
             residual=job.residual,
             residual_scale=job.residual_scale,
             wait=job.wait,
+            backend=job.backend,
         )
     except FolderBusy:
         return {**skipped, "skipped": False, "held": True}

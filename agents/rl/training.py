@@ -28,6 +28,7 @@ from agents.rl.agent_policy import AgentPolicy, algorithm_class, observation_sca
 from agents.rl.checkpoints import CHECKPOINT_DIR, read_checkpoint, restore_checkpoint, save_checkpoint
 from agents.rl.config import TrainingConfig, load_config
 from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
+from agents.rl.jax_backend import TorchTwin, jax_class, zero_jax_residual
 from agents.rl.loading import load_agent
 from agents.rl.locks import folder_lock
 from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
@@ -83,6 +84,7 @@ def train(
     residual: str | None = None,
     residual_scale: float | None = None,
     wait: bool = False,
+    backend: str | None = None,
 ) -> dict[str, Any]:
     """Train ``algo`` on ``env_id`` and save it in ``out``.
 
@@ -103,11 +105,13 @@ def train(
     :param residual_scale: the residual correction's bound (default :data:`agents.rl.residual.DEFAULT_SCALE`).
     :param wait: if another process is training into ``out``, wait for it (then ``out`` exists and
         this raises ``FileExistsError``) instead of raising :class:`~agents.rl.locks.FolderBusy`.
+    :param backend: ``sb3`` (torch) or ``sbx`` (JAX, :mod:`agents.rl.jax_backend`); default: the
+        hyperparameter file's ``backend``, else ``sb3``. Either way the model file is SB3's.
     :return: the metadata written.
     :raises FileExistsError: if ``out`` exists.
     :raises agents.rl.locks.FolderBusy: if another process is training into ``out`` and ``wait`` is false.
     """
-    config = load_config(algo, env_id, hyperparams, residual, residual_scale)
+    config = load_config(algo, env_id, hyperparams, residual, residual_scale, backend)
     seed = check_training_seed(seed)
     budget = int(timesteps if timesteps is not None else config.n_timesteps)
     if budget < 1:
@@ -157,20 +161,23 @@ def _train(
         tensorboard_log=None if tensorboard is None else str(tensorboard),
         **algo_kwargs,
     )
+    # What is validated and saved: the model itself, or a JAX model's torch twin (the same SB3 file).
+    export = _exporter(algo, config, venv, algo_kwargs)
     if config.residual is not None:
-        zero_residual(model)
+        (zero_jax_residual if config.backend == "sbx" else zero_residual)(model)
     v_max = unwrap_tracking_env(gym.make(env_id)).v_max
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
     before, remaining, start = 0.0, budget, time.time()
     validation = ValidationCallback(
         env_id,
-        lambda trained, env: policy_of(trained, env, v_max, config),
+        lambda trained, env: policy_of(export(trained), env, v_max, config),
         interval,
         staging / "best",
         config.validation_scenarios,
         config.env_kwargs,
         after_point=lambda callback: save_checkpoint(staging, model, venv, callback, run, before + time.time() - start),
+        export=export,
     )
     if resumed is not None:
         restore_checkpoint(resumed, model, venv, validation, seed)
@@ -198,12 +205,13 @@ def _train(
         "wall_time_s": round(wall, 1),
         **({"resumed_from_step": int(resumed["num_timesteps"])} if resumed is not None else {}),
         "n_envs": config.n_envs,
+        "backend": config.backend,
         "env_kwargs": config.env_kwargs,
         "v_max": v_max,
         "policy": config.policy,
         "selected": {"split": "validation", **best},
         **(_base_settings(config) if config.residual is not None else {}),
-        "versions": _versions(),
+        "versions": _versions(config.backend),
         "commit": _commit(),
     }
     if best["diverged_rate"] >= 1.0:
@@ -259,13 +267,17 @@ def _base_settings(config: TrainingConfig) -> dict[str, Any]:
 
 def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, Any]]:
     """The SB3 class of a run and its constructor's keywords: :class:`~agents.rl.smoothing.SmoothSAC`
-    for SAC with a ``smoothness`` key, told the residual scale when there is one.
+    for SAC with a ``smoothness`` key, told the residual scale when there is one; SBX's class with
+    the ``sbx`` backend.
 
     :param algo: the algorithm.
     :param config: the run's settings.
     :raises ValueError: on ``smoothness`` with another algorithm.
+    :raises ImportError: with the ``sbx`` backend, if SBX is not installed (in one line).
     """
     kwargs = dict(config.algo_kwargs)
+    if config.backend == "sbx":
+        return jax_class(algo), kwargs
     if "smoothness" not in kwargs:
         return algorithm_class(algo), kwargs
     if algo != "sac":
@@ -274,6 +286,14 @@ def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, An
 
     kwargs["residual_scale"] = config.residual_scale if config.residual is not None else None
     return SmoothSAC, kwargs
+
+
+def _exporter(algo: str, config: TrainingConfig, venv: Any, algo_kwargs: dict[str, Any]) -> Any:
+    # The identity for an SB3 model; for a JAX one, its torch twin with the weights of the moment.
+    if config.backend != "sbx":
+        return lambda model: model
+    twin = TorchTwin(algorithm_class(algo), config.policy, venv, algo_kwargs)
+    return twin.update
 
 
 def policy_of(model: Any, venv: Any, v_max: float, config: TrainingConfig | None = None) -> Any:
@@ -309,11 +329,11 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     (folder / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
 
 
-def _versions() -> dict[str, str]:
+def _versions(backend: str = "sb3") -> dict[str, str]:
     import stable_baselines3
     import torch
 
-    return {
+    versions = {
         "python": platform.python_version(),
         "backlash_envs": backlash_envs.__version__,
         "gymnasium": gym.__version__,
@@ -321,6 +341,11 @@ def _versions() -> dict[str, str]:
         "torch": torch.__version__,
         "numpy": np.__version__,
     }
+    if backend == "sbx":
+        from importlib.metadata import version
+
+        versions |= {"sbx_rl": version("sbx-rl"), "jax": version("jax"), "flax": version("flax")}
+    return versions
 
 
 def _commit() -> str:

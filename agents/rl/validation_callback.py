@@ -25,6 +25,8 @@ class ValidationCallback(BaseCallback):
     :param count: validation scenarios per point.
     :param env_kwargs: the run's env keywords (the observation ones are kept).
     :param after_point: called with the callback after each point reached during training (the run's checkpoint).
+    :param export: ``model -> SB3 model`` that is scored and saved (a JAX model's torch twin;
+        default: the model itself).
     """
 
     def __init__(
@@ -36,9 +38,11 @@ class ValidationCallback(BaseCallback):
         count: int | None = None,
         env_kwargs: dict[str, Any] | None = None,
         after_point: Any = None,
+        export: Any = None,
     ) -> None:
         super().__init__()
         self.after_point = after_point
+        self.export = export if export is not None else (lambda model: model)
         self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
         self.env_kwargs = observation_kwargs(env_kwargs)
         self.curve: list[dict[str, float]] = []
@@ -71,7 +75,7 @@ class ValidationCallback(BaseCallback):
             self.best = point
             shutil.rmtree(self.best_dir, ignore_errors=True)
             self.best_dir.mkdir(parents=True)
-            self.model.save(self.best_dir / MODEL_FILE)
+            self.export(self.model).save(self.best_dir / MODEL_FILE)
             write_normalization(self.training_env, self.best_dir / STATS_FILE)
 
     def write_curve(self, folder: Path) -> None:

@@ -1,0 +1,71 @@
+"""How the ``nmpc`` presets were chosen: a grid of horizons and weights scored on the validation
+list of a task (never the test list or a split's ranges), ranked by divergence, then rmse_ss IQM.
+
+Run: ``python -m baselines.experiments.nmpc_tuning --env backlash_envs/Example1-v0`` (a few
+minutes a task); ``--grid key=v1,v2 ...`` replaces the default grid.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import itertools
+import time
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from backlash_envs.rollout import run_batch
+from backlash_envs.statistics import iqm
+from backlash_envs.suites import make_suite
+from baselines.factory import make_policy
+
+#: The default grid (every combination is scored).
+GRID: dict[str, tuple[Any, ...]] = {"horizon": (10, 20), "q_v": (0.0, 10.0, 100.0), "r_du": (1e-3, 1e-2, 1e-1), "d_gain": (0.3, 1.0)}
+
+
+def validation_score(env_id: str, count: int | None = None, **constants: Any) -> dict[str, float]:
+    """``nmpc`` with ``constants`` on the validation list of ``env_id``'s task: rmse_ss IQM (a diverged
+    episode counts as +inf), divergence rate, median tv_rate, wall time.
+
+    :param env_id: a base id.
+    :param count: scenarios (default: the whole list).
+    :param constants: :class:`~baselines.constants.NMPCConstants` fields.
+    """
+    suite = make_suite("validation", count)
+    envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs)
+    policy = make_policy("nmpc", envs, **constants)
+    start = time.perf_counter()
+    trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
+    rmse = np.array([np.inf if m["diverged"] else m["rmse_ss"] for m in metrics])
+    rates = np.array([np.inf if m["diverged"] else m["tv_rate"] for m in metrics])
+    return {
+        "rmse_ss_iqm": float(iqm(rmse)),
+        "diverged_rate": float(np.mean([m["diverged"] for m in metrics])),
+        "tv_rate_median": float(np.median(rates)),
+        "seconds": time.perf_counter() - start,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--env", required=True, help="a base id, e.g. backlash_envs/Example1-v0")
+    parser.add_argument("--count", type=int, help="validation scenarios (default: all 50)")
+    parser.add_argument("--grid", nargs="*", default=[], metavar="KEY=V1,V2", help="replace the grid's values of KEY")
+    args = parser.parse_args()
+    grid = dict(GRID)
+    for item in args.grid:
+        key, _, values = item.partition("=")
+        grid[key] = tuple(ast.literal_eval(value) for value in values.split(","))
+    rows = []
+    for values in itertools.product(*grid.values()):
+        constants = dict(zip(grid, values))
+        score = validation_score(args.env, args.count, **constants)
+        rows.append((score["diverged_rate"], score["rmse_ss_iqm"], constants, score))
+        print(constants, {key: round(value, 6) for key, value in score.items()}, flush=True)
+    print("best:", min(rows, key=lambda row: row[:2])[2:])
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,284 @@
+"""A nonlinear model-predictive controller (``nmpc``): the plant's nominal model, the backlash's
+nominal inverse, an estimate of the actuator's output from its own commands, and CasADi for the
+derivatives.
+
+Each period it plans the actuator's output ``u`` over ``horizon`` periods on the nominal plant
+(RK4 over the period, as the env integrates), then inverts the nominal backlash to find the ``v``
+that moves its estimate of ``u`` to the plan's first value.
+
+- **Model.** ``x' = f(x) + g (u + d)``: the env's plant class with its nominal parameters (which no
+  split moves), ``d`` the estimated input disturbance, held over the horizon.
+- **Reference.** ``y_r`` over the horizon from the observed ``y_r, y_r', ..., y_r^(n)`` by Taylor's
+  expansion (nothing of the future is observed).
+- **Cost.** ``sum_k q_e (x1_k - yr_k)^2 + q_v (x2_k - yr'_k)^2 + r_du (u_k - u_{k-1})^2``, ``k = 1..N``.
+- **Constraints.** Every state within 0.7 of the env's bound ``x_limit`` (a stiff penalty beyond);
+  ``u`` within what the nominal backlash gives at ``v = +-v_max``:
+  ``[m_l (-v_max - b_l), m_r (v_max - b_r)]``.
+- **Solver.** Gauss-Newton on the residuals, warm-started from the last plan shifted by one
+  period: one iteration per period by default, a real-time iteration. The Jacobian comes from
+  CasADi's algorithmic differentiation of one period (compiled to C), chained over the horizon;
+  each iteration solves the box-constrained least-squares step by an active-set pass, for every
+  row of a batch at once (one CasADi call per period of the horizon, one batched linear solve).
+- **Actuator estimate.** ``u_hat`` follows the nominal backlash through the commands given; the
+  mismatch between the measured last state and its one-period prediction updates ``d`` (the
+  offset-free MPC's input-disturbance estimate), which absorbs a wrong backlash, a load or a
+  model error.
+- **Inverse.** To raise ``u_hat`` to ``u_d``: ``v = u_d / m_r + b_r``; to lower it:
+  ``v = u_d / m_l + b_l``; within ``deadband`` of ``u_hat``: ``v`` held in the gap.
+
+CasADi rather than do-mpc: do-mpc wraps CasADi in a model, an estimator and an NLP solved by IPOPT
+per call (tens of ms a solve on this machine's core), one env at a time; CasADi alone gives the
+exact derivatives of the model, compiled, as one function that maps over a batch of envs, and the
+real-time iteration costs about a millisecond a period (``benchmarks/policy_cost.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.integrators import rk4_hold
+from backlash_envs.plants import StrictFeedbackPlant
+from baselines.constants import NMPCConstants
+from baselines.policy import BaselinePolicy, EnvFacts, State
+
+
+def casadi_module() -> Any:
+    """CasADi, or an ``ImportError`` in one line that says how to install it."""
+    try:
+        import casadi
+    except ImportError:
+        raise ImportError("the nmpc baseline needs CasADi: pip install 'backlash-envs[mpc]'") from None
+    return casadi
+
+
+def reference_ahead(derivatives: list[Any], steps: int, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``y_r`` and ``y_r'`` at ``t + k dt``, ``k = 1..steps``, by Taylor's expansion of the observed
+    derivatives ``y_r, y_r', ..., y_r^(n)`` at ``t``.
+
+    :param derivatives: ``n + 1`` arrays over the rows (or floats).
+    :param steps: the horizon.
+    :param dt: the period.
+    :return: two arrays of shape ``(steps, rows)``.
+    """
+    tau = dt * np.arange(1, steps + 1)[:, None]
+    values = [np.atleast_1d(np.asarray(d, dtype=np.float64))[None, :] for d in derivatives]
+    position = sum(value * tau**i / math.factorial(i) for i, value in enumerate(values))
+    rate = sum(value * tau ** (i - 1) / math.factorial(i - 1) for i, value in enumerate(values) if i >= 1)
+    return np.asarray(position), np.asarray(rate)
+
+
+#: The share of the env's state bound the plan keeps every state within, and the penalty's weight beyond it.
+STATE_MARGIN, STATE_WEIGHT = 0.7, 1.0e3
+
+#: Compiled one-period models by (plant class, parameters, dt, substeps): one compilation per process.
+_STEP_FUNCTIONS: dict[tuple[Any, ...], Any] = {}
+
+
+def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int) -> Any:
+    """CasADi's function ``(x, w) -> (x+, dx+/dx, dx+/dw)`` of one period of the plant (RK4 with the
+    plant's input ``w`` held), compiled to C by CasADi's JIT when a C compiler is there (about 0.3 s,
+    once per process), else evaluated by CasADi's virtual machine (slower, the same numbers).
+
+    :param plant: the nominal plant.
+    :param dt: the control period.
+    :param substeps: RK4 steps per period.
+    """
+    key = (type(plant), tuple(sorted(vars(plant).items())), float(dt), int(substeps))
+    if key in _STEP_FUNCTIONS:
+        return _STEP_FUNCTIONS[key]
+    import atexit
+    import shutil
+    import tempfile
+    import warnings
+
+    ca = casadi_module()
+    x, w = ca.SX.sym("x", plant.n), ca.SX.sym("w")
+    after = ca.vertcat(*rk4_hold(plant, [x[i] for i in range(plant.n)], w, dt, substeps, ca))
+    outputs = [after, ca.jacobian(after, x), ca.jacobian(after, w)]
+    # CasADi's files live in a folder of ours, removed at exit (the loaded library needs them till then).
+    folder = tempfile.mkdtemp(prefix="backlash-nmpc-")
+    atexit.register(shutil.rmtree, folder, True)
+    options = {"jit": True, "compiler": "shell", "jit_cleanup": False, "jit_options": {"flags": ["-O2"], "directory": folder, "cleanup": False}}
+    try:
+        function = ca.Function("period", [x, w], outputs, options)
+        function(np.zeros(plant.n), 0.0)  # compiled and loaded now
+    except Exception as error:  # no C compiler: CasADi's virtual machine
+        warnings.warn(f"nmpc: CasADi could not compile its model ({str(error).splitlines()[0][:120]}); it runs interpreted, slower", stacklevel=2)
+        function = ca.Function("period", [x, w], outputs)
+    _STEP_FUNCTIONS[key] = function
+    return function
+
+
+class HorizonModel:
+    """The residuals of the horizon's cost and their Jacobian in the planned outputs, for a batch:
+    the rollout one period at a time (one CasADi call over every row), its sensitivities to the
+    plan carried along by the chain rule.
+
+    :param plant: the nominal plant.
+    :param dt: the control period.
+    :param substeps: RK4 steps per period (the env's).
+    :param constants: the horizon and weights.
+    :param x_limit: the env's bound on every state.
+    """
+
+    def __init__(self, plant: StrictFeedbackPlant, dt: float, substeps: int, constants: NMPCConstants, x_limit: float = math.inf) -> None:
+        self.n, self.steps = plant.n, constants.horizon
+        #: Every state kept within ``STATE_MARGIN x_limit`` by a stiff penalty beyond it (the env ends an episode at ``x_limit``).
+        self.state_bound = STATE_MARGIN * x_limit
+        self.step = step_function(plant, dt, substeps)
+        self.weights = (math.sqrt(constants.q_e), math.sqrt(constants.q_v) if plant.n >= 2 else 0.0, math.sqrt(constants.r_du))
+        # The output changes u_k - u_{k-1} as a matrix on the plan (u_{-1} is the estimate now).
+        self.difference = np.eye(self.steps) - np.eye(self.steps, k=-1)
+        self._mapped: dict[int, Any] = {}
+
+    def __call__(self, x0: np.ndarray, u_prev: np.ndarray, d: np.ndarray, reference: np.ndarray, plan: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Residuals ``(rows, M)`` and Jacobian ``(rows, M, N)``.
+
+        :param x0: the measured states, ``(n, rows)``.
+        :param u_prev: the estimated output now, ``(rows,)``.
+        :param d: the input disturbance, ``(rows,)``.
+        :param reference: ``y_r`` then ``y_r'`` over the horizon, ``(2 N, rows)``.
+        :param plan: the planned outputs, ``(N, rows)``.
+        """
+        n, steps, rows = self.n, self.steps, plan.shape[1]
+        if rows not in self._mapped:
+            self._mapped[rows] = self.step if rows == 1 else self.step.map(rows)
+        step = self._mapped[rows]
+        x, sensitivity = x0, np.zeros((rows, n, steps))
+        positions, rates = np.empty((steps, rows)), np.empty((steps, rows))
+        position_rows, rate_rows = np.empty((rows, steps, steps)), np.empty((rows, steps, steps))
+        excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
+        inputs = plan + d[None, :]
+        for k in range(steps):
+            after, a, b = step(x, inputs[k : k + 1])
+            a = np.asarray(a).reshape(n, rows, n).transpose(1, 0, 2)
+            sensitivity = a @ sensitivity
+            sensitivity[:, :, k] += np.asarray(b).reshape(n, rows).T
+            x = np.asarray(after).reshape(n, rows)
+            positions[k], position_rows[:, k] = x[0], sensitivity[:, 0]
+            if n >= 2:
+                rates[k], rate_rows[:, k] = x[1], sensitivity[:, 1]
+            beyond = np.abs(x.T) - self.state_bound  # (rows, n)
+            if (beyond > 0.0).any():
+                outside = beyond > 0.0
+                excess[:, k] = np.where(outside, beyond, 0.0)
+                excess_rows[:, k] = np.where(outside, np.sign(x.T), 0.0)[..., None] * sensitivity
+        w_e, w_v, w_r = self.weights
+        changes = self.difference @ plan
+        changes[0] -= u_prev
+        r = [w_e * (positions - reference[:steps]).T, w_r * changes.T]
+        jacobian = [w_e * position_rows, np.broadcast_to(w_r * self.difference, (rows, steps, steps))]
+        if w_v > 0.0:
+            r.append(w_v * (rates - reference[steps:]).T)
+            jacobian.append(w_v * rate_rows)
+        if self.state_bound < math.inf:
+            r.append(STATE_WEIGHT * excess.reshape(rows, steps * n))
+            jacobian.append(STATE_WEIGHT * excess_rows.reshape(rows, steps * n, steps))
+        return np.concatenate(r, axis=1), np.concatenate(jacobian, axis=1)
+
+
+def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray, low: float, high: float) -> np.ndarray:
+    """The plan after one Gauss-Newton step of ``min |r + J step|^2`` with ``low <= plan + step <= high``,
+    per row: the unconstrained step, then one active-set pass with the clipped entries held at their bounds.
+
+    :param r: residuals, ``(rows, M)``.
+    :param jacobian: ``(rows, M, N)``.
+    :param plan: the current plans, ``(rows, N)``.
+    :param low: the lower bound.
+    :param high: the upper bound.
+    """
+    transposed = jacobian.transpose(0, 2, 1)
+    hessian = transposed @ jacobian
+    gradient = (transposed @ r[..., None])[..., 0]
+    step = np.linalg.solve(hessian, -gradient[..., None])[..., 0]
+    new = plan + step
+    active = (new < low) | (new > high)
+    if not active.any():
+        return new
+    # The clipped entries fixed at their bounds, the free ones solved for again.
+    fixed = np.clip(new, low, high) - plan
+    free = ~active
+    reduced = np.where(free[:, :, None] & free[:, None, :], hessian, 0.0) + np.where(active, 1.0, 0.0)[:, :, None] * np.eye(plan.shape[1])
+    rhs = np.where(free, -gradient - (hessian @ np.where(active, fixed, 0.0)[..., None])[..., 0], fixed)
+    return np.clip(plan + np.linalg.solve(reduced, rhs[..., None])[..., 0], low, high)
+
+
+class NMPC(BaselinePolicy):
+    """Nonlinear MPC through the nominal backlash inverse (module docstring).
+
+    :param facts: the env's facts.
+    :param constants: horizon, weights, estimator gain and the inverse's deadband.
+    :param plant: the nominal plant model.
+    :param backlash: the nominal backlash.
+    :param substeps: the env's RK4 steps per period.
+    :param x_limit: the env's bound on every state (the plan keeps within :data:`STATE_MARGIN` of it).
+    :raises ImportError: if CasADi is not installed.
+    """
+
+    def __init__(
+        self,
+        facts: EnvFacts,
+        constants: NMPCConstants,
+        plant: StrictFeedbackPlant,
+        backlash: AsymmetricBacklash,
+        substeps: int = 1,
+        x_limit: float = math.inf,
+    ) -> None:
+        self.constants, self.plant, self.backlash, self.substeps = constants, plant, backlash, substeps
+        super().__init__(facts)
+        self.model = HorizonModel(plant, facts.dt, substeps, constants, x_limit)
+        self.u_low = backlash.m_l * (-facts.v_max - backlash.b_l)
+        self.u_high = backlash.m_r * (facts.v_max - backlash.b_r)
+
+    def required_entries(self) -> list[str]:
+        n = self.facts.n
+        return [f"x{i + 1}" for i in range(n)] + ["yr"] + [f"yr_d{k}" for k in range(1, n + 1)]
+
+    def initial_state(self) -> dict[str, list[float]]:
+        n, steps = self.facts.n, self.constants.horizon
+        return {"u": [0.0], "v": [0.0], "d": [0.0], "primed": [0.0], "x_pred": [0.0] * n, "plan": [0.0] * steps}
+
+    def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
+        c, n, dt = self.constants, self.facts.n, self.facts.dt
+        single = xp is not np
+        x = np.array([np.atleast_1d(obs[f"x{i + 1}"]) for i in range(n)], dtype=np.float64)
+        rows = x.shape[1]
+
+        def read(key: str) -> np.ndarray:
+            return np.array([np.broadcast_to(value, (rows,)) for value in state[key]], dtype=np.float64)
+
+        u, v_prev, d, primed = read("u")[0], read("v")[0], read("d")[0], read("primed")[0] > 0.0
+        # Offset-free: the last period's unexplained change of the last state is an input error.
+        innovation = x[-1] - read("x_pred")[-1]
+        d = np.where(primed, d + c.d_gain * innovation / (self.plant.input_gain * dt), d)
+        plan = read("plan")
+        plan = np.where(primed, np.concatenate([plan[1:], plan[-1:]]), np.broadcast_to(u, plan.shape))
+        position, rate = reference_ahead([obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)], c.horizon, dt)
+        reference = np.concatenate([np.broadcast_to(position, (c.horizon, rows)), np.broadcast_to(rate, (c.horizon, rows))])
+        for _ in range(c.iterations):
+            r, jacobian = self.model(x, u, d, reference, plan)
+            plan = box_gauss_newton_step(r, jacobian, plan.T, self.u_low, self.u_high).T
+        v = self.invert(plan[0], u, v_prev)
+        b = self.backlash
+        u_next = np.minimum(np.maximum(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
+        x_pred = np.array(rk4_hold(self.plant, list(x), u_next + d, dt, self.substeps, np))
+        updates = {"u": [u_next], "v": [v], "d": [d], "primed": [np.ones(rows)], "x_pred": list(x_pred), "plan": list(plan)}
+        for key, components in updates.items():
+            state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
+        return float(v[0]) if single else v
+
+    def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+        """The command that moves the estimated output ``u`` to ``u_d`` through the nominal backlash.
+
+        :param u_d: the planned output.
+        :param u: the estimated output now.
+        :param v_prev: the last command.
+        """
+        b, band, bound = self.backlash, self.constants.deadband, self.facts.v_max
+        hold = np.clip(v_prev, u / b.m_l + b.b_l, u / b.m_r + b.b_r)
+        v = np.where(u_d > u + band, u_d / b.m_r + b.b_r, np.where(u_d < u - band, u_d / b.m_l + b.b_l, hold))
+        return np.clip(v, -bound, bound)

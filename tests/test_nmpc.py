@@ -1,0 +1,159 @@
+"""The nonlinear MPC baseline, the delay predictor and the told controllers (``<name>_told``)."""
+
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import backlash_envs  # noqa: F401
+from baselines import make_policy
+from baselines.constants import NMPCConstants
+from baselines.nmpc import box_gauss_newton_step, reference_ahead
+
+TASKS = ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/MotorArm-v0"]
+
+
+def closed_loop(env, policy, steps):
+    obs, _ = env.reset(seed=0)
+    errors, index = [], env.unwrapped.obs_names.index("e")
+    for _ in range(steps):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, _ = env.step(action)
+        errors.append(float(obs[index]))
+        if terminated or truncated:
+            return np.array(errors), terminated
+    return np.array(errors), False
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_nmpc_tracks_each_task_through_the_backlash(task):
+    env = gym.make(task, duration=8.0)
+    errors, diverged = closed_loop(env, make_policy("nmpc", env), 800)
+    assert not diverged
+    # The paper's 0.02 band, after the start; the scheme's own steady errors are 0.002-0.01.
+    assert np.sqrt(np.mean(errors[400:] ** 2)) < 0.005
+
+
+def test_nmpc_acts_the_same_on_a_single_env_and_a_batch():
+    single = gym.make("backlash_envs/RobotArmRandomized-v0")
+    batch = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    one, many = make_policy("nmpc", single), make_policy("nmpc", batch)
+    assert one.constants == many.constants
+    obs, _ = batch.reset(seed=[5, 6, 7])
+    first, _ = single.reset(seed=5)
+    assert np.array_equal(first, obs[0])
+    for _ in range(60):
+        actions, _ = many.predict(obs)
+        action, _ = one.predict(first)
+        assert abs(float(action[0]) - float(actions[0, 0])) <= 1e-4 * max(1.0, abs(float(action[0])))
+        obs, *_ = batch.step(actions)
+        first, *_ = single.step(actions[0])
+
+
+def test_the_box_gauss_newton_step_solves_least_squares_within_bounds():
+    rng = np.random.default_rng(0)
+    jacobian, r, plan = rng.normal(size=(4, 12, 5)), rng.normal(size=(4, 12)), np.zeros((4, 5))
+    free = box_gauss_newton_step(r, jacobian, plan, -1e9, 1e9)
+    for row in range(4):
+        expected = np.linalg.lstsq(jacobian[row], -r[row], rcond=None)[0]
+        assert np.allclose(free[row], expected)
+    boxed = box_gauss_newton_step(r, jacobian, plan, -0.1, 0.1)
+    assert np.all(np.abs(boxed) <= 0.1 + 1e-12)
+
+    def cost(step):
+        return np.sum((r + np.einsum("bmi,bi->bm", jacobian, step)) ** 2, axis=1)
+
+    assert np.all(cost(boxed) <= cost(np.clip(free, -0.1, 0.1)) + 1e-9)
+
+
+def test_the_reference_ahead_is_taylors():
+    position, rate = reference_ahead([np.sin(1.0), np.cos(1.0), -np.sin(1.0)], 3, 0.01)
+    tau = 0.01 * np.arange(1, 4)
+    assert np.allclose(position[:, 0], np.sin(1.0) + tau * np.cos(1.0) - tau**2 / 2 * np.sin(1.0))
+    assert np.allclose(rate[:, 0], np.cos(1.0) - tau * np.sin(1.0))
+
+
+@pytest.mark.parametrize(
+    ("keywords", "message"),
+    [
+        ({"horizon": 1}, "horizon must be an integer >= 2"),
+        ({"horizon": 2.5}, "horizon must be an integer"),
+        ({"q_e": 0.0}, "q_e must be > 0"),
+        ({"q_v": -1.0}, "q_v must be >= 0"),
+        ({"d_gain": 1.5}, r"d_gain must be in \(0, 1\]"),
+        ({"iterations": 0}, "iterations must be an integer >= 1"),
+    ],
+)
+def test_bad_nmpc_constants_are_refused_by_name(keywords, message):
+    with pytest.raises(ValueError, match=message):
+        NMPCConstants(**keywords)
+
+
+def test_nmpc_without_casadi_says_how_to_install_it(monkeypatch):
+    from baselines import nmpc
+
+    monkeypatch.setattr(nmpc, "_STEP_FUNCTIONS", {})
+    monkeypatch.setitem(sys.modules, "casadi", None)
+    with pytest.raises(ImportError, match=r"pip install 'backlash-envs\[mpc\]'"):
+        make_policy("nmpc", gym.make("backlash_envs/Example1-v0"))
+
+
+def test_default_policies_leave_out_what_is_not_installed(monkeypatch, capsys):
+    from agents.benchmark import jobs
+    from baselines import factory
+
+    monkeypatch.setattr(factory, "is_available", lambda name: name not in factory.OPTIONAL)
+    names = jobs.default_policies(["backlash_envs/Example1-v0"])
+    assert "nmpc" not in names and "nmpc_told" not in names and "scheme1_aw" in names
+    assert "pip install 'backlash-envs[mpc]'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["scheme1_aw", "nmpc"])
+def test_a_controller_told_the_delay_tracks_better_than_untold(name):
+    env = gym.make("backlash_envs/RobotArm-v0", input_delay=2, duration=8.0)
+    untold, _ = closed_loop(env, make_policy(name, env), 800)
+    told, diverged = closed_loop(env, make_policy(name, env, delay=2), 800)
+    assert not diverged
+    # The untold one fails or shakes; told, it is within a few times its own delay-free error.
+    assert np.sqrt(np.mean(told[400:] ** 2)) < 0.5 * np.sqrt(np.mean(untold[400:] ** 2))
+    same = make_policy(f"{name}_told", env)
+    assert closed_loop(env, same, 300)[0].tolist() == closed_loop(env, make_policy(name, env, delay=2), 300)[0].tolist()
+
+
+def test_told_of_no_delay_is_the_plain_controller():
+    env = gym.make("backlash_envs/Example1-v0", duration=3.0)
+    assert closed_loop(env, make_policy("scheme1_aw_told", env), 300)[0].tolist() == closed_loop(env, make_policy("scheme1_aw", env), 300)[0].tolist()
+
+
+@pytest.mark.parametrize(
+    ("name", "keywords", "message"),
+    [
+        ("pid", {"delay": -1}, "delay must be an integer >= 1"),
+        ("pid", {"delay": 1.5}, "delay must be an integer >= 1"),
+        ("zero", {"delay": 2}, "policy 'zero' takes no delay"),
+        ("oracle", {"delay": 2}, "policy 'oracle' takes no delay"),
+        ("scheme1_aw_told", {"delay": 2}, "is told the env's own input_delay"),
+    ],
+)
+def test_a_bad_delay_is_refused_in_one_line(name, keywords, message):
+    with pytest.raises(ValueError, match=message):
+        make_policy(name, gym.make("backlash_envs/Example1-v0", input_delay=2), **keywords)
+
+
+def test_told_rows_are_scored_on_the_delayed_splits_only():
+    from agents.benchmark.jobs import make_jobs
+
+    jobs = make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told", "pid"], 2, splits=("test", "input_delay"))
+    assert [(job.policy, job.splits) for job in jobs] == [("scheme1_aw_told", ("input_delay",)), ("pid", ("test", "input_delay"))]
+    with pytest.raises(ValueError, match="scheme1_aw_told is scored on the splits with an input delay"):
+        make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told"], 2, splits=("test",))
+
+
+def test_pid_told_the_delay_is_no_better_so_it_has_no_told_row():
+    # PID barely notices two periods of delay; the predictor buys it nothing (so no pid_told row).
+    from baselines.factory import TOLD
+
+    env = gym.make("backlash_envs/RobotArm-v0", input_delay=2, duration=8.0)
+    untold, told = closed_loop(env, make_policy("pid", env), 800)[0], closed_loop(env, make_policy("pid", env, delay=2), 800)[0]
+    assert np.sqrt(np.mean(told[400:] ** 2)) > 0.7 * np.sqrt(np.mean(untold[400:] ** 2)) and "pid_told" not in TOLD
