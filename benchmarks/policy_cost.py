@@ -1,12 +1,16 @@
 """Cost of Scheme I's ``predict``: one observation (target <= 30 us), ``memberships=5`` (15,625 rules
 for Z_2) against 3 (729 rules) (target <= 1.5x), a batch of 1024 observations (target <= 1 ms), and
-the saturation-aware ``scheme1_aw`` against ``scheme1`` on one observation (target <= 1.5x).
+the saturation-aware ``scheme1_aw`` against ``scheme1`` on one observation (target <= 1.5x); and
+``nmpc`` (issue 33) per control step in a closed loop on each task, its median and 99th percentile
+(target: the median within the control period, 10 ms), with ``nmpc_told`` on the 2-period delay.
 Printed beside the cost of one env step measured in the same run, for scale.
 
 Run: ``python benchmarks/policy_cost.py``.
 """
 
 from __future__ import annotations
+
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -54,6 +58,34 @@ def main() -> None:
     policy = make_policy("scheme1", env)
     batch_cost = cost_us(lambda: policy.predict(batch), 200)
     print(f"scheme1 predict, batch of 1024: {batch_cost / 1000:.3f} ms (target <= 1 ms); {batch_cost / 1024 / costs[3]:.3f}x the single cost per row")
+    for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
+        for name, kwargs in (("nmpc", {}), ("nmpc_told", {"input_delay": 2})):
+            median, p99 = loop_cost(f"backlash_envs/{task}", name, kwargs)
+            print(
+                f"{name} on {task}{' (input_delay=2)' if kwargs else ''}, one env, per control step: median {median:.2f} ms, 99th percentile {p99:.2f} ms (target: median <= 10 ms, the period)"
+            )
+
+
+def loop_cost(env_id: str, name: str, env_kwargs: dict, steps: int = 2000) -> tuple[float, float]:
+    """Median and 99th percentile of one ``predict`` in a closed loop over the paper's scenario, ms.
+
+    :param env_id: the task.
+    :param name: the policy.
+    :param env_kwargs: env keywords.
+    :param steps: control steps timed.
+    """
+    env = gym.make(env_id, **env_kwargs)
+    policy = make_policy(name, env)
+    obs, _ = env.reset(seed=0)
+    times = []
+    for _ in range(steps):
+        start = time.perf_counter()
+        action, _ = policy.predict(obs)
+        times.append(time.perf_counter() - start)
+        obs, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            obs, _ = env.reset()
+    return 1e3 * float(np.median(times)), 1e3 * float(np.percentile(times, 99))
 
 
 if __name__ == "__main__":

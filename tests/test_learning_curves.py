@@ -34,13 +34,16 @@ def test_learning_curves_table_and_plots_come_from_the_shipped_curves(tmp_path, 
         cells = _row(table, env, name)
         assert int(cells[2]) == len(seeds)
         # The table's figures: the mean over seeds of each seed's last point, and of its best point.
-        assert float(cells[4].split()[0]) == pytest.approx(np.mean([curve[-1] for curve in points]), abs=6e-5)
-        assert float(cells[5]) == pytest.approx(np.mean([min(curve) for curve in points]), abs=6e-5)
+        # Minutes: one run's wall time, the mean over seeds of each run's metadata.
+        runs = [learning_curves.read_metadata(pretrained_folder(name, env, seed)) for seed in seeds]
+        assert float(cells[4]) == pytest.approx(int(cells[3]) * np.mean([run["wall_time_s"] / run["timesteps"] for run in runs]) / 60, abs=0.06)
+        assert float(cells[5].split()[0]) == pytest.approx(np.mean([curve[-1] for curve in points]), abs=6e-5)
+        assert float(cells[6]) == pytest.approx(np.mean([min(curve) for curve in points]), abs=6e-5)
         if name in learning_curves.RESIDUAL_AGENTS:
-            base = float(_row(table, env, "scheme1_aw (controller)")[4])
-            assert float(cells[6]) == pytest.approx(max(max(curve) for curve in points) / base, rel=0.02)
+            base = float(_row(table, env, "scheme1_aw (controller)")[5])
+            assert float(cells[7]) == pytest.approx(max(max(curve) for curve in points) / base, rel=0.02)
         else:
-            assert cells[6] == ""
+            assert cells[7] == ""
     for env in ENV_IDS:
         for reference in learning_curves.REFERENCES:
             assert f"| {env.split('/')[1]} | {reference} (controller) | 1 | 0 |" in table
@@ -52,11 +55,14 @@ def test_curves_bootstrap_across_seeds_only_when_there_are_several(monkeypatch, 
     monkeypatch.setattr(learning_curves, "AGENT_NAMES", ("sac",))
     monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 1, 2])
     monkeypatch.setattr(learning_curves, "pretrained_folder", lambda name, env, seed: seed)
+    monkeypatch.setattr(learning_curves, "read_metadata", lambda seed: {"wall_time_s": 60.0 * (seed + 1), "timesteps": 2000})
     monkeypatch.setattr(
         learning_curves, "read_curve", lambda seed: [{"timesteps": 1000 * (k + 1), "rmse_ss_iqm": v} for k, v in enumerate(points[seed])]
     )
     curve = learning_curves.curves("backlash_envs/Example1-v0")["sac"]
     assert curve["timesteps"].tolist() == [1000, 2000]
+    # Each point's wall time: its steps at the seeds' mean pace (1, 2 and 3 minutes a run of 2000 steps).
+    assert curve["minutes"].tolist() == pytest.approx([1.0, 2.0])
     assert curve["mean"] == pytest.approx([0.025, 0.011])
     assert np.all(curve["low"] <= curve["mean"]) and np.all(curve["mean"] <= curve["high"])
     # A percentile interval of the mean of three values lies within their range.
@@ -67,6 +73,7 @@ def test_seeds_of_different_budgets_are_compared_at_the_steps_they_share(monkeyp
     curves = {0: {30: 0.02, 60: 0.01, 90: 0.015}, 1: {15: 0.05, 30: 0.03, 45: 0.02, 60: 0.012}, 2: {30: 0.04}}
     monkeypatch.setattr(learning_curves, "AGENT_NAMES", ("sac",))
     monkeypatch.setattr(learning_curves, "pretrained_folder", lambda name, env, seed: seed)
+    monkeypatch.setattr(learning_curves, "read_metadata", lambda seed: {"wall_time_s": 60.0 * (seed + 1), "timesteps": 2000})
     monkeypatch.setattr(learning_curves, "read_curve", lambda seed: [{"timesteps": t, "rmse_ss_iqm": v} for t, v in curves[seed].items()])
     monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 1])
     curve = learning_curves.curves("backlash_envs/Example1-v0")["sac"]

@@ -1,5 +1,6 @@
 """Learning curves of the shipped agents on the validation list, per task: the rmse_ss IQM against
-env steps, the mean over training seeds with a 95 % bootstrap interval across seeds, and the
+env steps and against wall time (each run's ``wall_time_s`` spread evenly along its steps: the
+validation points cost the same each), the mean over training seeds with a 95 % bootstrap interval across seeds, and the
 classical controllers (and each residual agent's base) as horizontal lines at their own
 validation IQM. The table gives each agent's last point, its shipped (best) point, and for a
 residual agent its worst point over every seed as a multiple of its base's IQM: whether learning
@@ -63,8 +64,12 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
                 (values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile", random_state=np.random.default_rng(0)
             )
             low, high = result.confidence_interval.low, result.confidence_interval.high
+        # Seconds per env step of each seed's run (its metadata's wall time, validation included).
+        runs = [read_metadata(pretrained_folder(name, env_id, seed)) for seed in seeds]
+        pace = float(np.mean([run["wall_time_s"] / run["timesteps"] for run in runs]))
         out[name] = {
             "timesteps": steps,
+            "minutes": steps * pace / 60.0,
             "values": values,
             "mean": values.mean(axis=0),
             "low": low,
@@ -74,6 +79,16 @@ def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
             "worst": np.array(every.max()),
         }
     return out
+
+
+def read_metadata(folder: Path) -> dict[str, Any]:
+    """A model folder's ``metadata.json``.
+
+    :param folder: the folder.
+    """
+    import json
+
+    return json.loads((Path(folder) / "metadata.json").read_text())
 
 
 def reference_levels(env_id: str, names: tuple[str, ...] = REFERENCES) -> dict[str, float]:
@@ -95,18 +110,19 @@ def plot(env_id: str, data: dict[str, dict[str, np.ndarray]], levels: dict[str, 
     """
     from matplotlib.figure import Figure
 
-    figure = Figure(figsize=(9, 5.5), dpi=100)
-    axis = figure.subplots()
-    for name, curve in data.items():
-        line = axis.semilogy(curve["timesteps"], curve["mean"], lw=1.5, label=f"{name} ({len(curve['seeds'])} seeds)")[0]
-        axis.fill_between(curve["timesteps"], curve["low"], curve["high"], color=line.get_color(), alpha=0.2, lw=0)
-    for k, (name, level) in enumerate(levels.items()):
-        axis.axhline(level, color=f"C{7 + k}", ls="--", lw=1.2, label=f"{name} (controller)")
-    axis.set_xlabel("env steps")
-    axis.set_ylabel("validation rmse_ss IQM (diverged = inf)")
-    axis.grid(True, which="both", alpha=0.3)
-    axis.legend(fontsize=8)
-    axis.set_title(f"{env_id}: learning curves on the validation list (mean over seeds, 95 % interval)")
+    figure = Figure(figsize=(14, 5.5), dpi=100)
+    axes = figure.subplots(1, 2, sharey=True)
+    for axis, key, label in ((axes[0], "timesteps", "env steps"), (axes[1], "minutes", "wall time of one run, minutes (one core)")):
+        for name, curve in data.items():
+            line = axis.semilogy(curve[key], curve["mean"], lw=1.5, label=f"{name} ({len(curve['seeds'])} seeds)")[0]
+            axis.fill_between(curve[key], curve["low"], curve["high"], color=line.get_color(), alpha=0.2, lw=0)
+        for k, (name, level) in enumerate(levels.items()):
+            axis.axhline(level, color=f"C{7 + k}", ls="--", lw=1.2, label=f"{name} (controller)")
+        axis.set_xlabel(label)
+        axis.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("validation rmse_ss IQM (diverged = inf)")
+    axes[1].legend(fontsize=8)
+    figure.suptitle(f"{env_id}: learning curves on the validation list (mean over seeds, 95 % interval)")
     figure.tight_layout()
     figure.savefig(path)
     return path
@@ -122,18 +138,19 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "Validation list (50 scenarios, never the test list), rmse_ss IQM at the end of training: mean over seeds "
         "[95 % bootstrap interval across seeds]; shipped: the mean over seeds of each seed's best point, the model it "
-        "ships; worst / base: a residual agent's worst point over every seed and point, over its base's IQM; the "
+        "ships; minutes: one run's wall time (its metadata's, validation included; the mean over seeds); worst / base: a residual agent's worst point over every seed and point, over its base's IQM; the "
         "controllers' figure on the same list.",
         "",
-        "| env | policy | seeds | env steps | validation rmse_ss IQM | shipped | worst / base |",
-        "|---|---|---|---|---|---|---|",
+        "| env | policy | seeds | env steps | minutes | validation rmse_ss IQM | shipped | worst / base |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         interval = "" if row["low"] is None else f" [{row['low']:.4f}, {row['high']:.4f}]"
         best = "" if row.get("best") is None else f"{row['best']:.4f}"
         worst = "" if row.get("worst_ratio") is None else f"{row['worst_ratio']:.2f}"
+        minutes = "" if row.get("minutes") is None else f"{row['minutes']:.1f}"
         lines.append(
-            f"| {row['env'].split('/')[-1]} | {row['policy']} | {row['seeds']} | {row['timesteps']} | "
+            f"| {row['env'].split('/')[-1]} | {row['policy']} | {row['seeds']} | {row['timesteps']} | {minutes} | "
             f"{row['rmse_ss_iqm']:.4f}{interval} | {best} | {worst} |"
         )
     return "\n".join(lines) + "\n"
@@ -165,6 +182,7 @@ def main(argv: list[str] | None = None) -> int:
                     "policy": name,
                     "seeds": len(curve["seeds"]),
                     "timesteps": int(curve["timesteps"][-1]),
+                    "minutes": float(curve["minutes"][-1]),
                     "rmse_ss_iqm": float(curve["mean"][-1]),
                     "low": float(curve["low"][-1]),
                     "high": float(curve["high"][-1]),

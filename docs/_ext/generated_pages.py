@@ -36,7 +36,14 @@ def _write_cli_help(out: Path) -> None:
 
 
 #: The preset tables: file name -> the preset's name in :mod:`baselines.presets`.
-PRESETS = {"scheme1": "SCHEME_I", "scheme2": "SCHEME_II", "scheme1_aw": "SCHEME_I_AW", "scheme2_aw": "SCHEME_II_AW", "pid": "PID_GAINS"}
+PRESETS = {
+    "scheme1": "SCHEME_I",
+    "scheme2": "SCHEME_II",
+    "scheme1_aw": "SCHEME_I_AW",
+    "scheme2_aw": "SCHEME_II_AW",
+    "pid": "PID_GAINS",
+    "nmpc": "NMPC",
+}
 
 
 def preset_table(preset: dict[str, Any]) -> str:
