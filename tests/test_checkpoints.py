@@ -18,9 +18,10 @@ ENV = "backlash_envs/Example1Randomized-v0"
 BACKLASH = [sys.executable, "-m", "agents.cli"]
 
 
-def tiny_sac(tmp_path, steps=1500, interval=300):
+def tiny_sac(tmp_path, steps=1500, interval=300, backend=None):
     path = tmp_path / "sac.yml"
     settings = {"policy": "MlpPolicy", "n_timesteps": steps, "learning_starts": 100, "buffer_size": 5000, "batch_size": 32}
+    settings |= {} if backend is None else {"backend": backend}
     settings |= {"normalize": "{'norm_obs': True, 'norm_reward': False}"}
     settings |= {"validation_scenarios": 2, "validation_interval": interval, "policy_kwargs": "dict(net_arch=[16, 16])"}
     path.write_text(yaml.safe_dump({ENV: settings}))
@@ -85,7 +86,8 @@ def test_restored_state_equals_the_saved_one(tmp_path):
     from agents.rl.training import make_training_env, model_class_of
     from agents.rl.validation_callback import ValidationCallback
 
-    config = load_config("sac", ENV, tiny_sac(tmp_path))
+    # SB3's torch state (SAC's default backend is SBX: its state is tests/test_jax_backend.py's).
+    config = load_config("sac", ENV, tiny_sac(tmp_path, backend="sb3"))
     venv = make_training_env(config, 0)
     cls, kwargs = model_class_of("sac", config)
     model = cls(config.policy, venv, seed=0, device="cpu", **kwargs)

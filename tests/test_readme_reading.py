@@ -156,3 +156,12 @@ def test_the_residual_sac_barely_improves_its_base_on_the_third_task():
     # "the residual SAC barely improves on its base (IQM ratio 0.94 [0.86, 1.04], 5 seeds)": 0.96 on
     # the subset (its first two seeds); checked in [0.8, 1.1].
     assert 0.8 <= score(MOTOR, "residual_sac") / score(MOTOR, "scheme1_aw") <= 1.1
+
+
+@pytest.mark.parametrize("env_id", (*PAPER_TASKS, MOTOR))
+def test_the_mpc_beats_every_agent_without_a_divergence(env_id):
+    # "the MPC on the nominal model beats every agent by an order of magnitude and diverges nowhere on
+    # the test split": on the subset its IQM was under a fifth of the best agent's; checked as at most half.
+    agents = [agent for agent in FEED_FORWARD_AGENTS if shipped_seeds(agent, env_id)]
+    assert not episodes(env_id, "nmpc")["diverged"].any()
+    assert score(env_id, "nmpc") <= 0.5 * min(score(env_id, agent) for agent in agents)

@@ -34,6 +34,10 @@ backlash_envs/RobotArmRandomized-v0:
 # The arm with its motor's armature (order 3): the same design, not retuned.
 backlash_envs/MotorArmRandomized-v0:
   <<: *ppo-defaults
+  # 0.1.0's 8 envs of 1024-step rollouts, kept: with 32 of 256 its test IQM was 0.035 [0.033, 0.037] against
+  # 0.0059 [0.0055, 0.0063] (issue 32), so the shipped MotorArm agents are still 0.1.0's.
+  n_envs: 8
+  n_steps: 1024
 
 # The paper's scenario alone (not what the shipped agents train on).
 backlash_envs/Example1-v0:

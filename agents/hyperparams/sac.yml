@@ -1,11 +1,18 @@
-# SAC hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/sac.yml). The shipped agents train on the Randomized ids (the benchmark's train split) with the
-# env's default reward (the benchmark's reward): no reward overrides.
-# The fast path (issue 32): SBX's SAC (JAX, backlash train's default backend for SAC; agents/rl/jax_backend.py) on 16 envs of the native
-# batched env with 8 gradient steps per 16 env steps: the same ratio of updates to samples as 0.1.0's 4 envs and 2
-# steps per 4, in a quarter of the calls. 3e5 env steps, about 3.5 minutes on one core with the validation points
-# (0.1.0: SB3 on 4 envs, 13-22 minutes). Pilots on the validation list, seed 0, 3e5 steps: Example 1 16 envs / 8
-# steps 0.0029 in 206 s, 8 envs / 4 steps 0.0064 in 225 s, 16 envs / 16 steps 0.0030 at 2.4e5; the arm 16 / 8 0.0034
-# in 196 s (0.1.0's seed 0: 0.0025 and 0.0030).
+# SAC hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/sac.yml).
+# The shipped agents train on the Randomized ids (the benchmark's train split) with the env's default reward (the
+# benchmark's reward): no reward overrides.
+# The fast path (issue 32): SBX's SAC (JAX; backlash train's default backend for SAC, agents/rl/jax_backend.py) on 16
+# envs of the native batched env with 8 gradient steps per 16 env steps: the same ratio of updates to samples as
+# 0.1.0's 4 envs and 2 steps per 4, in a quarter of the calls. 3e5 env steps, 3.1-4.2 minutes on one core with the
+# validation points (0.1.0: SB3, 4 envs, 13-22 minutes when two ran at once).
+# The shipped SAC agents are still 0.1.0's (SB3, n_envs 4, gradient_steps 2: --backend sb3 with those settings):
+# retrained on this path (5 seeds, issue 32) their test IQMs were 0.0033 [0.0033, 0.0034] (Example 1) and 0.0031
+# [0.0030, 0.0031] (the arm) against 0.1.0's 0.0029 [0.0028, 0.0030] and 0.0026 [0.0025, 0.0026], worse by more than
+# the intervals; MotorArm's 0.0144 [0.0133, 0.0157] matched 0.0151 [0.0140, 0.0165] but diverged on 5 of 500 test
+# episodes (0.1.0's: none). 4.5e5 steps did not help (validation, Example 1 seeds 0-1: 0.0026, 0.0040; the arm seeds
+# 0-2: 0.0032, 0.0031, 0.0027; 3e5: 0.0029, 0.0041 and 0.0034, 0.0031, 0.0026).
+# Pilots on the validation list, seed 0, 3e5 steps: Example 1 16 envs / 8 steps 0.0029 in 206 s, 8 envs / 4 steps
+# 0.0064 in 225 s, 16 envs / 16 steps 0.0030 at 2.4e5; the arm 16 / 8 0.0034 in 196 s (0.1.0's seed 0: 0.0025, 0.0030).
 backlash_envs/Example1Randomized-v0: &sac-defaults
   n_envs: 16
   n_timesteps: !!float 3e5
