@@ -13,10 +13,13 @@ from backlash_envs.registration import RANDOMIZED_IDS
 ENV = "backlash_envs/RobotArmRandomized-v0"
 
 
-@pytest.mark.parametrize("variant", [name for name, (where, _) in memory_ablation.VARIANTS.items() if where == "memory"])
+@pytest.mark.parametrize("variant", [name for name, (where, _) in memory_ablation.VARIANTS.items() if where == "memory" and name != "ppo"])
 @pytest.mark.parametrize("env_id", list(RANDOMIZED_IDS))
 def test_each_variant_is_the_shipped_ppo_but_for_what_it_sees(variant, env_id):
+    # The variants train with 0.1.0's PPO settings (8 envs of 1024-step rollouts), as their memoryless
+    # reference did (agents/pretrained/memory/ppo-<task>: 0.1.0's shipped PPO).
     shipped = load_config("ppo", env_id)
+    shipped = dataclasses.replace(shipped, n_envs=8, algo_kwargs={**shipped.algo_kwargs, "n_steps": 1024})
     config = load_config("ppo", env_id, memory_ablation.HYPERPARAMS_DIR / f"{variant}.yml")
     differing = {field.name for field in dataclasses.fields(config) if getattr(config, field.name) != getattr(shipped, field.name)}
     # algo_kwargs holds objects (the action noise, the policy's classes) compared by identity: compare their reprs.
@@ -24,6 +27,17 @@ def test_each_variant_is_the_shipped_ppo_but_for_what_it_sees(variant, env_id):
         differing.discard("algo_kwargs")
     assert differing == {"env_kwargs"}
     assert set(config.env_kwargs) <= {"history", "observe_u"}
+
+
+def test_the_memoryless_reference_trained_as_the_variants_did():
+    import json
+
+    for env_id in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"):
+        folders = memory_ablation.variant_folders("ppo", env_id)
+        assert sorted(folders) == [0, 1, 2, 3, 4]
+        for folder in folders.values():
+            metadata = json.loads((folder / "metadata.json").read_text())
+            assert metadata["n_envs"] == 8 and metadata["algo"] == "ppo" and "history" not in metadata["env_kwargs"]
 
 
 def test_unknown_variant_and_missing_agents_are_clear_errors(monkeypatch, tmp_path):

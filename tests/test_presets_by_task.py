@@ -17,7 +17,7 @@ from baselines import POLICY_NAMES, make_policy
 from baselines.factory import BASELINES, GenericPresetWarning, preset_constants
 
 PLANT_OF = {"backlash_envs/Example1-v0": "example1", "backlash_envs/RobotArm-v0": "robot_arm", "backlash_envs/MotorArm-v0": "motor_arm"}
-TUNED = [name for name in POLICY_NAMES if BASELINES[name][2] is not None]
+TUNED = [name for name in POLICY_NAMES if name in BASELINES and BASELINES[name][2] is not None]
 
 
 def _randomized(task):

@@ -108,7 +108,10 @@ def test_memory_ablation_agents_reproduce_their_probe_and_band(variant, env_id, 
     policy = load_agent(folder)
     metadata = policy.metadata
     assert metadata["env_id"] == env_id.replace("-v0", "Randomized-v0") and metadata["seed"] == seed and metadata["algo"] == "ppo"
-    assert metadata["env_kwargs"] and f"memory/{variant}.yml" in metadata["command"]
+    if variant == "ppo":  # the memoryless reference: 0.1.0's shipped PPO, trained with ppo.yml of then
+        assert not metadata["env_kwargs"] and metadata["n_envs"] == 8
+    else:
+        assert metadata["env_kwargs"] and f"memory/{variant}.yml" in metadata["command"]
     assert probe_error(policy, read_probe(folder)) <= PROBE_RTOL
     _, metrics = paper_episode(policy, env_id, observation_kwargs(metadata["env_kwargs"]))
     assert metrics["diverged"] == metadata["evaluation"]["diverged"]

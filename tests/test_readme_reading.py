@@ -62,7 +62,7 @@ def activity(env_id: str, policy: str) -> float:
 
 @pytest.mark.parametrize("env_id", PAPER_TASKS)
 def test_every_feed_forward_agent_beats_every_controller(env_id):
-    # "every feed-forward agent trained on the distribution beats every controller on both tasks".
+    # "every feed-forward agent trained on the distribution beats every controller but the MPC on both tasks".
     # On the subset the worst agent's IQM was at most 0.62 of the best controller's (residual_ppo
     # against scheme1_aw on the arm); the margin asks for 0.8.
     best_controller = min(score(env_id, policy) for policy in CONTROLLERS)
@@ -71,13 +71,17 @@ def test_every_feed_forward_agent_beats_every_controller(env_id):
 
 
 @pytest.mark.parametrize("env_id", PAPER_TASKS)
-def test_sac_is_the_best_agent_and_never_diverges(env_id):
-    # "SAC is the best and never diverges" (simplex_sac is SAC under a supervisor, read separately).
-    # On the subset SAC's IQM was at most 0.77 of any other agent's (TD3 on Example 1); margin 0.9.
+def test_sac_or_ppo_is_the_best_agent_and_sac_never_diverges(env_id):
+    # "SAC most on Example 1 and PPO on the arm, SAC without a divergence" (simplex_sac is SAC under
+    # a supervisor, read separately). On the subset the better of the two was at most 0.77 of any
+    # other agent's IQM (SAC against TD3 on Example 1); margin 0.9. Which of the two leads the arm
+    # (0.0022 against 0.0026 over all 5 seeds) the subset's first two seeds cannot tell (PPO's seed 0
+    # is its weakest): it is read from the pasted table (tests/test_readme_results.py).
     assert not episodes(env_id, "sac")["diverged"].any()
+    best = min(score(env_id, "sac"), score(env_id, "ppo"))
     for agent in FEED_FORWARD_AGENTS + ("ppo_lstm",):
-        if agent not in ("sac", "simplex_sac"):
-            assert score(env_id, "sac") <= 0.9 * score(env_id, agent), agent
+        if agent not in ("sac", "ppo", "simplex_sac"):
+            assert best <= 0.9 * score(env_id, agent), agent
 
 
 @pytest.mark.parametrize("env_id", PAPER_TASKS)

@@ -145,3 +145,20 @@ def test_the_readme_is_the_short_tour():
     assert len(readme.splitlines()) <= 250
     sections = re.findall(r"^## (.*)$", readme, re.M)
     assert sections[:2] == ["Set-up", "Quickstart"]
+
+
+def test_the_readings_leaders_are_the_shipped_results():
+    # The reading: "the MPC ... beats every agent by an order of magnitude on every task and diverges
+    # nowhere on the test split; ... SAC most on Example 1 and PPO on the arm".
+    from agents.benchmark.score import SHIPPED_RESULTS
+    from agents.benchmark.summary import read_summary
+
+    test = {(row["env"].split("/")[-1], row["policy"]): row for row in read_summary(SHIPPED_RESULTS) if row["split"] == "test"}
+    assert test[("Example1-v0", "sac")]["rmse_ss_iqm"] < test[("Example1-v0", "ppo")]["rmse_ss_iqm"]
+    assert test[("RobotArm-v0", "ppo")]["rmse_ss_iqm"] < test[("RobotArm-v0", "sac")]["rmse_ss_iqm"]
+    for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
+        agents = [
+            row for (env, name), row in test.items() if env == task and name in ("sac", "ppo", "td3", "residual_sac", "residual_ppo", "simplex_sac")
+        ]
+        assert test[(task, "nmpc")]["diverged_rate"] == 0.0
+        assert test[(task, "nmpc")]["rmse_ss_iqm"] <= 0.2 * min(row["rmse_ss_iqm"] for row in agents)

@@ -3,13 +3,15 @@ or the hidden actuator output track better on the test suite than one that sees 
 
 The actuator's ``u`` is hidden (``observe_u=False``): where it sits in its gap is a function of the
 history of ``v``, so a memoryless policy sees a partially observed problem. One algorithm, PPO,
-with the shipped PPO's hyperparameters and budget in every variant (the recurrent one with the
+with 0.1.0's PPO hyperparameters and budget in every variant (the recurrent one with the
 rollouts its LSTM can afford, ``agents/hyperparams/ppo_lstm.yml``), trained on the ``Randomized``
 id of a task with seeds 0-4; each variant is scored as ``backlash compare`` scores (rmse_ss IQM over seeds x test
 scenarios, stratified-bootstrap interval) and as the ratio of its IQM to the memoryless PPO's, with
 a stratified-bootstrap interval of the ratio.
 
-Variants (:data:`VARIANTS`): ``ppo`` (the shipped memoryless agent), ``ppo_history8`` (the env's
+Variants (:data:`VARIANTS`): ``ppo`` (the memoryless agent trained with the variants' settings,
+8 envs of 1024-step rollouts: 0.1.0's shipped PPO, kept in ``agents/pretrained/memory/ppo-<task>``
+since the shipped PPO moved to 32 envs of 256 steps), ``ppo_history8`` (the env's
 ``history=8``: ``e`` and ``v_prev`` of the last 8 observations), ``ppo_lstm`` (sb3-contrib's
 RecurrentPPO, the shipped ``ppo_lstm`` agents) and ``ppo_observe_u`` (``observe_u=True``: the
 full-state upper bound). The two env-option variants live in
@@ -44,7 +46,7 @@ HYPERPARAMS_DIR = CONFIG_DIR / "memory"
 
 #: variant -> (where its agents are: a shipped algo or a folder under :data:`MEMORY_DIR`, what it sees).
 VARIANTS: dict[str, tuple[str, str]] = {
-    "ppo": ("shipped", "the present observation only"),
+    "ppo": ("memory", "the present observation only"),
     "ppo_history8": ("memory", "e and v_prev of the last 8 observations (history=8)"),
     "ppo_lstm": ("shipped", "an LSTM's state (RecurrentPPO)"),
     "ppo_observe_u": ("memory", "the actuator's output u (observe_u=True): the full-state upper bound"),
