@@ -26,6 +26,22 @@ from env_step_rate import step_rate
 ENV = "backlash_envs/Example1Randomized-v0"
 
 
+def ppo_rate(venv: object, timesteps: int, **settings: int) -> float:
+    """Env steps per second of SB3's PPO learning on an SB3 ``VecEnv`` (``vector_env_rate.py``'s adapter figure).
+
+    :param venv: the vec env.
+    :param timesteps: the budget.
+    :param settings: PPO keywords (default ``n_steps=512, batch_size=256``).
+    """
+    from stable_baselines3 import PPO
+
+    settings = {"n_steps": 512, "batch_size": 256, **settings}
+    model = PPO("MlpPolicy", venv, seed=0, device="cpu", verbose=0, **settings)
+    start = time.perf_counter()
+    model.learn(timesteps)
+    return timesteps / (time.perf_counter() - start)
+
+
 def learn_rate(algo: str, steps: int, backend: str, **overrides: int) -> float:
     """Env steps per second of ``model.learn(steps)`` after a warm-up, for the shipped settings of
     ``algo`` with ``overrides`` on ``backend``.
