@@ -61,6 +61,7 @@ LINKED = ("backlash_envs", "baselines", "agents", "tests")
 GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "env": (
         (
+            "backlash_envs/core.py",
             "backlash_envs/tracking_env.py",
             "backlash_envs/rendering.py",
             "backlash_envs/rollout.py",
@@ -68,6 +69,7 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "backlash_envs/__init__.py",
         ),
         (
+            "tests/test_core.py",
             "tests/test_tracking_env.py",
             "tests/test_rollout.py",
             "tests/test_rendering.py",
@@ -78,7 +80,10 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
             "tests/test_step_records.py",
         ),
     ),
-    "vector_env": (("backlash_envs/vector_env.py",), ("tests/test_vector_env.py", "tests/test_vector_env_observations.py", "tests/test_history.py")),
+    "vector_env": (
+        ("backlash_envs/vector_env.py",),
+        ("tests/test_core.py", "tests/test_vector_env.py", "tests/test_vector_env_observations.py", "tests/test_history.py"),
+    ),
     "variants": (("backlash_envs/variants/*",), ("tests/test_variants.py", "tests/test_vector_env.py")),
     "fuzzy": (
         ("baselines/fuzzy.py", "baselines/fuzzy_backstepping.py"),
@@ -96,8 +101,8 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "references": (("backlash_envs/references.py", "backlash_envs/randomization.py"), ("tests/test_references.py", "tests/test_suites.py")),
     "plants": (("backlash_envs/plants.py", "backlash_envs/integrators.py"), ("tests/test_plants.py", "tests/test_motor_arm.py")),
     "suites": (
-        ("backlash_envs/suites.py", "backlash_envs/registration.py", "backlash_envs/validation.py"),
-        ("tests/test_suites.py", "tests/test_registration.py", "tests/test_validation.py"),
+        ("backlash_envs/suites.py", "backlash_envs/registration.py", "backlash_envs/checks.py"),
+        ("tests/test_suites.py", "tests/test_registration.py", "tests/test_checks.py"),
     ),
     "metrics": (("backlash_envs/metrics.py", "backlash_envs/rewards.py"), ("tests/test_metrics.py", "tests/test_rewards.py")),
     "history": (
@@ -108,6 +113,13 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("backlash_envs/actuator.py", "backlash_envs/smooth_inverse.py"),
         ("tests/test_actuator.py", "tests/test_smooth_inverse.py", "tests/test_user_mistakes.py"),
     ),
+}
+
+
+#: Modules of ``only_mutate``'s globs that no group mutates, and why.
+NOT_MUTATED = {
+    "backlash_envs/gymnax.py": "JAX glue compiled anew by every test run; the core it runs is mutated (group env) and "
+    "tests/test_gymnax.py holds it to the NumPy envs",
 }
 
 
@@ -320,7 +332,7 @@ def check_groups() -> None:
     patterns = project_config()["only_mutate"]
     assert isinstance(patterns, list)
     sources = sorted(str(p.relative_to(ROOT)) for package in ("backlash_envs", "baselines") for p in (ROOT / package).rglob("*.py"))
-    wanted = {s for s in sources if any(fnmatch.fnmatch(s, p) for p in patterns)}
+    wanted = {s for s in sources if any(fnmatch.fnmatch(s, p) for p in patterns) and s not in NOT_MUTATED}
     owners = {s: [g for g, (modules, _) in GROUPS.items() if any(fnmatch.fnmatch(s, m) for m in modules)] for s in sources}
     wrong = {s: o for s, o in owners.items() if len(o) != (1 if s in wanted else 0)}
     if wrong:

@@ -238,7 +238,7 @@ def _splits_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
-    from agents.benchmark.settings import DEFAULT_SCENARIOS
+    from agents.evaluation.settings import DEFAULT_SCENARIOS
 
     parser.add_argument(
         "--scenarios",
@@ -249,7 +249,7 @@ def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
-    from agents.benchmark.policies import published_policies
+    from agents.evaluation.policies import published_policies
     from agents.rl.config import SUPERVISED_AGENTS
     from agents.rl.names import ALGOS
     from agents.rl.pretrained import available_pretrained
@@ -280,9 +280,9 @@ def _list(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from agents.benchmark.jobs import evaluate_suite
-    from agents.benchmark.summary import summarize
-    from agents.benchmark.tables import markdown_table, matrix_tables
+    from agents.evaluation.jobs import evaluate_suite
+    from agents.evaluation.summary import summarize
+    from agents.evaluation.tables import markdown_table, matrix_tables
     from backlash_envs.suites import OOD_DESCRIPTIONS
 
     rows, _ = evaluate_suite(
@@ -305,7 +305,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from agents.benchmark.comparison import compare
+    from agents.evaluation.comparison import compare
 
     print(
         compare(
@@ -326,7 +326,7 @@ def _compare(args: argparse.Namespace) -> int:
 
 
 def _score(args: argparse.Namespace) -> int:
-    from agents.benchmark.score import score
+    from agents.evaluation.score import score
 
     out = Path(args.out) if args.out else None
     print(

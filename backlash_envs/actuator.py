@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.validation import check_finite, check_positive
+from backlash_envs.checks import check_finite, check_positive
 
 
 def backlash_update(u_prev: Any, v: Any, m_l: Any, m_r: Any, b_l: Any, b_r: Any, xp: Any = np) -> Any:

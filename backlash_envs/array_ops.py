@@ -1,18 +1,62 @@
-"""Array namespaces, so that the physics is written once and runs on floats or on arrays.
+"""Array namespaces, so that the physics and the env's step are written once and run on floats,
+NumPy arrays or JAX arrays.
 
 Every physics function takes ``xp``: :data:`SCALAR` (Python floats, ``math``) for the single env,
 where a NumPy call on a one-element array would cost more than the arithmetic itself, or
-:mod:`numpy` for the batched env and the controllers. Both namespaces offer the same names.
+:mod:`numpy` (or :data:`NUMPY`) for the batched env and the controllers; the JAX env builds its
+own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the physics names
+(``exp, sin, cos, tanh, sqrt, abs, minimum, maximum, floor``) and the few that the env's core
+(:mod:`backlash_envs.core`) adds:
+
+- ``where, logical_not, any, clip, nan_to_num``: as NumPy's (on floats: Python's conditional, ``not``,
+  ``min``/``max``; on the observation array, NumPy's);
+- ``eager``: whether values are concrete (so that a rule can skip work a flag says is not needed);
+  false under JAX's tracing, where the work is always done;
+- ``full(like, value, dtype)``: ``value`` in the shape of ``like`` (a float, int or bool on floats);
+- ``component(value)``: one state component as the namespace holds it (a Python float on floats);
+- ``stack(entries)``: a float64 array whose last axis runs over ``entries`` (broadcast to one shape);
+- ``copy(value)``: a copy that a caller may change (on floats, the float itself);
+- ``errstate()``: a context in which float errors give ``inf`` or ``nan`` where the namespace can.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import operator
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 
-#: Float namespace with NumPy's names: ``exp, sin, cos, tanh, sqrt, abs, minimum, maximum, floor``.
+
+def _full_scalar(like: Any, value: Any, dtype: type = float) -> Any:
+    return dtype(value)
+
+
+def _clip_scalar(value: Any, low: Any, high: Any) -> Any:
+    return np.clip(value, low, high) if isinstance(value, np.ndarray) else min(max(value, low), high)
+
+
+def _nan_to_num_scalar(value: Any, nan: float = 0.0) -> Any:
+    if isinstance(value, np.ndarray):
+        return np.nan_to_num(value, nan=nan)
+    return nan if math.isnan(value) else value  # +-inf stay: the clip that follows bounds them
+
+
+def _full_numpy(like: Any, value: Any, dtype: type = float) -> np.ndarray:
+    return np.full(np.shape(like), value, dtype=dtype)
+
+
+def _stack_numpy(entries: list[Any]) -> np.ndarray:
+    rows = np.broadcast_shapes(*(np.shape(entry) for entry in entries))
+    out = np.empty((*rows, len(entries)))
+    for j, entry in enumerate(entries):
+        out[..., j] = entry
+    return out
+
+
+#: Float namespace with NumPy's names: the physics on Python floats, the core's array steps on NumPy.
 SCALAR = SimpleNamespace(
     exp=math.exp,
     sin=math.sin,
@@ -23,9 +67,44 @@ SCALAR = SimpleNamespace(
     minimum=min,
     maximum=max,
     floor=math.floor,
+    where=lambda condition, a, b: a if condition else b,
+    logical_not=operator.not_,
+    any=bool,
+    clip=_clip_scalar,
+    nan_to_num=_nan_to_num_scalar,
+    eager=True,
+    full=_full_scalar,
+    component=float,
+    stack=lambda entries: np.array(entries, dtype=np.float64),
+    copy=lambda value: value,
+    errstate=contextlib.nullcontext,
+)
+
+#: NumPy with the core's names (:data:`SCALAR`'s list): the batched env's namespace.
+NUMPY = SimpleNamespace(
+    exp=np.exp,
+    sin=np.sin,
+    cos=np.cos,
+    tanh=np.tanh,
+    sqrt=np.sqrt,
+    abs=np.abs,
+    minimum=np.minimum,
+    maximum=np.maximum,
+    floor=np.floor,
+    where=np.where,
+    logical_not=np.logical_not,
+    any=np.any,
+    clip=np.clip,
+    nan_to_num=np.nan_to_num,
+    eager=True,
+    full=_full_numpy,
+    component=np.asarray,
+    stack=_stack_numpy,
+    copy=np.copy,
+    errstate=lambda: np.errstate(all="ignore"),
 )
 
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.
 FLOAT_ERRORS = (OverflowError, ValueError, ZeroDivisionError)
 
-__all__ = ["SCALAR", "FLOAT_ERRORS", "np"]
+__all__ = ["SCALAR", "NUMPY", "FLOAT_ERRORS", "np"]

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.validation import check_int_at_least, check_positive
+from backlash_envs.checks import check_int_at_least, check_positive
 
 State = Sequence[Any]
 

@@ -16,8 +16,8 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.checks import check_range
 from backlash_envs.references import REFERENCES, Reference, Sine
-from backlash_envs.validation import check_range
 
 BACKLASH_KEYS = ("m_l", "m_r", "b_l", "b_r")
 #: Every parameter name of a reference family that a scenario may draw.

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.array_ops import SCALAR
-from backlash_envs.validation import check_finite, check_int_at_least, check_positive
+from backlash_envs.checks import check_finite, check_int_at_least, check_positive
 
 
 class Reference(ABC):

@@ -14,7 +14,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from backlash_envs.validation import check_choice
+from backlash_envs.checks import check_choice
 
 ENTRY_POINT = "backlash_envs.tracking_env:BacklashTrackingEnv"
 VECTOR_ENTRY_POINT = "backlash_envs.vector_env:BacklashTrackingVectorEnv"

@@ -6,7 +6,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from backlash_envs.validation import check_finite, check_positive
+from backlash_envs.checks import check_finite, check_positive
 
 
 @dataclass(frozen=True)

@@ -62,7 +62,7 @@ def run_batch(
     obs, info = envs.reset(seed=seeds, options=options)
     if hasattr(policy, "reset"):
         policy.reset()
-    steps = envs.template.max_steps + 1
+    steps = envs.max_steps + 1
     size = envs.num_envs
     e, v, yr = np.zeros((steps, size)), np.zeros((steps, size)), np.zeros((steps, size))
     e[0], v[0], yr[0] = info["e"], info["v"], info["yr"]
@@ -95,7 +95,7 @@ def run_batch(
         start = ended
         if not alive.any():
             break
-    t = np.arange(steps) * envs.template.dt
+    t = np.arange(steps) * envs.dt
     metrics = [
         episode_metrics({"t": t[: length[i]], "e": e[: length[i], i], "v": v[: length[i], i], "diverged": diverged[i]}, t_ss) for i in range(size)
     ]

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.actuator import AsymmetricBacklash
-from backlash_envs.validation import check_positive
+from backlash_envs.checks import check_positive
 
 
 def switch_right(rate: Any, kappa: float) -> Any:

@@ -27,8 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from backlash_envs.checks import check_choice, check_int_at_least
 from backlash_envs.randomization import DEFAULT_RANGES
-from backlash_envs.validation import check_choice, check_int_at_least
 
 #: The root entropy of every held-out list (fixed forever; a new list is a new spawn key).
 BENCHMARK_ENTROPY = 20161106

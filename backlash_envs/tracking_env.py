@@ -1,11 +1,12 @@
-"""The Gymnasium env: a strict-feedback plant driven through an asymmetric backlash actuator."""
+"""The Gymnasium env: a strict-feedback plant driven through an asymmetric backlash actuator.
+
+A thin shell over :mod:`backlash_envs.core`, which holds the step: this module adds Gymnasium's
+API (spaces, seeding, the episode limit of the spec) and rendering.
+"""
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
-import inspect
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -13,21 +14,16 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from backlash_envs.actuator import AsymmetricBacklash, backlash_update
-from backlash_envs.array_ops import FLOAT_ERRORS, SCALAR
-from backlash_envs.integrators import rk4_hold
-from backlash_envs.plants import PLANTS, StrictFeedbackPlant, make_plant
-from backlash_envs.randomization import DomainRandomization
-from backlash_envs.references import make_reference
+from backlash_envs import core
+from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.array_ops import SCALAR
+from backlash_envs.core import ParamsView, check_keywords
+from backlash_envs.plants import StrictFeedbackPlant
+from backlash_envs.references import Reference
 from backlash_envs.rewards import TrackingReward
-from backlash_envs.validation import check_finite, check_int_at_least, check_positive, check_vector
-from backlash_envs.variants.delay import InputDelay
-from backlash_envs.variants.disturbance import LoadDisturbance
-from backlash_envs.variants.quantization import check_quantization, quantize
-from backlash_envs.variants.wear import BacklashWear
 
 
-class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
+class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     """
     ## Description
 
@@ -160,68 +156,21 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         **plant_params: float,
     ) -> None:
-        check_keywords(plant, plant_params)
-        self.plant = make_plant(plant, **plant_params)
-        n = self.plant.n
-        self.nominal_backlash = AsymmetricBacklash() if backlash is None else AsymmetricBacklash.from_spec(backlash)
-        self.nominal_reference = make_reference(reference, n)
-        self.dt = check_positive("dt", dt)
-        self.substeps = check_int_at_least("substeps", substeps, 1)
-        self.duration = check_positive("duration", duration)
-        self.max_steps = max(1, int(round(self.duration / self.dt)))
-        self.v_max = check_positive("v_max", v_max)
-        self.x_limit = check_positive("x_limit", x_limit)
-        if self.x_limit > 1e30:
-            raise ValueError(f"x_limit must be in (0, 1e30] (observations are float32), got {x_limit!r}")
-        self.nominal_x0 = self.check_initial_state(self.plant.default_x0() if x0 is None else x0)
-        self.observation_noise = check_finite("observation_noise", observation_noise)
-        if self.observation_noise < 0.0:
-            raise ValueError(f"observation_noise must be >= 0, got {observation_noise!r}")
-        self.observe_u = bool(observe_u)
-        self.history = check_int_at_least("history", history, 0)
-        self.delay = InputDelay(input_delay)
-        self.disturbance = None if disturbance is None else LoadDisturbance(disturbance)
-        self.quantization = check_quantization(quantization)
-        self.wear = BacklashWear(backlash_drift)
-        self.reward_fn = TrackingReward.from_spec(reward)
-        self.randomization = None if not randomize else DomainRandomization(randomize, self.nominal_backlash, self.nominal_x0, self.nominal_reference)
-        v_bound = self.nominal_backlash.v_bound if self.randomization is None else self.randomization.v_bound()
-        if self.v_max > v_bound:
-            raise ValueError(f"v_max must be in (0, |v*|] = (0, {v_bound:.6g}] (Assumption 1 for every backlash allowed), got {v_max!r}")
+        arguments = dict(locals())
+        keywords = {name: arguments[name] for name in core.ENV_KEYWORDS}
+        #: The env's parameters (:class:`~backlash_envs.core.EnvParams`), checked once; its attributes are the env's too.
+        self.params = core.make_params(**{**keywords, **plant_params})
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
-
-        lags = range(1, self.history + 1)
-        self.obs_names = (
-            [f"x{i + 1}" for i in range(n)]
-            + ["yr"]
-            + [f"yr_d{k}" for k in range(1, n + 1)]
-            + ["e", "v_prev"]
-            + [f"e_lag{j}" for j in lags]
-            + [f"v_lag{j}" for j in lags]
-        ) + (["u"] if self.observe_u else [])
-        high = np.full(len(self.obs_names), np.inf, dtype=np.float32)
-        high[:n] = self.x_limit
-        for name in ["v_prev"] + [f"v_lag{j}" for j in lags]:
-            high[self.obs_names.index(name)] = self.v_max
-        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
-        self.action_space = spaces.Box(-self.v_max, self.v_max, shape=(1,), dtype=np.float32)
-
-        self.backlash, self.reference = self.nominal_backlash, self.nominal_reference
-        self._x: list[float] = [float(value) for value in self.nominal_x0]
-        self._u = self._v = self._t = 0.0
-        self._steps = 0
-        self._diverged = False
+        params = self.params
+        #: The observation's entry names.
+        self.obs_names = list(params.obs_names)
+        self.observation_space = spaces.Box(params.obs_low, params.obs_high, dtype=np.float32)
+        self.action_space = spaces.Box(-params.v_max, params.v_max, shape=(1,), dtype=np.float32)
+        #: The env's :class:`~backlash_envs.core.EnvState`, replaced (never changed) by each reset and step.
+        self.state = core.start(params, core.nominal_scenario(params), 0.0, SCALAR)
         self._history: dict[str, list[float]] = {}
-        # The last observation's e, and the history entries: e and v_prev of the observations before it.
-        self._last_e = 0.0
-        self._lags_e: list[float] = [0.0] * self.history
-        self._lags_v: list[float] = [0.0] * self.history
-        # The variants' state: commands on their way, this episode's load and wear rate.
-        self._line: list[Any] = self.delay.start()
-        self._load: dict[str, Any] = {}
-        self._wear_rate = 0.0
 
     @property
     def spec(self) -> gym.envs.registration.EnvSpec | None:
@@ -232,65 +181,26 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
     def spec(self, value: gym.envs.registration.EnvSpec | None) -> None:
         # gym.make sets a spec without an episode limit (the registry has none, since the limit
         # follows dt and duration); the env knows its own.
-        self._spec = None if value is None else dataclasses.replace(value, max_episode_steps=self.max_steps)
+        self._spec = None if value is None else dataclasses.replace(value, max_episode_steps=self.params.max_steps)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        x0 = self.nominal_x0
-        self.backlash, self.reference = self.nominal_backlash, self.nominal_reference
-        if self.randomization is not None:
-            backlash, x0, params = self.randomization.draw(self.np_random)
-            self.backlash = AsymmetricBacklash(**{key: float(value) for key, value in backlash.items()})
-            if params:
-                self.reference = self.nominal_reference.with_params(**{key: float(value) for key, value in params.items()})
-        # The variants draw after the randomisation, in this order, as the batched env does.
-        self._load = {} if self.disturbance is None else self.disturbance.draw(self.np_random)
-        self._wear_rate = self.wear.draw(self.np_random) if self.wear.active else 0.0
-        self._line = self.delay.start()
-        if options and "x0" in options:
-            x0 = self.check_initial_state(options["x0"])
-        self._x = [float(value) for value in x0]
-        self._u = self._v = self._t = 0.0
-        self._steps = 0
-        self._diverged = False
-        reference = self.reference.derivatives(0.0, self.plant.n, SCALAR)
-        # No past before the start: the history begins filled with the initial error and v = 0.
-        self._lags_e, self._lags_v = [self._x[0] - reference[0]] * self.history, [0.0] * self.history
+        params = self.params
+        scenario = core.draw_scenario(params, self.np_random, SCALAR)
+        x0 = params.check_initial_state(options["x0"]) if options and "x0" in options else None
+        obs, self.state = core.observe(params, core.start(params, scenario, 0.0, SCALAR, x0), self._noise(), SCALAR)
         if self.render_mode is not None:
             self._history = {key: [] for key in ("t", "y", "yr", "v", "u")}
-        return self._observe(reference), self._info(reference)
+            self._record(obs)
+        return obs, core.info(params, self.state, SCALAR)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        v = self._read_action(action)
-        if self.history:
-            self._lags_e = [self._last_e] + self._lags_e[:-1]
-            self._lags_v = [self._v] + self._lags_v[:-1]
-        v_in, self._line = self.delay.push(self._line, v) if self.delay.periods else (v, self._line)
-        backlash = self.backlash
-        b_l, b_r = backlash.b_l, backlash.b_r
-        if self._wear_rate:
-            growth = BacklashWear.growth(self._wear_rate, self._t)
-            b_l, b_r = b_l * growth, b_r * growth
-        u = backlash_update(self._u, v_in, backlash.m_l, backlash.m_r, b_l, b_r, SCALAR)
-        # The load enters the last equation beside g u: the plant integrates u + d / g.
-        held = u if self.disturbance is None else u + self.disturbance.value(self._t, self._load, SCALAR) / self.plant.input_gain
-        try:
-            x = rk4_hold(self.plant, self._x, held, self.dt, self.substeps, SCALAR)
-            limit = self.x_limit
-            # NaN fails both comparisons, so a non-finite state counts as diverged too.
-            diverged = not all(-limit <= value <= limit for value in x)
-        except FLOAT_ERRORS:
-            x, diverged = [math.nan] * self.plant.n, True
-        self._steps += 1
-        self._t = self._steps * self.dt
-        reference = self.reference.derivatives(self._t, self.plant.n, SCALAR)
-        reward = 0.0 if diverged else float(self.reward_fn(x[0] - reference[0], v - self._v, self.dt, SCALAR))
-        if diverged:
-            # Clipped into the observation space; NaN becomes +x_limit, as in the batched env.
-            x = [self.x_limit if math.isnan(value) else min(max(value, -self.x_limit), self.x_limit) for value in x]
-        self._x, self._u, self._v, self._diverged = x, u, v, diverged
-        truncated = self._steps >= self.max_steps and not diverged
-        return self._observe(reference), reward, diverged, truncated, self._info(reference)
+        params = self.params
+        state, reward, terminated, truncated = core.advance(params, self.state, core.read_action(params, action), SCALAR)
+        obs, self.state = core.observe(params, state, self._noise(), SCALAR)
+        if self.render_mode is not None:
+            self._record(obs)
+        return obs, reward, terminated, truncated, core.info(params, self.state, SCALAR)
 
     def check_initial_state(self, x0: Any) -> np.ndarray:
         """Return ``x0`` as ``n`` finite numbers within ``[-x_limit, x_limit]``.
@@ -298,17 +208,31 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
         :param x0: an initial state (``reset(options={"x0": ...})`` or the ``x0`` keyword).
         :raises ValueError: naming ``x0`` and the accepted range otherwise.
         """
-        x0 = check_vector("x0", x0, self.plant.n)
-        if np.any(np.abs(x0) > self.x_limit):
-            raise ValueError(f"x0 must lie within [-x_limit, x_limit] = [-{self.x_limit}, {self.x_limit}], got {x0}")
-        return x0
+        return self.params.check_initial_state(x0)
 
     def privileged_state(self) -> dict[str, Any]:
-        """What only a privileged controller may read (none of it is in the observation by default):
+        """What only a privileged controller may read (:func:`backlash_envs.core.privileged_state`):
         the true state ``x``, the actuator's output ``u``, the time ``t``, this episode's backlash
         parameters and its reference.
         """
-        return {"x": list(self._x), "u": self._u, "t": self._t, "backlash": self.backlash.as_dict(), "reference": self.reference}
+        return core.privileged_state(self.params, self.state)
+
+    @property
+    def backlash(self) -> AsymmetricBacklash:
+        """This episode's actuator (the nominal one unless ``randomize`` draws it)."""
+        drawn = self.state.scenario.backlash
+        nominal = self.params.nominal_backlash
+        return nominal if drawn == nominal.as_dict() else AsymmetricBacklash(**drawn)
+
+    @property
+    def reference(self) -> Reference:
+        """This episode's reference (the nominal one unless ``randomize`` draws its parameters)."""
+        return core.episode_reference(self.params, self.state.scenario)
+
+    @property
+    def episode_steps(self) -> int:
+        """The steps taken in the current episode."""
+        return int(self.state.steps)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
@@ -316,54 +240,19 @@ class BacklashTrackingEnv(gym.Env[np.ndarray, np.ndarray]):
             return None
         from backlash_envs.rendering import render_episode
 
-        return render_episode(self._history, self.backlash, self.v_max)
+        return render_episode(self._history, self.backlash, self.params.v_max)
 
-    def _read_action(self, action: Any) -> float:
-        if type(action) is np.ndarray and action.shape == (1,):
-            v = float(action[0])
-            if math.isfinite(v):
-                return min(max(v, -self.v_max), self.v_max)
-        try:
-            array = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"action must be a finite number of shape (1,), got {action!r}") from error
-        if array.shape not in ((1,), ()):
-            raise ValueError(f"action must have shape (1,), got shape {array.shape}")
-        v = float(array.reshape(-1)[0])
-        if not math.isfinite(v):
-            raise ValueError(f"action must be finite, got {v!r}")
-        return min(max(v, -self.v_max), self.v_max)
+    def _noise(self) -> list[float] | None:
+        # The observation's draws: one standard normal per state, in order.
+        if self.params.observation_noise == 0.0:
+            return None
+        return [self.np_random.standard_normal() for _ in range(self.params.plant.n)]
 
-    def _observe(self, reference: list[float]) -> np.ndarray:
-        x = self._x
-        noise = self.observation_noise
-        if noise > 0.0:
-            x = [value + noise * self.np_random.standard_normal() for value in x]
-        if self.quantization > 0.0:
-            x = [quantize(value, self.quantization, SCALAR) for value in x]
-        self._last_e = x[0] - reference[0]
-        entries = [*x, *reference, self._last_e, self._v, *self._lags_e, *self._lags_v]
-        if self.observe_u:
-            entries.append(self._u)
-        if self._diverged or noise > 0.0 or self.quantization > 0.0:
-            obs = np.clip(np.nan_to_num(np.array(entries)), self.observation_space.low, self.observation_space.high).astype(np.float32)
-        else:
-            obs = np.array(entries, dtype=np.float32)
-        if self.render_mode is not None:
-            for key, value in zip(("t", "y", "yr", "v", "u"), (self._t, x[0], reference[0], self._v, self._u)):
-                self._history[key].append(value)
-        return obs
-
-    def _info(self, reference: list[float]) -> dict[str, Any]:
-        return {
-            "t": self._t,
-            "x": np.array(self._x),
-            "u": self._u,
-            "v": self._v,
-            "yr": reference[0],
-            "e": self._x[0] - reference[0],
-            "diverged": self._diverged,
-        }
+    def _record(self, obs: np.ndarray) -> None:
+        state = self.state
+        y = state.last_e + state.ref[0]  # the measured output
+        for key, value in zip(("t", "y", "yr", "v", "u"), (state.steps * self.params.dt, y, state.ref[0], state.v, state.u)):
+            self._history[key].append(value)
 
 
 def unwrap_tracking_env(env: gym.Env) -> BacklashTrackingEnv:
@@ -378,25 +267,4 @@ def unwrap_tracking_env(env: gym.Env) -> BacklashTrackingEnv:
     return inner
 
 
-def check_keywords(plant: Any, params: Mapping[str, Any]) -> None:
-    """Refuse a keyword that is neither the env's nor its named plant's, suggesting the nearest valid one.
-
-    :param plant: the env's ``plant`` argument (a name of :data:`~backlash_envs.plants.PLANTS`, or an
-        instance, which takes no keywords).
-    :param params: the keywords left over for the plant.
-    :raises ValueError: naming the first unknown keyword, the nearest valid one and every accepted one.
-    """
-    if not params or (isinstance(plant, str) and plant not in PLANTS):
-        return  # an unknown plant name is make_plant's error
-    accepted = [] if not isinstance(plant, str) else [name for name in inspect.signature(PLANTS[plant]).parameters]
-    unknown = [name for name in params if name not in accepted]
-    if not unknown:
-        return
-    env_keywords = [name for name in inspect.signature(BacklashTrackingEnv).parameters if name != "plant_params"]
-    near = difflib.get_close_matches(unknown[0], env_keywords + accepted, n=1)
-    owner = f"plant {plant!r}" if isinstance(plant, str) else "a plant instance"
-    raise ValueError(
-        f"unknown keyword {unknown[0]!r}"
-        + (f"; did you mean {near[0]!r}?" if near else "")
-        + f" (the env takes {', '.join(env_keywords)}; {owner} takes {', '.join(accepted) or 'none'})"
-    )
+__all__ = ["BacklashTrackingEnv", "check_keywords", "unwrap_tracking_env"]

@@ -7,8 +7,8 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
+from backlash_envs.checks import check_choice
 from backlash_envs.registration import RANDOMIZED_IDS
-from backlash_envs.validation import check_choice
 from baselines import presets
 from baselines.classical import PID, Zero
 from baselines.constants import (
@@ -153,9 +153,8 @@ def nominal_model(env: Any) -> tuple[Any, Any, int]:
 
 
 def _single_env(env: Any) -> Any:
-    # The backlash env behind ``env``; the batched env keeps a single env as its template.
-    base = unwrapped_env(env)
-    return getattr(base, "template", base)
+    # The backlash env behind ``env`` (a single or the batched env: both hold the same parameters).
+    return unwrapped_env(env)
 
 
 def _privileged_source(env: Any) -> Any:

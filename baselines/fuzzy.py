@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.array_ops import SCALAR
-from backlash_envs.validation import check_positive
+from backlash_envs.checks import check_positive
 
 
 class Memberships:

@@ -58,7 +58,7 @@ class Oracle(BaselinePolicy):
         c, dt = self.constants, self.facts.dt
         truth = self.source.privileged_state()
         x, u_prev, t = truth["x"], truth["u"], truth["t"]
-        plant, substeps, order = self.source.plant, self._substeps(), self.facts.n - 1
+        plant, substeps, order = self.source.plant, self.source.substeps, self.facts.n - 1
         reference_now = truth["reference"].derivatives(t, order, xp)
         reference_next = truth["reference"].derivatives(t + dt, order, xp)
         target = math.exp(-c.c * dt) * self._surface(plant, x, reference_now, xp)
@@ -101,7 +101,3 @@ class Oracle(BaselinePolicy):
         rising = 1.0 * (u > u_prev + tolerance)
         falling = 1.0 * (u < u_prev - tolerance)
         return rising * rise + falling * fall + (1.0 - rising - falling) * hold
-
-    def _substeps(self) -> int:
-        template = getattr(self.source, "template", self.source)
-        return template.substeps

@@ -182,7 +182,7 @@ class BaselinePolicy(ABC):
         :param env: the env the policy was built for.
         """
         base = unwrapped_env(env)
-        self._episode_env = weakref.ref(base) if hasattr(base, "_steps") and not isinstance(env, gym.vector.AsyncVectorEnv) else None
+        self._episode_env = weakref.ref(base) if hasattr(base, "episode_steps") and not isinstance(env, gym.vector.AsyncVectorEnv) else None
         self._running = None
 
     def __getstate__(self) -> dict[str, Any]:
@@ -192,7 +192,7 @@ class BaselinePolicy(ABC):
     def _restarted_rows(self, single: bool, rows: int) -> np.ndarray | None:
         # The rows that were mid-episode at the last call and are at step 0 of the followed env now.
         env = None if self._episode_env is None else self._episode_env()
-        steps = None if env is None else env._steps  # the env's step count in its episode
+        steps = None if env is None else env.episode_steps  # the env's step count in its episode
         if single and isinstance(steps, int):  # the hot path of a hand-written loop: no array made
             previous, self._running = self._running, steps > 0
             return ONE_ROW if previous is True and steps == 0 else None

@@ -42,7 +42,7 @@ def main() -> None:
     env = gym.make(ENV_ID)
     obs, _ = env.reset(seed=0)
     action = np.array([1.0], dtype=np.float32)
-    step = cost_us(lambda: env.step(action) if env.unwrapped._steps < 1900 else env.reset(), 20000)
+    step = cost_us(lambda: env.step(action) if env.unwrapped.episode_steps < 1900 else env.reset(), 20000)
     costs = {}
     for memberships in (3, 5):
         policy = make_policy("scheme1", env, memberships=memberships)

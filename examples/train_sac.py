@@ -15,7 +15,7 @@ import gymnasium as gym
 from stable_baselines3 import SAC
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.benchmark.score import score
+from agents.evaluation.score import score
 from backlash_envs.registration import PAPER_ENV_IDS
 
 MODEL = Path("runs/examples/sac_example1.zip")

@@ -28,7 +28,7 @@ def test_a_learned_agent_given_to_make_policy_points_to_load_pretrained():
 
 
 def test_a_file_without_its_factory_says_so(tmp_path):
-    from agents.benchmark.policies import spec_kind
+    from agents.evaluation.policies import spec_kind
 
     with pytest.raises(ValueError) as caught:
         spec_kind("mine.py")
@@ -36,7 +36,7 @@ def test_a_file_without_its_factory_says_so(tmp_path):
 
 
 def test_a_user_file_that_does_not_import_is_one_line_with_its_file_and_line(tmp_path):
-    from agents.benchmark.policies import resolve_factory
+    from agents.evaluation.policies import resolve_factory
 
     broken = tmp_path / "broken.py"
     broken.write_text("import numpy as np\n\ndef make_policy(env)\n    return None\n")

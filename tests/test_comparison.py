@@ -3,9 +3,9 @@ import csv
 import numpy as np
 import pytest
 
-from agents.benchmark.comparison import compare
-from agents.benchmark.jobs import evaluate_suite, make_jobs
-from agents.benchmark.summary import RESULT_COLUMNS
+from agents.evaluation.comparison import compare
+from agents.evaluation.jobs import evaluate_suite, make_jobs
+from agents.evaluation.summary import RESULT_COLUMNS
 from agents.rl.pretrained import shipped_seeds
 from backlash_envs.suites import make_suite
 
@@ -45,7 +45,7 @@ def test_every_policy_sees_the_same_held_out_scenarios():
 
 def test_a_policy_giving_up_on_a_scenario_fails_that_scenario_only(tmp_path):
     # Scheme II overflows its Nussbaum gain on some of these arm scenarios (eta_max lowered to make it happen).
-    from agents.benchmark import jobs, policies
+    from agents.evaluation import jobs, policies
 
     rows, _ = evaluate_suite([ARM], ["scheme2"], 6, progress=False)
     assert all(np.isfinite(row["rmse"]) for row in rows)
@@ -86,7 +86,7 @@ def test_compare_writes_each_residual_agent_against_its_base(tmp_path):
 
 
 def test_default_policies_run_each_agent_on_the_tasks_it_is_shipped_for(monkeypatch):
-    from agents.benchmark import jobs as comparison
+    from agents.evaluation import jobs as comparison
 
     shipped = {("residual_ppo", "backlash_envs/Example1-v0"): [0, 1]}
     monkeypatch.setattr(comparison, "shipped_seeds", lambda name, env_id: shipped.get((name, env_id), []))
@@ -125,7 +125,7 @@ def test_splits_are_checked_before_anything_runs(tmp_path):
 
 
 def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
-    from agents.benchmark.summary import summarize
+    from agents.evaluation.summary import summarize
 
     def episode(split, seed, rmse_ss, diverged=False):
         return {
@@ -189,7 +189,7 @@ def same_rows(first, second):
 
 
 def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
-    from agents.benchmark.jobs import EvaluationJob, group_jobs
+    from agents.evaluation.jobs import EvaluationJob, group_jobs
 
     jobs = make_jobs([ARM, EX1], ["pid", "sac", "ppo"], 2)
     groups = group_jobs(jobs)
@@ -210,8 +210,8 @@ def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
     [("backlash_envs/MotorArm-v0", "sac", False), (ARM, "ppo_lstm", False), (ARM, "residual_sac", True), (EX1, "simplex_sac", True)],
 )
 def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, shared):
-    from agents.benchmark.jobs import evaluate_job, evaluate_jobs, load_agent
-    from agents.benchmark.policies import StackedPolicy
+    from agents.evaluation.jobs import evaluate_job, evaluate_jobs, load_agent
+    from agents.evaluation.policies import StackedPolicy
 
     jobs = tuple(make_jobs([env_id], [name], 2)[:2])
     # Residual and supervised agents share one copy of their base over every seed's rows.

@@ -8,8 +8,8 @@ import pytest
 
 import backlash_envs  # noqa: F401
 from agents import cli
-from agents.benchmark.jobs import check_task_id, make_suite, run_suite
-from agents.benchmark.score import score
+from agents.evaluation.jobs import check_task_id, make_suite, run_suite
+from agents.evaluation.score import score
 
 EX1 = "backlash_envs/Example1-v0"
 

@@ -7,7 +7,7 @@ import textwrap
 
 import pytest
 
-from agents.benchmark.comparison import compare
+from agents.evaluation.comparison import compare
 from agents.executors import WorkerDied, available_cores, check_workers, run_jobs
 
 ARM = "backlash_envs/RobotArm-v0"

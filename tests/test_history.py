@@ -33,7 +33,7 @@ def test_rebuilt_history_equals_the_envs_on_a_single_env(observe_u, lags):
 def test_rebuilt_history_follows_each_row_of_a_batch_through_its_resets():
     kwargs = {"num_envs": 2, "vectorization_mode": "vector_entry_point", "duration": 0.3, "autoreset_mode": "SameStep"}
     plain, full = gym.make_vec(ARM, **kwargs), gym.make_vec(ARM, history=2, **kwargs)
-    history = ObservationHistory(plain.unwrapped.template.obs_names, 2)
+    history = ObservationHistory(plain.unwrapped.obs_names, 2)
     obs, _ = plain.reset(seed=[1, 2])
     expected, _ = full.reset(seed=[1, 2])
     starts = np.ones(2, dtype=bool)

@@ -5,7 +5,7 @@ import csv
 import numpy as np
 import pytest
 
-from agents.benchmark import learning_curves
+from agents.evaluation import learning_curves
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS
 

@@ -92,7 +92,7 @@ def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
 
 
 def test_an_agent_trained_with_history_is_scored_and_compared_on_envs_with_history(tmp_path):
-    from agents.benchmark.jobs import evaluate_suite
+    from agents.evaluation.jobs import evaluate_suite
 
     entry = {
         "n_envs": 2,

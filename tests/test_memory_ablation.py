@@ -5,7 +5,7 @@ import dataclasses
 import pytest
 import yaml
 
-from agents.benchmark import memory_ablation
+from agents.evaluation import memory_ablation
 from agents.rl.config import load_config
 from agents.rl.training import train
 from backlash_envs.registration import RANDOMIZED_IDS

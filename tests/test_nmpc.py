@@ -100,7 +100,7 @@ def test_nmpc_without_casadi_says_how_to_install_it(monkeypatch):
 
 
 def test_default_policies_leave_out_what_is_not_installed(monkeypatch, capsys):
-    from agents.benchmark import jobs
+    from agents.evaluation import jobs
     from baselines import factory
 
     monkeypatch.setattr(factory, "is_available", lambda name: name not in factory.OPTIONAL)
@@ -142,7 +142,7 @@ def test_a_bad_delay_is_refused_in_one_line(name, keywords, message):
 
 
 def test_told_rows_are_scored_on_the_delayed_splits_only():
-    from agents.benchmark.jobs import make_jobs
+    from agents.evaluation.jobs import make_jobs
 
     jobs = make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told", "pid"], 2, splits=("test", "input_delay"))
     assert [(job.policy, job.splits) for job in jobs] == [("scheme1_aw_told", ("input_delay",)), ("pid", ("test", "input_delay"))]

@@ -29,7 +29,7 @@ def _secant_input(policy, env):
     for _ in range(2):
         u_c = u_b - f_b / ((f_b - f_a) / (u_b - u_a))
         u_a, f_a, u_b, f_b = u_b, f_b, u_c, miss(u_c)
-    return policy._inverse(u_b, truth["u"], env._v, truth["backlash"], SCALAR)
+    return policy._inverse(u_b, truth["u"], env.state.v, truth["backlash"], SCALAR)
 
 
 def test_the_oracle_takes_two_secant_steps_from_the_last_output_and_one_above():

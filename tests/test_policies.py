@@ -7,9 +7,9 @@ import textwrap
 import numpy as np
 import pytest
 
-from agents.benchmark import policies
-from agents.benchmark.jobs import evaluate_suite, make_jobs
-from agents.benchmark.policies import GuardedPolicy, resolve_factory, spec_kind, spec_name
+from agents.evaluation import policies
+from agents.evaluation.jobs import evaluate_suite, make_jobs
+from agents.evaluation.policies import GuardedPolicy, resolve_factory, spec_kind, spec_name
 from baselines import make_policy
 
 ARM = "backlash_envs/RobotArm-v0"

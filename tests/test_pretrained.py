@@ -4,12 +4,12 @@ import torch
 
 import backlash_envs  # noqa: F401
 from agents import load_pretrained
-from agents.benchmark import memory_ablation
+from agents.evaluation import memory_ablation
 from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
 from agents.rl.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
 from agents.rl.loading import load_agent
+from agents.rl.model_selection import observation_kwargs
 from agents.rl.pretrained import available_pretrained, pretrained_folder, shipped_seeds
-from agents.rl.validation import observation_kwargs
 from backlash_envs.registration import ENV_IDS
 
 SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]

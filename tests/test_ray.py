@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from agents.benchmark.comparison import compare
+from agents.evaluation.comparison import compare
 from agents.executors import ray_session, run_jobs
 
 pytestmark = pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="Ray is an extra: pip install -e '.[ray]'")

@@ -14,7 +14,7 @@ from functools import cache
 import numpy as np
 import pytest
 
-from agents.benchmark.jobs import load_agent, run_suite
+from agents.evaluation.jobs import load_agent, run_suite
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.pretrained import shipped_seeds
 from backlash_envs.statistics import iqm

@@ -2,7 +2,7 @@ import re
 
 import pytest
 
-from agents.benchmark.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere, ship_results
+from agents.evaluation.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere, ship_results
 
 
 def test_paste_replaces_only_its_block():
@@ -100,9 +100,9 @@ def test_the_readme_counts_the_cells_that_hold_from_the_shipped_results():
     # The count the README prints is the comparison's own, on the rows backlash score ships.
     import re
 
-    from agents.benchmark.score import SHIPPED_RESULTS
-    from agents.benchmark.summary import read_summary
-    from agents.benchmark.tables import holds_everywhere
+    from agents.evaluation.score import SHIPPED_RESULTS
+    from agents.evaluation.summary import read_summary
+    from agents.evaluation.tables import holds_everywhere
 
     readme = TARGETS[0].read_text()
     block = re.search(r"<!-- results:holds_everywhere -->\n(.*?)\n<!-- /results:holds_everywhere -->", readme, re.S)
@@ -110,7 +110,7 @@ def test_the_readme_counts_the_cells_that_hold_from_the_shipped_results():
 
 
 def test_holds_everywhere_counts_by_the_stated_rule():
-    from agents.benchmark.tables import holds_everywhere
+    from agents.evaluation.tables import holds_everywhere
 
     def row(env, policy, split, diverged, rmse, tv):
         return {"env": env, "policy": policy, "split": split, "diverged_rate": diverged, "rmse_ss_iqm": rmse, "tv_rate_median": tv}
@@ -131,9 +131,9 @@ def test_holds_everywhere_counts_by_the_stated_rule():
 def test_the_readmes_headline_table_is_the_shipped_results():
     import re
 
-    from agents.benchmark.score import SHIPPED_RESULTS
-    from agents.benchmark.summary import read_summary
-    from agents.benchmark.tables import headline_table
+    from agents.evaluation.score import SHIPPED_RESULTS
+    from agents.evaluation.summary import read_summary
+    from agents.evaluation.tables import headline_table
 
     readme = TARGETS[0].read_text()
     block = re.search(r"<!-- results:headline -->\n(.*?)<!-- /results:headline -->", readme, re.S)
@@ -150,8 +150,8 @@ def test_the_readme_is_the_short_tour():
 def test_the_readings_leaders_are_the_shipped_results():
     # The reading: "the MPC ... beats every agent by an order of magnitude on every task and diverges
     # nowhere on the test split; ... SAC most on Example 1 and PPO on the arm".
-    from agents.benchmark.score import SHIPPED_RESULTS
-    from agents.benchmark.summary import read_summary
+    from agents.evaluation.score import SHIPPED_RESULTS
+    from agents.evaluation.summary import read_summary
 
     test = {(row["env"].split("/")[-1], row["policy"]): row for row in read_summary(SHIPPED_RESULTS) if row["split"] == "test"}
     assert test[("Example1-v0", "sac")]["rmse_ss_iqm"] < test[("Example1-v0", "ppo")]["rmse_ss_iqm"]

@@ -5,7 +5,7 @@ import csv
 import numpy as np
 import pytest
 
-from agents.benchmark import residual_table
+from agents.evaluation import residual_table
 from agents.rl.pretrained import shipped_seeds
 from backlash_envs.statistics import iqm
 

@@ -5,10 +5,10 @@ import math
 
 import pytest
 
-from agents.benchmark.comparison import compare
-from agents.benchmark.jobs import default_policies
-from agents.benchmark.score import SHIPPED_RESULTS, card, score, verdict
-from agents.benchmark.summary import RESULT_COLUMNS, read_summary
+from agents.evaluation.comparison import compare
+from agents.evaluation.jobs import default_policies
+from agents.evaluation.score import SHIPPED_RESULTS, card, score, verdict
+from agents.evaluation.summary import RESULT_COLUMNS, read_summary
 from backlash_envs.registration import ENV_IDS
 
 ARM = "backlash_envs/RobotArm-v0"

@@ -52,7 +52,7 @@ def test_bad_settings_are_refused():
 
 
 def test_the_shipped_simplex_is_sac_in_distribution(tmp_path):
-    from agents.benchmark.jobs import default_policies, evaluate_suite
+    from agents.evaluation.jobs import default_policies, evaluate_suite
     from agents.rl.pretrained import load_pretrained, shipped_seeds
 
     env_id = "backlash_envs/RobotArm-v0"

@@ -35,7 +35,7 @@ def test_randomized_ids_are_the_base_envs_with_randomize():
         a, b = env.reset(seed=1)[0], env.reset(seed=2)[0]
         assert not np.allclose(a, b)
     vector = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=2, vectorization_mode="vector_entry_point")
-    assert vector.template.randomization is not None
+    assert vector.randomization is not None
 
 
 def test_training_seed_check():

@@ -105,7 +105,7 @@ def test_defaults_reproduce_the_paper_scenario():
     arm.reset(seed=0)
     assert isinstance(arm.plant, RobotArm) and arm.backlash.m_r == 1.1
     assert arm.v_max <= arm.backlash.v_bound
-    np.testing.assert_allclose(arm._x, [0.3, 0.1])
+    np.testing.assert_allclose(arm.state.x, [0.3, 0.1])
 
 
 def test_info_keys_and_truncation():
@@ -238,7 +238,7 @@ def test_randomisation_draws_within_ranges_from_the_env_generator():
         env.reset(seed=seed)
         assert 3.0 <= env.backlash.b_r <= 5.0 and -4.0 <= env.backlash.b_l <= -2.0
         assert env.backlash.m_r == 1.05
-        assert np.all(np.abs(env._x) <= 0.2)
+        assert np.all(np.abs(env.state.x) <= 0.2)
         assert 0.5 <= env.reference.amplitude <= 1.0 and 0.5 <= env.reference.frequency <= 2.0
         seen.add(env.backlash.b_r)
     assert len(seen) == 20

@@ -112,7 +112,7 @@ def test_tensorboard_logging_when_asked(tmp_path):
 
 
 def test_training_on_the_distribution_keeps_its_curve_and_ships_the_best_point(tmp_path):
-    from agents.rl.validation import read_curve
+    from agents.rl.model_selection import read_curve
 
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY["sac"], "n_envs": 2, "n_timesteps": 400}}))

@@ -8,7 +8,7 @@ import pytest
 import yaml
 
 from agents import cli
-from agents.rl import validation
+from agents.rl import model_selection
 from agents.rl.training import train
 
 EX1 = "backlash_envs/Example1Randomized-v0"
@@ -49,7 +49,7 @@ def test_a_model_that_diverges_everywhere_ends_with_a_warning(tmp_path, monkeypa
     def diverging(policy, env_id, count=None, env_kwargs=None):
         return {"rmse_ss_iqm": math.inf, "diverged_rate": 1.0, "tv_rate_median": math.inf}
 
-    monkeypatch.setattr(validation, "score_policy", diverging)
+    monkeypatch.setattr(model_selection, "score_policy", diverging)
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({EX1: TINY_SAC}))
     metadata = train("sac", EX1, tmp_path / "m", progress=False, hyperparams=path)

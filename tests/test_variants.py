@@ -135,7 +135,7 @@ def test_ranged_parameters_are_drawn_per_reset_from_the_envs_generator():
     for seed in (1, 2, 1):
         env.reset(seed=seed)
         inner = env.unwrapped
-        draws.append((inner._load["amplitude"], inner._load["onset"], inner._wear_rate))
+        draws.append((inner.state.scenario.load["amplitude"], inner.state.scenario.load["onset"], inner.state.scenario.wear_rate))
     assert draws[0] == draws[2] != draws[1]
     assert -10 <= draws[0][0] <= 10 and 5 <= draws[0][1] <= 15 and 0.02 <= draws[0][2] <= 0.05
 

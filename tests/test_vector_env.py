@@ -7,11 +7,8 @@ import pytest
 import backlash_envs  # noqa: F401
 from backlash_envs.plants import CustomPlant
 from backlash_envs.references import Reference
-from backlash_envs.rollout import run_batch, run_episode
-from backlash_envs.suites import OOD_SPLITS
 from backlash_envs.tracking_env import BacklashTrackingEnv
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
-from baselines import make_policy
 
 IDS = backlash_envs.ENV_IDS
 
@@ -20,33 +17,6 @@ def paired(env_id, num_envs, **kwargs):
     batched = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", **kwargs)
     singles = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="sync", **kwargs)
     return batched, singles
-
-
-@pytest.mark.parametrize("env_id", IDS)
-@pytest.mark.parametrize(
-    "kwargs", [{"duration": 0.3}, {"duration": 0.25, "randomize": True, "observation_noise": 0.01}, {"duration": 1.0, "x_limit": 1.2}]
-)
-def test_batched_env_equals_single_envs_across_episode_ends(env_id, kwargs):
-    batched, singles = paired(env_id, 5, **kwargs)
-    assert isinstance(batched, BacklashTrackingVectorEnv)
-    obs_b, _ = batched.reset(seed=7)
-    obs_s, _ = singles.reset(seed=7)
-    np.testing.assert_allclose(obs_b, obs_s, rtol=1e-5, atol=1e-6)
-    rng = np.random.default_rng(0)
-    ends = 0
-    for _ in range(120):
-        # A bounded random input around a stabilising feedback; some envs diverge with x_limit 1.2.
-        actions = np.clip(-8 * obs_s[:, :1] - 4 * obs_s[:, 1:2] + rng.normal(0, 10, (5, 1)), -50, 50).astype(np.float32)
-        obs_b, rew_b, term_b, trunc_b, info_b = batched.step(actions)
-        obs_s, rew_s, term_s, trunc_s, info_s = singles.step(actions)
-        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-5, atol=1e-5)
-        np.testing.assert_allclose(rew_b, rew_s, rtol=1e-5, atol=1e-6)
-        np.testing.assert_array_equal(term_b, term_s)
-        np.testing.assert_array_equal(trunc_b, trunc_s)
-        assert np.all(np.isfinite(obs_b)) and np.all(np.isfinite(rew_b))
-        np.testing.assert_allclose(info_b["u"], info_s["u"], rtol=1e-5, atol=1e-6)
-        ends += int(np.sum(term_b | trunc_b))
-    assert ends >= 5
 
 
 def test_diverged_env_resets_alone_and_others_go_on():
@@ -59,10 +29,10 @@ def test_diverged_env_resets_alone_and_others_go_on():
             break
     assert terminated[0] and info["diverged"][0] and reward[0] == 0.0
     assert np.all(np.isfinite(obs))
-    steps_before = env._steps[1]
+    steps_before = env.episode_steps[1]
     obs, reward, terminated, truncated, info = env.step(actions)
     assert info["t"][0] == 0.0 and reward[0] == 0.0 and not terminated[0]
-    assert env._steps[1] == steps_before + 1
+    assert env.episode_steps[1] == steps_before + 1
 
 
 def test_same_step_autoreset_reports_the_final_observation():
@@ -120,23 +90,6 @@ def test_sb3s_native_adapter_equals_sb3s_dummy_vec_env_step_for_step():
             np.testing.assert_allclose(info_n[i]["terminal_observation"], info_d[i]["terminal_observation"], rtol=1e-5, atol=1e-6)
             assert info_n[i]["TimeLimit.truncated"] == info_d[i]["TimeLimit.truncated"] is True
     assert ends == 2 * count
-
-
-@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"])
-@pytest.mark.parametrize("split", ["point_to_point", "input_delay", "load_disturbance", "backlash_wear", "quantization", "sensor_noise"])
-def test_batched_env_equals_single_envs_under_each_variant(env_id, split):
-    # 16 s: the load step's onset is drawn in 5-15 s. One seed beyond 2**32, as the held-out lists'.
-    kwargs = {**OOD_SPLITS[split][0], "duration": 16.0}
-    seeds = [5, 17, 2**33 + 1]
-    envs = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs)
-    batch, batch_metrics = run_batch(envs, make_policy("pid", envs), seeds)
-    for i, seed in enumerate(seeds):
-        env = gym.make(env_id, **kwargs)
-        single, metrics = run_episode(env, make_policy("pid", env), seed=seed)
-        length = int(batch["length"][i])
-        np.testing.assert_allclose(batch["e"][:length, i], single["e"], rtol=1e-9, atol=1e-12)
-        np.testing.assert_allclose(batch["v"][:length, i], single["v"], rtol=1e-9, atol=1e-12)
-        assert metrics["diverged"] == batch_metrics[i]["diverged"]
 
 
 def test_every_info_entry_and_the_privileged_state_are_the_single_envs_row_by_row():

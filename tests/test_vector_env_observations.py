@@ -1,6 +1,6 @@
-"""The batched env's observations and info against single envs: the layout options (``observe_u``,
-``history``) across episodes that end at different steps, the space's bounds under noise and
-quantisation, and what a reset without a seed gives."""
+"""The batched env's observations and info against single envs: the space's bounds under noise and
+quantisation, and what a reset without a seed gives (every layout option across staggered episode
+ends is ``tests/test_core.py``'s property)."""
 
 import gymnasium as gym
 import numpy as np
@@ -16,24 +16,6 @@ def paired(num_envs, **kwargs):
     batched = BacklashTrackingVectorEnv(num_envs=num_envs, **kwargs)
     singles = gym.vector.SyncVectorEnv([lambda: BacklashTrackingEnv(**kwargs)] * num_envs)
     return batched, singles
-
-
-def test_u_and_the_history_in_the_observation_as_single_envs_give_them_across_staggered_episode_ends():
-    # Randomised: the reference's phase is drawn, so y_r(0) != 0 and the history starts from e(0) = x_1(0) - y_r(0).
-    batched, singles = paired(4, observe_u=True, history=2, x_limit=1.2, duration=1.0, randomize=True)
-    assert batched.single_observation_space.shape == (12,) and batched.obs_names[-1] == "u"  # 7 + 2 lags of e and v + u
-    obs_b, _ = batched.reset(seed=3)
-    obs_s, _ = singles.reset(seed=3)
-    rng = np.random.default_rng(1)
-    ends = []
-    for step in range(150):
-        np.testing.assert_allclose(obs_b, obs_s, rtol=1e-5, atol=1e-6)
-        # A bounded random input around a stabilising feedback: the envs leave x_limit at different steps.
-        actions = np.clip(-8 * obs_s[:, :1] - 4 * obs_s[:, 1:2] + rng.normal(0, 10, (4, 1)), -50, 50).astype(np.float32)
-        obs_b, _, terminated, truncated, _ = batched.step(actions)
-        obs_s, *_ = singles.step(actions)
-        ends += [(step, i) for i in np.flatnonzero(terminated | truncated)]
-    assert len({step for step, _ in ends}) >= 3  # the rows reset at different steps, each alone
 
 
 @pytest.mark.parametrize("side", [1.0, -1.0])

@@ -15,8 +15,8 @@ from agents.rl.names import ALGOS as ALGOS
 from agents.rl.names import RESIDUAL_AGENTS as RESIDUAL_AGENTS
 from agents.rl.names import SUPERVISED_AGENTS as SUPERVISED_AGENTS
 from agents.rl.residual import DEFAULT_SCALE
+from backlash_envs.checks import check_choice, check_positive
 from backlash_envs.registration import ALL_ENV_IDS
-from backlash_envs.validation import check_choice, check_positive
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 

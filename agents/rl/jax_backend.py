@@ -47,7 +47,7 @@ def check_backend(backend: str, algo: str, algo_kwargs: dict[str, Any]) -> str:
     :param algo_kwargs: its constructor's keywords.
     :raises ValueError: on an unknown backend, an algorithm or option SBX does not train here.
     """
-    from backlash_envs.validation import check_choice
+    from backlash_envs.checks import check_choice
 
     check_choice("backend", backend, BACKENDS)
     if backend == "sb3":

@@ -26,10 +26,10 @@ from gymnasium import spaces
 from gymnasium.vector import VectorWrapper
 from gymnasium.vector.utils import batch_space
 
+from backlash_envs.checks import check_positive
 from backlash_envs.history import ObservationHistory
 from backlash_envs.registration import base_env_id
 from backlash_envs.tracking_env import unwrap_tracking_env
-from backlash_envs.validation import check_positive
 
 #: Largest correction, in units of ``v`` (20 % of ``v_max = 50``): enough to move a gap crossing
 #: (the randomised gap is 5.25 to 10.5 wide) or to cancel a bias, small enough that the base's
@@ -172,7 +172,7 @@ class ResidualAgentPolicy:
         self.metadata = agent.metadata
         self.v_max = agent.v_max
         #: What the base was built from (name, task, layout): agents of one key may share one base
-        #: over all their rows (:class:`agents.benchmark.policies.StackedPolicy`); ``None``: never.
+        #: over all their rows (:class:`agents.evaluation.policies.StackedPolicy`); ``None``: never.
         self.base_key = base_key
 
     def reset(self) -> None:
@@ -266,7 +266,7 @@ def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
         agent's), and ``base_constants`` (:func:`base_record`), which the base built here must match.
     :raises ValueError: if the base built here is not the one recorded.
     """
-    from agents.rl.validation import observation_kwargs
+    from agents.rl.model_selection import observation_kwargs
     from baselines import make_policy
 
     shape = observation_kwargs(metadata.get("env_kwargs"))

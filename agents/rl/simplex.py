@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.validation import check_positive
+from backlash_envs.checks import check_positive
 
 
 class SimplexPolicy:
@@ -53,7 +53,7 @@ class SimplexPolicy:
         self._fallback_on: np.ndarray | None = None
         self._calm: np.ndarray | None = None
         #: What the fallback was built from: supervisors of one key may share one fallback over all
-        #: their rows (:class:`agents.benchmark.policies.StackedPolicy`); ``None``: never.
+        #: their rows (:class:`agents.evaluation.policies.StackedPolicy`); ``None``: never.
         self.base_key: Any = None
 
     @property

@@ -22,7 +22,7 @@ import numpy as np
 import torch
 from stable_baselines3 import SAC
 
-from backlash_envs.validation import check_finite
+from backlash_envs.checks import check_finite
 
 
 class SmoothSAC(SAC):

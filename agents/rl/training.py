@@ -32,9 +32,9 @@ from agents.rl.jax_backend import TorchTwin, jax_class, zero_jax_residual
 from agents.rl.loading import load_agent
 from agents.rl.locks import folder_lock
 from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
+from agents.rl.model_selection import observation_kwargs
 from agents.rl.progress import ProgressBar
 from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, base_record, with_base, zero_residual
-from agents.rl.validation import observation_kwargs
 from agents.rl.validation_callback import ValidationCallback
 from agents.rl.vec_env_adapter import NativeVecEnv
 from backlash_envs.registration import base_env_id
@@ -89,7 +89,7 @@ def train(
     """Train ``algo`` on ``env_id`` and save it in ``out``.
 
     The run scores the model on the validation list every ``validation_interval`` steps (default:
-    a tenth of the budget, at least 2048; :mod:`agents.rl.validation`), writes the curve, and ships the best point's
+    a tenth of the budget, at least 2048; :mod:`agents.rl.model_selection`), writes the curve, and ships the best point's
     model. Nothing is read from the test list.
 
     :param algo: ``ppo``, ``sac``, ``td3`` or ``ppo_lstm``.

@@ -1,5 +1,5 @@
 """Model selection while training: the SB3 callback that scores the model on the validation list
-every ``interval`` steps (:func:`agents.rl.validation.score_policy`) and keeps the best model."""
+every ``interval`` steps (:func:`agents.rl.model_selection.score_policy`) and keeps the best model."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from typing import Any
 
 from stable_baselines3.common.callbacks import BaseCallback
 
-from agents.rl import validation
+from agents.rl import model_selection
 from agents.rl.model_files import MODEL_FILE, STATS_FILE, write_normalization
-from agents.rl.validation import CURVE_COLUMNS, CURVE_FILE, observation_kwargs
+from agents.rl.model_selection import CURVE_COLUMNS, CURVE_FILE, observation_kwargs
 
 
 class ValidationCallback(BaseCallback):
@@ -65,7 +65,7 @@ class ValidationCallback(BaseCallback):
         """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences)."""
         point = {
             "timesteps": int(self.num_timesteps),
-            **validation.score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count, self.env_kwargs),
+            **model_selection.score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count, self.env_kwargs),
         }
         self.curve.append(point)
         # Written at every point, so a long run's progress can be read while it trains.

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.validation import check_range
+from backlash_envs.checks import check_range
 
 
 def check_parameter(name: str, value: Any, low: float = -math.inf, strict: bool = False) -> float | tuple[float, float]:
@@ -43,4 +43,5 @@ def draw_parameters(spec: Mapping[str, float | tuple[float, float]], rng: np.ran
     :param spec: parameter name -> number or ``(low, high)``.
     :param rng: the env's generator (each env of the batched env draws from its own).
     """
-    return {key: float(rng.uniform(*value)) if isinstance(value, tuple) else value for key, value in spec.items()}
+    # NumPy's uniform of two floats is a float; a JAX key's sampler gives an array.
+    return {key: rng.uniform(*value) if isinstance(value, tuple) else value for key, value in spec.items()}

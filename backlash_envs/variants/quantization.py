@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from backlash_envs.validation import check_finite
+from backlash_envs.checks import check_finite
 
 
 def check_quantization(q: Any) -> float:

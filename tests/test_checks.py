@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from backlash_envs.validation import check_choice, check_finite, check_int_at_least, check_positive, check_range, check_vector
+from backlash_envs.checks import check_choice, check_finite, check_int_at_least, check_positive, check_range, check_vector
 
 
 def test_a_number_is_returned_as_a_float_and_anything_else_is_refused_by_name():

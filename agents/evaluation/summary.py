@@ -54,7 +54,7 @@ def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One row per env, policy and held-out split with the columns of :data:`RESULT_COLUMNS` (the
     paper scenario's figures repeated on each), in the order the episodes came.
 
-    :param rows: episodes, as :func:`agents.benchmark.jobs.evaluate_suite` gives them.
+    :param rows: episodes, as :func:`agents.evaluation.jobs.evaluate_suite` gives them.
     """
     summary = []
     groups = dict.fromkeys((row["env"], row["policy"]) for row in rows)

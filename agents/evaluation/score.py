@@ -1,10 +1,10 @@
 """``backlash score SPEC``: one policy of one's own on the benchmark, placed among the shipped rows.
 
 The policy runs on the paper's scenario and the held-out test list of every task, exactly as
-``backlash compare`` runs each of its policies (:mod:`agents.benchmark.jobs`), and with ``--splits``
+``backlash compare`` runs each of its policies (:mod:`agents.evaluation.jobs`), and with ``--splits``
 on the out-of-distribution splits too. The shipped rows are
 not rerun: they are read from :data:`SHIPPED_RESULTS`, the ``results.csv`` of the last full
-``backlash compare``, which ``python -m agents.benchmark.readme_results`` copies there with the
+``backlash compare``, which ``python -m agents.evaluation.readme_results`` copies there with the
 tables it pastes. Against each shipped row the card says ``better`` or ``worse`` where the two rmse_ss
 IQM intervals (95 % stratified bootstrap) are disjoint, and ``not distinguishable`` where they overlap.
 """
@@ -17,10 +17,10 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Any
 
-from agents.benchmark.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suite, plan_jobs
-from agents.benchmark.policies import PolicySpec, spec_name
-from agents.benchmark.summary import read_summary, summarize, write_csv, write_settings
-from agents.benchmark.tables import diverged_cell, format_cell, interval, number, policy_label
+from agents.evaluation.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suite, plan_jobs
+from agents.evaluation.policies import PolicySpec, spec_name
+from agents.evaluation.summary import read_summary, summarize, write_csv, write_settings
+from agents.evaluation.tables import diverged_cell, format_cell, interval, number, policy_label
 from agents.executors import check_workers
 from backlash_envs.registration import ENV_IDS
 from baselines.experiments.output_dir import staged_output
@@ -48,8 +48,8 @@ def verdict(yours: dict[str, Any], other: dict[str, Any]) -> str:
 def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios: int, env_kwargs: dict[str, Any] | None = None) -> str:
     """The score card: per task, the policy's row among the shipped rows, best rmse_ss IQM first.
 
-    :param summary: the scored policy's rows (:func:`agents.benchmark.summary.summarize`).
-    :param shipped: the shipped rows (:func:`agents.benchmark.summary.read_summary`).
+    :param summary: the scored policy's rows (:func:`agents.evaluation.summary.summarize`).
+    :param shipped: the shipped rows (:func:`agents.evaluation.summary.read_summary`).
     :param scenarios: test scenarios per seed behind the scored rows.
     :param env_kwargs: the user's env keywords, if any.
     """
@@ -113,7 +113,7 @@ def score(
 ) -> str:
     """Score ``policy`` on every task and return its card.
 
-    :param policy: a policy name or a factory (:mod:`agents.benchmark.policies`).
+    :param policy: a policy name or a factory (:mod:`agents.evaluation.policies`).
     :param env_ids: the tasks (default: every task).
     :param scenarios: test scenarios per seed.
     :param out: a folder for ``results.csv`` (the columns of ``backlash compare``'s), ``episodes.csv``

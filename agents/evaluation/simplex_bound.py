@@ -3,7 +3,7 @@ the 99th percentile, over the learned agent's shipped seeds x the 50 validation 
 episode's largest ``|e|`` on ``t >= 5`` s, rounded up to a multiple of 0.005 (in distribution the
 learned policy keeps the wheel). ``agents/hyperparams/simplex_sac.yml`` holds the result.
 
-Run: ``python -m agents.benchmark.simplex_bound [--envs ID ...]``.
+Run: ``python -m agents.evaluation.simplex_bound [--envs ID ...]``.
 """
 
 from __future__ import annotations
@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.simplex_bound", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.simplex_bound", description=__doc__.split("\n\n")[0])
     parser.add_argument("--envs", nargs="+", default=["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"])
     args = parser.parse_args(argv)
     for env_id in args.envs:

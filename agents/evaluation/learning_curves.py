@@ -6,7 +6,7 @@ validation IQM. The table gives each agent's last point, its shipped (best) poin
 residual agent its worst point over every seed as a multiple of its base's IQM: whether learning
 ever undid the base ("safe learning").
 
-Run: ``python -m agents.benchmark.learning_curves --out DIR`` (writes ``learning_curves_<task>.png`` and
+Run: ``python -m agents.evaluation.learning_curves --out DIR`` (writes ``learning_curves_<task>.png`` and
 ``learning_curves.md``).
 """
 
@@ -21,10 +21,10 @@ import numpy as np
 from scipy import stats
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.benchmark.residual_table import base_of
+from agents.evaluation.residual_table import base_of
 from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
+from agents.rl.model_selection import read_curve, score_policy
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
-from agents.rl.validation import read_curve, score_policy
 from backlash_envs.registration import ENV_IDS
 from baselines import make_policy
 from baselines.experiments.output_dir import prepare_output_dir
@@ -161,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.learning_curves", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.learning_curves", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder for the plots and the table (new or empty)")
     parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
     args = parser.parse_args(argv)

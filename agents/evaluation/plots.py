@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.benchmark.summary import profiles, scores
+from agents.evaluation.summary import profiles, scores
 from baselines import POLICY_NAMES, PRIVILEGED
 
 #: Thresholds of the performance profiles: rmse_ss from 1e-4 to 1.
@@ -34,7 +34,7 @@ def line_style(name: str, index: int) -> dict[str, Any]:
 def plot_paper_scenario(paper: dict[tuple[str, str, int], Any], env_id: str, path: Path) -> Path:
     """Output, error and input of every policy on the paper's scenario of ``env_id`` (first seed of each).
 
-    :param paper: trajectories by ``(env, policy, seed)`` from :func:`agents.benchmark.jobs.evaluate_suite`.
+    :param paper: trajectories by ``(env, policy, seed)`` from :func:`agents.evaluation.jobs.evaluate_suite`.
     :param env_id: the task.
     :param path: where to write the PNG.
     """
@@ -70,7 +70,7 @@ def plot_paper_scenario(paper: dict[tuple[str, str, int], Any], env_id: str, pat
 def plot_profiles(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """Share of test episodes with rmse_ss <= tau, per policy, with 95 % stratified-bootstrap bands.
 
-    :param rows: from :func:`agents.benchmark.jobs.evaluate_suite`.
+    :param rows: from :func:`agents.evaluation.jobs.evaluate_suite`.
     :param env_id: the task.
     :param path: where to write the PNG.
     """
@@ -95,7 +95,7 @@ def plot_profiles(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
 def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """Per policy, the distribution of rmse_ss and of tv_rate over the test episodes (diverged: drawn at the top).
 
-    :param rows: from :func:`agents.benchmark.jobs.evaluate_suite`.
+    :param rows: from :func:`agents.evaluation.jobs.evaluate_suite`.
     :param env_id: the task.
     :param path: where to write the PNG.
     """
@@ -129,7 +129,7 @@ def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     (log scale), each cell labelled with its IQM and, where any episode diverged, its share; a cell
     whose IQM is inf (more than a quarter diverged) is black.
 
-    :param summary: rows of :func:`agents.benchmark.summary.summarize` over several splits.
+    :param summary: rows of :func:`agents.evaluation.summary.summarize` over several splits.
     :param env_id: the task.
     :param path: where to write the PNG.
     """

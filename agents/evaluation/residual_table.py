@@ -2,7 +2,7 @@
 a stratified-bootstrap interval (over both groups' seeds, :func:`backlash_envs.statistics.ratio_interval`),
 divergence, and the two median tv_rates. ``backlash compare`` writes it as ``residual.md`` beside
 ``results.md`` whenever it scored a residual agent and its base; from a comparison already made:
-``python -m agents.benchmark.residual_table --results DIR`` (reads ``DIR/episodes.csv``, writes ``DIR/residual.md``).
+``python -m agents.evaluation.residual_table --results DIR`` (reads ``DIR/episodes.csv``, writes ``DIR/residual.md``).
 """
 
 from __future__ import annotations
@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from agents.benchmark.summary import scores
-from agents.benchmark.tables import format_cell
+from agents.evaluation.summary import scores
+from agents.evaluation.tables import format_cell
 from agents.rl.config import RESIDUAL_AGENTS
 from agents.rl.model_files import METADATA_FILE
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
@@ -121,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.residual_table", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.residual_table", description=__doc__.split("\n\n")[0])
     parser.add_argument("--results", required=True, help="a folder written by backlash compare (its episodes.csv)")
     args = parser.parse_args(argv)
     folder = Path(args.results)

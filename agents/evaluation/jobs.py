@@ -17,18 +17,18 @@ from typing import Any
 import gymnasium as gym
 
 import backlash_envs  # noqa: F401  (registers the env ids)
-from agents.benchmark.policies import PolicySpec, StackedPolicy, build_policy, check_policy, spec_kind, spec_name
-from agents.benchmark.reuse import read_episodes, reusable_rows
-from agents.benchmark.settings import DEFAULT_SCENARIOS as DEFAULT_SCENARIOS  # re-exported
+from agents.evaluation.policies import PolicySpec, StackedPolicy, build_policy, check_policy, spec_kind, spec_name
+from agents.evaluation.reuse import read_episodes, reusable_rows
+from agents.evaluation.settings import DEFAULT_SCENARIOS as DEFAULT_SCENARIOS  # re-exported
 from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
+from agents.rl.model_selection import observation_kwargs
 from agents.rl.pretrained import shipped_seeds
-from agents.rl.validation import observation_kwargs
+from backlash_envs.checks import check_choice
 from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
 from backlash_envs.rollout import run_batch
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
-from backlash_envs.validation import check_choice
 from baselines import POLICY_NAMES
 from baselines.factory import TOLD
 
@@ -38,12 +38,12 @@ class EvaluationJob:
     """One env x policy x seed over the paper's scenario and the test scenarios.
 
     :param env_id: the task's base id.
-    :param policy: a policy name or a factory (:mod:`agents.benchmark.policies`).
+    :param policy: a policy name or a factory (:mod:`agents.evaluation.policies`).
     :param seed: the agent's training seed (``None`` for everything but the shipped agents).
     :param scenarios: scenarios of each split.
     :param splits: the held-out splits besides the paper's scenario (``test`` and the
         out-of-distribution ones of :data:`backlash_envs.suites.EVALUATION_SPLITS`).
-    :param reused: held-out episodes taken over from an earlier comparison (:mod:`agents.benchmark.reuse`):
+    :param reused: held-out episodes taken over from an earlier comparison (:mod:`agents.evaluation.reuse`):
         the job then runs the paper's scenario only.
     :param env_kwargs: env keywords of the user's, on top of each suite's, as ``(key, value)`` pairs.
     """
@@ -346,7 +346,7 @@ def run_side_by_side(
 ) -> tuple[dict[str, Any], list[dict[str, float]]]:
     """:func:`run_suite` for several loaded agents of one observation layout at once: agent ``k`` on
     envs ``k * len(suite)`` to ``(k + 1) * len(suite) - 1``, which hold the suite's scenarios in its
-    order (:class:`~agents.benchmark.policies.StackedPolicy`).
+    order (:class:`~agents.evaluation.policies.StackedPolicy`).
 
     :param env_id: the task.
     :param suite: the scenarios.

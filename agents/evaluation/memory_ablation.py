@@ -19,7 +19,7 @@ full-state upper bound). The two env-option variants live in
 ``backlash train --algo ppo --env backlash_envs/<Task>Randomized-v0 --hyperparams
 agents/hyperparams/memory/<variant>.yml --seeds 0 1 2 3 4 --out agents/pretrained/memory/<variant>-<task>``.
 
-Run: ``python -m agents.benchmark.memory_ablation --out DIR`` (writes ``memory_ablation.md``, ``.csv``).
+Run: ``python -m agents.evaluation.memory_ablation --out DIR`` (writes ``memory_ablation.md``, ``.csv``).
 """
 
 from __future__ import annotations
@@ -29,9 +29,9 @@ import csv
 from pathlib import Path
 from typing import Any
 
-from agents.benchmark.jobs import DEFAULT_SCENARIOS, EvaluationJob, evaluate_job
-from agents.benchmark.summary import scores, summarize
-from agents.benchmark.tables import format_cell
+from agents.evaluation.jobs import DEFAULT_SCENARIOS, EvaluationJob, evaluate_job
+from agents.evaluation.summary import scores, summarize
+from agents.evaluation.tables import format_cell
 from agents.executors import run_jobs
 from agents.rl.config import HYPERPARAMS_DIR as CONFIG_DIR
 from agents.rl.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds, trained_seeds
@@ -104,7 +104,7 @@ def evaluate_variants(
     labelled = []
     for env_id in env_ids:
         if not variant_folders(REFERENCE, env_id):
-            raise ValueError(f"no {REFERENCE} agent for {env_id}: the ablation's reference; train it as agents/benchmark/memory_ablation.py says")
+            raise ValueError(f"no {REFERENCE} agent for {env_id}: the ablation's reference; train it as agents/evaluation/memory_ablation.py says")
         for variant in VARIANTS:
             folders = variant_folders(variant, env_id)
             labelled += [(variant, seed, EvaluationJob(env_id, str(folder), None, scenarios)) for seed, folder in folders.items()]
@@ -168,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.memory_ablation", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.memory_ablation", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder for memory_ablation.md and .csv (new or empty)")
     parser.add_argument("--envs", nargs="+", default=None, help="tasks (default: every task with the memoryless ppo and another variant trained)")
     parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS, help=f"test scenarios per seed (default {DEFAULT_SCENARIOS})")
@@ -176,7 +176,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     env_ids = args.envs or ablation_tasks()
     if not env_ids:
-        parser.error("no task has the memoryless ppo and another variant trained; see the module docstring of agents.benchmark.memory_ablation")
+        parser.error("no task has the memoryless ppo and another variant trained; see the module docstring of agents.evaluation.memory_ablation")
     out = prepare_output_dir(args.out, args.force)
     summary = ablation_summary(evaluate_variants(env_ids, args.scenarios))
     with open(out / "memory_ablation.csv", "w", newline="") as handle:

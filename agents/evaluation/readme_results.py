@@ -1,11 +1,11 @@
 """Regenerate the result tables that README.md and the documentation's results page quote, and
 paste them between their ``<!-- results:NAME -->`` markers: every number either quotes comes from a
 project command. The figures beside each table are copied into ``docs/figures``, and the
-comparison's ``results.csv`` into the package (:data:`agents.benchmark.score.SHIPPED_RESULTS`), where
+comparison's ``results.csv`` into the package (:data:`agents.evaluation.score.SHIPPED_RESULTS`), where
 ``backlash score`` reads the shipped rows.
 
-Run: ``python -m agents.benchmark.readme_results --out runs/readme`` (about 15 minutes on 2 cores), or paste
-tables already made: ``python -m agents.benchmark.readme_results --paste reproduction=DIR/reproduction.md ...``
+Run: ``python -m agents.evaluation.readme_results --out runs/readme`` (about 15 minutes on 2 cores), or paste
+tables already made: ``python -m agents.evaluation.readme_results --paste reproduction=DIR/reproduction.md ...``
 (the figures are taken from the folder of each pasted file).
 """
 
@@ -18,7 +18,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from agents.benchmark.score import SHIPPED_RESULTS
+from agents.evaluation.score import SHIPPED_RESULTS
 from backlash_envs.registration import ENV_IDS
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -111,9 +111,9 @@ def regenerate(out: Path) -> dict[str, Path]:
     :param out: a new or empty folder.
     :return: block name -> the markdown file it takes.
     """
-    from agents.benchmark import learning_curves, memory_ablation
-    from agents.benchmark.comparison import compare
-    from agents.benchmark.jobs import DEFAULT_SCENARIOS
+    from agents.evaluation import learning_curves, memory_ablation
+    from agents.evaluation.comparison import compare
+    from agents.evaluation.jobs import DEFAULT_SCENARIOS
     from baselines.experiments import reproduce, robustness
     from baselines.experiments.output_dir import prepare_output_dir
 
@@ -151,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.benchmark.readme_results", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.readme_results", description=__doc__.split("\n\n")[0])
     parser.add_argument(
         "--into", nargs="+", default=[str(path) for path in TARGETS], help="the files to paste into (default: README.md, docs/results.md)"
     )

@@ -1,5 +1,5 @@
 """``backlash compare``: every policy on every task over the benchmark's suites, written as one
-result folder: ``results.csv`` (:data:`agents.benchmark.summary.RESULT_COLUMNS`, one row per env,
+result folder: ``results.csv`` (:data:`agents.evaluation.summary.RESULT_COLUMNS`, one row per env,
 policy and split), ``episodes.csv``, ``results.md`` (the test split), the figures, ``residual.md``
 when a residual agent and its base were both scored, and, over several splits, the robustness
 matrix ``matrix.md`` with its heat maps ``matrix_<task>.png``.
@@ -10,12 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.benchmark import residual_table
-from agents.benchmark.jobs import check_splits, evaluate_suite, plan_jobs
-from agents.benchmark.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
-from agents.benchmark.policies import PolicySpec
-from agents.benchmark.summary import summarize, write_csv, write_settings
-from agents.benchmark.tables import headline_table, holds_everywhere, markdown_table, matrix_tables
+from agents.evaluation import residual_table
+from agents.evaluation.jobs import check_splits, evaluate_suite, plan_jobs
+from agents.evaluation.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
+from agents.evaluation.policies import PolicySpec
+from agents.evaluation.summary import summarize, write_csv, write_settings
+from agents.evaluation.tables import headline_table, holds_everywhere, markdown_table, matrix_tables
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
@@ -39,7 +39,7 @@ def compare(
     the env keywords it ran with).
 
     :param env_ids: the tasks.
-    :param policies: the policies, by name or as factories (``None``: :func:`agents.benchmark.jobs.default_policies`).
+    :param policies: the policies, by name or as factories (``None``: :func:`agents.evaluation.jobs.default_policies`).
     :param scenarios: test scenarios per seed.
     :param out: the output folder (new or empty unless ``force``).
     :param force: write into a non-empty folder.
@@ -48,7 +48,7 @@ def compare(
     :param address: run the jobs on the Ray cluster at this address.
     :param splits: the held-out splits (``test``, the out-of-distribution ones, or ``("all",)``).
     :param reuse: an earlier comparison's folder: the jobs whose held-out episodes it holds take
-        them over and run their paper scenario only (:mod:`agents.benchmark.reuse`).
+        them over and run their paper scenario only (:mod:`agents.evaluation.reuse`).
     :param workers: without Ray, the worker processes that run the jobs (1: in this process).
     :param env_kwargs: env keywords of the user's for every job (``--env-kwargs``; default: the registered settings).
     :return: the markdown table of the test split (with the matrix after it, over several splits).

@@ -28,7 +28,7 @@ def number(value: float | None) -> str:
 def interval(entry: dict[str, Any], metric: str) -> str:
     """``IQM [lo, hi]`` of ``metric`` in a summary row.
 
-    :param entry: a row of :func:`agents.benchmark.summary.summarize`.
+    :param entry: a row of :func:`agents.evaluation.summary.summarize`.
     :param metric: ``rmse_ss`` or ``max_abs_ss``.
     """
     return f"{number(entry[f'{metric}_iqm'])} [{number(entry[f'{metric}_lo'])}, {number(entry[f'{metric}_hi'])}]"
@@ -37,7 +37,7 @@ def interval(entry: dict[str, Any], metric: str) -> str:
 def diverged_cell(entry: dict[str, Any]) -> str:
     """The share of diverged episodes with its Wilson interval, or ``n/a``.
 
-    :param entry: a row of :func:`agents.benchmark.summary.summarize`.
+    :param entry: a row of :func:`agents.evaluation.summary.summarize`.
     """
     if math.isnan(entry["diverged_rate"]):
         return "n/a"
@@ -55,7 +55,7 @@ def policy_label(entry: dict[str, Any]) -> str:
 def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     """The summary as markdown.
 
-    :param summary: from :func:`agents.benchmark.summary.summarize`.
+    :param summary: from :func:`agents.evaluation.summary.summarize`.
     :param scenarios: test scenarios per seed.
     """
     lines = [
@@ -82,7 +82,7 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
     """The robustness matrix as markdown: per task, policy x split tables of the rmse_ss IQM
     [95 % interval], the diverged share [Wilson 95 %], and the median tv_rate.
 
-    :param summary: rows of :func:`agents.benchmark.summary.summarize` over several splits.
+    :param summary: rows of :func:`agents.evaluation.summary.summarize` over several splits.
     :param scenarios: scenarios per split and seed.
     :param descriptions: split -> what it moves, and by how much.
     """
@@ -123,7 +123,7 @@ def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac",
     that holds everywhere (:data:`HOLDS_ERROR`, :data:`HOLDS_ACTIVITY`, no divergence) against
     ``reference``, and names the misses; empty if the summary has no cell of ``policy``.
 
-    :param summary: the comparison's rows (:func:`agents.benchmark.summary.summarize`, or ``results.csv`` read back).
+    :param summary: the comparison's rows (:func:`agents.evaluation.summary.summarize`, or ``results.csv`` read back).
     :param policy: the policy judged.
     :param reference: the controller it is judged against.
     """

@@ -1,0 +1,554 @@
+"""The env's step, written once: pure functions over an array namespace, under every front end.
+
+The single env (:class:`~backlash_envs.tracking_env.BacklashTrackingEnv`), the batched env
+(:class:`~backlash_envs.vector_env.BacklashTrackingVectorEnv`) and the JAX env
+(:mod:`backlash_envs.gymnax`) each hold an :class:`EnvState` and call these functions, as gymnax's
+``step_env`` and EnvPool's one C++ step serve their front ends; none of them keeps another inside.
+
+- :class:`EnvParams` (:func:`make_params`): everything the keywords fix, checked once.
+- :func:`draw_scenario`: an episode's random draws, in one documented order.
+- :func:`start`: the state at ``t = 0`` of a scenario.
+- :func:`advance`: one control period: the history, the delay, the wear, the backlash, the load,
+  RK4 and the divergence check, the reward, termination and truncation.
+- :func:`observe`: the observation of a state: noise, quantisation, layout and clip.
+- :func:`info` and :func:`privileged_state`: what the step reports, and what only the oracle reads.
+
+A state's components are Python floats (``xp = SCALAR``: one env, whose arithmetic on floats is
+faster than NumPy's on one-element arrays), NumPy arrays over the batch (``xp = NUMPY``) or JAX
+arrays (one env under ``vmap``); :mod:`backlash_envs.array_ops` lists what each namespace offers.
+
+The order of the random draws, from the generator the front end passes (NumPy's ``Generator``, or
+a JAX key split once per draw): at each reset, with ``randomize``, ``m_l, m_r, b_l, b_r``, the ``n``
+initial states, then the reference's parameters in its family's order
+(:meth:`~backlash_envs.randomization.DomainRandomization.draw`); then the load's parameters in its
+kind's order; then the wear rate. With ``observation_noise``, every observation then draws ``n``
+standard normals, one per state.
+"""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from backlash_envs.actuator import AsymmetricBacklash, backlash_update
+from backlash_envs.array_ops import FLOAT_ERRORS
+from backlash_envs.checks import check_finite, check_int_at_least, check_positive, check_vector
+from backlash_envs.integrators import rk4_hold
+from backlash_envs.plants import PLANTS, StrictFeedbackPlant, make_plant
+from backlash_envs.randomization import DomainRandomization
+from backlash_envs.references import Reference, make_reference
+from backlash_envs.rewards import TrackingReward
+from backlash_envs.variants.delay import InputDelay
+from backlash_envs.variants.disturbance import LoadDisturbance
+from backlash_envs.variants.quantization import check_quantization, quantize
+from backlash_envs.variants.wear import BacklashWear
+
+
+@dataclass(frozen=True, eq=False)
+class EnvParams:
+    """What an env's keywords fix, checked once by :func:`make_params`; every front end builds one.
+
+    Compared and hashed by identity, so that JAX may hold it as a static part of a program.
+    """
+
+    plant: StrictFeedbackPlant
+    nominal_backlash: AsymmetricBacklash
+    nominal_reference: Reference
+    dt: float
+    substeps: int
+    duration: float
+    max_steps: int
+    v_max: float
+    x_limit: float
+    nominal_x0: np.ndarray
+    observation_noise: float
+    observe_u: bool
+    history: int
+    delay: InputDelay
+    disturbance: LoadDisturbance | None
+    quantization: float
+    wear: BacklashWear
+    reward_fn: TrackingReward
+    randomization: DomainRandomization | None
+    obs_names: tuple[str, ...]
+    obs_low: np.ndarray
+    obs_high: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """The plant's order."""
+        return self.plant.n
+
+    def check_initial_state(self, x0: Any) -> np.ndarray:
+        """Return ``x0`` as ``n`` finite numbers within ``[-x_limit, x_limit]``.
+
+        :param x0: an initial state (``reset(options={"x0": ...})`` or the ``x0`` keyword).
+        :raises ValueError: naming ``x0`` and the accepted range otherwise.
+        """
+        return _check_initial_state(x0, self.plant.n, self.x_limit)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One episode's draws (floats, or arrays over the batch).
+
+    :param backlash: ``m_l, m_r, b_l, b_r``.
+    :param x0: the initial state, ``(n,)`` (``(n, N)`` over a batch).
+    :param reference: the reference's parameters, every one of its family's; empty when none is drawn.
+    :param load: the load's parameters (empty without ``disturbance``).
+    :param wear_rate: the wear's relative rate per second (0 without ``backlash_drift``).
+    """
+
+    backlash: dict[str, Any]
+    x0: Any
+    reference: dict[str, Any]
+    load: dict[str, Any]
+    wear_rate: Any
+
+
+@dataclass(slots=True)
+class EnvState:
+    """An env's state between steps (floats, or arrays over the batch). The functions of this module
+    return a new one and never change one in place, so a front end may keep earlier states.
+
+    :param x: the plant's state, ``n`` components.
+    :param u: the actuator's output.
+    :param v: the last applied (clipped) command ``v_prev``.
+    :param steps: the steps taken in the episode (the time is ``steps * dt``).
+    :param diverged: whether the last step left the state bound.
+    :param ref: the reference and its ``n`` derivatives at the current time.
+    :param last_e: the error of the last observation (measured, with noise and quantisation).
+    :param lags_e: ``e`` of the ``history`` observations before it, newest first.
+    :param lags_v: ``v_prev`` of those observations.
+    :param line: the delay line, oldest command first.
+    :param scenario: the episode's draws.
+    """
+
+    x: list[Any]
+    u: Any
+    v: Any
+    steps: Any
+    diverged: Any
+    ref: list[Any]
+    last_e: Any
+    lags_e: tuple[Any, ...]
+    lags_v: tuple[Any, ...]
+    line: list[Any]
+    scenario: Scenario
+
+    @property
+    def time(self) -> Any:
+        """The step count, under gymnax's name for it."""
+        return self.steps
+
+
+def _forward(name: str, doc: str) -> Any:
+    return property(lambda self: getattr(self.params, name), doc=doc)
+
+
+class ParamsView:
+    """The parameters of a front end's ``params`` as its own attributes (``env.dt``, ``env.plant``, ...),
+    as users and controllers read them on the single and the batched env alike."""
+
+    params: EnvParams
+    plant = _forward("plant", "The plant.")
+    nominal_backlash = _forward("nominal_backlash", "The nominal actuator (the keywords').")
+    nominal_reference = _forward("nominal_reference", "The nominal reference.")
+    dt = _forward("dt", "The control period, s.")
+    substeps = _forward("substeps", "RK4 steps per period.")
+    duration = _forward("duration", "The episode length, s.")
+    max_steps = _forward("max_steps", "Steps per episode, ``round(duration / dt)``.")
+    v_max = _forward("v_max", "The action bound.")
+    x_limit = _forward("x_limit", "The divergence bound on every state.")
+    nominal_x0 = _forward("nominal_x0", "The nominal initial state.")
+    observation_noise = _forward("observation_noise", "The std of the observed states' noise.")
+    observe_u = _forward("observe_u", "Whether ``u`` is observed.")
+    history = _forward("history", "The observation's lags ``K``.")
+    delay = _forward("delay", "The input delay (:class:`~backlash_envs.variants.delay.InputDelay`).")
+    disturbance = _forward("disturbance", "The load (:class:`~backlash_envs.variants.disturbance.LoadDisturbance`), or ``None``.")
+    quantization = _forward("quantization", "The encoder's resolution (0: off).")
+    wear = _forward("wear", "The wear (:class:`~backlash_envs.variants.wear.BacklashWear`).")
+    reward_fn = _forward("reward_fn", "The reward.")
+    randomization = _forward("randomization", "The scenario ranges, or ``None``.")
+
+
+def make_params(
+    plant: str | StrictFeedbackPlant = "example1",
+    backlash: AsymmetricBacklash | Mapping[str, float] | None = None,
+    reference: Any = None,
+    dt: float = 0.01,
+    substeps: int = 1,
+    duration: float = 20.0,
+    v_max: float = 50.0,
+    x_limit: float = 10.0,
+    x0: Any = None,
+    observation_noise: float = 0.0,
+    observe_u: bool = False,
+    history: int = 0,
+    input_delay: int = 0,
+    disturbance: str | Mapping[str, Any] | None = None,
+    quantization: float = 0.0,
+    backlash_drift: float | tuple[float, float] = 0.0,
+    reward: TrackingReward | Mapping[str, float] | None = None,
+    randomize: bool | Mapping[str, Any] | None = None,
+    **plant_params: float,
+) -> EnvParams:
+    """Check the env's keywords (the single env's, :class:`~backlash_envs.tracking_env.BacklashTrackingEnv`,
+    documents each) and return them as :class:`EnvParams`.
+
+    :raises ValueError: naming the parameter and its accepted range; an unknown keyword names the nearest valid one.
+    """
+    check_keywords(plant, plant_params)
+    plant = make_plant(plant, **plant_params)
+    n = plant.n
+    nominal_backlash = AsymmetricBacklash() if backlash is None else AsymmetricBacklash.from_spec(backlash)
+    nominal_reference = make_reference(reference, n)
+    dt = check_positive("dt", dt)
+    substeps = check_int_at_least("substeps", substeps, 1)
+    duration = check_positive("duration", duration)
+    v_max_checked = check_positive("v_max", v_max)
+    limit = check_positive("x_limit", x_limit)
+    if limit > 1e30:
+        raise ValueError(f"x_limit must be in (0, 1e30] (observations are float32), got {x_limit!r}")
+    nominal_x0 = _check_initial_state(plant.default_x0() if x0 is None else x0, n, limit)
+    noise = check_finite("observation_noise", observation_noise)
+    if noise < 0.0:
+        raise ValueError(f"observation_noise must be >= 0, got {observation_noise!r}")
+    lags = check_int_at_least("history", history, 0)
+    delay = InputDelay(input_delay)
+    load = None if disturbance is None else LoadDisturbance(disturbance)
+    q = check_quantization(quantization)
+    wear = BacklashWear(backlash_drift)
+    reward_fn = TrackingReward.from_spec(reward)
+    randomization = None if not randomize else DomainRandomization(randomize, nominal_backlash, nominal_x0, nominal_reference)
+    v_bound = nominal_backlash.v_bound if randomization is None else randomization.v_bound()
+    if v_max_checked > v_bound:
+        raise ValueError(f"v_max must be in (0, |v*|] = (0, {v_bound:.6g}] (Assumption 1 for every backlash allowed), got {v_max!r}")
+    names = observation_names(n, lags, bool(observe_u))
+    high = np.full(len(names), np.inf, dtype=np.float32)
+    high[:n] = limit
+    for name in ["v_prev"] + [f"v_lag{j}" for j in range(1, lags + 1)]:
+        high[names.index(name)] = v_max_checked
+    return EnvParams(
+        plant=plant,
+        nominal_backlash=nominal_backlash,
+        nominal_reference=nominal_reference,
+        dt=dt,
+        substeps=substeps,
+        duration=duration,
+        max_steps=max(1, int(round(duration / dt))),
+        v_max=v_max_checked,
+        x_limit=limit,
+        nominal_x0=nominal_x0,
+        observation_noise=noise,
+        observe_u=bool(observe_u),
+        history=lags,
+        delay=delay,
+        disturbance=load,
+        quantization=q,
+        wear=wear,
+        reward_fn=reward_fn,
+        randomization=randomization,
+        obs_names=tuple(names),
+        obs_low=-high,
+        obs_high=high,
+    )
+
+
+def observation_names(n: int, history: int, observe_u: bool) -> list[str]:
+    """The observation's entries: states, reference and derivatives, ``e``, ``v_prev``, the history, ``u``.
+
+    :param n: the plant's order.
+    :param history: the lags ``K``.
+    :param observe_u: whether ``u`` is appended.
+    """
+    lags = range(1, history + 1)
+    return (
+        [f"x{i + 1}" for i in range(n)]
+        + ["yr"]
+        + [f"yr_d{k}" for k in range(1, n + 1)]
+        + ["e", "v_prev"]
+        + [f"e_lag{j}" for j in lags]
+        + [f"v_lag{j}" for j in lags]
+        + (["u"] if observe_u else [])
+    )
+
+
+def draw_scenario(params: EnvParams, rng: Any, xp: Any) -> Scenario:
+    """An episode's draws, in the module's documented order; nominal values where nothing is drawn.
+
+    :param params: the env's parameters.
+    :param rng: anything with NumPy's ``uniform(low, high, size=None)``: the env's ``Generator``, or a
+        JAX key's sampler (:mod:`backlash_envs.gymnax`).
+    :param xp: the namespace the values are held in (``component``).
+    """
+    backlash: Mapping[str, Any] = params.nominal_backlash.as_dict()
+    x0: Any = params.nominal_x0
+    reference: Mapping[str, Any] = {}
+    if params.randomization is not None:
+        backlash, x0, reference = params.randomization.draw(rng)
+    load = {} if params.disturbance is None else params.disturbance.draw(rng)
+    wear_rate = params.wear.draw(rng) if params.wear.active else 0.0
+    as_value = xp.component
+    return Scenario(
+        backlash={key: as_value(value) for key, value in backlash.items()},
+        x0=x0,
+        reference={key: as_value(value) for key, value in reference.items()},
+        load={key: as_value(value) for key, value in load.items()},
+        wear_rate=as_value(wear_rate),
+    )
+
+
+def nominal_scenario(params: EnvParams) -> Scenario:
+    """The scenario of the nominal keywords, shaped as a draw (:func:`draw_scenario`) but with nothing
+    drawn (a range's low end): an env's scenario before its first reset.
+
+    :param params: the env's parameters.
+    """
+    randomization, load = params.randomization, params.disturbance
+    reference = params.nominal_reference.params() if randomization is not None and randomization.reference else {}
+    loads = {} if load is None else {key: value[0] if isinstance(value, tuple) else value for key, value in load.spec.items()}
+    return Scenario(params.nominal_backlash.as_dict(), params.nominal_x0, {k: float(v) for k, v in reference.items()}, loads, 0.0)
+
+
+def episode_reference(params: EnvParams, scenario: Scenario) -> Reference:
+    """The episode's reference: the nominal one with the scenario's parameters.
+
+    :param params: the env's parameters.
+    :param scenario: the episode's draws.
+    """
+    if not scenario.reference:
+        return params.nominal_reference
+    built = scenario.__dict__.get("_reference")
+    if built is None:
+        # Built once per scenario (a scenario is never changed), so every step and reader shares it.
+        built = params.nominal_reference.with_params(**scenario.reference)
+        object.__setattr__(scenario, "_reference", built)
+    return built
+
+
+def start(params: EnvParams, scenario: Scenario, zero: Any, xp: Any, x0: Any = None) -> EnvState:
+    """The state at ``t = 0``: ``x = x0``, the actuator and the delay line at rest; the history
+    filled with the initial error and ``v = 0`` (there is no past before the start).
+
+    :param params: the env's parameters.
+    :param scenario: the episode's draws.
+    :param zero: a float zero of the state's shape (``0.0``, or zeros over the batch).
+    :param xp: the array namespace.
+    :param x0: an initial state in place of the scenario's (``reset(options={"x0": ...})``), ``n`` components.
+    """
+    start_x = scenario.x0 if x0 is None else x0
+    x = [xp.component(start_x[i]) for i in range(params.plant.n)]
+    steps = xp.full(zero, 0, int)
+    ref = episode_reference(params, scenario).derivatives(steps * params.dt, params.plant.n, xp)
+    return EnvState(
+        x=x,
+        u=zero,
+        v=zero,
+        steps=steps,
+        diverged=xp.full(zero, False, bool),
+        ref=ref,
+        last_e=zero,
+        lags_e=(x[0] - ref[0],) * params.history,
+        lags_v=(zero,) * params.history,
+        line=[zero] * params.delay.periods,
+        scenario=scenario,
+    )
+
+
+def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvState, Any, Any, Any]:
+    """One control period under the clipped command ``v``.
+
+    The history shifts in the last observation's ``e`` and ``v_prev``; ``v`` enters the delay line
+    and the command due leaves it; the wear grows the intercepts to ``B (1 + r t)``; the backlash
+    updates once (2); the load joins ``u`` in the last equation as ``u + d / g``; RK4 integrates the
+    plant over the period with that input held. A state that leaves ``[-x_limit, x_limit]`` or turns
+    non-finite ends the episode (terminated), pays 0 and is clipped to the bound (NaN to
+    ``+x_limit``); the episode is truncated after ``max_steps`` steps unless it ended so.
+
+    :param params: the env's parameters.
+    :param state: the state before the step.
+    :param v: the command, already in ``[-v_max, v_max]`` (:func:`read_action`).
+    :param xp: the array namespace.
+    :return: the new state, the reward, terminated and truncated.
+    """
+    scenario, plant, limit = state.scenario, params.plant, params.x_limit
+    lags_e, lags_v = state.lags_e, state.lags_v
+    if params.history:
+        lags_e, lags_v = (state.last_e, *lags_e[:-1]), (state.v, *lags_v[:-1])
+    v_in, line = params.delay.push(state.line, v)
+    t = state.steps * params.dt
+    backlash = scenario.backlash
+    b_l, b_r = backlash["b_l"], backlash["b_r"]
+    if params.wear.active:
+        growth = BacklashWear.growth(scenario.wear_rate, t)
+        b_l, b_r = b_l * growth, b_r * growth
+    u = backlash_update(state.u, v_in, backlash["m_l"], backlash["m_r"], b_l, b_r, xp)
+    held = u if params.disturbance is None else u + params.disturbance.value(t, scenario.load, xp) / plant.input_gain
+    try:
+        with xp.errstate():
+            x = rk4_hold(plant, state.x, held, params.dt, params.substeps, xp)
+    except FLOAT_ERRORS:  # only floats raise: NumPy and JAX give inf or nan, caught by the bound below
+        x = [np.nan] * plant.n
+    # NaN fails both comparisons, so a non-finite state counts as diverged too.
+    inside = True
+    for component in x:
+        inside = inside & (component >= -limit) & (component <= limit)
+    diverged = xp.logical_not(inside)
+    steps = state.steps + 1
+    ref = episode_reference(params, scenario).derivatives(steps * params.dt, plant.n, xp)
+    reward = xp.where(diverged, 0.0, params.reward_fn(x[0] - ref[0], v - state.v, params.dt, xp))
+    x = _when(xp.any(diverged), lambda rows: [xp.clip(xp.nan_to_num(c, nan=limit), -limit, limit) for c in rows], x, xp)
+    truncated = (steps >= params.max_steps) & xp.logical_not(diverged)
+    new = EnvState(x, u, v, steps, diverged, ref, state.last_e, lags_e, lags_v, line, scenario)
+    return new, reward, diverged, truncated
+
+
+def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np.ndarray, EnvState]:
+    """The float32 observation of ``state`` (:attr:`EnvParams.obs_names`), and the state with its
+    measured error kept for the history.
+
+    The measured states are ``x + observation_noise * noise``, then rounded to the encoder's
+    resolution; the observation is clipped into its space (finite) where noise, quantisation or a
+    divergence may have put it outside.
+
+    :param params: the env's parameters.
+    :param state: the state.
+    :param noise: ``n`` standard normal draws (components), or ``None`` without ``observation_noise``.
+    :param xp: the array namespace.
+    """
+    x = state.x
+    sigma, q = params.observation_noise, params.quantization
+    if sigma > 0.0:
+        x = [component + sigma * draw for component, draw in zip(x, noise)]
+    if q > 0.0:
+        x = [quantize(component, q, xp) for component in x]
+    e = x[0] - state.ref[0]
+    entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v] + ([state.u] if params.observe_u else [])
+    obs = xp.stack(entries)
+    need = sigma > 0.0 or q > 0.0 or xp.any(state.diverged)
+    obs = _when(need, lambda raw: xp.clip(xp.nan_to_num(raw), params.obs_low, params.obs_high), obs, xp)
+    kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
+    return obs.astype(np.float32), kept
+
+
+def info(params: EnvParams, state: EnvState, xp: Any) -> dict[str, Any]:
+    """The step's ``info``: ``t, x, u, v, yr, e`` (the true error) and ``diverged``; arrays over a batch.
+
+    :param params: the env's parameters.
+    :param state: the state.
+    :param xp: the array namespace.
+    """
+    y_r = state.ref[0]
+    return {
+        "t": state.steps * params.dt,
+        "x": xp.stack(state.x),
+        "u": xp.copy(state.u),
+        "v": xp.copy(state.v),
+        # One per env, whether y_r is shared or per env.
+        "yr": xp.copy(y_r) if np.ndim(y_r) == np.ndim(state.u) else y_r + xp.full(state.u, 0.0, float),
+        "e": state.x[0] - y_r,
+        "diverged": xp.copy(state.diverged),
+    }
+
+
+def privileged_state(params: EnvParams, state: EnvState) -> dict[str, Any]:
+    """What only a privileged controller may read (none of it is in the observation by default):
+    the true state ``x``, the actuator's output ``u``, the time ``t``, the episode's backlash
+    parameters and its reference.
+
+    :param params: the env's parameters.
+    :param state: the state.
+    """
+    return {
+        "x": list(state.x),
+        "u": state.u,
+        "t": state.steps * params.dt,
+        "backlash": dict(state.scenario.backlash),
+        "reference": episode_reference(params, state.scenario),
+    }
+
+
+def read_action(params: EnvParams, action: Any, size: int | None = None) -> Any:
+    """The command ``v`` of an action, clipped to ``[-v_max, v_max]``: a float for one env, an array
+    of ``size`` for a batch.
+
+    :param params: the env's parameters.
+    :param action: shape ``(1,)`` (or a number) for one env; ``(size, 1)`` or ``(size,)`` for a batch; finite.
+    :param size: the batch size, ``None`` for one env.
+    :raises ValueError: on a wrong shape or a non-finite action.
+    """
+    bound = params.v_max
+    if size is None:
+        if type(action) is np.ndarray and action.shape == (1,):
+            v = float(action[0])
+            if math.isfinite(v):  # the hot path of a single env
+                return min(max(v, -bound), bound)
+        try:
+            array = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"action must be a finite number of shape (1,), got {action!r}") from error
+        if array.shape not in ((1,), ()):
+            raise ValueError(f"action must have shape (1,), got shape {array.shape}")
+        v = float(array.reshape(-1)[0])
+        if not math.isfinite(v):
+            raise ValueError(f"action must be finite, got {v!r}")
+        return min(max(v, -bound), bound)
+    try:
+        array = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"actions must be finite numbers of shape ({size}, 1), got {action!r}") from error
+    if array.shape not in ((size, 1), (size,)):
+        raise ValueError(f"actions must have shape ({size}, 1), got shape {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError("actions must be finite")
+    return np.clip(array.reshape(size), -bound, bound)
+
+
+def check_keywords(plant: Any, params: Mapping[str, Any]) -> None:
+    """Refuse a keyword that is neither the env's nor its named plant's, suggesting the nearest valid one.
+
+    :param plant: the env's ``plant`` argument (a name of :data:`~backlash_envs.plants.PLANTS`, or an
+        instance, which takes no keywords).
+    :param params: the keywords left over for the plant.
+    :raises ValueError: naming the first unknown keyword, the nearest valid one and every accepted one.
+    """
+    if not params or (isinstance(plant, str) and plant not in PLANTS):
+        return  # an unknown plant name is make_plant's error
+    accepted = [] if not isinstance(plant, str) else [name for name in inspect.signature(PLANTS[plant]).parameters]
+    unknown = [name for name in params if name not in accepted]
+    if not unknown:
+        return
+    env_keywords = [*ENV_KEYWORDS, "render_mode"]
+    near = difflib.get_close_matches(unknown[0], env_keywords + accepted, n=1)
+    owner = f"plant {plant!r}" if isinstance(plant, str) else "a plant instance"
+    raise ValueError(
+        f"unknown keyword {unknown[0]!r}"
+        + (f"; did you mean {near[0]!r}?" if near else "")
+        + f" (the env takes {', '.join(env_keywords)}; {owner} takes {', '.join(accepted) or 'none'})"
+    )
+
+
+#: The env's own keywords (the plant's come on top), in the order the docs give them.
+ENV_KEYWORDS = tuple(name for name in inspect.signature(make_params).parameters if name != "plant_params")
+
+
+def _when(flag: Any, rule: Callable[[Any], Any], value: Any, xp: Any) -> Any:
+    # ``rule(value)`` where ``flag`` holds. A rule is the identity on what it need not change, so
+    # under tracing (no concrete flag) it is simply applied.
+    if not xp.eager:
+        return rule(value)
+    return rule(value) if flag else value
+
+
+def _check_initial_state(x0: Any, n: int, limit: float) -> np.ndarray:
+    x0 = check_vector("x0", x0, n)
+    if np.any(np.abs(x0) > limit):
+        raise ValueError(f"x0 must lie within [-x_limit, x_limit] = [-{limit}, {limit}], got {x0}")
+    return x0
