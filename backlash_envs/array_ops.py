@@ -16,6 +16,7 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 - ``component(value)``: one state component as the namespace holds it (a Python float on floats);
 - ``stack(entries)``: a float64 array whose last axis runs over ``entries`` (broadcast to one shape);
 - ``copy(value)``: a copy that a caller may change (on floats, the float itself);
+- ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
 - ``errstate()``: a context in which float errors give ``inf`` or ``nan`` where the namespace can.
 """
 
@@ -77,6 +78,7 @@ SCALAR = SimpleNamespace(
     component=float,
     stack=lambda entries: np.array(entries, dtype=np.float64),
     copy=lambda value: value,
+    spread=lambda value, like: value,
     errstate=contextlib.nullcontext,
 )
 
@@ -101,6 +103,7 @@ NUMPY = SimpleNamespace(
     component=np.asarray,
     stack=_stack_numpy,
     copy=np.copy,
+    spread=lambda value, like: np.broadcast_to(value, np.shape(like)).copy(),
     errstate=lambda: np.errstate(all="ignore"),
 )
 

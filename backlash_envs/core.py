@@ -32,6 +32,7 @@ import inspect
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -53,8 +54,9 @@ from backlash_envs.variants.wear import BacklashWear
 @dataclass(frozen=True, eq=False)
 class EnvParams:
     """What an env's keywords fix, checked once by :func:`make_params`; every front end builds one.
+    The spaces' bounds are float32: ``obs_low, obs_high`` per entry, ``action_high = [v_max]``.
 
-    Compared and hashed by identity, so that JAX may hold it as a static part of a program.
+        Compared and hashed by identity, so that JAX may hold it as a static part of a program.
     """
 
     plant: StrictFeedbackPlant
@@ -79,6 +81,7 @@ class EnvParams:
     obs_names: tuple[str, ...]
     obs_low: np.ndarray
     obs_high: np.ndarray
+    action_high: np.ndarray
 
     @property
     def n(self) -> int:
@@ -123,7 +126,8 @@ class EnvState:
     :param steps: the steps taken in the episode (the time is ``steps * dt``).
     :param diverged: whether the last step left the state bound.
     :param ref: the reference and its ``n`` derivatives at the current time.
-    :param last_e: the error of the last observation (measured, with noise and quantisation).
+    :param last_e: the error of the last observation (measured, with noise and quantisation); at the
+        start, before any observation, the true initial error.
     :param lags_e: ``e`` of the ``history`` observations before it, newest first.
     :param lags_v: ``v_prev`` of those observations.
     :param line: the delay line, oldest command first.
@@ -148,34 +152,33 @@ class EnvState:
         return self.steps
 
 
-def _forward(name: str, doc: str) -> Any:
-    return property(lambda self: getattr(self.params, name), doc=doc)
-
-
 class ParamsView:
-    """The parameters of a front end's ``params`` as its own attributes (``env.dt``, ``env.plant``, ...),
-    as users and controllers read them on the single and the batched env alike."""
+    """The fields of a front end's ``params`` (:class:`EnvParams`) as its own attributes
+    (``env.dt``, ``env.plant``, ...), as users and controllers read them on the single and the
+    batched env alike."""
 
     params: EnvParams
-    plant = _forward("plant", "The plant.")
-    nominal_backlash = _forward("nominal_backlash", "The nominal actuator (the keywords').")
-    nominal_reference = _forward("nominal_reference", "The nominal reference.")
-    dt = _forward("dt", "The control period, s.")
-    substeps = _forward("substeps", "RK4 steps per period.")
-    duration = _forward("duration", "The episode length, s.")
-    max_steps = _forward("max_steps", "Steps per episode, ``round(duration / dt)``.")
-    v_max = _forward("v_max", "The action bound.")
-    x_limit = _forward("x_limit", "The divergence bound on every state.")
-    nominal_x0 = _forward("nominal_x0", "The nominal initial state.")
-    observation_noise = _forward("observation_noise", "The std of the observed states' noise.")
-    observe_u = _forward("observe_u", "Whether ``u`` is observed.")
-    history = _forward("history", "The observation's lags ``K``.")
-    delay = _forward("delay", "The input delay (:class:`~backlash_envs.variants.delay.InputDelay`).")
-    disturbance = _forward("disturbance", "The load (:class:`~backlash_envs.variants.disturbance.LoadDisturbance`), or ``None``.")
-    quantization = _forward("quantization", "The encoder's resolution (0: off).")
-    wear = _forward("wear", "The wear (:class:`~backlash_envs.variants.wear.BacklashWear`).")
-    reward_fn = _forward("reward_fn", "The reward.")
-    randomization = _forward("randomization", "The scenario ranges, or ``None``.")
+    plant = property(attrgetter("params.plant"), doc="The plant.")
+    nominal_backlash = property(attrgetter("params.nominal_backlash"), doc="The nominal actuator (the keywords').")
+    nominal_reference = property(attrgetter("params.nominal_reference"), doc="The nominal reference.")
+    dt = property(attrgetter("params.dt"), doc="The control period, s.")
+    substeps = property(attrgetter("params.substeps"), doc="RK4 steps per period.")
+    duration = property(attrgetter("params.duration"), doc="The episode length, s.")
+    max_steps = property(attrgetter("params.max_steps"), doc="Steps per episode, ``round(duration / dt)``.")
+    v_max = property(attrgetter("params.v_max"), doc="The action bound.")
+    x_limit = property(attrgetter("params.x_limit"), doc="The divergence bound on every state.")
+    nominal_x0 = property(attrgetter("params.nominal_x0"), doc="The nominal initial state.")
+    observation_noise = property(attrgetter("params.observation_noise"), doc="The std of the observed states' noise.")
+    observe_u = property(attrgetter("params.observe_u"), doc="Whether ``u`` is observed.")
+    history = property(attrgetter("params.history"), doc="The observation's lags ``K``.")
+    delay = property(attrgetter("params.delay"), doc="The input delay (:class:`~backlash_envs.variants.delay.InputDelay`).")
+    disturbance = property(
+        attrgetter("params.disturbance"), doc="The load (:class:`~backlash_envs.variants.disturbance.LoadDisturbance`), or ``None``."
+    )
+    quantization = property(attrgetter("params.quantization"), doc="The encoder's resolution (0: off).")
+    wear = property(attrgetter("params.wear"), doc="The wear (:class:`~backlash_envs.variants.wear.BacklashWear`).")
+    reward_fn = property(attrgetter("params.reward_fn"), doc="The reward.")
+    randomization = property(attrgetter("params.randomization"), doc="The scenario ranges, or ``None``.")
 
 
 def make_params(
@@ -258,6 +261,7 @@ def make_params(
         obs_names=tuple(names),
         obs_low=-high,
         obs_high=high,
+        action_high=np.full(1, v_max_checked, dtype=np.float32),
     )
 
 
@@ -294,7 +298,7 @@ def draw_scenario(params: EnvParams, rng: Any, xp: Any) -> Scenario:
     if params.randomization is not None:
         backlash, x0, reference = params.randomization.draw(rng)
     load = {} if params.disturbance is None else params.disturbance.draw(rng)
-    wear_rate = params.wear.draw(rng) if params.wear.active else 0.0
+    wear_rate = params.wear.draw(rng)  # without wear, its spec is the number 0.0: nothing is drawn
     as_value = xp.component
     return Scenario(
         backlash={key: as_value(value) for key, value in backlash.items()},
@@ -345,19 +349,19 @@ def start(params: EnvParams, scenario: Scenario, zero: Any, xp: Any, x0: Any = N
     """
     start_x = scenario.x0 if x0 is None else x0
     x = [xp.component(start_x[i]) for i in range(params.plant.n)]
-    steps = xp.full(zero, 0, int)
-    ref = episode_reference(params, scenario).derivatives(steps * params.dt, params.plant.n, xp)
+    ref = episode_reference(params, scenario).derivatives(zero, params.plant.n, xp)  # at t = 0
+    error = x[0] - ref[0]
     return EnvState(
         x=x,
         u=zero,
         v=zero,
-        steps=steps,
+        steps=xp.full(zero, 0, int),
         diverged=xp.full(zero, False, bool),
         ref=ref,
-        last_e=zero,
-        lags_e=(x[0] - ref[0],) * params.history,
+        last_e=error,
+        lags_e=(error,) * params.history,
         lags_v=(zero,) * params.history,
-        line=[zero] * params.delay.periods,
+        line=params.delay.start(zero),
         scenario=scenario,
     )
 
@@ -415,24 +419,25 @@ def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np
     measured error kept for the history.
 
     The measured states are ``x + observation_noise * noise``, then rounded to the encoder's
-    resolution; the observation is clipped into its space (finite) where noise, quantisation or a
-    divergence may have put it outside.
+    resolution; the observation is clipped into its space (finite) where noise or quantisation may
+    have put it outside (a diverged state is already clipped to the bound by :func:`advance`).
 
     :param params: the env's parameters.
     :param state: the state.
-    :param noise: ``n`` standard normal draws (components), or ``None`` without ``observation_noise``.
+    :param noise: ``n`` standard normal draws (components) with ``observation_noise``, ``None`` without.
     :param xp: the array namespace.
     """
     x = state.x
     sigma, q = params.observation_noise, params.quantization
-    if sigma > 0.0:
+    if noise is not None:
         x = [component + sigma * draw for component, draw in zip(x, noise)]
     if q > 0.0:
         x = [quantize(component, q, xp) for component in x]
     e = x[0] - state.ref[0]
     entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v] + ([state.u] if params.observe_u else [])
     obs = xp.stack(entries)
-    need = sigma > 0.0 or q > 0.0 or xp.any(state.diverged)
+    # A diverged state was clipped by the step; noise and the encoder's rounding may still cross the bound.
+    need = sigma > 0.0 or q > 0.0
     obs = _when(need, lambda raw: xp.clip(xp.nan_to_num(raw), params.obs_low, params.obs_high), obs, xp)
     kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
     return obs.astype(np.float32), kept
@@ -451,8 +456,7 @@ def info(params: EnvParams, state: EnvState, xp: Any) -> dict[str, Any]:
         "x": xp.stack(state.x),
         "u": xp.copy(state.u),
         "v": xp.copy(state.v),
-        # One per env, whether y_r is shared or per env.
-        "yr": xp.copy(y_r) if np.ndim(y_r) == np.ndim(state.u) else y_r + xp.full(state.u, 0.0, float),
+        "yr": xp.spread(y_r, state.u),  # one per env, whether y_r is shared or per env
         "e": state.x[0] - y_r,
         "diverged": xp.copy(state.diverged),
     }
@@ -486,7 +490,7 @@ def read_action(params: EnvParams, action: Any, size: int | None = None) -> Any:
     """
     bound = params.v_max
     if size is None:
-        if type(action) is np.ndarray and action.shape == (1,):
+        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
             v = float(action[0])
             if math.isfinite(v):  # the hot path of a single env
                 return min(max(v, -bound), bound)

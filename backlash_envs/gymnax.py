@@ -86,6 +86,7 @@ JAX = SimpleNamespace(
     component=lambda value: jnp.asarray(value, dtype=_float()),
     stack=_stack,
     copy=lambda value: value,
+    spread=lambda value, like: jnp.broadcast_to(value, jnp.shape(like)),
     errstate=contextlib.nullcontext,
 )
 

@@ -65,7 +65,7 @@ def run_batch(
     steps = envs.max_steps + 1
     size = envs.num_envs
     e, v, yr = np.zeros((steps, size)), np.zeros((steps, size)), np.zeros((steps, size))
-    e[0], v[0], yr[0] = info["e"], info["v"], info["yr"]
+    e[0], yr[0] = info["e"], info["yr"]  # v starts at rest, 0, at every reset
     length = np.full(size, steps)
     diverged = np.zeros(size, dtype=bool)
     alive = np.ones(size, dtype=bool)

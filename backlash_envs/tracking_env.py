@@ -22,6 +22,9 @@ from backlash_envs.plants import StrictFeedbackPlant
 from backlash_envs.references import Reference
 from backlash_envs.rewards import TrackingReward
 
+#: What a rendered episode draws, recorded at every reset and step.
+RENDERED = ("t", "y", "yr", "v", "u")
+
 
 class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     """
@@ -166,11 +169,11 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
         params = self.params
         #: The observation's entry names.
         self.obs_names = list(params.obs_names)
-        self.observation_space = spaces.Box(params.obs_low, params.obs_high, dtype=np.float32)
-        self.action_space = spaces.Box(-params.v_max, params.v_max, shape=(1,), dtype=np.float32)
+        self.observation_space = spaces.Box(params.obs_low, params.obs_high)
+        self.action_space = spaces.Box(-params.action_high, params.action_high)
         #: The env's :class:`~backlash_envs.core.EnvState`, replaced (never changed) by each reset and step.
         self.state = core.start(params, core.nominal_scenario(params), 0.0, SCALAR)
-        self._history: dict[str, list[float]] = {}
+        self._history: dict[str, list[float]] = {key: [] for key in RENDERED}
 
     @property
     def spec(self) -> gym.envs.registration.EnvSpec | None:
@@ -189,18 +192,20 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
         scenario = core.draw_scenario(params, self.np_random, SCALAR)
         x0 = params.check_initial_state(options["x0"]) if options and "x0" in options else None
         obs, self.state = core.observe(params, core.start(params, scenario, 0.0, SCALAR, x0), self._noise(), SCALAR)
+        info = core.info(params, self.state, SCALAR)
         if self.render_mode is not None:
-            self._history = {key: [] for key in ("t", "y", "yr", "v", "u")}
-            self._record(obs)
-        return obs, core.info(params, self.state, SCALAR)
+            self._history = {key: [] for key in RENDERED}
+            self._record(info)
+        return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         params = self.params
         state, reward, terminated, truncated = core.advance(params, self.state, core.read_action(params, action), SCALAR)
         obs, self.state = core.observe(params, state, self._noise(), SCALAR)
+        info = core.info(params, self.state, SCALAR)
         if self.render_mode is not None:
-            self._record(obs)
-        return obs, reward, terminated, truncated, core.info(params, self.state, SCALAR)
+            self._record(info)
+        return obs, reward, terminated, truncated, info
 
     def check_initial_state(self, x0: Any) -> np.ndarray:
         """Return ``x0`` as ``n`` finite numbers within ``[-x_limit, x_limit]``.
@@ -248,10 +253,9 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
             return None
         return [self.np_random.standard_normal() for _ in range(self.params.plant.n)]
 
-    def _record(self, obs: np.ndarray) -> None:
-        state = self.state
-        y = state.last_e + state.ref[0]  # the measured output
-        for key, value in zip(("t", "y", "yr", "v", "u"), (state.steps * self.params.dt, y, state.ref[0], state.v, state.u)):
+    def _record(self, info: dict[str, Any]) -> None:
+        measured = self.state.last_e + info["yr"]  # the observed output, with noise and quantisation
+        for key, value in zip(RENDERED, (info["t"], measured, info["yr"], info["v"], info["u"])):
             self._history[key].append(value)
 
 

@@ -55,8 +55,8 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         self.num_envs = int(num_envs)
         #: The observation's entry names.
         self.obs_names = list(params.obs_names)
-        self.single_observation_space = spaces.Box(params.obs_low, params.obs_high, dtype=np.float32)
-        self.single_action_space = spaces.Box(-params.v_max, params.v_max, shape=(1,), dtype=np.float32)
+        self.single_observation_space = spaces.Box(params.obs_low, params.obs_high)
+        self.single_action_space = spaces.Box(-params.action_high, params.action_high)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.render_mode = None
@@ -64,7 +64,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         self._zero = np.zeros(self.num_envs)
         #: The batch's :class:`~backlash_envs.core.EnvState`, replaced (never changed) by each reset and step.
         self.state = core.start(params, _stack([core.nominal_scenario(params)] * self.num_envs), self._zero, NUMPY)
-        self._pending_reset = np.zeros(self.num_envs, dtype=bool)
+        self._pending_reset = np.full(self.num_envs, False)
 
     @property
     def reference(self) -> Reference:
@@ -94,7 +94,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
             if len(seeds) != self.num_envs:
                 raise ValueError(f"seed must be an int or {self.num_envs} seeds, got {len(seeds)}")
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
-        self._reset_envs(np.ones(self.num_envs, dtype=bool))
+        self._reset_envs(np.full(self.num_envs, True))
         if options and "x0" in options:
             rows = np.asarray(options["x0"])  # each row is checked as the single env checks it
             n = self.params.plant.n
@@ -104,7 +104,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
             # This reset's start only, as on the single env: later resets start from the drawn or nominal x0.
             starts = np.array([self.params.check_initial_state(row) for row in rows])
             self.state = core.start(self.params, self.state.scenario, self._zero, NUMPY, x0=starts.T)
-        self._pending_reset[:] = False
+        self._pending_reset = np.full(self.num_envs, False)
         return self._observe()
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
@@ -170,10 +170,10 @@ def _tree(function: Callable[..., Any], *trees: Any) -> Any:
 
 def _stack(scenarios: list[Scenario]) -> Scenario:
     # Scenarios over the batch: each value's envs along its last axis (x0 becomes (n, N)).
-    return _tree(lambda *values: np.stack([np.asarray(value, dtype=np.float64) for value in values], axis=-1), *scenarios)
+    return _tree(lambda *values: np.stack(values, axis=-1), *scenarios)
 
 
 def _assign(old: np.ndarray, rows: np.ndarray, new: np.ndarray) -> np.ndarray:
-    out = np.array(old, dtype=np.float64)
+    out = old.copy()
     out[..., rows] = new
     return out

@@ -90,7 +90,9 @@ def main() -> None:
     print(f"{ENV_ID}, batched N={args.num_envs}: {batched:,.0f} env-steps/s = {batched / pendulum:.1f}x Pendulum (targets: >= 1,000,000 and >= 20x)")
     for x64, label in ((False, "float32"), (True, "float64")):
         rate = gymnax_rate(args.num_envs, 200, x64)
-        print(f"{ENV_ID}, gymnax N={args.num_envs} ({label}, jit + vmap): {rate:,.0f} env-steps/s = {rate / batched:.1f}x the NumPy batched env (target: >= 5x)")
+        print(
+            f"{ENV_ID}, gymnax N={args.num_envs} ({label}, jit + vmap): {rate:,.0f} env-steps/s = {rate / batched:.1f}x the NumPy batched env (target: >= 5x)"
+        )
 
     env = gym.make(ENV_ID)
     obs, _ = env.reset(seed=0)

@@ -15,6 +15,9 @@ import pytest
 
 import backlash_envs
 from backlash_envs import core
+from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.tracking_env import BacklashTrackingEnv
+from backlash_envs.vector_env import BacklashTrackingVectorEnv
 
 TASKS = backlash_envs.ENV_IDS
 #: Every variant of the env, deterministic ones first; ``None`` marks a draw (compared in distribution).
@@ -107,3 +110,125 @@ def test_import_backlash_envs_does_not_import_jax():
 
     code = "import sys, backlash_envs, gymnasium as gym; gym.make('backlash_envs/Example1-v0').reset(seed=0); print('jax' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() == "False"
+
+
+def test_the_spaces_are_float32_boxes_of_the_params_on_both_numpy_front_ends():
+    single = gym.make("backlash_envs/MotorArm-v0", history=1).unwrapped
+    batch = gym.make_vec("backlash_envs/MotorArm-v0", num_envs=2, vectorization_mode="vector_entry_point", history=1)
+    for observation_space, action_space in (
+        (single.observation_space, single.action_space),
+        (batch.single_observation_space, batch.single_action_space),
+    ):
+        assert observation_space == gym.spaces.Box(single.params.obs_low, single.params.obs_high, dtype=np.float32)
+        assert action_space == gym.spaces.Box(-50.0, 50.0, shape=(1,), dtype=np.float32)
+        assert observation_space.dtype == action_space.dtype == np.float32 and action_space.shape == (1,)
+        assert observation_space.high[0] == 50.0 and observation_space.high[single.obs_names.index("v_lag1")] == 50.0
+
+
+def test_before_the_first_reset_an_env_is_at_its_nominal_start():
+    env = gym.make("backlash_envs/RobotArm-v0", render_mode="rgb_array").unwrapped
+    truth = env.privileged_state()
+    assert truth["x"] == [0.3, 0.1] and truth["u"] == 0.0 and truth["t"] == 0.0 and truth["reference"] is env.reference
+    assert type(truth["u"]) is float and env.episode_steps == 0 and env.render().ndim == 3  # an empty frame, no error
+    np.testing.assert_array_equal(env.check_initial_state([0.1, -0.2]), [0.1, -0.2])
+    with pytest.raises(ValueError, match=r"x0 must lie within \[-x_limit, x_limit\]"):
+        env.check_initial_state([11.0, 0.0])
+
+
+def test_an_episode_that_diverges_at_its_last_step_is_terminated_not_truncated():
+    # One step long, from next to the bound, pushed out: terminated (and so not truncated), on both NumPy front ends.
+    kwargs = {"plant": "robot_arm", "x0": (0.0, 0.95), "x_limit": 1.0, "dt": 0.1, "duration": 0.1}
+    single = BacklashTrackingEnv(**kwargs)
+    single.reset(seed=0)
+    _, reward, terminated, truncated, info = single.step(np.array([50.0], dtype=np.float32))
+    assert terminated is True and truncated is False and reward == 0.0 and info["diverged"] is True
+    truth = single.privileged_state()["x"]
+    assert all(type(value) is float and abs(value) <= 1.0 for value in truth)  # clipped to the bound, still floats
+    batch = BacklashTrackingVectorEnv(num_envs=2, **kwargs)
+    batch.reset(seed=0)
+    _, reward, terminated, truncated, _ = batch.step(np.array([[50.0], [0.0]]))
+    assert terminated.tolist() == [True, False] and truncated.tolist() == [False, True] and reward[0] == 0.0
+
+
+def test_the_measured_state_is_the_truth_plus_the_generators_normals_times_the_noise_level():
+    from gymnasium.utils import seeding
+
+    env = gym.make("backlash_envs/Example1-v0", observation_noise=0.1).unwrapped
+    obs, info = env.reset(seed=5)
+    rng = seeding.np_random(5)[0]  # no randomisation: the noise is the reset's first draw
+    draws = [rng.standard_normal() for _ in range(2)]
+    np.testing.assert_allclose(obs[:2], info["x"] + 0.1 * np.array(draws), rtol=1e-6)
+
+
+def test_advance_alone_keeps_the_last_observations_error_for_the_history():
+    from backlash_envs.array_ops import SCALAR
+
+    params = core.make_params(plant="robot_arm", history=2)
+    _, state = core.observe(params, core.start(params, core.nominal_scenario(params), 0.0, SCALAR), None, SCALAR)
+    once, *_ = core.advance(params, state, 5.0, SCALAR)
+    twice, *_ = core.advance(params, once, 5.0, SCALAR)  # no observation between: the same error shifts in again
+    assert once.last_e == state.last_e and twice.lags_e == (state.last_e, state.last_e) and twice.lags_v == (5.0, 0.0)
+
+
+@pytest.mark.parametrize("namespace", ["SCALAR", "NUMPY"])
+def test_the_namespaces_agree_with_numpy(namespace):
+    from backlash_envs import array_ops
+
+    xp = getattr(array_ops, namespace)
+    values = np.array([1.5, np.nan, np.inf, -np.inf])
+    np.testing.assert_array_equal(xp.nan_to_num(values, nan=5.0), np.nan_to_num(values, nan=5.0))
+    np.testing.assert_array_equal(xp.clip(values, -1.0, 1.0), np.clip(values, -1.0, 1.0))
+    for value, low, high in ((3.0, -1.0, 1.0), (-3.0, -1.0, 1.0), (0.5, -1.0, 1.0)):
+        assert xp.clip(value, low, high) == np.clip(value, low, high)
+    assert xp.nan_to_num(np.nan, nan=2.0) == 2.0 and xp.nan_to_num(0.25, nan=2.0) == 0.25
+    like = 0.0 if namespace == "SCALAR" else np.zeros(3)
+    for dtype, kind in ((float, "f"), (int, "i"), (bool, "b")):
+        full = xp.full(like, 1, dtype)
+        assert np.asarray(full).dtype.kind == kind and np.shape(full) == np.shape(like) and np.all(np.asarray(full) == 1)
+    if namespace == "SCALAR":
+        assert type(xp.clip(3.0, -1.0, 1.0)) is float and type(xp.nan_to_num(np.nan, nan=2.0)) is float
+    np.testing.assert_array_equal(xp.stack([1.0, 2.0]), [1.0, 2.0])
+    spread = xp.spread(2.0, like)
+    assert np.shape(spread) == np.shape(like) and np.all(np.asarray(spread) == 2.0)
+
+
+def test_make_params_takes_the_envs_keywords_with_the_envs_defaults_and_checks_them_by_name():
+    import inspect
+
+    env_defaults = {name: p.default for name, p in inspect.signature(BacklashTrackingEnv).parameters.items() if name in core.ENV_KEYWORDS}
+    assert env_defaults == {name: p.default for name, p in inspect.signature(core.make_params).parameters.items() if name in core.ENV_KEYWORDS}
+    params = core.make_params()
+    assert (params.duration, params.x_limit, params.max_steps, params.dt) == (20.0, 10.0, 2000, 0.01)
+    assert params.obs_low.dtype == params.obs_high.dtype == np.float32
+    assert core.make_params(v_max=AsymmetricBacklash().v_bound).v_max == AsymmetricBacklash().v_bound  # |v*| itself is allowed
+    with pytest.raises(ValueError, match=r"^history must be an integer >= 0, got -1$"):
+        core.make_params(history=-1)
+
+
+def test_the_nominal_scenario_is_shaped_as_a_draw_with_the_ranges_low_ends():
+    params = core.make_params(
+        randomize={"amplitude": (0.5, 1.0)}, disturbance={"kind": "step", "amplitude": (2.0, 3.0), "onset": 4.0}, backlash_drift=(0.1, 0.2)
+    )
+    scenario = core.nominal_scenario(params)
+    assert scenario.load == {"amplitude": 2.0, "onset": 4.0} and scenario.wear_rate == 0.0
+    assert scenario.reference == {"amplitude": 1.0, "frequency": 1.0, "phase": 0.0, "offset": 0.0}
+    drawn = core.draw_scenario(params, np.random.default_rng(0), backlash_envs.array_ops.SCALAR)
+    assert set(drawn.reference) == set(scenario.reference) and set(drawn.load) == set(scenario.load) and 0.1 <= drawn.wear_rate <= 0.2
+
+
+def test_the_state_holds_integer_steps_and_flags_of_the_batchs_shape_from_the_start():
+    single = BacklashTrackingEnv()
+    batch = BacklashTrackingVectorEnv(num_envs=3)
+    assert type(single.state.steps) is int and type(single.state.diverged) is bool
+    assert batch.state.steps.dtype == np.int64 and batch.state.diverged.shape == batch.state.steps.shape == (3,)
+    _, info = batch.reset(seed=0)
+    assert info["yr"].shape == (3,) and info["diverged"].dtype == bool and batch.episode_steps.dtype == np.int64
+    batch.episode_steps[:] = 7  # a copy: the env's count is its own
+    assert batch.state.steps.tolist() == [0, 0, 0]
+
+
+def test_the_batched_env_steps_from_its_nominal_start_before_any_reset():
+    batch = BacklashTrackingVectorEnv(num_envs=2, plant="robot_arm", x0=(0.3, 0.1))
+    obs, reward, terminated, truncated, _ = batch.step(np.zeros((2, 1)))
+    assert batch.episode_steps.tolist() == [1, 1] and np.all(reward > 0.0) and not terminated.any() and not truncated.any()
+    assert obs[0, 0] != 0.3  # stepped, not reset

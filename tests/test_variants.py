@@ -160,7 +160,7 @@ def test_a_variants_parameters_are_checked_and_drawn_per_scenario():
     # The delay line starts at rest (zeros), copies a batch's commands, and hands them out in order.
     delay = InputDelay(2)
     assert delay.start() == [0.0, 0.0]
-    line = delay.start(size=2)
+    line = delay.start(np.zeros(2))
     commands = np.array([1.0, 2.0])
     out, line = delay.push(line, commands)
     commands[:] = 9.0  # the caller reuses its array: the line kept its own copy

@@ -22,12 +22,13 @@ class InputDelay:
             raise ValueError(f"input_delay must be an integer >= 0 (control periods), got {periods!r}")
         self.periods = check_int_at_least("input_delay", periods, 0)
 
-    def start(self, size: int | None = None) -> list[Any]:
-        """An empty line: ``periods`` zeros (floats, or arrays over ``size`` envs).
+    def start(self, zero: Any = 0.0) -> list[Any]:
+        """An empty line: ``periods`` commands at rest.
 
-        :param size: number of envs of the batched env.
+        :param zero: a zero of the commands' shape (``0.0``, or zeros over a batch's envs); the line
+            holds it ``periods`` times (the core never changes a command in place).
         """
-        return [0.0 if size is None else np.zeros(size) for _ in range(self.periods)]
+        return [zero] * self.periods
 
     def push(self, line: list[Any], v: Any) -> tuple[Any, list[Any]]:
         """Put the new command ``v`` in and take the one due now out.
