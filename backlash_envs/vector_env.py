@@ -96,12 +96,12 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
             self._rngs = [seeding.np_random(s)[0] for s in seeds]
         self._reset_envs(np.full(self.num_envs, True))
         if options and "x0" in options:
-            rows = np.asarray(options["x0"])  # each row is checked as the single env checks it
+            rows = np.asarray(options["x0"])
             n = self.params.plant.n
             rows = np.tile(rows, (self.num_envs, 1)) if rows.shape == (n,) else rows
             if rows.shape != (self.num_envs, n):
                 raise ValueError(f"x0 must have shape ({n},) or ({self.num_envs}, {n}), got {rows.shape}")
-            # This reset's start only, as on the single env: later resets start from the drawn or nominal x0.
+            # This reset's start only: later resets start from the drawn or nominal x0.
             starts = np.array([self.params.check_initial_state(row) for row in rows])
             self.state = core.start(self.params, self.state.scenario, self._zero, NUMPY, x0=starts.T)
         self._pending_reset = np.full(self.num_envs, False)

@@ -177,6 +177,7 @@ def test_the_namespaces_agree_with_numpy(namespace):
     xp = getattr(array_ops, namespace)
     values = np.array([1.5, np.nan, np.inf, -np.inf])
     np.testing.assert_array_equal(xp.nan_to_num(values, nan=5.0), np.nan_to_num(values, nan=5.0))
+    np.testing.assert_array_equal(xp.nan_to_num(values), np.nan_to_num(values))  # NaN to 0 by default, as NumPy
     np.testing.assert_array_equal(xp.clip(values, -1.0, 1.0), np.clip(values, -1.0, 1.0))
     for value, low, high in ((3.0, -1.0, 1.0), (-3.0, -1.0, 1.0), (0.5, -1.0, 1.0)):
         assert xp.clip(value, low, high) == np.clip(value, low, high)
@@ -232,3 +233,30 @@ def test_the_batched_env_steps_from_its_nominal_start_before_any_reset():
     obs, reward, terminated, truncated, _ = batch.step(np.zeros((2, 1)))
     assert batch.episode_steps.tolist() == [1, 1] and np.all(reward > 0.0) and not terminated.any() and not truncated.any()
     assert obs[0, 0] != 0.3  # stepped, not reset
+
+
+def test_an_action_array_of_strings_gets_the_one_line_message_not_a_conversion_error():
+    env = BacklashTrackingEnv()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"^action must be a finite number of shape \(1,\), got array\(\['a'\]"):
+        env.step(np.array(["a"]))
+    with pytest.raises(ValueError, match=r"^action must be finite, got nan$"):
+        env.step(np.array([None]))
+    assert env.step(np.array([3], dtype=np.int64))[4]["v"] == 3.0  # an integer array is read as its number
+
+
+def test_spaces_of_a_bound_float32_cannot_hold_exactly_are_built_without_a_precision_warning():
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for env in (BacklashTrackingEnv(v_max=0.1), BacklashTrackingVectorEnv(num_envs=2, v_max=0.1)):
+            assert env.params.action_high.dtype == np.float32 and env.params.action_high[0] == np.float32(0.1)
+
+
+def test_a_state_starts_with_the_true_initial_error_as_its_last_error():
+    from backlash_envs.array_ops import SCALAR
+
+    params = core.make_params(plant="robot_arm", reference={"kind": "sine", "phase": 1.0})
+    state = core.start(params, core.nominal_scenario(params), 0.0, SCALAR)
+    assert state.last_e == 0.3 - np.sin(1.0) and state.ref[0] == np.sin(1.0)

@@ -65,7 +65,7 @@ class NativeVecEnv(VecEnv):
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        # Every env of the batch shares the template's parameters; "unwrapped" is the batched env.
+        # Every env of the batch shares the batched env's parameters; "unwrapped" is the batched env.
         value = self.venv.unwrapped if attr_name == "unwrapped" else getattr(self.venv.unwrapped, attr_name)
         return [value for _ in self._get_indices(indices)]
 
