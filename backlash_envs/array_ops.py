@@ -14,7 +14,7 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
   false under JAX's tracing, where the work is always done;
 - ``full(like, value, dtype)``: ``value`` in the shape of ``like`` (a float, int or bool on floats);
 - ``component(value)``: one state component as the namespace holds it (a Python float on floats);
-- ``stack(entries)``: a float64 array whose last axis runs over ``entries`` (broadcast to one shape);
+- ``stack(entries, dtype=float64)``: an array whose last axis runs over ``entries`` (broadcast to one shape);
 - ``copy(value)``: a copy that a caller may change (on floats, the float itself);
 - ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
 - ``errstate()``: a context in which float errors give ``inf`` or ``nan`` where the namespace can.
@@ -29,6 +29,9 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+
+#: Python floats raise on float errors (the core catches them): no state to set, one reusable context.
+_NO_ERRSTATE = contextlib.nullcontext()
 
 
 def _full_scalar(like: Any, value: Any, dtype: type = float) -> Any:
@@ -49,9 +52,9 @@ def _full_numpy(like: Any, value: Any, dtype: type = float) -> np.ndarray:
     return np.full(np.shape(like), value, dtype=dtype)
 
 
-def _stack_numpy(entries: list[Any]) -> np.ndarray:
+def _stack_numpy(entries: list[Any], dtype: type = np.float64) -> np.ndarray:
     rows = np.broadcast_shapes(*(np.shape(entry) for entry in entries))
-    out = np.empty((*rows, len(entries)))
+    out = np.empty((*rows, len(entries)), dtype=dtype)
     for j, entry in enumerate(entries):
         out[..., j] = entry
     return out
@@ -76,10 +79,10 @@ SCALAR = SimpleNamespace(
     eager=True,
     full=_full_scalar,
     component=float,
-    stack=lambda entries: np.array(entries, dtype=np.float64),
+    stack=lambda entries, dtype=np.float64: np.array(entries, dtype=dtype),
     copy=lambda value: value,
     spread=lambda value, like: value,
-    errstate=contextlib.nullcontext,
+    errstate=lambda: _NO_ERRSTATE,
 )
 
 #: NumPy with the core's names (:data:`SCALAR`'s list): the batched env's namespace.

@@ -30,7 +30,7 @@ from __future__ import annotations
 import difflib
 import inspect
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass
 from operator import attrgetter
 from typing import Any
@@ -382,12 +382,13 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
     :param xp: the array namespace.
     :return: the new state, the reward, terminated and truncated.
     """
-    scenario, plant, limit = state.scenario, params.plant, params.x_limit
-    lags_e, lags_v = state.lags_e, state.lags_v
+    scenario, plant, limit, dt = state.scenario, params.plant, params.x_limit, params.dt
+    lags_e, lags_v, v_in, line = state.lags_e, state.lags_v, v, state.line
     if params.history:
         lags_e, lags_v = (state.last_e, *lags_e[:-1]), (state.v, *lags_v[:-1])
-    v_in, line = params.delay.push(state.line, v)
-    t = state.steps * params.dt
+    if params.delay.periods:
+        v_in, line = params.delay.push(line, v)
+    t = state.steps * dt
     backlash = scenario.backlash
     b_l, b_r = backlash["b_l"], backlash["b_r"]
     if params.wear.active:
@@ -397,7 +398,7 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
     held = u if params.disturbance is None else u + params.disturbance.value(t, scenario.load, xp) / plant.input_gain
     try:
         with xp.errstate():
-            x = rk4_hold(plant, state.x, held, params.dt, params.substeps, xp)
+            x = rk4_hold(plant, state.x, held, dt, params.substeps, xp)
     except FLOAT_ERRORS:  # only floats raise: NumPy and JAX give inf or nan, caught by the bound below
         x = [np.nan] * plant.n
     # NaN fails both comparisons, so a non-finite state counts as diverged too.
@@ -406,10 +407,11 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
         inside = inside & (component >= -limit) & (component <= limit)
     diverged = xp.logical_not(inside)
     steps = state.steps + 1
-    ref = episode_reference(params, scenario).derivatives(steps * params.dt, plant.n, xp)
-    reward = xp.where(diverged, 0.0, params.reward_fn(x[0] - ref[0], v - state.v, params.dt, xp))
-    x = _when(xp.any(diverged), lambda rows: [xp.clip(xp.nan_to_num(c, nan=limit), -limit, limit) for c in rows], x, xp)
-    truncated = (steps >= params.max_steps) & xp.logical_not(diverged)
+    ref = episode_reference(params, scenario).derivatives(steps * dt, plant.n, xp)
+    reward = xp.where(diverged, 0.0, params.reward_fn(x[0] - ref[0], v - state.v, dt, xp))
+    if not xp.eager or xp.any(diverged):  # the identity on a state inside the bound, so JAX applies it always
+        x = [xp.clip(xp.nan_to_num(c, nan=limit), -limit, limit) for c in x]
+    truncated = (steps >= params.max_steps) & xp.logical_not(diverged)  # a Python bool on one env, whatever the plant's floats
     new = EnvState(x, u, v, steps, diverged, ref, state.last_e, lags_e, lags_v, line, scenario)
     return new, reward, diverged, truncated
 
@@ -434,12 +436,15 @@ def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np
     if q > 0.0:
         x = [quantize(component, q, xp) for component in x]
     e = x[0] - state.ref[0]
-    entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v] + ([state.u] if params.observe_u else [])
-    obs = xp.stack(entries)
-    # A diverged state was clipped by the step; noise and the encoder's rounding may still cross the bound.
-    need = sigma > 0.0 or q > 0.0
-    obs = _when(need, lambda raw: xp.clip(xp.nan_to_num(raw), params.obs_low, params.obs_high), obs, xp)
+    entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v]
+    if params.observe_u:
+        entries.append(state.u)
     kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
+    if xp.eager and sigma == 0.0 and q == 0.0:
+        # Nothing can have left the space (a diverged state was clipped by the step): no clip.
+        return xp.stack(entries, np.float32), kept
+    # A diverged state was clipped by the step; noise and the encoder's rounding may still cross the bound.
+    obs = xp.clip(xp.nan_to_num(xp.stack(entries, np.float64)), params.obs_low, params.obs_high)
     return obs.astype(np.float32), kept
 
 
@@ -541,14 +546,6 @@ def check_keywords(plant: Any, params: Mapping[str, Any]) -> None:
 
 #: The env's own keywords (the plant's come on top), in the order the docs give them.
 ENV_KEYWORDS = tuple(name for name in inspect.signature(make_params).parameters if name != "plant_params")
-
-
-def _when(flag: Any, rule: Callable[[Any], Any], value: Any, xp: Any) -> Any:
-    # ``rule(value)`` where ``flag`` holds. A rule is the identity on what it need not change, so
-    # under tracing (no concrete flag) it is simply applied.
-    if not xp.eager:
-        return rule(value)
-    return rule(value) if flag else value
 
 
 def _check_initial_state(x0: Any, n: int, limit: float) -> np.ndarray:

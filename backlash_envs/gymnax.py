@@ -61,7 +61,8 @@ def _full(like: Any, value: Any, dtype: type = float) -> Any:
     return jnp.full(jnp.shape(like), value, dtype=kind)
 
 
-def _stack(entries: list[Any]) -> Any:
+def _stack(entries: list[Any], dtype: Any = np.float64) -> Any:
+    # In the state's float (JAX's default unless x64 is on), whatever ``dtype`` asks: the core casts after.
     return jnp.stack(jnp.broadcast_arrays(*(jnp.asarray(entry, dtype=_float()) for entry in entries)), axis=-1)
 
 
