@@ -444,7 +444,7 @@ def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np
         # Nothing can have left the space (a diverged state was clipped by the step): no clip.
         return xp.stack(entries, np.float32), kept
     # A diverged state was clipped by the step; noise and the encoder's rounding may still cross the bound.
-    obs = xp.clip(xp.nan_to_num(xp.stack(entries, np.float64)), params.obs_low, params.obs_high)
+    obs = xp.clip(xp.nan_to_num(xp.stack(entries)), params.obs_low, params.obs_high)
     return obs.astype(np.float32), kept
 
 
