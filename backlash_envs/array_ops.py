@@ -85,22 +85,13 @@ SCALAR = SimpleNamespace(
     errstate=lambda: _NO_ERRSTATE,
 )
 
+#: The names an array module offers as they are (NumPy's and ``jax.numpy``'s alike), taken from it by name.
+ARRAY_NAMES = ("exp", "sin", "cos", "tanh", "sqrt", "abs", "minimum", "maximum", "floor", "where", "logical_not", "any", "clip", "nan_to_num")
+
+
 #: NumPy with the core's names (:data:`SCALAR`'s list): the batched env's namespace.
 NUMPY = SimpleNamespace(
-    exp=np.exp,
-    sin=np.sin,
-    cos=np.cos,
-    tanh=np.tanh,
-    sqrt=np.sqrt,
-    abs=np.abs,
-    minimum=np.minimum,
-    maximum=np.maximum,
-    floor=np.floor,
-    where=np.where,
-    logical_not=np.logical_not,
-    any=np.any,
-    clip=np.clip,
-    nan_to_num=np.nan_to_num,
+    **{name: getattr(np, name) for name in ARRAY_NAMES},
     eager=True,
     full=_full_numpy,
     component=np.asarray,
@@ -113,4 +104,4 @@ NUMPY = SimpleNamespace(
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.
 FLOAT_ERRORS = (OverflowError, ValueError, ZeroDivisionError)
 
-__all__ = ["SCALAR", "NUMPY", "FLOAT_ERRORS", "np"]
+__all__ = ["SCALAR", "NUMPY", "ARRAY_NAMES", "FLOAT_ERRORS", "np"]

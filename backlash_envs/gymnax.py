@@ -40,6 +40,7 @@ import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from backlash_envs import core
+from backlash_envs.array_ops import ARRAY_NAMES
 from backlash_envs.plants import CustomPlant
 from backlash_envs.references import CallableReference, PointToPoint
 from backlash_envs.registration import registered_kwargs
@@ -68,20 +69,7 @@ def _stack(entries: list[Any], dtype: Any = np.float64) -> Any:
 
 #: ``jax.numpy`` with the core's names (:mod:`backlash_envs.array_ops`).
 JAX = SimpleNamespace(
-    exp=jnp.exp,
-    sin=jnp.sin,
-    cos=jnp.cos,
-    tanh=jnp.tanh,
-    sqrt=jnp.sqrt,
-    abs=jnp.abs,
-    minimum=jnp.minimum,
-    maximum=jnp.maximum,
-    floor=jnp.floor,
-    where=jnp.where,
-    logical_not=jnp.logical_not,
-    any=jnp.any,
-    clip=jnp.clip,
-    nan_to_num=jnp.nan_to_num,
+    **{name: getattr(jnp, name) for name in ARRAY_NAMES},
     eager=False,
     full=_full,
     component=lambda value: jnp.asarray(value, dtype=_float()),

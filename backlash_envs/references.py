@@ -83,11 +83,12 @@ class Sine(Reference):
         self.offset = check_finite("offset", offset)
 
     def derivatives(self, t: Any, order: int, xp: Any = np) -> list[Any]:
-        angle = self.frequency * t + self.phase
+        amplitude, frequency = self.amplitude, self.frequency
+        angle = frequency * t + self.phase
         sin, cos = xp.sin(angle), xp.cos(angle)
         # d^k/dt^k sin(w t + p) = w^k sin(w t + p + k pi/2): the cycle sin, cos, -sin, -cos.
         cycle = (sin, cos, -sin, -cos)
-        values = [self.amplitude * self.frequency**k * cycle[k % 4] for k in range(order + 1)]
+        values = [amplitude * frequency**k * cycle[k % 4] for k in range(order + 1)]
         values[0] = values[0] + self.offset
         return values
 
