@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import warnings
 from collections.abc import Callable
 from typing import Any
@@ -184,6 +185,9 @@ def check_policy_name(name: str) -> str:
     :raises ValueError: listing the valid names otherwise.
     """
     if name not in POLICY_NAMES and isinstance(name, str):
+        near = difflib.get_close_matches(name, POLICY_NAMES, n=1)
+        if near:  # a typo of a baseline's name: the baseline, not a learned agent
+            raise ValueError(f"unknown policy {name!r}; did you mean {near[0]!r}? (baselines: {', '.join(POLICY_NAMES)})")
         raise ValueError(
             f"unknown policy {name!r}; baselines: {', '.join(POLICY_NAMES)} "
             f"(a learned agent such as sac or ppo is loaded with agents.load_pretrained({name!r}, env_id, seed=0))"
