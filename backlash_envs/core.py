@@ -146,11 +146,6 @@ class EnvState:
     line: list[Any]
     scenario: Scenario
 
-    @property
-    def time(self) -> Any:
-        """The step count, under gymnax's name for it."""
-        return self.steps
-
 
 class ParamsView:
     """The fields of a front end's ``params`` (:class:`EnvParams`) as its own attributes
@@ -494,30 +489,24 @@ def read_action(params: EnvParams, action: Any, size: int | None = None) -> Any:
     :raises ValueError: on a wrong shape or a non-finite action.
     """
     bound = params.v_max
-    if size is None:
-        if type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
-            v = float(action[0])
-            if math.isfinite(v):  # the hot path of a single env
-                return min(max(v, -bound), bound)
-        try:
-            array = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"action must be a finite number of shape (1,), got {action!r}") from error
-        if array.shape not in ((1,), ()):
-            raise ValueError(f"action must have shape (1,), got shape {array.shape}")
-        v = float(array.reshape(-1)[0])
-        if not math.isfinite(v):
-            raise ValueError(f"action must be finite, got {v!r}")
-        return min(max(v, -bound), bound)
+    single = size is None
+    if single and type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
+        v = float(action[0])
+        if math.isfinite(v):  # the hot path of a single env
+            return min(max(v, -bound), bound)
+    # One env: "action", shape (1,) or a number; a batch: "actions", shape (size, 1) or (size,).
+    what, shown, shapes = ("action", "(1,)", ((1,), ())) if single else ("actions", f"({size}, 1)", ((size, 1), (size,)))
     try:
         array = np.asarray(action, dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"actions must be finite numbers of shape ({size}, 1), got {action!r}") from error
-    if array.shape not in ((size, 1), (size,)):
-        raise ValueError(f"actions must have shape ({size}, 1), got shape {array.shape}")
-    if not np.isfinite(array).all():
-        raise ValueError("actions must be finite")
-    return np.clip(array.reshape(size), -bound, bound)
+        numbers = "a finite number" if single else "finite numbers"
+        raise ValueError(f"{what} must be {numbers} of shape {shown}, got {action!r}") from error
+    if array.shape not in shapes:
+        raise ValueError(f"{what} must have shape {shown}, got shape {array.shape}")
+    values = array.reshape(-1)
+    if not np.isfinite(values).all():
+        raise ValueError(f"{what} must be finite" + (f", got {float(values[0])!r}" if single else ""))
+    return min(max(float(values[0]), -bound), bound) if single else np.clip(values, -bound, bound)
 
 
 def check_keywords(plant: Any, params: Mapping[str, Any]) -> None:

@@ -16,8 +16,8 @@ convention, a 5-tuple, which those loops unpack (gymnax 1.0 added ``truncated`` 
   ``jax.config.update("jax_enable_x64", True)``, under which an episode from the nominal start
   reproduces the NumPy env's under the same actions to 1e-6 relative (``tests/test_core.py``).
 - **Random numbers.** They follow JAX's keys, not NumPy's generators, in the core's documented
-  order: ``reset`` splits its key in two, one for the scenario (split once more for every uniform
-  draw of :func:`~backlash_envs.core.draw_scenario`) and one for the observation's noise; ``step``
+  order: ``reset`` splits its key in two, one for the scenario (folded with the draw's index for
+  every uniform draw of :func:`~backlash_envs.core.draw_scenario`) and one for the observation's noise; ``step``
   splits its key into the step's (its noise) and the reset's. The draws follow the same
   distributions as the NumPy env's, not the same numbers.
 - **Not under JAX.** A :class:`~backlash_envs.plants.CustomPlant` (its ``f`` is NumPy code), a
@@ -88,17 +88,14 @@ jax.tree_util.register_pytree_node(core.EnvParams, lambda params: ((), params), 
 
 class KeySampler:
     """NumPy's ``uniform(low, high, size=None)`` on a JAX key, so that the core's draws
-    (:func:`~backlash_envs.core.draw_scenario`) run unchanged under JAX: the ``count`` uniforms on
-    [0, 1) of one call of the key (one draw of the generator, however many numbers) are handed out
-    in order and scaled to each call's bounds.
+    (:func:`~backlash_envs.core.draw_scenario`) run unchanged under JAX: the ``i``-th call draws
+    from ``fold_in(key, i)``.
 
     :param key: the key to draw from.
-    :param count: how many numbers the draws take (:func:`draw_count`).
     """
 
-    def __init__(self, key: Any, count: int) -> None:
-        self._unit = jax.random.uniform(key, (count,), dtype=_float())
-        self._used = 0
+    def __init__(self, key: Any) -> None:
+        self._key, self._calls = key, 0
 
     def uniform(self, low: Any = 0.0, high: Any = 1.0, size: Any = None) -> Any:
         """Uniform draws on ``[low, high)``, of the shape of ``low`` and ``high`` (or ``size``).
@@ -106,41 +103,11 @@ class KeySampler:
         :param low: lower bound(s).
         :param high: upper bound(s).
         :param size: the shape, if not the bounds'.
-        :raises ValueError: when the draws take more numbers than ``count``.
         """
         low, high = jnp.asarray(low, dtype=_float()), jnp.asarray(high, dtype=_float())
         shape = jnp.broadcast_shapes(low.shape, high.shape) if size is None else tuple(np.atleast_1d(size))
-        take = int(np.prod(shape, dtype=int))
-        if self._used + take > self._unit.shape[0]:
-            raise ValueError(f"the draws take more than the {self._unit.shape[0]} numbers counted")
-        unit = self._unit[self._used : self._used + take].reshape(shape)
-        self._used += take
-        return low + (high - low) * unit
-
-
-class _Counter:
-    # NumPy's uniform that only counts the numbers asked for.
-    def __init__(self) -> None:
-        self.count = 0
-
-    def uniform(self, low: Any = 0.0, high: Any = 1.0, size: Any = None) -> Any:
-        values = np.broadcast_arrays(np.asarray(low, dtype=np.float64), np.asarray(high, dtype=np.float64))[0] if size is None else np.zeros(size)
-        self.count += values.size
-        return values if values.ndim else float(values)
-
-
-def draw_count(params: core.EnvParams) -> int:
-    """How many uniform numbers a scenario of ``params`` draws.
-
-    :param params: the env's parameters.
-    """
-    counter = _Counter()
-    core.draw_scenario(params, counter, SCALAR_VALUES)
-    return counter.count
-
-
-#: The namespace the count's draws pass through (their values are not used).
-SCALAR_VALUES = SimpleNamespace(component=lambda value: value)
+        key, self._calls = jax.random.fold_in(self._key, self._calls), self._calls + 1
+        return jax.random.uniform(key, shape, dtype=_float(), minval=low, maxval=high)
 
 
 @dataclass(frozen=True)
@@ -237,7 +204,7 @@ class BacklashGymnaxEnv:
         :param params: the env's parameters.
         """
         key_scenario, key_noise = jax.random.split(key)
-        scenario = core.draw_scenario(params, KeySampler(key_scenario, draw_count(params)), JAX)
+        scenario = core.draw_scenario(params, KeySampler(key_scenario), JAX)
         state = core.start(params, scenario, jnp.zeros((), dtype=_float()), JAX)
         return core.observe(params, state, _noise(key_noise, params), JAX)
 

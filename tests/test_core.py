@@ -260,3 +260,12 @@ def test_a_state_starts_with_the_true_initial_error_as_its_last_error():
     params = core.make_params(plant="robot_arm", reference={"kind": "sine", "phase": 1.0})
     state = core.start(params, core.nominal_scenario(params), 0.0, SCALAR)
     assert state.last_e == 0.3 - np.sin(1.0) and state.ref[0] == np.sin(1.0)
+
+
+def test_a_batch_of_actions_that_are_not_numbers_gets_the_batchs_one_line_message():
+    batch = BacklashTrackingVectorEnv(num_envs=2)
+    batch.reset(seed=0)
+    with pytest.raises(ValueError, match=r"^actions must be finite numbers of shape \(2, 1\), got 'a'$"):
+        batch.step("a")
+    with pytest.raises(ValueError, match=r"^actions must be finite$"):
+        batch.step(np.array([[1.0], [np.inf]]))
