@@ -7,6 +7,7 @@ The single env (:class:`~backlash_envs.tracking_env.BacklashTrackingEnv`), the b
 
 - :class:`EnvParams` (:func:`make_params`): everything the keywords fix, checked once.
 - :func:`draw_scenario`: an episode's random draws, in one documented order.
+- :func:`episode_plant`: the plant an episode integrates (its drawn coefficients, its friction).
 - :func:`start`: the state at ``t = 0`` of a scenario.
 - :func:`advance`: one control period: the history, the delay, the wear, the backlash, the load,
   RK4 and the divergence check, the reward, termination and truncation.
@@ -20,9 +21,14 @@ arrays (one env under ``vmap``); :mod:`backlash_envs.array_ops` lists what each 
 The order of the random draws, from the generator the front end passes (NumPy's ``Generator``, or
 a JAX key split once per draw): at each reset, with ``randomize``, ``m_l, m_r, b_l, b_r``, the ``n``
 initial states, then the reference's parameters in its family's order
-(:meth:`~backlash_envs.randomization.DomainRandomization.draw`); then the load's parameters in its
-kind's order; then the wear rate. With ``observation_noise``, every observation then draws ``n``
-standard normals, one per state.
+(:meth:`~backlash_envs.randomization.DomainRandomization.draw`), then the plant's coefficients that
+have ranges, in the plant's order; then the load's parameters in its kind's order; then the wear
+rate; then the friction's parameters that have ranges. With ``observation_noise``, every
+observation then draws ``n`` standard normals, one per state.
+
+An episode's plant (:func:`episode_plant`) is the nominal one (``params.plant``, the keywords') with
+the scenario's drawn coefficients and its load friction: what the env integrates, and what no
+non-privileged policy is told.
 """
 
 from __future__ import annotations
@@ -47,6 +53,7 @@ from backlash_envs.references import Reference, make_reference
 from backlash_envs.rewards import TrackingReward
 from backlash_envs.variants.delay import InputDelay
 from backlash_envs.variants.disturbance import LoadDisturbance
+from backlash_envs.variants.friction import FrictionalPlant, LoadFriction
 from backlash_envs.variants.quantization import check_quantization, quantize
 from backlash_envs.variants.wear import BacklashWear
 
@@ -76,6 +83,7 @@ class EnvParams:
     disturbance: LoadDisturbance | None
     quantization: float
     wear: BacklashWear
+    friction: LoadFriction | None
     reward_fn: TrackingReward
     randomization: DomainRandomization | None
     obs_names: tuple[str, ...]
@@ -106,6 +114,8 @@ class Scenario:
     :param reference: the reference's parameters, every one of its family's; empty when none is drawn.
     :param load: the load's parameters (empty without ``disturbance``).
     :param wear_rate: the wear's relative rate per second (0 without ``backlash_drift``).
+    :param plant: the plant's drawn coefficients (empty when ``randomize`` draws none): the episode's truth.
+    :param friction: the load friction's parameters (empty without ``friction``).
     """
 
     backlash: dict[str, Any]
@@ -113,6 +123,8 @@ class Scenario:
     reference: dict[str, Any]
     load: dict[str, Any]
     wear_rate: Any
+    plant: dict[str, Any]
+    friction: dict[str, Any]
 
 
 @dataclass(slots=True)
@@ -153,7 +165,7 @@ class ParamsView:
     batched env alike."""
 
     params: EnvParams
-    plant = property(attrgetter("params.plant"), doc="The plant.")
+    plant = property(attrgetter("params.plant"), doc="The nominal plant (the keywords'; an episode's may be drawn: ``episode_plant``).")
     nominal_backlash = property(attrgetter("params.nominal_backlash"), doc="The nominal actuator (the keywords').")
     nominal_reference = property(attrgetter("params.nominal_reference"), doc="The nominal reference.")
     dt = property(attrgetter("params.dt"), doc="The control period, s.")
@@ -172,6 +184,9 @@ class ParamsView:
     )
     quantization = property(attrgetter("params.quantization"), doc="The encoder's resolution (0: off).")
     wear = property(attrgetter("params.wear"), doc="The wear (:class:`~backlash_envs.variants.wear.BacklashWear`).")
+    friction = property(
+        attrgetter("params.friction"), doc="The load friction (:class:`~backlash_envs.variants.friction.LoadFriction`), or ``None``."
+    )
     reward_fn = property(attrgetter("params.reward_fn"), doc="The reward.")
     randomization = property(attrgetter("params.randomization"), doc="The scenario ranges, or ``None``.")
 
@@ -193,6 +208,7 @@ def make_params(
     disturbance: str | Mapping[str, Any] | None = None,
     quantization: float = 0.0,
     backlash_drift: float | tuple[float, float] = 0.0,
+    friction: Mapping[str, Any] | None = None,
     reward: TrackingReward | Mapping[str, float] | None = None,
     randomize: bool | Mapping[str, Any] | None = None,
     **plant_params: float,
@@ -224,7 +240,12 @@ def make_params(
     q = check_quantization(quantization)
     wear = BacklashWear(backlash_drift)
     reward_fn = TrackingReward.from_spec(reward)
-    randomization = None if not randomize else DomainRandomization(randomize, nominal_backlash, nominal_x0, nominal_reference)
+    randomization = None if not randomize else DomainRandomization(randomize, nominal_backlash, nominal_x0, nominal_reference, plant)
+    load_friction = None if friction is None else LoadFriction(friction, plant.TYPICAL_INPUT)
+    if load_friction is not None:
+        drawn = [] if randomization is None else [{key: end} for key, bounds in randomization.plant.items() for end in bounds]
+        gain = max(abs(float(plant.with_coefficients(**values).load_gain)) for values in [{}, *drawn])
+        load_friction.check_stiffness(gain, dt / substeps)
     v_bound = nominal_backlash.v_bound if randomization is None else randomization.v_bound()
     if v_max_checked > v_bound:
         raise ValueError(f"v_max must be in (0, |v*|] = (0, {v_bound:.6g}] (Assumption 1 for every backlash allowed), got {v_max!r}")
@@ -251,6 +272,7 @@ def make_params(
         disturbance=load,
         quantization=q,
         wear=wear,
+        friction=load_friction,
         reward_fn=reward_fn,
         randomization=randomization,
         obs_names=tuple(names),
@@ -290,10 +312,13 @@ def draw_scenario(params: EnvParams, rng: Any, xp: Any) -> Scenario:
     backlash: Mapping[str, Any] = params.nominal_backlash.as_dict()
     x0: Any = params.nominal_x0
     reference: Mapping[str, Any] = {}
+    plant: Mapping[str, Any] = {}
     if params.randomization is not None:
         backlash, x0, reference = params.randomization.draw(rng)
+        plant = params.randomization.draw_plant(rng)
     load = {} if params.disturbance is None else params.disturbance.draw(rng)
     wear_rate = params.wear.draw(rng)  # without wear, its spec is the number 0.0: nothing is drawn
+    friction = {} if params.friction is None else params.friction.draw(rng)
     as_value = xp.component
     return Scenario(
         backlash={key: as_value(value) for key, value in backlash.items()},
@@ -301,6 +326,8 @@ def draw_scenario(params: EnvParams, rng: Any, xp: Any) -> Scenario:
         reference={key: as_value(value) for key, value in reference.items()},
         load={key: as_value(value) for key, value in load.items()},
         wear_rate=as_value(wear_rate),
+        plant={key: as_value(value) for key, value in plant.items()},
+        friction={key: as_value(value) for key, value in friction.items()},
     )
 
 
@@ -313,7 +340,11 @@ def nominal_scenario(params: EnvParams) -> Scenario:
     randomization, load = params.randomization, params.disturbance
     reference = params.nominal_reference.params() if randomization is not None and randomization.reference else {}
     loads = {} if load is None else {key: value[0] if isinstance(value, tuple) else value for key, value in load.spec.items()}
-    return Scenario(params.nominal_backlash.as_dict(), params.nominal_x0, {k: float(v) for k, v in reference.items()}, loads, 0.0)
+    coefficients = params.plant.coefficients()
+    plant = {} if randomization is None else {key: coefficients[key] for key in randomization.plant}
+    friction = {} if params.friction is None else params.friction.nominal()
+    reference_values = {k: float(v) for k, v in reference.items()}
+    return Scenario(params.nominal_backlash.as_dict(), params.nominal_x0, reference_values, loads, 0.0, plant, friction)
 
 
 def episode_reference(params: EnvParams, scenario: Scenario) -> Reference:
@@ -329,6 +360,25 @@ def episode_reference(params: EnvParams, scenario: Scenario) -> Reference:
         # Built once per scenario (a scenario is never changed), so every step and reader shares it.
         built = params.nominal_reference.with_params(**scenario.reference)
         object.__setattr__(scenario, "_reference", built)
+    return built
+
+
+def episode_plant(params: EnvParams, scenario: Scenario) -> StrictFeedbackPlant:
+    """The plant the episode integrates: the nominal one with the scenario's drawn coefficients and
+    its load friction (the nominal plant itself when the scenario has neither).
+
+    :param params: the env's parameters.
+    :param scenario: the episode's draws.
+    """
+    if not scenario.plant and not scenario.friction:
+        return params.plant
+    built = scenario.__dict__.get("_plant")
+    if built is None:
+        # Built once per scenario, as its reference is.
+        built = params.plant.with_coefficients(**scenario.plant) if scenario.plant else params.plant
+        if scenario.friction:
+            built = FrictionalPlant(built, scenario.friction)
+        object.__setattr__(scenario, "_plant", built)
     return built
 
 
@@ -377,7 +427,8 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
     :param xp: the array namespace.
     :return: the new state, the reward, terminated and truncated.
     """
-    scenario, plant, limit, dt = state.scenario, params.plant, params.x_limit, params.dt
+    scenario, limit, dt = state.scenario, params.x_limit, params.dt
+    plant = episode_plant(params, scenario)
     lags_e, lags_v, v_in, line = state.lags_e, state.lags_v, v, state.line
     if params.history:
         lags_e, lags_v = (state.last_e, *lags_e[:-1]), (state.v, *lags_v[:-1])
@@ -465,7 +516,7 @@ def info(params: EnvParams, state: EnvState, xp: Any) -> dict[str, Any]:
 def privileged_state(params: EnvParams, state: EnvState) -> dict[str, Any]:
     """What only a privileged controller may read (none of it is in the observation by default):
     the true state ``x``, the actuator's output ``u``, the time ``t``, the episode's backlash
-    parameters and its reference.
+    parameters, its reference, its plant's coefficients and its load friction's parameters.
 
     :param params: the env's parameters.
     :param state: the state.
@@ -476,6 +527,8 @@ def privileged_state(params: EnvParams, state: EnvState) -> dict[str, Any]:
         "t": state.steps * params.dt,
         "backlash": dict(state.scenario.backlash),
         "reference": episode_reference(params, state.scenario),
+        "plant": {**params.plant.coefficients(), **state.scenario.plant},
+        "friction": dict(state.scenario.friction),
     }
 
 

@@ -7,24 +7,67 @@ so one implementation serves the single env (``xp=SCALAR``) and the batched env 
 
 from __future__ import annotations
 
+import copy
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
-from backlash_envs.checks import check_int_at_least, check_positive
+from backlash_envs.checks import check_finite, check_int_at_least, check_positive
 
 State = Sequence[Any]
 
 
 class StrictFeedbackPlant(ABC):
-    """Base of the plants: subclasses set :attr:`n` and implement :meth:`derivatives`."""
+    """Base of the plants: subclasses set :attr:`n` and implement :meth:`derivatives`.
+
+    A plant's physical coefficients (:attr:`COEFFICIENTS`) are its constructor's keywords and its
+    attributes; :meth:`with_coefficients` gives the plant with other values, unchecked, so that a
+    scenario's draws (floats, arrays over a batch, JAX or CasADi values) run through the same code.
+    """
 
     #: Number of states.
     n: int
     #: Gain ``g > 0`` of the input in the last equation (1 for the paper's form).
     input_gain: float = 1.0
+    #: The physical coefficients, by keyword: what ``randomize`` may draw and a model may get wrong.
+    COEFFICIENTS: ClassVar[tuple[str, ...]] = ()
+    #: The coefficients that may take either sign (the others must be > 0).
+    SIGNED: ClassVar[tuple[str, ...]] = ()
+    #: The coefficients that constants of nature fix (gravity), which the model-error split leaves exact.
+    KNOWN: ClassVar[tuple[str, ...]] = ()
+    #: The size of the input the plant's task typically needs, a load friction's levels may be read
+    #: relative to it: for the paper's plants, the median ``|u|`` of ``nmpc`` on the validation list, rounded.
+    TYPICAL_INPUT: ClassVar[float] = 1.0
+    #: The state a load friction opposes, and whose equation it enters (the load's velocity).
+    load_index: int = -1
+
+    def coefficients(self) -> dict[str, Any]:
+        """The physical coefficients' values, by keyword."""
+        return {name: getattr(self, name) for name in self.COEFFICIENTS}
+
+    def with_coefficients(self, **values: Any) -> StrictFeedbackPlant:
+        """This plant with the coefficients ``values`` (floats, or arrays over envs), unchecked.
+
+        :param values: coefficients of :attr:`COEFFICIENTS`.
+        :raises ValueError: on a name that is not one of them.
+        """
+        unknown = sorted(set(values) - set(self.COEFFICIENTS))
+        if unknown:
+            raise ValueError(f"{type(self).__name__} has no coefficients {unknown}; its coefficients: {list(self.COEFFICIENTS)}")
+        plant = copy.copy(self)
+        vars(plant).update(values)
+        plant._derive()
+        return plant
+
+    def _derive(self) -> None:
+        """Compute the constants the derivatives read from the coefficients (none by default)."""
+
+    @property
+    def load_gain(self) -> Any:
+        """The gain of a load's force in its velocity's equation (``1 / J`` for the arms; ``g`` by default)."""
+        return self.input_gain
 
     @abstractmethod
     def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
@@ -41,21 +84,38 @@ class StrictFeedbackPlant(ABC):
 
 
 class Example1(StrictFeedbackPlant):
-    """Example 1 (56), in the transcription's reading that keeps both fractions in printed order:
+    """Example 1 (56), in the transcription's reading that keeps both fractions in printed order,
+    its printed coefficients as keywords (the paper's values by default):
 
-    ``x_1' = x_2 + 0.1 x_1 exp(-0.5 x_1^2) cos(x_1) + x_1^3 / (1 + x_1^2)``,
-    ``x_2' = u + x_2 sin(x_1^4 sin(x_2) / (1 + x_1^2)) + 0.2 / (1 + x_1^2)``.
+    ``x_1' = x_2 + c_1 x_1 exp(-c_2 x_1^2) cos(x_1) + c_3 x_1^3 / (1 + x_1^2)``,
+    ``x_2' = g u + c_4 x_2 sin(x_1^4 sin(x_2) / (1 + x_1^2)) + c_5 / (1 + x_1^2)``.
+
+    :param c_1: 0.1 in (56).
+    :param c_2: 0.5, the exponent's rate, > 0.
+    :param c_3: 1, the cubic fraction's.
+    :param c_4: 1, the sine term's.
+    :param c_5: 0.2, the offset's.
+    :param input_gain: ``g`` of the input, > 0 (1 in the paper's form).
     """
 
     n = 2
+    COEFFICIENTS = ("c_1", "c_2", "c_3", "c_4", "c_5", "input_gain")
+    SIGNED = ("c_1", "c_3", "c_4", "c_5")
+    TYPICAL_INPUT = 1.0  # measured 0.82
+
+    def __init__(
+        self, c_1: float = 0.1, c_2: float = 0.5, c_3: float = 1.0, c_4: float = 1.0, c_5: float = 0.2, input_gain: float = 1.0
+    ) -> None:
+        self.c_1, self.c_3, self.c_4, self.c_5 = (check_finite(name, value) for name, value in zip(("c_1", "c_3", "c_4", "c_5"), (c_1, c_3, c_4, c_5)))
+        self.c_2, self.input_gain = check_positive("c_2", c_2), check_positive("input_gain", input_gain)
 
     def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
         x1, x2 = x[0], x[1]
         x1_sq = x1 * x1
         inverse = 1.0 / (1.0 + x1_sq)
         # (56), written out: this is the env's hot path.
-        dx1 = x2 + 0.1 * x1 * xp.exp(-0.5 * x1_sq) * xp.cos(x1) + x1_sq * x1 * inverse
-        dx2 = u + x2 * xp.sin(x1_sq * x1_sq * xp.sin(x2) * inverse) + 0.2 * inverse
+        dx1 = x2 + self.c_1 * x1 * xp.exp(-self.c_2 * x1_sq) * xp.cos(x1) + self.c_3 * x1_sq * x1 * inverse
+        dx2 = self.input_gain * u + self.c_4 * x2 * xp.sin(x1_sq * x1_sq * xp.sin(x2) * inverse) + self.c_5 * inverse
         return [dx1, dx2]
 
     def default_x0(self) -> np.ndarray:
@@ -73,13 +133,24 @@ class RobotArm(StrictFeedbackPlant):
     """
 
     n = 2
+    COEFFICIENTS = ("J", "D", "M", "l", "g")
+    KNOWN = ("g",)
+    TYPICAL_INPUT = 10.0  # measured 10.9
+    load_index = 1
 
     def __init__(self, J: float = 1.0, D: float = 2.0, M: float = 2.0, l: float = 1.0, g: float = 9.8) -> None:
         self.J, self.D = check_positive("J", J), check_positive("D", D)
         self.M, self.l, self.g = check_positive("M", M), check_positive("l", l), check_positive("g", g)
+        RobotArm._derive(self)
+
+    def _derive(self) -> None:
         self.input_gain = 1.0 / self.J
         self._gravity = self.M * self.g * self.l / self.J
         self._damping = self.D / self.J
+
+    @property
+    def load_gain(self) -> Any:
+        return 1.0 / self.J
 
     def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
         # (58) divided by J: q'' = (u - D q' - M g l sin q) / J.
@@ -119,6 +190,8 @@ class MotorArm(RobotArm):
     """
 
     n = 3  # the link of RobotArm (its constants checked there) and the armature's current
+    COEFFICIENTS = ("J", "D", "M", "l", "g", "K_t", "K_b", "L", "R")
+    TYPICAL_INPUT = 15.0  # measured 14.8
 
     def __init__(
         self,
@@ -135,6 +208,10 @@ class MotorArm(RobotArm):
         super().__init__(J, D, M, l, g)
         self.K_t, self.K_b = check_positive("K_t", K_t), check_positive("K_b", K_b)
         self.L, self.R = check_positive("L", L), check_positive("R", R)
+        MotorArm._derive(self)
+
+    def _derive(self) -> None:
+        RobotArm._derive(self)
         self.input_gain = self.K_t / (self.J * self.L)
         self._resistive = self.R / self.L
         self._back_emf = self.K_t * self.K_b / (self.J * self.L)
@@ -161,6 +238,8 @@ class CustomPlant(StrictFeedbackPlant):
     :param x0: default initial state (zeros if not given).
     :raises ValueError: if ``f`` does not return ``n`` finite values at ``x = 0``.
     """
+
+    COEFFICIENTS = ("input_gain",)
 
     def __init__(
         self,

@@ -1,11 +1,16 @@
-"""Domain randomisation: ranges for the backlash, the initial state and the reference's parameters,
-drawn at reset from the env's own generator.
+"""Domain randomisation: ranges for the backlash, the initial state, the reference's parameters and
+the plant's physical coefficients, drawn at reset from the env's own generator.
 
 A range is ``(low, high)``, or relative to the env's nominal value: ``("scale", low, high)`` (a
 factor), ``("shift", low, high)`` (added) or, for ``m_r`` only, ``("ratio", low, high)`` (times
 ``m_l``). The reference's parameters are those its family names (:attr:`Reference.RANDOMIZABLE
 <backlash_envs.references.Reference.RANDOMIZABLE>`: a sine's amplitude, frequency, phase and
-offset; a point-to-point move's amplitude, move time, dwell and offset; ...).
+offset; a point-to-point move's amplitude, move time, dwell and offset; ...). The plant's are its
+:attr:`~backlash_envs.plants.StrictFeedbackPlant.COEFFICIENTS` (the arm's ``J, D, M, l, g``; ...):
+the env's keywords stay the *nominal* plant, which the policies are told, and the drawn values are
+the episode's truth. The key ``plant`` takes one relative range for every coefficient at once (each
+drawn independently) but those that constants of nature fix (:attr:`~backlash_envs.plants.StrictFeedbackPlant.KNOWN`,
+gravity) and those given their own range.
 """
 
 from __future__ import annotations
@@ -16,7 +21,8 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.actuator import AsymmetricBacklash
-from backlash_envs.checks import check_range
+from backlash_envs.checks import check_positive, check_range
+from backlash_envs.plants import StrictFeedbackPlant
 from backlash_envs.references import REFERENCES, Reference, Sine
 
 BACKLASH_KEYS = ("m_l", "m_r", "b_l", "b_r")
@@ -42,30 +48,48 @@ class DomainRandomization:
     """Uniform ranges over scenario parameters; keys not given keep the env's nominal value.
 
     :param ranges: ``True`` for :data:`DEFAULT_RANGES` (the reference family's own ranges in place of
-        the sine's), or a mapping from ``m_l, m_r, b_l, b_r``, the reference's parameters and ``x0`` to
-        a range (see the module's docstring; ``x0`` takes one for every state or a list of ``n``).
+        the sine's), or a mapping from ``m_l, m_r, b_l, b_r``, the reference's parameters, the plant's
+        coefficients and ``x0`` to a range (see the module's docstring; ``x0`` takes one for every
+        state or a list of ``n``).
     :param backlash: the nominal backlash (for relative ranges).
     :param x0: the nominal initial state.
     :param reference: the nominal reference; its family says which parameters may be drawn.
-    :raises ValueError: on unknown keys, malformed ranges, or ranges that allow an invalid backlash.
+    :param plant: the nominal plant, whose coefficients may be drawn (none without it).
+    :raises ValueError: on unknown keys, malformed ranges, or ranges that allow an invalid backlash or plant.
     """
 
-    def __init__(self, ranges: bool | Mapping[str, Any], backlash: AsymmetricBacklash, x0: np.ndarray, reference: Reference) -> None:
+    def __init__(
+        self,
+        ranges: bool | Mapping[str, Any],
+        backlash: AsymmetricBacklash,
+        x0: np.ndarray,
+        reference: Reference,
+        plant: StrictFeedbackPlant | None = None,
+    ) -> None:
         if ranges is True:
             ranges = default_ranges(reference)
         if not isinstance(ranges, Mapping):
             raise ValueError(f"randomize must be True or a mapping of parameter ranges, got {ranges!r}")
-        unknown = set(ranges) - set(BACKLASH_KEYS) - set(REFERENCE_KEYS) - {"x0"}
+        coefficients = {} if plant is None else plant.coefficients()
+        unknown = set(ranges) - set(BACKLASH_KEYS) - set(REFERENCE_KEYS) - set(coefficients) - {"x0", "plant"}
         if unknown:
-            raise ValueError(f"randomize has unknown keys {sorted(unknown)}; accepted: {list(BACKLASH_KEYS) + ['x0'] + list(REFERENCE_KEYS)}")
+            accepted = list(BACKLASH_KEYS) + ["x0"] + list(REFERENCE_KEYS) + list(coefficients) + ["plant"]
+            raise ValueError(f"randomize has unknown keys {sorted(unknown)}; accepted: {accepted}")
         foreign = sorted(key for key in ranges if key in REFERENCE_KEYS and key not in reference.RANDOMIZABLE)
         if foreign:
             raise ValueError(
                 f"randomize: {type(reference).__name__} has no parameters {foreign} to draw; its parameters: {list(reference.RANDOMIZABLE)}"
             )
-        nominal = {**backlash.as_dict(), **reference.params()}
+        if "plant" in ranges:
+            ranges = _every_coefficient(ranges, plant)
+        nominal = {**backlash.as_dict(), **reference.params(), **coefficients}
         self.backlash = {key: _resolve(key, ranges[key], nominal) for key in BACKLASH_KEYS if key in ranges}
         self.reference = {key: _resolve(key, ranges[key], nominal) for key in reference.RANDOMIZABLE if key in ranges}
+        #: The plant's drawn coefficients' ranges, in its coefficients' order.
+        self.plant = {key: _resolve(key, ranges[key], nominal) for key in coefficients if key in ranges}
+        for key, bounds in self.plant.items():
+            if key not in type(plant).SIGNED:
+                check_positive(f"randomize[{key!r}]'s low end", bounds[0])
         self.x0 = _x0_ranges(ranges.get("x0"), x0)
         self.nominal_backlash, self.nominal_reference = backlash, reference
         # The corner nearest to invalid (smallest slopes and intercept magnitudes) must be a valid backlash.
@@ -99,6 +123,14 @@ class DomainRandomization:
         reference.update({key: rng.uniform(*bounds, size) for key, bounds in self.reference.items()})
         return backlash, x0, reference
 
+    def draw_plant(self, rng: np.random.Generator, size: int | None = None) -> dict[str, Any]:
+        """Draw the plant's coefficients that have ranges, in its coefficients' order (after :meth:`draw`).
+
+        :param rng: the env's generator.
+        :param size: number of scenarios for the batched env.
+        """
+        return {key: rng.uniform(*bounds, size) for key, bounds in self.plant.items()}
+
 
 def default_ranges(reference: Reference) -> dict[str, Any]:
     """The mapping ``randomize=True`` stands for: :data:`DEFAULT_RANGES`, with the reference family's
@@ -108,6 +140,17 @@ def default_ranges(reference: Reference) -> dict[str, Any]:
     """
     ranges = {key: value for key, value in DEFAULT_RANGES.items() if key not in Sine.DEFAULT_RANGES}
     return ranges | type(reference).DEFAULT_RANGES
+
+
+def _every_coefficient(ranges: Mapping[str, Any], plant: StrictFeedbackPlant | None) -> dict[str, Any]:
+    # ``plant``'s one relative range for each coefficient the constants of nature do not fix and no key names.
+    spec = ranges["plant"]
+    if not (isinstance(spec, (tuple, list)) and len(spec) == 3 and spec[0] in ("scale", "shift")):
+        raise ValueError(f"randomize['plant'] must be a relative range ('scale' | 'shift', low, high) for every coefficient, got {spec!r}")
+    if plant is None or not plant.COEFFICIENTS:
+        raise ValueError("randomize['plant']: the plant has no coefficients to draw")
+    every = {key: spec for key in plant.COEFFICIENTS if key not in plant.KNOWN}
+    return every | {key: value for key, value in ranges.items() if key != "plant"}
 
 
 def _resolve(key: str, spec: Any, nominal: Mapping[str, float]) -> tuple[float, float]:

@@ -13,8 +13,10 @@
 Out-of-distribution splits (:data:`OOD_SPLITS`) test where a policy would be relied on and was
 never trained: each draws the training distribution's scenarios (``randomize=True``) but moves one
 axis beyond its training range (a faster reference, a farther start, a wider gap, positioning
-moves, sensor noise, a loop delay, a load, wear, an encoder's resolution), with reset seeds of its
-own spawn key above :data:`HELD_OUT_FLOOR`. No agent trains and no preset or model is selected on
+moves, sensor noise, a loop delay, a load, wear, an encoder's resolution, the plant's coefficients
+off the nominal ones, a load friction), with reset seeds of its own spawn key above
+:data:`HELD_OUT_FLOOR`. The last two put the plant's model in error: every policy but the privileged
+oracle is told only the nominal plant. No agent trains and no preset or model is selected on
 any of them: training uses the ``Randomized`` ids, selection the ``validation`` list.
 
 A suite is versioned: changing its seeds or keywords is a new version, never an edit.
@@ -34,7 +36,7 @@ from backlash_envs.randomization import DEFAULT_RANGES
 BENCHMARK_ENTROPY = 20161106
 #: The out-of-distribution splits: name -> (keywords on top of ``randomize=True``'s distribution,
 #: what moves and by how much, beside the training range). Training: sine 0.5-1.5 rad/s, x0 +-0.5,
-#: intercepts x0.75-1.5, no noise, no delay, no load, no wear, exact states.
+#: intercepts x0.75-1.5, no noise, no delay, no load, no wear, exact states, the nominal plant, no friction.
 OOD_SPLITS: dict[str, tuple[dict[str, Any], str]] = {
     "fast_reference": (
         {"randomize": {**DEFAULT_RANGES, "frequency": (1.5, 2.5)}},
@@ -71,6 +73,16 @@ OOD_SPLITS: dict[str, tuple[dict[str, Any], str]] = {
     "quantization": (
         {"randomize": True, "quantization": 2.0 * np.pi / 4096},
         "states measured to 2 pi / 4096 = 1.5e-3 (train: exact): a 12-bit encoder",
+    ),
+    "plant_mismatch": (
+        {"randomize": {**DEFAULT_RANGES, "plant": ("scale", 0.75, 1.25)}},
+        "every physical coefficient of the plant (not gravity) drawn independently within +-25 % of the nominal one that the "
+        "policies are told (train: exact): a plant identified to a quarter, or a changed payload",
+    ),
+    "friction": (
+        {"randomize": True, "friction": {"coulomb": ("typical", 0.05, 0.15), "viscous": ("typical", 0.02, 0.05)}},
+        "a load friction no model has, Coulomb 5-15 % of the task's typical input plus viscous 2-5 % per unit of velocity "
+        "(train: none): a dry bearing or a seal",
     ),
 }
 #: What each out-of-distribution split moves, by how much, and why that much is plausible.

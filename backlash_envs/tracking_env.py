@@ -95,6 +95,7 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     | ``plant``           | ``"example1"`` / ``"robot_arm"`` / ``"motor_arm"`` | a name or a :class:`~backlash_envs.plants.StrictFeedbackPlant` (e.g. ``CustomPlant(n, f)``) |
     | ``J, D, M, l, g``   | 1, 2, 2, 1, 9.8              | the arm's parameters (``plant="robot_arm"`` or ``"motor_arm"``) |
     | ``K_t, K_b, L, R``  | 1, 1, 1, 1                   | the armature's (``plant="motor_arm"`` only) |
+    | ``c_1 .. c_5, input_gain`` | 0.1, 0.5, 1, 1, 0.2, 1 | Example 1's printed coefficients and input gain (``plant="example1"``) |
     | ``backlash``        | the paper's                  | mapping ``m_l, m_r, b_l, b_r`` or an :class:`~backlash_envs.actuator.AsymmetricBacklash` |
     | ``reference``       | ``sin t``                    | ``"sine"``, ``"sum_of_sines"``, ``"point_to_point"`` (positioning moves with dwell), a mapping with ``kind`` and parameters, a :class:`~backlash_envs.references.Reference`, or a callable ``t -> (y_r, ..., y_r^(n))`` |
     | ``dt``              | 0.01                         | control period, s (> 0) |
@@ -110,14 +111,15 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     | ``disturbance``     | None                         | a load on the last state equation: ``"step"``, ``"sine"`` or ``{"kind": ..., "amplitude": ..., "onset": ...}`` / ``{..., "frequency": ..., "phase": ...}`` (:mod:`~backlash_envs.variants.disturbance`) |
     | ``quantization``    | 0.0                          | ``q >= 0``: the measured states rounded to multiples of ``q`` (an encoder), after ``observation_noise`` |
     | ``backlash_drift``  | 0.0                          | ``r >= 0``: wear, the intercepts growing as ``B (1 + r t)``; controllers keep the nominal inverse |
+    | ``friction``        | None                         | a load friction no model has: ``{"coulomb": ..., "viscous": ..., "static": ..., "stribeck_velocity": ..., "width": ...}`` (:mod:`~backlash_envs.variants.friction`) |
     | ``reward``          | the defaults above           | mapping of ``error_scale, chatter_weight, chatter_scale`` or a :class:`~backlash_envs.rewards.TrackingReward` |
-    | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ranges, absolute ``(low, high)`` or relative ``("scale" / "shift", low, high)`` (:class:`~backlash_envs.randomization.DomainRandomization`); with another reference family, its own parameters' ranges |
+    | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ranges, absolute ``(low, high)`` or relative ``("scale" / "shift", low, high)`` (:class:`~backlash_envs.randomization.DomainRandomization`), also of the plant's coefficients (``{"M": (1.5, 2.5)}``: the episode's true plant, ``env.episode_plant``; the keywords stay the nominal one, which policies are told); with another reference family, its own parameters' ranges |
     | ``render_mode``     | None                         | ``"rgb_array"``: y and y_r, e, v and u, and the u-v loop |
 
     Invalid values raise ``ValueError`` naming the parameter and its accepted range; an unknown
     keyword names itself and the nearest valid one, and a ``backlash`` mapping gives all four keys. The variants
-    (``input_delay``, ``disturbance``, ``quantization``, ``backlash_drift``) are off by default; their
-    numeric parameters (the load's, the drift rate) are numbers or ``(low, high)`` ranges drawn at
+    (``input_delay``, ``disturbance``, ``quantization``, ``backlash_drift``, ``friction``) are off by default; their
+    numeric parameters (the load's, the drift rate, the friction's) are numbers or ``(low, high)`` ranges drawn at
     every reset, after the randomisation's draws; the out-of-distribution splits of
     :mod:`backlash_envs.suites` use them.
 
@@ -126,8 +128,8 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     * v0: initial version (its reward defaults were set to the benchmark's, 0.02 / 0.5 / 1000, and
       the ``Randomized`` ids added, before the first release). Unreleased additions that change no
       existing id's behaviour: the variants ``input_delay``, ``disturbance``, ``quantization``,
-      ``backlash_drift``, the ``point_to_point`` reference, relative randomisation ranges, and
-      ``spec.max_episode_steps``.
+      ``backlash_drift``, ``friction``, the ``point_to_point`` reference, relative randomisation
+      ranges, the plant's coefficients as keywords and randomisation keys, and ``spec.max_episode_steps``.
     """
 
     observation_space: spaces.Box
@@ -154,6 +156,7 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
         disturbance: str | Mapping[str, Any] | None = None,
         quantization: float = 0.0,
         backlash_drift: float | tuple[float, float] = 0.0,
+        friction: Mapping[str, Any] | None = None,
         reward: TrackingReward | Mapping[str, float] | None = None,
         randomize: bool | Mapping[str, Any] | None = None,
         render_mode: str | None = None,
@@ -233,6 +236,12 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     def reference(self) -> Reference:
         """This episode's reference (the nominal one unless ``randomize`` draws its parameters)."""
         return core.episode_reference(self.params, self.state.scenario)
+
+    @property
+    def episode_plant(self) -> StrictFeedbackPlant:
+        """This episode's true plant: the nominal one (``plant``) with the drawn coefficients and the
+        load friction (:func:`backlash_envs.core.episode_plant`). Only the oracle reads it."""
+        return core.episode_plant(self.params, self.state.scenario)
 
     @property
     def episode_steps(self) -> int:

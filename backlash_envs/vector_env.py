@@ -21,6 +21,7 @@ from gymnasium.vector.utils import batch_space
 from backlash_envs import core
 from backlash_envs.array_ops import NUMPY, SCALAR
 from backlash_envs.core import EnvState, ParamsView, Scenario
+from backlash_envs.plants import StrictFeedbackPlant
 from backlash_envs.references import Reference
 
 
@@ -70,6 +71,11 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
     def reference(self) -> Reference:
         """The batch's reference (with parameter arrays over the envs when ``randomize`` draws them)."""
         return core.episode_reference(self.params, self.state.scenario)
+
+    @property
+    def episode_plant(self) -> StrictFeedbackPlant:
+        """The batch's true plant (its drawn coefficients as arrays over the envs, and its friction)."""
+        return core.episode_plant(self.params, self.state.scenario)
 
     @property
     def episode_steps(self) -> np.ndarray:

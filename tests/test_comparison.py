@@ -121,7 +121,7 @@ def test_splits_are_checked_before_anything_runs(tmp_path):
     with pytest.raises(ValueError, match="split"):
         compare([ARM], ["pid"], 1, tmp_path / "never", splits=("tset",))
     assert not (tmp_path / "never").exists()
-    assert make_jobs([ARM], ["pid"], 1, splits=("all",))[0].splits[-1] == "quantization"
+    assert make_jobs([ARM], ["pid"], 1, splits=("all",))[0].splits[-3:] == ("quantization", "plant_mismatch", "friction")
 
 
 def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():

@@ -31,12 +31,15 @@ VARIANTS: dict[str, dict] = {
     "backlash_wear": {"backlash_drift": 0.5},
     "substeps": {"substeps": 3},
     "divergence": {"x_limit": 0.8},
+    "friction": {"friction": {"coulomb": 0.5, "viscous": 0.3, "static": 0.8, "stribeck_velocity": 0.2, "width": 0.05}},
+    "other_plant": {"randomize": {"plant": ("scale", 1.2, 1.2)}},
     "point_to_point": {"reference": "point_to_point", "randomize": True},
     "sensor_noise": {"observation_noise": 0.05},
     "staggered": {"randomize": True, "x_limit": 1.2, "history": 2, "observe_u": True},
     "randomized": {"randomize": True, "disturbance": {"kind": "step", "amplitude": (1.0, 2.0), "onset": (0.0, 0.1)}, "backlash_drift": (0.1, 0.3)},
+    "model_error": {"randomize": {"plant": ("scale", 0.75, 1.25)}, "friction": {"coulomb": (0.2, 0.6), "viscous": (0.0, 0.2)}},
 }
-STOCHASTIC = ("point_to_point", "sensor_noise", "staggered", "randomized")
+STOCHASTIC = ("point_to_point", "sensor_noise", "staggered", "randomized", "model_error")
 STEPS = 60
 
 

@@ -10,6 +10,7 @@ import pytest
 from test_core import STOCHASTIC, TASKS, VARIANTS, actions
 
 import backlash_envs  # noqa: F401
+from backlash_envs.randomization import DEFAULT_RANGES
 
 jax = pytest.importorskip("jax")
 jnp = jax.numpy
@@ -47,7 +48,8 @@ def test_the_gymnax_envs_draws_follow_the_numpy_envs_distribution(env_id):
 
     from backlash_envs import gymnax
 
-    kwargs = VARIANTS["randomized"] | {"observation_noise": 0.05}
+    kwargs = VARIANTS["randomized"] | {"observation_noise": 0.05, "friction": {"coulomb": (0.2, 0.6)}}
+    kwargs["randomize"] = {**DEFAULT_RANGES, "plant": ("scale", 0.75, 1.25)}  # the training distribution's and the plant's
     jax_env, params = gymnax.make(env_id, **kwargs)
     count = 400
     jax_obs, state = jax.vmap(jax_env.reset, in_axes=(0, None))(jax.random.split(jax.random.key(1), count), params)
@@ -59,6 +61,8 @@ def test_the_gymnax_envs_draws_follow_the_numpy_envs_distribution(env_id):
         **{key: (np.asarray(state.scenario.reference[key]), numpy_state.scenario.reference[key]) for key in ("amplitude", "frequency", "phase")},
         **{key: (np.asarray(state.scenario.load[key]), numpy_state.scenario.load[key]) for key in ("amplitude", "onset")},
         "wear": (np.asarray(state.scenario.wear_rate), numpy_state.scenario.wear_rate),
+        **{key: (np.asarray(state.scenario.plant[key]), numpy_state.scenario.plant[key]) for key in params.randomization.plant},
+        "coulomb": (np.asarray(state.scenario.friction["coulomb"]), numpy_state.scenario.friction["coulomb"]),
         "x1": (np.asarray(state.x[0]), numpy_state.x[0]),
         "noisy x1": (np.asarray(jax_obs[:, 0]), obs[:, 0]),
     }

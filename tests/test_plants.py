@@ -116,3 +116,44 @@ def test_a_plant_of_ones_own_starts_at_rest_and_a_custom_f_reads_float_states():
     plant = CustomPlant(2, lambda x: seen.append(x.dtype) or np.zeros(2))
     plant.derivatives([1, 2], 0, SCALAR)  # integer states: f still gets floats
     assert seen[-1] == np.float64
+
+
+def test_example_1s_printed_coefficients_are_keywords_whose_defaults_are_the_papers():
+    x, u = [0.7, -0.4], 3.0
+    np.testing.assert_array_equal(Example1(0.1, 0.5, 1.0, 1.0, 0.2, 1.0).derivatives(x, u, SCALAR), Example1().derivatives(x, u, SCALAR))
+    c = {"c_1": 0.3, "c_2": 0.9, "c_3": -0.5, "c_4": 2.0, "c_5": 0.7, "input_gain": 1.5}
+    x1, x2 = x
+    dx1 = x2 + 0.3 * x1 * np.exp(-0.9 * x1**2) * np.cos(x1) - 0.5 * x1**3 / (1 + x1**2)
+    dx2 = 1.5 * u + 2.0 * x2 * np.sin(x1**4 * np.sin(x2) / (1 + x1**2)) + 0.7 / (1 + x1**2)
+    np.testing.assert_allclose(Example1(**c).derivatives(x, u, SCALAR), [dx1, dx2], rtol=1e-14)
+    assert Example1(**c).coefficients() == c
+    with pytest.raises(ValueError, match=r"^c_2 must be a finite number > 0, got -1.0$"):
+        Example1(c_2=-1.0)
+    with pytest.raises(ValueError, match=r"^c_1 must be a finite number, got nan$"):
+        Example1(c_1=float("nan"))
+
+
+@pytest.mark.parametrize("plant", [Example1(), RobotArm(), MotorArm()], ids=["example1", "robot_arm", "motor_arm"])
+def test_a_plant_with_other_coefficients_is_the_plant_built_with_them(plant):
+    values = {name: 1.3 * value for name, value in plant.coefficients().items()}
+    x, u = [0.7, -0.4, 1.0][: plant.n], 3.0
+    built = type(plant)(**values)
+    changed = plant.with_coefficients(**values)
+    assert changed.coefficients() == values and plant.coefficients() != values  # a new plant; the old one unchanged
+    assert changed.input_gain == built.input_gain and changed.load_gain == built.load_gain
+    np.testing.assert_array_equal(changed.derivatives(x, u, SCALAR), built.derivatives(x, u, SCALAR))
+    # Arrays over a batch: one plant per env.
+    columns = plant.with_coefficients(**{name: np.array([value, 1.3 * value]) for name, value in plant.coefficients().items()})
+    both = np.array(columns.derivatives([np.array([c, c]) for c in x], np.array([u, u]), np))
+    np.testing.assert_allclose(both[:, 0], plant.derivatives(x, u, SCALAR), rtol=1e-14)
+    np.testing.assert_allclose(both[:, 1], built.derivatives(x, u, SCALAR), rtol=1e-14)
+    with pytest.raises(ValueError, match=rf"^{type(plant).__name__} has no coefficients \['zeta'\]; its coefficients: "):
+        plant.with_coefficients(zeta=1.0)
+
+
+def test_a_load_enters_the_velocitys_equation_over_the_inertia():
+    # The arms' load acts on the link (1 / J), also on the drive (not on its armature); Example 1's as its input.
+    assert RobotArm(J=4.0).load_gain == MotorArm(J=4.0, K_t=3.0).load_gain == 0.25
+    assert RobotArm().load_index == MotorArm().load_index == 1
+    assert Example1(input_gain=2.0).load_gain == 2.0 and Example1().load_index % 2 == 1
+    assert RobotArm.KNOWN == MotorArm.KNOWN == ("g",) and Example1.KNOWN == ()

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.plants import Example1, MotorArm, RobotArm
+from backlash_envs.plants import Example1, MotorArm, RobotArm
 from backlash_envs.randomization import DEFAULT_RANGES, DomainRandomization
 from backlash_envs.references import CallableReference, PointToPoint, Sine, SumOfSines, make_reference
 from backlash_envs.suites import DEFAULT_SIZES, HELD_OUT_FLOOR, OOD_SPLITS, make_suite
@@ -323,3 +325,44 @@ def test_initial_state_ranges_are_float64_pairs_and_non_numbers_a_value_error():
     assert draws.x0.dtype == np.float64 and draws.x0.tolist() == [[0.0, 1.0], [0.0, 2.0]]
     with pytest.raises(ValueError, match="could not convert string to float"):
         DomainRandomization({"x0": [("a", "b"), ("c", "d")]}, AsymmetricBacklash(), np.zeros(2), Sine())
+
+
+def test_the_plants_coefficients_are_drawn_within_their_ranges_and_the_keywords_stay_nominal():
+    env = gym.make("backlash_envs/MotorArm-v0", randomize={"M": (1.5, 2.5), "J": ("scale", 0.8, 1.2)}, R=2.0)
+    draws = []
+    for seed in range(40):
+        env.reset(seed=seed)
+        draws.append(env.unwrapped.episode_plant.coefficients())
+        assert env.unwrapped.plant.coefficients() == MotorArm(R=2.0).coefficients()  # the nominal plant, what policies read
+    for key, (low, high) in {"M": (1.5, 2.5), "J": (0.8, 1.2)}.items():
+        values = [draw[key] for draw in draws]
+        assert low <= min(values) < max(values) <= high and len(set(values)) == 40
+    assert {draw["R"] for draw in draws} == {2.0} and {draw["L"] for draw in draws} == {1.0}
+
+
+def test_one_plant_range_draws_every_coefficient_but_gravity_independently():
+    ranges = DomainRandomization({"plant": ("scale", 0.75, 1.25), "D": (5.0, 6.0)}, AsymmetricBacklash(), np.zeros(3), Sine(), MotorArm())
+    assert list(ranges.plant) == ["J", "D", "M", "l", "K_t", "K_b", "L", "R"]  # g is a constant of nature
+    assert ranges.plant["D"] == (5.0, 6.0) and ranges.plant["L"] == (0.75, 1.25) and ranges.plant["M"] == (1.5, 2.5)
+    drawn = ranges.draw_plant(np.random.default_rng(0), size=500)
+    assert abs(np.corrcoef(drawn["J"], drawn["M"])[0, 1]) < 0.15  # independent
+    signed = DomainRandomization({"plant": ("scale", 0.75, 1.25)}, AsymmetricBacklash(), np.zeros(2), Sine(), Example1(c_3=-1.0))
+    assert signed.plant["c_3"] == (-1.25, -0.75) and signed.plant["input_gain"] == (0.75, 1.25)
+
+
+@pytest.mark.parametrize(
+    ("ranges", "message"),
+    [
+        ({"plant": (0.5, 1.5)}, r"^randomize\['plant'\] must be a relative range \('scale' \| 'shift', low, high\) for every coefficient, got \(0.5, 1.5\)$"),
+        ({"J": (-1.0, 1.0)}, r"^randomize\['J'\]'s low end must be a finite number > 0, got -1.0$"),
+        ({"zeta": (0.0, 1.0)}, r"^randomize has unknown keys \['zeta'\]; accepted: .*'J', 'D', 'M', 'l', 'g', 'plant'\]$"),
+    ],
+)
+def test_bad_plant_ranges_are_refused_by_name(ranges, message):
+    with pytest.raises(ValueError, match=message):
+        DomainRandomization(ranges, AsymmetricBacklash(), np.zeros(2), Sine(), RobotArm())
+
+
+def test_a_plant_range_without_a_plant_to_draw_is_refused():
+    with pytest.raises(ValueError, match=r"^randomize\['plant'\]: the plant has no coefficients to draw$"):
+        DomainRandomization({"plant": ("scale", 0.9, 1.1)}, AsymmetricBacklash(), np.zeros(2), Sine())

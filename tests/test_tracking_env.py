@@ -290,12 +290,21 @@ def test_the_privileged_state_is_the_truth_behind_a_noisy_observation():
         obs, _, _, _, info = env.step(np.array([4.0], dtype=np.float32))
     base = env.unwrapped
     truth = base.privileged_state()
-    assert set(truth) == {"x", "u", "t", "backlash", "reference"}
+    assert set(truth) == {"x", "u", "t", "backlash", "reference", "plant", "friction"}
     assert truth["x"] == list(info["x"]) and not np.allclose(obs[:2], truth["x"], atol=1e-3)
     assert truth["u"] == info["u"] and truth["t"] == pytest.approx(0.07)
     # This episode's drawn gap and reference, not the nominal ones.
     assert truth["backlash"] == base.backlash.as_dict() != base.nominal_backlash.as_dict()
     assert truth["reference"] is base.reference and truth["reference"] != base.nominal_reference
+    assert truth["plant"] == base.plant.coefficients() and truth["friction"] == {}  # nothing of the plant drawn
+
+
+def test_the_privileged_state_holds_the_drawn_plant_and_friction():
+    env = gym.make("backlash_envs/RobotArm-v0", randomize={"J": (1.5, 2.0)}, friction={"coulomb": (0.2, 0.4)})
+    env.reset(seed=3)
+    truth = env.unwrapped.privileged_state()
+    assert 1.5 <= truth["plant"]["J"] <= 2.0 and truth["plant"]["M"] == env.unwrapped.plant.M == 2.0
+    assert 0.2 <= truth["friction"]["coulomb"] == truth["friction"]["static"] <= 0.4
 
 
 def test_render_without_a_render_mode_warns_how_to_ask_for_frames():
