@@ -308,3 +308,37 @@ class NMPCConstants:
         if not 0.0 < gain <= 1.0:
             raise ValueError(f"d_gain must be in (0, 1], got {self.d_gain!r}")
         object.__setattr__(self, "d_gain", gain)
+
+
+@dataclass(frozen=True)
+class AdaptiveNMPCConstants(NMPCConstants):
+    """The adaptive nonlinear MPC (:class:`baselines.adaptive_nmpc.AdaptiveNMPC`): the MPC's constants
+    and those of its estimator, an extended Kalman filter on the plant's coefficients and a
+    disturbance on each equation but the first.
+
+    :param prior_spread: the prior's standard deviation of every coefficient, relative to its nominal value, > 0.
+    :param coefficient_drift: the coefficients' random walk per period, relative, >= 0.
+    :param disturbance_drift: the disturbances' random walk per period (units of each state's rate), > 0.
+    :param measurement_std: the standard deviation of a measured state's unexplained change per period, > 0.
+    :param bound: the estimates stay within ``[1 / bound, bound]`` times the nominal values, > 1.
+    """
+
+    prior_spread: float = 0.3
+    coefficient_drift: float = 1.0e-4
+    disturbance_drift: float = 0.5
+    measurement_std: float = 1.0e-3
+    bound: float = 3.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("prior_spread", "disturbance_drift", "measurement_std"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        (drift,) = _per_step("coefficient_drift", self.coefficient_drift)
+        if drift < 0.0:
+            raise ValueError(f"coefficient_drift must be >= 0, got {self.coefficient_drift!r}")
+        object.__setattr__(self, "coefficient_drift", drift)
+        (bound,) = _per_step("bound", self.bound)
+        if bound <= 1.0:
+            raise ValueError(f"bound must be > 1, got {self.bound!r}")
+        object.__setattr__(self, "bound", bound)

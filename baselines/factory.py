@@ -12,7 +12,9 @@ from backlash_envs.checks import check_choice
 from backlash_envs.registration import RANDOMIZED_IDS
 from baselines import presets
 from baselines.classical import PID, Zero
+from baselines.adaptive_nmpc import AdaptiveNMPC
 from baselines.constants import (
+    AdaptiveNMPCConstants,
     NMPCConstants,
     OracleConstants,
     PIDConstants,
@@ -42,6 +44,7 @@ BASELINES: dict[str, tuple[Callable[..., BaselinePolicy], dict[str, Any], Any]] 
     "zero": (Zero, {}, None),
     "oracle": (Oracle, presets.ORACLE, OracleConstants()),
     "nmpc": (NMPC, presets.NMPC, NMPCConstants()),
+    "adaptive_nmpc": (AdaptiveNMPC, presets.ADAPTIVE_NMPC, AdaptiveNMPCConstants()),
 }
 
 #: Baselines that read the env's hidden state (marked privileged in every table).
@@ -54,12 +57,37 @@ PRIVILEGED = ("oracle",)
 TOLD = {"nmpc_told": "nmpc", "scheme1_aw_told": "scheme1_aw"}
 
 #: Baselines that need an optional extra, and the module it installs.
-OPTIONAL = {"nmpc": "casadi", "nmpc_told": "casadi"}
+OPTIONAL = {"nmpc": "casadi", "nmpc_told": "casadi", "adaptive_nmpc": "casadi"}
 
 #: Baselines built on the env's nominal model (its plant class and parameters, its nominal backlash).
-MODEL_BASED = ("nmpc",)
+MODEL_BASED = ("nmpc", "adaptive_nmpc")
 
 POLICY_NAMES = (*BASELINES, *TOLD)
+
+#: What each baseline is told of the plant it controls, beyond the observation: every table's "knows" column.
+KNOWLEDGE = {
+    "scheme1": "the observation, the nominal slopes",
+    "scheme2": "the observation",
+    "scheme1_aw": "the observation, the nominal slopes",
+    "scheme2_aw": "the observation",
+    "pid": "the observation",
+    "uncompensated": "the observation",
+    "zero": "nothing",
+    "oracle": "the true hidden state (privileged)",
+    "nmpc": "the nominal model",
+    "adaptive_nmpc": "the nominal model, adapted",
+    "nmpc_told": "the nominal model, the delay",
+    "scheme1_aw_told": "the nominal model, the delay",
+}
+
+
+def knows(name: str) -> str:
+    """What policy ``name`` is told of the plant (:data:`KNOWLEDGE`); a learned agent knows the
+    observation (and trained on the randomised task's ids).
+
+    :param name: a baseline's or an agent's name.
+    """
+    return KNOWLEDGE.get(name, "the observation")
 
 
 class GenericPresetWarning(UserWarning):
@@ -144,8 +172,9 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
 
 
 def nominal_model(env: Any) -> tuple[Any, Any, int]:
-    """What a model-based controller may know of ``env``: its plant (class and parameters, which
-    neither the randomisation nor any split moves), its nominal backlash and its RK4 substeps.
+    """What a model-based controller may know of ``env``: its nominal plant (the keywords' class and
+    coefficients; an episode's true plant may be drawn off them, ``randomize``, or carry a friction,
+    which no controller but the oracle is told), its nominal backlash and its RK4 substeps.
 
     :param env: the env (or SB3 VecEnv) the policy will act on.
     """

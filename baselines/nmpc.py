@@ -78,16 +78,40 @@ STATE_MARGIN, STATE_WEIGHT = 0.7, 1.0e3
 _STEP_FUNCTIONS: dict[tuple[Any, ...], Any] = {}
 
 
-def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int) -> Any:
+#: The width of the smooth sign in an estimator's Coulomb friction (a load's velocity unit).
+FRICTION_WIDTH = 0.05
+
+
+class _Disturbed:
+    # An estimator's model: the plant with a disturbance added to each equation but the first, and a
+    # Coulomb friction of level ``coulomb`` opposing the load's velocity.
+    def __init__(self, plant: StrictFeedbackPlant, disturbance: list[Any], coulomb: Any) -> None:
+        self.plant, self.disturbance, self.coulomb, self.n = plant, disturbance, coulomb, plant.n
+        self.index = plant.load_index % plant.n
+
+    def derivatives(self, x: Any, u: Any, xp: Any) -> list[Any]:
+        dx = self.plant.derivatives(x, u, xp)
+        dx = [dx[0]] + [dx[i] + self.disturbance[i - 1] for i in range(1, self.n)]
+        dx[self.index] = dx[self.index] - self.plant.load_gain * self.coulomb * xp.tanh(x[self.index] / FRICTION_WIDTH)
+        return dx
+
+
+def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimated: tuple[str, ...] = ()) -> Any:
     """CasADi's function ``(x, w) -> (x+, dx+/dx, dx+/dw)`` of one period of the plant (RK4 with the
     plant's input ``w`` held), compiled to C by CasADi's JIT when a C compiler is there (about 0.3 s,
     once per process), else evaluated by CasADi's virtual machine (slower, the same numbers).
 
+    With ``estimated`` coefficients, the function of an estimator's model:
+    ``(x, w, p, d) -> (x+, dx+/dx, dx+/dw, dx+/dp, dx+/dd)``, the coefficients ``p`` (in the order of
+    ``estimated``) and ``d`` as inputs: a disturbance on each equation but the first, then the level
+    of a Coulomb friction opposing the load's velocity (of smooth sign ``tanh(w / FRICTION_WIDTH)``).
+
     :param plant: the nominal plant.
     :param dt: the control period.
     :param substeps: RK4 steps per period.
+    :param estimated: the plant's coefficients that are inputs.
     """
-    key = (type(plant), tuple(sorted(vars(plant).items())), float(dt), int(substeps))
+    key = (type(plant), tuple(sorted(vars(plant).items())), float(dt), int(substeps), tuple(estimated))
     if key in _STEP_FUNCTIONS:
         return _STEP_FUNCTIONS[key]
     import atexit
@@ -97,18 +121,26 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int) -> Any:
 
     ca = casadi_module()
     x, w = ca.SX.sym("x", plant.n), ca.SX.sym("w")
-    after = ca.vertcat(*rk4_hold(plant, [x[i] for i in range(plant.n)], w, dt, substeps, ca))
+    inputs, model = [x, w], plant
+    if estimated:
+        p, d = ca.SX.sym("p", len(estimated)), ca.SX.sym("d", plant.n)
+        inputs += [p, d]
+        changed = plant.with_coefficients(**{name: p[i] for i, name in enumerate(estimated)})
+        model = _Disturbed(changed, [d[i] for i in range(plant.n - 1)], d[plant.n - 1])
+    after = ca.vertcat(*rk4_hold(model, [x[i] for i in range(plant.n)], w, dt, substeps, ca))
     outputs = [after, ca.jacobian(after, x), ca.jacobian(after, w)]
+    if estimated:
+        outputs += [ca.jacobian(after, p), ca.jacobian(after, d)]
     # CasADi's files live in a folder of ours, removed at exit (the loaded library needs them till then).
     folder = tempfile.mkdtemp(prefix="backlash-nmpc-")
     atexit.register(shutil.rmtree, folder, True)
     options = {"jit": True, "compiler": "shell", "jit_cleanup": False, "jit_options": {"flags": ["-O2"], "directory": folder, "cleanup": False}}
     try:
-        function = ca.Function("period", [x, w], outputs, options)
-        function(np.zeros(plant.n), 0.0)  # compiled and loaded now
+        function = ca.Function("period", inputs, outputs, options)
+        function(*(np.zeros(item.shape[0]) for item in inputs))  # compiled and loaded now
     except Exception as error:  # no C compiler: CasADi's virtual machine
         warnings.warn(f"nmpc: CasADi could not compile its model ({str(error).splitlines()[0][:120]}); it runs interpreted, slower", stacklevel=2)
-        function = ca.Function("period", [x, w], outputs)
+        function = ca.Function("period", inputs, outputs)
     _STEP_FUNCTIONS[key] = function
     return function
 
@@ -123,19 +155,30 @@ class HorizonModel:
     :param substeps: RK4 steps per period (the env's).
     :param constants: the horizon and weights.
     :param x_limit: the env's bound on every state.
+    :param estimated: coefficients the model takes as inputs (:func:`step_function`), with the disturbances.
     """
 
-    def __init__(self, plant: StrictFeedbackPlant, dt: float, substeps: int, constants: NMPCConstants, x_limit: float = math.inf) -> None:
+    def __init__(
+        self,
+        plant: StrictFeedbackPlant,
+        dt: float,
+        substeps: int,
+        constants: NMPCConstants,
+        x_limit: float = math.inf,
+        estimated: tuple[str, ...] = (),
+    ) -> None:
         self.n, self.steps = plant.n, constants.horizon
         #: Every state kept within ``STATE_MARGIN x_limit`` by a stiff penalty beyond it (the env ends an episode at ``x_limit``).
         self.state_bound = STATE_MARGIN * x_limit
-        self.step = step_function(plant, dt, substeps)
+        self.step = step_function(plant, dt, substeps, estimated)
         self.weights = (math.sqrt(constants.q_e), math.sqrt(constants.q_v) if plant.n >= 2 else 0.0, math.sqrt(constants.r_du))
         # The output changes u_k - u_{k-1} as a matrix on the plan (u_{-1} is the estimate now).
         self.difference = np.eye(self.steps) - np.eye(self.steps, k=-1)
         self._mapped: dict[int, Any] = {}
 
-    def __call__(self, x0: np.ndarray, u_prev: np.ndarray, d: np.ndarray, reference: np.ndarray, plan: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def __call__(
+        self, x0: np.ndarray, u_prev: np.ndarray, d: np.ndarray, reference: np.ndarray, plan: np.ndarray, model: tuple[np.ndarray, ...] = ()
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Residuals ``(rows, M)`` and Jacobian ``(rows, M, N)``.
 
         :param x0: the measured states, ``(n, rows)``.
@@ -143,6 +186,8 @@ class HorizonModel:
         :param d: the input disturbance, ``(rows,)``.
         :param reference: ``y_r`` then ``y_r'`` over the horizon, ``(2 N, rows)``.
         :param plan: the planned outputs, ``(N, rows)``.
+        :param model: the estimated coefficients ``(m, rows)``, disturbances and friction ``(n, rows)``, held
+            over the horizon (with ``estimated`` coefficients only).
         """
         n, steps, rows = self.n, self.steps, plan.shape[1]
         if rows not in self._mapped:
@@ -154,7 +199,7 @@ class HorizonModel:
         excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
         inputs = plan + d[None, :]
         for k in range(steps):
-            after, a, b = step(x, inputs[k : k + 1])
+            after, a, b = step(x, inputs[k : k + 1], *model)[:3]
             a = np.asarray(a).reshape(n, rows, n).transpose(1, 0, 2)
             sensitivity = a @ sensitivity
             sensitivity[:, :, k] += np.asarray(b).reshape(n, rows).T
@@ -219,6 +264,9 @@ class NMPC(BaselinePolicy):
     :raises ImportError: if CasADi is not installed.
     """
 
+    #: The coefficients the model takes as inputs (none: the nominal plant's are fixed).
+    estimated: tuple[str, ...] = ()
+
     def __init__(
         self,
         facts: EnvFacts,
@@ -230,7 +278,7 @@ class NMPC(BaselinePolicy):
     ) -> None:
         self.constants, self.plant, self.backlash, self.substeps = constants, plant, backlash, substeps
         super().__init__(facts)
-        self.model = HorizonModel(plant, facts.dt, substeps, constants, x_limit)
+        self.model = HorizonModel(plant, facts.dt, substeps, constants, x_limit, self.estimated)
         self.u_low = backlash.m_l * (-facts.v_max - backlash.b_l)
         self.u_high = backlash.m_r * (facts.v_max - backlash.b_r)
 

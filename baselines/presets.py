@@ -13,9 +13,12 @@ Common to all presets:
 
 from __future__ import annotations
 
+import dataclasses
+
 from typing import Any
 
 from baselines.constants import (
+    AdaptiveNMPCConstants,
     NMPCConstants,
     OracleConstants,
     PIDConstants,
@@ -171,4 +174,12 @@ NMPC: dict[str, NMPCConstants] = {
     "backlash_envs/Example1-v0": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
     "backlash_envs/RobotArm-v0": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
     MOTOR: NMPCConstants(horizon=30, q_v=10.0, r_du=0.01, d_gain=1.0),
+}
+
+#: The adaptive MPC (:class:`baselines.adaptive_nmpc.AdaptiveNMPC`): ``nmpc``'s planner constants on
+#: each task, the estimator's defaults (chosen on the validation list with model errors of their own,
+#: never a split's: ``docs/policies``).
+ADAPTIVE_NMPC: dict[str, AdaptiveNMPCConstants] = {
+    task: AdaptiveNMPCConstants(**{field.name: getattr(constants, field.name) for field in dataclasses.fields(constants)})
+    for task, constants in NMPC.items()
 }

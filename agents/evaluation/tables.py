@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from baselines.factory import knows
+
 
 def format_cell(value: float | None, digits: str = ".4f") -> str:
     """A table's number: ``n/a`` for a missing or undefined value, ``inf`` for a diverged one.
@@ -63,14 +65,15 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
         "tuning), default env settings (dt = 0.01 s, 20 s); steady state t >= 10 s. IQM: interquartile mean over seeds x "
         "scenarios, [95 % stratified-bootstrap interval]; a diverged episode counts as +inf (a row whose IQM is inf diverged on more "
         "than a quarter of its episodes). Diverged: share with its 95 % Wilson interval. Paper: the paper's scenario, mean over "
-        "seeds. *privileged*: reads the hidden state (a reference, not a controller).",
+        "seeds. *privileged*: reads the hidden state (a reference, not a controller). Knows: what the policy is told of the "
+        "plant beyond the observation (a nominal model is the keywords' plant, never an episode's draw).",
         "",
-        "| env | policy | seeds | episodes | diverged | rmse_ss IQM | max_abs_ss IQM | rmse_ss mean | tv_rate median (1/s) | peak v | rmse_ss (paper) | max_abs_ss (paper) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| env | policy | knows | seeds | episodes | diverged | rmse_ss IQM | max_abs_ss IQM | rmse_ss mean | tv_rate median (1/s) | peak v | rmse_ss (paper) | max_abs_ss (paper) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in summary:
         lines.append(
-            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {diverged_cell(entry)} | "
+            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {diverged_cell(entry)} | "
             f"{interval(entry, 'rmse_ss')} | {interval(entry, 'max_abs_ss')} | "
             f"{number(entry['rmse_ss_mean'])} | {format_cell(entry['tv_rate_median'], '.0f')} | {format_cell(entry['peak_v'], '.0f')} | "
             f"{number(entry['paper_rmse_ss'])} | {number(entry['paper_max_abs_ss'])} |"
@@ -155,8 +158,8 @@ def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tup
     :param references: policies shown whatever their rank.
     """
     lines = [
-        "| task | policy | seeds | diverged | rmse_ss IQM [95 % CI] | tv_rate median (1/s) |",
-        "|---|---|---|---|---|---|",
+        "| task | policy | knows | seeds | diverged | rmse_ss IQM [95 % CI] | tv_rate median (1/s) |",
+        "|---|---|---|---|---|---|---|",
     ]
     tasks = list(dict.fromkeys(entry["env"] for entry in summary if entry.get("split", "test") == "test"))
     for task in tasks:
@@ -168,7 +171,7 @@ def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tup
         for entry in rows:
             if entry["policy"] in leaders or entry["policy"] in references:
                 lines.append(
-                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {entry['seeds']:.0f} | {diverged_cell(entry)} | "
+                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {diverged_cell(entry)} | "
                     f"{interval(entry, 'rmse_ss')} | {format_cell(entry['tv_rate_median'], '.0f')} |"
                 )
     return "\n".join(lines) + "\n"

@@ -144,6 +144,10 @@ class FrictionalPlant(StrictFeedbackPlant):
         self.n, self.input_gain = plant.n, plant.input_gain
         self._index, self._gain = plant.load_index % plant.n, plant.load_gain
 
+    def coefficients(self) -> dict[str, Any]:
+        """The plant's coefficients (the friction's parameters are :attr:`params`)."""
+        return self.plant.coefficients()
+
     def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
         dx = self.plant.derivatives(x, u, xp)
         w = x[self._index]
