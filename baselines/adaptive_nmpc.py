@@ -130,6 +130,15 @@ class AdaptiveNMPC(NMPC):
             state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
         return float(v[0]) if single else v
 
+    def estimates(self) -> dict[str, np.ndarray]:
+        """The estimator's current values per row: each coefficient, the disturbances ``d_2 .. d_n``
+        and the Coulomb level ``coulomb`` (nominal coefficients and zeros before the first step)."""
+        theta = self.adaptive_state().get("theta")
+        theta = np.zeros((self.size, 1)) if theta is None else np.atleast_2d(theta.T).T
+        coefficients, rest = self._model(theta.T)
+        names = [*self.estimated, *(f"d_{i}" for i in range(2, self.facts.n + 1)), "coulomb"]
+        return dict(zip(names, np.concatenate([coefficients, rest], axis=1).T))
+
     def _model(self, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         # The estimated coefficients ``(rows, m)``, and disturbances and friction ``(rows, n)``, of theta.
         m = self.size - self.facts.n

@@ -2,7 +2,9 @@
 for Z_2) against 3 (729 rules) (target <= 1.5x), a batch of 1024 observations (target <= 1 ms), and
 the saturation-aware ``scheme1_aw`` against ``scheme1`` on one observation (target <= 1.5x); and
 ``nmpc`` (issue 33) per control step in a closed loop on each task, its median and 99th percentile
-(target: the median within the control period, 10 ms), with ``nmpc_told`` on the 2-period delay.
+(target: the median within the control period, 10 ms), with ``nmpc_told`` on the 2-period delay,
+and ``adaptive_nmpc`` (issue 38) on the ``plant_mismatch`` split's model error (target: the median
+within half the period, 5 ms).
 Printed beside the cost of one env step measured in the same run, for scale.
 
 Run: ``python benchmarks/policy_cost.py``.
@@ -17,6 +19,7 @@ import numpy as np
 from _timing import best_rate
 
 import backlash_envs  # noqa: F401
+from backlash_envs.suites import OOD_SPLITS
 from baselines import make_policy
 from baselines.fuzzy_backstepping import make_fuzzy_system
 
@@ -58,11 +61,14 @@ def main() -> None:
     policy = make_policy("scheme1", env)
     batch_cost = cost_us(lambda: policy.predict(batch), 200)
     print(f"scheme1 predict, batch of 1024: {batch_cost / 1000:.3f} ms (target <= 1 ms); {batch_cost / 1024 / costs[3]:.3f}x the single cost per row")
+    mismatch = OOD_SPLITS["plant_mismatch"][0]
     for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
-        for name, kwargs in (("nmpc", {}), ("nmpc_told", {"input_delay": 2})):
+        for name, kwargs, target in (("nmpc", {}, 10), ("nmpc_told", {"input_delay": 2}, 10), ("adaptive_nmpc", mismatch, 5)):
             median, p99 = loop_cost(f"backlash_envs/{task}", name, kwargs)
+            where = " (input_delay=2)" if name == "nmpc_told" else " (plant_mismatch)" if kwargs else ""
             print(
-                f"{name} on {task}{' (input_delay=2)' if kwargs else ''}, one env, per control step: median {median:.2f} ms, 99th percentile {p99:.2f} ms (target: median <= 10 ms, the period)"
+                f"{name} on {task}{where}, one env, per control step: median {median:.2f} ms, 99th percentile {p99:.2f} ms "
+                f"(target: median <= {target} ms{', the period' if target == 10 else ', half the period'})"
             )
 
 

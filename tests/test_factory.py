@@ -59,3 +59,10 @@ def test_a_non_privileged_policy_acts_the_same_whatever_plant_and_friction_its_e
             assert not np.array_equal(*answers), name
         else:
             np.testing.assert_array_equal(*answers, err_msg=name)
+
+
+def test_every_baseline_says_what_it_knows_and_only_the_oracle_knows_the_truth():
+    from baselines.factory import KNOWLEDGE, POLICY_NAMES, PRIVILEGED, knows
+
+    assert set(KNOWLEDGE) == set(POLICY_NAMES)
+    assert [name for name in POLICY_NAMES if "true" in knows(name)] == list(PRIVILEGED) and knows("sac") == "the observation"

@@ -140,6 +140,35 @@ def test_the_readmes_headline_table_is_the_shipped_results():
     assert block is not None and block.group(1) == headline_table(read_summary(SHIPPED_RESULTS))
 
 
+def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_side():
+    from agents.evaluation.tables import headline_table
+
+    def row(policy, split, rmse, diverged=0.0):
+        bounds = {f"rmse_ss_{end}": rmse for end in ("iqm", "lo", "hi")}
+        base = {"env": "a/A-v0", "policy": policy, "split": split, "privileged": policy == "oracle", "seeds": 1, "diverged_rate": diverged}
+        return base | bounds | {"tv_rate_median": 100.0}
+
+    summary = [
+        row("nmpc", "test", 1e-4),
+        row("pid", "test", 0.01),
+        row("oracle", "test", 1e-6),
+        row("adaptive_nmpc", "test", 2e-4),
+        row("nmpc", "plant_mismatch", 0.3, diverged=0.25),
+        row("pid", "plant_mismatch", 0.02),
+        row("adaptive_nmpc", "plant_mismatch", 3e-4),
+        row("sac", "test", 0.003),
+        row("sac", "plant_mismatch", 0.004),
+    ]
+    lines = headline_table(summary, best=1, references=("oracle",)).splitlines()
+    assert lines[0] == "| task | policy | knows | seeds | `test` rmse_ss IQM [95 % CI] | `plant_mismatch` rmse_ss IQM [95 % CI] | tv_rate median (1/s) |"
+    # Sorted by the test figure: the best on test (nmpc), the best on the wrong model (adaptive_nmpc), the reference.
+    assert [line.split(" | ")[1] for line in lines[2:]] == ["oracle (*privileged*)", "nmpc", "adaptive_nmpc"]
+    assert lines[3] == "| A-v0 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04] | 0.3000 [0.3000, 0.3000], 0.25 diverged | 100 |"
+    assert "| not scored |" in headline_table(summary + [row("pid_told", "test", 1e-5)], best=1, references=())
+    # Without a model-error split, only the test column.
+    assert "plant_mismatch" not in headline_table([entry for entry in summary if entry["split"] == "test"])
+
+
 def test_the_readme_is_the_short_tour():
     readme = TARGETS[0].read_text()
     assert len(readme.splitlines()) <= 250

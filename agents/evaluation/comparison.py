@@ -83,7 +83,7 @@ def _write(
     table = markdown_table(test, scenarios) if test else ""
     (staging / "results.md").write_text(table)
     if test:
-        (staging / "headline.md").write_text(headline_table(test))
+        (staging / "headline.md").write_text(headline_table(summary))
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
         (staging / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))

@@ -149,29 +149,51 @@ def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac",
     return f"`{policy}` meets it on {met_count} of the {len(cells)} split x task cells" + (f" and misses on {missed}." if misses else ".")
 
 
+#: The splits the headline reads beside ``test``: where the policies' model of the plant is wrong.
+MODEL_ERROR_SPLITS = ("plant_mismatch", "friction")
+
+
+def headline_cell(entry: dict[str, Any] | None) -> str:
+    """A headline's figure: the rmse_ss IQM [95 % CI], and the diverged share where any diverged.
+
+    :param entry: a summary row, or ``None`` where the policy was not scored.
+    """
+    if entry is None:
+        return "not scored"
+    rate = entry["diverged_rate"]
+    return interval(entry, "rmse_ss") + (f", {rate:.2f} diverged" if rate > 0.0 else "")
+
+
 def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tuple[str, ...] = ("scheme1_aw", "oracle")) -> str:
-    """The README's compact table: per task, on the test split, the ``best`` policies by rmse_ss IQM
-    (the privileged ones aside) and the ``references`` (the strongest controller, the oracle's bound).
+    """The README's compact table: per task, the ``best`` policies by rmse_ss IQM (the privileged
+    ones aside) on the test split and on each model-error split the summary holds
+    (:data:`MODEL_ERROR_SPLITS`), and the ``references`` (the strongest controller, the oracle's
+    bound); a column per split, so that what leads with an exact model and with a wrong one stand
+    side by side.
 
     :param summary: the comparison's rows.
-    :param best: how many of the best non-privileged policies per task.
+    :param best: how many of the best non-privileged policies per task and split.
     :param references: policies shown whatever their rank.
     """
-    lines = [
-        "| task | policy | knows | seeds | diverged | rmse_ss IQM [95 % CI] | tv_rate median (1/s) |",
-        "|---|---|---|---|---|---|---|",
-    ]
+    splits = ["test", *(split for split in MODEL_ERROR_SPLITS if any(entry.get("split") == split for entry in summary))]
+    titles = " | ".join(f"`{split}` rmse_ss IQM [95 % CI]" for split in splits)
+    lines = [f"| task | policy | knows | seeds | {titles} | tv_rate median (1/s) |", "|---|---|---|---|" + "---|" * len(splits) + "---|"]
+    cells = {(entry["env"], entry["policy"], entry.get("split", "test")): entry for entry in summary}
     tasks = list(dict.fromkeys(entry["env"] for entry in summary if entry.get("split", "test") == "test"))
     for task in tasks:
         rows = sorted(
             (entry for entry in summary if entry["env"] == task and entry.get("split", "test") == "test"),
             key=lambda entry: (entry["rmse_ss_iqm"], entry["policy"]),
         )
-        leaders = [entry["policy"] for entry in rows if not entry["privileged"]][:best]
+        leaders: set[str] = set()
+        for split in splits:
+            ranked = sorted((entry for key, entry in cells.items() if key[0] == task and key[2] == split), key=lambda e: (e["rmse_ss_iqm"], e["policy"]))
+            leaders.update([entry["policy"] for entry in ranked if not entry["privileged"]][:best])
         for entry in rows:
             if entry["policy"] in leaders or entry["policy"] in references:
+                figures = " | ".join(headline_cell(cells.get((task, entry["policy"], split))) for split in splits)
                 lines.append(
-                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {diverged_cell(entry)} | "
-                    f"{interval(entry, 'rmse_ss')} | {format_cell(entry['tv_rate_median'], '.0f')} |"
+                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {figures} | "
+                    f"{format_cell(entry['tv_rate_median'], '.0f')} |"
                 )
     return "\n".join(lines) + "\n"
