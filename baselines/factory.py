@@ -73,7 +73,7 @@ KNOWLEDGE = {
     "pid": "the observation",
     "uncompensated": "the observation",
     "zero": "nothing",
-    "oracle": "the true hidden state (privileged)",
+    "oracle": "the true hidden state and plant",
     "nmpc": "the nominal model",
     "adaptive_nmpc": "the nominal model, adapted",
     "nmpc_told": "the nominal model, the delay",

@@ -1,7 +1,7 @@
 """A privileged reference controller: it knows the plant, the backlash and the actuator's output.
 
-It is not a controller one could build (``f(x)``, the backlash parameters and ``u`` are unknown in
-practice); it tells how far every other policy is from what the task allows at its ``dt`` and
+It is not a controller one could build (``f(x)``, the episode's true plant with its drawn coefficients
+and friction, the backlash parameters and ``u`` are unknown in practice); it tells how far every other policy is from what the task allows at its ``dt`` and
 ``v_max``. It reads the true state from the env it was made for at every ``predict``, so it acts
 only on that env (single or native batched), stepped right after each ``predict``.
 """
@@ -58,7 +58,8 @@ class Oracle(BaselinePolicy):
         c, dt = self.constants, self.facts.dt
         truth = self.source.privileged_state()
         x, u_prev, t = truth["x"], truth["u"], truth["t"]
-        plant, substeps, order = self.source.plant, self.source.substeps, self.facts.n - 1
+        # The episode's true plant (its drawn coefficients and friction), not the nominal one.
+        plant, substeps, order = self.source.episode_plant, self.source.substeps, self.facts.n - 1
         reference_now = truth["reference"].derivatives(t, order, xp)
         reference_next = truth["reference"].derivatives(t + dt, order, xp)
         target = math.exp(-c.c * dt) * self._surface(plant, x, reference_now, xp)

@@ -33,6 +33,19 @@ def test_oracle_on_the_batched_env_acts_as_on_single_envs():
         assert metrics[i]["max_abs_ss"] < 1e-4 and single_metrics["max_abs_ss"] < 1e-4
 
 
+@pytest.mark.parametrize("env_id", [EX1, MOTOR])
+def test_the_oracle_reads_the_episodes_true_plant_and_friction_single_and_batched(env_id):
+    # The model the policies are told is wrong by a quarter and a friction no model has acts: the
+    # oracle, privileged, integrates the episode's true plant and tracks as on the nominal one.
+    kwargs = {"randomize": {"plant": ("scale", 1.25, 1.25)}, "friction": {"coulomb": 0.5, "viscous": 0.2}, "duration": 12.0}
+    env = gym.make(env_id, **kwargs)
+    _, metrics = run_episode(env, make_policy("oracle", env), seed=0)
+    assert metrics["diverged"] == 0.0 and metrics["max_abs_ss"] < 1e-4
+    envs = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+    _, batch = run_batch(envs, make_policy("oracle", envs), [0, 1])
+    assert max(m["max_abs_ss"] for m in batch) < 1e-4
+
+
 def test_exact_inverse_holds_the_actuator_in_its_gap_without_a_jump():
     env = gym.make(EX1)
     policy = make_policy("oracle", env)
