@@ -4,7 +4,8 @@ the saturation-aware ``scheme1_aw`` against ``scheme1`` on one observation (targ
 ``nmpc`` (issue 33) per control step in a closed loop on each task, its median and 99th percentile
 (target: the median within the control period, 10 ms), with ``nmpc_told`` on the 2-period delay,
 and ``adaptive_nmpc`` (issue 38) on the ``plant_mismatch`` split's model error (target: the median
-within half the period, 5 ms).
+within half the period, 5 ms, on a machine where Pendulum-v1 steps 60,000 times a second: each MPC
+cost is also printed scaled to that rate, measured in the same run).
 Printed beside the cost of one env step measured in the same run, for scale.
 
 Run: ``python benchmarks/policy_cost.py``.
@@ -17,6 +18,7 @@ import time
 import gymnasium as gym
 import numpy as np
 from _timing import best_rate
+from env_step_rate import step_rate
 
 import backlash_envs  # noqa: F401
 from backlash_envs.suites import OOD_SPLITS
@@ -24,6 +26,8 @@ from baselines import make_policy
 from baselines.fuzzy_backstepping import make_fuzzy_system
 
 ENV_ID = "backlash_envs/Example1-v0"
+#: Pendulum-v1's step rate on the machine the wall-time targets are set for.
+REFERENCE_RATE = 60_000
 
 
 def cost_us(call, repeats: int) -> float:
@@ -62,13 +66,16 @@ def main() -> None:
     batch_cost = cost_us(lambda: policy.predict(batch), 200)
     print(f"scheme1 predict, batch of 1024: {batch_cost / 1000:.3f} ms (target <= 1 ms); {batch_cost / 1024 / costs[3]:.3f}x the single cost per row")
     mismatch = OOD_SPLITS["plant_mismatch"][0]
+    pendulum = step_rate("Pendulum-v1", 20000)
+    scale = pendulum / REFERENCE_RATE  # a cost on this machine, times this, is the reference machine's
+    print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s = {pendulum / REFERENCE_RATE:.2f}x the reference {REFERENCE_RATE:,} steps/s")
     for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
         for name, kwargs, target in (("nmpc", {}, 10), ("nmpc_told", {"input_delay": 2}, 10), ("adaptive_nmpc", mismatch, 5)):
             median, p99 = loop_cost(f"backlash_envs/{task}", name, kwargs)
             where = " (input_delay=2)" if name == "nmpc_told" else " (plant_mismatch)" if kwargs else ""
             print(
-                f"{name} on {task}{where}, one env, per control step: median {median:.2f} ms, 99th percentile {p99:.2f} ms "
-                f"(target: median <= {target} ms{', the period' if target == 10 else ', half the period'})"
+                f"{name} on {task}{where}, one env, per control step: median {median:.2f} ms ({median * scale:.2f} ms at the reference rate), "
+                f"99th percentile {p99:.2f} ms (target: median <= {target} ms{', the period' if target == 10 else ', half the period'})"
             )
 
 
