@@ -367,6 +367,29 @@ def _terminate(signum: int, frame: Any) -> None:
     raise Terminated
 
 
+#: The signal each interrupt exception stands for, to deliver it again when Python swallowed it.
+_SIGNALS = {KeyboardInterrupt: signal.SIGINT, Terminated: signal.SIGTERM}
+
+
+def _deliver_again(unraisable: Any) -> None:
+    # An interrupt raised where Python cannot propagate it (a garbage-collector callback, such as
+    # JAX's, a __del__, a weakref's callback) is "ignored" with a traceback, and the command would
+    # run on: the signal is sent again a moment later, when it lands where it unwinds the command.
+    kind = type(unraisable.exc_value)
+    if kind not in _SIGNALS:
+        _DEFAULT_UNRAISABLE_HOOK(unraisable)
+        return
+    import os
+    import threading
+
+    timer = threading.Timer(0.05, os.kill, (os.getpid(), _SIGNALS[kind]))
+    timer.daemon = True
+    timer.start()
+
+
+_DEFAULT_UNRAISABLE_HOOK = sys.unraisablehook
+
+
 def _fill_defaults(args: argparse.Namespace) -> None:
     # The defaults that need the package (its tasks, this machine's cores), once a command runs.
     if getattr(args, "envs", ()) is None:
@@ -389,6 +412,7 @@ def main(argv: list[str] | None = None) -> int:
     words = sys.argv[1:] if argv is None else argv
     command = next((word for word in words if not word.startswith("-")), "")
     previous = signal.signal(signal.SIGTERM, _terminate)
+    hook, sys.unraisablehook = sys.unraisablehook, _deliver_again
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -410,6 +434,7 @@ def main(argv: list[str] | None = None) -> int:
         return 143
     finally:
         signal.signal(signal.SIGTERM, previous)
+        sys.unraisablehook = hook
 
 
 if __name__ == "__main__":
