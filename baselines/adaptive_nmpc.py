@@ -71,7 +71,7 @@ class AdaptiveNMPC(NMPC):
         relative = [constants.coefficient_drift**2] * m
         self.process_noise = np.diag(relative + [constants.disturbance_drift**2] * (n - 1) + [constants.coefficient_drift**2])
         super().__init__(facts, constants, plant, backlash, substeps, x_limit)  # its model takes the estimates
-        self.predictor = step_function(plant, facts.dt, substeps, self.estimated)
+        self.predictor = step_function(plant, facts.dt, substeps, self.estimated, sensitivities=True)
         self._mapped: dict[int, Any] = {}
 
     def initial_state(self) -> dict[str, list[float]]:
@@ -98,7 +98,10 @@ class AdaptiveNMPC(NMPC):
         rows = x.shape[1]
 
         def read(key: str) -> np.ndarray:
-            return np.array([np.broadcast_to(value, (rows,)) for value in state[key]], dtype=np.float64)
+            values = state[key]
+            if single:  # floats: one array at once (the covariance alone has size^2 of them)
+                return np.array(values, dtype=np.float64).reshape(len(values), 1)
+            return np.array([np.broadcast_to(value, (rows,)) for value in values], dtype=np.float64)
 
         u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
         theta, covariance = read("theta").T, read("covariance").T.reshape(rows, size, size)

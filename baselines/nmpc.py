@@ -96,13 +96,14 @@ class _Disturbed:
         return dx
 
 
-def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimated: tuple[str, ...] = ()) -> Any:
+def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimated: tuple[str, ...] = (), sensitivities: bool = False) -> Any:
     """CasADi's function ``(x, w) -> (x+, dx+/dx, dx+/dw)`` of one period of the plant (RK4 with the
     plant's input ``w`` held), compiled to C by CasADi's JIT when a C compiler is there (about 0.3 s,
     once per process), else evaluated by CasADi's virtual machine (slower, the same numbers).
 
     With ``estimated`` coefficients, the function of an estimator's model:
-    ``(x, w, p, d) -> (x+, dx+/dx, dx+/dw, dx+/dp, dx+/dd)``, the coefficients ``p`` (in the order of
+    ``(x, w, p, d) -> (x+, dx+/dx, dx+/dw)``, and ``dx+/dp, dx+/dd`` after them with ``sensitivities``
+    (the estimator's; the planner needs none), the coefficients ``p`` (in the order of
     ``estimated``) and ``d`` as inputs: a disturbance on each equation but the first, then the level
     of a Coulomb friction opposing the load's velocity (of smooth sign ``tanh(w / FRICTION_WIDTH)``).
 
@@ -110,8 +111,9 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimate
     :param dt: the control period.
     :param substeps: RK4 steps per period.
     :param estimated: the plant's coefficients that are inputs.
+    :param sensitivities: also give the derivatives in the coefficients and the disturbances.
     """
-    key = (type(plant), tuple(sorted(vars(plant).items())), float(dt), int(substeps), tuple(estimated))
+    key = (type(plant), tuple(sorted(vars(plant).items())), float(dt), int(substeps), tuple(estimated), bool(sensitivities))
     if key in _STEP_FUNCTIONS:
         return _STEP_FUNCTIONS[key]
     import atexit
@@ -129,7 +131,7 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimate
         model = _Disturbed(changed, [d[i] for i in range(plant.n - 1)], d[plant.n - 1])
     after = ca.vertcat(*rk4_hold(model, [x[i] for i in range(plant.n)], w, dt, substeps, ca))
     outputs = [after, ca.jacobian(after, x), ca.jacobian(after, w)]
-    if estimated:
+    if estimated and sensitivities:
         outputs += [ca.jacobian(after, p), ca.jacobian(after, d)]
     # CasADi's files live in a folder of ours, removed at exit (the loaded library needs them till then).
     folder = tempfile.mkdtemp(prefix="backlash-nmpc-")
@@ -199,7 +201,7 @@ class HorizonModel:
         excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
         inputs = plan + d[None, :]
         for k in range(steps):
-            after, a, b = step(x, inputs[k : k + 1], *model)[:3]
+            after, a, b = step(x, inputs[k : k + 1], *model)
             a = np.asarray(a).reshape(n, rows, n).transpose(1, 0, 2)
             sensitivity = a @ sensitivity
             sensitivity[:, :, k] += np.asarray(b).reshape(n, rows).T
