@@ -8,6 +8,8 @@ import warnings
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from backlash_envs.checks import check_choice
 from backlash_envs.registration import RANDOMIZED_IDS
 from baselines import presets
@@ -90,6 +92,10 @@ def knows(name: str) -> str:
     return KNOWLEDGE.get(name, "the observation")
 
 
+class ToldDelayWarning(UserWarning):
+    """A controller told a loop delay that is not its env's ``input_delay``."""
+
+
 class GenericPresetWarning(UserWarning):
     """A baseline built for an env of no known task: it runs with the generic constants."""
 
@@ -130,7 +136,18 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
         if "delay" in overrides:
             raise ValueError(f"delay: {name!r} is told the env's own input_delay; pass delay= to {TOLD[name]!r} instead")
         return make_policy(TOLD[name], env, delay=_single_env(env).delay.periods, **overrides)
+    told = "delay" in overrides
     delay = overrides.pop("delay", 0)
+    if isinstance(delay, bool) or not isinstance(delay, (int, np.integer)) or delay < 0:
+        raise ValueError(f"delay must be an integer >= 0 (control periods; 0: no predictor), got {delay!r}")
+    actual = _single_env(env).delay.periods
+    if told and delay != actual:
+        warnings.warn(
+            f"make_policy({name!r}, delay={delay}): the env's input_delay is {actual} periods, so the controller acts on a wrong "
+            f"prediction; pass delay={actual}" + (f", or use {name}_told" if f"{name}_told" in TOLD else ""),
+            ToldDelayWarning,
+            stacklevel=2,
+        )
     if delay:
         if name in ("zero", *PRIVILEGED):
             raise ValueError(

@@ -129,8 +129,8 @@ def test_told_of_no_delay_is_the_plain_controller():
 @pytest.mark.parametrize(
     ("name", "keywords", "message"),
     [
-        ("pid", {"delay": -1}, "delay must be an integer >= 1"),
-        ("pid", {"delay": 1.5}, "delay must be an integer >= 1"),
+        ("pid", {"delay": -1}, r"^delay must be an integer >= 0 \(control periods; 0: no predictor\), got -1$"),
+        ("pid", {"delay": 1.5}, r"^delay must be an integer >= 0 \(control periods; 0: no predictor\), got 1.5$"),
         ("zero", {"delay": 2}, "policy 'zero' takes no delay"),
         ("oracle", {"delay": 2}, "policy 'oracle' takes no delay"),
         ("scheme1_aw_told", {"delay": 2}, "is told the env's own input_delay"),
@@ -139,6 +139,25 @@ def test_told_of_no_delay_is_the_plain_controller():
 def test_a_bad_delay_is_refused_in_one_line(name, keywords, message):
     with pytest.raises(ValueError, match=message):
         make_policy(name, gym.make("backlash_envs/Example1-v0", input_delay=2), **keywords)
+
+
+@pytest.mark.parametrize(("env_delay", "told"), [(2, 3), (0, 2), (2, 0)])
+def test_a_told_delay_that_contradicts_the_envs_is_a_one_line_warning(env_delay, told):
+    from baselines.factory import ToldDelayWarning
+
+    env = gym.make("backlash_envs/Example1-v0", input_delay=env_delay)
+    with pytest.warns(ToldDelayWarning) as caught:
+        make_policy("scheme1_aw", env, delay=told)
+    assert str(caught[0].message) == (
+        f"make_policy('scheme1_aw', delay={told}): the env's input_delay is {env_delay} periods, so the controller acts on a wrong "
+        f"prediction; pass delay={env_delay}, or use scheme1_aw_told"
+    )
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_policy("scheme1_aw", env, delay=env_delay)  # the env's own: no word
+        make_policy("pid", env)  # not told: the untold row, no word
 
 
 def test_told_rows_are_scored_on_the_delayed_splits_only():
