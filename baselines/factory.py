@@ -178,6 +178,8 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
     if unknown:
         raise ValueError(f"unknown constants {unknown} for policy {name!r}; valid: {valid}")
     constants = dataclasses.replace(constants, **overrides)
+    if name in MODEL_BASED:
+        constants = presets.mpc_at_period(constants, facts.dt, set(overrides))
     if name in PRIVILEGED:
         policy = cls(facts, constants, _privileged_source(env))
     elif name in MODEL_BASED:

@@ -183,3 +183,26 @@ ADAPTIVE_NMPC: dict[str, AdaptiveNMPCConstants] = {
     task: AdaptiveNMPCConstants(**{field.name: getattr(constants, field.name) for field in dataclasses.fields(constants)})
     for task, constants in NMPC.items()
 }
+
+
+#: The control period the MPC presets were chosen at, s (the benchmark's ``dt``).
+MPC_PRESET_DT = 0.01
+
+
+def mpc_at_period(constants: NMPCConstants, dt: float, given: set[str]) -> NMPCConstants:
+    """An MPC preset (chosen at :data:`MPC_PRESET_DT`) that means the same at the period ``dt``: the
+    same look-ahead in seconds (``horizon`` periods scaled, at least 2), and the same balance of the
+    output's rate against the error (``r_du`` scaled by ``(MPC_PRESET_DT / dt)^2``, since the cost
+    sums the error per period and the output's change per period); what the user gave stays.
+
+    :param constants: the preset.
+    :param dt: the env's control period.
+    :param given: the constants the user gave.
+    """
+    ratio = MPC_PRESET_DT / dt
+    changes: dict[str, Any] = {}
+    if "horizon" not in given:
+        changes["horizon"] = max(2, int(round(constants.horizon * ratio)))
+    if "r_du" not in given:
+        changes["r_du"] = constants.r_du * ratio * ratio
+    return dataclasses.replace(constants, **changes) if ratio != 1.0 else constants

@@ -35,6 +35,23 @@ def test_nmpc_tracks_each_task_through_the_backlash(task):
     assert np.sqrt(np.mean(errors[400:] ** 2)) < 0.005
 
 
+@pytest.mark.parametrize(("dt", "horizon", "r_du"), [(0.01, 15, 0.01), (0.005, 30, 0.04), (0.02, 8, 0.0025)])
+def test_the_mpc_presets_look_as_far_ahead_in_seconds_at_any_period(dt, horizon, r_du):
+    env = gym.make("backlash_envs/RobotArm-v0", dt=dt)
+    for name in ("nmpc", "adaptive_nmpc"):
+        constants = make_policy(name, env).constants
+        assert constants.horizon == horizon and constants.r_du == pytest.approx(r_du, rel=1e-12)
+    # What the user gives stays as given.
+    given = make_policy("nmpc", env, horizon=12, r_du=0.5).constants
+    assert (given.horizon, given.r_du) == (12, 0.5)
+
+
+def test_nmpc_at_half_the_period_tracks_as_at_the_benchmarks():
+    env = gym.make("backlash_envs/RobotArm-v0", duration=8.0, dt=0.005)
+    errors, diverged = closed_loop(env, make_policy("nmpc", env), 1600)
+    assert not diverged and np.sqrt(np.mean(errors[800:] ** 2)) < 0.005
+
+
 def test_nmpc_acts_the_same_on_a_single_env_and_a_batch():
     single = gym.make("backlash_envs/RobotArmRandomized-v0")
     batch = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=3, vectorization_mode="vector_entry_point")

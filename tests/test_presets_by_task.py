@@ -14,7 +14,8 @@ from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
 from backlash_envs.tracking_env import BacklashTrackingEnv
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
 from baselines import POLICY_NAMES, make_policy
-from baselines.factory import BASELINES, GenericPresetWarning, preset_constants
+from baselines.factory import BASELINES, MODEL_BASED, GenericPresetWarning, preset_constants
+from baselines.presets import mpc_at_period
 
 PLANT_OF = {"backlash_envs/Example1-v0": "example1", "backlash_envs/RobotArm-v0": "robot_arm", "backlash_envs/MotorArm-v0": "motor_arm"}
 TUNED = [name for name in POLICY_NAMES if name in BASELINES and BASELINES[name][2] is not None]
@@ -63,7 +64,10 @@ def test_every_path_to_a_task_gets_its_presets(task):
                 if policy is None:
                     continue
                 assert policy.facts.task == task, (path, name)
-                assert getattr(policy, "constants", None) == BASELINES[name][1].get(task, BASELINES[name][2]), (path, name)
+                expected = BASELINES[name][1].get(task, BASELINES[name][2])
+                if name in MODEL_BASED:  # the MPC's presets mean the same look-ahead at the env's period
+                    expected = mpc_at_period(expected, policy.facts.dt, set())
+                assert getattr(policy, "constants", None) == expected, (path, name)
         finally:
             env.close()
 
