@@ -298,7 +298,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     summary = summarize(rows)
     test = [entry for entry in summary if entry["split"] == "test"]
     print(
-        (markdown_table(test, args.scenarios) if test else "")
+        (markdown_table(test, args.scenarios, dict(args.env_kwargs)) if test else "")
         + (matrix_tables(summary, args.scenarios, OOD_DESCRIPTIONS) if len(args.splits) > 1 or args.splits != ["test"] else "")
     )
     return 0

@@ -169,6 +169,21 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
     assert "plant_mismatch" not in headline_table([entry for entry in summary if entry["split"] == "test"])
 
 
+def test_the_captions_say_the_env_settings_and_count_scenarios_right():
+    from agents.evaluation.plots import matrix_label
+    from agents.evaluation.tables import markdown_table
+
+    assert "Test split: 1 held-out randomised scenario per seed" in markdown_table([], 1)
+    assert "100 held-out randomised scenarios per seed" in markdown_table([], 100) and "default env settings (dt = 0.01 s, 20 s)" in markdown_table([], 100)
+    caption = markdown_table([], 5, {"dt": 0.005, "input_delay": 1})
+    assert "env settings: the ids' defaults with dt = 0.005, input_delay = 1;" in caption and "dt = 0.01 s" not in caption
+    # A heat map's cell that was not scored says so, unlike one that diverged.
+    assert matrix_label(None) == "not\nscored"
+    assert matrix_label({"rmse_ss_iqm": float("inf"), "diverged_rate": 0.3}) == "inf\n30% div"
+    assert matrix_label({"rmse_ss_iqm": 0.00123, "diverged_rate": 0.0}) == "0.0012"
+    assert matrix_label({"rmse_ss_iqm": 0.0025, "diverged_rate": 0.002}) == "0.0025\n0.2% div"  # 1 of 500: never "0%"
+
+
 def test_the_readme_is_the_short_tour():
     readme = TARGETS[0].read_text()
     assert len(readme.splitlines()) <= 250

@@ -80,7 +80,7 @@ def _write(
     write_csv(staging / "results.csv", summary)
     write_csv(staging / "episodes.csv", rows)
     test = [entry for entry in summary if entry["split"] == "test"]
-    table = markdown_table(test, scenarios) if test else ""
+    table = markdown_table(test, scenarios, env_kwargs) if test else ""
     (staging / "results.md").write_text(table)
     if test:
         (staging / "headline.md").write_text(headline_table(summary))

@@ -124,10 +124,26 @@ def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> P
     return path
 
 
+def matrix_label(entry: dict[str, Any] | None) -> str:
+    """A heat map cell's text: the rmse_ss IQM (``inf`` past a quarter diverged) and the diverged
+    share where any diverged; ``not scored`` for a cell with no row.
+
+    :param entry: a summary row, or ``None``.
+    """
+    if entry is None:
+        return "not\nscored"
+    label = "inf" if not np.isfinite(entry["rmse_ss_iqm"]) else f"{entry['rmse_ss_iqm']:.2g}"
+    share = 100 * entry["diverged_rate"]
+    if share > 0:  # one decimal below 1 %, so that a divergence never reads as 0 %
+        label += f"\n{share:.1f}% div" if share < 1 else f"\n{share:.0f}% div"
+    return label
+
+
 def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """The robustness matrix of ``env_id`` as a heat map: policy x split, coloured by the rmse_ss IQM
-    (log scale), each cell labelled with its IQM and, where any episode diverged, its share; a cell
-    whose IQM is inf (more than a quarter diverged) is black.
+    (log scale), each cell labelled with its IQM and, where any episode diverged, its share (:func:`matrix_label`);
+    a cell whose IQM is inf (more than a quarter diverged) is black, and one that was not scored (a told
+    row off the delayed splits) is light grey and says so.
 
     :param summary: rows of :func:`agents.evaluation.summary.summarize` over several splits.
     :param env_id: the task.
@@ -136,6 +152,7 @@ def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     from matplotlib import colormaps
     from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
 
     rows = [entry for entry in summary if entry["env"] == env_id]
     policies = list(dict.fromkeys(entry["policy"] for entry in rows))
@@ -153,17 +170,16 @@ def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     image = axis.imshow(np.ma.masked_invalid(np.where(values > 0, values, np.nan)), cmap=colours, norm=norm, aspect="auto")
     for (i, name), (j, split) in ((a, b) for a in enumerate(policies) for b in enumerate(splits)):
         entry = cell.get((name, split))
-        if entry is None:
+        if entry is None:  # not scored: neither a result nor a divergence
+            axis.add_patch(Rectangle((j - 0.5, i - 0.5), 1.0, 1.0, facecolor="0.88", edgecolor="none"))
+            axis.text(j, i, matrix_label(None), ha="center", va="center", fontsize=6.5, color="0.35")
             continue
-        label = "inf" if not np.isfinite(entry["rmse_ss_iqm"]) else f"{entry['rmse_ss_iqm']:.2g}"
-        if entry["diverged_rate"] > 0:
-            label += f"\n{100 * entry['diverged_rate']:.0f}% div"
         dark = not np.isfinite(values[i, j]) or norm is None or values[i, j] <= 0 or norm(values[i, j]) < 0.5
-        axis.text(j, i, label, ha="center", va="center", fontsize=6.5, color="white" if dark else "black")
+        axis.text(j, i, matrix_label(entry), ha="center", va="center", fontsize=6.5, color="white" if dark else "black")
     axis.set_xticks(range(len(splits)), splits, rotation=35, ha="right", fontsize=8)
     axis.set_yticks(range(len(policies)), policies, fontsize=8)
     figure.colorbar(image, ax=axis, label="rmse_ss IQM (log)")
-    axis.set_title(f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter diverged)", fontsize=9)
+    axis.set_title(f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter diverged; grey: not scored)", fontsize=9)
     figure.tight_layout()
     figure.savefig(path)
     return path

@@ -54,15 +54,26 @@ def policy_label(entry: dict[str, Any]) -> str:
     return f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]
 
 
-def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
+def settings_text(env_kwargs: dict[str, Any] | None) -> str:
+    """The caption's env settings: the ids' defaults, or those with the keywords given on top.
+
+    :param env_kwargs: ``--env-kwargs``, or ``None``.
+    """
+    if not env_kwargs:
+        return "default env settings (dt = 0.01 s, 20 s)"
+    return "env settings: the ids' defaults with " + ", ".join(f"{key} = {value!r}" for key, value in sorted(env_kwargs.items()))
+
+
+def markdown_table(summary: list[dict[str, Any]], scenarios: int, env_kwargs: dict[str, Any] | None = None) -> str:
     """The summary as markdown.
 
     :param summary: from :func:`agents.evaluation.summary.summarize`.
     :param scenarios: test scenarios per seed.
+    :param env_kwargs: the keywords every env was made with on top of its id's (``--env-kwargs``).
     """
     lines = [
-        f"Test split: {scenarios} held-out randomised scenarios per seed (`backlash_envs.suites`, never used for training or "
-        "tuning), default env settings (dt = 0.01 s, 20 s); steady state t >= 10 s. IQM: interquartile mean over seeds x "
+        f"Test split: {scenarios} held-out randomised scenario{'s' if scenarios != 1 else ''} per seed (`backlash_envs.suites`, never "
+        f"used for training or tuning), {settings_text(env_kwargs)}; steady state t >= 10 s. IQM: interquartile mean over seeds x "
         "scenarios, [95 % stratified-bootstrap interval]; a diverged episode counts as +inf (a row whose IQM is inf diverged on more "
         "than a quarter of its episodes). Diverged: share with its 95 % Wilson interval. Paper: the paper's scenario, mean over "
         "seeds. *privileged*: reads the hidden state (a reference, not a controller). Knows: what the policy is told of the "
