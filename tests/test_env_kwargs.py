@@ -64,6 +64,19 @@ def test_a_registered_env_of_ones_own_is_scored(capsys):
     assert "| **scheme1_aw** (yours) | 1 | 2 | 0.00 [" in out  # the arm's preset, on the heavier arm: no divergence
 
 
+def test_a_training_id_is_scored_as_its_task_and_says_so(capsys):
+    from agents.evaluation.jobs import make_jobs
+
+    jobs = make_jobs(["backlash_envs/RobotArmRandomized-v0"], ["pid"], 1)
+    assert {job.env_id for job in jobs} == {"backlash_envs/RobotArm-v0"}
+    assert capsys.readouterr().err == (
+        "note: backlash_envs/RobotArmRandomized-v0 is scored as its task, backlash_envs/RobotArm-v0: the held-out splits draw their "
+        "randomised scenarios themselves, and the rows carry the task's id\n"
+    )
+    make_jobs(["backlash_envs/RobotArm-v0"], ["pid"], 1)
+    assert capsys.readouterr().err == ""
+
+
 def test_short_and_training_ids_name_their_task_and_others_are_refused():
     assert check_task_id("backlash_envs/RobotArmRandomized-v0") == "backlash_envs/RobotArm-v0"
     with pytest.raises(ValueError, match=r"^unknown env id 'mypkg/Nothing-v0'; the tasks: "):

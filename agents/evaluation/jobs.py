@@ -10,6 +10,8 @@ seed's result as it is alone.
 
 from __future__ import annotations
 
+import sys
+
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -111,8 +113,6 @@ def default_policies(env_ids: list[str]) -> list[str]:
 
     :param env_ids: the tasks.
     """
-    import sys
-
     from baselines.factory import OPTIONAL, is_available
 
     missing = [name for name in POLICY_NAMES if not is_available(name)]
@@ -168,7 +168,14 @@ def make_jobs(
         raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
     splits = check_splits(splits)
     jobs = []
-    for env_id in map(check_task_id, env_ids):
+    for given in env_ids:
+        env_id = check_task_id(given)
+        if given in RANDOMIZED_IDS:
+            print(
+                f"note: {given} is scored as its task, {env_id}: the held-out splits draw their randomised scenarios themselves, "
+                "and the rows carry the task's id",
+                file=sys.stderr,
+            )
         settings = check_env_kwargs(env_id, dict(env_kwargs or {}), splits)
         for spec in policies:
             check_policy(spec)
