@@ -294,6 +294,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         splits=tuple(args.splits),
         workers=args.workers,
         env_kwargs=dict(args.env_kwargs),
+        description="evaluate",
     )
     summary = summarize(rows)
     test = [entry for entry in summary if entry["split"] == "test"]

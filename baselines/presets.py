@@ -164,7 +164,7 @@ ORACLE = {MOTOR: OracleConstants(lam=10.0, c=20.0)}
 
 #: The nonlinear MPC (:class:`baselines.nmpc.NMPC`), chosen on each task's validation list only
 #: (``python -m baselines.experiments.nmpc_tuning --env ID``: divergences first, then rmse_ss IQM;
-#: the grids and their scores are in docs/policies.md). Example 1: horizon 15 (0.15 s), ``q_v = 10``,
+#: the grids and their scores are in docs/policies/mpc.md). Example 1: horizon 15 (0.15 s), ``q_v = 10``,
 #: ``r_du = 0.01``, ``d_gain = 1``: IQM 0.00038, none diverged (``d_gain = 0.3``: 0.00048; ``r_du = 0.03``:
 #: 0.00043 to 0.00057; ``q_v = 100``: 0.015, the velocity term fighting the position one; horizon 25:
 #: 0.0005-0.0006 with 12 % diverged before the state-bound penalty). The arm: the same. MotorArm (order 3,

@@ -49,8 +49,10 @@ def test_compare_refuses_a_non_empty_output_folder(capsys, tmp_path):
 
 def test_evaluate_prints_the_summary_table(capsys):
     assert main(["evaluate", "--policies", "pid", "zero", "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "2"]) == 0
-    out = capsys.readouterr().out
+    captured = capsys.readouterr()
+    out = captured.out
     assert "| RobotArm-v0 | pid | the observation | 1 | 2 |" in out and "| RobotArm-v0 | zero | nothing | 1 | 2 |" in out
+    assert "evaluate (" in captured.err and "compare (" not in captured.err  # the bar names the command that runs
 
 
 def test_train_and_reproduce_subcommands(capsys, tmp_path):

@@ -387,6 +387,7 @@ def evaluate_suite(
     reuse: str | Path | None = None,
     workers: int = 1,
     env_kwargs: dict[str, Any] | None = None,
+    description: str = "compare",
 ) -> tuple[list[dict[str, Any]], dict[tuple[str, str, int], Any]]:
     """Every job's episodes, and the paper-scenario trajectories by ``(env, policy, seed)``.
 
@@ -400,9 +401,10 @@ def evaluate_suite(
     :param reuse: an earlier comparison's folder whose held-out episodes the jobs it covers take over.
     :param workers: without Ray, the worker processes that run the jobs (1: in this process; :func:`agents.executors.run_jobs`).
     :param env_kwargs: env keywords of the user's for every job (``--env-kwargs``).
+    :param description: the progress bar's label, the command's name.
     """
     jobs = plan_jobs(env_ids, policies, scenarios, splits, reuse, env_kwargs)
-    groups = run_jobs(evaluate_jobs, group_jobs(jobs), ray=ray, address=address, progress=progress, description="compare", workers=workers)
+    groups = run_jobs(evaluate_jobs, group_jobs(jobs), ray=ray, address=address, progress=progress, description=description, workers=workers)
     results = [result for group in groups for result in group]
     rows = [row for result in results for row in result["rows"]]
     paper = {(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed): result["paper"] for job, result in zip(jobs, results)}

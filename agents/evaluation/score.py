@@ -135,7 +135,9 @@ def score(
     check_workers(workers)
     plan_jobs(env_ids, [policy], scenarios, splits, env_kwargs=env_kwargs)  # every argument is checked before the folder is made
     with staged_output(out, force) if out is not None else nullcontext(None) as staging:
-        rows, _ = evaluate_suite(env_ids, [policy], scenarios, progress=progress, splits=splits, workers=workers, env_kwargs=env_kwargs)
+        rows, _ = evaluate_suite(
+            env_ids, [policy], scenarios, progress=progress, splits=splits, workers=workers, env_kwargs=env_kwargs, description="score"
+        )
         summary = summarize(rows)
         text = card(summary, reference, scenarios, env_kwargs) + failures(rows)
         if staging is not None:
