@@ -216,6 +216,7 @@ def _suite_arguments(parser: argparse.ArgumentParser) -> None:
     _splits_argument(parser)
     _executor_arguments(parser)
     _workers_argument(parser)
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def _workers_argument(parser: argparse.ArgumentParser, ray: bool = True) -> None:
@@ -295,6 +296,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         workers=args.workers,
         env_kwargs=dict(args.env_kwargs),
         description="evaluate",
+        progress=not args.no_progress,
     )
     summary = summarize(rows)
     test = [entry for entry in summary if entry["split"] == "test"]
@@ -318,6 +320,7 @@ def _compare(args: argparse.Namespace) -> int:
             ray=args.ray,
             address=args.address,
             splits=tuple(args.splits),
+            progress=not args.no_progress,
             reuse=args.reuse,
             workers=args.workers,
             env_kwargs=dict(args.env_kwargs),

@@ -53,6 +53,8 @@ def test_evaluate_prints_the_summary_table(capsys):
     out = captured.out
     assert "| RobotArm-v0 | pid | the observation | 1 | 2 |" in out and "| RobotArm-v0 | zero | nothing | 1 | 2 |" in out
     assert "evaluate (" in captured.err and "compare (" not in captured.err  # the bar names the command that runs
+    assert main(["evaluate", "--policies", "pid", "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "1", "--no-progress"]) == 0
+    assert "evaluate (" not in capsys.readouterr().err  # --no-progress, as score and train have it
 
 
 def test_train_and_reproduce_subcommands(capsys, tmp_path):

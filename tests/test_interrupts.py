@@ -23,8 +23,6 @@ COMMANDS = {
 def interrupt(command, sig, tmp_path):
     out = tmp_path / "out"
     argv = [str(BACKLASH), *COMMANDS[command], "--out", str(out)]
-    if command == "compare":
-        argv.remove("--no-progress")  # compare's bar is on its executor; the flag is score's and train's
     process = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     staging = tmp_path / ".out.partial"
     deadline = time.time() + 120
@@ -97,8 +95,6 @@ def test_sigint_at_any_moment_of_start_up_and_work_is_one_line(tmp_path):
     for command in ("compare", "train", "score"):
         for delay in (1.0, 3.0, 6.0):
             argv = [str(BACKLASH), *COMMANDS[command], "--out", str(tmp_path / f"{command}-{delay}")]
-            if command == "compare":
-                argv.remove("--no-progress")
             started[(command, delay)] = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     begin = time.time()
     for (_, delay), process in sorted(started.items(), key=lambda item: item[0][1]):
