@@ -34,8 +34,8 @@ import numpy as np
 from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.plants import StrictFeedbackPlant
 from baselines.constants import AdaptiveNMPCConstants
-from baselines.nmpc import NMPC, box_gauss_newton_step, reference_ahead, step_function
-from baselines.policy import EnvFacts, State
+from baselines.nmpc import NMPC, step_function
+from baselines.policy import EnvFacts
 
 
 class AdaptiveNMPC(NMPC):
@@ -91,47 +91,19 @@ class AdaptiveNMPC(NMPC):
             "plan": [0.0] * c.horizon,
         }
 
-    def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        c, n, dt, size = self.constants, self.facts.n, self.facts.dt, self.size
-        single = xp is not np
-        x = np.array([np.atleast_1d(obs[f"x{i + 1}"]) for i in range(n)], dtype=np.float64)
-        rows = x.shape[1]
-
-        def read(key: str) -> np.ndarray:
-            values = state[key]
-            if single:  # floats: one array at once (the covariance alone has size^2 of them)
-                return np.array(values, dtype=np.float64).reshape(len(values), 1)
-            return np.array([np.broadcast_to(value, (rows,)) for value in values], dtype=np.float64)
-
-        u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
+    def estimate(self, x: np.ndarray, read: Any, primed: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...], Any]:
+        # The EKF's step; its disturbances enter the model, not the plan's outputs.
+        size, rows = self.size, x.shape[1]
         theta, covariance = read("theta").T, read("covariance").T.reshape(rows, size, size)
         if primed.any():
             theta, covariance = self._update(x, read("x_prev"), read("w_prev")[0], theta, covariance, primed)
         coefficients, disturbance = self._model(theta)
-        plan = read("plan")
-        plan = np.where(primed, np.concatenate([plan[1:], plan[-1:]]), np.broadcast_to(u, plan.shape))
-        position, rate = reference_ahead([obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)], c.horizon, dt)
-        reference = np.concatenate([np.broadcast_to(position, (c.horizon, rows)), np.broadcast_to(rate, (c.horizon, rows))])
-        zero = np.zeros(rows)
-        for _ in range(c.iterations):
-            r, jacobian = self.model(x, u, zero, reference, plan, (coefficients.T, disturbance.T))
-            plan = box_gauss_newton_step(r, jacobian, plan.T, self.u_low, self.u_high).T
-        v = self.invert(plan[0], u, v_prev)
-        b = self.backlash
-        u_next = np.minimum(np.maximum(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
-        updates = {
-            "u": [u_next],
-            "v": [v],
-            "primed": [np.ones(rows)],
-            "x_prev": list(x),
-            "w_prev": [u_next],
-            "theta": list(theta.T),
-            "covariance": list(covariance.reshape(rows, size * size).T),
-            "plan": list(plan),
-        }
-        for key, components in updates.items():
-            state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
-        return float(v[0]) if single else v
+        return np.zeros(rows), (coefficients.T, disturbance.T), (theta, covariance)
+
+    def estimator_state(self, x: np.ndarray, u_next: np.ndarray, d: np.ndarray, estimate: Any) -> dict[str, list[np.ndarray]]:
+        theta, covariance = estimate
+        rows = x.shape[1]
+        return {"x_prev": list(x), "w_prev": [u_next], "theta": list(theta.T), "covariance": list(covariance.reshape(rows, self.size * self.size).T)}
 
     def estimates(self) -> dict[str, np.ndarray]:
         """The estimator's current values per row: each coefficient, the disturbances ``d_2 .. d_n``

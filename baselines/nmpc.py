@@ -299,27 +299,52 @@ class NMPC(BaselinePolicy):
         rows = x.shape[1]
 
         def read(key: str) -> np.ndarray:
-            return np.array([np.broadcast_to(value, (rows,)) for value in state[key]], dtype=np.float64)
+            values = state[key]
+            if single:  # floats: one array at once (an estimator's covariance has many)
+                return np.array(values, dtype=np.float64).reshape(len(values), 1)
+            return np.array([np.broadcast_to(value, (rows,)) for value in values], dtype=np.float64)
 
-        u, v_prev, d, primed = read("u")[0], read("v")[0], read("d")[0], read("primed")[0] > 0.0
-        # Offset-free: the last period's unexplained change of the last state is an input error.
-        innovation = x[-1] - read("x_pred")[-1]
-        d = np.where(primed, d + c.d_gain * innovation / (self.plant.input_gain * dt), d)
+        u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
+        d, model, estimate = self.estimate(x, read, primed)
         plan = read("plan")
         plan = np.where(primed, np.concatenate([plan[1:], plan[-1:]]), np.broadcast_to(u, plan.shape))
         position, rate = reference_ahead([obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)], c.horizon, dt)
         reference = np.concatenate([np.broadcast_to(position, (c.horizon, rows)), np.broadcast_to(rate, (c.horizon, rows))])
         for _ in range(c.iterations):
-            r, jacobian = self.model(x, u, d, reference, plan)
+            r, jacobian = self.model(x, u, d, reference, plan, model)
             plan = box_gauss_newton_step(r, jacobian, plan.T, self.u_low, self.u_high).T
         v = self.invert(plan[0], u, v_prev)
         b = self.backlash
         u_next = np.minimum(np.maximum(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
-        x_pred = np.array(rk4_hold(self.plant, list(x), u_next + d, dt, self.substeps, np))
-        updates = {"u": [u_next], "v": [v], "d": [d], "primed": [np.ones(rows)], "x_pred": list(x_pred), "plan": list(plan)}
+        updates = {"u": [u_next], "v": [v], "primed": [np.ones(rows)], "plan": list(plan), **self.estimator_state(x, u_next, d, estimate)}
         for key, components in updates.items():
             state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
         return float(v[0]) if single else v
+
+    def estimate(self, x: np.ndarray, read: Any, primed: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...], Any]:
+        """The estimator's step: the input disturbance ``d`` the plan adds to its outputs, the model's
+        other inputs (:class:`HorizonModel`'s ``model``) and what :meth:`estimator_state` keeps.
+
+        :param x: the measured states, ``(n, rows)``.
+        :param read: a state key's components as an array ``(components, rows)``.
+        :param primed: the rows past their first period.
+        """
+        # Offset-free: the last period's unexplained change of the last state is an input error.
+        d = read("d")[0]
+        innovation = x[-1] - read("x_pred")[-1]
+        d = np.where(primed, d + self.constants.d_gain * innovation / (self.plant.input_gain * self.facts.dt), d)
+        return d, (), None
+
+    def estimator_state(self, x: np.ndarray, u_next: np.ndarray, d: np.ndarray, estimate: Any) -> dict[str, list[np.ndarray]]:
+        """The estimator's state for the next period, by key.
+
+        :param x: the measured states.
+        :param u_next: the estimated actuator output after this period's command.
+        :param d: the input disturbance.
+        :param estimate: what :meth:`estimate` returned last.
+        """
+        x_pred = np.array(rk4_hold(self.plant, list(x), u_next + d, self.facts.dt, self.substeps, np))
+        return {"d": [d], "x_pred": list(x_pred)}
 
     def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
         """The command that moves the estimated output ``u`` to ``u_d`` through the nominal backlash.
