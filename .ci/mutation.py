@@ -85,7 +85,10 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ("backlash_envs/vector_env.py",),
         ("tests/test_core.py", "tests/test_vector_env.py", "tests/test_vector_env_observations.py", "tests/test_history.py"),
     ),
-    "variants": (("backlash_envs/variants/*",), ("tests/test_variants.py", "tests/test_vector_env.py", "tests/test_friction.py", "tests/test_core.py")),
+    "variants": (
+        ("backlash_envs/variants/*",),
+        ("tests/test_variants.py", "tests/test_vector_env.py", "tests/test_friction.py", "tests/test_core.py"),
+    ),
     "fuzzy": (
         ("baselines/fuzzy.py", "baselines/fuzzy_backstepping.py"),
         ("tests/test_fuzzy.py", "tests/test_baselines.py", "tests/test_saturation.py", "tests/test_motor_arm.py"),

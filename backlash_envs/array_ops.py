@@ -54,7 +54,7 @@ def _full_numpy(like: Any, value: Any, dtype: type = float) -> np.ndarray:
 
 def _stack_numpy(entries: list[Any], dtype: type = np.float64) -> np.ndarray:
     rows = np.broadcast_shapes(*(np.shape(entry) for entry in entries))
-    out = np.empty((*rows, len(entries)), dtype=dtype)
+    out: np.ndarray = np.empty((*rows, len(entries)), dtype=dtype)
     for j, entry in enumerate(entries):
         out[..., j] = entry
     return out

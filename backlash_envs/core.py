@@ -184,9 +184,7 @@ class ParamsView:
     )
     quantization = property(attrgetter("params.quantization"), doc="The encoder's resolution (0: off).")
     wear = property(attrgetter("params.wear"), doc="The wear (:class:`~backlash_envs.variants.wear.BacklashWear`).")
-    friction = property(
-        attrgetter("params.friction"), doc="The load friction (:class:`~backlash_envs.variants.friction.LoadFriction`), or ``None``."
-    )
+    friction = property(attrgetter("params.friction"), doc="The load friction (:class:`~backlash_envs.variants.friction.LoadFriction`), or ``None``.")
     reward_fn = property(attrgetter("params.reward_fn"), doc="The reward.")
     randomization = property(attrgetter("params.randomization"), doc="The scenario ranges, or ``None``.")
 

@@ -61,7 +61,7 @@ class StrictFeedbackPlant(ABC):
         plant._derive()
         return plant
 
-    def _derive(self) -> None:
+    def _derive(self) -> None:  # noqa: B027  (a hook, not abstract: most plants derive nothing)
         """Compute the constants the derivatives read from the coefficients (none by default)."""
 
     @property
@@ -103,10 +103,10 @@ class Example1(StrictFeedbackPlant):
     SIGNED = ("c_1", "c_3", "c_4", "c_5")
     TYPICAL_INPUT = 1.0  # measured 0.82
 
-    def __init__(
-        self, c_1: float = 0.1, c_2: float = 0.5, c_3: float = 1.0, c_4: float = 1.0, c_5: float = 0.2, input_gain: float = 1.0
-    ) -> None:
-        self.c_1, self.c_3, self.c_4, self.c_5 = (check_finite(name, value) for name, value in zip(("c_1", "c_3", "c_4", "c_5"), (c_1, c_3, c_4, c_5)))
+    def __init__(self, c_1: float = 0.1, c_2: float = 0.5, c_3: float = 1.0, c_4: float = 1.0, c_5: float = 0.2, input_gain: float = 1.0) -> None:
+        self.c_1, self.c_3, self.c_4, self.c_5 = (
+            check_finite(name, value) for name, value in zip(("c_1", "c_3", "c_4", "c_5"), (c_1, c_3, c_4, c_5))
+        )
         self.c_2, self.input_gain = check_positive("c_2", c_2), check_positive("input_gain", input_gain)
 
     def derivatives(self, x: State, u: Any, xp: Any) -> list[Any]:
@@ -133,7 +133,7 @@ class RobotArm(StrictFeedbackPlant):
     """
 
     n = 2
-    COEFFICIENTS = ("J", "D", "M", "l", "g")
+    COEFFICIENTS: ClassVar[tuple[str, ...]] = ("J", "D", "M", "l", "g")
     KNOWN = ("g",)
     TYPICAL_INPUT = 10.0  # measured 10.9
     load_index = 1

@@ -87,9 +87,10 @@ class DomainRandomization:
         self.reference = {key: _resolve(key, ranges[key], nominal) for key in reference.RANDOMIZABLE if key in ranges}
         #: The plant's drawn coefficients' ranges, in its coefficients' order.
         self.plant = {key: _resolve(key, ranges[key], nominal) for key in coefficients if key in ranges}
-        for key, bounds in self.plant.items():
-            if key not in type(plant).SIGNED:
-                check_positive(f"randomize[{key!r}]'s low end", bounds[0])
+        signed = () if plant is None else type(plant).SIGNED
+        for key, (low, _) in self.plant.items():
+            if key not in signed:
+                check_positive(f"randomize[{key!r}]'s low end", low)
         self.x0 = _x0_ranges(ranges.get("x0"), x0)
         self.nominal_backlash, self.nominal_reference = backlash, reference
         # The corner nearest to invalid (smallest slopes and intercept magnitudes) must be a valid backlash.

@@ -51,6 +51,8 @@ class AdaptiveNMPC(NMPC):
     :raises ValueError: if the plant has no coefficients to estimate.
     """
 
+    constants: AdaptiveNMPCConstants
+
     def __init__(
         self,
         facts: EnvFacts,

@@ -13,8 +13,8 @@ import numpy as np
 from backlash_envs.checks import check_choice
 from backlash_envs.registration import RANDOMIZED_IDS
 from baselines import presets
-from baselines.classical import PID, Zero
 from baselines.adaptive_nmpc import AdaptiveNMPC
+from baselines.classical import PID, Zero
 from baselines.constants import (
     AdaptiveNMPCConstants,
     NMPCConstants,
@@ -154,7 +154,7 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
                 f"delay: policy {name!r} takes no delay (it needs no prediction); delay= is for {', '.join(n for n in BASELINES if n not in ('zero', *PRIVILEGED))}"
             )
         inner = make_policy(name, env, **overrides)
-        policy: BaselinePolicy = DelayPredictor(inner, delay, *nominal_model(env))
+        policy: BaselinePolicy = DelayPredictor(inner, int(delay), *nominal_model(env))
         policy.follow_episodes(env)
         return policy
     cls, _, generic = BASELINES[check_policy_name(name)]

@@ -123,7 +123,8 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimate
 
     ca = casadi_module()
     x, w = ca.SX.sym("x", plant.n), ca.SX.sym("w")
-    inputs, model = [x, w], plant
+    inputs = [x, w]
+    model: Any = plant
     if estimated:
         p, d = ca.SX.sym("p", len(estimated)), ca.SX.sym("d", plant.n)
         inputs += [p, d]

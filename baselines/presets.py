@@ -14,7 +14,6 @@ Common to all presets:
 from __future__ import annotations
 
 import dataclasses
-
 from typing import Any
 
 from baselines.constants import (

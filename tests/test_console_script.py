@@ -37,7 +37,9 @@ def test_train_with_progress_bar_then_evaluate(tmp_path):
     assert json.loads((model / "metadata.json").read_text())["timesteps"] == 8192
     result = backlash("evaluate", "--policies", "pid", model, "--envs", ARM, "--scenarios", "1")
     assert result.returncode == 0, result.stderr[-2000:]
-    assert "| RobotArm-v0 | pid | the observation | 1 | 1 |" in result.stdout and f"| RobotArm-v0 | {model} | the observation | 1 | 1 |" in result.stdout
+    assert (
+        "| RobotArm-v0 | pid | the observation | 1 | 1 |" in result.stdout and f"| RobotArm-v0 | {model} | the observation | 1 | 1 |" in result.stdout
+    )
 
 
 def test_compare_one_scenario(tmp_path):

@@ -70,7 +70,10 @@ def test_compare_puts_a_builtin_and_ones_own_controller_in_one_table(tmp_path):
         tmp_path / "c",
         env=env,
     )
-    assert "| RobotArm-v0 | scheme1_aw | the observation, the nominal slopes | 1 | 1 |" in out and "| RobotArm-v0 | sliding_mode:make_policy | the observation | 1 | 1 |" in out
+    assert (
+        "| RobotArm-v0 | scheme1_aw | the observation, the nominal slopes | 1 | 1 |" in out
+        and "| RobotArm-v0 | sliding_mode:make_policy | the observation | 1 | 1 |" in out
+    )
 
 
 def test_training_ppo_without_sb3_on_the_native_batched_env_then_scoring_it(tmp_path):

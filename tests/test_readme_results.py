@@ -160,7 +160,9 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
         row("sac", "plant_mismatch", 0.004),
     ]
     lines = headline_table(summary, best=1, references=("oracle",)).splitlines()
-    assert lines[0] == "| task | policy | knows | seeds | `test` rmse_ss IQM [95 % CI] | `plant_mismatch` rmse_ss IQM [95 % CI] | tv_rate median (1/s) |"
+    assert (
+        lines[0] == "| task | policy | knows | seeds | `test` rmse_ss IQM [95 % CI] | `plant_mismatch` rmse_ss IQM [95 % CI] | tv_rate median (1/s) |"
+    )
     # Sorted by the test figure: the best on test (nmpc), the best on the wrong model (adaptive_nmpc), the reference.
     assert [line.split(" | ")[1] for line in lines[2:]] == ["oracle (*privileged*)", "nmpc", "adaptive_nmpc"]
     assert lines[3] == "| A-v0 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04] | 0.3000 [0.3000, 0.3000], 0.25 diverged | 100 |"
@@ -174,7 +176,9 @@ def test_the_captions_say_the_env_settings_and_count_scenarios_right():
     from agents.evaluation.tables import markdown_table
 
     assert "Test split: 1 held-out randomised scenario per seed" in markdown_table([], 1)
-    assert "100 held-out randomised scenarios per seed" in markdown_table([], 100) and "default env settings (dt = 0.01 s, 20 s)" in markdown_table([], 100)
+    assert "100 held-out randomised scenarios per seed" in markdown_table([], 100) and "default env settings (dt = 0.01 s, 20 s)" in markdown_table(
+        [], 100
+    )
     caption = markdown_table([], 5, {"dt": 0.005, "input_delay": 1})
     assert "env settings: the ids' defaults with dt = 0.005, input_delay = 1;" in caption and "dt = 0.01 s" not in caption
     # A heat map's cell that was not scored says so, unlike one that diverged.

@@ -9,7 +9,6 @@ import pytest
 
 from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.plants import Example1, MotorArm, RobotArm
-from backlash_envs.plants import Example1, MotorArm, RobotArm
 from backlash_envs.randomization import DEFAULT_RANGES, DomainRandomization
 from backlash_envs.references import CallableReference, PointToPoint, Sine, SumOfSines, make_reference
 from backlash_envs.suites import DEFAULT_SIZES, HELD_OUT_FLOOR, OOD_SPLITS, make_suite
@@ -353,7 +352,10 @@ def test_one_plant_range_draws_every_coefficient_but_gravity_independently():
 @pytest.mark.parametrize(
     ("ranges", "message"),
     [
-        ({"plant": (0.5, 1.5)}, r"^randomize\['plant'\] must be a relative range \('scale' \| 'shift', low, high\) for every coefficient, got \(0.5, 1.5\)$"),
+        (
+            {"plant": (0.5, 1.5)},
+            r"^randomize\['plant'\] must be a relative range \('scale' \| 'shift', low, high\) for every coefficient, got \(0.5, 1.5\)$",
+        ),
         ({"J": (-1.0, 1.0)}, r"^randomize\['J'\]'s low end must be a finite number > 0, got -1.0$"),
         ({"zeta": (0.0, 1.0)}, r"^randomize has unknown keys \['zeta'\]; accepted: .*'J', 'D', 'M', 'l', 'g', 'plant'\]$"),
     ],

@@ -11,7 +11,6 @@ seed's result as it is alone.
 from __future__ import annotations
 
 import sys
-
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any

@@ -198,7 +198,9 @@ def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tup
         )
         leaders: set[str] = set()
         for split in splits:
-            ranked = sorted((entry for key, entry in cells.items() if key[0] == task and key[2] == split), key=lambda e: (e["rmse_ss_iqm"], e["policy"]))
+            ranked = sorted(
+                (entry for key, entry in cells.items() if key[0] == task and key[2] == split), key=lambda e: (e["rmse_ss_iqm"], e["policy"])
+            )
             leaders.update([entry["policy"] for entry in ranked if not entry["privileged"]][:best])
         for entry in rows:
             if entry["policy"] in leaders or entry["policy"] in references:

@@ -61,7 +61,9 @@ class LoadFriction:
             name = f"friction[{key!r}]"
             if isinstance(value, (tuple, list)) and len(value) == 3 and value[0] == "typical":
                 if key not in LEVELS:
-                    raise ValueError(f"{name} must be a number or a (low, high) range (('typical', low, high) is for {', '.join(LEVELS)}), got {value!r}")
+                    raise ValueError(
+                        f"{name} must be a number or a (low, high) range (('typical', low, high) is for {', '.join(LEVELS)}), got {value!r}"
+                    )
                 low, high = check_range(name, value[1:])
                 value = (low * typical_input, high * typical_input)
             self.spec[key] = check_parameter(name, value, 0.0, strict=key not in LEVELS)
@@ -86,7 +88,7 @@ class LoadFriction:
 
         :param key: a parameter's name.
         """
-        value = self.spec.get(key, self.spec["coulomb"] if key == "static" else None)
+        value = self.spec[key] if key in self.spec or key != "static" else self.spec["coulomb"]
         return float(value[1] if isinstance(value, tuple) else value)
 
     def check_stiffness(self, gain: float, h: float) -> None:

@@ -36,7 +36,7 @@ def validation_score(env_id: str, count: int | None = None, dt: float | None = N
     :param constants: :class:`~baselines.constants.NMPCConstants` fields.
     """
     suite = make_suite("validation", count)
-    period = {} if dt is None else {"dt": dt}
+    period: dict[str, Any] = {} if dt is None else {"dt": dt}
     envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **period)
     policy = make_policy("nmpc", envs, **constants)
     start = time.perf_counter()
