@@ -1,6 +1,7 @@
 """Stable-Baselines3 agents on the backlash envs, the comparison of every policy, and the ``backlash`` command.
 
-``AgentPolicy`` and ``load_pretrained`` are imported when first used (PEP 562): the command line's
+``AgentPolicy``, ``load_pretrained`` (a shipped agent by name) and ``load_agent`` (any model folder
+written by ``backlash train``) are imported when first used (PEP 562): the command line's
 start-up imports only what its command needs.
 """
 
@@ -11,11 +12,12 @@ from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from agents.rl.agent_policy import AgentPolicy
+    from agents.rl.loading import load_agent
     from agents.rl.pretrained import load_pretrained
 
-_HOMES = {"AgentPolicy": "agents.rl.agent_policy", "load_pretrained": "agents.rl.pretrained"}
+_HOMES = {"AgentPolicy": "agents.rl.agent_policy", "load_pretrained": "agents.rl.pretrained", "load_agent": "agents.rl.loading"}
 
-__all__ = ["AgentPolicy", "load_pretrained"]
+__all__ = ["AgentPolicy", "load_agent", "load_pretrained"]
 
 
 def __getattr__(name: str) -> Any:

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from agents.rl.names import full_env_id
+
 # Nothing heavy at start-up: each command imports what it runs (``--help``, ``list``, an argument
 # error and a controller's ``score`` never import torch), and Ctrl-C is caught from the first line of
 # :func:`main` on.
@@ -51,8 +53,8 @@ def _train(args: argparse.Namespace) -> int:
         evaluation, selected = metadata["evaluation"], metadata["selected"]
         print(
             f"saved {out}: {metadata['timesteps']} steps in {metadata['wall_time_s']} s; selected at {selected['timesteps']} steps "
-            f"(validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}); paper scenario: rmse_ss={evaluation['rmse_ss']}, "
-            f"max_abs_ss={evaluation['max_abs_ss']}, diverged={evaluation['diverged']}"
+            f"(validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}); paper scenario: rmse_ss {evaluation['rmse_ss']:.4g}, "
+            f"max_abs_ss {evaluation['max_abs_ss']:.4g}" + (", diverged" if evaluation["diverged"] else "")
         )
         return 0
     out = Path(args.out or name)
@@ -79,14 +81,6 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def env_id(value: str) -> str:
-    """An env id as typed: the package's own ids may leave out their namespace (``Example1-v0``).
-
-    :param value: the id.
-    """
-    return value if "/" in value else f"backlash_envs/{value}"
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (it imports no simulation, no NumPy and no torch)."""
     from agents.rl.names import ALGOS
@@ -100,7 +94,7 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train an SB3 agent")
     train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
     train.add_argument(
-        "--env", required=True, type=env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)"
+        "--env", required=True, type=full_env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)"
     )
     train.add_argument("--timesteps", type=int, help="budget (default: the hyperparameter file's n_timesteps)")
     train.add_argument("--seed", type=int, default=0, help="training seed, in [0, 2**31) (default 0)")
@@ -189,7 +183,7 @@ def _envs_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--envs",
         nargs="+",
-        type=env_id,
+        type=full_env_id,
         help="task ids, with or without their namespace: Example1-v0 RobotArm-v0 MotorArm-v0 (default: every task; backlash list), "
         "or an id of yours registered with gym.register",
     )
@@ -357,10 +351,12 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _what_was_kept(command: str) -> str:
-    # A training run keeps its hidden partial folder, whose last checkpoint the same command resumes.
-    if command == "train":
-        return "nothing unfinished was kept but the last checkpoint; the same command resumes from it"
-    return "nothing unfinished was kept"
+    # A training run keeps its hidden partial folder if it holds a checkpoint, which the same command resumes.
+    training = sys.modules.get("agents.rl.training")
+    kept = getattr(training, "KEPT_CHECKPOINTS", [])
+    if kept:
+        return f"nothing unfinished was kept but the last checkpoint ({'; '.join(kept)}); the same command resumes from it"
+    return "nothing unfinished was kept" + (" (no checkpoint had been written yet)" if command == "train" else "")
 
 
 class Terminated(Exception):
@@ -441,5 +437,22 @@ def main(argv: list[str] | None = None) -> int:
         sys.unraisablehook = hook
 
 
+def console() -> None:
+    """The ``backlash`` program: :func:`main`, then exit with its status.
+
+    An interrupted run whose process loaded JAX ends without the interpreter's shutdown: XLA's
+    threads can crash it there (a segmentation fault after the interrupt's line), and everything
+    the command had to remove is removed by then.
+    """
+    status = main()
+    if status in (130, 143) and "jax" in sys.modules:
+        import os
+
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    raise SystemExit(status)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    console()

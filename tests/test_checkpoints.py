@@ -120,3 +120,27 @@ def _in_the_repository(monkeypatch):
     from pathlib import Path
 
     monkeypatch.chdir(Path(__file__).resolve().parents[1])
+
+
+def test_an_interrupted_run_says_which_checkpoint_it_kept_and_its_resumed_bar_starts_there(tmp_path):
+    import signal
+
+    out = tmp_path / "run"
+    command = BACKLASH + ["train", "--algo", "sac", "--env", ENV, "--out", str(out), "--hyperparams", str(tiny_sac(tmp_path, backend="sb3"))]
+    state = tmp_path / ".run.partial" / CHECKPOINT_DIR / STATE_FILE
+    first = subprocess.Popen(command + ["--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and first.poll() is None and not state.is_file():
+        time.sleep(0.1)
+    first.send_signal(signal.SIGINT)
+    _, stderr = first.communicate(timeout=120)
+    step = json.loads(state.read_text())["num_timesteps"]
+    assert first.returncode == 130 and step < 1500, stderr[-2000:]
+    assert stderr.strip().splitlines()[-1] == (
+        f"backlash train: interrupted (SIGINT); nothing unfinished was kept but the last checkpoint "
+        f"({tmp_path / '.run.partial'} at step {step} of 1500); the same command resumes from it"
+    )
+    second = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert second.returncode == 0, second.stderr[-2000:]
+    # The bar counts the whole budget, from the checkpoint's step on (tqdm's first frame).
+    assert f"| {step}/1500 [" in second.stderr and "| 0/" not in second.stderr, second.stderr[:2000]

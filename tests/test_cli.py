@@ -1,3 +1,5 @@
+import re
+
 import pytest
 
 from agents.cli import main
@@ -85,7 +87,15 @@ def test_train_and_reproduce_subcommands(capsys, tmp_path):
         "--no-progress",
     ]
     assert main(argv) == 0
-    assert "saved" in capsys.readouterr().out and (tmp_path / "m" / "model.zip").is_file()
+    saved = capsys.readouterr().out.strip().splitlines()[-1]
+    assert (tmp_path / "m" / "model.zip").is_file()
+    # Every figure of the save line is rounded (four significant digits), none printed to the last bit.
+    number = r"\d+(\.\d{1,4})?(e-?\d+)?"
+    assert re.fullmatch(
+        rf"saved \S+: 128 steps in {number} s; selected at \d+ steps \(validation rmse_ss IQM {number}\); "
+        rf"paper scenario: rmse_ss {number}, max_abs_ss {number}(, diverged)?",
+        saved,
+    ), saved
     code, err = run(capsys, *argv)
     assert code == 2 and "exists" in err
     assert main(["reproduce", "--out", str(tmp_path / "r"), "--dt", "0.01", "--duration", "11"]) == 0
@@ -105,12 +115,22 @@ def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp
     assert "seed 3:" in captured.out and "seed 4:" in captured.out and "trained in" in captured.out
     # In-process, each run shows its own bar of env steps, and one bar counts the runs.
     assert "sac backlash_envs/Example1Randomized-v0 seed 3" in captured.err and "120/120" in captured.err and "2/2" in captured.err
-    assert sorted(path.name for path in (tmp_path / "grid").iterdir() if not path.name.startswith(".")) == [
-        "seed3",
-        "seed4",
-    ]  # and their hidden locks
+    grid = tmp_path / "grid"
+    assert sorted(path.name for path in grid.iterdir()) == ["seed3", "seed4"]  # no lock file left
     assert main(argv) == 0
     assert captured.out.count("skipped") == 0 and capsys.readouterr().out.count("already there, skipped") == 2
+    # The grid's folder is not a model folder: each command that takes one names its seeds' folders.
+    said = f"{grid} is a grid written by backlash train --seeds (seeds 3, 4), not a model folder: name one seed's folder, e.g. {grid / 'seed3'}"
+    for command in (["score", str(grid)], ["compare", "--policies", str(grid)]):
+        code, err = run(capsys, *command, "--envs", "Example1-v0", "--scenarios", "1", "--out", str(tmp_path / command[0]), "--no-progress")
+        assert code == 2 and said in err, err
+    import agents
+
+    with pytest.raises(
+        ValueError, match=rf"^load_pretrained loads a shipped agent by name; '{grid / 'seed3'}' is a folder: load it with agents.load_agent"
+    ):
+        agents.load_pretrained(str(grid / "seed3"), "Example1-v0")
+    assert agents.load_agent(grid / "seed3").metadata["seed"] == 3
 
 
 def test_train_residual_scale_threads_and_tensorboard_reach_the_run(capsys, tmp_path):

@@ -55,8 +55,9 @@ def test_a_user_file_that_does_not_import_is_one_line_with_its_file_and_line(tmp
 
 def test_short_env_ids_work_on_the_command_line(capsys):
     from agents import cli
+    from agents.rl.names import full_env_id
 
-    assert cli.env_id("Example1-v0") == EX1 and cli.env_id(EX1) == EX1 and cli.env_id("mypkg/Plant-v0") == "mypkg/Plant-v0"
+    assert full_env_id("Example1-v0") == EX1 and full_env_id(EX1) == EX1 and full_env_id("mypkg/Plant-v0") == "mypkg/Plant-v0"
     assert cli.main(["evaluate", "--envs", "Example1-v0", "--policies", "zero", "--scenarios", "0", "--workers", "1"]) == 0
     assert "zero" in capsys.readouterr().out
 

@@ -113,3 +113,12 @@ def test_the_stiffness_check_reads_the_lightest_drawn_inertia_and_the_substeps()
     with pytest.raises(ValueError, match=r"^friction\['width'\] must be >= 0.0107 "):
         gym.make("backlash_envs/RobotArm-v0", friction=stiff, randomize={"J": (0.75, 1.0)})
     gym.make("backlash_envs/RobotArm-v0", friction=stiff, randomize={"J": (0.75, 1.0)}, substeps=2)
+
+
+def test_the_stiffness_check_reads_the_static_level_where_it_is_above_the_coulomb_one():
+    # h k F_s / w_0 with F_s the largest static level drawn: 2.0 passes, 2.0 * 1.3 does not.
+    gym.make("backlash_envs/RobotArm-v0", friction={"coulomb": 1.0, "static": (1.5, 2.0), "width": 0.01})
+    with pytest.raises(ValueError, match=r"^friction\['width'\] must be >= 0.0104 "):
+        gym.make("backlash_envs/RobotArm-v0", friction={"coulomb": 1.0, "static": (1.5, 2.6), "width": 0.01})
+    with pytest.raises(ValueError, match=r"^friction\['width'\] must be >= 0.0104 "):
+        gym.make("backlash_envs/RobotArm-v0", friction={"coulomb": (1.0, 2.6), "width": 0.01})  # static: the Coulomb level

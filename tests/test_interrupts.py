@@ -73,36 +73,26 @@ def alive(pid, within):
 def test_sigint_ends_in_one_line_and_leaves_nothing_finished(command, tmp_path):
     status, stderr, out, staging = interrupt(command, signal.SIGINT, tmp_path)
     assert status == 130, stderr
-    kept = "nothing unfinished was kept" + ("" if command != "train" else " but the last checkpoint; the same command resumes from it")
+    # Half a second in, training has written no checkpoint: its partial folder goes too.
+    kept = "nothing unfinished was kept" + ("" if command != "train" else " (no checkpoint had been written yet)")
     assert "Traceback" not in stderr and stderr.strip().splitlines()[-1] == f"backlash {command}: interrupted (SIGINT); {kept}"
-    assert not out.exists()
-    if command != "train":  # a training run keeps its partial folder to resume from
-        assert not staging.exists()
+    assert not out.exists() and not staging.exists()
 
 
 @pytest.mark.parametrize("command", ["compare", "train"])
 def test_sigterm_ends_in_one_line_with_status_143(command, tmp_path):
     status, stderr, out, _ = interrupt(command, signal.SIGTERM, tmp_path)
     assert status == 143 and "Traceback" not in stderr
-    kept = "nothing unfinished was kept" + ("" if command != "train" else " but the last checkpoint; the same command resumes from it")
+    kept = "nothing unfinished was kept" + ("" if command != "train" else " (no checkpoint had been written yet)")
     assert stderr.strip().splitlines()[-1] == f"backlash {command}: terminated (SIGTERM); {kept}"
     assert not out.exists()
 
 
-def test_sigint_at_any_moment_of_start_up_and_work_is_one_line(tmp_path):
-    # 1, 3 and 6 s after start: in the imports, in the first jobs, in the work. All nine run at once.
-    started = {}
-    for command in ("compare", "train", "score"):
-        for delay in (1.0, 3.0, 6.0):
-            argv = [str(BACKLASH), *COMMANDS[command], "--out", str(tmp_path / f"{command}-{delay}")]
-            started[(command, delay)] = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    begin = time.time()
-    for (_, delay), process in sorted(started.items(), key=lambda item: item[0][1]):
-        time.sleep(max(0.0, begin + delay - time.time()))
-        process.send_signal(signal.SIGINT)
-    for (command, delay), process in started.items():
-        _, stderr = process.communicate(timeout=120)
-        assert process.returncode == 130, (command, delay, stderr)
-        assert "Traceback" not in stderr, (command, delay, stderr)
-        assert stderr.strip().splitlines()[-1].startswith(f"backlash {command}: interrupted (SIGINT)"), (command, delay, stderr)
-        assert not (tmp_path / f"{command}-{delay}").exists()
+def test_a_signal_at_scattered_moments_of_every_command_and_backend_ends_in_one_line():
+    # benchmarks/interrupt_stress.py --short: SIGINT into compare, score, evaluate and training on
+    # each backend, SIGTERM into each training backend, each at a moment drawn at random (the
+    # full script sends 60 and resumes every checkpoint kept).
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "interrupt_stress.py"
+    completed = subprocess.run([sys.executable, str(script), "--short"], capture_output=True, text=True, timeout=540)
+    assert completed.returncode == 0, (completed.stdout[-3000:], completed.stderr[-3000:])
+    assert "tracebacks: 0, crashes: 0" in completed.stdout, completed.stdout

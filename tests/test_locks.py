@@ -31,6 +31,32 @@ def test_a_live_holder_is_named_and_a_dead_ones_lock_is_free(tmp_path):
         assert (tmp_path / ".seed0.lock").read_text() == str(os.getpid())
 
 
+WAIT_THEN_HOLD = (
+    "import sys, time\nfrom agents.rl.locks import folder_lock\nprint('waiting', flush=True)\n"
+    "with folder_lock(sys.argv[1], wait=True):\n    start = time.monotonic()\n    time.sleep(0.5)\n"
+    "    print(start, time.monotonic(), flush=True)\n"
+)
+
+
+def test_a_finished_holder_removes_its_lock_and_every_waiter_holds_it_alone(tmp_path):
+    folder, lock = tmp_path / "seed0", tmp_path / ".seed0.lock"
+
+    def waiter():
+        process = subprocess.Popen([sys.executable, "-c", WAIT_THEN_HOLD, str(folder)], stdout=subprocess.PIPE, text=True)
+        assert process.stdout.readline().strip() == "waiting"
+        return process
+
+    with folder_lock(folder):
+        assert lock.read_text() == str(os.getpid())
+        waiters = [waiter(), waiter()]  # they wait on the file this holder removes
+        time.sleep(0.5)
+    waiters.append(waiter())  # this one opens the path after the removal
+    spans = sorted(tuple(map(float, process.stdout.readline().split())) for process in waiters)
+    assert [process.wait(timeout=60) for process in waiters] == [0, 0, 0]
+    assert all(earlier[1] <= later[0] for earlier, later in zip(spans, spans[1:])), spans  # never two holders at once
+    assert not lock.exists()  # the last one out removed it
+
+
 def test_two_grids_on_one_folder_train_each_seed_once(tmp_path):
     hyperparams = tmp_path / "sac.yml"
     tiny = {"policy": "MlpPolicy", "n_timesteps": 300, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32, "validation_scenarios": 2}
@@ -48,3 +74,4 @@ def test_two_grids_on_one_folder_train_each_seed_once(tmp_path):
     assert trained == ["seed 0", "seed 1", "seed 2"] and skipped == ["seed 0", "seed 1", "seed 2"]  # each once, each reported twice
     for seed in range(3):
         assert (tmp_path / "grid" / f"seed{seed}" / "model.zip").is_file()
+    assert not list((tmp_path / "grid").glob(".*.lock"))  # finished runs leave no lock files

@@ -112,8 +112,13 @@ def test_nan_fails_only_the_rows_that_returned_it(user_module):
 
 
 def test_unknown_or_malformed_specs_are_refused_naming_them(user_module, tmp_path):
-    with pytest.raises(ValueError, match=r"unknown policy 'mpc'.*package\.module:factory.*backlash_envs\.policies"):
+    with pytest.raises(ValueError, match=r"unknown policy 'mpc'.*package\.module:factory.*backlash_envs\.policies") as refused:
         make_jobs([ARM], ["mpc"], 1)
+    assert "residual_sac" in str(refused.value) and "residual_td3" not in str(refused.value)  # the shipped ones only
+    with pytest.raises(
+        ValueError, match=r"^no shipped residual_td3 agent for backlash_envs/RobotArm-v0 \(residual_td3 is not shipped for any task; "
+    ):
+        make_jobs([ARM], ["residual_td3"], 1)
     with pytest.raises(ValueError, match="cannot import nosuchpkg"):
         make_jobs([ARM], ["nosuchpkg.ctrl:make"], 1)
     with pytest.raises(ValueError, match="has no attribute 'missing'"):

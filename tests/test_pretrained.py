@@ -78,10 +78,28 @@ def test_within_band_widens_by_half_the_width_and_two_percent():
 def test_unknown_pretrained_names_and_seeds():
     with pytest.raises(ValueError, match="ppo, sac, td3"):
         load_pretrained("a2c", ENV_IDS[0])
+    with pytest.raises(ValueError, match=r"^unknown agent 'residual_sca'; did you mean 'residual_sac'\? \(shipped: "):
+        load_pretrained("residual_sca", ENV_IDS[0])
+    # Listed only where shipped: residual_td3 has settings to train, no shipped agent.
+    with pytest.raises(ValueError) as listed:
+        load_pretrained("a2c", ENV_IDS[0])
+    assert "residual_sac" in str(listed.value) and "residual_td3" not in str(listed.value)
+    with pytest.raises(
+        FileNotFoundError, match=r"^no shipped residual_td3 agent for backlash_envs/Example1-v0 \(residual_td3 is not shipped for any task; "
+    ):
+        load_pretrained("residual_td3", "Example1-v0")
+    with pytest.raises(FileNotFoundError, match=r"\(ppo_lstm is shipped for backlash_envs/Example1-v0, backlash_envs/RobotArm-v0 only; "):
+        load_pretrained("ppo_lstm", "MotorArm-v0")
     with pytest.raises(ValueError, match="env id"):
         load_pretrained("ppo", "Pendulum-v1")
     with pytest.raises(FileNotFoundError, match="seed 99"):
         load_pretrained(SHIPPED[0][0], SHIPPED[0][1], 99)
+
+
+def test_the_short_id_the_command_line_takes_loads_the_same_agent():
+    algo, env_id, seed = SHIPPED[0][:3]
+    short = env_id.split("/")[-1]
+    assert load_pretrained(algo, short, seed).metadata == load_pretrained(algo, env_id, seed).metadata
 
 
 def test_randomized_id_finds_the_same_agent_and_it_runs_on_a_fresh_env():

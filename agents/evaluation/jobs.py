@@ -25,7 +25,7 @@ from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.model_selection import observation_kwargs
-from agents.rl.pretrained import shipped_seeds
+from agents.rl.pretrained import not_shipped, shipped_seeds
 from backlash_envs.checks import check_choice
 from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
 from backlash_envs.rollout import run_batch
@@ -184,7 +184,7 @@ def make_jobs(
                 if not seeds and shipped_only:
                     continue
                 if not seeds:
-                    raise ValueError(f"no shipped {name} agent for {env_id}; train one with backlash train or leave {name} out")
+                    raise ValueError(f"{not_shipped(name, env_id)}; or leave {name} out")
                 jobs += [EvaluationJob(env_id, name, seed, scenarios, splits, env_kwargs=settings) for seed in seeds]
             elif spec in TOLD:
                 # Told the delay: scored where there is one (elsewhere it is its untold row).

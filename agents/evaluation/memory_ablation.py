@@ -34,7 +34,8 @@ from agents.evaluation.summary import scores, summarize
 from agents.evaluation.tables import format_cell
 from agents.executors import run_jobs
 from agents.rl.config import HYPERPARAMS_DIR as CONFIG_DIR
-from agents.rl.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds, trained_seeds
+from agents.rl.model_files import trained_seeds
+from agents.rl.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS, base_env_id
 from backlash_envs.statistics import ratio_interval
 from baselines.experiments.output_dir import prepare_output_dir

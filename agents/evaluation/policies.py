@@ -24,7 +24,7 @@ import numpy as np
 
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.loading import load_agent
-from agents.rl.pretrained import load_pretrained
+from agents.rl.pretrained import load_pretrained, shipped_agents
 from baselines import POLICY_NAMES, make_policy
 
 #: The entry-point group under which installed packages publish policy factories.
@@ -76,7 +76,7 @@ def spec_kind(spec: PolicySpec) -> str:
         raise ValueError(f"policy {spec!r}: a file needs the name of its factory after a colon, e.g. {spec}:make_policy")
     published = ", ".join(published_policies()) or "none installed"
     raise ValueError(
-        f"unknown policy {spec!r}; valid: {', '.join(POLICY_NAMES + AGENT_NAMES + tuple(SUPERVISED_AGENTS))}, a model folder written by backlash train, "
+        f"unknown policy {spec!r}; valid: {', '.join(POLICY_NAMES + shipped_agents())}, a model folder written by backlash train, "
         f"package.module:factory, path/to/file.py:factory, or a name of the entry-point group {ENTRY_POINT_GROUP} ({published})"
     )
 

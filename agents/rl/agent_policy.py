@@ -13,7 +13,7 @@ import numpy as np
 
 from agents.rl.config import check_algo
 from agents.rl.deterministic_forward import deterministic_forward, recurrent_deterministic_forward
-from agents.rl.model_files import LEGACY_STATS_FILE, METADATA_FILE, MODEL_FILE, STATS_FILE, check_files, load_model, read_normalization
+from agents.rl.model_files import LEGACY_STATS_FILE, METADATA_FILE, MODEL_FILE, STATS_FILE, check_files, load_model, read_normalization, trained_seeds
 
 
 def algorithm_class(algo: str) -> Any:
@@ -113,6 +113,11 @@ class AgentPolicy:
             raise ValueError(
                 f"{folder / LEGACY_STATS_FILE} is a pickle, which this version never loads (it could run code); "
                 f"the folder needs {STATS_FILE}: retrain it with this version of backlash train"
+            )
+        if not (folder / MODEL_FILE).is_file() and (seeds := trained_seeds(folder)):
+            raise FileNotFoundError(
+                f"{folder} is a grid written by backlash train --seeds (seeds {', '.join(map(str, seeds))}), not a model folder: "
+                f"name one seed's folder, e.g. {folder / f'seed{seeds[0]}'}"
             )
         for name in (MODEL_FILE, STATS_FILE, METADATA_FILE):
             if not (folder / name).is_file():

@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import re
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -176,3 +177,14 @@ def load_model(algo_class: Any, path: Path, policy: str) -> Any:
     :param policy: the policy's alias.
     """
     return algo_class.load(path, device="cpu", custom_objects=safe_custom_objects(path, algo_class, policy))
+
+
+def trained_seeds(parent: Path) -> list[int]:
+    """The seeds ``k`` whose ``parent/seed<k>`` holds a finished model, ascending.
+
+    :param parent: a grid's folder (``backlash train --seeds ... --out parent``).
+    """
+    if not parent.is_dir():
+        return []
+    found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if (path / MODEL_FILE).is_file())
+    return sorted(int(match.group(1)) for match in found if match)

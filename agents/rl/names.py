@@ -7,5 +7,17 @@ ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
 RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
 #: Every learned agent's name (``backlash list`` shows which are shipped for which task).
 AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
+#: The namespace of the package's env ids, which the command line and :func:`agents.load_pretrained` let one leave out.
+NAMESPACE = "backlash_envs"
+
+
+def full_env_id(value: str) -> str:
+    """An env id as typed: the package's own ids may leave out their namespace (``Example1-v0``).
+
+    :param value: the id.
+    """
+    return value if "/" in value else f"{NAMESPACE}/{value}"
+
+
 #: Supervised agents (:mod:`agents.rl.simplex`): name -> the shipped agents that drive under a fallback controller.
 SUPERVISED_AGENTS = {"simplex_sac": "sac"}

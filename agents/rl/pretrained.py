@@ -6,16 +6,22 @@ Layout: ``agents/pretrained/<algo>-<task>/seed<k>/`` (``<task>`` is the base id'
 
 from __future__ import annotations
 
-import re
+import difflib
 from pathlib import Path
 from typing import Any
 
 from agents.rl.config import AGENT_NAMES, HYPERPARAMS_DIR, SUPERVISED_AGENTS, check_agent_name
 from agents.rl.loading import load_agent
-from agents.rl.model_files import MODEL_FILE
+from agents.rl.model_files import MODEL_FILE, trained_seeds
+from agents.rl.names import full_env_id
 from backlash_envs.registration import ENV_IDS, base_env_id
 
 PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
+
+
+def _task(env_id: str) -> str:
+    # The task's base id of an id as the command line takes it (its namespace may be left out).
+    return base_env_id(full_env_id(env_id))
 
 
 def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
@@ -25,7 +31,7 @@ def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
     :param env_id: a base or randomised env id.
     :param seed: the training seed.
     """
-    return PRETRAINED_DIR / f"{check_agent_name(algo)}-{base_env_id(env_id).split('/')[-1]}" / f"seed{int(seed)}"
+    return PRETRAINED_DIR / f"{check_agent_name(algo)}-{_task(env_id).split('/')[-1]}" / f"seed{int(seed)}"
 
 
 def shipped_seeds(algo: str, env_id: str) -> list[int]:
@@ -50,18 +56,7 @@ def supervised_settings(name: str, env_id: str) -> dict[str, Any] | None:
     import yaml
 
     settings = yaml.safe_load((HYPERPARAMS_DIR / f"{name}.yml").read_text())
-    return settings.get(base_env_id(env_id))
-
-
-def trained_seeds(parent: Path) -> list[int]:
-    """The seeds ``k`` whose ``parent/seed<k>`` holds a finished model, ascending.
-
-    :param parent: a grid's folder (``backlash train --seeds ... --out parent``).
-    """
-    if not parent.is_dir():
-        return []
-    found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if (path / MODEL_FILE).is_file())
-    return sorted(int(match.group(1)) for match in found if match)
+    return settings.get(_task(env_id))
 
 
 def available_pretrained() -> list[tuple[str, str, int, Path]]:
@@ -74,6 +69,23 @@ def available_pretrained() -> list[tuple[str, str, int, Path]]:
     ]
 
 
+def shipped_agents() -> tuple[str, ...]:
+    """The names with a shipped agent for at least one task (:data:`~agents.rl.config.AGENT_NAMES`
+    and :data:`~agents.rl.config.SUPERVISED_AGENTS` also hold names one can only train)."""
+    return tuple(name for name in (*AGENT_NAMES, *SUPERVISED_AGENTS) if any(shipped_seeds(name, env_id) for env_id in ENV_IDS))
+
+
+def not_shipped(name: str, env_id: str) -> str:
+    """Why there is no shipped ``name`` for ``env_id``'s task, and what to do, in one line.
+
+    :param name: one of :data:`~agents.rl.config.AGENT_NAMES` or :data:`~agents.rl.config.SUPERVISED_AGENTS`.
+    :param env_id: a base or randomised env id.
+    """
+    tasks = [task for task in ENV_IDS if shipped_seeds(name, task)]
+    where = f"shipped for {', '.join(tasks)} only" if tasks else "not shipped for any task"
+    return f"no shipped {name} agent for {_task(env_id)} ({name} is {where}; train one with backlash train); shipped agents: {', '.join(shipped_agents())}"
+
+
 def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     """The shipped agent ``algo`` for ``env_id``'s task: takes raw env observations, answers SB3's ``predict``
     (a residual agent runs its base inside and returns the total ``v``).
@@ -81,16 +93,28 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     :param algo: one of :data:`agents.rl.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     :param seed: the training seed (default 0).
-    :raises ValueError: on an unknown algo or env id.
-    :raises FileNotFoundError: if that agent is not shipped, naming the seeds that are.
+    :raises ValueError: on an unknown algo or env id (a model folder: use :func:`agents.load_agent`).
+    :raises FileNotFoundError: if that agent is not shipped, naming the seeds or tasks that are.
     """
+    if algo not in AGENT_NAMES and algo not in SUPERVISED_AGENTS:
+        if "/" in str(algo) or Path(algo).is_dir():
+            raise ValueError(
+                f"load_pretrained loads a shipped agent by name; {str(algo)!r} is a folder: load it with agents.load_agent({str(algo)!r})"
+            )
+        near = difflib.get_close_matches(str(algo), (*AGENT_NAMES, *SUPERVISED_AGENTS), n=1)
+        raise ValueError(
+            f"unknown agent {algo!r}"
+            + (f"; did you mean {near[0]!r}?" if near else "")
+            + f" (shipped: {', '.join(shipped_agents())}; a model folder of yours: agents.load_agent(folder))"
+        )
+    seeds = shipped_seeds(algo, env_id)
+    if not seeds:
+        raise FileNotFoundError(not_shipped(algo, env_id))
     if algo in SUPERVISED_AGENTS:
         return load_supervised(algo, env_id, seed)
     folder = pretrained_folder(algo, env_id, seed)
     if not (folder / MODEL_FILE).is_file():
-        raise FileNotFoundError(
-            f"no shipped {algo} agent for {base_env_id(env_id)} with seed {seed} ({folder}); shipped seeds: {shipped_seeds(algo, env_id) or 'none'}"
-        )
+        raise FileNotFoundError(f"no shipped {algo} agent for {_task(env_id)} with seed {seed} ({folder}); shipped seeds: {seeds}")
     return load_agent(folder)
 
 
@@ -109,7 +133,7 @@ def load_supervised(name: str, env_id: str, seed: int = 0) -> Any:
     from backlash_envs.tracking_env import unwrap_tracking_env
     from baselines import make_policy
 
-    task = base_env_id(env_id)
+    task = _task(env_id)
     settings = supervised_settings(name, task)
     if settings is None:
         raise FileNotFoundError(f"no shipped {name} agent for {task}: agents/hyperparams/{name}.yml does not set it up for that task")

@@ -22,8 +22,9 @@ class ProgressBar(BaseCallback):
         self._bar: tqdm | None = None
 
     def _on_training_start(self) -> None:
-        total = self.locals["total_timesteps"] - self.model.num_timesteps
-        self._bar = tqdm(total=total, desc=self.description, unit="step", dynamic_ncols=True)
+        # A resumed run's bar starts at its checkpoint's step, out of the whole budget.
+        total, done = self.locals["total_timesteps"], self.model.num_timesteps
+        self._bar = tqdm(total=total, initial=done, desc=self.description, unit="step", dynamic_ncols=True)
 
     def _on_step(self) -> bool:
         if self._bar is not None:
@@ -31,6 +32,10 @@ class ProgressBar(BaseCallback):
         return True
 
     def _on_training_end(self) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close the bar (a run that ends early closes it before saying why, not after)."""
         if self._bar is not None:
             self._bar.close()
             self._bar = None

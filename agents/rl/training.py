@@ -8,6 +8,7 @@ again resumes from the last checkpoint instead of starting over.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 import platform
@@ -122,7 +123,36 @@ def train(
     with folder_lock(out, wait):
         if out.exists():
             raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
-        return _train(algo, env_id, out, config, timesteps, seed, tensorboard, progress, command)
+        try:
+            return _train(algo, env_id, out, config, timesteps, seed, tensorboard, progress, command)
+        except BaseException:
+            _keep_only_the_checkpoint(out.parent / f".{out.name}.partial", _identity(algo, env_id, seed, budget, config), budget)
+            raise
+
+
+def _identity(algo: str, env_id: str, seed: int, budget: int, config: TrainingConfig) -> dict[str, Any]:
+    # What a checkpoint must match to be resumed: the same arguments and settings.
+    return {
+        "algo": algo,
+        "env_id": env_id,
+        "seed": seed,
+        "timesteps": budget,
+        "config": json.loads(json.dumps(dataclasses.asdict(config), default=repr)),
+    }
+
+
+#: What the interrupted runs of this process kept to resume from, a line each (the command line says it).
+KEPT_CHECKPOINTS: list[str] = []
+
+
+def _keep_only_the_checkpoint(staging: Path, run: dict[str, Any], budget: int) -> None:
+    # A run that ends unfinished keeps its partial folder only if it holds a checkpoint of its own.
+    state = read_checkpoint(staging, run) if staging.is_dir() else None
+    if state is None:
+        shutil.rmtree(staging, ignore_errors=True)
+        return
+    shutil.rmtree(staging / f"{CHECKPOINT_DIR}.new", ignore_errors=True)
+    KEPT_CHECKPOINTS.append(f"{staging} at step {state['num_timesteps']} of {budget}")
 
 
 def _train(
@@ -139,13 +169,7 @@ def _train(
     budget = int(timesteps if timesteps is not None else config.n_timesteps)
     model_class, algo_kwargs = model_class_of(algo, config)
     staging = out.parent / f".{out.name}.partial"
-    run = {
-        "algo": algo,
-        "env_id": env_id,
-        "seed": seed,
-        "timesteps": budget,
-        "config": json.loads(json.dumps(dataclasses.asdict(config), default=repr)),
-    }
+    run = _identity(algo, env_id, seed, budget, config)
     # A checkpoint of this very run (same arguments and settings) is resumed; anything else there is stale.
     resumed = read_checkpoint(staging, run) if staging.is_dir() else None
     if resumed is None:
@@ -185,7 +209,11 @@ def _train(
         print(f"resumed {algo} {env_id} seed {seed} from its checkpoint at step {resumed['num_timesteps']} of {budget}", file=sys.stderr)
     callbacks = [validation] + ([ProgressBar(f"{algo} {env_id} seed {seed}")] if progress else [])
     start = time.time()
-    model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=resumed is None)
+    try:
+        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=resumed is None)
+    finally:
+        for callback in callbacks[1:]:
+            callback.close()  # the bar, before an interrupt's line
     wall = before + time.time() - start
     best = validation.best
     if best is None:
@@ -275,7 +303,9 @@ def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, An
     :raises ValueError: on ``smoothness`` with another algorithm.
     :raises ImportError: with the ``sbx`` backend, if SBX is not installed (in one line).
     """
-    kwargs = dict(config.algo_kwargs)
+    # A copy all the way down: SB3's constructors write into the dicts they are given (policy_kwargs),
+    # and the run's settings, which identify its checkpoints, must stay as they were read.
+    kwargs = copy.deepcopy(config.algo_kwargs)
     if config.backend == "sbx":
         return jax_class(algo), kwargs
     if "smoothness" not in kwargs:
