@@ -359,8 +359,9 @@ def _what_was_kept(command: str) -> str:
     return "nothing unfinished was kept" + (" (no checkpoint had been written yet)" if command == "train" else "")
 
 
-class Terminated(Exception):
-    """SIGTERM, raised where the command is, so that it unwinds as an interrupt does."""
+class Terminated(BaseException):
+    """SIGTERM, raised where the command is, so that it unwinds as an interrupt does (a
+    ``BaseException``, as ``KeyboardInterrupt`` is: no library's ``except Exception`` swallows it)."""
 
 
 def _terminate(signum: int, frame: Any) -> None:
@@ -409,14 +410,15 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
+    global _COMMAND
     words = sys.argv[1:] if argv is None else argv
-    command = next((word for word in words if not word.startswith("-")), "")
+    command = _COMMAND = next((word for word in words if not word.startswith("-")), "")
     previous = signal.signal(signal.SIGTERM, _terminate)
     hook, sys.unraisablehook = sys.unraisablehook, _deliver_again
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        command = args.command
+        command = _COMMAND = args.command
         _fill_defaults(args)
         try:
             return int(args.run(args))
@@ -437,14 +439,36 @@ def main(argv: list[str] | None = None) -> int:
         sys.unraisablehook = hook
 
 
+#: The command :func:`main` runs, and the status it returned (for a signal that arrives after).
+_COMMAND, _STATUS = "", 0
+
+
+def _after_main(signum: int, frame: Any) -> None:
+    # A signal during the interpreter's shutdown, after the command returned: it ends the process at
+    # once, in one line, instead of a traceback from whatever shutdown was joining.
+    import os
+
+    if _STATUS != 0:
+        os._exit(_STATUS)  # it had failed or been interrupted, and said so
+    name = signal.Signals(signum).name
+    words = "interrupted" if signum == signal.SIGINT else "terminated"
+    line = f"\nbacklash {_COMMAND}: {words} ({name}); nothing unfinished was kept (the command had finished: what it wrote is complete)\n"
+    os.write(2, line.replace("backlash :", "backlash:").encode())
+    os._exit(128 + signum)
+
+
 def console() -> None:
     """The ``backlash`` program: :func:`main`, then exit with its status.
 
-    An interrupted run whose process loaded JAX ends without the interpreter's shutdown: XLA's
-    threads can crash it there (a segmentation fault after the interrupt's line), and everything
-    the command had to remove is removed by then.
+    A signal after :func:`main` returned ends the process in one line (:func:`_after_main`). An
+    interrupted run whose process loaded JAX ends without the interpreter's shutdown: XLA's threads
+    can crash it there (a segmentation fault after the interrupt's line), and everything the
+    command had to remove is removed by then.
     """
-    status = main()
+    global _STATUS
+    status = _STATUS = main()
+    signal.signal(signal.SIGINT, _after_main)
+    signal.signal(signal.SIGTERM, _after_main)
     if status in (130, 143) and "jax" in sys.modules:
         import os
 

@@ -117,6 +117,30 @@ def test_compare_over_splits_writes_the_robustness_matrix(tmp_path):
     assert (tmp_path / "results.md").read_text().startswith("Test split: 2 held-out")
 
 
+def test_a_comparison_off_the_test_split_writes_its_matrix_and_no_empty_test_files(tmp_path):
+    import warnings
+
+    # A told row alone is scored on the delayed split only; one split that is not test gets its matrix too.
+    for folder, policies, splits in (
+        (tmp_path / "told", ["scheme1_aw_told"], ("test", "input_delay")),
+        (tmp_path / "one", ["pid"], ("input_delay",)),
+    ):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            table = compare([ARM], policies, 2, folder, progress=False, splits=splits)
+        written = sorted(path.name for path in folder.iterdir())
+        assert written == [
+            "episodes.csv",
+            "holds_everywhere.md",
+            "matrix.md",
+            "matrix_RobotArm-v0.png",
+            "paper_scenario_RobotArm-v0.png",
+            "results.csv",
+            "settings.json",
+        ]
+        assert table.startswith("Robustness matrix: every policy on 2 held-out scenarios") and f"| {policies[0]} |" in table
+
+
 def test_splits_are_checked_before_anything_runs(tmp_path):
     with pytest.raises(ValueError, match="split"):
         compare([ARM], ["pid"], 1, tmp_path / "never", splits=("tset",))

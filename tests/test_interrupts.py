@@ -96,3 +96,34 @@ def test_a_signal_at_scattered_moments_of_every_command_and_backend_ends_in_one_
     completed = subprocess.run([sys.executable, str(script), "--short"], capture_output=True, text=True, timeout=540)
     assert completed.returncode == 0, (completed.stdout[-3000:], completed.stderr[-3000:])
     assert "tracebacks: 0, crashes: 0" in completed.stdout, completed.stdout
+
+
+@pytest.mark.parametrize(("sig", "words", "status"), [(signal.SIGINT, "interrupted (SIGINT)", 130), (signal.SIGTERM, "terminated (SIGTERM)", 143)])
+def test_a_signal_during_the_shutdown_after_a_finished_command_is_one_line(sig, words, status):
+    # The interpreter's shutdown joins threads and runs exit handlers (here one that takes 5 s): a
+    # signal there ends the process at once, saying that what the command wrote is complete.
+    script = "import atexit, sys, time\nfrom agents import cli\natexit.register(time.sleep, 5)\nsys.argv = ['backlash', 'list']\ncli.console()\n"
+    process = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert process.stdout.readline().startswith("envs:")
+    time.sleep(1.0)
+    process.send_signal(sig)
+    _, stderr = process.communicate(timeout=30)
+    assert process.returncode == status and "Traceback" not in stderr and "Exception ignored" not in stderr, stderr
+    assert (
+        stderr.strip().splitlines()[-1]
+        == f"backlash list: {words}; nothing unfinished was kept (the command had finished: what it wrote is complete)"
+    )
+
+
+def test_sigterm_unwinds_past_every_except_exception():
+    # A library's "except Exception:" (JAX's start-up has some) must not swallow SIGTERM, as it does not swallow Ctrl-C.
+    from agents.cli import Terminated
+
+    def swallowing():
+        try:
+            raise Terminated
+        except Exception:
+            return "swallowed"
+
+    with pytest.raises(Terminated):
+        swallowing()

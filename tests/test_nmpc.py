@@ -182,8 +182,29 @@ def test_told_rows_are_scored_on_the_delayed_splits_only():
 
     jobs = make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told", "pid"], 2, splits=("test", "input_delay"))
     assert [(job.policy, job.splits) for job in jobs] == [("scheme1_aw_told", ("input_delay",)), ("pid", ("test", "input_delay"))]
-    with pytest.raises(ValueError, match="scheme1_aw_told is scored on the splits with an input delay"):
+    with pytest.raises(
+        ValueError,
+        match=r"^scheme1_aw_told is scored where the loop has an input delay: on the splits input_delay, or on every split with --env-kwargs input_delay=K",
+    ):
         make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told"], 2, splits=("test",))
+    # The user's input delay delays every split: the told row is scored on each.
+    jobs = make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told"], 2, splits=("test", "sensor_noise"), env_kwargs={"input_delay": 2})
+    assert [(job.policy, job.splits) for job in jobs] == [("scheme1_aw_told", ("test", "sensor_noise"))]
+
+
+def test_a_delayed_split_without_the_told_rows_names_them_once(capsys):
+    from agents.evaluation import jobs as jobs_module
+
+    jobs_module._SAID.clear()
+    for _ in range(2):  # a command plans its jobs twice: one note
+        jobs_module.make_jobs(["backlash_envs/Example1-v0"], ["pid"], 2, splits=("test", "input_delay"))
+    assert capsys.readouterr().err == (
+        "note: the loop has an input delay on input_delay: the told rows (nmpc_told, scheme1_aw_told: each controller told the delay, "
+        "with a predictor) are scored there if added to --policies\n"
+    )
+    jobs_module.make_jobs(["backlash_envs/Example1-v0"], ["pid", "nmpc_told"], 2, splits=("test", "input_delay"))
+    jobs_module.make_jobs(["backlash_envs/Example1-v0"], ["pid"], 2, splits=("test", "sensor_noise"))
+    assert capsys.readouterr().err == ""
 
 
 def test_pid_told_the_delay_is_no_better_so_it_has_no_told_row():

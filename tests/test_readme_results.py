@@ -188,6 +188,23 @@ def test_the_captions_say_the_env_settings_and_count_scenarios_right():
     assert matrix_label({"rmse_ss_iqm": 0.0025, "diverged_rate": 0.002}) == "0.0025\n0.2% div"  # 1 of 500: never "0%"
 
 
+@pytest.mark.parametrize(("policies", "splits"), [(2, 2), (1, 1), (12, 12)])
+def test_the_heat_maps_title_lies_within_its_figure_at_any_size(policies, splits):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from agents.evaluation.plots import matrix_figure
+
+    summary = [
+        {"env": "backlash_envs/RobotArm-v0", "policy": f"policy{i}", "split": f"split{j}", "rmse_ss_iqm": 0.001 * (1 + i + j), "diverged_rate": 0.0}
+        for i in range(policies)
+        for j in range(splits)
+    ]
+    figure = matrix_figure(summary, "backlash_envs/RobotArm-v0")
+    FigureCanvasAgg(figure).draw()
+    title, frame = figure.axes[0].title.get_window_extent(), figure.bbox
+    assert frame.x0 <= title.x0 and title.x1 <= frame.x1 and frame.y0 <= title.y0 and title.y1 <= frame.y1, (title, frame)
+
+
 def test_the_readme_is_the_short_tour():
     readme = TARGETS[0].read_text()
     assert len(readme.splitlines()) <= 250

@@ -51,7 +51,8 @@ def compare(
         them over and run their paper scenario only (:mod:`agents.evaluation.reuse`).
     :param workers: without Ray, the worker processes that run the jobs (1: in this process).
     :param env_kwargs: env keywords of the user's for every job (``--env-kwargs``; default: the registered settings).
-    :return: the markdown table of the test split (with the matrix after it, over several splits).
+    :return: the markdown table of the test split, where it was scored, with the matrix after it
+        where any other split was.
     """
     # Every argument is checked before the folder is made: a failed command leaves nothing behind.
     splits = check_splits(splits)
@@ -81,23 +82,23 @@ def _write(
     write_csv(staging / "episodes.csv", rows)
     test = [entry for entry in summary if entry["split"] == "test"]
     table = markdown_table(test, scenarios, env_kwargs) if test else ""
-    (staging / "results.md").write_text(table)
-    if test:
+    if test:  # the test split's files, where it was scored (a told row alone is scored off it)
+        (staging / "results.md").write_text(table)
         (staging / "headline.md").write_text(headline_table(summary))
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
         (staging / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
-    if len(splits) > 1:
+    if splits != ("test",):
         matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
         (staging / "matrix.md").write_text(matrix)
         (staging / "holds_everywhere.md").write_text(holds_everywhere(summary) + "\n")
-        table = table + "\n" + matrix
+        table = f"{table}\n{matrix}" if table else matrix
     for env_id in env_ids:
         name = env_id.split("/")[-1]
         plot_paper_scenario(paper, env_id, staging / f"paper_scenario_{name}.png")
-        if scenarios and "test" in splits:
+        if scenarios and any(entry["env"] == env_id for entry in test):
             plot_profiles(rows, env_id, staging / f"profiles_{name}.png")
             plot_distributions(rows, env_id, staging / f"distributions_{name}.png")
-        if scenarios and len(splits) > 1:
+        if scenarios and splits != ("test",):
             plot_matrix(summary, env_id, staging / f"matrix_{name}.png")
     return table

@@ -122,12 +122,27 @@ def default_policies(env_ids: list[str]) -> list[str]:
     return baselines + [name for name in agents if any(shipped_seeds(name, env_id) for env_id in env_ids)]
 
 
-def delayed_splits(splits: tuple[str, ...]) -> tuple[str, ...]:
+#: The notes said so far: a command plans its jobs more than once, and says each note once.
+_SAID: set[str] = set()
+
+
+def note(text: str) -> None:
+    """Say ``text`` on stderr as a note, once per process.
+
+    :param text: the note, without its ``note:`` prefix.
+    """
+    if text not in _SAID:
+        _SAID.add(text)
+        print(f"note: {text}", file=sys.stderr)
+
+
+def delayed_splits(splits: tuple[str, ...], env_kwargs: Any = None) -> tuple[str, ...]:
     """The splits of ``splits`` whose loop has an input delay: where a told controller is scored.
 
     :param splits: held-out splits.
+    :param env_kwargs: the user's keywords on top of each split's, a mapping or its items (an ``input_delay`` there delays every split).
     """
-    return tuple(split for split in splits if make_suite(split, 1).env_kwargs.get("input_delay", 0))
+    return tuple(split for split in splits if {**make_suite(split, 1).env_kwargs, **dict(env_kwargs or {})}.get("input_delay", 0))
 
 
 def check_splits(splits: list[str] | tuple[str, ...]) -> tuple[str, ...]:
@@ -166,14 +181,18 @@ def make_jobs(
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
         raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
     splits = check_splits(splits)
+    if delayed_splits(splits, env_kwargs) and not any(isinstance(spec, str) and spec in TOLD for spec in policies):
+        note(
+            f"the loop has an input delay on {', '.join(delayed_splits(splits, env_kwargs))}: the told rows "
+            f"({', '.join(TOLD)}: each controller told the delay, with a predictor) are scored there if added to --policies"
+        )
     jobs = []
     for given in env_ids:
         env_id = check_task_id(given)
         if given in RANDOMIZED_IDS:
-            print(
-                f"note: {given} is scored as its task, {env_id}: the held-out splits draw their randomised scenarios themselves, "
-                "and the rows carry the task's id",
-                file=sys.stderr,
+            note(
+                f"{given} is scored as its task, {env_id}: the held-out splits draw their randomised scenarios themselves, "
+                "and the rows carry the task's id"
             )
         settings = check_env_kwargs(env_id, dict(env_kwargs or {}), splits)
         for spec in policies:
@@ -188,10 +207,11 @@ def make_jobs(
                 jobs += [EvaluationJob(env_id, name, seed, scenarios, splits, env_kwargs=settings) for seed in seeds]
             elif spec in TOLD:
                 # Told the delay: scored where there is one (elsewhere it is its untold row).
-                told = delayed_splits(splits)
+                told = delayed_splits(splits, settings)
                 if not told and not shipped_only:
                     raise ValueError(
-                        f"{spec} is scored on the splits with an input delay ({', '.join(delayed_splits(EVALUATION_SPLITS))}); add one to --splits"
+                        f"{spec} is scored where the loop has an input delay: on the splits {', '.join(delayed_splits(EVALUATION_SPLITS))}, "
+                        "or on every split with --env-kwargs input_delay=K; add one to --splits"
                     )
                 if told:
                     jobs.append(EvaluationJob(env_id, spec, None, scenarios, told, env_kwargs=settings))

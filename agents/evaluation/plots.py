@@ -149,6 +149,18 @@ def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     :param env_id: the task.
     :param path: where to write the PNG.
     """
+    matrix_figure(summary, env_id).savefig(path)
+    return path
+
+
+def matrix_figure(summary: list[dict[str, Any]], env_id: str) -> Any:
+    """The figure of :func:`plot_matrix` (a matplotlib ``Figure``), its title wrapped to its width.
+
+    :param summary: rows of :func:`agents.evaluation.summary.summarize`.
+    :param env_id: the task.
+    """
+    import textwrap
+
     from matplotlib import colormaps
     from matplotlib.colors import LogNorm
     from matplotlib.figure import Figure
@@ -179,7 +191,8 @@ def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     axis.set_xticks(range(len(splits)), splits, rotation=35, ha="right", fontsize=8)
     axis.set_yticks(range(len(policies)), policies, fontsize=8)
     figure.colorbar(image, ax=axis, label="rmse_ss IQM (log)")
-    axis.set_title(f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter diverged; grey: not scored)", fontsize=9)
+    title = f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter diverged; grey: not scored)"
+    # About 11 characters of 9 pt text per inch of the figure's width (a narrow matrix wraps its title).
+    axis.set_title("\n".join(textwrap.wrap(title, int(11 * figure.get_figwidth()))), fontsize=9)
     figure.tight_layout()
-    figure.savefig(path)
-    return path
+    return figure
