@@ -33,34 +33,55 @@ def curve(folder):
         return [int(row["timesteps"]) for row in csv.DictReader(handle)]
 
 
-def test_a_sigkilled_run_resumes_from_its_last_checkpoint(tmp_path):
-    out = tmp_path / "run"
-    command = BACKLASH + ["train", "--algo", "sac", "--env", ENV, "--out", str(out), "--hyperparams", str(tiny_sac(tmp_path)), "--no-progress"]
-    state = tmp_path / ".run.partial" / CHECKPOINT_DIR / STATE_FILE
-    first = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+def wait_for_checkpoint(process, state, past):
+    # Until the run has written a checkpoint past step ``past`` (it is still running then).
     deadline = time.time() + 300
-    # Kill it (no cleanup at all) once a checkpoint past the second validation point exists.
-    while time.time() < deadline and first.poll() is None:
-        if state.is_file() and json.loads(state.read_text())["num_timesteps"] >= 600:
-            break
-        time.sleep(0.2)
-    assert first.poll() is None, first.communicate()[1][-2000:]
+    while time.time() < deadline and process.poll() is None:
+        if state.is_file() and json.loads(state.read_text())["num_timesteps"] > past:
+            return
+        time.sleep(0.1)
+    raise AssertionError(process.communicate()[1][-2000:])
+
+
+def test_a_killed_or_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
+    import signal
+
+    out, partial = tmp_path / "run", tmp_path / ".run.partial"
+    command = BACKLASH + ["train", "--algo", "sac", "--env", ENV, "--out", str(out), "--hyperparams", str(tiny_sac(tmp_path))]
+    state = partial / CHECKPOINT_DIR / STATE_FILE
+    # Killed (no cleanup at all) once a checkpoint past the first validation point exists.
+    first = subprocess.Popen(command + ["--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_checkpoint(first, state, 300)
     first.kill()
     first.wait()
     assert not out.exists()
+    killed_at = json.loads(state.read_text())["num_timesteps"]
+    assert 600 <= killed_at < 1500
+    # Resumed, then interrupted after its next checkpoint: its line names the checkpoint it kept.
+    second = subprocess.Popen(command + ["--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    wait_for_checkpoint(second, state, killed_at)
+    second.send_signal(signal.SIGINT)
+    _, stderr = second.communicate(timeout=120)
     checkpointed = json.loads(state.read_text())["num_timesteps"]
-    assert 600 <= checkpointed < 1500
-    second = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    assert second.returncode == 0, second.stderr[-2000:]
-    assert f"from its checkpoint at step {checkpointed} of 1500" in second.stderr
+    assert second.returncode == 130 and killed_at < checkpointed < 1500, stderr[-2000:]
+    assert f"from its checkpoint at step {killed_at} of 1500" in stderr
+    assert stderr.strip().splitlines()[-1] == (
+        f"backlash train: interrupted (SIGINT); nothing unfinished was kept but the last checkpoint "
+        f"({partial} at step {checkpointed} of 1500); the same command resumes from it"
+    )
+    third = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert third.returncode == 0, third.stderr[-2000:]
+    assert f"from its checkpoint at step {checkpointed} of 1500" in third.stderr
+    # Its bar counts the whole budget, from the checkpoint's step on (tqdm's first frame).
+    assert f"| {checkpointed}/1500 [" in third.stderr and "| 0/" not in third.stderr, third.stderr[:2000]
     metadata = json.loads((out / "metadata.json").read_text())
     assert metadata["resumed_from_step"] == checkpointed and metadata["timesteps"] == 1500
-    # The curve goes on from the checkpoint: its points before it are the first run's, none repeated.
+    # The curve goes on from each checkpoint: its points before it are the earlier runs', none repeated.
     points = curve(out)
-    assert points == sorted(set(points)) and points[0] == 300 and points[-1] == 1500 and checkpointed in points
+    assert points == sorted(set(points)) and points[0] == 300 and points[-1] == 1500 and {killed_at, checkpointed} <= set(points)
     # No checkpoint is left in the finished model, and the model passes its own checks.
     assert not (out / CHECKPOINT_DIR).exists() and sorted(metadata["files"]) == sorted(p.name for p in out.iterdir() if p.name != "metadata.json")
-    assert probe_error(load_agent(out), read_probe(out)) <= 1e-6
+    assert probe_error(load_agent(out), read_probe(out)) <= 1e-6 and not partial.exists()
 
 
 def test_a_checkpoint_of_another_run_is_not_resumed(tmp_path):
@@ -120,27 +141,3 @@ def _in_the_repository(monkeypatch):
     from pathlib import Path
 
     monkeypatch.chdir(Path(__file__).resolve().parents[1])
-
-
-def test_an_interrupted_run_says_which_checkpoint_it_kept_and_its_resumed_bar_starts_there(tmp_path):
-    import signal
-
-    out = tmp_path / "run"
-    command = BACKLASH + ["train", "--algo", "sac", "--env", ENV, "--out", str(out), "--hyperparams", str(tiny_sac(tmp_path, backend="sb3"))]
-    state = tmp_path / ".run.partial" / CHECKPOINT_DIR / STATE_FILE
-    first = subprocess.Popen(command + ["--no-progress"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
-    while time.time() < deadline and first.poll() is None and not state.is_file():
-        time.sleep(0.1)
-    first.send_signal(signal.SIGINT)
-    _, stderr = first.communicate(timeout=120)
-    step = json.loads(state.read_text())["num_timesteps"]
-    assert first.returncode == 130 and step < 1500, stderr[-2000:]
-    assert stderr.strip().splitlines()[-1] == (
-        f"backlash train: interrupted (SIGINT); nothing unfinished was kept but the last checkpoint "
-        f"({tmp_path / '.run.partial'} at step {step} of 1500); the same command resumes from it"
-    )
-    second = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    assert second.returncode == 0, second.stderr[-2000:]
-    # The bar counts the whole budget, from the checkpoint's step on (tqdm's first frame).
-    assert f"| {step}/1500 [" in second.stderr and "| 0/" not in second.stderr, second.stderr[:2000]

@@ -53,10 +53,11 @@ def test_an_input_below_the_static_level_sticks_and_one_above_it_slips(u):
 
 @pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/MotorArm-v0"])
 def test_rk4_at_the_envs_step_follows_a_fine_step_reference_through_stick_and_slip(env_id):
-    # A slow sine command: the load stops and starts again at every reversal of the velocity.
+    # A slow sine command: the load stops and starts again at every reversal of the velocity. The
+    # reference's RK4 step is 50 times shorter: its own error is 50**4 = 6e6 times the env's.
     commands = 8.0 * np.sin(np.linspace(0.0, 6.0 * np.pi, 600))
     trajectories = []
-    for substeps in (1, 400):
+    for substeps in (1, 50):
         env = gym.make(env_id, friction=STRIBECK | {"coulomb": 1.5, "static": 2.0}, substeps=substeps).unwrapped
         env.reset(seed=0)
         trajectories.append(np.array([env.step(np.array([v]))[4]["x"] for v in commands]))
