@@ -207,13 +207,13 @@ def _train(
         restore_checkpoint(resumed, model, venv, validation, seed)
         before, remaining = resumed["elapsed_s"], max(budget - resumed["num_timesteps"], 1)
         print(f"resumed {algo} {env_id} seed {seed} from its checkpoint at step {resumed['num_timesteps']} of {budget}", file=sys.stderr)
-    callbacks = [validation] + ([ProgressBar(f"{algo} {env_id} seed {seed}")] if progress else [])
+    bar = ProgressBar(f"{algo} {env_id} seed {seed}") if progress else None
     start = time.time()
     try:
-        model.learn(total_timesteps=remaining, callback=callbacks, reset_num_timesteps=resumed is None)
+        model.learn(total_timesteps=remaining, callback=[validation] + ([bar] if bar else []), reset_num_timesteps=resumed is None)
     finally:
-        for callback in callbacks[1:]:
-            callback.close()  # the bar, before an interrupt's line
+        if bar is not None:
+            bar.close()  # before an interrupt's line
     wall = before + time.time() - start
     best = validation.best
     if best is None:
