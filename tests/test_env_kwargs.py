@@ -65,8 +65,10 @@ def test_a_registered_env_of_ones_own_is_scored(capsys):
 
 
 def test_a_training_id_is_scored_as_its_task_and_says_so(capsys):
+    from agents.evaluation import jobs as jobs_module
     from agents.evaluation.jobs import make_jobs
 
+    jobs_module._SAID.clear()  # a note is said once per process: this test may not be its first
     jobs = make_jobs(["backlash_envs/RobotArmRandomized-v0"], ["pid"], 1)
     assert {job.env_id for job in jobs} == {"backlash_envs/RobotArm-v0"}
     assert capsys.readouterr().err == (
