@@ -410,10 +410,14 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    global _COMMAND
+    global _COMMAND, _STATUS
     words = sys.argv[1:] if argv is None else argv
     command = _COMMAND = next((word for word in words if not word.startswith("-")), "")
     previous = signal.signal(signal.SIGTERM, _terminate)
+    # Ctrl-C raises KeyboardInterrupt while the command runs (unless it is ignored: a background job).
+    interrupt = signal.getsignal(signal.SIGINT)
+    if interrupt != signal.SIG_IGN:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
     hook, sys.unraisablehook = sys.unraisablehook, _deliver_again
     try:
         parser = build_parser()
@@ -421,7 +425,8 @@ def main(argv: list[str] | None = None) -> int:
         command = _COMMAND = args.command
         _fill_defaults(args)
         try:
-            return int(args.run(args))
+            _STATUS = int(args.run(args))
+            return _STATUS
         except Exception as error:
             from agents.executors import WorkerDied
 
@@ -430,17 +435,23 @@ def main(argv: list[str] | None = None) -> int:
             raise
     except KeyboardInterrupt:
         sys.stderr.write(f"\nbacklash {command}: interrupted (SIGINT); {_what_was_kept(command)}\n".replace("backlash :", "backlash:"))
+        _STATUS = 130
         return 130
     except Terminated:
         sys.stderr.write(f"\nbacklash {command}: terminated (SIGTERM); {_what_was_kept(command)}\n".replace("backlash :", "backlash:"))
+        _STATUS = 143
         return 143
     finally:
+        # Back to the caller's handlers (the program's own, :func:`_after_main`, with no gap between).
         signal.signal(signal.SIGTERM, previous)
+        if interrupt != signal.SIG_IGN:
+            signal.signal(signal.SIGINT, interrupt)
         sys.unraisablehook = hook
 
 
-#: The command :func:`main` runs, and the status it returned (for a signal that arrives after).
-_COMMAND, _STATUS = "", 0
+#: The command :func:`main` runs, and the status it returned (``None`` until it has; for a signal that arrives after).
+_COMMAND: str = ""
+_STATUS: int | None = None
 
 
 def _after_main(signum: int, frame: Any) -> None:
@@ -448,11 +459,12 @@ def _after_main(signum: int, frame: Any) -> None:
     # once, in one line, instead of a traceback from whatever shutdown was joining.
     import os
 
-    if _STATUS != 0:
+    if _STATUS not in (None, 0):
         os._exit(_STATUS)  # it had failed or been interrupted, and said so
     name = signal.Signals(signum).name
     words = "interrupted" if signum == signal.SIGINT else "terminated"
-    line = f"\nbacklash {_COMMAND}: {words} ({name}); nothing unfinished was kept (the command had finished: what it wrote is complete)\n"
+    finished = " (the command had finished: what it wrote is complete)" if _STATUS == 0 else ""
+    line = f"\nbacklash {_COMMAND}: {words} ({name}); nothing unfinished was kept{finished}\n"
     os.write(2, line.replace("backlash :", "backlash:").encode())
     os._exit(128 + signum)
 
@@ -465,10 +477,11 @@ def console() -> None:
     can crash it there (a segmentation fault after the interrupt's line), and everything the
     command had to remove is removed by then.
     """
-    global _STATUS
-    status = _STATUS = main()
-    signal.signal(signal.SIGINT, _after_main)
+    # Installed first: main() puts them back when it returns, so no signal finds the default action.
+    if signal.getsignal(signal.SIGINT) != signal.SIG_IGN:
+        signal.signal(signal.SIGINT, _after_main)
     signal.signal(signal.SIGTERM, _after_main)
+    status = main()
     if status in (130, 143) and "jax" in sys.modules:
         import os
 

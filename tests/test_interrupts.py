@@ -127,3 +127,27 @@ def test_sigterm_unwinds_past_every_except_exception():
 
     with pytest.raises(Terminated):
         swallowing()
+
+
+def test_a_signal_during_jaxs_import_is_delivered_when_the_import_is_done():
+    # jaxlib's import aborts the process when a signal's exception lands inside it: SIGINT and SIGTERM wait for its end.
+    import os
+
+    from agents.rl.jax_backend import signals_deferred
+
+    class Arrived(Exception):
+        pass
+
+    def arrive(signum, frame):
+        raise Arrived
+
+    previous = signal.signal(signal.SIGTERM, arrive)
+    try:
+        with pytest.raises(Arrived):
+            with signals_deferred():
+                os.kill(os.getpid(), signal.SIGTERM)
+                time.sleep(0.2)
+                reached = True  # not interrupted inside the block
+        assert reached
+    finally:
+        signal.signal(signal.SIGTERM, previous)

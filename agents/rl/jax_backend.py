@@ -16,6 +16,9 @@ keys) as Flax's msgpack bytes: data, not a pickle.
 from __future__ import annotations
 
 import re
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +63,26 @@ def check_backend(backend: str, algo: str, algo_kwargs: dict[str, Any]) -> str:
     return backend
 
 
+@contextmanager
+def signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM back for the block; one that came is delivered as it ends.
+
+    jaxlib's import aborts the process (``Fatal Python error``) when a signal's exception is raised
+    inside it: the import of SBX and JAX runs with them held back. Python's handlers are swapped for
+    ones that take note (a signal mask would not do: another thread may take the signal).
+    """
+    caught: list[int] = []
+    kept = [sig for sig in (signal.SIGINT, signal.SIGTERM) if signal.getsignal(sig) != signal.SIG_IGN]
+    previous = {sig: signal.signal(sig, lambda signum, frame: caught.append(signum)) for sig in kept}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for signum in dict.fromkeys(caught):
+            signal.raise_signal(signum)
+
+
 def jax_class(algo: str) -> Any:
     """SBX's class of ``algo``.
 
@@ -67,7 +90,8 @@ def jax_class(algo: str) -> Any:
     :raises ImportError: in one line, saying how to install SBX, if it is not installed.
     """
     try:
-        import sbx
+        with signals_deferred():
+            import sbx
     except ImportError as error:
         raise ImportError(f"backend sbx needs SBX and JAX: pip install 'backlash-envs[jax]' (or train with --backend sb3): {error}") from None
     return {"sac": sbx.SAC, "ppo": sbx.PPO}[algo]
