@@ -434,11 +434,11 @@ def main(argv: list[str] | None = None) -> int:
                 parser.exit(2, f"backlash {args.command}: error: {error}\n")
             raise
     except KeyboardInterrupt:
-        sys.stderr.write(f"\nbacklash {command}: interrupted (SIGINT); {_what_was_kept(command)}\n".replace("backlash :", "backlash:"))
+        sys.stderr.write(_signal_line(command, signal.SIGINT, _what_was_kept(command)))
         _STATUS = 130
         return 130
     except Terminated:
-        sys.stderr.write(f"\nbacklash {command}: terminated (SIGTERM); {_what_was_kept(command)}\n".replace("backlash :", "backlash:"))
+        sys.stderr.write(_signal_line(command, signal.SIGTERM, _what_was_kept(command)))
         _STATUS = 143
         return 143
     finally:
@@ -461,12 +461,15 @@ def _after_main(signum: int, frame: Any) -> None:
 
     if _STATUS not in (None, 0):
         os._exit(_STATUS)  # it had failed or been interrupted, and said so
-    name = signal.Signals(signum).name
-    words = "interrupted" if signum == signal.SIGINT else "terminated"
     finished = " (the command had finished: what it wrote is complete)" if _STATUS == 0 else ""
-    line = f"\nbacklash {_COMMAND}: {words} ({name}); nothing unfinished was kept{finished}\n"
-    os.write(2, line.replace("backlash :", "backlash:").encode())
+    os.write(2, _signal_line(_COMMAND, signum, f"nothing unfinished was kept{finished}").encode())
     os._exit(128 + signum)
+
+
+def _signal_line(command: str, signum: int, kept: str) -> str:
+    # The one line a signal ends the command with: what it was, and what was kept.
+    words = "interrupted" if signum == signal.SIGINT else "terminated"
+    return f"\nbacklash {command}: {words} ({signal.Signals(signum).name}); {kept}\n".replace("backlash :", "backlash:")
 
 
 def console() -> None:

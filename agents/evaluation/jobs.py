@@ -181,9 +181,10 @@ def make_jobs(
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
         raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
     splits = check_splits(splits)
-    if delayed_splits(splits, env_kwargs) and not any(isinstance(spec, str) and spec in TOLD for spec in policies):
+    delayed = delayed_splits(splits, env_kwargs)
+    if delayed and not any(isinstance(spec, str) and spec in TOLD for spec in policies):
         note(
-            f"the loop has an input delay on {', '.join(delayed_splits(splits, env_kwargs))}: the told rows "
+            f"the loop has an input delay on {', '.join(delayed)}: the told rows "
             f"({', '.join(TOLD)}: each controller told the delay, with a predictor) are scored there if added to --policies"
         )
     jobs = []
