@@ -34,7 +34,7 @@ import numpy as np
 from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.plants import StrictFeedbackPlant
 from baselines.constants import AdaptiveNMPCConstants
-from baselines.nmpc import NMPC, step_function
+from baselines.nmpc import NMPC, MappedCall, step_function
 from baselines.policy import EnvFacts
 
 
@@ -74,7 +74,7 @@ class AdaptiveNMPC(NMPC):
         self.process_noise = np.diag(relative + [constants.disturbance_drift**2] * (n - 1) + [constants.coefficient_drift**2])
         super().__init__(facts, constants, plant, backlash, substeps, x_limit)  # its model takes the estimates
         self.predictor = step_function(plant, facts.dt, substeps, self.estimated, sensitivities=True)
-        self._mapped: dict[int, Any] = {}
+        self._mapped: dict[int, MappedCall] = {}
 
     def initial_state(self) -> dict[str, list[float]]:
         c, n, size = self.constants, self.facts.n, self.size
@@ -130,12 +130,12 @@ class AdaptiveNMPC(NMPC):
         c, n, size = self.constants, self.facts.n, self.size
         m, rows = size - n, x.shape[1]
         if rows not in self._mapped:
-            self._mapped[rows] = self.predictor if rows == 1 else self.predictor.map(rows)
+            self._mapped[rows] = MappedCall(self.predictor, rows)
         coefficients, disturbance = self._model(theta)
         after, _, _, by_coefficient, by_disturbance = self._mapped[rows](x_prev, w_prev[None, :], coefficients.T, disturbance.T)
-        predicted = np.asarray(after).reshape(n, rows)
-        by_coefficient = np.asarray(by_coefficient).reshape(n, rows, m).transpose(1, 0, 2)
-        by_disturbance = np.asarray(by_disturbance).reshape(n, rows, n).transpose(1, 0, 2)
+        predicted = after.reshape(n, rows)
+        by_coefficient = by_coefficient.reshape(n, rows, m).transpose(1, 0, 2)
+        by_disturbance = by_disturbance.reshape(n, rows, n).transpose(1, 0, 2)
         # (rows, n, size): the prediction's derivative in theta (its entries scaled as theta is).
         sensitivity = np.concatenate([by_coefficient, by_disturbance], axis=2) * self.scale
         prior = covariance + self.process_noise

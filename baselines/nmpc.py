@@ -18,7 +18,8 @@ that moves its estimate of ``u`` to the plan's first value.
   period: one iteration per period by default, a real-time iteration. The Jacobian comes from
   CasADi's algorithmic differentiation of one period (compiled to C), chained over the horizon;
   each iteration solves the box-constrained least-squares step by an active-set pass, for every
-  row of a batch at once (one CasADi call per period of the horizon, one batched linear solve).
+  row of a batch at once (one CasADi call per period of the horizon, through its buffers, and one
+  batched linear solve).
 - **Actuator estimate.** ``u_hat`` follows the nominal backlash through the commands given; the
   mismatch between the measured last state and its one-period prediction updates ``d`` (the
   offset-free MPC's input-disturbance estimate), which absorbs a wrong backlash, a load or a
@@ -134,6 +135,7 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimate
     outputs = [after, ca.jacobian(after, x), ca.jacobian(after, w)]
     if estimated and sensitivities:
         outputs += [ca.jacobian(after, p), ca.jacobian(after, d)]
+    outputs = [ca.densify(output) for output in outputs]  # every entry stored, as :class:`MappedCall` reads them
     # CasADi's files live in a folder of ours, removed at exit (the loaded library needs them till then).
     folder = tempfile.mkdtemp(prefix="backlash-nmpc-")
     atexit.register(shutil.rmtree, folder, True)
@@ -146,6 +148,41 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimate
         function = ca.Function("period", inputs, outputs)
     _STEP_FUNCTIONS[key] = function
     return function
+
+
+class MappedCall:
+    """A CasADi function over ``rows`` columns at once (its ``map``), called through CasADi's buffers:
+    NumPy arrays in, each of the mapped input's shape ``(size1, rows * size2)``, and NumPy arrays out,
+    each the dense array ``np.asarray`` of the mapped output would be.
+
+    CasADi's own call converts every input and output to its matrix type and back, which cost a
+    hundred times the compiled call itself on a small model over 3 rows (150 us against 1.5 us), and
+    two thirds of ``nmpc``'s time on a batch: the values are the same, bit for bit.
+
+    :param function: a CasADi function whose outputs are dense (:func:`step_function`'s).
+    :param rows: the batch's size.
+    """
+
+    def __init__(self, function: Any, rows: int) -> None:
+        self.function = function if rows == 1 else function.map(rows)
+        self.buffer, self.evaluate = self.function.buffer()
+        # CasADi reads and writes column-major: each matrix is held as a C-ordered array of its transpose.
+        self.inputs = [np.zeros(self.function.size_in(i)[::-1]) for i in range(self.function.n_in())]
+        self.outputs = [np.zeros(self.function.size_out(i)[::-1]) for i in range(self.function.n_out())]
+        for i, array in enumerate(self.inputs):
+            self.buffer.set_arg(i, array.data)
+        for i, array in enumerate(self.outputs):
+            self.buffer.set_res(i, array.data)
+
+    def __call__(self, *arguments: np.ndarray) -> list[np.ndarray]:
+        """The outputs, each a new array (the buffers are the next call's).
+
+        :param arguments: one array per input, of its mapped shape.
+        """
+        for target, value in zip(self.inputs, arguments, strict=True):
+            target.T[...] = value
+        self.evaluate()
+        return [output.T.copy() for output in self.outputs]
 
 
 class HorizonModel:
@@ -177,7 +214,7 @@ class HorizonModel:
         self.weights = (math.sqrt(constants.q_e), math.sqrt(constants.q_v) if plant.n >= 2 else 0.0, math.sqrt(constants.r_du))
         # The output changes u_k - u_{k-1} as a matrix on the plan (u_{-1} is the estimate now).
         self.difference = np.eye(self.steps) - np.eye(self.steps, k=-1)
-        self._mapped: dict[int, Any] = {}
+        self._mapped: dict[int, MappedCall] = {}
 
     def __call__(
         self, x0: np.ndarray, u_prev: np.ndarray, d: np.ndarray, reference: np.ndarray, plan: np.ndarray, model: tuple[np.ndarray, ...] = ()
@@ -194,7 +231,7 @@ class HorizonModel:
         """
         n, steps, rows = self.n, self.steps, plan.shape[1]
         if rows not in self._mapped:
-            self._mapped[rows] = self.step if rows == 1 else self.step.map(rows)
+            self._mapped[rows] = MappedCall(self.step, rows)
         step = self._mapped[rows]
         x, sensitivity = x0, np.zeros((rows, n, steps))
         positions, rates = np.empty((steps, rows)), np.empty((steps, rows))
@@ -203,10 +240,10 @@ class HorizonModel:
         inputs = plan + d[None, :]
         for k in range(steps):
             after, a, b = step(x, inputs[k : k + 1], *model)
-            a = np.asarray(a).reshape(n, rows, n).transpose(1, 0, 2)
+            a = a.reshape(n, rows, n).transpose(1, 0, 2)
             sensitivity = a @ sensitivity
-            sensitivity[:, :, k] += np.asarray(b).reshape(n, rows).T
-            x = np.asarray(after).reshape(n, rows)
+            sensitivity[:, :, k] += b.reshape(n, rows).T
+            x = after.reshape(n, rows)
             positions[k], position_rows[:, k] = x[0], sensitivity[:, 0]
             if n >= 2:
                 rates[k], rate_rows[:, k] = x[1], sensitivity[:, 1]
@@ -303,7 +340,10 @@ class NMPC(BaselinePolicy):
             values = state[key]
             if single:  # floats: one array at once (an estimator's covariance has many)
                 return np.array(values, dtype=np.float64).reshape(len(values), 1)
-            return np.array([np.broadcast_to(value, (rows,)) for value in values], dtype=np.float64)
+            array = np.empty((len(values), rows))
+            for i, value in enumerate(values):  # an array per row, or a float before the first step
+                array[i] = value
+            return array
 
         u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
         d, model, estimate = self.estimate(x, read, primed)

@@ -85,10 +85,13 @@ def test_a_killed_or_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
 
 
 def test_a_checkpoint_of_another_run_is_not_resumed(tmp_path):
+    # On SB3's backend, which starts faster: which checkpoint a run takes does not depend on it.
     out = tmp_path / "run"
     base = BACKLASH + ["train", "--algo", "sac", "--env", ENV, "--out", str(out), "--no-progress"]
     partial = tmp_path / ".run.partial"
-    first = subprocess.Popen(base + ["--hyperparams", str(tiny_sac(tmp_path))], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = subprocess.Popen(
+        base + ["--hyperparams", str(tiny_sac(tmp_path, backend="sb3"))], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     state = partial / CHECKPOINT_DIR / STATE_FILE
     deadline = time.time() + 300
     while time.time() < deadline and first.poll() is None and not state.is_file():
@@ -96,7 +99,7 @@ def test_a_checkpoint_of_another_run_is_not_resumed(tmp_path):
     first.kill()
     first.wait()
     # Another budget is another run: it starts from step 0.
-    second = subprocess.run(base + ["--hyperparams", str(tiny_sac(tmp_path, steps=600))], capture_output=True, text=True, timeout=600)
+    second = subprocess.run(base + ["--hyperparams", str(tiny_sac(tmp_path, steps=600, backend="sb3"))], capture_output=True, text=True, timeout=600)
     assert second.returncode == 0, second.stderr[-2000:]
     assert "from its checkpoint" not in second.stderr and "resumed_from_step" not in json.loads((out / "metadata.json").read_text())
 

@@ -59,7 +59,9 @@ def test_a_finished_holder_removes_its_lock_and_every_waiter_holds_it_alone(tmp_
 
 def test_two_grids_on_one_folder_train_each_seed_once(tmp_path):
     hyperparams = tmp_path / "sac.yml"
+    # SB3's backend, which starts faster than SBX's: the locks do not depend on it.
     tiny = {"policy": "MlpPolicy", "n_timesteps": 300, "learning_starts": 50, "buffer_size": 1000, "batch_size": 32, "validation_scenarios": 2}
+    tiny["backend"] = "sb3"
     hyperparams.write_text(yaml.safe_dump({ENV: tiny}))
     command = [str(BACKLASH), "train", "--algo", "sac", "--env", ENV, "--seeds", "0", "1", "2", "--out", str(tmp_path / "grid")]
     command += ["--hyperparams", str(hyperparams), "--no-progress"]

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import backlash_envs  # noqa: F401
+from backlash_envs.plants import MotorArm
 from baselines import make_policy
 from baselines.constants import NMPCConstants
-from baselines.nmpc import box_gauss_newton_step, reference_ahead
+from baselines.nmpc import MappedCall, box_gauss_newton_step, reference_ahead, step_function
 
 TASKS = ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/MotorArm-v0"]
 
@@ -66,6 +67,27 @@ def test_nmpc_acts_the_same_on_a_single_env_and_a_batch():
         assert abs(float(action[0]) - float(actions[0, 0])) <= 1e-4 * max(1.0, abs(float(action[0])))
         obs, *_ = batch.step(actions)
         first, *_ = single.step(actions[0])
+
+
+@pytest.mark.parametrize("rows", [1, 3])
+@pytest.mark.parametrize("estimated", [False, True])
+def test_the_buffered_call_gives_casadis_own_call_bit_for_bit(rows, estimated):
+    plant = MotorArm()
+    names = ("J", "R") if estimated else ()
+    function = step_function(plant, 0.01, 2, names, sensitivities=estimated)
+    mapped = function if rows == 1 else function.map(rows)
+    rng = np.random.default_rng(rows)
+    inputs = [rng.normal(size=mapped.size_in(i)) for i in range(mapped.n_in())]
+    if estimated:
+        inputs[2] = 1.0 + 0.1 * inputs[2]  # coefficients near the nominal
+    call = MappedCall(function, rows)
+    first = call(*inputs)
+    expected = [np.asarray(output) for output in mapped(*inputs)]
+    assert len(first) == len(expected) == mapped.n_out()
+    assert all(np.array_equal(a, b) and a.shape == b.shape for a, b in zip(first, expected))
+    # Each call's outputs are its own: the next call writes into the buffers, not into them.
+    call(*(np.zeros_like(item) for item in inputs))
+    assert all(np.array_equal(a, b) for a, b in zip(first, expected))
 
 
 def test_the_box_gauss_newton_step_solves_least_squares_within_bounds():

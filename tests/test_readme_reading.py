@@ -1,9 +1,9 @@
 """The README's reading of its tables, sentence by sentence, on a subset of the test list.
 
-Each test re-runs the policies a sentence ranks (an agent's first two shipped seeds; the
-controllers) on the first 30 scenarios of the held-out test list and checks the sentence with a
-margin, so that a change that breaks a printed claim fails here and not only in the next
-regenerated table. The margins were set on the episodes of the last full comparison restricted to
+Each test re-runs the policies a sentence ranks (an agent's first two shipped seeds, side by side
+as the comparison runs them; the controllers) on the first 30 scenarios of the held-out test list
+(the MPC on the first 10) and checks the sentence with a margin, so that a change that breaks a
+printed claim fails here and not only in the next regenerated table. The margins were set on the episodes of the last full comparison restricted to
 the same subset (named in each test); a diverged episode counts as +inf, as in the tables.
 """
 
@@ -14,13 +14,15 @@ from functools import cache
 import numpy as np
 import pytest
 
-from agents.evaluation.jobs import load_agent, run_suite
+from agents.evaluation.jobs import load_agent, run_side_by_side, run_suite
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.pretrained import shipped_seeds
 from backlash_envs.statistics import iqm
 from backlash_envs.suites import make_suite
 
 SCENARIOS = 30
+#: The MPC's subset: its first scenarios (it costs ten times an agent's step).
+MPC_SCENARIOS = 10
 SEEDS = 2
 PAPER_TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
 MOTOR = "backlash_envs/MotorArm-v0"
@@ -33,14 +35,27 @@ def episodes(env_id: str, policy: str, seed: int | None = None) -> dict[str, np.
     """``policy``'s episodes on the subset (training seed ``seed``, or an agent's first :data:`SEEDS`
     shipped seeds together; a controller has none): ``rmse_ss`` and ``max_abs_ss`` (+inf where
     diverged), ``diverged``, ``tv_rate``."""
-    if seed is None and policy in FEED_FORWARD_AGENTS + ("ppo_lstm",):
-        seeds = shipped_seeds(policy, env_id)[:SEEDS]
-        if not seeds:
-            pytest.skip(f"no {policy} agent is shipped for {env_id}")
-        runs = [episodes(env_id, policy, k) for k in seeds]
-        return {key: np.concatenate([run[key] for run in runs]) for key in runs[0]}
+    if policy not in FEED_FORWARD_AGENTS + ("ppo_lstm",):
+        scenarios = MPC_SCENARIOS if policy == "nmpc" else SCENARIOS
+        return metrics(run_suite(env_id, policy, None, make_suite("test", scenarios))[1])
+    seeds = shipped_seeds(policy, env_id)[:SEEDS]
+    if not seeds:
+        pytest.skip(f"no {policy} agent is shipped for {env_id}")
+    rows = seeds_side_by_side(env_id, policy, tuple(seeds))
+    chosen = range(len(seeds)) if seed is None else [seeds.index(seed)]
+    return metrics([row for k in chosen for row in rows[k * SCENARIOS : (k + 1) * SCENARIOS]])
+
+
+@cache
+def seeds_side_by_side(env_id: str, policy: str, seeds: tuple[int, ...]) -> list[dict[str, float]]:
+    """The rows of ``policy``'s ``seeds`` run on one batch, seed by seed (as the comparison runs them)."""
     with one_torch_thread():
-        rows = run_suite(env_id, policy, seed, make_suite("test", SCENARIOS), load_agent(policy, env_id, seed))[1]
+        agents = [load_agent(policy, env_id, seed) for seed in seeds]
+        return run_side_by_side(env_id, make_suite("test", SCENARIOS), agents)[1]
+
+
+def metrics(rows: list[dict[str, float]]) -> dict[str, np.ndarray]:
+    """The episodes' metrics as arrays, a diverged episode's errors +inf."""
     diverged = np.array([row["diverged"] > 0 for row in rows])
     return {
         "rmse_ss": np.where(diverged, np.inf, [row["rmse_ss"] for row in rows]),
@@ -165,7 +180,8 @@ def test_the_residual_sac_barely_improves_its_base_on_the_third_task():
 @pytest.mark.parametrize("env_id", (*PAPER_TASKS, MOTOR))
 def test_the_mpc_beats_every_agent_without_a_divergence(env_id):
     # "the MPC on the nominal model beats every agent by an order of magnitude and diverges nowhere on
-    # the test split": on the subset its IQM was under a fifth of the best agent's; checked as at most half.
+    # the test split": on its subset (10 scenarios) its IQM was at most 0.14 of the best agent's (on 30);
+    # checked as at most half.
     agents = [agent for agent in FEED_FORWARD_AGENTS if shipped_seeds(agent, env_id)]
     assert not episodes(env_id, "nmpc")["diverged"].any()
     assert score(env_id, "nmpc") <= 0.5 * min(score(env_id, agent) for agent in agents)

@@ -48,9 +48,14 @@ def tiny_hyperparams(tmp_path, algo):
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
-def test_train_save_load_evaluate(tmp_path, algo):
-    out = tmp_path / "model"
+def test_train_save_load_evaluate(tmp_path, monkeypatch, algo):
+    import tempfile
+
+    out, temporary = tmp_path / "model", tmp_path / "tmp"
+    temporary.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temporary))
     metadata = train(algo, ENV, out, seed=1, progress=False, hyperparams=tiny_hyperparams(tmp_path, algo), command="test")
+    assert not list(temporary.glob("SB3-*"))  # SB3's logger made an empty folder there per run
     assert sorted(path.name for path in out.iterdir()) == ["learning_curve.csv", "metadata.json", "model.zip", "normalization.json", "probe.json"]
     saved = json.loads((out / "metadata.json").read_text())
     assert METADATA_KEYS <= set(saved) and saved["timesteps"] == TINY[algo]["n_timesteps"] and saved["seed"] == 1

@@ -185,6 +185,11 @@ def _train(
         tensorboard_log=None if tensorboard is None else str(tensorboard),
         **algo_kwargs,
     )
+    if tensorboard is None:
+        # Else SB3 makes a logger of its own, which leaves an empty folder in the temporary directory per run.
+        from stable_baselines3.common.logger import Logger
+
+        model.set_logger(Logger(folder=None, output_formats=[]))
     # What is validated and saved: the model itself, or a JAX model's torch twin (the same SB3 file).
     export = _exporter(algo, config, venv, algo_kwargs)
     if config.residual is not None:
