@@ -4,7 +4,8 @@ The modules are those ``[tool.mutmut] only_mutate`` of ``pyproject.toml`` names:
 ``backlash_envs`` and the controllers of ``baselines``. :data:`GROUPS` splits them into groups, each
 with the test files written for it; a group runs as its own ``mutmut run`` in
 ``.mutation/<group>/`` (the repository's packages and tests linked in, a ``pyproject.toml`` whose
-``[tool.mutmut]`` is the project's with the group's modules and tests), two groups at a time.
+``[tool.mutmut]`` is the project's with the group's modules and tests), two groups at a time (one
+mutmut child each; a group that runs alone takes every core of ``--jobs``).
 
 Incremental, with a committed record: after a run, a group's mutmut state (each mutant's verdict,
 each function's hash, which tests reach which function; :data:`RECORD`) is written to
@@ -215,6 +216,12 @@ def prepare_group(name: str, restore: bool = True) -> Path:
     return folder
 
 
+def is_current(name: str) -> bool:
+    """Whether group ``name``'s results (its folder's, or its record's) are of its current inputs."""
+    last = prepare_group(name) / "fingerprint"
+    return last.is_file() and last.read_text() == fingerprint(name)
+
+
 def run_group(name: str, children: int, fresh: bool = False) -> float:
     """``mutmut run`` in group ``name``'s folder, then its record; returns the wall time, s.
 
@@ -222,12 +229,12 @@ def run_group(name: str, children: int, fresh: bool = False) -> float:
     """
     if fresh:
         shutil.rmtree(WORK / name, ignore_errors=True)
-    folder = prepare_group(name, restore=not fresh)
-    stamp = fingerprint(name)
-    last = folder / "fingerprint"
-    if last.is_file() and last.read_text() == stamp:
+        prepare_group(name, restore=False)
+    elif is_current(name):
         print(f"mutation: group {name}: unchanged since its last run (its record); not re-tested", flush=True)
         return 0.0
+    folder, stamp = WORK / name, fingerprint(name)
+    last = folder / "fingerprint"
     start = time.perf_counter()
     with open(folder / "mutmut.log", "w") as log:
         completed = subprocess.run(
@@ -368,8 +375,12 @@ def main(argv: list[str] | None = None) -> int:
     else:
         start = time.perf_counter()
         os.environ.setdefault("PYTHONHASHSEED", "0")
+        # One mutmut child per group when groups run side by side; a group that runs alone (a change
+        # to one part of the core, CI's usual case) takes every core of the run.
+        stale = [name for name in names if args.fresh or not is_current(name)]
+        children = max(1, args.jobs // max(1, len(stale)))
         with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-            list(pool.map(lambda name: run_group(name, 1, args.fresh), names))
+            list(pool.map(lambda name: run_group(name, children, args.fresh), names))
         print(f"mutation: {len(names)} groups in {time.perf_counter() - start:.0f} s", flush=True)
     dirs = [WORK / name / "mutants" for name in names if (WORK / name / "mutants").is_dir()]
     if not dirs:

@@ -186,3 +186,17 @@ def test_local_results_give_way_to_a_record_of_the_current_inputs_only(mutation,
     (project / "pkg" / "a.py").write_text("def f(x):\n    return x + 2\n")  # now the record is stale too
     mutation.prepare_group("g")
     assert json.loads(meta.read_text())["exit_code_by_key"] == {"pkg.a.x_f__mutmut_1": 0}  # kept: mutmut goes on from them
+
+
+def test_a_group_that_runs_alone_takes_every_core_and_groups_side_by_side_one_each(mutation, project, monkeypatch):
+    monkeypatch.setattr(mutation, "GROUPS", {"g": (("pkg/a.py",), ("tests/test_a.py",)), "h": (("pkg/other.py",), ("tests/test_a.py",))})
+    monkeypatch.setattr(mutation, "check_groups", lambda: None)
+    children = {}
+    monkeypatch.setattr(mutation, "run_group", lambda name, count, fresh=False: children.__setitem__(name, count))
+    mutation.main(["--groups", "g", "h", "--jobs", "2"])
+    assert children == {"g": 1, "h": 1}  # neither has results of its current inputs
+    (project / ".mutation" / "g" / "fingerprint").write_text(mutation.fingerprint("g"))
+    mutation.main(["--groups", "g", "h", "--jobs", "2"])
+    assert children == {"g": 2, "h": 2}  # g is current (not re-tested), so h runs alone on both cores
+    mutation.main(["--groups", "g", "h", "--jobs", "2", "--fresh"])
+    assert children == {"g": 1, "h": 1}  # every group re-tested
