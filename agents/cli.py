@@ -475,23 +475,32 @@ def _signal_line(command: str, signum: int, kept: str) -> str:
 def console() -> None:
     """The ``backlash`` program: :func:`main`, then exit with its status.
 
-    A signal after :func:`main` returned ends the process in one line (:func:`_after_main`). An
-    interrupted run whose process loaded JAX ends without the interpreter's shutdown: XLA's threads
-    can crash it there (a segmentation fault after the interrupt's line), and everything the
-    command had to remove is removed by then.
+    A signal after :func:`main` returned ends the process in one line (:func:`_after_main`). The
+    process then ends itself, after the steps of the interpreter's shutdown that finish work (it
+    joins the threads, runs the exit handlers, flushes the output), without the rest: the
+    interpreter puts the default actions back before it tears its modules down, and a signal there
+    killed the process with no line (exit -2, once in a stress run). An interrupted run whose
+    process loaded JAX skips the exit handlers too: XLA's threads can crash there (a segmentation
+    fault after the interrupt's line), and everything the command had to remove is removed by then.
     """
+    import atexit
+    import os
+    import threading
+
     # Installed first: main() puts them back when it returns, so no signal finds the default action.
     if signal.getsignal(signal.SIGINT) != signal.SIG_IGN:
         signal.signal(signal.SIGINT, _after_main)
     signal.signal(signal.SIGTERM, _after_main)
     status = main()
-    if status in (130, 143) and "jax" in sys.modules:
-        import os
-
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    raise SystemExit(status)
+    if status not in (130, 143) or "jax" not in sys.modules:
+        threading._shutdown()  # type: ignore[attr-defined]  # the interpreter's first step: the threads' exit hooks, the joins
+        atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe or stream: nothing more reaches its reader
+            pass
+    os._exit(status)
 
 
 if __name__ == "__main__":

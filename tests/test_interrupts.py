@@ -115,6 +115,20 @@ def test_a_signal_during_the_shutdown_after_a_finished_command_is_one_line(sig, 
     )
 
 
+def test_a_finished_command_ends_before_the_interpreter_tears_its_modules_down():
+    # The teardown runs with the default actions back: an object finalized there that gets a signal
+    # (here it sends itself one) killed the process with no line. The command now ends before it,
+    # after its exit handlers (which still run: the line printed here).
+    script = (
+        "import atexit, os, signal, sys, time\nfrom agents import cli\n"
+        "class Late:\n    def __del__(self):\n        os.kill(os.getpid(), signal.SIGINT)\n        time.sleep(0.5)\n"
+        "late = Late()\natexit.register(print, 'exit handler ran')\nsys.argv = ['backlash', 'list']\ncli.console()\n"
+    )
+    completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert completed.returncode == 0 and completed.stdout.startswith("envs:"), (completed.returncode, completed.stderr[-2000:])
+    assert completed.stdout.strip().splitlines()[-1] == "exit handler ran" and not completed.stderr
+
+
 def test_sigterm_unwinds_past_every_except_exception():
     # A library's "except Exception:" (JAX's start-up has some) must not swallow SIGTERM, as it does not swallow Ctrl-C.
     from agents.cli import Terminated
