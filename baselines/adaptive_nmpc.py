@@ -73,8 +73,7 @@ class AdaptiveNMPC(NMPC):
         relative = [constants.coefficient_drift**2] * m
         self.process_noise = np.diag(relative + [constants.disturbance_drift**2] * (n - 1) + [constants.coefficient_drift**2])
         super().__init__(facts, constants, plant, backlash, substeps, x_limit)  # its model takes the estimates
-        self.predictor = step_function(plant, facts.dt, substeps, self.estimated, sensitivities=True)
-        self._mapped: dict[int, MappedCall] = {}
+        self.predictor = MappedCall(step_function(plant, facts.dt, substeps, self.estimated, sensitivities=True))
 
     def initial_state(self) -> dict[str, list[float]]:
         c, n, size = self.constants, self.facts.n, self.size
@@ -129,10 +128,8 @@ class AdaptiveNMPC(NMPC):
         # The EKF's step: the one-period prediction from the last state, its innovation, the gain.
         c, n, size = self.constants, self.facts.n, self.size
         m, rows = size - n, x.shape[1]
-        if rows not in self._mapped:
-            self._mapped[rows] = MappedCall(self.predictor, rows)
         coefficients, disturbance = self._model(theta)
-        after, _, _, by_coefficient, by_disturbance = self._mapped[rows](x_prev, w_prev[None, :], coefficients.T, disturbance.T)
+        after, _, _, by_coefficient, by_disturbance = self.predictor(x_prev, w_prev[None, :], coefficients.T, disturbance.T)
         predicted = after.reshape(n, rows)
         by_coefficient = by_coefficient.reshape(n, rows, m).transpose(1, 0, 2)
         by_disturbance = by_disturbance.reshape(n, rows, n).transpose(1, 0, 2)

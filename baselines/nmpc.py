@@ -151,38 +151,49 @@ def step_function(plant: StrictFeedbackPlant, dt: float, substeps: int, estimate
 
 
 class MappedCall:
-    """A CasADi function over ``rows`` columns at once (its ``map``), called through CasADi's buffers:
-    NumPy arrays in, each of the mapped input's shape ``(size1, rows * size2)``, and NumPy arrays out,
-    each the dense array ``np.asarray`` of the mapped output would be.
+    """A CasADi function over a batch of rows at once (its ``map`` over the batch's size, read off
+    the first input's columns), called through CasADi's buffers: NumPy arrays in, each of the mapped
+    input's shape ``(size1, rows * size2)``, and NumPy arrays out, each the dense array ``np.asarray``
+    of the mapped output would be. One mapped function and its buffers per batch size met.
 
     CasADi's own call converts every input and output to its matrix type and back, which cost a
     hundred times the compiled call itself on a small model over 3 rows (150 us against 1.5 us), and
     two thirds of ``nmpc``'s time on a batch: the values are the same, bit for bit.
 
-    :param function: a CasADi function whose outputs are dense (:func:`step_function`'s).
-    :param rows: the batch's size.
+    :param function: a CasADi function whose outputs are dense (:func:`step_function`'s), whose first
+        input has one column.
     """
 
-    def __init__(self, function: Any, rows: int) -> None:
-        self.function = function if rows == 1 else function.map(rows)
-        self.buffer, self.evaluate = self.function.buffer()
-        # CasADi reads and writes column-major: each matrix is held as a C-ordered array of its transpose.
-        self.inputs = [np.zeros(self.function.size_in(i)[::-1]) for i in range(self.function.n_in())]
-        self.outputs = [np.zeros(self.function.size_out(i)[::-1]) for i in range(self.function.n_out())]
-        for i, array in enumerate(self.inputs):
-            self.buffer.set_arg(i, array.data)
-        for i, array in enumerate(self.outputs):
-            self.buffer.set_res(i, array.data)
+    def __init__(self, function: Any) -> None:
+        self.function = function
+        self._bound: dict[int, tuple[list[np.ndarray], list[np.ndarray], Any, Any]] = {}
 
     def __call__(self, *arguments: np.ndarray) -> list[np.ndarray]:
         """The outputs, each a new array (the buffers are the next call's).
 
         :param arguments: one array per input, of its mapped shape.
         """
-        for target, value in zip(self.inputs, arguments, strict=True):
+        rows = np.shape(arguments[0])[1]
+        if rows not in self._bound:
+            self._bound[rows] = self._bind(rows)
+        inputs, outputs, evaluate, _ = self._bound[rows]
+        for target, value in zip(inputs, arguments, strict=True):
             target.T[...] = value
-        self.evaluate()
-        return [output.T.copy() for output in self.outputs]
+        evaluate()
+        return [output.T.copy() for output in outputs]
+
+    def _bind(self, rows: int) -> tuple[list[np.ndarray], list[np.ndarray], Any, Any]:
+        # The mapped function's arrays, bound to its buffers; the function is kept with them.
+        mapped = self.function if rows == 1 else self.function.map(rows)
+        buffer, evaluate = mapped.buffer()
+        # CasADi reads and writes column-major: each matrix is held as a C-ordered array of its transpose.
+        inputs = [np.zeros(mapped.size_in(i)[::-1]) for i in range(mapped.n_in())]
+        outputs = [np.zeros(mapped.size_out(i)[::-1]) for i in range(mapped.n_out())]
+        for i, array in enumerate(inputs):
+            buffer.set_arg(i, array.data)
+        for i, array in enumerate(outputs):
+            buffer.set_res(i, array.data)
+        return inputs, outputs, evaluate, (mapped, buffer)
 
 
 class HorizonModel:
@@ -210,11 +221,10 @@ class HorizonModel:
         self.n, self.steps = plant.n, constants.horizon
         #: Every state kept within ``STATE_MARGIN x_limit`` by a stiff penalty beyond it (the env ends an episode at ``x_limit``).
         self.state_bound = STATE_MARGIN * x_limit
-        self.step = step_function(plant, dt, substeps, estimated)
+        self.step = MappedCall(step_function(plant, dt, substeps, estimated))
         self.weights = (math.sqrt(constants.q_e), math.sqrt(constants.q_v) if plant.n >= 2 else 0.0, math.sqrt(constants.r_du))
         # The output changes u_k - u_{k-1} as a matrix on the plan (u_{-1} is the estimate now).
         self.difference = np.eye(self.steps) - np.eye(self.steps, k=-1)
-        self._mapped: dict[int, MappedCall] = {}
 
     def __call__(
         self, x0: np.ndarray, u_prev: np.ndarray, d: np.ndarray, reference: np.ndarray, plan: np.ndarray, model: tuple[np.ndarray, ...] = ()
@@ -230,16 +240,13 @@ class HorizonModel:
             over the horizon (with ``estimated`` coefficients only).
         """
         n, steps, rows = self.n, self.steps, plan.shape[1]
-        if rows not in self._mapped:
-            self._mapped[rows] = MappedCall(self.step, rows)
-        step = self._mapped[rows]
         x, sensitivity = x0, np.zeros((rows, n, steps))
         positions, rates = np.empty((steps, rows)), np.empty((steps, rows))
         position_rows, rate_rows = np.empty((rows, steps, steps)), np.empty((rows, steps, steps))
         excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
         inputs = plan + d[None, :]
         for k in range(steps):
-            after, a, b = step(x, inputs[k : k + 1], *model)
+            after, a, b = self.step(x, inputs[k : k + 1], *model)
             a = a.reshape(n, rows, n).transpose(1, 0, 2)
             sensitivity = a @ sensitivity
             sensitivity[:, :, k] += b.reshape(n, rows).T

@@ -10,6 +10,7 @@ say). Target (issue 39): the test command within 600 s at 60,000 steps/s.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import shlex
 import subprocess
 import sys
@@ -23,11 +24,12 @@ REFERENCE_RATE = 60_000
 
 
 def readme_test_command() -> list[str]:
-    """The README's test command (the set-up line that runs pytest over the whole suite), as argv."""
-    for line in (ROOT / "README.md").read_text().splitlines():
-        if line.startswith("python -m pytest -q --cov"):
-            return shlex.split(line.split("#")[0])
-    raise SystemExit("README.md has no line starting 'python -m pytest -q --cov'")
+    """The README's test command (its set-up line of role ``test``, as ``.ci/run`` reads it), as argv."""
+    spec = importlib.util.spec_from_file_location("readme_setup", ROOT / ".ci" / "readme_setup.py")
+    assert spec is not None and spec.loader is not None
+    readme_setup = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(readme_setup)
+    return shlex.split(readme_setup.setup_commands(readme_setup.README.read_text())["test"])
 
 
 def main() -> None:

@@ -93,9 +93,7 @@ def test_a_checkpoint_of_another_run_is_not_resumed(tmp_path):
         base + ["--hyperparams", str(tiny_sac(tmp_path, backend="sb3"))], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
     state = partial / CHECKPOINT_DIR / STATE_FILE
-    deadline = time.time() + 300
-    while time.time() < deadline and first.poll() is None and not state.is_file():
-        time.sleep(0.2)
+    wait_for_checkpoint(first, state, 0)
     first.kill()
     first.wait()
     # Another budget is another run: it starts from step 0.

@@ -80,7 +80,7 @@ def test_the_buffered_call_gives_casadis_own_call_bit_for_bit(rows, estimated):
     inputs = [rng.normal(size=mapped.size_in(i)) for i in range(mapped.n_in())]
     if estimated:
         inputs[2] = 1.0 + 0.1 * inputs[2]  # coefficients near the nominal
-    call = MappedCall(function, rows)
+    call = MappedCall(function)
     first = call(*inputs)
     expected = [np.asarray(output) for output in mapped(*inputs)]
     assert len(first) == len(expected) == mapped.n_out()
