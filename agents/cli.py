@@ -109,8 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument(
         "--backend",
-        choices=("sb3", "sbx"),
-        help="the training library: sb3 (torch) or sbx (JAX, the [jax] extra); default: the hyperparameter file's. The model file is SB3's either way",
+        choices=("sb3", "sbx", "jax"),
+        help="the training path: sb3 (torch), sbx (SBX's jitted updates) or jax (env, buffer and updates in one compiled program; "
+        "a grid's seeds in one program); sbx and jax need the [jax] extra; default: the hyperparameter file's. The model file is SB3's either way",
     )
     train.add_argument("--threads", type=int, default=1, help="torch threads (default 1: fastest for small MLPs)")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")

@@ -50,9 +50,7 @@ def save_checkpoint(folder: Path, model: Any, venv: Any, validation: Any, run: d
     """
     import torch
 
-    fresh = folder / f"{CHECKPOINT_DIR}.new"
-    shutil.rmtree(fresh, ignore_errors=True)
-    fresh.mkdir(parents=True)
+    fresh = new_checkpoint(folder)
     _, variables = model._get_torch_save_params()
     torch.save(
         {"params": model.get_parameters(), "variables": {name: _getattr(model, name).detach().clone() for name in variables}},
@@ -71,11 +69,34 @@ def save_checkpoint(folder: Path, model: Any, venv: Any, validation: Any, run: d
         "n_updates": int(getattr(model, "_n_updates", 0)),
         "episode_num": int(getattr(model, "_episode_num", 0)),
         "elapsed_s": float(elapsed),
-        "validation": {"curve": validation.curve, "best": validation.best, "next": int(validation._next)},
+        "validation": validation_state(validation),
         "normalizer": _normalizer_state(venv),
         "numpy_rng": _numpy_state(),
         "python_rng": _python_state(),
     }
+    return swap_in(folder, state)
+
+
+def new_checkpoint(folder: Path) -> Path:
+    """An empty folder beside the run's last checkpoint, to write the next one into.
+
+    :param folder: the run's partial folder.
+    """
+    fresh = folder / f"{CHECKPOINT_DIR}.new"
+    shutil.rmtree(fresh, ignore_errors=True)
+    fresh.mkdir(parents=True)
+    return fresh
+
+
+def swap_in(folder: Path, state: dict[str, Any]) -> Path:
+    """Finish the checkpoint of :func:`new_checkpoint` with its ``state.json`` (``run``,
+    ``num_timesteps``, ``elapsed_s``, ``validation``, ...) and make it the last one, by renames.
+
+    :param folder: the run's partial folder.
+    :param state: the checkpoint's state.
+    :return: the checkpoint's folder.
+    """
+    fresh = folder / f"{CHECKPOINT_DIR}.new"
     (fresh / STATE_FILE).write_text(json.dumps(state))
     current, old = folder / CHECKPOINT_DIR, folder / f"{CHECKPOINT_DIR}.old"
     shutil.rmtree(old, ignore_errors=True)
@@ -84,6 +105,23 @@ def save_checkpoint(folder: Path, model: Any, venv: Any, validation: Any, run: d
     fresh.rename(current)
     shutil.rmtree(old, ignore_errors=True)
     return current
+
+
+def validation_state(validation: Any) -> dict[str, Any]:
+    """What a checkpoint keeps of a run's :class:`~agents.rl.validation_callback.Validation`.
+
+    :param validation: the run's validation.
+    """
+    return {"curve": validation.curve, "best": validation.best, "next": int(validation._next)}
+
+
+def restore_validation(validation: Any, state: dict[str, Any]) -> None:
+    """Put a run's validation where the checkpoint's ``state`` left it.
+
+    :param validation: the run's validation, new.
+    :param state: from :func:`read_checkpoint`.
+    """
+    validation.curve, validation.best, validation._next = state["validation"]["curve"], state["validation"]["best"], state["validation"]["next"]
 
 
 def read_checkpoint(folder: Path, run: dict[str, Any]) -> dict[str, Any] | None:
@@ -137,9 +175,7 @@ def restore_checkpoint(state: dict[str, Any], model: Any, venv: Any, validation:
     # SB3 samples its replay buffer from NumPy's global generator (seeded by set_random_seed).
     np.random.set_state(_numpy_tuple(state["numpy_rng"]))  # noqa: NPY002
     random.setstate(_python_tuple(state["python_rng"]))
-    validation.curve = state["validation"]["curve"]
-    validation.best = state["validation"]["best"]
-    validation._next = state["validation"]["next"]
+    restore_validation(validation, state)
     venv.seed(seed + state["num_timesteps"])
 
 

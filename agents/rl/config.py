@@ -59,7 +59,8 @@ class TrainingConfig:
     :param validation_scenarios: validation scenarios per point (``None``: the whole list).
     :param residual: the base policy of a residual agent (:mod:`agents.rl.residual`), or ``None``.
     :param residual_scale: the residual correction's bound.
-    :param backend: the training library, ``sb3`` (torch) or ``sbx`` (JAX; :mod:`agents.rl.jax_backend`).
+    :param backend: the training path, ``sb3`` (torch), ``sbx`` (JAX updates; :mod:`agents.rl.jax_backend`)
+        or ``jax`` (the compiled loop; :mod:`agents.rl.compiled`).
     """
 
     algo: str
@@ -149,6 +150,8 @@ def load_config(
 
     default = DEFAULT_BACKENDS.get(algo, "sb3") if base is None and "smoothness" not in algo_kwargs else "sb3"
     chosen = check_backend(backend if backend is not None else entry.get("backend", default), algo, algo_kwargs)
+    if chosen == "jax" and base is not None:
+        raise ValueError(f"backend jax trains plain agents, not a residual one (on {base}); use --backend sb3")
     return TrainingConfig(
         algo=algo,
         env_id=env_id,

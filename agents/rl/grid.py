@@ -99,8 +99,67 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
     }
 
 
+def run_train_group(jobs: list[TrainJob]) -> list[dict[str, Any]]:
+    """Train the seeds of one task and algorithm in compiled programs (``--backend jax``): the seeds
+    whose checkpoints are at the same step (or that start afresh) in one vmapped program each.
+
+    :param jobs: the runs, differing in seed and folder only.
+    :return: each job's result, as :func:`run_train_job`'s.
+    """
+    from contextlib import ExitStack
+
+    from agents.rl.checkpoints import read_checkpoint
+    from agents.rl.config import load_config
+    from agents.rl.locks import folder_lock
+    from agents.rl.training import keep_checkpoints, run_identity, train_jax
+
+    first = jobs[0]
+    config = load_config(first.algo, first.env_id, first.hyperparams, first.residual, first.residual_scale, first.backend)
+    budget = int(first.timesteps if first.timesteps is not None else config.n_timesteps)
+    results: dict[int, dict[str, Any]] = {}
+    with ExitStack() as locks:
+        mine = []
+        for job in jobs:
+            skipped = {"seed": job.seed, "out": job.out, "skipped": True, "held": False}
+            if (Path(job.out) / MODEL_FILE).is_file():
+                results[job.seed] = skipped
+                continue
+            try:
+                locks.enter_context(folder_lock(Path(job.out), job.wait))
+            except FolderBusy:
+                results[job.seed] = {**skipped, "skipped": False, "held": True}
+                continue
+            if Path(job.out).exists():  # another process finished it meanwhile
+                results[job.seed] = skipped
+                continue
+            mine.append(job)
+        groups: dict[int | None, list[TrainJob]] = {}
+        for job in mine:
+            staging = Path(job.out).parent / f".{Path(job.out).name}.partial"
+            state = read_checkpoint(staging, run_identity(job.algo, job.env_id, job.seed, budget, config)) if staging.is_dir() else None
+            groups.setdefault(None if state is None else int(state["num_timesteps"]), []).append(job)
+        for group in groups.values():
+            outs, seeds = [Path(job.out) for job in group], [job.seed for job in group]
+            try:
+                trained = train_jax(first.algo, outs, seeds, config, budget, first.progress, first.command)
+            except BaseException:
+                keep_checkpoints(outs, first.algo, seeds, budget, config)
+                raise
+            for job, metadata in zip(group, trained):
+                results[job.seed] = {
+                    "seed": job.seed,
+                    "out": job.out,
+                    "skipped": False,
+                    "held": False,
+                    "wall_time_s": metadata["wall_time_s"],
+                    "warning": metadata.get("warning"),
+                }
+    return [results[job.seed] for job in jobs]
+
+
 def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = None, progress: bool = True) -> list[dict[str, Any]]:
-    """Run every job (in-process or on Ray); finished seeds are skipped.
+    """Run every job (in-process or on Ray); finished seeds are skipped. In-process, the seeds of a
+    compiled run (``--backend jax``) train together in one vmapped program (:func:`run_train_group`).
 
     :param jobs: the runs.
     :param ray: a local Ray instance, one worker per core.
@@ -111,6 +170,13 @@ def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = No
     in_process = not ray and address is None
     if in_process:
         jobs = [replace(job, progress=progress) for job in jobs]
+    if in_process and _compiled(jobs):
+        # One program for every seed (vmapped); a second pass waits for the seeds another process held.
+        results = run_train_group(jobs)
+        busy = [job for job, result in zip(jobs, results) if result["held"]]
+        waited = run_train_group([replace(job, wait=True) for job in busy]) if busy else []
+        by_seed = {result["seed"]: result for result in waited}
+        return [by_seed.get(result["seed"], result) for result in results]
     bar = progress and (not in_process or len(jobs) > 1)
     results = run_jobs(run_train_job, jobs, ray=ray, address=address, progress=bar, description="train")
     # Second pass: the seeds another process held, waited for (then skipped, or trained if it died).
@@ -119,3 +185,14 @@ def train_grid(jobs: list[TrainJob], ray: bool = False, address: str | None = No
     for i, result in zip(held, waited):
         results[i] = result
     return results
+
+
+def _compiled(jobs: list[TrainJob]) -> bool:
+    # Whether the jobs are seeds of one compiled (--backend jax) run.
+    from agents.rl.config import load_config
+
+    if not jobs:
+        return False
+    first = jobs[0]
+    same = all(replace(job, seed=first.seed, out=first.out) == first for job in jobs)
+    return same and load_config(first.algo, first.env_id, first.hyperparams, first.residual, first.residual_scale, first.backend).backend == "jax"

@@ -24,8 +24,9 @@ from typing import Any
 
 import numpy as np
 
-#: The training libraries: SB3 (torch) and SBX (JAX).
-BACKENDS = ("sb3", "sbx")
+#: The training paths: SB3 (torch), SBX (JAX updates, SB3's loop) and the compiled loop
+#: (:mod:`agents.rl.compiled`: env, buffer and updates in one JAX program).
+BACKENDS = ("sb3", "sbx", "jax")
 #: The algorithms SBX trains here.
 JAX_ALGOS = ("sac", "ppo")
 #: The checkpoint's file of the JAX training state.
@@ -54,6 +55,14 @@ def check_backend(backend: str, algo: str, algo_kwargs: dict[str, Any]) -> str:
 
     check_choice("backend", backend, BACKENDS)
     if backend == "sb3":
+        return backend
+    if backend == "jax":
+        from agents.rl.compiled.run import ALGOS
+
+        if algo not in ALGOS:
+            raise ValueError(f"backend jax trains {' or '.join(ALGOS)}, not {algo!r}; use --backend sb3")
+        if algo_kwargs.get("smoothness"):
+            raise ValueError(f"backend jax has no smoothness here ({algo} with smoothness); use --backend sb3 or drop smoothness")
         return backend
     if algo not in JAX_ALGOS:
         raise ValueError(f"backend sbx trains {' or '.join(JAX_ALGOS)}, not {algo!r}; use --backend sb3")

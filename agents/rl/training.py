@@ -106,8 +106,9 @@ def train(
     :param residual_scale: the residual correction's bound (default :data:`agents.rl.residual.DEFAULT_SCALE`).
     :param wait: if another process is training into ``out``, wait for it (then ``out`` exists and
         this raises ``FileExistsError``) instead of raising :class:`~agents.rl.locks.FolderBusy`.
-    :param backend: ``sb3`` (torch) or ``sbx`` (JAX, :mod:`agents.rl.jax_backend`); default: the
-        hyperparameter file's ``backend``, else ``sb3``. Either way the model file is SB3's.
+    :param backend: ``sb3`` (torch), ``sbx`` (JAX updates, :mod:`agents.rl.jax_backend`) or ``jax``
+        (the compiled loop, :mod:`agents.rl.compiled`); default: the hyperparameter file's ``backend``,
+        else :data:`~agents.rl.config.DEFAULT_BACKENDS`'. Either way the model file is SB3's.
     :return: the metadata written.
     :raises FileExistsError: if ``out`` exists.
     :raises agents.rl.locks.FolderBusy: if another process is training into ``out`` and ``wait`` is false.
@@ -124,14 +125,59 @@ def train(
         if out.exists():
             raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
         try:
+            if config.backend == "jax":
+                return train_jax(algo, [out], [seed], config, budget, progress, command)[0]
             return _train(algo, env_id, out, config, timesteps, seed, tensorboard, progress, command)
         except BaseException:
-            _keep_only_the_checkpoint(out.parent / f".{out.name}.partial", _identity(algo, env_id, seed, budget, config), budget)
+            _keep_only_the_checkpoint(out.parent / f".{out.name}.partial", run_identity(algo, env_id, seed, budget, config), budget)
             raise
 
 
-def _identity(algo: str, env_id: str, seed: int, budget: int, config: TrainingConfig) -> dict[str, Any]:
-    # What a checkpoint must match to be resumed: the same arguments and settings.
+def train_jax(
+    algo: str, outs: list[Path], seeds: list[int], config: TrainingConfig, budget: int, progress: bool, command: str | None
+) -> list[dict[str, Any]]:
+    """Train several seeds in one compiled program (:mod:`agents.rl.compiled.run`), the caller holding their folders' locks.
+
+    :param algo: ``sac`` or ``ppo``.
+    :param outs: each seed's model folder.
+    :param seeds: the seeds.
+    :param config: the settings (``backend`` ``jax``).
+    :param budget: env steps per seed.
+    :param progress: show a progress bar.
+    :param command: the command line to record.
+    :return: each seed's metadata.
+    """
+    from agents.rl.compiled.run import train_compiled
+    from agents.rl.jax_backend import signals_deferred
+
+    with signals_deferred():
+        import jax  # noqa: F401  (jaxlib's import must not meet a signal: agents.rl.jax_backend.signals_deferred)
+    runs = [run_identity(algo, config.env_id, seed, budget, config) for seed in seeds]
+    return train_compiled(algo, outs, seeds, config, budget, runs, progress, command)
+
+
+def keep_checkpoints(outs: list[Path], algo: str, seeds: list[int], budget: int, config: TrainingConfig) -> None:
+    """After an unfinished run: each seed's partial folder kept only if it holds a checkpoint of its own.
+
+    :param outs: the seeds' model folders.
+    :param algo: the algorithm.
+    :param seeds: the seeds.
+    :param budget: env steps per seed.
+    :param config: the settings.
+    """
+    for out, seed in zip(outs, seeds):
+        _keep_only_the_checkpoint(out.parent / f".{out.name}.partial", run_identity(algo, config.env_id, seed, budget, config), budget)
+
+
+def run_identity(algo: str, env_id: str, seed: int, budget: int, config: TrainingConfig) -> dict[str, Any]:
+    """What a run's checkpoint must match to be resumed: the same arguments and settings.
+
+    :param algo: the algorithm.
+    :param env_id: the env id trained on.
+    :param seed: the seed.
+    :param budget: env steps.
+    :param config: the settings.
+    """
     return {
         "algo": algo,
         "env_id": env_id,
@@ -169,7 +215,7 @@ def _train(
     budget = int(timesteps if timesteps is not None else config.n_timesteps)
     model_class, algo_kwargs = model_class_of(algo, config)
     staging = out.parent / f".{out.name}.partial"
-    run = _identity(algo, env_id, seed, budget, config)
+    run = run_identity(algo, env_id, seed, budget, config)
     # A checkpoint of this very run (same arguments and settings) is resumed; anything else there is stale.
     resumed = read_checkpoint(staging, run) if staging.is_dir() else None
     if resumed is None:
@@ -220,6 +266,31 @@ def _train(
         if bar is not None:
             bar.close()  # before an interrupt's line
     wall = before + time.time() - start
+    fields = {
+        "algo": algo,
+        "env_id": env_id,
+        "command": command if command is not None else " ".join(sys.argv),
+        "seed": seed,
+        "timesteps": budget,
+        "wall_time_s": round(wall, 1),
+        **({"resumed_from_step": int(resumed["num_timesteps"])} if resumed is not None else {}),
+    }
+    return finish_run(staging, out, validation, config, fields, v_max)
+
+
+def finish_run(staging: Path, out: Path, validation: Any, config: TrainingConfig, fields: dict[str, Any], v_max: float) -> dict[str, Any]:
+    """Turn a trained run's partial folder into its model folder: the best validation point's model
+    and normalisation, the curve, the metadata and the paper-scenario record; then rename it to ``out``.
+
+    :param staging: the run's partial folder.
+    :param out: the model folder.
+    :param validation: the run's :class:`~agents.rl.validation_callback.Validation`.
+    :param config: the run's settings.
+    :param fields: the run's own metadata (algo, env id, command, seed, budget, wall time, resume).
+    :param v_max: the env's action bound.
+    :return: the metadata written.
+    :raises RuntimeError: if the run reached no validation point.
+    """
     best = validation.best
     if best is None:
         raise RuntimeError("training ended before its first validation point")
@@ -230,13 +301,7 @@ def _train(
     shutil.rmtree(staging / CHECKPOINT_DIR, ignore_errors=True)
     validation.write_curve(staging)
     metadata = {
-        "algo": algo,
-        "env_id": env_id,
-        "command": command if command is not None else " ".join(sys.argv),
-        "seed": seed,
-        "timesteps": budget,
-        "wall_time_s": round(wall, 1),
-        **({"resumed_from_step": int(resumed["num_timesteps"])} if resumed is not None else {}),
+        **fields,
         "n_envs": config.n_envs,
         "backend": config.backend,
         "env_kwargs": config.env_kwargs,
@@ -311,6 +376,8 @@ def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, An
     # A copy all the way down: SB3's constructors write into the dicts they are given (policy_kwargs),
     # and the run's settings, which identify its checkpoints, must stay as they were read.
     kwargs = copy.deepcopy(config.algo_kwargs)
+    if config.backend == "jax":  # the model files and the budget's check are SB3's class's
+        return algorithm_class(algo), kwargs
     if config.backend == "sbx":
         return jax_class(algo), kwargs
     if "smoothness" not in kwargs:
@@ -376,10 +443,11 @@ def _versions(backend: str = "sb3") -> dict[str, str]:
         "torch": torch.__version__,
         "numpy": np.__version__,
     }
-    if backend == "sbx":
+    if backend in ("sbx", "jax"):
         from importlib.metadata import version
 
-        versions |= {"sbx_rl": version("sbx-rl"), "jax": version("jax"), "flax": version("flax")}
+        libraries = ("sbx-rl", "jax", "flax") if backend == "sbx" else ("jax", "flax", "optax")
+        versions |= {name.replace("-", "_"): version(name) for name in libraries}
     return versions
 
 

@@ -1,5 +1,7 @@
-"""Model selection while training: the SB3 callback that scores the model on the validation list
-every ``interval`` steps (:func:`agents.rl.model_selection.score_policy`) and keeps the best model."""
+"""Model selection while training: the model is scored on the validation list every ``interval``
+steps (:func:`agents.rl.model_selection.score_policy`) and the best one is kept. :class:`Validation`
+does it for any loop (the compiled one, :mod:`agents.rl.compiled.run`); :class:`ValidationCallback`
+is it as SB3's callback."""
 
 from __future__ import annotations
 
@@ -15,8 +17,81 @@ from agents.rl.model_files import MODEL_FILE, STATS_FILE, write_normalization
 from agents.rl.model_selection import CURVE_COLUMNS, CURVE_FILE, observation_kwargs
 
 
-class ValidationCallback(BaseCallback):
-    """Score the model on the validation list every ``interval`` steps; keep the best model.
+class Validation:
+    """Score a model on the validation list every ``interval`` steps; keep the best model.
+
+    :param env_id: the id trained on.
+    :param make_policy: ``model, normalizer -> policy`` with raw-observation ``predict`` (the normalisation applied).
+    :param interval: env steps between points.
+    :param best_dir: where the best model and its normalisation are saved.
+    :param count: validation scenarios per point.
+    :param env_kwargs: the run's env keywords (the observation ones are kept).
+    :param export: ``model -> SB3 model`` that is scored and saved (a JAX model's torch twin;
+        default: the model itself).
+    """
+
+    def __init__(
+        self,
+        env_id: str,
+        make_policy: Any,
+        interval: int,
+        best_dir: Path,
+        count: int | None = None,
+        env_kwargs: dict[str, Any] | None = None,
+        export: Any = None,
+    ) -> None:
+        self.export = export if export is not None else (lambda model: model)
+        self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
+        self.env_kwargs = observation_kwargs(env_kwargs)
+        self.curve: list[dict[str, float]] = []
+        self.best: dict[str, float] | None = None
+        self._next = interval
+
+    def due(self, num_timesteps: int) -> bool:
+        """Whether a point is due at ``num_timesteps`` (the next one is then ``interval`` further).
+
+        :param num_timesteps: the env steps trained.
+        """
+        if num_timesteps < self._next:
+            return False
+        self._next += self.interval
+        return True
+
+    def point(self, model: Any, normalizer: Any, num_timesteps: int) -> None:
+        """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences).
+
+        :param model: the model in training.
+        :param normalizer: its ``VecNormalize`` (or what reads as one).
+        :param num_timesteps: the env steps trained.
+        """
+        point = {
+            "timesteps": int(num_timesteps),
+            **model_selection.score_policy(self.make_policy(model, normalizer), self.env_id, self.count, self.env_kwargs),
+        }
+        self.curve.append(point)
+        # Written at every point, so a long run's progress can be read while it trains.
+        self.write_curve(self.best_dir.parent)
+        key = (point["diverged_rate"], point["rmse_ss_iqm"])
+        if self.best is None or key < (self.best["diverged_rate"], self.best["rmse_ss_iqm"]):
+            self.best = point
+            shutil.rmtree(self.best_dir, ignore_errors=True)
+            self.best_dir.mkdir(parents=True)
+            self.export(model).save(self.best_dir / MODEL_FILE)
+            write_normalization(normalizer, self.best_dir / STATS_FILE)
+
+    def write_curve(self, folder: Path) -> None:
+        """Write ``learning_curve.csv``.
+
+        :param folder: the model folder.
+        """
+        with open(Path(folder) / CURVE_FILE, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(CURVE_COLUMNS))
+            writer.writeheader()
+            writer.writerows(self.curve)
+
+
+class ValidationCallback(Validation, BaseCallback):
+    """:class:`Validation` as SB3's callback, on the model and envs it trains.
 
     :param env_id: the id trained on.
     :param make_policy: ``model, venv -> policy`` with raw-observation ``predict`` (the normalisation applied).
@@ -40,18 +115,12 @@ class ValidationCallback(BaseCallback):
         after_point: Any = None,
         export: Any = None,
     ) -> None:
-        super().__init__()
+        BaseCallback.__init__(self)
+        Validation.__init__(self, env_id, make_policy, interval, best_dir, count, env_kwargs, export)
         self.after_point = after_point
-        self.export = export if export is not None else (lambda model: model)
-        self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
-        self.env_kwargs = observation_kwargs(env_kwargs)
-        self.curve: list[dict[str, float]] = []
-        self.best: dict[str, float] | None = None
-        self._next = interval
 
     def _on_step(self) -> bool:
-        if self.num_timesteps >= self._next:
-            self._next += self.interval
+        if self.due(self.num_timesteps):
             self.evaluate()
             if self.after_point is not None:
                 self.after_point(self)
@@ -62,28 +131,5 @@ class ValidationCallback(BaseCallback):
             self.evaluate()
 
     def evaluate(self) -> None:
-        """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences)."""
-        point = {
-            "timesteps": int(self.num_timesteps),
-            **model_selection.score_policy(self.make_policy(self.model, self.training_env), self.env_id, self.count, self.env_kwargs),
-        }
-        self.curve.append(point)
-        # Written at every point, so a long run's progress can be read while it trains.
-        self.write_curve(self.best_dir.parent)
-        key = (point["diverged_rate"], point["rmse_ss_iqm"])
-        if self.best is None or key < (self.best["diverged_rate"], self.best["rmse_ss_iqm"]):
-            self.best = point
-            shutil.rmtree(self.best_dir, ignore_errors=True)
-            self.best_dir.mkdir(parents=True)
-            self.export(self.model).save(self.best_dir / MODEL_FILE)
-            write_normalization(self.training_env, self.best_dir / STATS_FILE)
-
-    def write_curve(self, folder: Path) -> None:
-        """Write ``learning_curve.csv``.
-
-        :param folder: the model folder.
-        """
-        with open(Path(folder) / CURVE_FILE, "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(CURVE_COLUMNS))
-            writer.writeheader()
-            writer.writerows(self.curve)
+        """Add a point at the model's step (:meth:`Validation.point`)."""
+        self.point(self.model, self.training_env, self.num_timesteps)
