@@ -5,7 +5,7 @@ Usage: ``python benchmarks/interrupt_stress.py [--signals N] [--jobs J] [--seed 
 First each command runs once to its end, unsignalled, to measure how long it lasts. Then ``N``
 signals (default 60) go out, each to a fresh run of one command at a moment drawn uniformly between
 0.2 s and that command's duration: SIGINT into ``compare``, ``score``, ``evaluate`` and ``train`` on
-each backend (``sb3``, ``sbx``), and SIGTERM into each training backend. A run passes when
+each backend (``sb3``, ``sbx``, ``jax``), and SIGTERM into each training backend. A run passes when
 
 - it exits 130 (SIGINT) or 143 (SIGTERM), and its last line on stderr is the command's one line;
 - stderr holds no traceback, no "Exception ignored", no crash report, and it did not die of a signal;
@@ -16,7 +16,7 @@ each backend (``sb3``, ``sbx``), and SIGTERM into each training backend. A run p
 
 A run that ended before its signal was sent is counted apart (not a signal). The script prints the
 counts and every failure, and exits 1 if any run failed. ``--short`` is what the test suite runs
-(``tests/test_interrupts.py``): 7 signals, one per command and signal, at moments drawn up to
+(``tests/test_interrupts.py``): 9 signals, one per command and signal, at moments drawn up to
 :data:`TYPICAL` (no unsignalled runs), and no resume checks.
 """
 
@@ -58,10 +58,11 @@ COMMANDS: dict[str, list[str]] = {
     "evaluate": ["evaluate", "--envs", ARM, "--policies", "pid", "scheme1", "--scenarios", "4", "--no-progress"],
     "train-sb3": ["train", "--algo", "sac", "--backend", "sb3", "--env", TRAINING_ID, "--no-progress"],
     "train-sbx": ["train", "--algo", "sac", "--backend", "sbx", "--env", TRAINING_ID, "--no-progress"],
+    "train-jax": ["train", "--algo", "sac", "--backend", "jax", "--env", TRAINING_ID, "--no-progress"],
 }
 #: Each command's duration with two running at once on a 2-core machine, s (``--short`` draws up to it).
-TYPICAL = {"compare": 20.0, "score": 22.0, "evaluate": 15.0, "train-sb3": 25.0, "train-sbx": 25.0}
-WRITES = {"compare", "score", "train-sb3", "train-sbx"}
+TYPICAL = {"compare": 20.0, "score": 22.0, "evaluate": 15.0, "train-sb3": 25.0, "train-sbx": 25.0, "train-jax": 25.0}
+WRITES = {"compare", "score", "train-sb3", "train-sbx", "train-jax"}
 #: The signals each command is sent.
 SIGNALS = {name: [signal.SIGINT] + ([signal.SIGTERM] if name.startswith("train") else []) for name in COMMANDS}
 MESSAGE = {signal.SIGINT: ("interrupted (SIGINT)", 130), signal.SIGTERM: ("terminated (SIGTERM)", 143)}
@@ -200,7 +201,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--jobs", type=int, default=2, help="runs at a time (default 2)")
     parser.add_argument("--seed", type=int, default=0, help="the moments' seed (default 0)")
     parser.add_argument("--only", nargs="+", choices=list(COMMANDS), help="these commands only (default: every one)")
-    parser.add_argument("--short", action="store_true", help="7 signals, no unsignalled runs, no resume checks: the test suite's version")
+    parser.add_argument("--short", action="store_true", help="9 signals, no unsignalled runs, no resume checks: the test suite's version")
     args = parser.parse_args(argv)
     if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
         # Started in the background (``&``): the runs would inherit an ignored SIGINT.

@@ -1,17 +1,21 @@
-"""Training throughput, in env steps per second of learning, of the old and the new training path,
-on one core, in the same run: SB3's SAC with the settings of 0.1.0 (4 envs, 2 gradient steps per 4
-env steps), SB3's SAC with today's settings (16 envs, 8 gradient steps per 16: the same ratio of
-updates to samples), SBX's SAC with them (the shipped path, ``agents/hyperparams/sac.yml``), and the
-same for PPO (0.1.0's 8 envs of 1024-step rollouts, today's 32 of 256: the same samples and
-updates per rollout; and SBX's PPO, without gSDE, which SBX lacks); beside Pendulum-v1's step rate, which says how fast this machine is (the results page's
-reference machine: 103,269 steps/s).
+"""Training throughput of every training path, on one core, in the same run, against SB3 with
+0.1.0's settings.
 
-What is timed is ``model.learn`` after the warm-up (SAC's ``learning_starts``, JAX's compilation),
-on the native batched env of ``backlash_envs/Example1Randomized-v0`` with its normalisation, as
-``backlash train`` builds it; the validation points are not part of it.
+- **Rates** (env steps per second of ``model.learn`` after a warm-up: ``learning_starts``, JAX's
+  compilation; no validation): SB3's SAC with 0.1.0's settings (4 envs, 2 gradient steps per 4 env
+  steps), SBX's SAC with the file's, SB3's PPO with 0.1.0's (8 envs of 1024-step rollouts, gSDE)
+  and with the file's, SBX's PPO (no gSDE, which SBX lacks); and the compiled path's
+  (``--backend jax``) over the same window.
+- **Whole runs** of the compiled path at the shipped budget: ``backlash train --backend jax`` as a
+  new process (start-up, compilation with an empty cache, every validation point and the model
+  folder included), against SB3's whole run estimated as the budget at its rate above (its
+  start-up and validation left out: the ratio favours SB3).
 
-Run: ``python benchmarks/training_throughput.py [--steps N]`` (about 3 minutes). Target (issue 32):
-the new SAC at least 4x SB3's SAC of 0.1.0.
+Beside them, Pendulum-v1's step rate, by which every time is also given normalised to 60,000
+steps/s (the guide's quiet-day machine). Run: ``python benchmarks/training_throughput.py [--steps N]
+[--task Example1]`` (about 15 minutes). Targets (issue 40): the compiled SAC's whole run at least
+12x SB3's SAC of 0.1.0, PPO's at least 15x SB3's PPO of 0.1.0; normalised, a SAC run within 2
+minutes and a PPO run within 30 s.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ import time
 from env_step_rate import step_rate
 
 ENV = "backlash_envs/Example1Randomized-v0"
+#: The guide's reference rate of Pendulum-v1, steps/s.
+QUIET_DAY = 60_000
 
 
 def ppo_rate(venv: object, timesteps: int, **settings: int) -> float:
@@ -69,11 +75,58 @@ def learn_rate(algo: str, steps: int, backend: str, **overrides: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
+def compiled_rate(algo: str, steps: int, env_id: str = ENV) -> float:
+    """Env steps per second of the compiled path's loop (``--backend jax``, the file's settings, one
+    seed) over ``steps`` after a warm-up that compiles it; no validation.
+
+    :param algo: ``sac`` or ``ppo``.
+    :param steps: the timed env steps.
+    :param env_id: the task.
+    """
+    import jax
+
+    from agents.rl.compiled.run import learner
+    from agents.rl.config import load_config
+
+    algorithm, per_unit = learner(algo, load_config(algo, env_id, backend="jax"))
+    state = jax.jit(jax.vmap(algorithm.init))(jax.vmap(jax.random.PRNGKey)(jax.numpy.arange(1, dtype=jax.numpy.uint32)))
+    advance = jax.jit(jax.vmap(algorithm.advance, in_axes=(0, None, None)), donate_argnums=0)
+    warm = max(1, -(-int(getattr(algorithm.settings, "learning_starts", 0)) // per_unit) + 1)
+    state = jax.block_until_ready(advance(state, 0, warm))
+    count = max(1, steps // per_unit)
+    start = time.perf_counter()
+    jax.block_until_ready(advance(state, warm, count))
+    return count * per_unit / (time.perf_counter() - start)
+
+
+def compiled_whole_run(algo: str, env_id: str, folder: str) -> float:
+    """The wall time of ``backlash train --algo ALGO --env ENV --backend jax`` at the shipped budget,
+    a new process on this core with an empty compilation cache, s.
+
+    :param algo: ``sac`` or ``ppo``.
+    :param env_id: the task.
+    :param folder: a scratch folder (the model and the cache go there).
+    """
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    backlash = str(Path(sys.executable).parent / "backlash")
+    environment = {**os.environ, "JAX_COMPILATION_CACHE_DIR": str(Path(folder) / f"cache-{algo}")}
+    argv = [backlash, "train", "--algo", algo, "--env", env_id, "--backend", "jax", "--out", str(Path(folder) / algo), "--no-progress"]
+    start = time.perf_counter()
+    subprocess.run(argv, check=True, env=environment, capture_output=True)
+    return time.perf_counter() - start
+
+
 def main() -> None:
+    import tempfile
+
     import torch
 
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=32768, help="timed env steps per SAC run (PPO: 8x)")
+    parser.add_argument("--steps", type=int, default=16384, help="timed env steps per SAC rate (PPO: 8x)")
+    parser.add_argument("--task", default="Example1", choices=("Example1", "RobotArm", "MotorArm"), help="the task of the whole runs")
     args = parser.parse_args()
     # One core for everything (torch, XLA's threads, the env), as a training run of a grid has.
     if hasattr(os, "sched_setaffinity"):
@@ -82,21 +135,31 @@ def main() -> None:
     pendulum = step_rate("Pendulum-v1", 20000)
     rates = {
         "SB3 SAC, 0.1.0 settings (4 envs, 2 updates / 4 steps)": learn_rate("sac", args.steps, "sb3", n_envs=4, gradient_steps=2),
-        "SB3 SAC, today's settings (16 envs, 8 updates / 16 steps)": learn_rate("sac", args.steps, "sb3"),
-        "SBX SAC, today's settings (the shipped path)": learn_rate("sac", args.steps, "sbx"),
+        "SBX SAC, the file's settings": learn_rate("sac", args.steps, "sbx"),
+        "compiled SAC (--backend jax), the file's settings": compiled_rate("sac", args.steps),
         "SB3 PPO, 0.1.0 settings (8 envs x 1024 steps, gSDE)": learn_rate("ppo", 8 * args.steps, "sb3", n_envs=8, n_steps=1024),
-        "SB3 PPO, today's settings (32 envs x 256 steps, gSDE; the shipped path)": learn_rate("ppo", 8 * args.steps, "sb3"),
-        "SBX PPO, today's settings (no gSDE)": learn_rate("ppo", 8 * args.steps, "sbx"),
+        "SB3 PPO, the file's settings (32 envs x 256 steps, gSDE)": learn_rate("ppo", 8 * args.steps, "sb3"),
+        "SBX PPO, the file's settings (no gSDE)": learn_rate("ppo", 8 * args.steps, "sbx"),
+        "compiled PPO (--backend jax), the file's settings (gSDE)": compiled_rate("ppo", 8 * args.steps),
     }
-    sac, ppo = next(iter(rates.values())), rates["SB3 PPO, 0.1.0 settings (8 envs x 1024 steps, gSDE)"]
+    sac, ppo = rates["SB3 SAC, 0.1.0 settings (4 envs, 2 updates / 4 steps)"], rates["SB3 PPO, 0.1.0 settings (8 envs x 1024 steps, gSDE)"]
+    print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s ({pendulum / QUIET_DAY:.2f}x the quiet day's 60,000)")
     for name, rate in rates.items():
         base = sac if "SAC" in name else ppo
         print(f"{name}: {rate:,.0f} env-steps/s = {rate / base:.2f}x SB3's {'SAC' if 'SAC' in name else 'PPO'} of 0.1.0")
-    new_sac = rates["SBX SAC, today's settings (the shipped path)"] / sac
-    new_ppo = rates["SB3 PPO, today's settings (32 envs x 256 steps, gSDE; the shipped path)"] / ppo
-    print(f"new SAC / SB3 SAC of 0.1.0: {new_sac:.2f}x (target >= 4x): {'met' if new_sac >= 4 else 'NOT met'}")
-    print(f"new PPO / SB3 PPO of 0.1.0: {new_ppo:.2f}x")
-    print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s = {pendulum / 103269:.2f}x the results page's reference machine")
+    from agents.rl.config import load_config
+
+    env_id = f"backlash_envs/{args.task}Randomized-v0"
+    with tempfile.TemporaryDirectory() as folder:
+        for algo, base, target, limit in (("sac", sac, 12.0, 120.0), ("ppo", ppo, 15.0, 30.0)):
+            budget = load_config(algo, env_id, backend="jax").n_timesteps
+            wall = compiled_whole_run(algo, env_id, folder)
+            ratio, normalised = budget / base / wall, wall * pendulum / QUIET_DAY
+            print(
+                f"compiled {algo.upper()} whole run on {args.task}, {budget:,} steps: {wall:.1f} s = {normalised:.1f} s normalised "
+                f"(target {limit:.0f} s: {'met' if normalised <= limit else 'NOT met'}); SB3's of 0.1.0 at its rate: {budget / base:.0f} s; "
+                f"{ratio:.1f}x (target {target:.0f}x: {'met' if ratio >= target else 'NOT met'})"
+            )
 
 
 if __name__ == "__main__":

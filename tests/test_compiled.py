@@ -240,7 +240,9 @@ def test_a_residual_agent_is_refused_on_the_compiled_path():
 
 
 def test_the_settings_read_sb3s_keywords():
-    ppo = PPOSettings.from_kwargs(8, {"n_steps": 1024, "use_sde": True, "policy_kwargs": {"log_std_init": -2, "net_arch": [32]}}, {"norm_reward": False})
+    ppo = PPOSettings.from_kwargs(
+        8, {"n_steps": 1024, "use_sde": True, "policy_kwargs": {"log_std_init": -2, "net_arch": [32]}}, {"norm_reward": False}
+    )
     assert (ppo.n_steps, ppo.use_sde, ppo.log_std_init, ppo.pi_arch, ppo.vf_arch) == (1024, True, -2.0, (32,), (32,))
     assert (ppo.normalize_obs, ppo.normalize_reward) == (True, False)
     assert not PPOSettings.from_kwargs(8, {}, None).normalize_obs

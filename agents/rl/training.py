@@ -153,7 +153,7 @@ def train_jax(
     with signals_deferred():
         import jax  # noqa: F401  (jaxlib's import must not meet a signal: agents.rl.jax_backend.signals_deferred)
     runs = [run_identity(algo, config.env_id, seed, budget, config) for seed in seeds]
-    return train_compiled(algo, outs, seeds, config, budget, runs, progress, command)
+    return train_compiled(algo, outs, seeds, config, budget, runs, progress, command, policy_of, finish_run)
 
 
 def keep_checkpoints(outs: list[Path], algo: str, seeds: list[int], budget: int, config: TrainingConfig) -> None:

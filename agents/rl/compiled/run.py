@@ -17,6 +17,7 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -41,7 +42,7 @@ def use_compilation_cache() -> None:
     """Keep compiled programs on disk (:data:`CACHE_DIR`), unless JAX was told another place."""
     import jax
 
-    if not jax.config.jax_compilation_cache_dir:
+    if not jax.config.jax_compilation_cache_dir:  # type: ignore[attr-defined]
         jax.config.update("jax_compilation_cache_dir", str(CACHE_DIR))
 
 
@@ -97,6 +98,8 @@ def train_compiled(
     runs: list[dict[str, Any]],
     progress: bool,
     command: str | None,
+    make_policy: Callable[..., Any],
+    finish: Callable[..., dict[str, Any]],
 ) -> list[dict[str, Any]]:
     """Train ``seeds`` in one compiled program and write each seed's model folder.
 
@@ -108,6 +111,10 @@ def train_compiled(
     :param runs: what identifies each seed's run (its checkpoints').
     :param progress: show a bar of env steps over every seed.
     :param command: the command line to record.
+    :param make_policy: ``(model, normalizer, v_max, config) -> policy`` of a model in training
+        (:func:`agents.rl.training.policy_of`).
+    :param finish: ``(staging, out, validation, config, fields, v_max) -> metadata``, which turns a
+        trained seed's partial folder into its model folder (:func:`agents.rl.training.finish_run`).
     :return: each seed's metadata.
     :raises ValueError: if the seeds' checkpoints are at different steps (the caller groups them).
     """
@@ -116,7 +123,6 @@ def train_compiled(
     from tqdm import tqdm
 
     from agents.rl.compiled.export import TorchModel, normalizer
-    from agents.rl.training import finish_run, policy_of
 
     use_compilation_cache()
     algorithm, per_unit = learner(algo, config)
@@ -133,7 +139,7 @@ def train_compiled(
     validations = [
         Validation(
             config.env_id,
-            lambda model, norm: policy_of(model, norm, v_max, config),
+            lambda model, norm: make_policy(model, norm, v_max, config),
             interval,
             staging / "best",
             config.validation_scenarios,
@@ -211,7 +217,7 @@ def train_compiled(
             "trained_with_seeds": list(seeds),
             **({"resumed_from_step": int(checkpoint["num_timesteps"])} if checkpoint is not None else {}),
         }
-        results.append(finish_run(staging, out, validation, config, fields, v_max))
+        results.append(finish(staging, out, validation, config, fields, v_max))
     return results
 
 
