@@ -86,3 +86,25 @@ def test_seeds_of_different_budgets_are_compared_at_the_steps_they_share(monkeyp
     monkeypatch.setattr(learning_curves, "shipped_seeds", lambda name, env: [0, 2])
     with pytest.raises(ValueError, match=r"the seeds \[0, 2\] of sac on backlash_envs/Example1-v0 share no validation point"):
         learning_curves.curves("backlash_envs/Example1-v0")
+
+
+def test_a_retrained_grid_is_drawn_beside_the_shipped_agents_at_its_share_of_the_program(tmp_path):
+    import json
+    import shutil
+
+    env = "backlash_envs/Example1-v0"
+    if not shipped_seeds("ppo", env):
+        pytest.skip("no shipped ppo")
+    grid = tmp_path / "ppo-Example1"
+    for seed in (0, 1):
+        shutil.copytree(pretrained_folder("ppo", env, seed), grid / f"seed{seed}")
+        path = grid / f"seed{seed}" / "metadata.json"
+        metadata = json.loads(path.read_text()) | {"backend": "jax", "trained_with_seeds": [0, 1], "wall_time_s": 120.0}
+        path.write_text(json.dumps(metadata))
+    data = learning_curves.curves(env, beside=tmp_path)
+    assert {"ppo", "ppo, jax"} <= set(data) and list(data["ppo, jax"]["seeds"]) == [0, 1]
+    # Two seeds in one program of 120 s: a minute a run, spread along its steps.
+    curve = data["ppo, jax"]
+    steps = json.loads((grid / "seed0" / "metadata.json").read_text())["timesteps"]
+    np.testing.assert_allclose(curve["minutes"], curve["timesteps"] * 60.0 / steps / 60.0)
+    assert set(learning_curves.curves(env, beside=tmp_path / "nothing")) == set(learning_curves.curves(env))

@@ -23,6 +23,7 @@ from scipy import stats
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.evaluation.residual_table import base_of
 from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
+from agents.rl.model_files import trained_seeds
 from agents.rl.model_selection import read_curve, score_policy
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS
@@ -33,52 +34,68 @@ from baselines.experiments.output_dir import prepare_output_dir
 REFERENCES = ("scheme1_aw", "pid")
 
 
-def curves(env_id: str) -> dict[str, dict[str, np.ndarray]]:
-    """Per shipped agent: ``timesteps``, per-seed IQMs (seeds x points), their mean and 95 % interval.
+def curves(env_id: str, beside: str | Path | None = None) -> dict[str, dict[str, np.ndarray]]:
+    """Per shipped agent: ``timesteps``, per-seed IQMs (seeds x points), their mean and 95 % interval;
+    with ``beside``, also each grid ``beside/<algo>-<Task>`` found there (``backlash train --seeds``),
+    named by its algorithm and training path (``ppo, jax``).
 
     :param env_id: the task.
+    :param beside: a folder of retrained grids.
     """
-    out = {}
-    for name in AGENT_NAMES:
-        seeds = shipped_seeds(name, env_id)
-        if not seeds:
-            continue
-        per_seed = [read_curve(pretrained_folder(name, env_id, seed)) for seed in seeds]
-        every = np.array([point["rmse_ss_iqm"] for curve in per_seed for point in curve])
-        best = np.array([min(point["rmse_ss_iqm"] for point in curve) for curve in per_seed])
-        # Seeds may validate at different steps (another budget; a resumed on-policy run ends on its own
-        # rollout boundary): the curve keeps the steps they share, then each seed's last point as the end.
-        by_step = [{point["timesteps"]: point["rmse_ss_iqm"] for point in curve} for curve in per_seed]
-        shared = sorted(set.intersection(*(set(points) for points in by_step)))
-        if not shared:
-            raise ValueError(f"the seeds {seeds} of {name} on {env_id} share no validation point: train them with one budget")
-        rows = [[points[step] for step in shared] for points in by_step]
-        ends = [curve[-1] for curve in per_seed]
-        if any(end["timesteps"] != shared[-1] for end in ends):
-            shared.append(max(end["timesteps"] for end in ends))
-            rows = [row + [end["rmse_ss_iqm"]] for row, end in zip(rows, ends)]
-        steps, values = np.array(shared), np.array(rows)
-        low, high = values.min(axis=0), values.max(axis=0)
-        if len(seeds) > 1 and np.isfinite(values).all():
-            result = stats.bootstrap(
-                (values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile", random_state=np.random.default_rng(0)
-            )
-            low, high = result.confidence_interval.low, result.confidence_interval.high
-        # Seconds per env step of each seed's run (its metadata's wall time, validation included).
-        runs = [read_metadata(pretrained_folder(name, env_id, seed)) for seed in seeds]
-        pace = float(np.mean([run["wall_time_s"] / run["timesteps"] for run in runs]))
-        out[name] = {
-            "timesteps": steps,
-            "minutes": steps * pace / 60.0,
-            "values": values,
-            "mean": values.mean(axis=0),
-            "low": low,
-            "high": high,
-            "seeds": np.array(seeds),
-            "best": best,
-            "worst": np.array(every.max()),
-        }
-    return out
+    sources = {name: {seed: pretrained_folder(name, env_id, seed) for seed in shipped_seeds(name, env_id)} for name in AGENT_NAMES}
+    if beside is not None:
+        for name in AGENT_NAMES:
+            grid = Path(beside) / f"{name}-{env_id.split('/')[-1].removesuffix('-v0')}"
+            folders = {seed: grid / f"seed{seed}" for seed in trained_seeds(grid)}
+            if folders:
+                sources[f"{name}, {read_metadata(next(iter(folders.values()))).get('backend', 'sb3')}"] = folders
+    return {name: _curve(name, env_id, folders) for name, folders in sources.items() if folders}
+
+
+def _curve(name: str, env_id: str, by_seed: dict[int, Any]) -> dict[str, np.ndarray]:
+    """One agent's curve over its seeds' model folders (see :func:`curves`).
+
+    :param name: the agent's name.
+    :param env_id: the task.
+    :param by_seed: seed -> model folder.
+    """
+    seeds, folders = list(by_seed), list(by_seed.values())
+    per_seed = [read_curve(folder) for folder in folders]
+    every = np.array([point["rmse_ss_iqm"] for curve in per_seed for point in curve])
+    best = np.array([min(point["rmse_ss_iqm"] for point in curve) for curve in per_seed])
+    # Seeds may validate at different steps (another budget; a resumed on-policy run ends on its own
+    # rollout boundary): the curve keeps the steps they share, then each seed's last point as the end.
+    by_step = [{point["timesteps"]: point["rmse_ss_iqm"] for point in curve} for curve in per_seed]
+    shared = sorted(set.intersection(*(set(points) for points in by_step)))
+    if not shared:
+        raise ValueError(f"the seeds {seeds} of {name} on {env_id} share no validation point: train them with one budget")
+    rows = [[points[step] for step in shared] for points in by_step]
+    ends = [curve[-1] for curve in per_seed]
+    if any(end["timesteps"] != shared[-1] for end in ends):
+        shared.append(max(end["timesteps"] for end in ends))
+        rows = [row + [end["rmse_ss_iqm"]] for row, end in zip(rows, ends)]
+    steps, values = np.array(shared), np.array(rows)
+    low, high = values.min(axis=0), values.max(axis=0)
+    if len(seeds) > 1 and np.isfinite(values).all():
+        result = stats.bootstrap(
+            (values,), np.mean, axis=0, n_resamples=2000, confidence_level=0.95, method="percentile", random_state=np.random.default_rng(0)
+        )
+        low, high = result.confidence_interval.low, result.confidence_interval.high
+    # Seconds per env step of each seed's run (its metadata's wall time, validation included; a
+    # program that trained several seeds at once on one core counts its share).
+    runs = [read_metadata(folder) for folder in folders]
+    pace = float(np.mean([run["wall_time_s"] / len(run.get("trained_with_seeds", [0])) / run["timesteps"] for run in runs]))
+    return {
+        "timesteps": steps,
+        "minutes": steps * pace / 60.0,
+        "values": values,
+        "mean": values.mean(axis=0),
+        "low": low,
+        "high": high,
+        "seeds": np.array(seeds),
+        "best": best,
+        "worst": np.array(every.max()),
+    }
 
 
 def read_metadata(folder: Path) -> dict[str, Any]:
@@ -164,11 +181,15 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents.evaluation.learning_curves", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="folder for the plots and the table (new or empty)")
     parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    parser.add_argument(
+        "--beside",
+        help="a folder of retrained grids, DIR/<algo>-<Task> (backlash train --seeds ... --out DIR/ppo-Example1), drawn beside the shipped agents",
+    )
     args = parser.parse_args(argv)
     out = prepare_output_dir(args.out, args.force)
     rows = []
     for env_id in ENV_IDS:
-        data = curves(env_id)
+        data = curves(env_id, args.beside)
         # Each residual agent's base (its metadata's) is drawn and tabled with the references.
         bases = {name: base_of(name, env_id) for name in data if name in RESIDUAL_AGENTS}
         levels = reference_levels(env_id, tuple(dict.fromkeys((*REFERENCES, *bases.values()))))
