@@ -145,7 +145,7 @@ def test_a_sac_model_file_computes_the_jax_actor_and_critics(tmp_path):
     np.testing.assert_allclose(action, torch.tanh(gaussian).numpy(), rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(log_prob, distribution.log_prob(torch.tanh(gaussian), gaussian).numpy(), rtol=1e-4, atol=1e-4)
     assert float(model.log_ent_coef.item()) == 0.0  # SB3's 'auto' starts at a coefficient of 1
-    assert normalizer(None).norm_obs is False
+    assert normalizer(state.stats, False).norm_obs is False and normalizer(state.stats, True).obs_rms.mean.shape == (sac.steps.obs_size,)
 
 
 def test_the_env_steps_keep_the_terminal_observation_and_start_a_new_episode():
@@ -194,7 +194,8 @@ def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tm
     from agents.rl.compiled import run
     from agents.rl.training import KEPT_CHECKPOINTS, train
 
-    path, out = settings(tmp_path, "sac"), tmp_path / "model"
+    # Without normalisation (the identity's statistics file), as the stress script's runs.
+    path, out = settings(tmp_path, "sac", normalize=None), tmp_path / "model"
     real = run.swap_in
 
     def interrupted(folder, state):
@@ -232,6 +233,14 @@ def test_what_the_compiled_path_cannot_train_is_refused_in_one_line(tmp_path, al
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         train(algo, ENV, tmp_path / "model", progress=False, hyperparams=path)
     assert not (tmp_path / "model").exists() and not (tmp_path / ".model.partial").exists()
+
+
+def test_a_tensorboard_log_is_refused_on_the_compiled_path(tmp_path):
+    from agents.rl.training import train
+
+    with pytest.raises(ValueError, match="tensorboard: backend jax writes no TensorBoard log"):
+        train("sac", ENV, tmp_path / "model", progress=False, hyperparams=settings(tmp_path, "sac"), tensorboard=tmp_path / "tb")
+    assert not (tmp_path / "model").exists() and not (tmp_path / "tb").exists()
 
 
 def test_a_residual_agent_is_refused_on_the_compiled_path():

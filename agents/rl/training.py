@@ -120,6 +120,8 @@ def train(
         raise ValueError(f"timesteps must be >= 1, got {budget}")
     model_class, algo_kwargs = model_class_of(algo, config)
     check_budget(budget, model_class, algo_kwargs, config.n_envs)
+    if config.backend == "jax" and tensorboard is not None:
+        raise ValueError("tensorboard: backend jax writes no TensorBoard log (its curve is learning_curve.csv); use --backend sb3 for one")
     out = Path(out)
     with folder_lock(out, wait):
         if out.exists():

@@ -71,16 +71,18 @@ class TorchModel:
         return self.model
 
 
-def normalizer(stats: Stats | None) -> Any:
+def normalizer(stats: Stats, normalizes: bool) -> Any:
     """What :func:`~agents.rl.model_files.write_normalization` and the validation read of a
-    ``VecNormalize``, for one seed's statistics (``None``: no normalisation).
+    ``VecNormalize``, for one seed's statistics.
 
-    :param stats: the observation statistics.
+    :param stats: the observation statistics (their shape is the observation's).
+    :param normalizes: whether the run normalises observations (else the identity, ``norm_obs=False``).
     """
-    if stats is None:
-        return SimpleNamespace(norm_obs=False)
     rms = SimpleNamespace(mean=np.asarray(stats.mean, dtype=np.float64), var=np.asarray(stats.var, dtype=np.float64), count=float(stats.count))
-    return SimpleNamespace(norm_obs=True, obs_rms=rms, clip_obs=CLIP, epsilon=EPSILON, observation_space=SimpleNamespace(shape=rms.mean.shape))
+    space = SimpleNamespace(shape=rms.mean.shape)
+    if not normalizes:
+        return SimpleNamespace(norm_obs=False, observation_space=space)
+    return SimpleNamespace(norm_obs=True, obs_rms=rms, clip_obs=CLIP, epsilon=EPSILON, observation_space=space)
 
 
 def _linears(sequential: Any) -> list[Any]:

@@ -178,7 +178,7 @@ def train_compiled(
             one = jax.tree.map(lambda leaf, index=index: leaf[index], host)
             params, stats = exported(algo, one)
             model = twin.load(params, done * per_unit)
-            validation.point(model, normalizer(stats if _normalizes(algorithm) else None), done * per_unit)
+            validation.point(model, normalizer(stats, _normalizes(algorithm)), done * per_unit)
             if not final:
                 fresh = new_checkpoint(staging)
                 _write_arrays(fresh / STATE_ARRAYS, one)
