@@ -64,10 +64,18 @@ class Validation:
         :param normalizer: its ``VecNormalize`` (or what reads as one).
         :param num_timesteps: the env steps trained.
         """
-        point = {
-            "timesteps": int(num_timesteps),
-            **model_selection.score_policy(self.make_policy(model, normalizer), self.env_id, self.count, self.env_kwargs),
-        }
+        figures = model_selection.score_policy(self.make_policy(model, normalizer), self.env_id, self.count, self.env_kwargs)
+        self.record(model, normalizer, num_timesteps, figures)
+
+    def record(self, model: Any, normalizer: Any, num_timesteps: int, figures: dict[str, float]) -> None:
+        """Add a point of figures scored already (:func:`points`); save the model if it is the best so far.
+
+        :param model: the model in training.
+        :param normalizer: its ``VecNormalize`` (or what reads as one).
+        :param num_timesteps: the env steps trained.
+        :param figures: its validation figures (:func:`~agents.rl.model_selection.score_policy`).
+        """
+        point = {"timesteps": int(num_timesteps), **figures}
         self.curve.append(point)
         # Written at every point, so a long run's progress can be read while it trains.
         self.write_curve(self.best_dir.parent)
@@ -88,6 +96,23 @@ class Validation:
             writer = csv.DictWriter(handle, fieldnames=list(CURVE_COLUMNS))
             writer.writeheader()
             writer.writerows(self.curve)
+
+
+def points(validations: list[Validation], models: list[Any], normalizers: list[Any], num_timesteps: int) -> None:
+    """A point of each of several runs of one task and observation layout (the seeds of a compiled
+    program), their policies scored side by side in one batched env
+    (:func:`~agents.rl.model_selection.score_policies`).
+
+    :param validations: each run's validation.
+    :param models: each run's model.
+    :param normalizers: each run's normaliser.
+    :param num_timesteps: the env steps every run trained.
+    """
+    first = validations[0]
+    policies = [validation.make_policy(model, norm) for validation, model, norm in zip(validations, models, normalizers)]
+    scored = model_selection.score_policies(policies, first.env_id, first.count, first.env_kwargs)
+    for validation, model, norm, figures in zip(validations, models, normalizers, scored):
+        validation.record(model, norm, num_timesteps, figures)
 
 
 class ValidationCallback(Validation, BaseCallback):

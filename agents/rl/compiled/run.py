@@ -25,7 +25,7 @@ import numpy as np
 
 from agents.rl.checkpoints import new_checkpoint, read_checkpoint, restore_validation, swap_in, validation_state
 from agents.rl.config import TrainingConfig
-from agents.rl.validation_callback import Validation
+from agents.rl.validation_callback import Validation, points
 
 #: The algorithms the compiled loop trains.
 ALGOS = ("sac", "ppo")
@@ -157,7 +157,7 @@ def train_compiled(
         done, before = int(checkpoints[0]["num_timesteps"]) // per_unit, float(checkpoints[0]["elapsed_s"])
         print(f"resumed {algo} {config.env_id} seeds {_names(seeds)} from their checkpoints at step {done * per_unit} of {budget}", file=sys.stderr)
     advance = jax.jit(jax.vmap(algorithm.advance, in_axes=(0, None, None)), donate_argnums=0)
-    twin = TorchModel(algo, config.env_id, config.env_kwargs, config.algo_kwargs)
+    twins = [TorchModel(algo, config.env_id, config.env_kwargs, config.algo_kwargs) for _ in seeds]
     total = math.ceil(budget / per_unit)
     bar = (
         tqdm(
@@ -172,18 +172,23 @@ def train_compiled(
     )
     start, chunk = time.time(), 1 if algo == "ppo" else 64
 
-    def points(final: bool) -> None:
+    def validate(final: bool) -> None:
+        # Every seed scored side by side in one batched env; then each seed's checkpoint.
         host = jax.device_get(state)
-        for index, (validation, staging, run) in enumerate(zip(validations, stagings, runs)):
-            one = jax.tree.map(lambda leaf, index=index: leaf[index], host)
+        seeds_state = [jax.tree.map(lambda leaf, index=index: leaf[index], host) for index in range(len(seeds))]
+        models, norms = [], []
+        for twin, one in zip(twins, seeds_state):
             params, stats = exported(algo, one)
-            model = twin.load(params, done * per_unit)
-            validation.point(model, normalizer(stats, _normalizes(algorithm)), done * per_unit)
-            if not final:
-                fresh = new_checkpoint(staging)
-                _write_arrays(fresh / STATE_ARRAYS, one)
-                elapsed = before + time.time() - start
-                swap_in(staging, {"run": run, "num_timesteps": done * per_unit, "elapsed_s": elapsed, "validation": validation_state(validation)})
+            models.append(twin.load(params, done * per_unit))
+            norms.append(normalizer(stats, _normalizes(algorithm)))
+        points(validations, models, norms, done * per_unit)
+        if final:
+            return
+        elapsed = before + time.time() - start
+        for validation, staging, run, one in zip(validations, stagings, runs, seeds_state):
+            fresh = new_checkpoint(staging)
+            _write_arrays(fresh / STATE_ARRAYS, one)
+            swap_in(staging, {"run": run, "num_timesteps": done * per_unit, "elapsed_s": elapsed, "validation": validation_state(validation)})
 
     try:
         while done < total:
@@ -198,9 +203,9 @@ def train_compiled(
             if bar is not None:
                 bar.update(count * per_unit * len(seeds))
             if all(validation.due(done * per_unit) for validation in validations):
-                points(final=False)
+                validate(final=False)
         if not validations[0].curve or validations[0].curve[-1]["timesteps"] != done * per_unit:
-            points(final=True)
+            validate(final=True)
     finally:
         if bar is not None:
             bar.close()  # before an interrupt's line
