@@ -190,7 +190,7 @@ def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path):
     assert [result["skipped"] for result in train_grid(jobs, progress=False)] == [True, True]
 
 
-def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tmp_path, monkeypatch):
+def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tmp_path, monkeypatch, capsys):
     from agents.rl.compiled import run
     from agents.rl.training import KEPT_CHECKPOINTS, train
 
@@ -209,6 +209,7 @@ def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tm
     assert KEPT_CHECKPOINTS[-1].endswith("at step 256 of 600")
     monkeypatch.setattr(run, "swap_in", real)
     metadata = train("sac", ENV, out, seed=0, progress=False, hyperparams=path, command="test")
+    assert f"resumed sac {ENV} seed 0 from its checkpoint at step 256 of 600" in capsys.readouterr().err
     assert metadata["resumed_from_step"] == 256
     _check_model_folder(out, 0, [0])
     assert [int(line.split(",")[0]) for line in (out / "learning_curve.csv").read_text().splitlines()[1:]] == [256, 512, 600]

@@ -155,7 +155,9 @@ def train_compiled(
         for validation, one in zip(validations, checkpoints):
             restore_validation(validation, one)
         done, before = int(checkpoints[0]["num_timesteps"]) // per_unit, float(checkpoints[0]["elapsed_s"])
-        print(f"resumed {algo} {config.env_id} seeds {_names(seeds)} from their checkpoints at step {done * per_unit} of {budget}", file=sys.stderr)
+        # The words of the other paths' line (agents.rl.training), for one seed or several.
+        which = f"seed {seeds[0]} from its checkpoint" if len(seeds) == 1 else f"seeds {_names(seeds)} from their checkpoints"
+        print(f"resumed {algo} {config.env_id} {which} at step {done * per_unit} of {budget}", file=sys.stderr)
     advance = jax.jit(jax.vmap(algorithm.advance, in_axes=(0, None, None)), donate_argnums=0)
     twins = [TorchModel(algo, config.env_id, config.env_kwargs, config.algo_kwargs) for _ in seeds]
     total = math.ceil(budget / per_unit)
