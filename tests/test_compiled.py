@@ -19,6 +19,7 @@ from agents.rl.compiled.export import TorchModel, normalizer  # noqa: E402
 from agents.rl.compiled.ppo import PPO, PPOSettings  # noqa: E402
 from agents.rl.compiled.run import exported, learner  # noqa: E402
 from agents.rl.compiled.sac import SAC, SACSettings, squashed_sample  # noqa: E402
+from agents.rl.compiled.td3 import TD3, TD3Settings  # noqa: E402
 from agents.rl.config import load_config  # noqa: E402
 
 ENV = "backlash_envs/RobotArm-v0"
@@ -45,6 +46,7 @@ TINY = {
         "sde_sample_freq": 4,
     },
 }
+TINY["td3"] = TINY["sac"] | {"noise_type": "normal", "noise_std": 0.1}
 
 
 def settings(tmp_path, algo, **extra):
@@ -148,6 +150,61 @@ def test_a_sac_model_file_computes_the_jax_actor_and_critics(tmp_path):
     assert normalizer(state.stats, False).norm_obs is False and normalizer(state.stats, True).obs_rms.mean.shape == (sac.steps.obs_size,)
 
 
+def test_a_td3_model_file_computes_the_jax_actor_and_critics(tmp_path):
+    import torch
+
+    config, td3 = _algorithm(tmp_path, "td3")
+    state = jax.jit(td3.init)(jax.random.PRNGKey(6))
+    # The targets moved off the online networks, so that a swap of the two is seen.
+    state = state._replace(**{name: jax.tree.map(lambda leaf: leaf + 0.1, getattr(state, name)) for name in ("actor_target", "targets")})
+    params, _ = exported("td3", jax.device_get(state))
+    model = TorchModel("td3", ENV, {}, config.algo_kwargs).load(params, 0)
+    obs = np.random.default_rng(7).normal(size=(8, td3.steps.obs_size)).astype(np.float32)
+    actions = np.random.default_rng(8).uniform(-1, 1, size=(8, 1)).astype(np.float32)
+    with torch.no_grad():
+        q = [head.numpy()[:, 0] for head in model.policy.critic(torch.as_tensor(obs), torch.as_tensor(actions))]
+        q_target = [head.numpy()[:, 0] for head in model.policy.critic_target(torch.as_tensor(obs), torch.as_tensor(actions))]
+        action, target_action = (net(torch.as_tensor(obs)).numpy() for net in (model.policy.actor, model.policy.actor_target))
+        predicted = model.policy._predict(torch.as_tensor(obs), deterministic=True).numpy()
+    np.testing.assert_allclose(td3.q_values(state.critics, jnp.asarray(obs), jnp.asarray(actions)), np.stack(q), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(td3.q_values(state.targets, jnp.asarray(obs), jnp.asarray(actions)), np.stack(q_target), rtol=1e-4, atol=1e-5)
+    np.testing.assert_allclose(td3.deterministic(state.actor, jnp.asarray(obs)), action, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(td3.deterministic(state.actor_target, jnp.asarray(obs)), target_action, rtol=1e-4, atol=1e-6)
+    np.testing.assert_allclose(predicted, action)
+    assert td3.settings.action_noise_std == 0.1 and td3.settings.policy_delay == 2
+
+
+def test_td3_updates_its_actor_and_targets_every_second_step_and_explores_with_clipped_noise(tmp_path):
+    _, td3 = _algorithm(tmp_path, "td3")
+    state = jax.jit(td3.init)(jax.random.PRNGKey(7))
+    state = jax.jit(td3.advance)(state, 0, 60)  # 120 transitions, the first 20 updates
+    assert int(state.updates) == 2 * (60 - 50)
+    nets = tuple(getattr(state, name) for name in td3.NETS)
+    changed = []
+    for k in range(4):
+        after = jax.jit(td3.update)(nets, state, jax.random.PRNGKey(k))
+        changed.append([not np.allclose(jax.tree.leaves(before)[0], jax.tree.leaves(now)[0]) for before, now in zip(nets[:4], after[:4])])
+        nets = after
+    # The critics at every step; the actor and both targets at the 22nd and 24th updates alone.
+    assert changed == [[False, False, True, False], [True, True, True, True]] * 2
+    assert int(nets[-1]) == 24
+    greedy = jnp.zeros((4096, 1)) + 0.95
+    noisy = td3.noise(greedy, jax.random.PRNGKey(0))
+    assert float(jnp.max(noisy)) == 1.0 and abs(float(jnp.std(noisy[noisy < 1.0])) - 0.1) < 0.03
+    assert td3.noise(greedy, jax.random.PRNGKey(0)) is not greedy and TD3(td3.steps, TD3Settings(n_envs=2)).noise(greedy, None) is greedy
+
+
+@pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
+def test_a_new_state_has_the_types_of_an_advanced_one_so_the_program_compiles_once(tmp_path, algo):
+    # A weakly typed leaf of the new state (a Python float) would compile the program a second time.
+    _, algorithm = _algorithm(tmp_path, algo)
+    state = jax.eval_shape(algorithm.init, jax.random.PRNGKey(0))
+    advanced = jax.eval_shape(algorithm.advance, state, 0, 1)
+    assert [(leaf.shape, leaf.dtype, leaf.weak_type) for leaf in jax.tree.leaves(state)] == [
+        (leaf.shape, leaf.dtype, leaf.weak_type) for leaf in jax.tree.leaves(advanced)
+    ]
+
+
 def test_the_env_steps_keep_the_terminal_observation_and_start_a_new_episode():
     from backlash_envs import gymnax
 
@@ -178,11 +235,12 @@ def _check_model_folder(out, seed, seeds):
     return metadata
 
 
-def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path):
+@pytest.mark.parametrize("algo", ["ppo", "td3"])
+def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path, algo):
     from agents.rl.grid import TrainJob, train_grid
 
-    path = settings(tmp_path, "ppo", validation_interval=384)
-    jobs = [TrainJob("ppo", ENV, seed, str(tmp_path / f"seed{seed}"), hyperparams=str(path), command="test") for seed in (0, 1)]
+    path = settings(tmp_path, algo, validation_interval=384)
+    jobs = [TrainJob(algo, ENV, seed, str(tmp_path / f"seed{seed}"), hyperparams=str(path), command="test") for seed in (0, 1)]
     results = train_grid(jobs, progress=False)
     assert [result["skipped"] for result in results] == [False, False]
     saved = [_check_model_folder(tmp_path / f"seed{seed}", seed, [0, 1]) for seed in (0, 1)]
@@ -218,7 +276,8 @@ def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tm
 @pytest.mark.parametrize(
     ("algo", "extra", "message"),
     [
-        ("td3", {}, "backend jax trains sac or ppo, not 'td3'"),
+        ("ppo_lstm", {}, "backend jax trains sac, ppo or td3, not 'ppo_lstm'"),
+        ("td3", {"optimize_memory_usage": True}, "backend jax runs TD3 without optimize_memory_usage"),
         ("sac", {"use_sde": True}, "backend jax runs SAC without use_sde"),
         ("sac", {"normalize": "{'norm_obs': True, 'norm_reward': True}"}, "backend jax normalises SAC's observations alone"),
         ("ppo", {"target_kl": 0.1}, "backend jax runs PPO without target_kl"),
@@ -228,7 +287,7 @@ def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tm
 def test_what_the_compiled_path_cannot_train_is_refused_in_one_line(tmp_path, algo, extra, message):
     from agents.rl.training import train
 
-    entry = (TINY.get(algo, TINY["sac"]) | extra) if algo != "td3" else {**COMMON, "n_timesteps": 1000}
+    entry = (TINY[algo] | extra) if algo in TINY else {**COMMON, "n_timesteps": 1000}
     path = tmp_path / "settings.yml"
     path.write_text(yaml.safe_dump({ENV: entry}))
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
@@ -263,3 +322,15 @@ def test_the_settings_read_sb3s_keywords():
     sac = SACSettings.from_kwargs(4, {"tau": 0.01, "gradient_steps": 2}, {"norm_obs": True, "norm_reward": False})
     assert (sac.tau, sac.gradient_steps, sac.normalize_obs, sac.net_arch) == (0.01, 2, True, (256, 256))
     assert isinstance(SAC, type) and isinstance(PPO, type)
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    td3 = TD3Settings.from_kwargs(4, {"policy_delay": 3, "action_noise": NormalActionNoise(np.zeros(1), 0.3 * np.ones(1))}, None)
+    assert (td3.policy_delay, td3.action_noise_std, td3.net_arch, td3.learning_rate, td3.target_policy_noise) == (3, 0.3, (400, 300), 1e-3, 0.2)
+    assert TD3Settings.from_kwargs(4, {}, None).action_noise_std is None
+    for noise in (OrnsteinUhlenbeckActionNoise(np.zeros(1), np.ones(1)), NormalActionNoise(np.ones(1), np.ones(1))):
+        with pytest.raises(ValueError, match="backend jax runs TD3 with a zero-mean normal action noise alone"):
+            TD3Settings.from_kwargs(4, {"action_noise": noise}, None)
+    with pytest.raises(ValueError, match="backend jax runs SAC with ent_coef 'auto', got 0.1"):
+        SACSettings.from_kwargs(4, {"ent_coef": 0.1}, None)
+    with pytest.raises(ValueError, match="backend jax runs TD3 with train_freq 1, got 4"):
+        TD3Settings.from_kwargs(4, {"train_freq": 4}, None)

@@ -60,7 +60,7 @@ def check_backend(backend: str, algo: str, algo_kwargs: dict[str, Any]) -> str:
         from agents.rl.compiled.run import ALGOS
 
         if algo not in ALGOS:
-            raise ValueError(f"backend jax trains {' or '.join(ALGOS)}, not {algo!r}; use --backend sb3")
+            raise ValueError(f"backend jax trains {', '.join(ALGOS[:-1])} or {ALGOS[-1]}, not {algo!r}; use --backend sb3")
         if algo_kwargs.get("smoothness"):
             raise ValueError(f"backend jax has no smoothness here ({algo} with smoothness); use --backend sb3 or drop smoothness")
         return backend

@@ -16,7 +16,7 @@ from agents.rl.compiled.common import CLIP, EPSILON, Stats
 class TorchModel:
     """An SB3 model of ``algo`` for ``env_id``'s spaces, whose weights :meth:`load` replaces.
 
-    :param algo: ``sac`` or ``ppo``.
+    :param algo: ``sac``, ``td3`` or ``ppo``.
     :param env_id: the env trained on.
     :param env_kwargs: its keywords (they shape the observation).
     :param algo_kwargs: the run's SB3 keywords (``policy_kwargs``, ``gamma``, ``learning_rate``, ``use_sde``, ...).
@@ -35,15 +35,15 @@ class TorchModel:
         # What shapes the networks and what the file records; the buffers' sizes are not needed.
         kept = ("policy_kwargs", "gamma", "learning_rate") + (("use_sde", "sde_sample_freq") if algo == "ppo" else ())
         kwargs = copy.deepcopy({key: value for key, value in algo_kwargs.items() if key in kept})
-        kwargs |= {"buffer_size": 1} if algo == "sac" else {"n_steps": 64, "batch_size": 64}
+        kwargs |= {"n_steps": 64, "batch_size": 64} if algo == "ppo" else {"buffer_size": 1}
         self.algo = algo
         self.model = algorithm_class(algo)("MlpPolicy", venv, device="cpu", verbose=0, **kwargs)
 
     def load(self, params: dict[str, Any], num_timesteps: int) -> Any:
         """Copy a run's networks in (one seed's, as NumPy or JAX arrays) and return the SB3 model.
 
-        :param params: SAC's ``actor``, ``critics``, ``targets``, ``log_ent``; or PPO's ``pi``,
-            ``mean``, ``log_std``, ``vf``, ``value``.
+        :param params: SAC's ``actor``, ``critics``, ``targets``, ``log_ent``; TD3's ``actor``,
+            ``actor_target``, ``critics``, ``targets``; or PPO's ``pi``, ``mean``, ``log_std``, ``vf``, ``value``.
         :param num_timesteps: the env steps trained.
         :raises ValueError: if a layer's shape does not fit.
         """
@@ -51,14 +51,18 @@ class TorchModel:
 
         policy = self.model.policy
         with torch.no_grad():
-            if self.algo == "sac":
-                actor = params["actor"]
-                _copy(_linears(policy.actor.latent_pi) + [policy.actor.mu, policy.actor.log_std], [*actor["body"], actor["mu"], actor["log_std"]])
+            if self.algo in ("sac", "td3"):
                 for online, target, layers, target_layers in zip(
                     policy.critic.q_networks, policy.critic_target.q_networks, params["critics"], params["targets"]
                 ):
                     _copy(_linears(online), layers)
                     _copy(_linears(target), target_layers)
+            if self.algo == "td3":
+                _copy(_linears(policy.actor.mu), params["actor"])
+                _copy(_linears(policy.actor_target.mu), params["actor_target"])
+            elif self.algo == "sac":
+                actor = params["actor"]
+                _copy(_linears(policy.actor.latent_pi) + [policy.actor.mu, policy.actor.log_std], [*actor["body"], actor["mu"], actor["log_std"]])
                 self.model.log_ent_coef.copy_(torch.as_tensor(np.array(params["log_ent"], dtype=np.float32)).reshape(self.model.log_ent_coef.shape))
             else:
                 _copy(_linears(policy.mlp_extractor.policy_net) + [policy.action_net], [*params["pi"], params["mean"]])

@@ -157,7 +157,7 @@ class PPO:
         params = {
             "pi": mlp(k_pi, [size, *s.pi_arch], orthogonal_linear, gain=math.sqrt(2)),
             "mean": orthogonal_linear(k_mean, latent, 1, 0.01),
-            "log_std": jnp.full((latent, 1) if s.use_sde else (1,), s.log_std_init),
+            "log_std": jnp.full((latent, 1) if s.use_sde else (1,), s.log_std_init, dtype=jnp.float32),
             "vf": mlp(k_vf, [size, *s.vf_arch], orthogonal_linear, gain=math.sqrt(2)),
             "value": orthogonal_linear(k_value, s.vf_arch[-1], 1, 1.0),
         }

@@ -28,7 +28,7 @@ from agents.rl.config import TrainingConfig
 from agents.rl.validation_callback import Validation, points
 
 #: The algorithms the compiled loop trains.
-ALGOS = ("sac", "ppo")
+ALGOS = ("sac", "ppo", "td3")
 #: A checkpoint's file of the compiled run's state.
 STATE_ARRAYS = "compiled_state.msgpack"
 #: The wall time a call of the program aims at, s: the longest an interrupt waits.
@@ -49,7 +49,7 @@ def use_compilation_cache() -> None:
 def learner(algo: str, config: TrainingConfig) -> tuple[Any, int]:
     """The compiled algorithm of a run and the env steps of one of its units (a vector step, a rollout).
 
-    :param algo: ``sac`` or ``ppo``.
+    :param algo: one of :data:`ALGOS`.
     :param config: the run's settings.
     :raises ValueError: on settings the loop does not run, naming them.
     """
@@ -62,6 +62,10 @@ def learner(algo: str, config: TrainingConfig) -> tuple[Any, int]:
         from agents.rl.compiled.sac import SAC, SACSettings
 
         return SAC(steps, SACSettings.from_kwargs(config.n_envs, config.algo_kwargs, config.normalize)), config.n_envs
+    if algo == "td3":
+        from agents.rl.compiled.td3 import TD3, TD3Settings
+
+        return TD3(steps, TD3Settings.from_kwargs(config.n_envs, config.algo_kwargs, config.normalize)), config.n_envs
     from agents.rl.compiled.ppo import PPO, PPOSettings
 
     settings = PPOSettings.from_kwargs(config.n_envs, config.algo_kwargs, config.normalize)
@@ -76,11 +80,13 @@ def exported(algo: str, one: Any) -> tuple[dict[str, Any], Any]:
     """One seed's networks as :meth:`~agents.rl.compiled.export.TorchModel.load` takes them, and its
     observation statistics (``None`` when it does not normalise them).
 
-    :param algo: ``sac`` or ``ppo``.
+    :param algo: one of :data:`ALGOS`.
     :param one: the seed's state (host arrays).
     """
     if algo == "sac":
         return {"actor": one.actor, "critics": _unstack(one.critics), "targets": _unstack(one.targets), "log_ent": one.log_ent}, one.stats
+    if algo == "td3":
+        return {"actor": one.actor, "actor_target": one.actor_target, "critics": _unstack(one.critics), "targets": _unstack(one.targets)}, one.stats
     return one.params, one.obs_stats
 
 
@@ -103,7 +109,7 @@ def train_compiled(
 ) -> list[dict[str, Any]]:
     """Train ``seeds`` in one compiled program and write each seed's model folder.
 
-    :param algo: ``sac`` or ``ppo``.
+    :param algo: one of :data:`ALGOS`.
     :param outs: each seed's model folder (locked by the caller; none exists).
     :param seeds: the seeds.
     :param config: the settings (``backend`` ``jax``).

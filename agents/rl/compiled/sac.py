@@ -13,89 +13,37 @@ terminal observation. What differs: the random numbers (JAX keys, not torch's an
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import jax
 import jax.numpy as jnp
 import optax
 
-from agents.rl.compiled.common import EnvSteps, Stats, forward, mlp, new_stats, normalize, update_stats
+from agents.rl.compiled.common import Stats, forward, mlp
+from agents.rl.compiled.replay import OffPolicy, ReplaySettings
 
 #: SB3's bounds of the actor's log-std.
 LOG_STD_MIN, LOG_STD_MAX = -20.0, 2.0
-#: The keywords of SB3's SAC that this loop runs (others are refused, naming them).
-KEYWORDS = {
-    "learning_rate",
-    "buffer_size",
-    "batch_size",
-    "learning_starts",
-    "gamma",
-    "tau",
-    "train_freq",
-    "gradient_steps",
-    "policy_kwargs",
-    "ent_coef",
-}
 
 
 @dataclass(frozen=True)
-class SACSettings:
-    """A run's settings, SB3's keywords and defaults.
+class SACSettings(ReplaySettings):
+    """SAC's settings (:class:`~agents.rl.compiled.replay.ReplaySettings`): SB3's defaults, the
+    entropy coefficient ``'auto'`` (the only one this loop runs)."""
 
-    :param n_envs: envs stepped together.
-    :param learning_rate: Adam's, for every network and the coefficient.
-    :param buffer_size: replay capacity, transitions.
-    :param batch_size: transitions per gradient step.
-    :param learning_starts: env steps of uniform actions before the first update.
-    :param gamma: the discount.
-    :param tau: the targets' Polyak factor.
-    :param gradient_steps: updates per vector step (``train_freq`` 1).
-    :param net_arch: the hidden layers of the actor and of each critic.
-    :param normalize_obs: whether observations are normalised (``VecNormalize(norm_obs=True)``).
-    """
-
-    n_envs: int
-    learning_rate: float = 3e-4
-    buffer_size: int = 1_000_000
-    batch_size: int = 256
-    learning_starts: int = 100
-    gamma: float = 0.99
-    tau: float = 0.005
-    gradient_steps: int = 1
-    net_arch: tuple[int, ...] = (256, 256)
-    normalize_obs: bool = True
+    NAME: ClassVar[str] = "SAC"
+    EXTRA: ClassVar[frozenset[str]] = frozenset({"ent_coef"})
 
     @classmethod
-    def from_kwargs(cls, n_envs: int, kwargs: dict[str, Any], normalize: dict[str, Any] | None) -> SACSettings:
-        """The settings of SB3's keywords (``agents/hyperparams/sac.yml``).
+    def extra(cls, kwargs: dict[str, Any]) -> dict[str, Any]:
+        """No field: ``ent_coef`` is refused unless ``'auto'``.
 
-        :param n_envs: envs stepped together.
         :param kwargs: SAC's keywords.
-        :param normalize: the ``VecNormalize`` keywords, or ``None``.
-        :raises ValueError: on a keyword or value this loop does not run, naming it.
+        :raises ValueError: on another ``ent_coef``.
         """
-        unknown = sorted(set(kwargs) - KEYWORDS)
-        if unknown:
-            raise ValueError(f"backend jax runs SAC without {', '.join(unknown)}; drop it or use --backend sb3")
-        if kwargs.get("train_freq", 1) != 1 or kwargs.get("ent_coef", "auto") != "auto":
-            raise ValueError("backend jax runs SAC with train_freq 1 and ent_coef 'auto'; use --backend sb3 for other values")
-        policy_kwargs = dict(kwargs.get("policy_kwargs", {}))
-        arch = policy_kwargs.pop("net_arch", [256, 256])
-        if policy_kwargs or not isinstance(arch, list):
-            raise ValueError(f"backend jax runs SAC's policy_kwargs net_arch=[...] alone, got {kwargs.get('policy_kwargs')!r}; use --backend sb3")
-        # None: no VecNormalize (the identity); {}: VecNormalize's defaults, rewards normalised too.
-        given, normalize = normalize is not None, dict(normalize or {})
-        if given and (normalize.get("norm_reward", True) or set(normalize) - {"norm_obs", "norm_reward"}):
-            raise ValueError(f"backend jax normalises SAC's observations alone, got normalize={normalize!r}; use --backend sb3")
-        numbers = {key: kwargs[key] for key in ("learning_rate", "gamma", "tau") if key in kwargs}
-        counts = {key: int(kwargs[key]) for key in ("buffer_size", "batch_size", "learning_starts", "gradient_steps") if key in kwargs}
-        return cls(
-            n_envs=n_envs,
-            net_arch=tuple(int(width) for width in arch),
-            normalize_obs=given and bool(normalize.get("norm_obs", True)),
-            **numbers,
-            **counts,
-        )
+        if kwargs.get("ent_coef", "auto") != "auto":
+            raise ValueError(f"backend jax runs SAC with ent_coef 'auto', got {kwargs['ent_coef']!r}; use --backend sb3")
+        return {}
 
 
 class SACState(NamedTuple):
@@ -116,41 +64,26 @@ class SACState(NamedTuple):
     key: Any
 
 
-class SAC:
-    """The compiled SAC of one task.
+class SAC(OffPolicy):
+    """The compiled SAC of one task (:class:`~agents.rl.compiled.replay.OffPolicy`'s loop).
 
     :param steps: the envs (:class:`~agents.rl.compiled.common.EnvSteps`).
     :param settings: the run's settings.
     """
 
-    def __init__(self, steps: EnvSteps, settings: SACSettings) -> None:
-        self.steps, self.settings = steps, settings
-        self.optimizer = optax.adam(settings.learning_rate)
-        self.capacity = settings.buffer_size
+    NETS = ("actor", "critics", "targets", "log_ent", "opt_actor", "opt_critics", "opt_ent")
 
     def init(self, key: Any) -> SACState:
         """A new run's state (vmap it over keys for several seeds).
 
         :param key: the run's key.
         """
-        s, size = self.settings, self.steps.obs_size
-        key, k_actor, k_q0, k_q1, k_env = jax.random.split(key, 5)
-        hidden = list(s.net_arch)
-        actor = {"body": mlp(k_actor, [size, *hidden]), "mu": mlp(jax.random.fold_in(k_actor, 1), [hidden[-1], 1])[0]}
+        key, k_actor, k_critics = jax.random.split(key, 3)
+        hidden = list(self.settings.net_arch)
+        actor = {"body": mlp(k_actor, [self.steps.obs_size, *hidden]), "mu": mlp(jax.random.fold_in(k_actor, 1), [hidden[-1], 1])[0]}
         actor["log_std"] = mlp(jax.random.fold_in(k_actor, 2), [hidden[-1], 1])[0]
-        pair = [mlp(k, [size + 1, *hidden, 1]) for k in (k_q0, k_q1)]
-        critics = jax.tree.map(lambda *layers: jnp.stack(layers), *pair)
+        critics = self.critics(k_critics)
         log_ent = jnp.zeros(())  # log(1.0): SB3's 'auto' starts the coefficient at 1
-        obs, env_states = self.steps.reset(k_env)
-        cap = self.capacity
-        buffer = {
-            "obs": jnp.zeros((cap, size)),
-            "action": jnp.zeros((cap, 1)),
-            "reward": jnp.zeros((cap,)),
-            "next_obs": jnp.zeros((cap, size)),
-            "terminated": jnp.zeros((cap,)),
-        }
-        stats = update_stats(new_stats((size,)), obs) if s.normalize_obs else new_stats((size,))
         return SACState(
             actor,
             critics,
@@ -159,16 +92,8 @@ class SAC:
             self.optimizer.init(actor),
             self.optimizer.init(critics),
             self.optimizer.init(log_ent),
-            buffer,
-            jnp.zeros((), jnp.int32),
-            env_states,
-            obs,
-            stats,
-            key,
+            **self.start(key),
         )
-
-    def _norm(self, stats: Stats, obs: Any) -> Any:
-        return normalize(stats, obs) if self.settings.normalize_obs else obs
 
     def act(self, actor: Any, obs: Any, key: Any) -> tuple[Any, Any]:
         """A sampled action in ``[-1, 1]`` and its log-probability (the tanh's correction included).
@@ -191,21 +116,6 @@ class SAC:
         mean = latent @ actor["mu"]["kernel"] + actor["mu"]["bias"]
         return mean, jnp.clip(latent @ actor["log_std"]["kernel"] + actor["log_std"]["bias"], LOG_STD_MIN, LOG_STD_MAX)
 
-    @staticmethod
-    def q_values(critics: Any, obs: Any, action: Any) -> Any:
-        """Both critics' values, ``(2, k)``: the critics are one stack of layers, ``(2, in, out)``.
-
-        :param critics: the two critics' layers, stacked.
-        :param obs: normalised observations, ``(k, size)``.
-        :param action: actions in ``[-1, 1]``, ``(k, 1)``.
-        """
-        x = jnp.concatenate([obs, action], axis=-1)
-        for index, layer in enumerate(critics):
-            x = (x @ layer["kernel"] if index == 0 else jnp.einsum("cki,cio->cko", x, layer["kernel"])) + layer["bias"][:, None, :]
-            if index < len(critics) - 1:
-                x = jax.nn.relu(x)
-        return x[..., 0]
-
     def update(self, nets: tuple[Any, ...], state: SACState, key: Any) -> tuple[Any, ...]:
         """One gradient step of ``SAC.train`` on a batch drawn from the replay.
 
@@ -220,9 +130,7 @@ class SAC:
         actor, critics, targets, log_ent, opt_actor, opt_critics, opt_ent = nets
         s = self.settings
         key_batch, key_pi, key_next = jax.random.split(key, 3)
-        index = jax.random.randint(key_batch, (s.batch_size,), 0, state.size)
-        batch = {name: values[index] for name, values in state.buffer.items()}
-        obs, next_obs = self._norm(state.stats, batch["obs"]), self._norm(state.stats, batch["next_obs"])
+        obs, next_obs, batch = self.batch(state, key_batch)
         alpha = jnp.exp(log_ent)
         # The critics, towards the soft target of the target networks.
         next_action, next_log_prob = self.act(actor, next_obs, key_next)
@@ -246,44 +154,17 @@ class SAC:
         # The coefficient: the gradient of -mean(log_ent * (log_prob + target entropy)), target entropy -dim(A) = -1.
         ent_update, opt_ent = self.optimizer.update(-jnp.mean(jax.lax.stop_gradient(log_prob) - 1.0), opt_ent)
         log_ent = optax.apply_updates(log_ent, ent_update)
-        targets = jax.tree.map(lambda target, online: (1.0 - s.tau) * target + s.tau * online, targets, critics)
+        targets = self.polyak(targets, critics)
         return actor, critics, targets, log_ent, opt_actor, opt_critics, opt_ent
 
-    def iteration(self, step: Any, state: SACState) -> SACState:
-        """One vector step of the envs (``n_envs`` env steps) and its gradient steps.
+    def explore(self, state: SACState, obs: Any, key: Any) -> Any:
+        """A draw of the actor's squashed Gaussian.
 
-        :param step: the vector steps done before this one (unbatched over seeds).
         :param state: the run's state.
+        :param obs: the envs' normalised observations.
+        :param key: a JAX key.
         """
-        s, n = self.settings, self.steps.n_envs
-        key, key_act, key_env, key_update = jax.random.split(state.key, 4)
-        warm = step * n < s.learning_starts
-        sampled, _ = self.act(state.actor, self._norm(state.stats, state.obs), key_act)
-        action = jnp.where(warm, jax.random.uniform(key_act, (n, 1), minval=-1.0, maxval=1.0), sampled)
-        obs, env_states, reward, terminated, _, terminal_obs = self.steps.step(key_env, state.env_states, action)
-        rows = (state.size + jnp.arange(n)) % self.capacity
-        transition = {"obs": state.obs, "action": action, "reward": reward, "next_obs": terminal_obs, "terminated": terminated.astype(reward.dtype)}
-        buffer = {name: values.at[rows].set(transition[name]) for name, values in state.buffer.items()}
-        stats = update_stats(state.stats, obs) if s.normalize_obs else state.stats
-        state = state._replace(buffer=buffer, size=jnp.minimum(state.size + n, self.capacity), env_states=env_states, obs=obs, stats=stats, key=key)
-
-        # Only the networks pass through the branch, so that the replay is never copied.
-        nets = (state.actor, state.critics, state.targets, state.log_ent, state.opt_actor, state.opt_critics, state.opt_ent)
-
-        def train(nets: tuple[Any, ...]) -> tuple[Any, ...]:
-            return jax.lax.fori_loop(0, s.gradient_steps, lambda k, nets: self.update(nets, state, jax.random.fold_in(key_update, k)), nets)
-
-        nets = jax.lax.cond((step + 1) * n > s.learning_starts, train, lambda nets: nets, nets)
-        return state._replace(**dict(zip(("actor", "critics", "targets", "log_ent", "opt_actor", "opt_critics", "opt_ent"), nets)))
-
-    def advance(self, state: SACState, start: Any, count: Any) -> SACState:
-        """``count`` vector steps from vector step ``start``.
-
-        :param state: the run's state (one seed's; vmap over seeds with ``start``, ``count`` unbatched).
-        :param start: the vector steps done.
-        :param count: the vector steps to do.
-        """
-        return jax.lax.fori_loop(start, start + count, self.iteration, state)
+        return self.act(state.actor, obs, key)[0]
 
     def deterministic(self, actor: Any, obs: Any) -> Any:
         """The deterministic action, ``tanh`` of the mean.
