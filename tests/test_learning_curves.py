@@ -34,9 +34,11 @@ def test_learning_curves_table_and_plots_come_from_the_shipped_curves(tmp_path, 
         cells = _row(table, env, name)
         assert int(cells[2]) == len(seeds)
         # The table's figures: the mean over seeds of each seed's last point, and of its best point.
-        # Minutes: one run's wall time, the mean over seeds of each run's metadata.
+        # Minutes: one run's wall time, the mean over seeds of each run's metadata; the seeds of one
+        # compiled program (trained_with_seeds) share its wall time.
         runs = [learning_curves.read_metadata(pretrained_folder(name, env, seed)) for seed in seeds]
-        assert float(cells[4]) == pytest.approx(int(cells[3]) * np.mean([run["wall_time_s"] / run["timesteps"] for run in runs]) / 60, abs=0.06)
+        shares = [run["wall_time_s"] / len(run.get("trained_with_seeds", [seed])) / run["timesteps"] for run, seed in zip(runs, seeds)]
+        assert float(cells[4]) == pytest.approx(int(cells[3]) * np.mean(shares) / 60, abs=0.06)
         assert float(cells[5].split()[0]) == pytest.approx(np.mean([curve[-1] for curve in points]), abs=6e-5)
         assert float(cells[6]) == pytest.approx(np.mean([min(curve) for curve in points]), abs=6e-5)
         if name in learning_curves.RESIDUAL_AGENTS:
@@ -108,3 +110,8 @@ def test_a_retrained_grid_is_drawn_beside_the_shipped_agents_at_its_share_of_the
     steps = json.loads((grid / "seed0" / "metadata.json").read_text())["timesteps"]
     np.testing.assert_allclose(curve["minutes"], curve["timesteps"] * 60.0 / steps / 60.0)
     assert set(learning_curves.curves(env, beside=tmp_path / "nothing")) == set(learning_curves.curves(env))
+    # The shipped runs themselves, found in a grid folder, are not drawn twice.
+    shipped_copy = tmp_path / "copy"
+    for seed in shipped_seeds("ppo", env):
+        shutil.copytree(pretrained_folder("ppo", env, seed), shipped_copy / "ppo-Example1" / f"seed{seed}")
+    assert set(learning_curves.curves(env, beside=shipped_copy)) == set(learning_curves.curves(env))

@@ -37,7 +37,8 @@ REFERENCES = ("scheme1_aw", "pid")
 def curves(env_id: str, beside: str | Path | None = None) -> dict[str, dict[str, np.ndarray]]:
     """Per shipped agent: ``timesteps``, per-seed IQMs (seeds x points), their mean and 95 % interval;
     with ``beside``, also each grid ``beside/<algo>-<Task>`` found there (``backlash train --seeds``),
-    named by its algorithm and training path (``ppo, jax``).
+    named by its algorithm and training path (``ppo, jax``), unless it is the shipped agent's own
+    runs (every seed's metadata the same).
 
     :param env_id: the task.
     :param beside: a folder of retrained grids.
@@ -47,7 +48,9 @@ def curves(env_id: str, beside: str | Path | None = None) -> dict[str, dict[str,
         for name in AGENT_NAMES:
             grid = Path(beside) / f"{name}-{env_id.split('/')[-1].removesuffix('-v0')}"
             folders = {seed: grid / f"seed{seed}" for seed in trained_seeds(grid)}
-            if folders:
+            # A grid that ships (the same runs, seed for seed) is already drawn as the shipped agent.
+            shipped = sources[name]
+            if folders and not (set(folders) == set(shipped) and all(read_metadata(folders[seed]) == read_metadata(shipped[seed]) for seed in folders)):
                 sources[f"{name}, {read_metadata(next(iter(folders.values()))).get('backend', 'sb3')}"] = folders
     return {name: _curve(name, env_id, folders) for name, folders in sources.items() if folders}
 
@@ -155,7 +158,7 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
     lines = [
         "Validation list (50 scenarios, never the test list), rmse_ss IQM at the end of training: mean over seeds "
         "[95 % bootstrap interval across seeds]; shipped: the mean over seeds of each seed's best point, the model it "
-        "ships; minutes: one run's wall time (its metadata's, validation included; the mean over seeds); worst / base: a residual agent's worst point over every seed and point, over its base's IQM; the "
+        "ships; minutes: one run's wall time (its metadata's, validation included; the mean over seeds; a compiled program's shared among the seeds it trained together); worst / base: a residual agent's worst point over every seed and point, over its base's IQM; the "
         "controllers' figure on the same list.",
         "",
         "| env | policy | seeds | env steps | minutes | validation rmse_ss IQM | shipped | worst / base |",

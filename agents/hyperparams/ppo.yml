@@ -7,6 +7,11 @@
 # validation list (Example 1, 6e5 steps, seed 0): RL Zoo's usual lr 3e-4 with 10 epochs of 512-step
 # rollouts peaks at 1e5 steps and then drifts into chattering (IQM 0.04 -> 0.22, tv_rate 87 -> 1,970 /s);
 # lr 1e-4, 5 epochs of 1024-step rollouts and normalised rewards learn steadily (IQM 0.0063, tv_rate 60 /s).
+# The shipped arm and MotorArm agents come from the compiled path (issue 40: backlash train --backend jax --seeds
+# 0 1 2 3 4, one program of the five seeds, 124 s and 130 s on one core): test IQM 0.0022 [0.0021, 0.0023] and 0.0056
+# [0.0054, 0.0058] against the SB3 runs' 0.0022 [0.0021, 0.0023] and 0.0059 [0.0055, 0.0063] they replaced
+# (benchmarks/retrained_quality.py). Example 1's are still SB3's: its compiled seeds scored 0.0054 [0.0053, 0.0055]
+# against 0.0043 [0.0042, 0.0045], three of the five selected at a chattering point (tv_rate 2,700-3,200 /s).
 backlash_envs/Example1Randomized-v0: &ppo-defaults
   n_envs: 32
   n_timesteps: !!float 1.5e6
@@ -35,7 +40,7 @@ backlash_envs/RobotArmRandomized-v0:
 backlash_envs/MotorArmRandomized-v0:
   <<: *ppo-defaults
   # 0.1.0's 8 envs of 1024-step rollouts, kept: with 32 of 256 its test IQM was 0.035 [0.033, 0.037] against
-  # 0.0059 [0.0055, 0.0063] (issue 32), so the shipped MotorArm agents are still 0.1.0's.
+  # 0.0059 [0.0055, 0.0063] (issue 32). The shipped agents are these settings' runs on the compiled path (above).
   n_envs: 8
   n_steps: 1024
 

@@ -13,6 +13,10 @@
 # 0-2: 0.0032, 0.0031, 0.0027; 3e5: 0.0029, 0.0041 and 0.0034, 0.0031, 0.0026).
 # Pilots on the validation list, seed 0, 3e5 steps: Example 1 16 envs / 8 steps 0.0029 in 206 s, 8 envs / 4 steps
 # 0.0064 in 225 s, 16 envs / 16 steps 0.0030 at 2.4e5; the arm 16 / 8 0.0034 in 196 s (0.1.0's seed 0: 0.0025, 0.0030).
+# The compiled path (issue 40: backlash train --backend jax --seeds 0 1 2 3 4, these settings, the five seeds in one
+# program of 601 s, 1,012 s (a shared core) and 659 s on one core) did not reach the shipped agents either: test IQM
+# 0.0044 [0.0044, 0.0045], 0.0027 [0.0027, 0.0028] and 0.0195 [0.0182, 0.0209] on Example 1, the arm and MotorArm
+# (benchmarks/retrained_quality.py).
 backlash_envs/Example1Randomized-v0: &sac-defaults
   n_envs: 16
   n_timesteps: !!float 3e5

@@ -1,6 +1,10 @@
 # TD3 hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/td3.yml).
 # The shipped agents train on the Randomized ids with the env's default reward. Four envs of the
 # native batched env, two gradient steps per four env steps: 3e5 env steps, about 8 minutes on one core.
+# The shipped arm agents come from the compiled path (issue 40: backlash train --backend jax --seeds 0 1 2 3 4, the
+# five seeds in one program of 554 s on one core): test IQM 0.0046 [0.0045, 0.0046] against the SB3 runs' 0.0048
+# [0.0047, 0.0048] they replaced (benchmarks/retrained_quality.py). Example 1's are still SB3's: its compiled seeds
+# scored 0.0052 [0.0051, 0.0053] against 0.0044 [0.0043, 0.0045].
 backlash_envs/Example1Randomized-v0: &td3-defaults
   n_envs: 4
   n_timesteps: !!float 3e5
