@@ -50,7 +50,9 @@ def curves(env_id: str, beside: str | Path | None = None) -> dict[str, dict[str,
             folders = {seed: grid / f"seed{seed}" for seed in trained_seeds(grid)}
             # A grid that ships (the same runs, seed for seed) is already drawn as the shipped agent.
             shipped = sources[name]
-            if folders and not (set(folders) == set(shipped) and all(read_metadata(folders[seed]) == read_metadata(shipped[seed]) for seed in folders)):
+            if folders and not (
+                set(folders) == set(shipped) and all(read_metadata(folders[seed]) == read_metadata(shipped[seed]) for seed in folders)
+            ):
                 sources[f"{name}, {read_metadata(next(iter(folders.values()))).get('backend', 'sb3')}"] = folders
     return {name: _curve(name, env_id, folders) for name, folders in sources.items() if folders}
 
