@@ -373,6 +373,24 @@ def _terminate(signum: int, frame: Any) -> None:
 _SIGNALS = {KeyboardInterrupt: signal.SIGINT, Terminated: signal.SIGTERM}
 
 
+def _signal_behind(error: BaseException) -> int | None:
+    """The signal an exception stands for: an interrupt's own, or one that Python or a library turned
+    into another exception on its way up (``RuntimeError: Error calling __set_name__`` when a SIGTERM
+    landed in a class body of torch's import, once in a stress run); ``None`` for any other error.
+
+    :param error: the exception that ended the command.
+    """
+    current: BaseException | None = error
+    seen: set[int] = set()
+    while current is not None and id(current) not in seen:
+        seen.add(id(current))
+        for kind, signum in _SIGNALS.items():
+            if isinstance(current, kind):
+                return int(signum)
+        current = current.__cause__ or current.__context__
+    return None
+
+
 def _deliver_again(unraisable: Any) -> None:
     # An interrupt raised where Python cannot propagate it (a garbage-collector callback, such as
     # JAX's, a __del__, a weakref's callback) is "ignored" with a traceback, and the command would
@@ -431,17 +449,16 @@ def main(argv: list[str] | None = None) -> int:
         except Exception as error:
             from agents.executors import WorkerDied
 
-            if isinstance(error, (ValueError, FileNotFoundError, FileExistsError, WorkerDied)):
+            if _signal_behind(error) is None and isinstance(error, (ValueError, FileNotFoundError, FileExistsError, WorkerDied)):
                 parser.exit(2, f"backlash {args.command}: error: {error}\n")
             raise
-    except KeyboardInterrupt:
-        sys.stderr.write(_signal_line(command, signal.SIGINT, _what_was_kept(command)))
-        _STATUS = 130
-        return 130
-    except Terminated:
-        sys.stderr.write(_signal_line(command, signal.SIGTERM, _what_was_kept(command)))
-        _STATUS = 143
-        return 143
+    except (KeyboardInterrupt, Terminated, Exception) as error:
+        signum = _signal_behind(error)
+        if signum is None:
+            raise
+        sys.stderr.write(_signal_line(command, signum, _what_was_kept(command)))
+        _STATUS = 128 + signum
+        return _STATUS
     finally:
         # Back to the caller's handlers (the program's own, :func:`_after_main`, with no gap between).
         signal.signal(signal.SIGTERM, previous)

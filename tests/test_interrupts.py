@@ -165,3 +165,32 @@ def test_a_signal_during_jaxs_import_is_delivered_when_the_import_is_done():
         assert reached
     finally:
         signal.signal(signal.SIGTERM, previous)
+
+
+@pytest.mark.parametrize(("sig", "status", "word"), [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
+def test_a_signal_that_python_turned_into_another_error_still_ends_in_its_line(sig, status, word):
+    # A SIGTERM in a class body of torch's import came out as "RuntimeError: Error calling
+    # __set_name__" (its cause the signal's exception): a traceback and exit 1, once in a stress run.
+    script = (
+        "import os, signal, sys\nfrom agents import cli\n"
+        f"class Landing:\n    def __set_name__(self, owner, name):\n        os.kill(os.getpid(), {int(sig)})\n"
+        "def run(args):\n    class Imported:\n        field = Landing()\n    return 0\n"
+        "cli._train = run\nsys.argv = ['backlash', 'train', '--algo', 'ppo', '--env', 'Example1-v0']\ncli.console()\n"
+    )
+    completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert completed.returncode == status, completed.stderr[-2000:]
+    assert "Traceback" not in completed.stderr and completed.stderr.strip().splitlines()[-1].startswith(f"backlash train: {word} (")
+
+
+def test_an_error_with_no_signal_behind_it_is_not_taken_for_one():
+    from agents.cli import Terminated, _signal_behind
+
+    try:
+        try:
+            raise Terminated
+        except Terminated as terminated:
+            raise RuntimeError("wrapped") from terminated
+    except RuntimeError as error:
+        assert _signal_behind(error) == signal.SIGTERM
+    assert _signal_behind(ValueError("plain")) is None
+    assert _signal_behind(KeyboardInterrupt()) == signal.SIGINT
