@@ -57,10 +57,10 @@ def check_backend(backend: str, algo: str, algo_kwargs: dict[str, Any]) -> str:
     if backend == "sb3":
         return backend
     if backend == "jax":
-        from agents.rl.compiled.run import ALGOS
+        from agents.rl.names import COMPILED_ALGOS
 
-        if algo not in ALGOS:
-            raise ValueError(f"backend jax trains {', '.join(ALGOS[:-1])} or {ALGOS[-1]}, not {algo!r}; use --backend sb3")
+        if algo not in COMPILED_ALGOS:
+            raise ValueError(f"backend jax trains {', '.join(COMPILED_ALGOS[:-1])} or {COMPILED_ALGOS[-1]}, not {algo!r}; use --backend sb3")
         if algo_kwargs.get("smoothness"):
             raise ValueError(f"backend jax has no smoothness here ({algo} with smoothness); use --backend sb3 or drop smoothness")
         return backend

@@ -3,6 +3,8 @@ argument errors need neither NumPy nor torch (:mod:`agents.rl.config` re-exports
 
 #: The algorithms ``backlash train`` runs.
 ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
+#: The algorithms the compiled path trains (``backlash train --backend jax``, :mod:`agents.rl.compiled`).
+COMPILED_ALGOS = ("sac", "ppo", "td3")
 #: Residual agents by name -> the algorithm that trains them (on top of a baseline).
 RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
 #: Every learned agent's name (``backlash list`` shows which are shipped for which task).
