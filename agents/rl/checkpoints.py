@@ -37,6 +37,15 @@ RNG_FILE = "rng.npz"
 BUFFER_ARRAYS = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")
 
 
+def partial_folder(out: str | Path) -> Path:
+    """The hidden folder a run trains in beside its model folder ``out``: ``.<name>.partial``.
+
+    :param out: the model folder.
+    """
+    folder = Path(out)
+    return folder.parent / f".{folder.name}.partial"
+
+
 def save_checkpoint(folder: Path, model: Any, venv: Any, validation: Any, run: dict[str, Any], elapsed: float) -> Path:
     """Write the run's checkpoint into ``folder / checkpoint``, replacing the last one only when complete.
 

@@ -89,6 +89,11 @@ def run_train_job(job: TrainJob) -> dict[str, Any]:
         if (Path(job.out) / MODEL_FILE).is_file():  # another process finished it meanwhile
             return skipped
         raise
+    return _trained(job, metadata)
+
+
+def _trained(job: TrainJob, metadata: dict[str, Any]) -> dict[str, Any]:
+    # A trained seed's result (:func:`run_train_job`'s), from the metadata its run wrote.
     return {
         "seed": job.seed,
         "out": job.out,
@@ -108,7 +113,7 @@ def run_train_group(jobs: list[TrainJob]) -> list[dict[str, Any]]:
     """
     from contextlib import ExitStack
 
-    from agents.rl.checkpoints import read_checkpoint
+    from agents.rl.checkpoints import partial_folder, read_checkpoint
     from agents.rl.config import load_config
     from agents.rl.locks import folder_lock
     from agents.rl.training import keep_checkpoints, run_identity, train_jax
@@ -135,7 +140,7 @@ def run_train_group(jobs: list[TrainJob]) -> list[dict[str, Any]]:
             mine.append(job)
         groups: dict[int | None, list[TrainJob]] = {}
         for job in mine:
-            staging = Path(job.out).parent / f".{Path(job.out).name}.partial"
+            staging = partial_folder(job.out)
             state = read_checkpoint(staging, run_identity(job.algo, job.env_id, job.seed, budget, config)) if staging.is_dir() else None
             groups.setdefault(None if state is None else int(state["num_timesteps"]), []).append(job)
         for group in groups.values():
@@ -146,14 +151,7 @@ def run_train_group(jobs: list[TrainJob]) -> list[dict[str, Any]]:
                 keep_checkpoints(outs, first.algo, seeds, budget, config)
                 raise
             for job, metadata in zip(group, trained):
-                results[job.seed] = {
-                    "seed": job.seed,
-                    "out": job.out,
-                    "skipped": False,
-                    "held": False,
-                    "wall_time_s": metadata["wall_time_s"],
-                    "warning": metadata.get("warning"),
-                }
+                results[job.seed] = _trained(job, metadata)
     return [results[job.seed] for job in jobs]
 
 

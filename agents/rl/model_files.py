@@ -17,6 +17,7 @@ import hashlib
 import json
 import math
 import re
+import sys
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -188,3 +189,29 @@ def trained_seeds(parent: Path) -> list[int]:
         return []
     found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if (path / MODEL_FILE).is_file())
     return sorted(int(match.group(1)) for match in found if match)
+
+
+def run_fields(
+    algo: str, env_id: str, seed: int, budget: int, wall: float, command: str | None, resumed_from: int | None = None, **extra: Any
+) -> dict[str, Any]:
+    """A trained run's own metadata, before the settings' and the files': what ran, for how long.
+
+    :param algo: the algorithm.
+    :param env_id: the id trained on.
+    :param seed: the seed.
+    :param budget: env steps.
+    :param wall: the run's wall time, s (a resumed run's includes its earlier part).
+    :param command: the command line (default: this process's).
+    :param resumed_from: the checkpoint's step a resumed run started from.
+    :param extra: further fields (a compiled program's ``trained_with_seeds``).
+    """
+    fields = {
+        "algo": algo,
+        "env_id": env_id,
+        "command": command if command is not None else " ".join(sys.argv),
+        "seed": seed,
+        "timesteps": budget,
+        "wall_time_s": round(wall, 1),
+        **extra,
+    }
+    return fields | ({"resumed_from_step": int(resumed_from)} if resumed_from is not None else {})

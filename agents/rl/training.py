@@ -26,13 +26,13 @@ from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
 from agents.rl.agent_policy import AgentPolicy, algorithm_class, observation_scaling
-from agents.rl.checkpoints import CHECKPOINT_DIR, read_checkpoint, restore_checkpoint, save_checkpoint
+from agents.rl.checkpoints import CHECKPOINT_DIR, partial_folder, read_checkpoint, restore_checkpoint, save_checkpoint
 from agents.rl.config import TrainingConfig, load_config
 from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
 from agents.rl.jax_backend import TorchTwin, jax_class, zero_jax_residual
 from agents.rl.loading import load_agent
 from agents.rl.locks import folder_lock
-from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests
+from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests, run_fields
 from agents.rl.model_selection import observation_kwargs
 from agents.rl.progress import ProgressBar
 from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, base_record, with_base, zero_residual
@@ -131,7 +131,7 @@ def train(
                 return train_jax(algo, [out], [seed], config, budget, progress, command)[0]
             return _train(algo, env_id, out, config, timesteps, seed, tensorboard, progress, command)
         except BaseException:
-            _keep_only_the_checkpoint(out.parent / f".{out.name}.partial", run_identity(algo, env_id, seed, budget, config), budget)
+            _keep_only_the_checkpoint(partial_folder(out), run_identity(algo, env_id, seed, budget, config), budget)
             raise
 
 
@@ -168,7 +168,7 @@ def keep_checkpoints(outs: list[Path], algo: str, seeds: list[int], budget: int,
     :param config: the settings.
     """
     for out, seed in zip(outs, seeds):
-        _keep_only_the_checkpoint(out.parent / f".{out.name}.partial", run_identity(algo, config.env_id, seed, budget, config), budget)
+        _keep_only_the_checkpoint(partial_folder(out), run_identity(algo, config.env_id, seed, budget, config), budget)
 
 
 def run_identity(algo: str, env_id: str, seed: int, budget: int, config: TrainingConfig) -> dict[str, Any]:
@@ -216,7 +216,7 @@ def _train(
 ) -> dict[str, Any]:
     budget = int(timesteps if timesteps is not None else config.n_timesteps)
     model_class, algo_kwargs = model_class_of(algo, config)
-    staging = out.parent / f".{out.name}.partial"
+    staging = partial_folder(out)
     run = run_identity(algo, env_id, seed, budget, config)
     # A checkpoint of this very run (same arguments and settings) is resumed; anything else there is stale.
     resumed = read_checkpoint(staging, run) if staging.is_dir() else None
@@ -268,15 +268,7 @@ def _train(
         if bar is not None:
             bar.close()  # before an interrupt's line
     wall = before + time.time() - start
-    fields = {
-        "algo": algo,
-        "env_id": env_id,
-        "command": command if command is not None else " ".join(sys.argv),
-        "seed": seed,
-        "timesteps": budget,
-        "wall_time_s": round(wall, 1),
-        **({"resumed_from_step": int(resumed["num_timesteps"])} if resumed is not None else {}),
-    }
+    fields = run_fields(algo, env_id, seed, budget, wall, command, None if resumed is None else resumed["num_timesteps"])
     return finish_run(staging, out, validation, config, fields, v_max)
 
 

@@ -23,12 +23,14 @@ from typing import Any
 
 import numpy as np
 
-from agents.rl.checkpoints import new_checkpoint, read_checkpoint, restore_validation, swap_in, validation_state
+from agents.rl.checkpoints import new_checkpoint, partial_folder, read_checkpoint, restore_validation, swap_in, validation_state
 from agents.rl.config import TrainingConfig
+from agents.rl.model_files import run_fields
+from agents.rl.names import COMPILED_ALGOS
 from agents.rl.validation_callback import Validation, points
 
-#: The algorithms the compiled loop trains.
-ALGOS = ("sac", "ppo", "td3")
+#: The algorithms the compiled loop trains (named in :mod:`agents.rl.names`, which imports nothing).
+ALGOS = COMPILED_ALGOS
 #: A checkpoint's file of the compiled run's state.
 STATE_ARRAYS = "compiled_state.msgpack"
 #: The wall time a call of the program aims at, s: the longest an interrupt waits.
@@ -132,7 +134,7 @@ def train_compiled(
 
     use_compilation_cache()
     algorithm, per_unit = learner(algo, config)
-    stagings = [out.parent / f".{out.name}.partial" for out in outs]
+    stagings = [partial_folder(out) for out in outs]
     resumed = [read_checkpoint(staging, run) if staging.is_dir() else None for staging, run in zip(stagings, runs)]
     if len({None if state is None else state["num_timesteps"] for state in resumed}) > 1:
         raise ValueError("the seeds of one compiled run resume from the same step: train the others apart")
@@ -220,16 +222,8 @@ def train_compiled(
     wall = before + time.time() - start
     results = []
     for seed, out, staging, validation, checkpoint in zip(seeds, outs, stagings, validations, resumed):
-        fields = {
-            "algo": algo,
-            "env_id": config.env_id,
-            "command": command if command is not None else " ".join(sys.argv),
-            "seed": seed,
-            "timesteps": budget,
-            "wall_time_s": round(wall, 1),
-            "trained_with_seeds": list(seeds),
-            **({"resumed_from_step": int(checkpoint["num_timesteps"])} if checkpoint is not None else {}),
-        }
+        resumed_from = None if checkpoint is None else checkpoint["num_timesteps"]
+        fields = run_fields(algo, config.env_id, seed, budget, wall, command, resumed_from, trained_with_seeds=list(seeds))
         results.append(finish(staging, out, validation, config, fields, v_max))
     return results
 
