@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agents.rl.names import full_env_id
+from agents.rl.names import IMITATION_AGENTS, full_env_id
 
 # Nothing heavy at start-up: each command imports what it runs (``--help``, ``list``, an argument
 # error and a controller's ``score`` never import torch), and Ctrl-C is caught from the first line of
@@ -20,6 +20,8 @@ def _train(args: argparse.Namespace) -> int:
     from backlash_envs.suites import check_training_seed
 
     # The arguments first, before torch: a mistake costs no import.
+    if args.algo in IMITATION_AGENTS:
+        return _train_imitation(args)
     check_algo(args.algo)
     config = load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale, args.backend)
     for seed in args.seeds if args.seeds is not None else [args.seed]:
@@ -81,6 +83,37 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_imitation(args: argparse.Namespace) -> int:
+    # An imitation agent (ampc): DAgger rounds, not an SB3 budget; what only SB3's loop takes is refused.
+    flags = {"--timesteps": args.timesteps, "--residual": args.residual, "--residual-scale": args.residual_scale, "--backend": args.backend}
+    flags |= {"--tensorboard": args.tensorboard, "--ray": args.ray, "--address": args.address}
+    given = [flag for flag, value in flags.items() if value]
+    if given:
+        raise ValueError(
+            f"{', '.join(given)}: not taken by --algo {args.algo} (its DAgger rounds are set in agents/hyperparams/{args.algo}.yml or --hyperparams)"
+        )
+    from agents.rl.imitation import task_settings, train, train_grid
+    from backlash_envs.suites import check_training_seed
+
+    settings = task_settings(args.env, args.hyperparams)
+    for seed in args.seeds if args.seeds is not None else [args.seed]:
+        check_training_seed(seed)
+    name = f"runs/{args.algo}-{args.env.split('/')[-1]}"
+    command = "backlash " + " ".join(sys.argv[1:])
+    if args.seeds is None:  # one run: the folder is the model's
+        out = Path(args.out or f"{name}-seed{args.seed}")
+        metadata = train(args.env, args.seed, out, **settings, command=command)
+        selected = metadata["validation"]
+        print(
+            f"saved {out}: selected round {metadata['selected_round']} (validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}) in {metadata['wall_time_s']} s"
+        )
+        return 0
+    for result in train_grid(args.env, args.seeds, Path(args.out or name), args.hyperparams, command):
+        state = "already there, skipped" if result["skipped"] else f"trained in {result['wall_time_s']} s"
+        print(f"seed {result['seed']}: {result['out']} ({state})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (it imports no simulation, no NumPy and no torch)."""
     from agents.rl.names import ALGOS
@@ -92,7 +125,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands.add_parser("list", help="env ids, policies and pretrained agents").set_defaults(run=_list)
 
     train = commands.add_parser("train", help="train an SB3 agent")
-    train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
+    train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}, or ampc (nmpc imitated by DAgger)")
     train.add_argument(
         "--env", required=True, type=full_env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)"
     )

@@ -1,6 +1,6 @@
 """Statistics that carry a claim, defined once (Agarwal et al., "Deep RL at the edge of the
 statistical precipice", NeurIPS 2021): the interquartile mean, stratified-bootstrap confidence
-intervals, Wilson intervals for rates, and performance profiles.
+intervals, Wilson intervals for rates, performance profiles, and the probability of improvement.
 
 Scores come as one array per seed (the strata) of one value per scenario; a diverged episode's
 error is ``+inf``, so it ranks as the worst in every statistic and is never dropped. The intervals
@@ -162,3 +162,97 @@ def performance_profile(
     draws = counts / pooled.size
     alpha = (1.0 - confidence) / 2.0
     return {"tau": tau, "share": share, "low": np.quantile(draws, alpha, axis=0), "high": np.quantile(draws, 1.0 - alpha, axis=0)}
+
+
+def _improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    # P(X < Y) + P(X = Y) / 2 over every pair, along the last axis: lower is better (an error), and
+    # +inf ties with +inf. By ranks: the Mann-Whitney U of x counts the pairs where x > y (ties 1/2).
+    n, m = x.shape[-1], y.shape[-1]
+    ranks = stats.rankdata(np.concatenate([x, y], axis=-1), axis=-1)
+    above = ranks[..., :n].sum(axis=-1) - n * (n + 1) / 2.0
+    return 1.0 - above / (n * m)
+
+
+def _resampled(per_seed: list[np.ndarray], rng: np.random.Generator, resamples: int) -> np.ndarray:
+    # ``resamples`` stratified draws, (resamples, all scores): each seed's scenarios resampled within it.
+    return np.concatenate([sample[rng.integers(0, sample.size, (resamples, sample.size))] for sample in per_seed], axis=1)
+
+
+def _flat(per_seed: Sequence[Any]) -> list[np.ndarray]:
+    return [np.asarray(sample, dtype=np.float64).ravel() for sample in per_seed]
+
+
+def probability_of_improvement(
+    per_seed: Sequence[Any],
+    reference_per_seed: Sequence[Any],
+    confidence: float = CONFIDENCE,
+    resamples: int = RESAMPLES,
+    seed: int = 0,
+) -> tuple[float, float, float]:
+    """The probability that an episode of the policy has a lower score (an error) than an episode of
+    the reference, ties counting one half: rliable's ``probability_of_improvement`` on one task (the
+    Mann-Whitney U statistic over every pair of scores, divided by the pairs), for scores where lower
+    is better; ``+inf`` (diverged) is worse than any finite score and ties with ``+inf``.
+
+    The interval is the stratified-bootstrap percentile interval: the scenarios are resampled within
+    every seed of both groups, independently (as :func:`ratio_interval`).
+
+    :param per_seed: the policy's scores, one array per seed.
+    :param reference_per_seed: the reference's scores, one array per seed.
+    :param confidence: the confidence level.
+    :param resamples: bootstrap resamples.
+    :param seed: the resampling generator's seed.
+    :return: ``(probability, low, high)``.
+    """
+    return average_probability_of_improvement([(per_seed, reference_per_seed)], confidence, resamples, seed)
+
+
+def average_probability_of_improvement(
+    tasks: Sequence[tuple[Sequence[Any], Sequence[Any]]], confidence: float = CONFIDENCE, resamples: int = RESAMPLES, seed: int = 0
+) -> tuple[float, float, float]:
+    """rliable's probability of improvement over several tasks: the mean over the tasks of
+    :func:`probability_of_improvement`, with the interval of the same stratified bootstrap (every
+    task's seeds of both groups resampled in each draw).
+
+    :param tasks: per task, ``(policy's per-seed scores, reference's per-seed scores)``.
+    :param confidence: the confidence level.
+    :param resamples: bootstrap resamples.
+    :param seed: the resampling generator's seed.
+    :return: ``(probability, low, high)``.
+    :raises ValueError: if no task is given, or a group has no score.
+    """
+    groups = [(_flat(mine), _flat(theirs)) for mine, theirs in tasks]
+    if not groups or any(sum(s.size for s in mine) == 0 or sum(s.size for s in theirs) == 0 for mine, theirs in groups):
+        raise ValueError("the probability of improvement needs at least one task, and scores in both groups of every task")
+    point = float(np.mean([_improvement(np.concatenate(mine), np.concatenate(theirs)) for mine, theirs in groups]))
+    rng = np.random.default_rng(seed)
+    draws = np.mean([_improvement(_resampled(mine, rng, resamples), _resampled(theirs, rng, resamples)) for mine, theirs in groups], axis=0)
+    alpha = (1.0 - confidence) / 2.0
+    return point, float(np.quantile(draws, alpha)), float(np.quantile(draws, 1.0 - alpha))
+
+
+def normalized_profile(per_seed: Sequence[Any], reference_per_seed: Sequence[Any], ratios: Any, **kwargs: Any) -> dict[str, np.ndarray]:
+    """The performance profile of scores normalised by the reference's IQM on the same task and split
+    (rliable's normalised scores, the reference here ``nmpc``): the share of episodes whose score is at
+    most ``tau`` times the reference's IQM, with :func:`performance_profile`'s band.
+
+    :param per_seed: the policy's scores, one array per seed.
+    :param reference_per_seed: the reference's scores, one array per seed.
+    :param ratios: the thresholds ``tau`` (multiples of the reference's IQM).
+    :param kwargs: :func:`performance_profile`'s ``confidence``, ``resamples``, ``seed``.
+    :raises ValueError: if the reference's IQM is not a positive finite number.
+    """
+    return performance_profile(normalized(per_seed, reference_per_seed), ratios, **kwargs)
+
+
+def normalized(per_seed: Sequence[Any], reference_per_seed: Sequence[Any]) -> list[np.ndarray]:
+    """``per_seed``'s scores divided by the IQM of the reference's (on the same task and split).
+
+    :param per_seed: the policy's scores, one array per seed.
+    :param reference_per_seed: the reference's scores, one array per seed.
+    :raises ValueError: if the reference's IQM is not a positive finite number.
+    """
+    scale = float(iqm(np.concatenate(_flat(reference_per_seed))))
+    if not (math.isfinite(scale) and scale > 0.0):
+        raise ValueError(f"the reference's IQM must be positive and finite to normalise by it, got {scale}")
+    return [np.asarray(sample, dtype=np.float64) / scale for sample in per_seed]

@@ -325,7 +325,7 @@ class NMPC(BaselinePolicy):
     ) -> None:
         self.constants, self.plant, self.backlash, self.substeps = constants, plant, backlash, substeps
         super().__init__(facts)
-        self.model = HorizonModel(plant, facts.dt, substeps, constants, x_limit, self.estimated)
+        self.model = self.planner(x_limit)
         self.u_low = backlash.m_l * (-facts.v_max - backlash.b_l)
         self.u_high = backlash.m_r * (facts.v_max - backlash.b_r)
 
@@ -338,7 +338,7 @@ class NMPC(BaselinePolicy):
         return {"u": [0.0], "v": [0.0], "d": [0.0], "primed": [0.0], "x_pred": [0.0] * n, "plan": [0.0] * steps}
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        c, n, dt = self.constants, self.facts.n, self.facts.dt
+        n = self.facts.n
         single = xp is not np
         x = np.array([np.atleast_1d(obs[f"x{i + 1}"]) for i in range(n)], dtype=np.float64)
         rows = x.shape[1]
@@ -354,13 +354,7 @@ class NMPC(BaselinePolicy):
 
         u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
         d, model, estimate = self.estimate(x, read, primed)
-        plan = read("plan")
-        plan = np.where(primed, np.concatenate([plan[1:], plan[-1:]]), np.broadcast_to(u, plan.shape))
-        position, rate = reference_ahead([obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)], c.horizon, dt)
-        reference = np.concatenate([np.broadcast_to(position, (c.horizon, rows)), np.broadcast_to(rate, (c.horizon, rows))])
-        for _ in range(c.iterations):
-            r, jacobian = self.model(x, u, d, reference, plan, model)
-            plan = box_gauss_newton_step(r, jacobian, plan.T, self.u_low, self.u_high).T
+        plan = self.planned(obs, x, u, d, read("plan"), primed, model)
         v = self.invert(plan[0], u, v_prev)
         b = self.backlash
         u_next = np.minimum(np.maximum(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
@@ -368,6 +362,43 @@ class NMPC(BaselinePolicy):
         for key, components in updates.items():
             state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
         return float(v[0]) if single else v
+
+    def planner(self, x_limit: float) -> Any:
+        """What :meth:`planned` plans with: the horizon's residuals and Jacobian (:class:`HorizonModel`).
+
+        :param x_limit: the env's bound on every state.
+        """
+        return HorizonModel(self.plant, self.facts.dt, self.substeps, self.constants, x_limit, self.estimated)
+
+    def planned(
+        self,
+        obs: dict[str, Any],
+        x: np.ndarray,
+        u: np.ndarray,
+        d: np.ndarray,
+        plan: np.ndarray,
+        primed: np.ndarray,
+        model: tuple[np.ndarray, ...],
+    ) -> np.ndarray:
+        """The plan of the actuator's output over the horizon, ``(N, rows)``: ``iterations``
+        Gauss-Newton steps from the last plan shifted by one period (from ``u`` held, at a row's first period).
+
+        :param obs: the observation's entries by name.
+        :param x: the measured states, ``(n, rows)``.
+        :param u: the estimated output now, ``(rows,)``.
+        :param d: the input disturbance, ``(rows,)``.
+        :param plan: the last plan, ``(N, rows)``.
+        :param primed: the rows past their first period.
+        :param model: the estimated coefficients and disturbances (:class:`HorizonModel`).
+        """
+        c, n, rows = self.constants, self.facts.n, x.shape[1]
+        plan = np.where(primed, np.concatenate([plan[1:], plan[-1:]]), np.broadcast_to(u, plan.shape))
+        position, rate = reference_ahead([obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)], c.horizon, self.facts.dt)
+        reference = np.concatenate([np.broadcast_to(position, (c.horizon, rows)), np.broadcast_to(rate, (c.horizon, rows))])
+        for _ in range(c.iterations):
+            r, jacobian = self.model(x, u, d, reference, plan, model)
+            plan = box_gauss_newton_step(r, jacobian, plan.T, self.u_low, self.u_high).T
+        return plan
 
     def estimate(self, x: np.ndarray, read: Any, primed: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...], Any]:
         """The estimator's step: the input disturbance ``d`` the plan adds to its outputs, the model's

@@ -5,7 +5,8 @@ the saturation-aware ``scheme1_aw`` against ``scheme1`` on one observation (targ
 (target: the median within the control period, 10 ms), with ``nmpc_told`` on the 2-period delay,
 and ``adaptive_nmpc`` (issue 38) on the ``plant_mismatch`` split's model error (target: the median
 within half the period, 5 ms, on a machine where Pendulum-v1 steps 60,000 times a second: each MPC
-cost is also printed scaled to that rate, measured in the same run).
+cost is also printed scaled to that rate, measured in the same run); and the shipped ``ampc``
+(issue 41, seed 0) in the same loop, against ``nmpc``'s median (target: at most 1/20 of it).
 Printed beside the cost of one env step measured in the same run, for scale.
 
 Run: ``python benchmarks/policy_cost.py``.
@@ -21,6 +22,7 @@ from _timing import best_rate
 from env_step_rate import step_rate
 
 import backlash_envs  # noqa: F401
+from agents import load_pretrained
 from backlash_envs.suites import OOD_SPLITS
 from baselines import make_policy
 from baselines.fuzzy_backstepping import make_fuzzy_system
@@ -70,6 +72,13 @@ def main() -> None:
     scale = pendulum / REFERENCE_RATE  # a cost on this machine, times this, is the reference machine's
     print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s = {pendulum / REFERENCE_RATE:.2f}x the reference {REFERENCE_RATE:,} steps/s")
     for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
+        mpc, _ = loop_cost(f"backlash_envs/{task}", "nmpc", {})
+        learned, p99 = loop_cost(f"backlash_envs/{task}", "ampc", {}, build=lambda env, task=task: load_pretrained("ampc", task, 0).for_env(env))
+        print(
+            f"ampc (seed 0) on {task}, one env, per control step: median {learned * 1e3:.1f} us, 99th percentile {p99 * 1e3:.1f} us; "
+            f"nmpc's median {mpc * 1e3:.0f} us in the same run: ampc = 1/{mpc / learned:.0f} of it (target <= 1/20)"
+        )
+    for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
         for name, kwargs, target in (("nmpc", {}, 10), ("nmpc_told", {"input_delay": 2}, 10), ("adaptive_nmpc", mismatch, 5)):
             median, p99 = loop_cost(f"backlash_envs/{task}", name, kwargs)
             where = " (input_delay=2)" if name == "nmpc_told" else " (plant_mismatch)" if kwargs else ""
@@ -79,16 +88,17 @@ def main() -> None:
             )
 
 
-def loop_cost(env_id: str, name: str, env_kwargs: dict, steps: int = 2000) -> tuple[float, float]:
+def loop_cost(env_id: str, name: str, env_kwargs: dict, steps: int = 2000, build=None) -> tuple[float, float]:
     """Median and 99th percentile of one ``predict`` in a closed loop over the paper's scenario, ms.
 
     :param env_id: the task.
-    :param name: the policy.
+    :param name: the policy (a baseline's name, unless ``build`` is given).
     :param env_kwargs: env keywords.
     :param steps: control steps timed.
+    :param build: ``env -> policy``, for a policy that is not a baseline.
     """
     env = gym.make(env_id, **env_kwargs)
-    policy = make_policy(name, env)
+    policy = make_policy(name, env) if build is None else build(env)
     obs, _ = env.reset(seed=0)
     times = []
     for _ in range(steps):

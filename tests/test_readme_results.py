@@ -102,11 +102,11 @@ def test_the_readme_counts_the_cells_that_hold_from_the_shipped_results():
 
     from agents.evaluation.score import SHIPPED_RESULTS
     from agents.evaluation.summary import read_summary
-    from agents.evaluation.tables import holds_everywhere
+    from agents.evaluation.tables import holds_sentences
 
     readme = TARGETS[0].read_text()
     block = re.search(r"<!-- results:holds_everywhere -->\n(.*?)\n<!-- /results:holds_everywhere -->", readme, re.S)
-    assert block is not None and block.group(1) == holds_everywhere(read_summary(SHIPPED_RESULTS))
+    assert block is not None and block.group(1) == holds_sentences(read_summary(SHIPPED_RESULTS))
 
 
 def test_holds_everywhere_counts_by_the_stated_rule():
@@ -123,7 +123,9 @@ def test_holds_everywhere_counts_by_the_stated_rule():
         row("a/B-v0", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
         row("a/B-v0", "simplex_sac", "noise", 0.0, 0.0101, 10.0),  # above half the error: missed
     ]
-    assert holds_everywhere(summary) == "`simplex_sac` meets it on 1 of the 3 split x task cells and misses on `noise` (A-v0, B-v0)."
+    assert holds_everywhere(summary) == (
+        "`simplex_sac` meets it on 1 of the 3 split x task cells (0 of the 2 off the distribution) and misses on `noise` (A-v0, B-v0)."
+    )
     assert holds_everywhere(summary[:2]) == "`simplex_sac` meets it on 1 of the 1 split x task cells."
     assert holds_everywhere([row("a/A-v0", "pid", "test", 0.0, 0.1, 1.0)]) == ""
 

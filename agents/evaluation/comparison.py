@@ -2,7 +2,9 @@
 result folder: ``results.csv`` (:data:`agents.evaluation.summary.RESULT_COLUMNS`, one row per env,
 policy and split), ``episodes.csv``, ``results.md`` (the test split), the figures, ``residual.md``
 when a residual agent and its base were both scored, and, over several splits, the robustness
-matrix ``matrix.md`` with its heat maps ``matrix_<task>.png``.
+matrix ``matrix.md`` with its heat maps ``matrix_<task>.png``; where ``nmpc`` was scored, every
+policy against it (:mod:`agents.evaluation.improvement`): ``improvement.md``, ``improvement.csv`` and
+``profiles_vs_nmpc.png``.
 """
 
 from __future__ import annotations
@@ -10,12 +12,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from agents.evaluation import residual_table
+from agents.evaluation import improvement, residual_table
 from agents.evaluation.jobs import check_splits, evaluate_suite, plan_jobs
 from agents.evaluation.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.evaluation.policies import PolicySpec
 from agents.evaluation.summary import summarize, write_csv, write_settings
-from agents.evaluation.tables import headline_table, holds_everywhere, markdown_table, matrix_tables
+from agents.evaluation.tables import headline_table, holds_sentences, markdown_table, matrix_tables
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
@@ -88,10 +90,15 @@ def _write(
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
         (staging / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
+    against = improvement.improvement(rows) if scenarios else []
+    if against:
+        (staging / "improvement.md").write_text(improvement.markdown_table(against))
+        improvement.write_csv(staging / "improvement.csv", against)
+        improvement.plot_profiles(rows, staging / f"profiles_vs_{improvement.REFERENCE}.png")
     if splits != ("test",):
         matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
         (staging / "matrix.md").write_text(matrix)
-        (staging / "holds_everywhere.md").write_text(holds_everywhere(summary) + "\n")
+        (staging / "holds_everywhere.md").write_text(holds_sentences(summary) + "\n")
         table = f"{table}\n{matrix}" if table else matrix
     for env_id in env_ids:
         name = env_id.split("/")[-1]

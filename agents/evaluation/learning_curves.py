@@ -22,13 +22,18 @@ from scipy import stats
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.evaluation.residual_table import base_of
-from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
+from agents.rl.config import AGENT_NAMES as _ALL_AGENTS
+from agents.rl.config import RESIDUAL_AGENTS
 from agents.rl.model_files import trained_seeds
 from agents.rl.model_selection import read_curve, score_policy
+from agents.rl.names import IMITATION_AGENTS
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS
 from baselines import make_policy
 from baselines.experiments.output_dir import prepare_output_dir
+
+#: The agents whose curve is one of env steps (an imitation agent's is one of DAgger rounds, in its metadata).
+AGENT_NAMES = tuple(name for name in _ALL_AGENTS if name not in IMITATION_AGENTS)
 
 #: The controllers drawn as horizontal lines.
 REFERENCES = ("scheme1_aw", "pid")

@@ -130,6 +130,8 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
 #: The target of a policy that holds everywhere, against ``scheme1_aw`` on the same task and split:
 #: no divergence, at most this share of its rmse_ss IQM, at most this multiple of its median tv_rate.
 HOLDS_ERROR, HOLDS_ACTIVITY = 0.5, 1.5
+#: The policies whose cells the comparison counts against that target (``holds_everywhere.md``).
+HOLDS_POLICIES = ("simplex_sac", "ampc")
 
 
 def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac", reference: str = "scheme1_aw") -> str:
@@ -156,8 +158,23 @@ def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac",
     if not cells:
         return ""
     met_count = len(cells) - sum(map(len, misses.values()))
+    off = [cell for cell in cells if cell[1] != "test"]
+    off_met = len(off) - sum(len(envs) for split, envs in misses.items() if split != "test")
     missed = "; ".join(f"`{split}` ({', '.join(envs)})" for split, envs in misses.items())
-    return f"`{policy}` meets it on {met_count} of the {len(cells)} split x task cells" + (f" and misses on {missed}." if misses else ".")
+    return (
+        f"`{policy}` meets it on {met_count} of the {len(cells)} split x task cells"
+        + (f" ({off_met} of the {len(off)} off the distribution)" if off and len(off) < len(cells) else "")
+        + (f" and misses on {missed}." if misses else ".")
+    )
+
+
+def holds_sentences(summary: list[dict[str, Any]]) -> str:
+    """:func:`holds_everywhere`'s sentence for each of :data:`HOLDS_POLICIES` the summary holds, one
+    paragraph each (``holds_everywhere.md``, the README's count).
+
+    :param summary: the comparison's rows.
+    """
+    return "\n\n".join(sentence for sentence in (holds_everywhere(summary, policy) for policy in HOLDS_POLICIES) if sentence)
 
 
 #: The splits the headline reads beside ``test``: where the policies' model of the plant is wrong.

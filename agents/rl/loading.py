@@ -1,4 +1,5 @@
-"""Load any model folder written by ``backlash train``: a plain agent, or a residual one with its base."""
+"""Load any model folder written by ``backlash train``: a plain agent, a residual one with its base, or an
+imitation agent (``ampc``, :mod:`agents.rl.imitation`)."""
 
 from __future__ import annotations
 
@@ -6,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.rl.agent_policy import AgentPolicy
+from agents.rl.model_files import NETWORK_FILE
 from agents.rl.residual import with_base
 
 
@@ -19,5 +21,9 @@ def load_agent(folder: str | Path) -> Any:
     :raises FileNotFoundError: naming a missing file.
     :raises ValueError: naming a file that cannot be read.
     """
+    if (Path(folder) / NETWORK_FILE).is_file():
+        from agents.rl.imitation import load
+
+        return load(folder)
     agent = AgentPolicy.load(folder)
     return agent if agent.metadata.get("base") is None else with_base(agent, agent.metadata)

@@ -25,6 +25,18 @@ from typing import Any
 import numpy as np
 
 MODEL_FILE, STATS_FILE, METADATA_FILE = "model.zip", "normalization.json", "metadata.json"
+#: An imitation agent's network (:mod:`agents.rl.imitation`), in place of an SB3 model file.
+NETWORK_FILE = "network.npz"
+
+
+def holds_model(folder: Path) -> bool:
+    """Whether ``folder`` holds a finished model: an SB3 model file or an imitation agent's network.
+
+    :param folder: a model folder.
+    """
+    return (folder / MODEL_FILE).is_file() or (folder / NETWORK_FILE).is_file()
+
+
 #: The pickled normaliser of earlier versions, refused at load.
 LEGACY_STATS_FILE = "vecnormalize.pkl"
 
@@ -187,7 +199,7 @@ def trained_seeds(parent: Path) -> list[int]:
     """
     if not parent.is_dir():
         return []
-    found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if (path / MODEL_FILE).is_file())
+    found = (re.fullmatch(r"seed(\d+)", path.name) for path in parent.iterdir() if holds_model(path))
     return sorted(int(match.group(1)) for match in found if match)
 
 

@@ -7,8 +7,10 @@ ALGOS = ("ppo", "sac", "td3", "ppo_lstm")
 COMPILED_ALGOS = ("sac", "ppo", "td3")
 #: Residual agents by name -> the algorithm that trains them (on top of a baseline).
 RESIDUAL_AGENTS = {"residual_sac": "sac", "residual_td3": "td3", "residual_ppo": "ppo"}
+#: Agents learned by imitating a baseline (:mod:`agents.rl.imitation`): name -> the teacher.
+IMITATION_AGENTS = {"ampc": "nmpc"}
 #: Every learned agent's name (``backlash list`` shows which are shipped for which task).
-AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS)
+AGENT_NAMES = ALGOS + tuple(RESIDUAL_AGENTS) + tuple(IMITATION_AGENTS)
 #: The namespace of the package's env ids, which the command line and :func:`agents.load_pretrained` let one leave out.
 NAMESPACE = "backlash_envs"
 

@@ -12,7 +12,7 @@ from typing import Any
 
 from agents.rl.config import AGENT_NAMES, HYPERPARAMS_DIR, SUPERVISED_AGENTS, check_agent_name
 from agents.rl.loading import load_agent
-from agents.rl.model_files import MODEL_FILE, trained_seeds
+from agents.rl.model_files import holds_model, trained_seeds
 from agents.rl.names import full_env_id
 from backlash_envs.registration import ENV_IDS, base_env_id
 
@@ -113,7 +113,7 @@ def load_pretrained(algo: str, env_id: str, seed: int = 0) -> Any:
     if algo in SUPERVISED_AGENTS:
         return load_supervised(algo, env_id, seed)
     folder = pretrained_folder(algo, env_id, seed)
-    if not (folder / MODEL_FILE).is_file():
+    if not holds_model(folder):
         raise FileNotFoundError(f"no shipped {algo} agent for {_task(env_id)} with seed {seed} ({folder}); shipped seeds: {seeds}")
     return load_agent(folder)
 

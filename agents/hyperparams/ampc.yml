@@ -1,0 +1,26 @@
+# ampc: nmpc's planner imitated by a network, DAgger on the learner's own states (agents.rl.imitation).
+#
+# rounds: DAgger rounds after the teacher's own round 0; episodes: training episodes of the
+# Randomized task gathered per round (2,000 labelled periods each); beta: the teacher's share of
+# the periods in the learner's rounds; hidden: the network's tanh layers; epochs: Adam's passes over
+# everything gathered, per round (warm-started from the last round's network). The round whose
+# network scores best on the validation list is shipped. Set once from pilots on Example 1 and
+# MotorArm on the validation list (seed 0); no out-of-distribution split was run to choose them.
+backlash_envs/Example1-v0:
+  rounds: 7
+  episodes: 32
+  beta: 0.5
+  hidden: [128, 128]
+  epochs: 10
+backlash_envs/RobotArm-v0:
+  rounds: 7
+  episodes: 32
+  beta: 0.5
+  hidden: [128, 128]
+  epochs: 10
+backlash_envs/MotorArm-v0:
+  rounds: 12
+  episodes: 32
+  beta: 0.5
+  hidden: [128, 128]
+  epochs: 10

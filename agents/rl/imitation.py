@@ -1,0 +1,460 @@
+"""``ampc``: an approximate MPC, learned by imitating ``nmpc`` with DAgger (Ross et al., AISTATS 2011).
+
+The learned policy is ``nmpc`` with its planner replaced by a network: the same estimator of the
+actuator's output ``u_hat`` (the nominal backlash followed through the commands given) and of the
+input disturbance ``d`` (offset-free), the same inverse of the nominal backlash from the planned
+output to the command ``v``; where ``nmpc`` solves its horizon's least squares each period, the
+network maps ``(x, y_r, y_r', ..., y_r^(n), u_hat, d)`` to the plan's first output ``u_d``. So it
+knows what ``nmpc`` knows, the nominal model, and no more; it is told the commands in flight
+through ``u_hat``, which a feed-forward agent on one observation cannot see.
+
+Training (:func:`train`): round 0 rolls ``nmpc`` out on the ``Randomized`` task and records, each
+period, the features and the planner's first output; each later round rolls the current network
+out (a share ``beta`` of the rows' periods left to the teacher), with ``nmpc`` shadowing it on the
+same states (its estimator fed the commands actually given), and adds those labels; the network is
+fitted again on everything gathered. Every round's network is scored on the validation list and
+the best one is kept, as the other agents' model selection does. No out-of-distribution split is
+used anywhere.
+
+A model folder holds ``network.npz`` (the weights, the features' and output's scaling) and
+``metadata.json``; :func:`load` makes the policy for any env of the task.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.rl.model_files import METADATA_FILE, NETWORK_FILE
+from baselines.nmpc import NMPC
+from baselines.policy import EnvFacts
+
+#: The family's name, wherever a policy is named.
+NAME = "ampc"
+
+
+def features(obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, n: int) -> np.ndarray:
+    """The network's inputs, ``(rows, 2 n + 5)``: the tracking errors ``x1 - y_r``, ``x2 - y_r'``, the
+    states, the reference's derivatives, the estimated output and the input disturbance.
+
+    :param obs: the observation's entries by name (floats or arrays over the rows).
+    :param x: the states, ``(n, rows)``.
+    :param u: the estimated actuator output, ``(rows,)``.
+    :param d: the input disturbance, ``(rows,)``.
+    :param n: the plant's order.
+    """
+    rows = x.shape[1]
+    reference = [np.broadcast_to(np.asarray(obs["yr"], dtype=np.float64), (rows,))] + [
+        np.broadcast_to(np.asarray(obs[f"yr_d{k}"], dtype=np.float64), (rows,)) for k in range(1, n + 1)
+    ]
+    errors = [x[0] - reference[0], x[1] - reference[1]] if n >= 2 else [x[0] - reference[0]]
+    return np.stack([*errors, *x, *reference, u, d], axis=1)
+
+
+class Network:
+    """A multilayer perceptron in NumPy, ``tanh`` between its layers: scaled inputs in, ``u_d - u_hat``
+    out (rescaled).
+
+    :param weights: per layer ``(inputs, outputs)``.
+    :param biases: per layer ``(outputs,)``.
+    :param mean: the features' mean.
+    :param scale: the features' standard deviation.
+    :param out_scale: the output's scale.
+    """
+
+    def __init__(self, weights: list[np.ndarray], biases: list[np.ndarray], mean: np.ndarray, scale: np.ndarray, out_scale: float) -> None:
+        self.weights = [np.asarray(w, dtype=np.float64) for w in weights]
+        self.biases = [np.asarray(b, dtype=np.float64) for b in biases]
+        self.mean, self.scale, self.out_scale = np.asarray(mean, dtype=np.float64), np.asarray(scale, dtype=np.float64), float(out_scale)
+
+    def __call__(self, inputs: np.ndarray) -> np.ndarray:
+        """The outputs ``(rows,)`` of the features ``(rows, F)``."""
+        h = (inputs - self.mean) / self.scale
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            h = h @ w + b
+            if i < last:
+                h = np.tanh(h)
+        return h[:, 0] * self.out_scale
+
+    def save(self, path: Path) -> None:
+        """Write the network to ``path`` (``.npz``)."""
+        arrays = {f"w{i}": w for i, w in enumerate(self.weights)} | {f"b{i}": b for i, b in enumerate(self.biases)}
+        np.savez(path, mean=self.mean, scale=self.scale, out_scale=np.array(self.out_scale), **arrays)
+
+    @classmethod
+    def read(cls, path: Path) -> Network:
+        """The network written to ``path`` by :meth:`save`."""
+        with np.load(path) as data:
+            layers = sum(1 for key in data.files if key.startswith("w"))
+            return cls(
+                [data[f"w{i}"] for i in range(layers)],
+                [data[f"b{i}"] for i in range(layers)],
+                data["mean"],
+                data["scale"],
+                float(data["out_scale"]),
+            )
+
+
+class ApproximateMPC(NMPC):
+    """``nmpc`` with its planner a network (module docstring): ``nmpc``'s constructor, and the network.
+
+    :param facts: the env's facts.
+    :param constants: ``nmpc``'s constants (its estimator gain and the inverse's deadband are used).
+    :param plant: the nominal plant.
+    :param backlash: the nominal backlash.
+    :param substeps: the env's RK4 steps per period.
+    :param x_limit: unused (the network was trained on plans that keep the states within it).
+    :param network: the planner.
+    """
+
+    def __init__(
+        self, facts: EnvFacts, constants: Any, plant: Any, backlash: Any, substeps: int = 1, x_limit: float = math.inf, *, network: Network
+    ) -> None:
+        self.network = network
+        super().__init__(facts, constants, plant, backlash, substeps, x_limit)
+
+    def initial_state(self) -> dict[str, list[float]]:
+        return {**super().initial_state(), "plan": [0.0]}
+
+    def planner(self, x_limit: float) -> Any:
+        return None
+
+    def planned(
+        self, obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, plan: np.ndarray, primed: np.ndarray, model: Any
+    ) -> np.ndarray:
+        first = u + self.network(features(obs, x, u, d, self.facts.n))
+        return np.clip(first, self.u_low, self.u_high)[None, :]
+
+
+class Shadowed(NMPC):
+    """``nmpc`` as DAgger's teacher: each period it plans, records ``(features, its first output)``
+    and then applies the learner's output on the rows not left to it (each row's period is the
+    teacher's with probability ``beta``), so that its estimator follows the commands actually given.
+
+    :param learner: the current network, or ``None`` (the teacher acts everywhere).
+    :param beta: the share of periods the teacher acts in.
+    :param rng: the generator of the mixture's draws.
+    """
+
+    def __init__(self, *args: Any, learner: Network | None, beta: float, rng: np.random.Generator, **kwargs: Any) -> None:
+        self.learner, self.beta, self.rng = learner, beta, rng
+        self.inputs: list[np.ndarray] = []
+        self.labels: list[np.ndarray] = []
+        super().__init__(*args, **kwargs)
+
+    def planned(
+        self, obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, plan: np.ndarray, primed: np.ndarray, model: Any
+    ) -> np.ndarray:
+        plan = super().planned(obs, x, u, d, plan, primed, model)
+        inputs = features(obs, x, u, d, self.facts.n)
+        self.inputs.append(inputs.astype(np.float32))
+        self.labels.append((plan[0] - u).astype(np.float32))
+        if self.learner is not None:
+            mine = np.clip(u + self.learner(inputs), self.u_low, self.u_high)
+            plan = plan.copy()
+            plan[0] = np.where(self.rng.random(x.shape[1]) < self.beta, plan[0], mine)
+        return plan
+
+
+def make(env: Any, network: Network) -> ApproximateMPC:
+    """The learned policy for ``env`` (any env of the network's task: single, batched, SB3 ``VecEnv``).
+
+    :param env: the env it will act on.
+    :param network: the trained planner.
+    """
+    from baselines.factory import _single_env, nominal_model, preset_constants
+    from baselines.presets import mpc_at_period
+
+    facts = EnvFacts.of(env)
+    constants = mpc_at_period(preset_constants("nmpc", facts.task), facts.dt, set())
+    policy = ApproximateMPC(facts, constants, *nominal_model(env), x_limit=float(_single_env(env).x_limit), network=network)
+    policy.follow_episodes(env)
+    return policy
+
+
+class LoadedApproximateMPC:
+    """A trained ``ampc`` as :func:`agents.load_pretrained` gives it: built for each env it meets (the
+    policy of :func:`make` on the env's batch size), with SB3's ``predict``.
+
+    :param network: the planner.
+    :param task: the task's base id.
+    :param metadata: the run's metadata.
+    """
+
+    def __init__(self, network: Network, task: str, metadata: dict[str, Any]) -> None:
+        self.network, self.task, self.metadata = network, task, metadata
+        self._policies: dict[int, ApproximateMPC] = {}
+
+    def for_env(self, env: Any) -> ApproximateMPC:
+        """The policy for ``env``."""
+        return make(env, self.network)
+
+    def _policy(self, rows: int) -> ApproximateMPC:
+        if rows not in self._policies:
+            import gymnasium as gym
+
+            env = gym.make(self.task) if rows == 0 else gym.make_vec(self.task, num_envs=rows, vectorization_mode="vector_entry_point")
+            policy = make(env, self.network)
+            policy.follow_episodes(None)
+            self._policies[rows] = policy
+        return self._policies[rows]
+
+    def reset(self) -> None:
+        """Start every row afresh."""
+        for policy in self._policies.values():
+            policy.reset()
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        """The command for an observation ``(obs_dim,)`` or a batch ``(N, obs_dim)`` of the task's env."""
+        obs = np.asarray(observation)
+        return self._policy(0 if obs.ndim == 1 else obs.shape[0]).predict(obs, episode_start=episode_start)
+
+
+def load(folder: str | Path) -> LoadedApproximateMPC:
+    """The ``ampc`` model folder ``folder`` (written by :func:`train`).
+
+    :param folder: the folder.
+    :raises FileNotFoundError: if it holds no network.
+    """
+    folder = Path(folder)
+    if not (folder / NETWORK_FILE).is_file():
+        raise FileNotFoundError(f"{folder} holds no {NETWORK_FILE}: not an ampc model folder (written by backlash train --algo ampc)")
+    metadata = json.loads((folder / METADATA_FILE).read_text())
+    return LoadedApproximateMPC(Network.read(folder / NETWORK_FILE), metadata["task"], metadata)
+
+
+def fit(inputs: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None = None) -> Network:
+    """A network fitted to ``labels`` by Adam on the mean squared error (torch, then NumPy weights).
+
+    :param inputs: the features, ``(samples, F)``.
+    :param labels: ``u_d - u_hat``, ``(samples,)``.
+    :param seed: torch's seed.
+    :param hidden: the hidden layers' widths.
+    :param epochs: passes over the data.
+    :param start: the weights to start from (the last round's), or ``None``.
+    """
+    import torch
+
+    from agents.rl.agent_policy import one_torch_thread
+
+    with one_torch_thread():
+        return _fit(torch, inputs, labels, seed, hidden, epochs, start)
+
+
+def _fit(torch: Any, inputs: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None) -> Network:
+    torch.manual_seed(seed)
+    mean, scale = (start.mean, start.scale) if start is not None else (inputs.mean(axis=0), inputs.std(axis=0) + 1e-6)
+    out_scale = start.out_scale if start is not None else float(labels.std() + 1e-9)
+    sizes = [inputs.shape[1], *hidden, 1]
+    layers: list[Any] = []
+    for i in range(len(sizes) - 1):
+        layers.append(torch.nn.Linear(sizes[i], sizes[i + 1], dtype=torch.float64))
+        if i < len(sizes) - 2:
+            layers.append(torch.nn.Tanh())
+    model = torch.nn.Sequential(*layers)
+    if start is not None:
+        with torch.no_grad():
+            for layer, w, b in zip(model[::2], start.weights, start.biases, strict=True):
+                layer.weight.copy_(torch.as_tensor(w.T))
+                layer.bias.copy_(torch.as_tensor(b))
+    x = torch.as_tensor((inputs - mean) / scale, dtype=torch.float64)
+    y = torch.as_tensor(labels / out_scale, dtype=torch.float64)
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+    schedule = torch.optim.lr_scheduler.CosineAnnealingLR(optimizer, T_max=epochs)
+    batch = 2048
+    generator = torch.Generator().manual_seed(seed)
+    for _ in range(epochs):
+        order = torch.randperm(len(x), generator=generator)
+        for k in range(0, len(x), batch):
+            index = order[k : k + batch]
+            loss = torch.mean((model(x[index])[:, 0] - y[index]) ** 2)
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+        schedule.step()
+    linear = list(model[::2])
+    return Network(
+        [layer.weight.detach().numpy().T.copy() for layer in linear], [layer.bias.detach().numpy().copy() for layer in linear], mean, scale, out_scale
+    )
+
+
+def gather(env_id: str, seeds: list[int], learner: Network | None, beta: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, float]:
+    """One round's data: ``nmpc`` shadowing the learner (or acting alone) on one episode per seed of
+    the ``Randomized`` task.
+
+    :param env_id: the task's base id.
+    :param seeds: reset seeds (training seeds, below ``2**31``).
+    :param learner: the current network, or ``None``.
+    :param beta: the teacher's share of the periods.
+    :param rng: the mixture's generator.
+    :return: features, labels, and the share of episodes that diverged.
+    """
+    import gymnasium as gym
+
+    from backlash_envs.rollout import run_batch
+    from baselines.factory import _single_env, nominal_model, preset_constants
+
+    envs = gym.make_vec(env_id.replace("-v0", "Randomized-v0"), num_envs=len(seeds), vectorization_mode="vector_entry_point")
+    facts = EnvFacts.of(envs)
+    teacher = Shadowed(
+        facts,
+        preset_constants("nmpc", facts.task),
+        *nominal_model(envs),
+        x_limit=float(_single_env(envs).x_limit),
+        learner=learner,
+        beta=beta,
+        rng=rng,
+    )
+    teacher.follow_episodes(envs)
+    trajectory, _ = run_batch(envs, teacher, seeds)
+    steps = trajectory["length"]
+    inputs, labels = np.stack(teacher.inputs), np.stack(teacher.labels)  # (T, rows, F), (T, rows)
+    alive = np.arange(len(inputs))[:, None] < (steps[None, :] - 1)  # the periods of each row's own episode
+    return inputs[alive], labels[alive], float(trajectory["diverged"].mean())
+
+
+#: The settings :func:`train` takes from ``agents/hyperparams/ampc.yml``, per task.
+SETTINGS = ("rounds", "episodes", "beta", "hidden", "epochs")
+
+
+def task_settings(env_id: str, path: str | Path | None = None) -> dict[str, Any]:
+    """The training settings of ``env_id``'s task from ``agents/hyperparams/ampc.yml`` (or ``path``).
+
+    :param env_id: a task's base or ``Randomized`` id.
+    :param path: a YAML file of one's own, of the same layout.
+    :raises ValueError: if the file does not set the task up, or names an unknown setting.
+    """
+    import yaml
+
+    from agents.rl.config import HYPERPARAMS_DIR
+    from backlash_envs.registration import base_env_id
+
+    source = Path(path) if path is not None else HYPERPARAMS_DIR / f"{NAME}.yml"
+    task = base_env_id(env_id)
+    settings = (yaml.safe_load(source.read_text()) or {}).get(task)
+    if settings is None:
+        raise ValueError(f"{source} sets no {NAME} up for {task}")
+    unknown = sorted(set(settings) - set(SETTINGS))
+    if unknown:
+        raise ValueError(f"{source}: unknown {NAME} settings {unknown} for {task}; valid: {list(SETTINGS)}")
+    return {**settings, "hidden": tuple(settings["hidden"])} if "hidden" in settings else dict(settings)
+
+
+def train_grid(
+    env_id: str, seeds: list[int], out: str | Path, hyperparams: str | Path | None = None, command: str | None = None
+) -> list[dict[str, Any]]:
+    """``backlash train --algo ampc``: one run per seed into ``out/seed<k>``; a seed whose folder holds
+    a network already is skipped.
+
+    :param env_id: a task's base or ``Randomized`` id.
+    :param seeds: the training seeds.
+    :param out: the grid's folder.
+    :param hyperparams: a settings file of one's own (default ``agents/hyperparams/ampc.yml``).
+    :param command: the command line, kept in each run's metadata.
+    :return: per seed ``seed``, ``out``, ``skipped`` and ``wall_time_s``.
+    """
+    from backlash_envs.suites import check_training_seed
+
+    settings = task_settings(env_id, hyperparams)
+    results = []
+    for seed in seeds:
+        check_training_seed(seed)
+    for seed in seeds:
+        folder = Path(out) / f"seed{seed}"
+        if (folder / NETWORK_FILE).is_file():
+            results.append({"seed": seed, "out": str(folder), "skipped": True, "wall_time_s": 0.0})
+            continue
+        begun = time.perf_counter()
+        train(env_id, seed, folder, **settings, command=command)
+        results.append({"seed": seed, "out": str(folder), "skipped": False, "wall_time_s": round(time.perf_counter() - begun, 1)})
+    return results
+
+
+def train(
+    env_id: str,
+    seed: int,
+    out: str | Path,
+    rounds: int = 4,
+    episodes: int = 64,
+    beta: float = 0.5,
+    hidden: tuple[int, ...] = (128, 128),
+    epochs: int = 30,
+    validation_count: int | None = None,
+    log: Any = print,
+    command: str | None = None,
+) -> dict[str, Any]:
+    """Train one ``ampc`` by DAgger (module docstring) and write its model folder to ``out``.
+
+    :param env_id: a task's base or ``Randomized`` id.
+    :param seed: the training seed (its episodes' reset seeds and the networks' initialisation).
+    :param out: the model folder.
+    :param rounds: DAgger rounds after the teacher's own (round 0).
+    :param episodes: episodes gathered per round.
+    :param beta: the teacher's share of the periods in the learner's rounds.
+    :param hidden: the hidden layers' widths.
+    :param epochs: passes over the data per round.
+    :param validation_count: validation scenarios per round (default: the whole list).
+    :param log: where each round's line goes.
+    :param command: the command line, kept in the metadata.
+    :return: the metadata written (the rounds' validation figures included).
+    """
+    from agents.rl.model_selection import score_policy
+    from backlash_envs.registration import base_env_id
+    from backlash_envs.suites import TRAINING_SEED_LIMIT, check_training_seed
+
+    task = base_env_id(env_id)
+    seed = check_training_seed(seed)
+    rng = np.random.default_rng([seed, 0x41AC])
+    out = Path(out)
+    partial = out.with_name(out.name + ".partial")
+    partial.mkdir(parents=True, exist_ok=True)
+    inputs, labels, network, curve, best = None, None, None, [], None
+    begun = time.perf_counter()
+    for round_ in range(rounds + 1):
+        seeds = [int(s) for s in rng.integers(0, TRAINING_SEED_LIMIT, size=episodes)]
+        clock = [time.perf_counter()]
+        new_inputs, new_labels, diverged = gather(task, seeds, network, 1.0 if network is None else beta, rng)
+        inputs = new_inputs if inputs is None else np.concatenate([inputs, new_inputs])
+        labels = new_labels if labels is None else np.concatenate([labels, new_labels])
+        clock.append(time.perf_counter())
+        network = fit(inputs.astype(np.float64), labels.astype(np.float64), seed * 100 + round_, hidden, epochs, start=network)
+        clock.append(time.perf_counter())
+        figures = score_policy(LoadedApproximateMPC(network, task, {}), task, validation_count)
+        clock.append(time.perf_counter())
+        gathering, fitting, scoring = np.diff(clock)
+        point = {"round": round_, "samples": len(labels), "gather_diverged": diverged, **figures, "seconds": clock[-1] - begun}
+        curve.append(point)
+        log(
+            f"ampc {task} seed {seed} round {round_}: {len(labels):,} samples, validation rmse_ss IQM {figures['rmse_ss_iqm']:.3g}, "
+            f"diverged {figures['diverged_rate']:.2f}; gather {gathering:.0f} s, fit {fitting:.0f} s, score {scoring:.0f} s"
+        )
+        if best is None or (figures["diverged_rate"], figures["rmse_ss_iqm"]) < (best[1]["diverged_rate"], best[1]["rmse_ss_iqm"]):
+            best = (network, figures, round_)
+    assert best is not None
+    best[0].save(partial / NETWORK_FILE)
+    metadata = {
+        "algo": NAME,
+        "task": task,
+        "env_id": env_id,
+        "seed": seed,
+        "teacher": "nmpc",
+        "command": command,
+        "wall_time_s": round(time.perf_counter() - begun, 1),
+        "settings": {"rounds": rounds, "episodes": episodes, "beta": beta, "hidden": list(hidden), "epochs": epochs},
+        "selected_round": best[2],
+        "validation": best[1],
+        "curve": curve,
+    }
+    (partial / METADATA_FILE).write_text(json.dumps(metadata, indent=1) + "\n")
+    if out.exists():
+        import shutil
+
+        shutil.rmtree(out)
+    partial.rename(out)  # the folder appears whole, or not at all
+    return metadata
