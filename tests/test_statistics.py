@@ -193,3 +193,64 @@ def test_integer_thresholds_give_a_float64_profile():
     profile = performance_profile([np.array([0.5, 1.5, 2.5])], [0, 1, 2, 3], resamples=20)
     assert profile["tau"].dtype == np.float64 and profile["tau"].tolist() == [0.0, 1.0, 2.0, 3.0]
     assert profile["share"].tolist() == [0.0, 1 / 3, 2 / 3, 1.0]
+
+
+def test_the_probability_of_improvement_counts_every_pair_as_rliable_does():
+    from backlash_envs.statistics import probability_of_improvement
+
+    # Pairs (x, y), lower is better: 1<2, 1<4, 2=2 (1/2), 2<4, 3>2, 3<4: 4.5 of 6.
+    assert probability_of_improvement([[1.0, 2.0, 3.0]], [[2.0, 4.0]])[0] == pytest.approx(0.75)
+    # Seeds pool: the same pairs split over two seeds of the policy and two of the reference.
+    assert probability_of_improvement([[1.0], [2.0, 3.0]], [[4.0], [2.0]])[0] == pytest.approx(0.75)
+    # Diverged (+inf) loses to any finite score and ties with itself.
+    assert probability_of_improvement([[np.inf, 1.0]], [[np.inf]])[0] == pytest.approx(0.75)
+    assert probability_of_improvement([[np.inf]], [[5.0]])[0] == 0.0
+    # It is rliable's: one minus the Mann-Whitney U of the policy over the pairs, and the two directions add to one.
+    rng = np.random.default_rng(3)
+    x, y = rng.lognormal(0.0, 1.0, 40), rng.lognormal(0.3, 1.0, 30)
+    u = stats.mannwhitneyu(x, y, alternative="two-sided").statistic
+    forward, low, high = probability_of_improvement([x], [y])
+    assert forward == pytest.approx(1.0 - u / (40 * 30)) and low < forward < high
+    assert forward + probability_of_improvement([y], [x])[0] == pytest.approx(1.0)
+
+
+def test_the_probability_of_improvement_interval_is_the_stratified_bootstrap():
+    from backlash_envs.statistics import probability_of_improvement
+
+    rng = np.random.default_rng(4)
+    mine, theirs = [rng.normal(0.0, 1.0, 15), rng.normal(0.5, 1.0, 10)], [rng.normal(1.0, 1.0, 12)]
+    _, low, high = probability_of_improvement(mine, theirs, resamples=400, seed=9)
+    # The same draws by hand: each seed of each group resampled within itself, in that order.
+    draws = np.random.default_rng(9)
+    picks = [sample[draws.integers(0, sample.size, (400, sample.size))] for sample in (*mine, *theirs)]
+    x, y = np.concatenate(picks[:2], axis=1), picks[2]
+    by_hand = np.array([np.mean(x[b][:, None] < y[b][None, :]) + 0.5 * np.mean(x[b][:, None] == y[b][None, :]) for b in range(400)])
+    assert (low, high) == pytest.approx((np.quantile(by_hand, 0.025), np.quantile(by_hand, 0.975)))
+    assert probability_of_improvement(mine, theirs, seed=9) == probability_of_improvement(mine, theirs, seed=9)
+
+
+def test_the_average_over_tasks_is_the_mean_of_each_tasks_probability():
+    from backlash_envs.statistics import average_probability_of_improvement, probability_of_improvement
+
+    tasks = [([[1.0, 2.0, 3.0]], [[2.0, 4.0]]), ([[5.0]], [[1.0, 6.0]])]  # 0.75 and 0.5
+    point, low, high = average_probability_of_improvement(tasks)
+    assert point == pytest.approx(0.625) and low <= point <= high
+    assert point == pytest.approx(np.mean([probability_of_improvement(*task)[0] for task in tasks]))
+    with pytest.raises(ValueError, match="at least one task"):
+        average_probability_of_improvement([])
+    with pytest.raises(ValueError, match="scores in both groups"):
+        average_probability_of_improvement([([[1.0]], [[]])])
+
+
+def test_the_normalised_profile_divides_by_the_references_iqm():
+    from backlash_envs.statistics import normalized, normalized_profile
+
+    reference = [np.array([1.0, 2.0, 3.0, 4.0])]  # IQM 2.5
+    mine = [np.array([1.25, 2.5, 5.0, np.inf])]
+    assert [list(sample) for sample in normalized(mine, reference)] == [[0.5, 1.0, 2.0, np.inf]]
+    profile = normalized_profile(mine, reference, [0.5, 1.0, 1.5, 100.0], resamples=50)
+    np.testing.assert_array_equal(profile["share"], [0.25, 0.5, 0.5, 0.75])  # a diverged episode never reaches any tau
+    with pytest.raises(ValueError, match="reference's IQM must be positive and finite"):
+        normalized(mine, [np.array([0.0, 0.0, 0.0, 0.0])])
+    with pytest.raises(ValueError, match="positive and finite"):
+        normalized(mine, [np.full(4, np.inf)])

@@ -5,7 +5,8 @@
 # the periods in the learner's rounds; hidden: the network's tanh layers; epochs: Adam's passes over
 # everything gathered, per round (warm-started from the last round's network). The round whose
 # network scores best on the validation list is shipped. Set once from pilots on Example 1 and
-# MotorArm on the validation list (seed 0); no out-of-distribution split was run to choose them.
+# MotorArm on the validation list (seed 0); no out-of-distribution split was run to choose them. MotorArm
+# gets more rounds: its validation IQM still fell by a quarter a round at round 7 (2.2e-4).
 backlash_envs/Example1-v0:
   rounds: 7
   episodes: 32
@@ -19,7 +20,7 @@ backlash_envs/RobotArm-v0:
   hidden: [128, 128]
   epochs: 10
 backlash_envs/MotorArm-v0:
-  rounds: 12
+  rounds: 15
   episodes: 32
   beta: 0.5
   hidden: [128, 128]

@@ -38,39 +38,67 @@ from baselines.policy import EnvFacts
 NAME = "ampc"
 
 
-def features(obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, n: int) -> np.ndarray:
-    """The network's inputs, ``(rows, 2 n + 5)``: the tracking errors ``x1 - y_r``, ``x2 - y_r'``, the
-    states, the reference's derivatives, the estimated output and the input disturbance.
+#: What the network reads: ``estimates`` (the default: the estimated output and input disturbance)
+#: or ``observation`` (``v_prev`` instead, the observation alone; an ablation).
+INPUTS = ("estimates", "observation")
+#: What it gives: ``plan`` (the default: the planned output, through nmpc's inverse) or ``command``
+#: (``v`` itself, as an agent on one observation gives it; an ablation).
+OUTPUTS = ("plan", "command")
+
+
+def features(obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, n: int, inputs: str = "estimates") -> np.ndarray:
+    """The network's inputs, ``(rows, F)``: the tracking errors ``x1 - y_r`` (and ``x2 - y_r'`` for
+    ``n >= 2``), the states, the reference's derivatives, then the estimated output and the input
+    disturbance (``inputs="estimates"``: ``F = 2 n + 5``) or the last command ``v_prev``
+    (``"observation"``: ``F = 2 n + 4``).
 
     :param obs: the observation's entries by name (floats or arrays over the rows).
     :param x: the states, ``(n, rows)``.
     :param u: the estimated actuator output, ``(rows,)``.
     :param d: the input disturbance, ``(rows,)``.
     :param n: the plant's order.
+    :param inputs: one of :data:`INPUTS`.
     """
     rows = x.shape[1]
-    reference = [np.broadcast_to(np.asarray(obs["yr"], dtype=np.float64), (rows,))] + [
-        np.broadcast_to(np.asarray(obs[f"yr_d{k}"], dtype=np.float64), (rows,)) for k in range(1, n + 1)
-    ]
+
+    def entry(name: str) -> np.ndarray:
+        return np.broadcast_to(np.asarray(obs[name], dtype=np.float64), (rows,))
+
+    reference = [entry("yr")] + [entry(f"yr_d{k}") for k in range(1, n + 1)]
     errors = [x[0] - reference[0], x[1] - reference[1]] if n >= 2 else [x[0] - reference[0]]
-    return np.stack([*errors, *x, *reference, u, d], axis=1)
+    tail = [u, d] if inputs == "estimates" else [entry("v_prev")]
+    return np.stack([*errors, *x, *reference, *tail], axis=1)
 
 
 class Network:
     """A multilayer perceptron in NumPy, ``tanh`` between its layers: scaled inputs in, ``u_d - u_hat``
-    out (rescaled).
+    (or ``v``, with ``output="command"``) out, rescaled.
 
     :param weights: per layer ``(inputs, outputs)``.
     :param biases: per layer ``(outputs,)``.
     :param mean: the features' mean.
     :param scale: the features' standard deviation.
     :param out_scale: the output's scale.
+    :param inputs: what it reads (:data:`INPUTS`).
+    :param output: what it gives (:data:`OUTPUTS`).
+    :param dt: the control period it was trained at, s.
     """
 
-    def __init__(self, weights: list[np.ndarray], biases: list[np.ndarray], mean: np.ndarray, scale: np.ndarray, out_scale: float) -> None:
+    def __init__(
+        self,
+        weights: list[np.ndarray],
+        biases: list[np.ndarray],
+        mean: np.ndarray,
+        scale: np.ndarray,
+        out_scale: float,
+        inputs: str = "estimates",
+        output: str = "plan",
+        dt: float = 0.01,
+    ) -> None:
         self.weights = [np.asarray(w, dtype=np.float64) for w in weights]
         self.biases = [np.asarray(b, dtype=np.float64) for b in biases]
         self.mean, self.scale, self.out_scale = np.asarray(mean, dtype=np.float64), np.asarray(scale, dtype=np.float64), float(out_scale)
+        self.inputs, self.output, self.dt = inputs, output, float(dt)
 
     def __call__(self, inputs: np.ndarray) -> np.ndarray:
         """The outputs ``(rows,)`` of the features ``(rows, F)``."""
@@ -85,7 +113,8 @@ class Network:
     def save(self, path: Path) -> None:
         """Write the network to ``path`` (``.npz``)."""
         arrays = {f"w{i}": w for i, w in enumerate(self.weights)} | {f"b{i}": b for i, b in enumerate(self.biases)}
-        np.savez(path, mean=self.mean, scale=self.scale, out_scale=np.array(self.out_scale), **arrays)
+        kinds = {"inputs": np.array(self.inputs), "output": np.array(self.output), "dt": np.array(self.dt)}
+        np.savez(path, mean=self.mean, scale=self.scale, out_scale=np.array(self.out_scale), **kinds, **arrays)
 
     @classmethod
     def read(cls, path: Path) -> Network:
@@ -98,6 +127,9 @@ class Network:
                 data["mean"],
                 data["scale"],
                 float(data["out_scale"]),
+                str(data["inputs"]),
+                str(data["output"]),
+                float(data["dt"]),
             )
 
 
@@ -117,7 +149,11 @@ class ApproximateMPC(NMPC):
         self, facts: EnvFacts, constants: Any, plant: Any, backlash: Any, substeps: int = 1, x_limit: float = math.inf, *, network: Network
     ) -> None:
         self.network = network
+        self._command = np.zeros(0)
         super().__init__(facts, constants, plant, backlash, substeps, x_limit)
+
+    def required_entries(self) -> list[str]:
+        return super().required_entries() + (["v_prev"] if self.network.inputs == "observation" else [])
 
     def initial_state(self) -> dict[str, list[float]]:
         return {**super().initial_state(), "plan": [0.0]}
@@ -128,38 +164,88 @@ class ApproximateMPC(NMPC):
     def planned(
         self, obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, plan: np.ndarray, primed: np.ndarray, model: Any
     ) -> np.ndarray:
-        first = u + self.network(features(obs, x, u, d, self.facts.n))
-        return np.clip(first, self.u_low, self.u_high)[None, :]
+        out = self.network(features(obs, x, u, d, self.facts.n, self.network.inputs))
+        if self.network.output == "command":
+            self._command = out
+            return u[None, :]
+        return np.clip(u + out, self.u_low, self.u_high)[None, :]
+
+    def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+        if self.network.output == "command":
+            return np.clip(self._command, -self.facts.v_max, self.facts.v_max)
+        return super().invert(u_d, u, v_prev)
 
 
 class Shadowed(NMPC):
-    """``nmpc`` as DAgger's teacher: each period it plans, records ``(features, its first output)``
-    and then applies the learner's output on the rows not left to it (each row's period is the
-    teacher's with probability ``beta``), so that its estimator follows the commands actually given.
+    """``nmpc`` as DAgger's teacher: each period it plans, records ``(features, its label)`` (its first
+    planned output less ``u_hat``, or its command ``v`` with ``output="command"``) and then applies the
+    learner's output on the rows not left to it (each row's period is the teacher's with probability
+    ``beta``), so that its estimator follows the commands actually given.
 
     :param learner: the current network, or ``None`` (the teacher acts everywhere).
     :param beta: the share of periods the teacher acts in.
     :param rng: the generator of the mixture's draws.
+    :param inputs: what the network reads (:data:`INPUTS`).
+    :param output: what it gives (:data:`OUTPUTS`).
     """
 
-    def __init__(self, *args: Any, learner: Network | None, beta: float, rng: np.random.Generator, **kwargs: Any) -> None:
-        self.learner, self.beta, self.rng = learner, beta, rng
+    def __init__(
+        self,
+        *args: Any,
+        learner: Network | None,
+        beta: float,
+        rng: np.random.Generator,
+        inputs: str = "estimates",
+        output: str = "plan",
+        **kwargs: Any,
+    ) -> None:
+        self.learner, self.beta, self.rng, self.kind = learner, beta, rng, (inputs, output)
         self.inputs: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
+        # This period's teacher output, the rows it acts in, and the learner's outputs (``None`` without one).
+        self._first, self._teacher, self._mine = np.zeros(0), np.zeros(0, dtype=bool), None
         super().__init__(*args, **kwargs)
+
+    def required_entries(self) -> list[str]:
+        return super().required_entries() + (["v_prev"] if self.kind[0] == "observation" else [])
 
     def planned(
         self, obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, plan: np.ndarray, primed: np.ndarray, model: Any
     ) -> np.ndarray:
-        plan = super().planned(obs, x, u, d, plan, primed, model)
-        inputs = features(obs, x, u, d, self.facts.n)
+        try:
+            plan = super().planned(obs, x, u, d, plan, primed, model)
+        except np.linalg.LinAlgError:  # a singular step somewhere in the batch: row by row, no label where it fails
+            plan = np.column_stack([self._row_plan(obs, x, u, d, plan, primed, model, i) for i in range(x.shape[1])])
+        inputs = features(obs, x, u, d, self.facts.n, self.kind[0])
         self.inputs.append(inputs.astype(np.float32))
-        self.labels.append((plan[0] - u).astype(np.float32))
-        if self.learner is not None:
-            mine = np.clip(u + self.learner(inputs), self.u_low, self.u_high)
-            plan = plan.copy()
-            plan[0] = np.where(self.rng.random(x.shape[1]) < self.beta, plan[0], mine)
-        return plan
+        self._first = plan[0].copy()
+        self._teacher = np.ones(x.shape[1], dtype=bool) if self.learner is None else (self.rng.random(x.shape[1]) < self.beta) & np.isfinite(plan[0])
+        self._mine: np.ndarray | None = None if self.learner is None else self.learner(inputs)
+        if self.kind[1] == "plan":
+            self.labels.append((plan[0] - u).astype(np.float32))
+            if self._mine is not None:
+                plan = plan.copy()
+                plan[0] = np.where(self._teacher, plan[0], np.clip(u + self._mine, self.u_low, self.u_high))
+        return np.where(np.isfinite(plan), plan, u)
+
+    def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+        v = super().invert(u_d, u, v_prev)
+        if self.kind[1] == "command":  # the teacher's command is the label; the learner's is applied where it acts
+            self.labels.append(np.where(np.isfinite(self._first), v, np.nan).astype(np.float32))
+            if self._mine is not None:
+                v = np.where(self._teacher, v, np.clip(self._mine, -self.facts.v_max, self.facts.v_max))
+        return v
+
+    def _row_plan(
+        self, obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, plan: np.ndarray, primed: np.ndarray, model: Any, i: int
+    ) -> np.ndarray:
+        # Row ``i``'s plan alone, or the shifted last plan with a first output of NaN (no label) where its step is singular.
+        row = slice(i, i + 1)
+        entries = {name: np.atleast_1d(value)[row] if np.ndim(value) else value for name, value in obs.items()}
+        try:
+            return super().planned(entries, x[:, row], u[row], d[row], plan[:, row], primed[row], tuple(m[:, row] for m in model))[:, 0]
+        except np.linalg.LinAlgError:
+            return np.concatenate([[np.nan], plan[2:, i], plan[-1:, i]])
 
 
 def make(env: Any, network: Network) -> ApproximateMPC:
@@ -172,6 +258,8 @@ def make(env: Any, network: Network) -> ApproximateMPC:
     from baselines.presets import mpc_at_period
 
     facts = EnvFacts.of(env)
+    if not math.isclose(facts.dt, network.dt, rel_tol=1e-9):
+        raise ValueError(f"dt: this ampc network was trained at dt = {network.dt} s and acts only at that period, got an env of dt = {facts.dt}")
     constants = mpc_at_period(preset_constants("nmpc", facts.task), facts.dt, set())
     policy = ApproximateMPC(facts, constants, *nominal_model(env), x_limit=float(_single_env(env).x_limit), network=network)
     policy.follow_episodes(env)
@@ -229,25 +317,28 @@ def load(folder: str | Path) -> LoadedApproximateMPC:
     return LoadedApproximateMPC(Network.read(folder / NETWORK_FILE), metadata["task"], metadata)
 
 
-def fit(inputs: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None = None) -> Network:
+def fit(data: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None = None, **kinds: Any) -> Network:
     """A network fitted to ``labels`` by Adam on the mean squared error (torch, then NumPy weights).
 
-    :param inputs: the features, ``(samples, F)``.
-    :param labels: ``u_d - u_hat``, ``(samples,)``.
+    :param data: the features, ``(samples, F)``.
+    :param labels: ``u_d - u_hat`` (or ``v``), ``(samples,)``.
     :param seed: torch's seed.
     :param hidden: the hidden layers' widths.
     :param epochs: passes over the data.
     :param start: the weights to start from (the last round's), or ``None``.
+    :param kinds: :class:`Network`'s ``inputs``, ``output`` and ``dt``.
     """
     import torch
 
     from agents.rl.agent_policy import one_torch_thread
 
     with one_torch_thread():
-        return _fit(torch, inputs, labels, seed, hidden, epochs, start)
+        return _fit(torch, data, labels, seed, hidden, epochs, start, kinds)
 
 
-def _fit(torch: Any, inputs: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None) -> Network:
+def _fit(
+    torch: Any, inputs: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None, kinds: dict[str, Any]
+) -> Network:
     torch.manual_seed(seed)
     mean, scale = (start.mean, start.scale) if start is not None else (inputs.mean(axis=0), inputs.std(axis=0) + 1e-6)
     out_scale = start.out_scale if start is not None else float(labels.std() + 1e-9)
@@ -279,12 +370,13 @@ def _fit(torch: Any, inputs: np.ndarray, labels: np.ndarray, seed: int, hidden: 
             optimizer.step()
         schedule.step()
     linear = list(model[::2])
-    return Network(
-        [layer.weight.detach().numpy().T.copy() for layer in linear], [layer.bias.detach().numpy().copy() for layer in linear], mean, scale, out_scale
-    )
+    weights = [layer.weight.detach().numpy().T.copy() for layer in linear]
+    return Network(weights, [layer.bias.detach().numpy().copy() for layer in linear], mean, scale, out_scale, **kinds)
 
 
-def gather(env_id: str, seeds: list[int], learner: Network | None, beta: float, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, float]:
+def gather(
+    env_id: str, seeds: list[int], learner: Network | None, beta: float, rng: np.random.Generator, inputs: str = "estimates", output: str = "plan"
+) -> tuple[np.ndarray, np.ndarray, float]:
     """One round's data: ``nmpc`` shadowing the learner (or acting alone) on one episode per seed of
     the ``Randomized`` task.
 
@@ -293,6 +385,8 @@ def gather(env_id: str, seeds: list[int], learner: Network | None, beta: float, 
     :param learner: the current network, or ``None``.
     :param beta: the teacher's share of the periods.
     :param rng: the mixture's generator.
+    :param inputs: what the network reads (:data:`INPUTS`).
+    :param output: what it gives (:data:`OUTPUTS`).
     :return: features, labels, and the share of episodes that diverged.
     """
     import gymnasium as gym
@@ -310,17 +404,38 @@ def gather(env_id: str, seeds: list[int], learner: Network | None, beta: float, 
         learner=learner,
         beta=beta,
         rng=rng,
+        inputs=inputs,
+        output=output,
     )
     teacher.follow_episodes(envs)
     trajectory, _ = run_batch(envs, teacher, seeds)
     steps = trajectory["length"]
     inputs, labels = np.stack(teacher.inputs), np.stack(teacher.labels)  # (T, rows, F), (T, rows)
     alive = np.arange(len(inputs))[:, None] < (steps[None, :] - 1)  # the periods of each row's own episode
+    alive &= np.isfinite(labels)  # a period whose plan failed has no label
     return inputs[alive], labels[alive], float(trajectory["diverged"].mean())
 
 
 #: The settings :func:`train` takes from ``agents/hyperparams/ampc.yml``, per task.
-SETTINGS = ("rounds", "episodes", "beta", "hidden", "epochs")
+SETTINGS = ("rounds", "episodes", "beta", "hidden", "epochs", "inputs", "output")
+
+
+def check_settings(rounds: int, episodes: int, beta: float, hidden: tuple[int, ...], epochs: int, inputs: str, output: str) -> None:
+    """Refuse a training setting out of its range, in one line that names it.
+
+    :raises ValueError: naming the setting and its range.
+    """
+    for name, value, low in (("rounds", rounds, 0), ("episodes", episodes, 1), ("epochs", epochs, 1)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    if isinstance(beta, bool) or not isinstance(beta, (int, float)) or not 0.0 <= beta <= 1.0:
+        raise ValueError(f"beta must be a number in [0, 1] (the teacher's share of the periods), got {beta!r}")
+    if not hidden or any(isinstance(width, bool) or not isinstance(width, (int, np.integer)) or width < 1 for width in hidden):
+        raise ValueError(f"hidden must list one or more layer widths, each an integer >= 1, got {list(hidden)!r}")
+    if inputs not in INPUTS:
+        raise ValueError(f"inputs must be one of {', '.join(INPUTS)}, got {inputs!r}")
+    if output not in OUTPUTS:
+        raise ValueError(f"output must be one of {', '.join(OUTPUTS)}, got {output!r}")
 
 
 def task_settings(env_id: str, path: str | Path | None = None) -> dict[str, Any]:
@@ -343,7 +458,7 @@ def task_settings(env_id: str, path: str | Path | None = None) -> dict[str, Any]
     unknown = sorted(set(settings) - set(SETTINGS))
     if unknown:
         raise ValueError(f"{source}: unknown {NAME} settings {unknown} for {task}; valid: {list(SETTINGS)}")
-    return {**settings, "hidden": tuple(settings["hidden"])} if "hidden" in settings else dict(settings)
+    return {**settings, "hidden": tuple(settings["hidden"])} if isinstance(settings.get("hidden"), list) else dict(settings)
 
 
 def train_grid(
@@ -388,6 +503,8 @@ def train(
     validation_count: int | None = None,
     log: Any = print,
     command: str | None = None,
+    inputs: str = "estimates",
+    output: str = "plan",
 ) -> dict[str, Any]:
     """Train one ``ampc`` by DAgger (module docstring) and write its model folder to ``out``.
 
@@ -402,28 +519,37 @@ def train(
     :param validation_count: validation scenarios per round (default: the whole list).
     :param log: where each round's line goes.
     :param command: the command line, kept in the metadata.
+    :param inputs: what the network reads (:data:`INPUTS`; ``observation``: an ablation).
+    :param output: what it gives (:data:`OUTPUTS`; ``command``: an ablation).
     :return: the metadata written (the rounds' validation figures included).
+    :raises ValueError: on a setting out of its range.
     """
+    import gymnasium as gym
+
     from agents.rl.model_selection import score_policy
     from backlash_envs.registration import base_env_id
     from backlash_envs.suites import TRAINING_SEED_LIMIT, check_training_seed
 
     task = base_env_id(env_id)
     seed = check_training_seed(seed)
+    check_settings(rounds, episodes, beta, hidden, epochs, inputs, output)
+    dt = float(gym.make(task).unwrapped.dt)
     rng = np.random.default_rng([seed, 0x41AC])
     out = Path(out)
     partial = out.with_name(out.name + ".partial")
     partial.mkdir(parents=True, exist_ok=True)
-    inputs, labels, network, curve, best = None, None, None, [], None
+    data, labels, network, curve, best = None, None, None, [], None
     begun = time.perf_counter()
     for round_ in range(rounds + 1):
         seeds = [int(s) for s in rng.integers(0, TRAINING_SEED_LIMIT, size=episodes)]
         clock = [time.perf_counter()]
-        new_inputs, new_labels, diverged = gather(task, seeds, network, 1.0 if network is None else beta, rng)
-        inputs = new_inputs if inputs is None else np.concatenate([inputs, new_inputs])
+        new_inputs, new_labels, diverged = gather(task, seeds, network, 1.0 if network is None else beta, rng, inputs, output)
+        data = new_inputs if data is None else np.concatenate([data, new_inputs])
         labels = new_labels if labels is None else np.concatenate([labels, new_labels])
         clock.append(time.perf_counter())
-        network = fit(inputs.astype(np.float64), labels.astype(np.float64), seed * 100 + round_, hidden, epochs, start=network)
+        network = fit(
+            data.astype(np.float64), labels.astype(np.float64), seed * 100 + round_, hidden, epochs, network, inputs=inputs, output=output, dt=dt
+        )
         clock.append(time.perf_counter())
         figures = score_policy(LoadedApproximateMPC(network, task, {}), task, validation_count)
         clock.append(time.perf_counter())
@@ -446,7 +572,15 @@ def train(
         "teacher": "nmpc",
         "command": command,
         "wall_time_s": round(time.perf_counter() - begun, 1),
-        "settings": {"rounds": rounds, "episodes": episodes, "beta": beta, "hidden": list(hidden), "epochs": epochs},
+        "settings": {
+            "rounds": rounds,
+            "episodes": episodes,
+            "beta": beta,
+            "hidden": list(hidden),
+            "epochs": epochs,
+            "inputs": inputs,
+            "output": output,
+        },
         "selected_round": best[2],
         "validation": best[1],
         "curve": curve,

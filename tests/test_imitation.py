@@ -1,0 +1,214 @@
+"""``ampc`` (agents.rl.imitation): nmpc's estimator and inverse with a learned planner, DAgger's teacher,
+training, the model folder and its loading, and the command line's refusals."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import backlash_envs  # noqa: F401
+from agents.rl import imitation
+from agents.rl.imitation import Network, Shadowed, features
+from backlash_envs.rollout import run_batch
+from backlash_envs.suites import make_suite
+from baselines import make_policy
+from baselines.factory import _single_env, nominal_model, preset_constants
+from baselines.policy import EnvFacts
+
+pytest.importorskip("casadi")
+
+EXAMPLE = "backlash_envs/Example1-v0"
+MOTOR = "backlash_envs/MotorArm-v0"
+
+
+def small_network(width: int, seed: int = 0, gain: float = 0.3) -> Network:
+    rng = np.random.default_rng(seed)
+    return Network(
+        [rng.normal(0.0, 0.3, (width, 16)), rng.normal(0.0, 0.3, (16, 1))],
+        [rng.normal(0.0, 0.1, 16), np.zeros(1)],
+        np.zeros(width),
+        np.ones(width),
+        gain,
+    )
+
+
+def batch(env_id: str, count: int = 4) -> tuple[object, list[int]]:
+    suite = make_suite("validation", count)
+    return gym.make_vec(env_id, num_envs=count, vectorization_mode="vector_entry_point", **suite.env_kwargs), list(suite.seeds)
+
+
+def teacher(envs, learner, beta, seed=0, **kinds) -> Shadowed:
+    facts = EnvFacts.of(envs)
+    policy = Shadowed(
+        facts,
+        preset_constants("nmpc", facts.task),
+        *nominal_model(envs),
+        x_limit=float(_single_env(envs).x_limit),
+        learner=learner,
+        beta=beta,
+        rng=np.random.default_rng(seed),
+        **kinds,
+    )
+    policy.follow_episodes(envs)
+    return policy
+
+
+def test_the_features_are_the_errors_states_reference_and_estimates():
+    obs = {"yr": 0.5, "yr_d1": 1.0, "yr_d2": -0.5, "yr_d3": 0.25}
+    x = np.array([[0.4], [1.5], [2.0]])
+    row = features(obs, x, np.array([3.0]), np.array([-1.0]), 3)
+    assert row.shape == (1, 11)
+    np.testing.assert_allclose(row[0], [-0.1, 0.5, 0.4, 1.5, 2.0, 0.5, 1.0, -0.5, 0.25, 3.0, -1.0])
+    assert features({"yr": 0.0, "yr_d1": 0.0}, np.zeros((1, 5)), np.zeros(5), np.zeros(5), 1).shape == (5, 6)
+
+
+def test_a_network_reads_back_what_it_saved(tmp_path):
+    network = small_network(7, gain=2.5)
+    network.save(tmp_path / "n.npz")
+    again = Network.read(tmp_path / "n.npz")
+    inputs = np.random.default_rng(1).normal(size=(9, 7))
+    np.testing.assert_array_equal(again(inputs), network(inputs))
+    # tanh between the layers, none after the last; the output scaled.
+    hidden = np.tanh(inputs @ network.weights[0] + network.biases[0])
+    np.testing.assert_allclose(network(inputs), 2.5 * (hidden @ network.weights[1] + network.biases[1])[:, 0])
+
+
+def test_the_learned_policy_is_nmpcs_inverse_of_the_estimate_plus_the_network():
+    env = gym.make(EXAMPLE)
+    network = small_network(9)
+    policy = imitation.make(env, network)
+    obs, _ = env.reset(seed=3)
+    names = env.unwrapped.obs_names
+    b = env.unwrapped.nominal_backlash
+    entries = {name: float(obs[names.index(name)]) for name in names}
+    x = np.array([[entries["x1"]], [entries["x2"]]])
+    u_d = float(np.clip(network(features(entries, x, np.zeros(1), np.zeros(1), 2))[0], policy.u_low, policy.u_high))
+    expected = u_d / b.m_r + b.b_r if u_d > 0.0 else u_d / b.m_l + b.b_l  # from u_hat = 0 at rest
+    action, _ = policy.predict(obs)
+    assert action.dtype == np.float32 and action[0] == np.float32(np.clip(expected, -50.0, 50.0))
+    assert policy.adaptive_state()["u"][0] == pytest.approx(min(max(0.0, b.m_r * (action[0] - b.b_r)), b.m_l * (action[0] - b.b_l)), rel=1e-6)
+
+
+def test_the_teacher_shadows_the_learner_without_changing_its_states():
+    # beta = 0: the learner acts everywhere, the teacher only labels; the trajectory is the learner's alone.
+    network = small_network(9)
+    envs, seeds = batch(EXAMPLE)
+    alone, _ = run_batch(envs, imitation.make(envs, network), seeds)
+    shadowed = teacher(envs, network, 0.0)
+    together, _ = run_batch(envs, shadowed, seeds)
+    np.testing.assert_array_equal(together["v"], alone["v"])
+    np.testing.assert_array_equal(together["e"], alone["e"])
+    # Each label is nmpc's first planned output at that state, less the estimate: not the learner's.
+    learned = np.stack([np.asarray(row) for row in shadowed.labels[:5]])
+    assert np.abs(learned).max() > 0.0 and len(shadowed.inputs) == len(shadowed.labels)
+
+
+def test_a_teacher_left_every_period_is_nmpc_itself():
+    envs, seeds = batch(EXAMPLE, 3)
+    reference, _ = run_batch(envs, make_policy("nmpc", envs), seeds)
+    mixed, _ = run_batch(envs, teacher(envs, small_network(9), 1.0), seeds)
+    np.testing.assert_array_equal(mixed["v"], reference["v"])
+
+
+def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypatch):
+    out = tmp_path / "ampc" / "seed3"
+    lines: list[str] = []
+    metadata = imitation.train(EXAMPLE, 3, out, rounds=1, episodes=2, hidden=(8,), epochs=1, validation_count=2, log=lines.append)
+    assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "network.npz"]
+    assert not (tmp_path / "ampc" / "seed3.partial").exists()
+    assert len(lines) == 2 and "round 1: 8,000 samples" in lines[1]
+    written = json.loads((out / "metadata.json").read_text())
+    assert written["selected_round"] in (0, 1) and [point["samples"] for point in written["curve"]] == [4000, 8000]
+    assert written == json.loads(json.dumps(metadata))
+    from agents.rl.loading import load_agent
+
+    agent = load_agent(out)
+    env = gym.make(EXAMPLE)
+    obs, _ = env.reset(seed=5)
+    single, _ = agent.predict(obs)
+    envs = gym.make_vec(EXAMPLE, num_envs=2, vectorization_mode="vector_entry_point")
+    observations, _ = envs.reset(seed=[5, 6])
+    batched, _ = agent.predict(observations)
+    assert single.shape == (1,) and batched.shape == (2, 1)
+    assert batched[0, 0] == single[0]
+    # A second grid over the same folder skips the finished seed.
+    results = imitation.train_grid(EXAMPLE, [3], tmp_path / "ampc", hyperparams=write_settings(tmp_path))
+    assert results == [{"seed": 3, "out": str(out), "skipped": True, "wall_time_s": 0.0}]
+
+
+def write_settings(tmp_path):
+    path = tmp_path / "ampc.yml"
+    path.write_text(f"{EXAMPLE}:\n  rounds: 0\n  episodes: 2\n  beta: 0.5\n  hidden: [8]\n  epochs: 1\n")
+    return path
+
+
+def test_the_settings_file_is_checked(tmp_path):
+    assert imitation.task_settings("backlash_envs/MotorArmRandomized-v0")["hidden"] == (128, 128)
+    path = tmp_path / "bad.yml"
+    path.write_text(f"{EXAMPLE}:\n  rounds: 1\n  speed: 3\n")
+    with pytest.raises(ValueError, match=r"unknown ampc settings \['speed'\]"):
+        imitation.task_settings(EXAMPLE, path)
+    with pytest.raises(ValueError, match="sets no ampc up for backlash_envs/MotorArm-v0"):
+        imitation.task_settings(MOTOR, write_settings(tmp_path))
+
+
+def test_the_command_line_refuses_what_only_sb3_takes(capsys):
+    from agents.cli import main
+
+    for flags in (["--timesteps", "10"], ["--backend", "jax"], ["--residual", "scheme1_aw"]):
+        with pytest.raises(SystemExit) as stop:
+            main(["train", "--algo", "ampc", "--env", "Example1Randomized-v0", *flags])
+        assert stop.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and f"{flags[0]}: not taken by --algo ampc" in err[0]
+
+
+def test_a_folder_without_a_network_is_refused(tmp_path):
+    with pytest.raises(FileNotFoundError, match="holds no network.npz"):
+        imitation.load(tmp_path)
+
+
+def test_the_command_ablation_imitates_nmpcs_commands_from_the_observation():
+    envs, seeds = batch(EXAMPLE, 3)
+    reference, _ = run_batch(envs, make_policy("nmpc", envs), seeds)
+    shadow = teacher(envs, None, 1.0, inputs="observation", output="command")
+    mixed, _ = run_batch(envs, shadow, seeds)
+    np.testing.assert_array_equal(mixed["v"], reference["v"])
+    # The labels are nmpc's commands themselves, and the inputs end with v_prev.
+    np.testing.assert_allclose(np.stack(shadow.labels)[:10], reference["v"][1:11], rtol=1e-6)
+    assert np.stack(shadow.inputs).shape[-1] == 8
+    # The learned command is the network's output from the observation, clipped to v_max.
+    network = Network(*vars(small_network(8, gain=80.0)).values())
+    network.inputs, network.output = "observation", "command"
+    env = gym.make(EXAMPLE)
+    policy = imitation.make(env, network)
+    obs, _ = env.reset(seed=2)
+    entries = {name: float(obs[i]) for i, name in enumerate(env.unwrapped.obs_names)}
+    x = np.array([[entries["x1"]], [entries["x2"]]])
+    expected = np.clip(network(features(entries, x, np.zeros(1), np.zeros(1), 2, "observation"))[0], -50.0, 50.0)
+    assert policy.predict(obs)[0][0] == np.float32(expected)
+
+
+def test_a_network_acts_only_at_the_period_it_was_trained_at():
+    with pytest.raises(ValueError, match=r"dt: this ampc network was trained at dt = 0.01 s .* dt = 0.001"):
+        imitation.make(gym.make(EXAMPLE, dt=1e-3), small_network(9))
+
+
+@pytest.mark.parametrize(
+    ("setting", "value", "message"),
+    [
+        ("rounds", -1, "rounds must be an integer >= 0"),
+        ("episodes", 0, "episodes must be an integer >= 1"),
+        ("beta", 1.5, r"beta must be a number in \[0, 1\]"),
+        ("hidden", (), "hidden must list one or more layer widths"),
+        ("inputs", "history", "inputs must be one of estimates, observation"),
+        ("output", "torque", "output must be one of plan, command"),
+    ],
+)
+def test_a_setting_out_of_range_is_refused_by_name(tmp_path, setting, value, message):
+    with pytest.raises(ValueError, match=message):
+        imitation.train(EXAMPLE, 0, tmp_path / "never", **{setting: value})
+    assert not any(tmp_path.iterdir())
