@@ -124,7 +124,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     commands.add_parser("list", help="env ids, policies and pretrained agents").set_defaults(run=_list)
 
-    train = commands.add_parser("train", help="train an SB3 agent")
+    train = commands.add_parser("train", help="train an agent: an SB3 algorithm, or ampc by imitating nmpc")
     train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}, or ampc (nmpc imitated by DAgger)")
     train.add_argument(
         "--env", required=True, type=full_env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)"

@@ -212,3 +212,26 @@ def test_a_setting_out_of_range_is_refused_by_name(tmp_path, setting, value, mes
     with pytest.raises(ValueError, match=message):
         imitation.train(EXAMPLE, 0, tmp_path / "never", **{setting: value})
     assert not any(tmp_path.iterdir())
+
+
+def test_the_policy_built_for_an_env_follows_its_episodes_in_a_hand_written_loop(tmp_path):
+    network = small_network(9)
+    env = gym.make(EXAMPLE)
+    loaded = imitation.LoadedApproximateMPC(network, EXAMPLE, {})
+    follower = loaded.for_env(env)
+
+    def episode(policy, seed, steps=30):
+        obs, _ = env.reset(seed=seed)
+        actions = []
+        for _ in range(steps):
+            action, _ = policy.predict(obs)
+            actions.append(float(action[0]))
+            obs, *_ = env.step(action)
+        return actions
+
+    episode(follower, 1)
+    second = episode(follower, 2)
+    assert second == episode(imitation.make(env, network), 2)  # afresh at the new episode
+    loaded.predict(env.reset(seed=1)[0])
+    loaded.reset()
+    assert episode(loaded, 2)[:1] == second[:1]

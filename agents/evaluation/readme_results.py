@@ -39,6 +39,7 @@ FIGURES = {
     "comparison": tuple(f"{kind}_{task}.png" for kind in ("profiles", "distributions") for task in TASKS),
     "matrix": tuple(f"matrix_{task}.png" for task in TASKS),
     "learning_curves": tuple(f"learning_curves_{task}.png" for task in TASKS),
+    "improvement": ("profiles_vs_nmpc.png",),
 }
 
 
@@ -111,7 +112,7 @@ def regenerate(out: Path) -> dict[str, Path]:
     :param out: a new or empty folder.
     :return: block name -> the markdown file it takes.
     """
-    from agents.evaluation import learning_curves, memory_ablation
+    from agents.evaluation import imitation_ablation, learning_curves, memory_ablation
     from agents.evaluation.comparison import compare
     from agents.evaluation.jobs import DEFAULT_SCENARIOS
     from baselines.experiments import reproduce, robustness
@@ -126,6 +127,7 @@ def regenerate(out: Path) -> dict[str, Path]:
     ablation = bool(memory_ablation.ablation_tasks())
     if ablation:
         memory_ablation.main(["--out", str(out / "memory-ablation")])
+    imitation_ablation.main(["--out", str(out / "imitation-ablation")])
     subprocess.run([sys.executable, "run_all.py", "--out", str((out / "benchmarks.md").resolve())], cwd=ROOT / "benchmarks", check=True)
     return (
         {
@@ -138,6 +140,8 @@ def regenerate(out: Path) -> dict[str, Path]:
             "headline": out / "comparison" / "headline.md",
             "matrix": out / "comparison" / "matrix.md",
             "holds_everywhere": out / "comparison" / "holds_everywhere.md",
+            "improvement": out / "comparison" / "improvement.md",
+            "imitation_ablation": out / "imitation-ablation" / "imitation_ablation.md",
             "learning_curves": out / "learning-curves" / "learning_curves.md",
             "benchmarks": out / "benchmarks.md",
         }

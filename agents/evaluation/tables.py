@@ -5,7 +5,17 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from baselines.factory import knows
+from agents.rl.names import IMITATION_AGENTS
+from baselines.factory import knows as baseline_knows
+
+
+def knows(name: str) -> str:
+    """What policy ``name`` is told of the plant: an imitation agent its teacher's model
+    (``ampc``: the nominal model, through ``nmpc``), any other as :func:`baselines.factory.knows` says.
+
+    :param name: a policy's name.
+    """
+    return f"the nominal model, taught by {IMITATION_AGENTS[name]}" if name in IMITATION_AGENTS else baseline_knows(name)
 
 
 def format_cell(value: float | None, digits: str = ".4f") -> str:
