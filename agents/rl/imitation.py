@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from agents.rl.model_files import METADATA_FILE, NETWORK_FILE
+from backlash_envs.integrators import rk4_hold
 from baselines.nmpc import NMPC
 from baselines.policy import EnvFacts
 
@@ -110,6 +111,16 @@ class Network:
                 h = np.tanh(h)
         return h[:, 0] * self.out_scale
 
+    def one(self, inputs: np.ndarray) -> float:
+        """The output for one row of features ``(F,)``, as a float (:meth:`__call__` on a row)."""
+        h = (inputs - self.mean) / self.scale
+        last = len(self.weights) - 1
+        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
+            h = h @ w + b
+            if i < last:
+                h = np.tanh(h)
+        return float(h[0]) * self.out_scale
+
     def save(self, path: Path) -> None:
         """Write the network to ``path`` (``.npz``)."""
         arrays = {f"w{i}": w for i, w in enumerate(self.weights)} | {f"b{i}": b for i, b in enumerate(self.biases)}
@@ -157,6 +168,41 @@ class ApproximateMPC(NMPC):
 
     def initial_state(self) -> dict[str, list[float]]:
         return {**super().initial_state(), "plan": [0.0]}
+
+    def control(self, obs: dict[str, Any], state: Any, xp: Any) -> Any:
+        if xp is np:
+            return super().control(obs, state, xp)
+        return self._control_one(obs, state, xp)
+
+    def _control_one(self, obs: dict[str, Any], state: Any, xp: Any) -> float:
+        # One observation, on floats: nmpc's estimator, the network and nmpc's inverse, the same
+        # steps as the batched path (NMPC.control) without its arrays, which cost more than the work.
+        n, dt, b = self.facts.n, self.facts.dt, self.backlash
+        x = [obs[f"x{i + 1}"] for i in range(n)]
+        u, v_prev, d = state["u"][0], state["v"][0], state["d"][0]
+        if state["primed"][0] > 0.0:
+            d = d + self.constants.d_gain * (x[-1] - state["x_pred"][-1]) / (self.plant.input_gain * dt)
+        reference = [obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)]
+        errors = [x[0] - reference[0], x[1] - reference[1]] if n >= 2 else [x[0] - reference[0]]
+        tail = [u, d] if self.network.inputs == "estimates" else [obs["v_prev"]]
+        out = self.network.one(np.array([*errors, *x, *reference, *tail]))
+        if self.network.output == "command":
+            v = min(max(out, -self.facts.v_max), self.facts.v_max)
+        else:
+            u_d = min(max(u + out, self.u_low), self.u_high)
+            band, bound = self.constants.deadband, self.facts.v_max
+            if u_d > u + band:
+                v = u_d / b.m_r + b.b_r
+            elif u_d < u - band:
+                v = u_d / b.m_l + b.b_l
+            else:
+                v = min(max(v_prev, u / b.m_l + b.b_l), u / b.m_r + b.b_r)
+            v = min(max(v, -bound), bound)
+            state["plan"][0] = u_d
+        u_next = min(max(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
+        state["u"][0], state["v"][0], state["d"][0], state["primed"][0] = u_next, v, d, 1.0
+        state["x_pred"][:] = rk4_hold(self.plant, x, u_next + d, dt, self.substeps, xp)
+        return float(v)
 
     def planner(self, x_limit: float) -> Any:
         return None
