@@ -235,3 +235,22 @@ def test_the_policy_built_for_an_env_follows_its_episodes_in_a_hand_written_loop
     loaded.predict(env.reset(seed=1)[0])
     loaded.reset()
     assert episode(loaded, 2)[:1] == second[:1]
+
+
+@pytest.mark.parametrize("env_id", [EXAMPLE, MOTOR])
+def test_one_observation_on_floats_gives_the_batched_paths_actions(env_id):
+    network = Network(*vars(small_network(2 * gym.make(env_id).unwrapped.plant.n + 5, seed=4, gain=0.05)).values())
+    env = gym.make(env_id)
+    envs = gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point")
+    one, batched = imitation.make(env, network), imitation.make(envs, network)
+    obs, _ = env.reset(seed=8)
+    rows, _ = envs.reset(seed=[8])
+    for _ in range(300):
+        action, _ = one.predict(obs)
+        actions, _ = batched.predict(rows)
+        assert action.shape == (1,) and action[0] == actions[0, 0]
+        obs, _, terminated, _, _ = env.step(action)
+        rows, *_ = envs.step(actions)
+        if terminated:
+            break
+    np.testing.assert_array_equal(one.adaptive_state()["d"], batched.adaptive_state()["d"][:, 0])
