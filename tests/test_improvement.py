@@ -60,3 +60,18 @@ def test_the_figure_has_a_panel_per_split(tmp_path):
     path = improvement.plot_profiles(rows(), tmp_path / "profiles.png")
     assert path.stat().st_size > 0
     assert np.all(np.diff(improvement.FIGURE_RATIOS) > 0)
+
+
+def test_compare_writes_every_policy_against_nmpc_where_it_was_scored(tmp_path):
+    pytest.importorskip("casadi")
+    from agents.evaluation.comparison import compare
+
+    compare(["backlash_envs/RobotArm-v0"], ["nmpc", "pid"], 2, tmp_path / "with", progress=False)
+    table = (tmp_path / "with" / "improvement.md").read_text()
+    assert "| policy | `test` |" in table and "| pid | " in table and "| nmpc |" not in table
+    assert (tmp_path / "with" / "profiles_vs_nmpc.png").stat().st_size > 0
+    with (tmp_path / "with" / "improvement.csv").open() as handle:
+        (row,) = list(csv.DictReader(handle))
+    assert (row["split"], row["policy"], row["reference"], row["tasks"]) == ("test", "pid", "nmpc", "1")
+    compare(["backlash_envs/RobotArm-v0"], ["pid"], 2, tmp_path / "without", progress=False)
+    assert not (tmp_path / "without" / "improvement.md").exists()

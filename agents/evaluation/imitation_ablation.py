@@ -18,7 +18,9 @@ same list. The variants take one cause away each:
   came from the same compiled path and settings).
 
 The imitation variants are trained with ``agents/hyperparams/ampc.yml``'s settings and one change
-each (:data:`VARIANTS`), into ``agents/pretrained/ablation/<variant>-<task>/seed<k>/``.
+each (:data:`VARIANTS`), on Example 1 with seeds 0 and 1 (:data:`VARIANT_TASKS`, :data:`SEEDS`), into
+``agents/pretrained/ablation/<variant>-<task>/seed<k>/``; the arm has the shipped ``ampc``, the
+agents without a teacher and the sharper reward's PPO.
 
 Run: ``python -m agents.evaluation.imitation_ablation --out DIR`` (``--train`` first trains what is
 missing; writes ``imitation_ablation.md`` and ``.csv``).
@@ -39,8 +41,9 @@ from backlash_envs.registration import base_env_id
 
 #: Where the ablation's own agents live.
 ABLATION_DIR = PRETRAINED_DIR / "ablation"
-#: The tasks and training seeds it runs on.
+#: The tasks it scores, the task its imitation variants are trained on, and their training seeds.
 TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
+VARIANT_TASKS = ("backlash_envs/Example1-v0",)
 SEEDS = (0, 1)
 
 #: Imitation variant -> (its change to the shipped settings, what it takes away).
@@ -68,7 +71,7 @@ def folder(variant: str, env_id: str, seed: int) -> Path:
     return ABLATION_DIR / f"{variant}-{base_env_id(env_id).split('/')[-1]}" / f"seed{seed}"
 
 
-def train_missing(tasks: tuple[str, ...] = TASKS, seeds: tuple[int, ...] = SEEDS, log: Any = print) -> None:
+def train_missing(tasks: tuple[str, ...] = VARIANT_TASKS, seeds: tuple[int, ...] = SEEDS, log: Any = print) -> None:
     """Train every imitation variant (but the shipped ``ampc``) that is not there yet.
 
     :param tasks: the tasks.
