@@ -123,9 +123,9 @@ class Network:
 
     def save(self, path: Path) -> None:
         """Write the network to ``path`` (``.npz``)."""
-        arrays = {f"w{i}": w for i, w in enumerate(self.weights)} | {f"b{i}": b for i, b in enumerate(self.biases)}
-        kinds = {"inputs": np.array(self.inputs), "output": np.array(self.output), "dt": np.array(self.dt)}
-        np.savez(path, mean=self.mean, scale=self.scale, out_scale=np.array(self.out_scale), **kinds, **arrays)
+        arrays: dict[str, Any] = {f"w{i}": w for i, w in enumerate(self.weights)} | {f"b{i}": b for i, b in enumerate(self.biases)}
+        arrays |= {"inputs": np.array(self.inputs), "output": np.array(self.output), "dt": np.array(self.dt)}
+        np.savez(path, mean=self.mean, scale=self.scale, out_scale=np.array(self.out_scale), **arrays)
 
     @classmethod
     def read(cls, path: Path) -> Network:
@@ -249,7 +249,8 @@ class Shadowed(NMPC):
         self.inputs: list[np.ndarray] = []
         self.labels: list[np.ndarray] = []
         # This period's teacher output, the rows it acts in, and the learner's outputs (``None`` without one).
-        self._first, self._teacher, self._mine = np.zeros(0), np.zeros(0, dtype=bool), None
+        self._first, self._teacher = np.zeros(0), np.zeros(0, dtype=bool)
+        self._mine: np.ndarray | None = None
         super().__init__(*args, **kwargs)
 
     def required_entries(self) -> list[str]:
@@ -266,7 +267,7 @@ class Shadowed(NMPC):
         self.inputs.append(inputs.astype(np.float32))
         self._first = plan[0].copy()
         self._teacher = np.ones(x.shape[1], dtype=bool) if self.learner is None else (self.rng.random(x.shape[1]) < self.beta) & np.isfinite(plan[0])
-        self._mine: np.ndarray | None = None if self.learner is None else self.learner(inputs)
+        self._mine = None if self.learner is None else self.learner(inputs)
         if self.kind[1] == "plan":
             self.labels.append((plan[0] - u).astype(np.float32))
             if self._mine is not None:
@@ -456,10 +457,10 @@ def gather(
     teacher.follow_episodes(envs)
     trajectory, _ = run_batch(envs, teacher, seeds)
     steps = trajectory["length"]
-    inputs, labels = np.stack(teacher.inputs), np.stack(teacher.labels)  # (T, rows, F), (T, rows)
-    alive = np.arange(len(inputs))[:, None] < (steps[None, :] - 1)  # the periods of each row's own episode
+    data, labels = np.stack(teacher.inputs), np.stack(teacher.labels)  # (T, rows, F), (T, rows)
+    alive = np.arange(len(data))[:, None] < (steps[None, :] - 1)  # the periods of each row's own episode
     alive &= np.isfinite(labels)  # a period whose plan failed has no label
-    return inputs[alive], labels[alive], float(trajectory["diverged"].mean())
+    return data[alive], labels[alive], float(trajectory["diverged"].mean())
 
 
 #: The settings :func:`train` takes from ``agents/hyperparams/ampc.yml``, per task.
@@ -579,7 +580,7 @@ def train(
     task = base_env_id(env_id)
     seed = check_training_seed(seed)
     check_settings(rounds, episodes, beta, hidden, epochs, inputs, output)
-    dt = float(gym.make(task).unwrapped.dt)
+    dt = EnvFacts.of(gym.make(task)).dt
     rng = np.random.default_rng([seed, 0x41AC])
     out = Path(out)
     partial = out.with_name(out.name + ".partial")
