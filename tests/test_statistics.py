@@ -254,3 +254,31 @@ def test_the_normalised_profile_divides_by_the_references_iqm():
         normalized(mine, [np.array([0.0, 0.0, 0.0, 0.0])])
     with pytest.raises(ValueError, match="positive and finite"):
         normalized(mine, [np.full(4, np.inf)])
+
+
+def test_the_probability_of_improvement_compares_the_scores_as_float64_and_says_what_it_needs():
+    from backlash_envs.statistics import average_probability_of_improvement, probability_of_improvement
+
+    # Integers beyond float64's 53 bits meet as floats: 2**53 + 1 and 2**53 are the same error.
+    big = np.array([2**53 + 1], dtype=np.int64)
+    assert probability_of_improvement([big], [np.array([2**53], dtype=np.int64)], resamples=5)[0] == 0.5
+    mine, theirs = [np.array([1.0, 3.0, 2.5])], [np.array([2.0, 2.2])]
+    assert probability_of_improvement(mine, theirs) == probability_of_improvement(mine, theirs, seed=0)
+    assert average_probability_of_improvement([(mine, theirs)]) == average_probability_of_improvement([(mine, theirs)], seed=0)
+    assert probability_of_improvement(mine, theirs, resamples=50, seed=0) != probability_of_improvement(mine, theirs, resamples=50, seed=1)
+    with pytest.raises(ValueError, match="^the probability of improvement needs at least one task"):
+        average_probability_of_improvement([])
+
+
+def test_the_normalised_profile_passes_its_band_settings_on_and_keeps_float64():
+    from backlash_envs.statistics import normalized, normalized_profile
+
+    reference = [np.array([0.1, 0.2, 0.3, 0.4])]  # IQM 0.25: a reference below one is normalised by too
+    mine = [np.array([0.05, 0.25, 0.5, 0.3], dtype=np.float32)]
+    scaled = normalized(mine, reference)
+    assert scaled[0].dtype == np.float64
+    np.testing.assert_allclose(scaled[0], np.array([0.05, 0.25, 0.5, 0.3], dtype=np.float32).astype(np.float64) / 0.25)
+    band = normalized_profile(mine, reference, [1.0, 2.0], resamples=7, seed=3, confidence=0.5)
+    same = performance_profile(scaled, [1.0, 2.0], resamples=7, seed=3, confidence=0.5)
+    for key in ("share", "low", "high"):
+        np.testing.assert_array_equal(band[key], same[key])
