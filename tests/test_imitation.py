@@ -117,12 +117,19 @@ def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypa
     out = tmp_path / "ampc" / "seed3"
     lines: list[str] = []
     metadata = imitation.train(EXAMPLE, 3, out, rounds=1, episodes=2, hidden=(8,), epochs=1, validation_count=2, log=lines.append)
-    assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "network.npz"]
+    assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "network.npz", "probe.json"]
     assert not (tmp_path / "ampc" / "seed3.partial").exists()
     assert len(lines) == 2 and "round 1: 8,000 samples" in lines[1]
     written = json.loads((out / "metadata.json").read_text())
     assert written["selected_round"] in (0, 1) and [point["samples"] for point in written["curve"]] == [4000, 8000]
     assert written == json.loads(json.dumps(metadata))
+    # What every shipped agent carries: the training id, the selected validation point, the paper's metrics and their band.
+    assert written["env_id"] == "backlash_envs/Example1Randomized-v0" and written["env_kwargs"] == {}
+    assert written["selected"] == {"split": "validation", "round": written["selected_round"], **written["validation"]}
+    assert written["evaluation"]["scenario"] == "paper" and set(written["evaluation_band"]) >= {"rmse_ss", "max_abs_ss"}
+    from agents.rl.fingerprint import probe_error, read_probe
+
+    assert probe_error(imitation.load(out), read_probe(out)) == 0.0
     from agents.rl.loading import load_agent
 
     agent = load_agent(out)

@@ -364,6 +364,49 @@ def load(folder: str | Path) -> LoadedApproximateMPC:
     return LoadedApproximateMPC(Network.read(folder / NETWORK_FILE), metadata["task"], metadata)
 
 
+def record_fingerprint(folder: str | Path, commit: str | None = None) -> dict[str, Any]:
+    """Complete a model folder's metadata with what every shipped agent carries: the benchmark's
+    fields (``env_kwargs``, ``selected`` on the validation list, the commit and the versions), the
+    selected network's paper-scenario metrics and their rounding band, and its probe
+    (:mod:`agents.rl.fingerprint`, as SB3's runs record them). Idempotent: the fields are derived
+    from the folder's network and its rounds, nothing else.
+
+    :param folder: a folder with ``network.npz`` and the metadata of :func:`train`.
+    :param commit: the commit the network was trained at (default: the metadata's, else this checkout's).
+    :return: the metadata written.
+    """
+    import platform
+
+    import gymnasium as gym
+
+    import backlash_envs
+    from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
+    from agents.rl.training import _commit, _finite
+
+    folder = Path(folder)
+    metadata = json.loads((folder / METADATA_FILE).read_text())
+    policy = load(folder)
+    observations, metrics = paper_episode(policy, metadata["task"])
+    versions = {
+        "python": platform.python_version(),
+        "backlash_envs": backlash_envs.__version__,
+        "gymnasium": gym.__version__,
+        "numpy": np.__version__,
+    }
+    metadata |= {
+        "env_kwargs": {},
+        "selected": {"split": "validation", "round": metadata["selected_round"], **metadata["validation"]},
+        "commit": commit or metadata.get("commit") or _commit(),
+        "versions": versions,
+        "evaluation": {"scenario": "paper", "env_id": metadata["task"], "seed": 0, **metrics},
+        "evaluation_band": rounding_band(policy, metadata["task"]),
+    }
+    write_probe(folder, make_probe(policy, observations))
+    metadata = _finite(metadata)  # JSON has no NaN: an undefined metric is null
+    (folder / METADATA_FILE).write_text(json.dumps(metadata, indent=1) + "\n")
+    return metadata
+
+
 def fit(data: np.ndarray, labels: np.ndarray, seed: int, hidden: tuple[int, ...], epochs: int, start: Network | None = None, **kinds: Any) -> Network:
     """A network fitted to ``labels`` by Adam on the mean squared error (torch, then NumPy weights).
 
@@ -614,7 +657,7 @@ def train(
     metadata = {
         "algo": NAME,
         "task": task,
-        "env_id": env_id,
+        "env_id": task.replace("-v0", "Randomized-v0"),  # what it trained on, whichever id it was given
         "seed": seed,
         "teacher": "nmpc",
         "command": command,
@@ -633,6 +676,7 @@ def train(
         "curve": curve,
     }
     (partial / METADATA_FILE).write_text(json.dumps(metadata, indent=1) + "\n")
+    metadata = record_fingerprint(partial)
     if out.exists():
         import shutil
 
