@@ -127,6 +127,12 @@ def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypa
     assert written["env_id"] == "backlash_envs/Example1Randomized-v0" and written["env_kwargs"] == {}
     assert written["selected"] == {"split": "validation", "round": written["selected_round"], **written["validation"]}
     assert written["evaluation"]["scenario"] == "paper" and set(written["evaluation_band"]) >= {"rmse_ss", "max_abs_ss"}
+    # The inverse's deadband, chosen on the validation list by the stated rule, among every candidate's figures.
+    choice = written["deadband_choice"]
+    assert [c["deadband"] for c in choice["candidates"]] == list(imitation.DEADBANDS) and written["deadband"] in imitation.DEADBANDS
+    bound = imitation.ACTIVITY_MARGIN * choice["scheme1_aw"]["tv_rate_median"]
+    passing = [c["deadband"] for c in choice["candidates"] if c["diverged_rate"] == 0.0 and c["tv_rate_median"] <= bound]
+    assert written["deadband"] == (passing[0] if passing else imitation.DEADBANDS[-1])
     from agents.rl.fingerprint import probe_error, read_probe
 
     assert probe_error(imitation.load(out), read_probe(out)) == 0.0
@@ -261,3 +267,16 @@ def test_one_observation_on_floats_gives_the_batched_paths_actions(env_id):
         if terminated:
             break
     np.testing.assert_array_equal(one.adaptive_state()["d"], batched.adaptive_state()["d"][:, 0])
+
+
+def test_the_deadband_holds_the_command_in_the_gap_while_the_plan_moves_less():
+    # A network that asks for a small rise of the output: without a deadband the command jumps across
+    # the gap to the rising edge; with one wider than the rise, it stays where it was (0, at rest).
+    network = Network([np.zeros((9, 1))], [np.array([1.0])], np.zeros(9), np.ones(9), 0.01)
+    env = gym.make(EXAMPLE)
+    obs, _ = env.reset(seed=0)
+    b = env.unwrapped.nominal_backlash
+    assert imitation.make(env, network).predict(obs)[0][0] == np.float32(0.01 / b.m_r + b.b_r)
+    assert imitation.make(env, network, deadband=0.1).predict(obs)[0][0] == 0.0
+    loaded = imitation.LoadedApproximateMPC(network, EXAMPLE, {"deadband": 0.1})
+    assert loaded.predict(obs)[0][0] == 0.0 and loaded.for_env(env).constants.deadband == 0.1

@@ -22,6 +22,7 @@ A model folder holds ``network.npz`` (the weights, the features' and output's sc
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -295,11 +296,13 @@ class Shadowed(NMPC):
             return np.concatenate([[np.nan], plan[2:, i], plan[-1:, i]])
 
 
-def make(env: Any, network: Network) -> ApproximateMPC:
+def make(env: Any, network: Network, deadband: float = 0.0) -> ApproximateMPC:
     """The learned policy for ``env`` (any env of the network's task: single, batched, SB3 ``VecEnv``).
 
     :param env: the env it will act on.
     :param network: the trained planner.
+    :param deadband: the inverse's deadband (``nmpc``'s constant): the change of the planned output
+        below which the command is held in the gap (:func:`choose_deadband`).
     """
     from baselines.factory import _single_env, nominal_model, preset_constants
     from baselines.presets import mpc_at_period
@@ -307,7 +310,7 @@ def make(env: Any, network: Network) -> ApproximateMPC:
     facts = EnvFacts.of(env)
     if not math.isclose(facts.dt, network.dt, rel_tol=1e-9):
         raise ValueError(f"dt: this ampc network was trained at dt = {network.dt} s and acts only at that period, got an env of dt = {facts.dt}")
-    constants = mpc_at_period(preset_constants("nmpc", facts.task), facts.dt, set())
+    constants = dataclasses.replace(mpc_at_period(preset_constants("nmpc", facts.task), facts.dt, set()), deadband=float(deadband))
     policy = ApproximateMPC(facts, constants, *nominal_model(env), x_limit=float(_single_env(env).x_limit), network=network)
     policy.follow_episodes(env)
     return policy
@@ -328,14 +331,14 @@ class LoadedApproximateMPC:
 
     def for_env(self, env: Any) -> ApproximateMPC:
         """The policy for ``env``."""
-        return make(env, self.network)
+        return make(env, self.network, self.metadata.get("deadband", 0.0))
 
     def _policy(self, rows: int) -> ApproximateMPC:
         if rows not in self._policies:
             import gymnasium as gym
 
             env = gym.make(self.task) if rows == 0 else gym.make_vec(self.task, num_envs=rows, vectorization_mode="vector_entry_point")
-            policy = make(env, self.network)
+            policy = make(env, self.network, self.metadata.get("deadband", 0.0))
             policy.follow_episodes(None)
             self._policies[rows] = policy
         return self._policies[rows]
@@ -362,6 +365,48 @@ def load(folder: str | Path) -> LoadedApproximateMPC:
         raise FileNotFoundError(f"{folder} holds no {NETWORK_FILE}: not an ampc model folder (written by backlash train --algo ampc)")
     metadata = json.loads((folder / METADATA_FILE).read_text())
     return LoadedApproximateMPC(Network.read(folder / NETWORK_FILE), metadata["task"], metadata)
+
+
+#: The inverse's deadbands :func:`choose_deadband` tries, smallest first (units of the actuator's output).
+DEADBANDS = (0.0, 0.02, 0.05, 0.1, 0.2)
+#: Its rule: the smallest deadband whose validation median tv_rate is at most this multiple of
+#: ``scheme1_aw``'s on the validation list (below the 1.5 of the target of a policy that holds
+#: everywhere, since another list's figures differ from the validation list's).
+ACTIVITY_MARGIN = 1.4
+
+
+def choose_deadband(folder: str | Path) -> dict[str, Any]:
+    """Choose the inverse's deadband of a trained ``ampc`` on the validation list, by a rule fixed
+    before any other list was scored: the smallest of :data:`DEADBANDS` that diverges on no
+    validation scenario and whose median tv_rate is at most :data:`ACTIVITY_MARGIN` times
+    ``scheme1_aw``'s there (a deadband holds ``v`` in the gap while the planned output moves less
+    than it, which trades a little accuracy for less chattering); the largest if none does. Writes
+    ``deadband`` and every candidate's figures (``deadband_choice``) into the metadata.
+
+    :param folder: a model folder of :func:`train`.
+    :return: the metadata written.
+    """
+    import gymnasium as gym
+
+    from agents.rl.model_selection import score_policies, score_policy
+    from baselines import make_policy
+
+    folder = Path(folder)
+    metadata = json.loads((folder / METADATA_FILE).read_text())
+    task, network = metadata["task"], Network.read(folder / NETWORK_FILE)
+    reference = score_policy(make_policy("scheme1_aw", gym.make_vec(task, num_envs=1, vectorization_mode="vector_entry_point")), task)
+    candidates = [LoadedApproximateMPC(network, task, {"deadband": band}) for band in DEADBANDS]
+    figures = score_policies(candidates, task)
+    bound = ACTIVITY_MARGIN * reference["tv_rate_median"]
+    chosen = next((band for band, f in zip(DEADBANDS, figures) if f["diverged_rate"] == 0.0 and f["tv_rate_median"] <= bound), DEADBANDS[-1])
+    metadata["deadband"] = chosen
+    metadata["deadband_choice"] = {
+        "rule": f"smallest deadband with no divergence and validation tv_rate <= {ACTIVITY_MARGIN} x scheme1_aw's",
+        "scheme1_aw": {key: float(value) for key, value in reference.items()},
+        "candidates": [{"deadband": band, **{key: float(value) for key, value in f.items()}} for band, f in zip(DEADBANDS, figures)],
+    }
+    (folder / METADATA_FILE).write_text(json.dumps(metadata, indent=1) + "\n")
+    return metadata
 
 
 def record_fingerprint(folder: str | Path, commit: str | None = None) -> dict[str, Any]:
@@ -676,6 +721,7 @@ def train(
         "curve": curve,
     }
     (partial / METADATA_FILE).write_text(json.dumps(metadata, indent=1) + "\n")
+    choose_deadband(partial)
     metadata = record_fingerprint(partial)
     if out.exists():
         import shutil
