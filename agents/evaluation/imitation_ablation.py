@@ -5,7 +5,8 @@ each variant's rmse_ss IQM per training seed, their median, and its ratio to ``n
 same list. The variants take one cause away each:
 
 - ``ampc``: the shipped agent (DAgger on ``nmpc``, the estimates ``u_hat, d`` in, the planned output
-  through ``nmpc``'s inverse);
+  through ``nmpc``'s inverse), at the inverse's deadband 0 as every imitation variant (the shipped
+  deadband trades a little accuracy for less chattering: ``deadband_choice`` of its metadata);
 - ``ampc_bc``: no DAgger: the teacher acts in every round (behaviour cloning on the teacher's states,
   the same amount of data);
 - ``ampc_observation``: no estimates in: the network reads the observation (``v_prev`` in place of
@@ -94,7 +95,12 @@ def _agents(name: str, env_id: str, seeds: tuple[int, ...]) -> dict[int, Any]:
 
     if name in VARIANTS and name != "ampc" or UNTAUGHT.get(name, ("",))[0] == "ablation":
         return {seed: load_agent(folder(name, env_id, seed)) for seed in seeds if folder(name, env_id, seed).is_dir()}
-    return {seed: load_pretrained(name, env_id, seed) for seed in seeds if seed in shipped_seeds(name, env_id)}
+    agents = {seed: load_pretrained(name, env_id, seed) for seed in seeds if seed in shipped_seeds(name, env_id)}
+    if name == "ampc":  # as its variants were trained: the inverse's deadband 0 (the shipped one trades accuracy for tv_rate)
+        from agents.rl.imitation import LoadedApproximateMPC
+
+        agents = {seed: LoadedApproximateMPC(agent.network, agent.task, {**agent.metadata, "deadband": 0.0}) for seed, agent in agents.items()}
+    return agents
 
 
 def ablation(tasks: tuple[str, ...] = TASKS, seeds: tuple[int, ...] = SEEDS) -> list[dict[str, Any]]:

@@ -7,6 +7,7 @@
 # network scores best on the validation list is shipped. Set once from pilots on Example 1 and
 # MotorArm on the validation list (seed 0); no out-of-distribution split was run to choose them. MotorArm
 # gets more rounds: its validation IQM still fell by a quarter a round at round 7 (2.2e-4).
+# After training, the inverse's deadband is chosen on the validation list (agents.rl.imitation.choose_deadband).
 backlash_envs/Example1-v0:
   rounds: 7
   episodes: 32
