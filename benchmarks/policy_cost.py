@@ -72,11 +72,18 @@ def main() -> None:
     scale = pendulum / REFERENCE_RATE  # a cost on this machine, times this, is the reference machine's
     print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s = {pendulum / REFERENCE_RATE:.2f}x the reference {REFERENCE_RATE:,} steps/s")
     for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
-        mpc, _ = loop_cost(f"backlash_envs/{task}", "nmpc", {})
-        learned, p99 = loop_cost(f"backlash_envs/{task}", "ampc", {}, build=lambda env, task=task: load_pretrained("ampc", task, 0).for_env(env))
+        # Alternated, three loops each, so that a slower minute of the machine falls on both.
+        mpc, learned, p99 = [], [], []
+        for _ in range(3):
+            mpc.append(loop_cost(f"backlash_envs/{task}", "nmpc", {})[0])
+            median, tail = loop_cost(f"backlash_envs/{task}", "ampc", {}, build=lambda env, task=task: load_pretrained("ampc", task, 0).for_env(env))
+            learned.append(median)
+            p99.append(tail)
+        ratio = float(np.median(mpc)) / float(np.median(learned))
         print(
-            f"ampc (seed 0) on {task}, one env, per control step: median {learned * 1e3:.1f} us, 99th percentile {p99 * 1e3:.1f} us; "
-            f"nmpc's median {mpc * 1e3:.0f} us in the same run: ampc = 1/{mpc / learned:.0f} of it (target <= 1/20)"
+            f"ampc (seed 0) on {task}, one env, per control step: median {np.median(learned) * 1e3:.1f} us, 99th percentile "
+            f"{np.median(p99) * 1e3:.1f} us; nmpc's median {np.median(mpc) * 1e3:.0f} us, alternated with it in the same run: "
+            f"ampc = 1/{ratio:.1f} of it (target <= 1/20)"
         )
     for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
         for name, kwargs, target in (("nmpc", {}, 10), ("nmpc_told", {"input_delay": 2}, 10), ("adaptive_nmpc", mismatch, 5)):

@@ -3,6 +3,7 @@ training, the model folder and its loading, and the command line's refusals."""
 
 from __future__ import annotations
 
+import copy
 import json
 
 import gymnasium as gym
@@ -194,7 +195,7 @@ def test_the_command_ablation_imitates_nmpcs_commands_from_the_observation():
     np.testing.assert_allclose(np.stack(shadow.labels)[:10], reference["v"][1:11], rtol=1e-6)
     assert np.stack(shadow.inputs).shape[-1] == 8
     # The learned command is the network's output from the observation, clipped to v_max.
-    network = Network(*vars(small_network(8, gain=80.0)).values())
+    network = copy.copy(small_network(8, gain=80.0))
     network.inputs, network.output = "observation", "command"
     env = gym.make(EXAMPLE)
     policy = imitation.make(env, network)
@@ -252,7 +253,7 @@ def test_the_policy_built_for_an_env_follows_its_episodes_in_a_hand_written_loop
 
 @pytest.mark.parametrize("env_id", [EXAMPLE, MOTOR])
 def test_one_observation_on_floats_gives_the_batched_paths_actions(env_id):
-    network = Network(*vars(small_network(2 * gym.make(env_id).unwrapped.plant.n + 5, seed=4, gain=0.05)).values())
+    network = small_network(2 * gym.make(env_id).unwrapped.plant.n + 5, seed=4, gain=0.05)
     env = gym.make(env_id)
     envs = gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point")
     one, batched = imitation.make(env, network), imitation.make(envs, network)

@@ -101,6 +101,7 @@ class Network:
         self.biases = [np.asarray(b, dtype=np.float64) for b in biases]
         self.mean, self.scale, self.out_scale = np.asarray(mean, dtype=np.float64), np.asarray(scale, dtype=np.float64), float(out_scale)
         self.inputs, self.output, self.dt = inputs, output, float(dt)
+        self._buffers: list[np.ndarray] | None = None
 
     def __call__(self, inputs: np.ndarray) -> np.ndarray:
         """The outputs ``(rows,)`` of the features ``(rows, F)``."""
@@ -113,13 +114,16 @@ class Network:
         return h[:, 0] * self.out_scale
 
     def one(self, inputs: np.ndarray) -> float:
-        """The output for one row of features ``(F,)``, as a float (:meth:`__call__` on a row)."""
-        h = (inputs - self.mean) / self.scale
+        """The output for one row of features ``(F,)``, as a float (:meth:`__call__` on a row), into
+        buffers of its own: on one row, NumPy's allocations cost more than the arithmetic."""
+        if self._buffers is None:
+            self._buffers = [np.empty(self.mean.shape)] + [np.empty(w.shape[1]) for w in self.weights]
+        h = np.divide(np.subtract(inputs, self.mean, out=self._buffers[0]), self.scale, out=self._buffers[0])
         last = len(self.weights) - 1
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = h @ w + b
+            h = np.add(np.dot(h, w, out=self._buffers[i + 1]), b, out=self._buffers[i + 1])
             if i < last:
-                h = np.tanh(h)
+                np.tanh(h, out=h)
         return float(h[0]) * self.out_scale
 
     def save(self, path: Path) -> None:
