@@ -281,3 +281,24 @@ def test_the_deadband_holds_the_command_in_the_gap_while_the_plan_moves_less():
     assert imitation.make(env, network, deadband=0.1).predict(obs)[0][0] == 0.0
     loaded = imitation.LoadedApproximateMPC(network, EXAMPLE, {"deadband": 0.1})
     assert loaded.predict(obs)[0][0] == 0.0 and loaded.for_env(env).constants.deadband == 0.1
+
+
+def test_the_fast_path_keeps_the_base_classs_checks_and_units():
+    network = small_network(9)
+    env = gym.make(EXAMPLE)
+    policy = imitation.make(env, network)
+    obs, _ = env.reset(seed=1)
+    first, _ = policy.predict(obs)
+    with pytest.raises(ValueError, match="observation must be finite"):
+        policy.predict(np.full_like(obs, np.nan))
+    with pytest.raises(ValueError, match=r"observation must have shape \(7,\)"):
+        policy.predict(obs[:3])
+    # An env that takes actions in [-1, 1]: the same command, scaled, on every call after the first too.
+    scaled_env = gym.wrappers.RescaleAction(gym.make(EXAMPLE), np.float32(-1.0), np.float32(1.0))
+    scaled = imitation.make(scaled_env, network)
+    plain = imitation.make(env, network)
+    for _ in range(3):
+        a, _ = scaled.predict(obs)
+        b, _ = plain.predict(obs)
+        assert a.dtype == np.float64 and a[0] == pytest.approx(float(b[0]) / 50.0, rel=1e-12)
+    assert first.dtype == np.float32

@@ -32,9 +32,10 @@ from typing import Any
 import numpy as np
 
 from agents.rl.model_files import METADATA_FILE, NETWORK_FILE
+from backlash_envs.array_ops import SCALAR
 from backlash_envs.integrators import rk4_hold
 from baselines.nmpc import NMPC
-from baselines.policy import EnvFacts
+from baselines.policy import ONE_ROW, EnvFacts
 
 #: The family's name, wherever a policy is named.
 NAME = "ampc"
@@ -101,7 +102,9 @@ class Network:
         self.biases = [np.asarray(b, dtype=np.float64) for b in biases]
         self.mean, self.scale, self.out_scale = np.asarray(mean, dtype=np.float64), np.asarray(scale, dtype=np.float64), float(out_scale)
         self.inputs, self.output, self.dt = inputs, output, float(dt)
-        self._buffers: list[np.ndarray] | None = None
+        # :meth:`one`'s buffers, made at its first call.
+        self._first = np.zeros(0)
+        self._layers: list[tuple[np.ndarray, np.ndarray, np.ndarray, bool]] | None = None
 
     def __call__(self, inputs: np.ndarray) -> np.ndarray:
         """The outputs ``(rows,)`` of the features ``(rows, F)``."""
@@ -116,13 +119,14 @@ class Network:
     def one(self, inputs: np.ndarray) -> float:
         """The output for one row of features ``(F,)``, as a float (:meth:`__call__` on a row), into
         buffers of its own: on one row, NumPy's allocations cost more than the arithmetic."""
-        if self._buffers is None:
-            self._buffers = [np.empty(self.mean.shape)] + [np.empty(w.shape[1]) for w in self.weights]
-        h = np.divide(np.subtract(inputs, self.mean, out=self._buffers[0]), self.scale, out=self._buffers[0])
-        last = len(self.weights) - 1
-        for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
-            h = np.add(np.dot(h, w, out=self._buffers[i + 1]), b, out=self._buffers[i + 1])
-            if i < last:
+        if self._layers is None:
+            last = len(self.weights) - 1
+            self._first = np.empty(self.mean.shape)
+            self._layers = [(w, b, np.empty(w.shape[1]), i < last) for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True))]
+        h = np.divide(np.subtract(inputs, self.mean, out=self._first), self.scale, out=self._first)
+        for w, b, buffer, hidden in self._layers:
+            h = np.add(np.dot(h, w, out=buffer), b, out=buffer)
+            if hidden:
                 np.tanh(h, out=h)
         return float(h[0]) * self.out_scale
 
@@ -167,6 +171,14 @@ class ApproximateMPC(NMPC):
         self.network = network
         self._command = np.zeros(0)
         super().__init__(facts, constants, plant, backlash, substeps, x_limit)
+        names = facts.obs_names
+        #: Where the states, the reference's derivatives and ``v_prev`` sit in an observation (-1: absent).
+        self._positions = (
+            [names.index(f"x{i + 1}") for i in range(facts.n)],
+            [names.index("yr")] + [names.index(f"yr_d{k}") for k in range(1, facts.n + 1)],
+            names.index("v_prev") if "v_prev" in names else -1,
+        )
+        self._shape = (len(names),)
 
     def required_entries(self) -> list[str]:
         return super().required_entries() + (["v_prev"] if self.network.inputs == "observation" else [])
@@ -177,19 +189,37 @@ class ApproximateMPC(NMPC):
     def control(self, obs: dict[str, Any], state: Any, xp: Any) -> Any:
         if xp is np:
             return super().control(obs, state, xp)
-        return self._control_one(obs, state, xp)
+        n = self.facts.n
+        reference = [obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)]
+        return self._control_one([obs[f"x{i + 1}"] for i in range(n)], reference, obs.get("v_prev", 0.0), state)
 
-    def _control_one(self, obs: dict[str, Any], state: Any, xp: Any) -> float:
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None, deterministic: bool = True) -> tuple[np.ndarray, None]:
+        # One observation in a hand-written loop, once its row is set up: the base class's steps
+        # (the checks, a new episode of the followed env, the bound, the action's units) without
+        # its dictionary of entries; anything else, and every error, goes through the base class.
+        if episode_start is None and self._layout == (True, 1) and isinstance(observation, np.ndarray) and observation.shape == self._shape:
+            values = observation.tolist()
+            if all(map(math.isfinite, values)):
+                if self._episode_env is not None and self._restarted_rows(True, 1) is not None:
+                    self._reset_rows(ONE_ROW, True)
+                x, reference, v_prev = self._positions
+                v = self._control_one([values[i] for i in x], [values[i] for i in reference], values[v_prev] if v_prev >= 0 else 0.0, self._state)
+                if not math.isfinite(v):
+                    raise FloatingPointError(f"{type(self).__name__} computed a non-finite input v = {v}")
+                bound = self.facts.v_max
+                action = np.array([min(max(v, -bound), bound)], dtype=np.float32)
+                return (action if self._action_gain is None else self._scaled(action)), None
+        return super().predict(observation, state, episode_start, deterministic)
+
+    def _control_one(self, x: list[float], reference: list[float], v_obs: float, state: Any) -> float:
         # One observation, on floats: nmpc's estimator, the network and nmpc's inverse, the same
         # steps as the batched path (NMPC.control) without its arrays, which cost more than the work.
         n, dt, b = self.facts.n, self.facts.dt, self.backlash
-        x = [obs[f"x{i + 1}"] for i in range(n)]
         u, v_prev, d = state["u"][0], state["v"][0], state["d"][0]
         if state["primed"][0] > 0.0:
             d = d + self.constants.d_gain * (x[-1] - state["x_pred"][-1]) / (self.plant.input_gain * dt)
-        reference = [obs["yr"]] + [obs[f"yr_d{k}"] for k in range(1, n + 1)]
         errors = [x[0] - reference[0], x[1] - reference[1]] if n >= 2 else [x[0] - reference[0]]
-        tail = [u, d] if self.network.inputs == "estimates" else [obs["v_prev"]]
+        tail = [u, d] if self.network.inputs == "estimates" else [v_obs]
         out = self.network.one(np.array([*errors, *x, *reference, *tail]))
         if self.network.output == "command":
             v = min(max(out, -self.facts.v_max), self.facts.v_max)
@@ -206,7 +236,7 @@ class ApproximateMPC(NMPC):
             state["plan"][0] = u_d
         u_next = min(max(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
         state["u"][0], state["v"][0], state["d"][0], state["primed"][0] = u_next, v, d, 1.0
-        state["x_pred"][:] = rk4_hold(self.plant, x, u_next + d, dt, self.substeps, xp)
+        state["x_pred"][:] = rk4_hold(self.plant, x, u_next + d, dt, self.substeps, SCALAR)
         return float(v)
 
     def planner(self, x_limit: float) -> Any:
