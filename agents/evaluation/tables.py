@@ -5,8 +5,11 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from agents.rl.names import IMITATION_AGENTS
+from agents.rl.names import AGENT_NAMES, IMITATION_AGENTS, SUPERVISED_AGENTS
 from baselines.factory import knows as baseline_knows
+
+#: The learned agents that had neither a teacher nor a model (the headline shows the best of them).
+UNTAUGHT_AGENTS = tuple(name for name in (*AGENT_NAMES, *SUPERVISED_AGENTS) if name not in IMITATION_AGENTS)
 
 
 def knows(name: str) -> str:
@@ -205,7 +208,7 @@ def headline_cell(entry: dict[str, Any] | None) -> str:
 def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tuple[str, ...] = ("scheme1_aw", "oracle")) -> str:
     """The README's compact table: per task, the ``best`` policies by rmse_ss IQM (the privileged
     ones aside) on the test split and on each model-error split the summary holds
-    (:data:`MODEL_ERROR_SPLITS`), and the ``references`` (the strongest controller, the oracle's
+    (:data:`MODEL_ERROR_SPLITS`), the best of :data:`UNTAUGHT_AGENTS` on each, and the ``references`` (the strongest controller, the oracle's
     bound); a column per split, so that what leads with an exact model and with a wrong one stand
     side by side.
 
@@ -229,6 +232,8 @@ def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tup
                 (entry for key, entry in cells.items() if key[0] == task and key[2] == split), key=lambda e: (e["rmse_ss_iqm"], e["policy"])
             )
             leaders.update([entry["policy"] for entry in ranked if not entry["privileged"]][:best])
+            # And the best agent that learned without a teacher or a model: what RL alone reaches.
+            leaders.update([entry["policy"] for entry in ranked if entry["policy"] in UNTAUGHT_AGENTS][:1])
         for entry in rows:
             if entry["policy"] in leaders or entry["policy"] in references:
                 figures = " | ".join(headline_cell(cells.get((task, entry["policy"], split))) for split in splits)
