@@ -28,6 +28,8 @@ PAPER_TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
 MOTOR = "backlash_envs/MotorArm-v0"
 CONTROLLERS = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "pid", "uncompensated")
 FEED_FORWARD_AGENTS = ("ppo", "sac", "td3", "residual_sac", "residual_ppo", "simplex_sac")
+#: Agents whose episodes are loaded by name, as the feed-forward ones (an imitation agent too).
+LOADED_AGENTS = (*FEED_FORWARD_AGENTS, "ppo_lstm", "ampc")
 
 
 @cache
@@ -35,7 +37,7 @@ def episodes(env_id: str, policy: str, seed: int | None = None) -> dict[str, np.
     """``policy``'s episodes on the subset (training seed ``seed``, or an agent's first :data:`SEEDS`
     shipped seeds together; a controller has none): ``rmse_ss`` and ``max_abs_ss`` (+inf where
     diverged), ``diverged``, ``tv_rate``."""
-    if policy not in FEED_FORWARD_AGENTS + ("ppo_lstm",):
+    if policy not in LOADED_AGENTS:
         scenarios = MPC_SCENARIOS if policy == "nmpc" else SCENARIOS
         return metrics(run_suite(env_id, policy, None, make_suite("test", scenarios))[1])
     seeds = shipped_seeds(policy, env_id)[:SEEDS]
@@ -185,3 +187,13 @@ def test_the_mpc_beats_every_agent_without_a_divergence(env_id):
     agents = [agent for agent in FEED_FORWARD_AGENTS if shipped_seeds(agent, env_id)]
     assert not episodes(env_id, "nmpc")["diverged"].any()
     assert score(env_id, "nmpc") <= 0.5 * min(score(env_id, agent) for agent in agents)
+
+
+@pytest.mark.parametrize("env_id", (*PAPER_TASKS, MOTOR))
+def test_the_imitated_mpc_beats_every_agent_trained_without_a_teacher_and_never_diverges(env_id):
+    # "ampc ... tracks 7.6, 13 and 46 times more accurately than the best agent trained without a
+    # teacher, 0 diverged": on the subset (two seeds, 30 scenarios) its IQM was 0.11, 0.10 and 0.021 of
+    # the best such agent's; checked as at most a quarter.
+    agents = [agent for agent in FEED_FORWARD_AGENTS if shipped_seeds(agent, env_id)]
+    assert not episodes(env_id, "ampc")["diverged"].any()
+    assert score(env_id, "ampc") <= 0.25 * min(score(env_id, agent) for agent in agents)
