@@ -103,7 +103,7 @@ class Network:
         self.mean, self.scale, self.out_scale = np.asarray(mean, dtype=np.float64), np.asarray(scale, dtype=np.float64), float(out_scale)
         self.inputs, self.output, self.dt = inputs, output, float(dt)
         # :meth:`one`'s buffers, made at its first call.
-        self._first = np.zeros(0)
+        self._first: np.ndarray = np.zeros(0)
         self._layers: list[tuple[np.ndarray, np.ndarray, np.ndarray, bool]] | None = None
 
     def __call__(self, inputs: np.ndarray) -> np.ndarray:
