@@ -16,8 +16,6 @@ from agents.rl.imitation import Network, Shadowed, features
 from backlash_envs.rollout import run_batch
 from backlash_envs.suites import make_suite
 from baselines import make_policy
-from baselines.factory import _single_env, nominal_model, preset_constants
-from baselines.policy import EnvFacts
 
 pytest.importorskip("casadi")
 
@@ -42,19 +40,7 @@ def batch(env_id: str, count: int = 4) -> tuple[object, list[int]]:
 
 
 def teacher(envs, learner, beta, seed=0, **kinds) -> Shadowed:
-    facts = EnvFacts.of(envs)
-    policy = Shadowed(
-        facts,
-        preset_constants("nmpc", facts.task),
-        *nominal_model(envs),
-        x_limit=float(_single_env(envs).x_limit),
-        learner=learner,
-        beta=beta,
-        rng=np.random.default_rng(seed),
-        **kinds,
-    )
-    policy.follow_episodes(envs)
-    return policy
+    return imitation.make_teacher(envs, learner, beta, np.random.default_rng(seed), **kinds)
 
 
 def test_the_features_are_the_errors_states_reference_and_estimates():

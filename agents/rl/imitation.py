@@ -330,6 +330,37 @@ class Shadowed(NMPC):
             return np.concatenate([[np.nan], plan[2:, i], plan[-1:, i]])
 
 
+def make_teacher(
+    envs: Any, learner: Network | None, beta: float, rng: np.random.Generator, inputs: str = "estimates", output: str = "plan"
+) -> Shadowed:
+    """DAgger's teacher for ``envs``: ``nmpc`` with its preset, shadowing ``learner`` (:class:`Shadowed`).
+
+    :param envs: the env it acts on.
+    :param learner: the current network, or ``None``.
+    :param beta: the teacher's share of the periods.
+    :param rng: the mixture's generator.
+    :param inputs: what the network reads (:data:`INPUTS`).
+    :param output: what it gives (:data:`OUTPUTS`).
+    """
+    from baselines.factory import _single_env, nominal_model, preset_constants
+
+    facts = EnvFacts.of(envs)
+    constants = preset_constants("nmpc", facts.task)
+    teacher = Shadowed(
+        facts,
+        constants,
+        *nominal_model(envs),
+        x_limit=float(_single_env(envs).x_limit),
+        learner=learner,
+        beta=beta,
+        rng=rng,
+        inputs=inputs,
+        output=output,
+    )
+    teacher.follow_episodes(envs)
+    return teacher
+
+
 def make(env: Any, network: Network, deadband: float = 0.0) -> ApproximateMPC:
     """The learned policy for ``env`` (any env of the network's task: single, batched, SB3 ``VecEnv``).
 
@@ -561,22 +592,9 @@ def gather(
     import gymnasium as gym
 
     from backlash_envs.rollout import run_batch
-    from baselines.factory import _single_env, nominal_model, preset_constants
 
     envs = gym.make_vec(env_id.replace("-v0", "Randomized-v0"), num_envs=len(seeds), vectorization_mode="vector_entry_point")
-    facts = EnvFacts.of(envs)
-    teacher = Shadowed(
-        facts,
-        preset_constants("nmpc", facts.task),
-        *nominal_model(envs),
-        x_limit=float(_single_env(envs).x_limit),
-        learner=learner,
-        beta=beta,
-        rng=rng,
-        inputs=inputs,
-        output=output,
-    )
-    teacher.follow_episodes(envs)
+    teacher = make_teacher(envs, learner, beta, rng, inputs, output)
     trajectory, _ = run_batch(envs, teacher, seeds)
     steps = trajectory["length"]
     data, labels = np.stack(teacher.inputs), np.stack(teacher.labels)  # (T, rows, F), (T, rows)
