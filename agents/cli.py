@@ -290,7 +290,14 @@ def _list(args: argparse.Namespace) -> int:
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
     print("splits:    " + ", ".join(EVALUATION_SPLITS) + " (held out; --splits all: every one)")
     print("baselines: " + ", ".join(POLICY_NAMES))
-    print("agents:    " + ", ".join(ALGOS) + "; residual agents: backlash train --residual BASE; supervised: " + ", ".join(SUPERVISED_AGENTS))
+    print(
+        "agents:    "
+        + ", ".join(ALGOS)
+        + "; residual agents: backlash train --residual BASE; supervised: "
+        + ", ".join(SUPERVISED_AGENTS)
+        + "; by imitation: "
+        + ", ".join(f"{name} (of {teacher})" for name, teacher in IMITATION_AGENTS.items())
+    )
     published = published_policies()
     print(
         "published: "
