@@ -167,8 +167,9 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
     assert (
         lines[0] == "| task | policy | knows | seeds | `test` rmse_ss IQM [95 % CI] | `plant_mismatch` rmse_ss IQM [95 % CI] | tv_rate median (1/s) |"
     )
-    # Sorted by the test figure: the best on test (nmpc), the best on the wrong model (adaptive_nmpc), the reference.
-    assert [line.split(" | ")[1] for line in lines[2:]] == ["oracle (*privileged*)", "nmpc", "adaptive_nmpc"]
+    # Sorted by the test figure: the best on test (nmpc), the best on the wrong model (adaptive_nmpc), the
+    # reference, and the best agent that learned without a teacher (sac), though it leads on neither.
+    assert [line.split(" | ")[1] for line in lines[2:]] == ["oracle (*privileged*)", "nmpc", "adaptive_nmpc", "sac"]
     assert lines[3] == "| A-v0 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04] | 0.3000 [0.3000, 0.3000], 0.25 diverged | 100 |"
     assert "| not scored |" in headline_table(summary + [row("pid_told", "test", 1e-5)], best=1, references=())
     # Without a model-error split, only the test column.
