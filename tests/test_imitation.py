@@ -288,3 +288,28 @@ def test_the_fast_path_keeps_the_base_classs_checks_and_units():
         b, _ = plain.predict(obs)
         assert a.dtype == np.float64 and a[0] == pytest.approx(float(b[0]) / 50.0, rel=1e-12)
     assert first.dtype == np.float32
+
+
+def test_backlash_train_runs_a_grid_of_ampc_and_skips_what_is_there(tmp_path, capsys):
+    from agents.cli import main
+
+    settings = write_settings(tmp_path)
+    command = [
+        "train",
+        "--algo",
+        "ampc",
+        "--env",
+        "Example1Randomized-v0",
+        "--seeds",
+        "5",
+        "--out",
+        str(tmp_path / "grid"),
+        "--hyperparams",
+        str(settings),
+    ]
+    assert main(command) == 0
+    assert f"seed 5: {tmp_path / 'grid' / 'seed5'} (trained in " in capsys.readouterr().out
+    metadata = json.loads((tmp_path / "grid" / "seed5" / "metadata.json").read_text())
+    assert metadata["settings"]["rounds"] == 0 and metadata["seed"] == 5
+    assert main(command) == 0
+    assert "(already there, skipped)" in capsys.readouterr().out

@@ -31,3 +31,14 @@ def test_the_figures_are_the_seeds_median_and_its_ratio_to_nmpc():
     row = {"task": "backlash_envs/Example1-v0", "variant": "ampc_bc", "takes_away": "DAgger", "seeds": 3, **figures}
     table = imitation_ablation.markdown_table([row])
     assert "| Example1-v0 | ampc_bc | DAgger | 3 | 0.003 [0.001, 0.004] | 1.50x | 0.007 | 60 |" in table
+
+
+def test_the_command_scores_the_shipped_variants_on_the_validation_list(tmp_path, capsys):
+    pytest.importorskip("casadi")
+    assert imitation_ablation.main(["--out", str(tmp_path), "--tasks", "Example1-v0", "--seeds", "0"]) == 0
+    table = (tmp_path / "imitation_ablation.md").read_text()
+    assert table in capsys.readouterr().out
+    rows = {line.split(" | ")[1]: line for line in table.splitlines() if line.startswith("| Example1-v0 |")}
+    assert list(rows) == ["nmpc", "ampc", "ampc_bc", "ampc_observation", "ampc_command", "ppo", "sac"]
+    assert "| 1.00x |" in rows["nmpc"] and all(" | 1 | " in line for line in rows.values())
+    assert (tmp_path / "imitation_ablation.csv").read_text().startswith("task,variant,takes_away,seeds,iqm_median")

@@ -163,17 +163,20 @@ def markdown_table(rows: list[dict[str, Any]]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m agents.evaluation.imitation_ablation --out DIR [--train]``."""
+    from agents.rl.names import full_env_id
     from baselines.experiments.output_dir import prepare_output_dir
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", required=True, help="a new (or empty) folder for imitation_ablation.md and .csv")
     parser.add_argument("--train", action="store_true", help="first train the imitation variants that are missing")
     parser.add_argument("--force", action="store_true", help="write into a non-empty --out")
+    parser.add_argument("--tasks", nargs="+", type=full_env_id, default=list(TASKS), help="the tasks scored (default: Example 1 and the arm)")
+    parser.add_argument("--seeds", nargs="+", type=int, default=list(SEEDS), help="the training seeds scored (default 0 1)")
     args = parser.parse_args(argv)
     out = prepare_output_dir(args.out, args.force)
     if args.train:
-        train_missing()
-    rows = ablation()
+        train_missing(tuple(task for task in args.tasks if task in VARIANT_TASKS), tuple(args.seeds))
+    rows = ablation(tuple(args.tasks), tuple(args.seeds))
     table = markdown_table(rows)
     (out / "imitation_ablation.md").write_text(table)
     with (out / "imitation_ablation.csv").open("w", newline="") as handle:
