@@ -35,6 +35,12 @@ def _groups(rows: list[dict[str, Any]]) -> dict[tuple[str, str, str], list[dict[
     return groups
 
 
+def _pairs(groups: dict[tuple[str, str, str], list[dict[str, Any]]], policy: str, split: str, reference: str) -> tuple[list[str], list[Any]]:
+    # The tasks where both ``policy`` and ``reference`` were scored on ``split``, and per task both per-seed rmse_ss.
+    tasks = [env for env, name, where in groups if name == policy and where == split and (env, reference, split) in groups]
+    return tasks, [(scores(groups[env, policy, split], "rmse_ss"), scores(groups[env, reference, split], "rmse_ss")) for env in tasks]
+
+
 def improvement(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[dict[str, Any]]:
     """Per split and policy (the reference aside), over the tasks where both were scored: the
     probability of improvement on the reference ``poi`` [``poi_lo``, ``poi_hi``], per task ``poi_<task>``,
@@ -48,10 +54,9 @@ def improvement(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[
     entries = []
     for split in dict.fromkeys(key[2] for key in groups):
         for policy in dict.fromkeys(key[1] for key in groups if key[2] == split and key[1] != reference):
-            tasks = [env for env, name, where in groups if name == policy and where == split and (env, reference, split) in groups]
+            tasks, pairs = _pairs(groups, policy, split, reference)
             if not tasks:
                 continue
-            pairs = [(scores(groups[env, policy, split], "rmse_ss"), scores(groups[env, reference, split], "rmse_ss")) for env in tasks]
             poi, low, high = average_probability_of_improvement(pairs)
             entry: dict[str, Any] = {
                 "split": split,
@@ -143,14 +148,10 @@ def plot_profiles(rows: list[dict[str, Any]], path: Path, reference: str = REFER
     for axis, split in zip(axes, splits):
         policies = list(dict.fromkeys(key[1] for key in groups if key[2] == split))
         for index, policy in enumerate(policies):
-            tasks = [env for env, name, where in groups if name == policy and where == split and (env, reference, split) in groups]
+            tasks, pairs = _pairs(groups, policy, split, reference)
             if not tasks:
                 continue
-            pooled = [
-                s
-                for env in tasks
-                for s in normalized(scores(groups[env, policy, split], "rmse_ss"), scores(groups[env, reference, split], "rmse_ss"))
-            ]
+            pooled = [sample for mine, theirs in pairs for sample in normalized(mine, theirs)]
             profile = performance_profile(pooled, FIGURE_RATIOS, resamples=1)
             axis.semilogx(profile["tau"], profile["share"], lw=1.1, label=policy, **line_style(policy, index))
         axis.axvline(1.0, color="k", lw=0.6, alpha=0.5)

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.rl.model_files import METADATA_FILE, NETWORK_FILE
+from agents.rl.model_files import METADATA_FILE, NETWORK_FILE, current_commit, json_ready
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.integrators import rk4_hold
 from baselines.nmpc import NMPC
@@ -491,7 +491,6 @@ def record_fingerprint(folder: str | Path, commit: str | None = None) -> dict[st
 
     import backlash_envs
     from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, write_probe
-    from agents.rl.training import _commit, _finite
 
     folder = Path(folder)
     metadata = json.loads((folder / METADATA_FILE).read_text())
@@ -506,13 +505,13 @@ def record_fingerprint(folder: str | Path, commit: str | None = None) -> dict[st
     metadata |= {
         "env_kwargs": {},
         "selected": {"split": "validation", "round": metadata["selected_round"], **metadata["validation"]},
-        "commit": commit or metadata.get("commit") or _commit(),
+        "commit": commit or metadata.get("commit") or current_commit(),
         "versions": versions,
         "evaluation": {"scenario": "paper", "env_id": metadata["task"], "seed": 0, **metrics},
         "evaluation_band": rounding_band(policy, metadata["task"]),
     }
     write_probe(folder, make_probe(policy, observations))
-    metadata = _finite(metadata)  # JSON has no NaN: an undefined metric is null
+    metadata = json_ready(metadata)  # JSON has no NaN: an undefined metric is null
     (folder / METADATA_FILE).write_text(json.dumps(metadata, indent=1) + "\n")
     return metadata
 

@@ -17,6 +17,7 @@ import hashlib
 import json
 import math
 import re
+import subprocess
 import sys
 import zipfile
 from pathlib import Path
@@ -227,3 +228,25 @@ def run_fields(
         **extra,
     }
     return fields | ({"resumed_from_step": int(resumed_from)} if resumed_from is not None else {})
+
+
+def current_commit() -> str:
+    """The git commit of this checkout, or ``unknown`` (no git, or not a checkout)."""
+    try:
+        result = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10)
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return result.stdout.strip() if result.returncode == 0 else "unknown"
+
+
+def json_ready(value: Any) -> Any:
+    """``value`` with every non-finite float of its nested dictionaries as ``None``: JSON has no NaN, and
+    a metric that is undefined (an episode shorter than t_ss) is written as null.
+
+    :param value: a float, a dictionary of them, or anything else (returned as it is).
+    """
+    if isinstance(value, dict):
+        return {key: json_ready(item) for key, item in value.items()}
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value

@@ -13,7 +13,6 @@ import dataclasses
 import json
 import platform
 import shutil
-import subprocess
 import sys
 import time
 from functools import partial
@@ -32,7 +31,7 @@ from agents.rl.fingerprint import make_probe, paper_episode, rounding_band, writ
 from agents.rl.jax_backend import TorchTwin, jax_class, zero_jax_residual
 from agents.rl.loading import load_agent
 from agents.rl.locks import folder_lock
-from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, file_digests, run_fields
+from agents.rl.model_files import METADATA_FILE, MODEL_FILE, STATS_FILE, current_commit, file_digests, json_ready, run_fields
 from agents.rl.model_selection import observation_kwargs
 from agents.rl.progress import ProgressBar
 from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, base_record, with_base, zero_residual
@@ -304,7 +303,7 @@ def finish_run(staging: Path, out: Path, validation: Any, config: TrainingConfig
         "selected": {"split": "validation", **best},
         **(_base_settings(config) if config.residual is not None else {}),
         "versions": _versions(config.backend),
-        "commit": _commit(),
+        "commit": current_commit(),
     }
     if best["diverged_rate"] >= 1.0:
         metadata["warning"] = (
@@ -313,7 +312,7 @@ def finish_run(staging: Path, out: Path, validation: Any, config: TrainingConfig
         )
         print(f"warning: {out}: {metadata['warning']}", file=sys.stderr)
     metadata["files"] = file_digests(staging)
-    (staging / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
+    (staging / METADATA_FILE).write_text(json.dumps(json_ready(metadata), indent=2))
     record_evaluation(staging, metadata)
     staging.rename(out)
     return metadata
@@ -422,7 +421,7 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     metadata["evaluation_band"] = rounding_band(policy, task, env_kwargs=shape)
     write_probe(folder, make_probe(policy, observations))
     metadata["files"] = file_digests(folder)  # the probe is new: every file's SHA-256 again
-    (folder / METADATA_FILE).write_text(json.dumps(_finite(metadata), indent=2))
+    (folder / METADATA_FILE).write_text(json.dumps(json_ready(metadata), indent=2))
 
 
 def _versions(backend: str = "sb3") -> dict[str, str]:
@@ -443,20 +442,3 @@ def _versions(backend: str = "sb3") -> dict[str, str]:
         libraries = ("sbx-rl", "jax", "flax") if backend == "sbx" else ("jax", "flax", "optax")
         versions |= {name.replace("-", "_"): version(name) for name in libraries}
     return versions
-
-
-def _commit() -> str:
-    try:
-        result = subprocess.run(["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=10)
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return result.stdout.strip() if result.returncode == 0 else "unknown"
-
-
-def _finite(value: Any) -> Any:
-    # JSON has no NaN: a metric that is undefined (an episode shorter than t_ss) is written as null.
-    if isinstance(value, dict):
-        return {key: _finite(item) for key, item in value.items()}
-    if isinstance(value, float) and not np.isfinite(value):
-        return None
-    return value
