@@ -62,6 +62,8 @@ from backlash_envs.variants.wear import BacklashWear
 class EnvParams:
     """What an env's keywords fix, checked once by :func:`make_params`; every front end builds one.
     The spaces' bounds are float32: ``obs_low, obs_high`` per entry, ``action_high = [v_max]``.
+    ``noisy`` and ``quantized`` say whether ``observation_noise`` and ``quantization`` are on: the
+    switches a rule branches on, so that the numbers themselves may be a JAX program's data.
 
         Compared and hashed by identity, so that JAX may hold it as a static part of a program.
     """
@@ -86,6 +88,8 @@ class EnvParams:
     friction: LoadFriction | None
     reward_fn: TrackingReward
     randomization: DomainRandomization | None
+    noisy: bool
+    quantized: bool
     obs_names: tuple[str, ...]
     obs_low: np.ndarray
     obs_high: np.ndarray
@@ -273,6 +277,8 @@ def make_params(
         friction=load_friction,
         reward_fn=reward_fn,
         randomization=randomization,
+        noisy=noise != 0.0,
+        quantized=q > 0.0,
         obs_names=tuple(names),
         obs_low=-high,
         obs_high=high,
@@ -477,14 +483,14 @@ def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np
     sigma, q = params.observation_noise, params.quantization
     if noise is not None:
         x = [component + sigma * draw for component, draw in zip(x, noise)]
-    if q > 0.0:
+    if params.quantized:
         x = [quantize(component, q, xp) for component in x]
     e = x[0] - state.ref[0]
     entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v]
     if params.observe_u:
         entries.append(state.u)
     kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
-    if xp.eager and sigma == 0.0 and q == 0.0:
+    if xp.eager and not params.noisy and not params.quantized:
         # Nothing can have left the space (a diverged state was clipped by the step): no clip.
         return xp.stack(entries, np.float32), kept
     # A diverged state was clipped by the step; noise and the encoder's rounding may still cross the bound.

@@ -258,7 +258,7 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
 
     def _noise(self) -> list[float] | None:
         # The observation's draws: one standard normal per state, in order.
-        if self.params.observation_noise == 0.0:
+        if not self.params.noisy:
             return None
         return [self.np_random.standard_normal() for _ in range(self.params.plant.n)]
 

@@ -146,7 +146,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
 
     def _observe(self) -> tuple[np.ndarray, dict[str, Any]]:
         noise = None
-        if self.params.observation_noise > 0.0:
+        if self.params.noisy:
             # Each env's own draws: one standard normal per state, in order.
             noise = list(np.array([rng.standard_normal(self.params.plant.n) for rng in self._rngs]).T)
         obs, self.state = core.observe(self.params, self.state, noise, NUMPY)

@@ -30,7 +30,7 @@ def test_the_gymnax_env_steps_the_single_envs_episode_to_1e_6(env_id, variant):
         jax_obs, state = jax_env.reset(jax.random.key(0), params)
         np.testing.assert_allclose(np.asarray(jax_obs), obs, rtol=1e-6, atol=1e-9)
         assert np.asarray(state.x[0]).dtype == np.float64
-        step = jax.jit(jax_env.step_env, static_argnums=(3,))
+        step = jax.jit(jax_env.step_env)
         for k, command in enumerate(commands):
             obs, reward, terminated, truncated, info = env.step(command)
             jax_obs, state, jax_reward, done, jax_info = step(jax.random.key(k), state, command, params)

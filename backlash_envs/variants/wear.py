@@ -20,11 +20,8 @@ class BacklashWear:
 
     def __init__(self, rate: float | tuple[float, float]) -> None:
         self.spec = {"rate": check_parameter("backlash_drift", rate, 0.0)}
-
-    @property
-    def active(self) -> bool:
-        """Whether the gap grows at all."""
-        return self.spec["rate"] != 0.0
+        #: Whether the gap grows at all (a switch: the rate itself may be a JAX program's data).
+        self.active = self.spec["rate"] != 0.0
 
     def draw(self, rng: np.random.Generator) -> float:
         """A scenario's rate.

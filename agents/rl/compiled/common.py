@@ -82,7 +82,8 @@ class EnvSteps:
         return jax.vmap(self.env.reset_env, in_axes=(0, None))(jax.random.split(key, self.n_envs), self.params)
 
     def step(self, key: Any, states: Any, action: Any) -> tuple[Any, Any, Any, Any, Any, Any]:
-        """One step of every copy, a finished episode replaced by a new one.
+        """One step of every copy, a finished episode replaced by a new one (reset only where one
+        ended: :meth:`~backlash_envs.gymnax.BacklashGymnaxEnv.reset_where`).
 
         :param key: a JAX key.
         :param states: the copies' states.
@@ -94,15 +95,8 @@ class EnvSteps:
         v = jnp.clip(action, -1.0, 1.0) * self.v_max
         step = jax.vmap(self.env.step_env, in_axes=(0, 0, 0, None))
         terminal_obs, stepped, reward, done, info = step(jax.random.split(key_step, self.n_envs), states, v, self.params)
-        fresh_obs, fresh = self.reset(key_reset)
-        states = jax.tree.map(lambda new, going: jnp.where(_column(done, going), new, going), fresh, stepped)
-        obs = jnp.where(done[:, None], fresh_obs, terminal_obs)
+        obs, states = self.env.reset_where(done, jax.random.split(key_reset, self.n_envs), terminal_obs, stepped, self.params)
         return obs, states, reward, info["terminated"], info["truncated"], terminal_obs
-
-
-def _column(flags: Any, like: Any) -> Any:
-    # A per-env flag broadcast against a per-env leaf of any rank.
-    return jnp.reshape(flags, flags.shape + (1,) * (jnp.ndim(like) - 1))
 
 
 def torch_linear(key: Any, fan_in: int, fan_out: int) -> dict[str, Any]:
