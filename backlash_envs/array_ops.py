@@ -17,6 +17,8 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 - ``stack(entries, dtype=float64)``: an array whose last axis runs over ``entries`` (broadcast to one shape);
 - ``copy(value)``: a copy that a caller may change (on floats, the float itself);
 - ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
+- ``settle(values, count)``: the step's new state, unchanged; JAX's has XLA compute it once rather
+  than inside each of its uses (``count``, the step count, gives it a 1 that XLA cannot fold);
 - ``errstate()``: a context in which float errors give ``inf`` or ``nan`` where the namespace can.
 """
 
@@ -81,6 +83,7 @@ SCALAR = SimpleNamespace(
     component=float,
     stack=lambda entries, dtype=np.float64: np.array(entries, dtype=dtype),
     copy=lambda value: value,
+    settle=lambda values, count: values,
     spread=lambda value, like: value,
     errstate=lambda: _NO_ERRSTATE,
 )
@@ -97,6 +100,7 @@ NUMPY = SimpleNamespace(
     component=np.asarray,
     stack=_stack_numpy,
     copy=np.copy,
+    settle=lambda values, count: values,
     spread=lambda value, like: np.broadcast_to(value, np.shape(like)).copy(),
     errstate=lambda: np.errstate(all="ignore"),
 )

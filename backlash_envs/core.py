@@ -448,7 +448,7 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
     held = u if params.disturbance is None else u + params.disturbance.value(t, scenario.load, xp) / plant.input_gain
     try:
         with xp.errstate():
-            x = rk4_hold(plant, state.x, held, dt, params.substeps, xp)
+            x = xp.settle(rk4_hold(plant, state.x, held, dt, params.substeps, xp), state.steps)
     except FLOAT_ERRORS:  # only floats raise: NumPy and JAX give inf or nan, caught by the bound below
         x = [np.nan] * plant.n
     # NaN fails both comparisons, so a non-finite state counts as diverged too.

@@ -17,8 +17,8 @@ convention, a 5-tuple, which those loops unpack (gymnax 1.0 added ``truncated`` 
   pytree (the plant's coefficients, the backlash, the reference, the ranges, the reward's weights,
   the variants' parameters, the bounds, the episode's length), so a params object of the same
   structure runs in the same compiled program, and ``jax.vmap(env.step, in_axes=(0, 0, 0, 0))``
-  over params stacked with ``jax.tree.map(lambda *leaves: jnp.stack(leaves), *many)`` runs one plant
-  and backlash per env (gymnax's and CARL's way of randomising a domain). The structure stays in the
+  over params stacked by :func:`stack_params` runs one plant and backlash per env (gymnax's and
+  CARL's way of randomising a domain). The structure stays in the
   env: the plant's and the reference's families, the counts (substeps, history, delay), the
   observation's layout and the switches (noise, quantisation, wear); params of another structure
   are refused in one line.
@@ -28,11 +28,17 @@ convention, a 5-tuple, which those loops unpack (gymnax 1.0 added ``truncated`` 
   ``jax.config.update("jax_enable_x64", True)``, under which an episode from the nominal start
   reproduces the NumPy env's under the same actions to 1e-6 relative (``tests/test_core.py``).
   In float32 the sine and cosine are Cephes' (:func:`sin`), which vectorise where XLA's do not.
+- **Speed.** Two habits of XLA:CPU are worked around, both measured by
+  ``benchmarks/vector_env_rate.py``: it recomputes a cheap producer inside each of its consumers
+  (the step's whole RK4 inside each bound check, the reward and every column of the observation),
+  which the state's division by an unfoldable 1 stops (``settle``), and it recomputes a
+  concatenate's operands per element, so the observation is built column by column.
 - **Random numbers.** They follow JAX's keys, not NumPy's generators, in the core's documented
   order: ``reset`` splits its key in two, one for the scenario (one ``jax.random.uniform`` of every
   number :func:`~backlash_envs.core.draw_scenario` takes, handed out in its order) and one for the
-  observation's noise; ``step`` splits its key into the step's (its noise) and the reset's. The
-  draws follow the same distributions as the NumPy env's, not the same numbers.
+  observation's noise; ``step`` splits its key into the step's (its noise) and the reset's, each
+  half computed only where it is used. The draws follow the same distributions as the NumPy env's,
+  not the same numbers.
 - **Not under JAX.** A :class:`~backlash_envs.plants.CustomPlant` (its ``f`` is NumPy code), a
   callable or point-to-point reference are refused in one line; a non-finite action ends the
   episode as diverged (a compiled step cannot raise).
@@ -79,7 +85,14 @@ def _full(like: Any, value: Any, dtype: type = float) -> Any:
 
 def _stack(entries: list[Any], dtype: Any = np.float64) -> Any:
     # In the state's float (JAX's default unless x64 is on), whatever ``dtype`` asks: the core casts after.
-    return jnp.stack(jnp.broadcast_arrays(*(jnp.asarray(entry, dtype=_float()) for entry in entries)), axis=-1)
+    # Column by column rather than by ``jnp.stack``: XLA:CPU fuses a concatenate with its producers
+    # and recomputes them per element, unvectorised, which made reading the observation cost 2.5x
+    # the rest of the step (``benchmarks/vector_env_rate.py``); an update of each column does not.
+    parts = jnp.broadcast_arrays(*(jnp.asarray(entry, dtype=_float()) for entry in entries))
+    stacked = jnp.zeros((*jnp.shape(parts[0]), len(parts)), dtype=_float())
+    for index, part in enumerate(parts):
+        stacked = stacked.at[..., index].set(part)
+    return stacked
 
 
 # The sine and cosine in float32 by Cephes' ``sinf`` and ``cosf`` (Moshier): the argument reduced
@@ -122,6 +135,17 @@ def cos(x: Any) -> Any:
     return _quadrant(x, 1) if x.dtype == jnp.float32 else jnp.cos(x)
 
 
+def _settle(values: list[Any], count: Any) -> list[Any]:
+    # The state computed once, not once per use: XLA:CPU fuses a cheap producer into each of its
+    # consumers and recomputes it there (the step's RK4, all of it, in each of the bound's checks, the
+    # reward, the observation's columns: 2.4x the operations), but not a division. So the state is
+    # divided by a 1 that XLA cannot fold, ``(count + 1) / (count + 1)`` of the step count (exactly
+    # 1 in any float: the division changes no value, inf and NaN included).
+    one = jnp.asarray(count + 1, dtype=_float())
+    one = one / one
+    return [value / one for value in values]
+
+
 #: ``jax.numpy`` with the core's names (:mod:`backlash_envs.array_ops`).
 JAX = SimpleNamespace(
     **({name: getattr(jnp, name) for name in ARRAY_NAMES} | {"sin": sin, "cos": cos}),
@@ -130,6 +154,7 @@ JAX = SimpleNamespace(
     component=lambda value: jnp.asarray(value, dtype=_float()),
     stack=_stack,
     copy=lambda value: value,
+    settle=_settle,
     spread=lambda value, like: jnp.broadcast_to(value, jnp.shape(like)),
     errstate=contextlib.nullcontext,
 )
@@ -324,7 +349,9 @@ class BacklashGymnaxEnv:
         self._name, self._default = name, params
         self._structure: Any = jax.tree.structure(params)
         self._draws = draw_count(params)
-        self._renew = _renewal(self.reset_env)
+        self._renew, self._renew_own = _renewal(self.reset_env)
+        # ``step``'s: an env's reset from the second half of its step's key, split only if it resets.
+        self._renew_step = _renewal(lambda key, params: self.reset_env(jax.random.split(key)[1], params))[0]
 
     @property
     def name(self) -> str:
@@ -394,9 +421,11 @@ class BacklashGymnaxEnv:
         :param params: the env's parameters (:attr:`default_params` if ``None``).
         """
         params = self.checked(params)
-        key_step, key_reset = jax.random.split(key)
+        # The step's key and the reset's are the two halves of ``key``; each is split off only where
+        # it is used (the step's for the noise, the reset's where the episode ended).
+        key_step = jax.random.split(key)[0] if params.noisy else key
         obs, state, reward, done, info = self.step_env(key_step, state, action, params)
-        obs, state = self._renew(done, key_reset, obs, state, params)
+        obs, state = self._renew_step(done, key, obs, state, params)
         return obs, state, reward, done, info
 
     def reset_where(self, done: Any, keys: Any, obs: Any, states: core.EnvState, params: core.EnvParams | None = None) -> tuple[Any, core.EnvState]:
@@ -404,15 +433,22 @@ class BacklashGymnaxEnv:
         its own key: :meth:`step`'s autoreset for a loop that steps a batch with ``jax.vmap(step_env)``.
 
         The reset is computed only when some episode ended (one branch for the whole batch, whatever
-        vmaps are around it: over seeds too); where none did, the step costs no draw.
+        vmaps are around it: over seeds too); where none did, the step costs no draw and no key.
 
         :param done: the batch's flags, of shape ``B``.
-        :param keys: one key per env, shape ``B``.
+        :param keys: one key per env, shape ``B``; or one key for the batch, shape ``()``, from which
+            env ``i`` (its index in the flattened batch) is reset with ``jax.random.fold_in(keys, i)``,
+            derived only for the envs that reset (so that a step where few ended hashes few keys).
         :param obs: the observations, ``B + (size,)``.
         :param states: the states, batched over ``B``.
-        :param params: parameters shared by the batch (:attr:`default_params` if ``None``).
+        :param params: parameters shared by the batch (:attr:`default_params` if ``None``), or one
+            per env (:func:`stack_params`, stacked over ``B``).
         """
-        return self._renew(done, keys, obs, states, self.checked(params))
+        params = self.checked(params)
+        shapes = [jnp.shape(leaf) for leaf in jax.tree.leaves(params)]
+        if shapes == [jnp.shape(leaf) for leaf in jax.tree.leaves(self._default)]:
+            return self._renew(done, keys, obs, states, params)
+        return self._renew_own(done, keys, obs, states, params)  # stacked params, one per env
 
     def reset_env(self, key: Any, params: core.EnvParams | None = None) -> tuple[Any, core.EnvState]:
         """:meth:`reset`, not jitted on its own.
@@ -450,7 +486,8 @@ class BacklashGymnaxEnv:
 
 def _renewal(reset_env: Any) -> Any:
     """The autoreset ``(done, keys, obs, states, params) -> (obs, states)`` of an env's ``reset_env``,
-    every argument batched over ``done``'s shape ``B`` (``()`` for one env).
+    every argument batched over ``done``'s shape ``B`` (``()`` for one env): two functions, for
+    params shared by the batch and for params of each env's own (batched over ``B`` too).
 
     Only what ended is reset, by one ``lax.switch`` over the whole batch: no reset where no episode
     ended; where a few did (at most :data:`RESET_SHARE` of the batch), the reset of just those,
@@ -470,21 +507,34 @@ def _renewal(reset_env: Any) -> Any:
             return jax.lax.cond(done, lambda: reset_env(keys, params), lambda: (obs, states))
         size = math.prod(batch)
         flat, unflat = partial(_fold, batch, (size,)), partial(_fold, (size,), batch)
-        keys, going = flat(keys), jax.tree.map(flat, (obs, states))
+        going = jax.tree.map(flat, (obs, states))
         params = jax.tree.map(flat, params) if batched else params
         reset = jax.vmap(reset_env, in_axes=(0, 0 if batched else None))
         flags = jnp.reshape(done, (size,))
         share = max(1, int(size * RESET_SHARE))
+        # Keys of shape B, one per env; or of a leading part of B (one per batch, or per seed under
+        # a vmap over seeds), each env's folded in from its batch's by its index in the batch.
+        if not jnp.issubdtype(keys.dtype, jax.dtypes.prng_key):
+            keys = jax.random.wrap_key_data(keys)  # raw uint32 keys (jax.random.PRNGKey's)
+        own_keys = jnp.ndim(keys) == len(batch)
+        keys = jnp.reshape(keys, (-1,))
+        within = size // keys.shape[0]
+
+        def keys_of(index: Any) -> Any:
+            if own_keys:
+                return jnp.take(keys, index, axis=0, mode="clip")
+            return jax.vmap(jax.random.fold_in)(jnp.take(keys, index // within, axis=0, mode="clip"), index % within)
 
         def few() -> Any:
             # The ended envs' indices, the slots left over pointed past the end, where their rows are dropped.
             index = jnp.nonzero(flags, size=share, fill_value=size)[0]
             pick = partial(jnp.take, indices=index, axis=0, mode="clip")
-            fresh = reset(pick(keys), jax.tree.map(pick, params) if batched else params)
+            fresh = reset(keys_of(index), jax.tree.map(pick, params) if batched else params)
             return jax.tree.map(lambda old, new: old.at[index].set(new, mode="drop"), going, fresh)
 
         def every() -> Any:
-            return jax.tree.map(lambda old, new: jnp.where(_column(flags, old), new, old), going, reset(keys, params))
+            fresh = reset(keys_of(jnp.arange(size)), params)
+            return jax.tree.map(lambda old, new: jnp.where(_column(flags, old), new, old), going, fresh)
 
         ended = jnp.sum(flags, dtype=jnp.int32)
         branch = jnp.where(ended == 0, 0, jnp.where(ended <= share, 1, 2))
@@ -518,7 +568,7 @@ def _renewal(reset_env: Any) -> Any:
         out = own(*spread(axis_size, args, in_batched))
         return out, jax.tree.map(lambda _: True, out)
 
-    return shared
+    return shared, own
 
 
 #: The share of a batch that the autoreset resets by gathering the ended envs; past it, it resets
@@ -552,6 +602,22 @@ def make(env_id: str, **kwargs: Any) -> tuple[BacklashGymnaxEnv, core.EnvParams]
         )
     env = BacklashGymnaxEnv(env_id, params)
     return env, env.default_params
+
+
+def stack_params(*many: core.EnvParams) -> core.EnvParams:
+    """Params of one structure stacked along a new leading axis: one env's each under ``jax.vmap``
+    (``jax.vmap(env.step)(keys, states, actions, stack_params(*many))``).
+
+    :param many: params of one env's structure (:func:`make`'s, with other numbers).
+    :raises ValueError: on none, or on params of different structures.
+    """
+    if not many:
+        raise ValueError("stack_params needs at least one params object")
+    structure: Any = jax.tree.structure(many[0])
+    for index, params in enumerate(many[1:], start=1):
+        if jax.tree.structure(params) != structure:
+            raise ValueError(f"params {index}: not of the structure of params 0 (another plant or reference family, count, layout or switch)")
+    return jax.tree.map(lambda *leaves: jnp.stack([jnp.asarray(leaf) for leaf in leaves]), *many)
 
 
 def _noise(key: Any, params: core.EnvParams) -> list[Any] | None:

@@ -6,6 +6,9 @@
   steps), SBX's SAC with the file's, SB3's PPO with 0.1.0's (8 envs of 1024-step rollouts, gSDE)
   and with the file's, SBX's PPO (no gSDE, which SBX lacks); and the compiled path's
   (``--backend jax``) over the same window.
+- **Seeds in one program**: the compiled loop's wall time for ten seeds vmapped in one program, as
+  ``backlash train --backend jax --seeds 0 ... 9`` runs them, against one seed's, the same steps per
+  seed (targets, issue 48: PPO at most 3x, SAC at most 4x).
 - **Whole runs** of the compiled path at the shipped budget: ``backlash train --backend jax`` as a
   new process (start-up, compilation with an empty cache, every validation point and the model
   folder included), against SB3's whole run estimated as the budget at its rate above (its
@@ -13,7 +16,7 @@
 
 Beside them, Pendulum-v1's step rate, by which every time is also given normalised to 60,000
 steps/s (the guide's quiet-day machine). Run: ``python benchmarks/training_throughput.py [--steps N]
-[--task Example1]`` (about 15 minutes). Targets (issue 40): the compiled SAC's whole run at least
+[--task Example1] [--seeds-only]`` (about 15 minutes). Targets (issue 40): the compiled SAC's whole run at least
 12x SB3's SAC of 0.1.0, PPO's at least 15x SB3's PPO of 0.1.0; normalised, a SAC run within 2
 minutes and a PPO run within 30 s.
 """
@@ -75,13 +78,15 @@ def learn_rate(algo: str, steps: int, backend: str, **overrides: int) -> float:
     return steps / (time.perf_counter() - start)
 
 
-def compiled_rate(algo: str, steps: int, env_id: str = ENV) -> float:
-    """Env steps per second of the compiled path's loop (``--backend jax``, the file's settings, one
-    seed) over ``steps`` after a warm-up that compiles it; no validation.
+def compiled_wall(algo: str, steps: int, env_id: str = ENV, seeds: int = 1) -> float:
+    """The wall time of ``steps`` env steps of each of ``seeds`` seeds of the compiled path's loop
+    (``--backend jax``, the file's settings), vmapped over the seeds in one program as
+    ``backlash train --seeds`` runs them, after a warm-up that compiles it; no validation, s.
 
     :param algo: ``sac`` or ``ppo``.
-    :param steps: the timed env steps.
+    :param steps: the timed env steps of each seed.
     :param env_id: the task.
+    :param seeds: how many seeds the program runs.
     """
     import jax
 
@@ -89,14 +94,28 @@ def compiled_rate(algo: str, steps: int, env_id: str = ENV) -> float:
     from agents.rl.config import load_config
 
     algorithm, per_unit = learner(algo, load_config(algo, env_id, backend="jax"))
-    state = jax.jit(jax.vmap(algorithm.init))(jax.vmap(jax.random.PRNGKey)(jax.numpy.arange(1, dtype=jax.numpy.uint32)))
+    state = jax.jit(jax.vmap(algorithm.init))(jax.vmap(jax.random.PRNGKey)(jax.numpy.arange(seeds, dtype=jax.numpy.uint32)))
     advance = jax.jit(jax.vmap(algorithm.advance, in_axes=(0, None, None)), donate_argnums=0)
     warm = max(1, -(-int(getattr(algorithm.settings, "learning_starts", 0)) // per_unit) + 1)
-    state = jax.block_until_ready(advance(state, 0, warm))
     count = max(1, steps // per_unit)
+    state = jax.block_until_ready(advance(state, 0, warm))  # compiles it (the count is data)
     start = time.perf_counter()
     jax.block_until_ready(advance(state, warm, count))
-    return count * per_unit / (time.perf_counter() - start)
+    return time.perf_counter() - start
+
+
+def compiled_rate(algo: str, steps: int, env_id: str = ENV) -> float:
+    """Env steps per second of the compiled path's loop (one seed; :func:`compiled_wall`).
+
+    :param algo: ``sac`` or ``ppo``.
+    :param steps: the timed env steps.
+    :param env_id: the task.
+    """
+    from agents.rl.compiled.run import learner
+    from agents.rl.config import load_config
+
+    _, per_unit = learner(algo, load_config(algo, env_id, backend="jax"))
+    return max(1, steps // per_unit) * per_unit / compiled_wall(algo, steps, env_id)
 
 
 def compiled_whole_run(algo: str, env_id: str, folder: str) -> float:
@@ -126,6 +145,7 @@ def main() -> None:
 
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=16384, help="timed env steps per SAC rate (PPO: 8x)")
+    parser.add_argument("--seeds-only", action="store_true", help="only the ten seeds against one (a few minutes)")
     parser.add_argument("--task", default="Example1", choices=("Example1", "RobotArm", "MotorArm"), help="the task of the whole runs")
     args = parser.parse_args()
     # One core for everything (torch, XLA's threads, the env), as a training run of a grid has.
@@ -133,6 +153,15 @@ def main() -> None:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     torch.set_num_threads(1)
     pendulum = step_rate("Pendulum-v1", 20000)
+    for algo, steps, limit in (("ppo", 8 * args.steps, 3.0), ("sac", args.steps, 4.0)):
+        one, ten = compiled_wall(algo, steps), compiled_wall(algo, steps, seeds=10)
+        print(
+            f"compiled {algo.upper()}, 10 seeds in one program: {ten:.2f} s against one seed's {one:.2f} s for {steps:,} steps each "
+            f"= {ten / one:.2f}x (target <= {limit:.0f}x: {'met' if ten / one <= limit else 'NOT met'})",
+            flush=True,
+        )
+    if args.seeds_only:
+        return
     rates = {
         "SB3 SAC, 0.1.0 settings (4 envs, 2 updates / 4 steps)": learn_rate("sac", args.steps, "sb3", n_envs=4, gradient_steps=2),
         "SBX SAC, the file's settings": learn_rate("sac", args.steps, "sbx"),

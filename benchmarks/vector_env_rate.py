@@ -2,9 +2,11 @@
 
 - Example1-v0 batched at N = 1024: env-steps/s, against Pendulum-v1 in a SyncVectorEnv of 16
   (targets: >= 1M env-steps/s and >= 20x);
-- the same task as a gymnax env (``backlash_envs.gymnax``), 1024 envs under ``jit`` and ``vmap``
-  in a ``lax.scan``, against the NumPy batched env of the same run (target, issue 37: >= 5x), in
-  JAX's default float32 and in float64 (the NumPy env's precision);
+- the same task and a randomised one (RobotArmRandomized-v0, the training task) as gymnax envs
+  (``backlash_envs.gymnax``), 1024 envs under ``jit`` and ``vmap`` in a ``lax.scan``, against the
+  NumPy batched env of the same task and run, in JAX's default float32 and in float64 (the NumPy
+  env's precision): the kernel (``step_env``), the autoreset ``step`` and the compiled training
+  loop's env step (targets, issue 48: the two steps with resets >= 3x in float32);
 - Scheme I's batched ``predict`` on 1024 observations (target <= 1 ms);
 - PPO through the adapter against PPO on a DummyVecEnv of the same size (ratio printed).
 
@@ -25,6 +27,7 @@ import backlash_envs  # noqa: F401
 from baselines import make_policy
 
 ENV_ID = "backlash_envs/Example1-v0"
+RANDOMIZED_ID = "backlash_envs/RobotArmRandomized-v0"
 
 
 def vector_rate(env: gym.vector.VectorEnv, steps: int) -> float:
@@ -45,36 +48,53 @@ def vector_rate(env: gym.vector.VectorEnv, steps: int) -> float:
     return best_rate(run, repeats=3)
 
 
-def gymnax_rate(num_envs: int, steps: int, x64: bool = False) -> float:
-    """Env-steps per second of the gymnax env: ``steps`` jitted, vmapped steps of ``num_envs`` envs
-    under fixed random actions (autoreset included), compiled before the timing.
+def gymnax_rates(env_id: str, num_envs: int, steps: int, x64: bool = False) -> dict[str, float]:
+    """Env-steps per second of the gymnax env of ``env_id``: ``steps`` vmapped steps of ``num_envs``
+    envs under fixed random actions in one jitted ``lax.scan``, compiled before the timing, for each
+    of the three steps a loop takes: the kernel (``step_env``, no reset), gymnax's autoreset ``step``,
+    and the compiled training loop's (``agents.rl.compiled.common.EnvSteps.step``).
 
+    :param env_id: the task.
     :param num_envs: the batch size.
     :param steps: steps per timed run (one ``lax.scan``).
     :param x64: float64 instead of JAX's default float32.
     """
     import jax
 
+    from agents.rl.compiled.common import EnvSteps
     from backlash_envs import gymnax
 
     with jax.enable_x64(x64):
-        env, params = gymnax.make(ENV_ID)
-        step = jax.vmap(env.step, in_axes=(0, 0, 0, None))
-        _, state = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(jax.random.key(0), num_envs), params)
-        actions = np.random.default_rng(0).uniform(-params.v_max, params.v_max, (steps, num_envs, 1))
+        env, params = gymnax.make(env_id)
+        _, start = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(jax.random.key(0), num_envs), params)
+        unit = np.random.default_rng(0).uniform(-1.0, 1.0, (steps, num_envs, 1))
+        loop = EnvSteps(env, params, num_envs)
+        kernel = jax.vmap(env.step_env, in_axes=(0, 0, 0, None))
+        autoreset = jax.vmap(env.step, in_axes=(0, 0, 0, None))
+        steppers = {
+            "step_env (kernel, no reset)": lambda key, state, action: kernel(jax.random.split(key, num_envs), state, action * params.v_max, params)[
+                :3
+            ],
+            "step (autoreset)": lambda key, state, action: autoreset(jax.random.split(key, num_envs), state, action * params.v_max, params)[:3],
+            "EnvSteps.step (compiled loop's)": lambda key, state, action: loop.step(key, state, action)[:3],
+        }
+        rates = {}
+        for label, stepper in steppers.items():
 
-        @jax.jit
-        def run(state: object, key: object) -> object:
-            def body(carry: tuple, action: object) -> tuple:
-                state, key = carry
-                key, sub = jax.random.split(key)
-                _, state, reward, _, _ = step(jax.random.split(sub, num_envs), state, action, params)
-                return (state, key), reward
+            @jax.jit
+            def run(state: object, key: object, stepper: object = stepper) -> object:
+                # What a loop reads of a step, the observation and the reward, summed so that none is dropped.
+                def body(carry: tuple, action: object) -> tuple:
+                    state, key, total = carry
+                    key, sub = jax.random.split(key)
+                    obs, state, reward = stepper(sub, state, action)
+                    return (state, key, total + reward + obs.sum(axis=-1)), None
 
-            return jax.lax.scan(body, (state, key), actions)[1]
+                return jax.lax.scan(body, (state, key, jax.numpy.zeros(num_envs)), unit)[0][2]
 
-        jax.block_until_ready(run(state, jax.random.key(1)))  # compile
-        return best_rate(lambda: jax.block_until_ready(run(state, jax.random.key(2))).size, repeats=5)
+            jax.block_until_ready(run(start, jax.random.key(1)))  # compile
+            rates[label] = best_rate(lambda run=run: jax.block_until_ready(run(start, jax.random.key(2))).size * steps, repeats=5)
+        return rates
 
 
 def main() -> None:
@@ -88,11 +108,18 @@ def main() -> None:
     batched = vector_rate(gym.make_vec(ENV_ID, num_envs=args.num_envs, vectorization_mode="vector_entry_point"), 100)
     print(f"Pendulum-v1, SyncVectorEnv of 16: {pendulum:,.0f} env-steps/s")
     print(f"{ENV_ID}, batched N={args.num_envs}: {batched:,.0f} env-steps/s = {batched / pendulum:.1f}x Pendulum (targets: >= 1,000,000 and >= 20x)")
-    for x64, label in ((False, "float32"), (True, "float64")):
-        rate = gymnax_rate(args.num_envs, 200, x64)
-        print(
-            f"{ENV_ID}, gymnax N={args.num_envs} ({label}, jit + vmap): {rate:,.0f} env-steps/s = {rate / batched:.1f}x the NumPy batched env (target: >= 5x)"
+    for env_id in (ENV_ID, RANDOMIZED_ID):
+        numpy_rate = (
+            batched if env_id == ENV_ID else vector_rate(gym.make_vec(env_id, num_envs=args.num_envs, vectorization_mode="vector_entry_point"), 100)
         )
+        if env_id != ENV_ID:
+            print(f"{env_id}, batched N={args.num_envs}: {numpy_rate:,.0f} env-steps/s")
+        for x64, label in ((False, "float32"), (True, "float64")):
+            for step, rate in gymnax_rates(env_id, args.num_envs, 200, x64).items():
+                target = " (target: >= 3x)" if not x64 and not step.startswith("step_env") else ""
+                print(
+                    f"{env_id}, gymnax N={args.num_envs} ({label}), {step}: {rate:,.0f} env-steps/s = {rate / numpy_rate:.1f}x the NumPy batched env{target}"
+                )
 
     env = gym.make(ENV_ID)
     obs, _ = env.reset(seed=0)

@@ -334,3 +334,29 @@ def test_the_settings_read_sb3s_keywords():
         SACSettings.from_kwargs(4, {"ent_coef": 0.1}, None)
     with pytest.raises(ValueError, match="backend jax runs TD3 with train_freq 1, got 4"):
         TD3Settings.from_kwargs(4, {"train_freq": 4}, None)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_each_seed_of_one_program_equals_its_own_single_seed_run(tmp_path, algo):
+    # Seeds vmapped in one program (a grid's, `backlash train --seeds 1 2`) train each as it trains alone.
+    import stable_baselines3
+
+    from agents.rl.grid import TrainJob, train_grid
+
+    path = settings(tmp_path, algo, validation_interval=384)
+    together = [TrainJob(algo, ENV, seed, str(tmp_path / f"together{seed}"), hyperparams=str(path), command="test") for seed in (1, 2)]
+    alone = [TrainJob(algo, ENV, 2, str(tmp_path / "alone2"), hyperparams=str(path), command="test")]
+    train_grid(together, progress=False)
+    train_grid(alone, progress=False)
+    cls = {"ppo": stable_baselines3.PPO, "sac": stable_baselines3.SAC}[algo]
+
+    def weights(folder):
+        return {name: tensor.numpy() for name, tensor in cls.load(tmp_path / folder / "model.zip", device="cpu").policy.state_dict().items()}
+
+    seed2, single = weights("together2"), weights("alone2")
+    assert seed2.keys() == single.keys()
+    for name in seed2:
+        np.testing.assert_allclose(seed2[name], single[name], rtol=1e-4, atol=1e-5, err_msg=name)
+    assert not all(np.allclose(weights("together1")[name], seed2[name]) for name in seed2)  # and seeds differ
+    curves = [(tmp_path / folder / "learning_curve.csv").read_text().splitlines()[1:] for folder in ("together2", "alone2")]
+    assert [row.split(",")[0] for row in curves[0]] == [row.split(",")[0] for row in curves[1]]

@@ -107,6 +107,29 @@ def test_the_core_is_pure_a_state_is_never_changed_by_a_step():
     assert reward > 0.0 and terminated is False and truncated is False
 
 
+def test_the_step_hands_its_new_state_and_its_step_count_to_the_namespaces_settle():
+    # The namespace's contract that the JAX env relies on (its settle divides by (count + 1) / (count + 1)):
+    # the integrated state, before the bound's check, and the steps done before this one.
+    from types import SimpleNamespace
+
+    from backlash_envs.array_ops import SCALAR
+
+    params = core.make_params(plant="robot_arm")
+    state = core.start(params, core.nominal_scenario(params), 0.0, SCALAR)
+    calls = []
+
+    def settle(values, count):
+        calls.append((list(values), count))
+        return [2.0 * value for value in values]
+
+    recording = SimpleNamespace(**{**vars(SCALAR), "settle": settle})
+    once, *_ = core.advance(params, state, 10.0, SCALAR)
+    twice, *_ = core.advance(params, once, 10.0, recording)
+    assert len(calls) == 1 and calls[0][1] == 1
+    plain, *_ = core.advance(params, once, 10.0, SCALAR)
+    assert calls[0][0] == plain.x and twice.x == [2.0 * value for value in plain.x]  # what it returns is the state
+
+
 def test_import_backlash_envs_does_not_import_jax():
     import subprocess
     import sys

@@ -95,7 +95,7 @@ class EnvSteps:
         v = jnp.clip(action, -1.0, 1.0) * self.v_max
         step = jax.vmap(self.env.step_env, in_axes=(0, 0, 0, None))
         terminal_obs, stepped, reward, done, info = step(jax.random.split(key_step, self.n_envs), states, v, self.params)
-        obs, states = self.env.reset_where(done, jax.random.split(key_reset, self.n_envs), terminal_obs, stepped, self.params)
+        obs, states = self.env.reset_where(done, key_reset, terminal_obs, stepped, self.params)
         return obs, states, reward, info["terminated"], info["truncated"], terminal_obs
 
 
