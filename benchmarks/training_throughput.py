@@ -16,7 +16,7 @@
 
 Beside them, Pendulum-v1's step rate, by which every time is also given normalised to 60,000
 steps/s (the guide's quiet-day machine). Run: ``python benchmarks/training_throughput.py [--steps N]
-[--task Example1] [--seeds-only]`` (about 15 minutes). Targets (issue 40): the compiled SAC's whole run at least
+[--task Example1] [--seeds-only | --no-seeds]`` (about 15 minutes). Targets (issue 40): the compiled SAC's whole run at least
 12x SB3's SAC of 0.1.0, PPO's at least 15x SB3's PPO of 0.1.0; normalised, a SAC run within 2
 minutes and a PPO run within 30 s.
 """
@@ -146,6 +146,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=16384, help="timed env steps per SAC rate (PPO: 8x)")
     parser.add_argument("--seeds-only", action="store_true", help="only the ten seeds against one (a few minutes)")
+    parser.add_argument("--no-seeds", action="store_true", help="leave the ten seeds out")
     parser.add_argument("--task", default="Example1", choices=("Example1", "RobotArm", "MotorArm"), help="the task of the whole runs")
     args = parser.parse_args()
     # One core for everything (torch, XLA's threads, the env), as a training run of a grid has.
@@ -153,7 +154,7 @@ def main() -> None:
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
     torch.set_num_threads(1)
     pendulum = step_rate("Pendulum-v1", 20000)
-    for algo, steps, limit in (("ppo", 8 * args.steps, 3.0), ("sac", args.steps, 4.0)):
+    for algo, steps, limit in () if args.no_seeds else (("ppo", 8 * args.steps, 3.0), ("sac", args.steps, 4.0)):
         one, ten = compiled_wall(algo, steps), compiled_wall(algo, steps, seeds=10)
         print(
             f"compiled {algo.upper()}, 10 seeds in one program: {ten:.2f} s against one seed's {one:.2f} s for {steps:,} steps each "
