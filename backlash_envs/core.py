@@ -65,7 +65,8 @@ class EnvParams:
     ``noisy`` and ``quantized`` say whether ``observation_noise`` and ``quantization`` are on: the
     switches a rule branches on, so that the numbers themselves may be a JAX program's data.
 
-        Compared and hashed by identity, so that JAX may hold it as a static part of a program.
+    Compared and hashed by identity. Under JAX (:mod:`backlash_envs.gymnax`) a pytree whose leaves
+    are its numbers and whose structure is the rest.
     """
 
     plant: StrictFeedbackPlant
