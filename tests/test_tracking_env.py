@@ -283,6 +283,17 @@ def test_render_rgb_array():
     assert frame.std() > 0
 
 
+@pytest.mark.parametrize("noise", [0.0, 1.0, 0.3])
+def test_the_observation_is_noisy_exactly_when_observation_noise_is_on_and_only_then_draws(noise):
+    # Any noise level adds its draws; none draws nothing, so that the generator is the resets' alone.
+    env = gym.make("backlash_envs/Example1-v0", observation_noise=noise)
+    env.reset(seed=0)
+    before = env.unwrapped.np_random.bit_generator.state
+    obs, _, _, _, info = env.step(np.array([1.0], dtype=np.float32))
+    assert (env.unwrapped.np_random.bit_generator.state == before) == (noise == 0.0)
+    assert np.allclose(obs[:2], info["x"], rtol=0.0, atol=1e-6) == (noise == 0.0)
+
+
 def test_the_privileged_state_is_the_truth_behind_a_noisy_observation():
     env = gym.make("backlash_envs/RobotArm-v0", randomize=True, observation_noise=0.05)
     obs, _ = env.reset(seed=3)
