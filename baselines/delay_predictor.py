@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.actuator import AsymmetricBacklash, backlash_update
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import StrictFeedbackPlant
 from baselines.policy import BaselinePolicy, State
@@ -60,7 +60,7 @@ class DelayPredictor(BaselinePolicy):
         # The nominal model over the commands still on their way, from the measured state.
         x, ahead = [obs[f"x{i + 1}"] for i in range(n)], u
         for command in line:
-            ahead = xp.minimum(xp.maximum(ahead, b.m_r * (command - b.b_r)), b.m_l * (command - b.b_l))
+            ahead = backlash_update(ahead, command, b.m_l, b.m_r, b.b_l, b.b_r, xp)
             x = rk4_hold(self.plant, x, ahead, dt, self.substeps, xp)
         tau = k * dt
         derivatives = [obs["yr"]] + [obs[f"yr_d{j}"] for j in range(1, n + 1)]
@@ -72,6 +72,6 @@ class DelayPredictor(BaselinePolicy):
         bound = self.facts.v_max
         v = xp.minimum(xp.maximum(v, -bound), bound)
         # The oldest command reaches the actuator in the next period; the new one joins the line.
-        state[ACTUATOR][0] = xp.minimum(xp.maximum(u, b.m_r * (line[0] - b.b_r)), b.m_l * (line[0] - b.b_l))
+        state[ACTUATOR][0] = backlash_update(u, line[0], b.m_l, b.m_r, b.b_l, b.b_r, xp)
         state[LINE][:] = [*line[1:], v]
         return v

@@ -40,7 +40,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.actuator import AsymmetricBacklash
+from backlash_envs.actuator import AsymmetricBacklash, backlash_update
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import StrictFeedbackPlant
 from baselines.constants import NMPCConstants
@@ -357,7 +357,7 @@ class NMPC(BaselinePolicy):
         plan = self.planned(obs, x, u, d, read("plan"), primed, model)
         v = self.invert(plan[0], u, v_prev)
         b = self.backlash
-        u_next = np.minimum(np.maximum(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
+        u_next = backlash_update(u, v, b.m_l, b.m_r, b.b_l, b.b_r)
         updates = {"u": [u_next], "v": [v], "primed": [np.ones(rows)], "plan": list(plan), **self.estimator_state(x, u_next, d, estimate)}
         for key, components in updates.items():
             state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]

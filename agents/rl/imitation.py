@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from agents.rl.model_files import METADATA_FILE, NETWORK_FILE, current_commit, json_ready
+from backlash_envs.actuator import backlash_update
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.integrators import rk4_hold
 from baselines.nmpc import NMPC
@@ -234,7 +235,7 @@ class ApproximateMPC(NMPC):
                 v = min(max(v_prev, u / b.m_l + b.b_l), u / b.m_r + b.b_r)
             v = min(max(v, -bound), bound)
             state["plan"][0] = u_d
-        u_next = min(max(u, b.m_r * (v - b.b_r)), b.m_l * (v - b.b_l))
+        u_next = backlash_update(u, v, b.m_l, b.m_r, b.b_l, b.b_r, SCALAR)
         state["u"][0], state["v"][0], state["d"][0], state["primed"][0] = u_next, v, d, 1.0
         state["x_pred"][:] = rk4_hold(self.plant, x, u_next + d, dt, self.substeps, SCALAR)
         return float(v)
