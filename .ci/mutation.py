@@ -392,6 +392,7 @@ def main(argv: list[str] | None = None) -> int:
     table = markdown_table(rows)
     print(table)
     if args.markdown:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
         args.markdown.write_text(table + "\n")
     found = failures(rows, stale_entries(statuses, equivalent) if names == list(GROUPS) else [], args.module_floor, args.overall_floor)
     for failure in found:
