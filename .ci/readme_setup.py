@@ -1,7 +1,7 @@
 """Read the README's set-up commands: ``tests/test_ci_setup.py`` checks that ``.ci/run`` runs exactly them.
 
 The README's "Set-up" section holds bash blocks whose lines end in a comment naming their role:
-``# install ...``, ``# the main job ...``, ``# the tests ...``, then the checks ``# the lint``,
+``# install ...``, ``# the main job ...``, ``# the tests ...``, then the checks ``# the slow checks ...``, ``# the lint``,
 ``# the type check``, ``# the docs``, ``# the RL Zoo test`` and ``# the mutation test``. Usage: ``python .ci/readme_setup.py ROLE``.
 """
 
@@ -18,6 +18,7 @@ ROLES = {
     "install": "# install",
     "main": "# the main job",
     "test": "# the tests",
+    "slow": "# the slow checks",
     "lint": "# the lint",
     "types": "# the type check",
     "docs": "# the docs",
@@ -26,7 +27,7 @@ ROLES = {
 }
 
 #: The roles CI runs, in this order (the main job is the user's, not CI's).
-CI_ROLES = ("install", "test", "lint", "types", "docs", "zoo", "mutation")
+CI_ROLES = ("install", "test", "slow", "lint", "types", "docs", "zoo", "mutation")
 
 
 def setup_commands(text: str) -> dict[str, str]:

@@ -39,6 +39,7 @@ def test_the_estimator_finds_the_arms_true_gravity_and_inertia_from_the_tracking
     np.testing.assert_allclose(estimated["M"] * 9.8 * estimated["l"] / estimated["J"], 2.6 * 9.8 / 1.2, rtol=0.05)
 
 
+@pytest.mark.slow
 def test_it_beats_nmpc_on_a_plant_its_model_gets_wrong_and_both_know_only_the_nominal():
     kwargs = {"randomize": {"J": (1.2, 1.2), "L": (1.15, 1.15), "R": (0.85, 0.85)}, "duration": 12.0}
     errors = {}

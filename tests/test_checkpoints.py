@@ -43,6 +43,7 @@ def wait_for_checkpoint(process, state, past):
     raise AssertionError(process.communicate()[1][-2000:])
 
 
+@pytest.mark.slow
 def test_a_killed_or_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
     import signal
 
@@ -84,6 +85,7 @@ def test_a_killed_or_interrupted_run_resumes_from_its_last_checkpoint(tmp_path):
     assert probe_error(load_agent(out), read_probe(out)) <= 1e-6 and not partial.exists()
 
 
+@pytest.mark.slow
 def test_a_checkpoint_of_another_run_is_not_resumed(tmp_path):
     # On SB3's backend, which starts faster: which checkpoint a run takes does not depend on it.
     out = tmp_path / "run"

@@ -11,7 +11,10 @@ def test_ci_runs_the_readme_lines_in_order(load_repo_module):
     setup = load_repo_module(".ci/readme_setup.py")
     commands = setup.setup_commands((ROOT / "README.md").read_text())
     assert commands["install"] == 'pip install torch==2.13.0 && pip install -e ".[test]"'
-    assert commands["test"] == "python -m pytest -q --cov -n auto --dist loadfile"
+    assert commands["test"] == 'python -m pytest -q --cov -n auto --dist loadfile -m "not slow"'
+    # The slow checks are the rest of the suite (together the two runs leave out no test), and the
+    # coverage floor holds over both runs.
+    assert commands["slow"] == "python -m pytest -q --cov --cov-append --cov-fail-under=95 -n auto --dist loadfile -m slow"
     assert commands["types"] == "mypy"
     assert "[docs]" in commands["docs"] and "sphinx -W" in commands["docs"]
     assert commands["main"].startswith("backlash compare")

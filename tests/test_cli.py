@@ -59,6 +59,7 @@ def test_evaluate_prints_the_summary_table(capsys):
     assert "evaluate (" not in capsys.readouterr().err  # --no-progress, as score and train have it
 
 
+@pytest.mark.slow
 def test_train_and_reproduce_subcommands(capsys, tmp_path):
     import yaml
 
@@ -102,6 +103,7 @@ def test_train_and_reproduce_subcommands(capsys, tmp_path):
     assert (tmp_path / "r" / "fig3_example1_scheme1.png").is_file()
 
 
+@pytest.mark.slow
 def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp_path):
     import yaml
 
@@ -133,6 +135,7 @@ def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp
     assert agents.load_agent(grid / "seed3").metadata["seed"] == 3
 
 
+@pytest.mark.slow
 def test_train_residual_scale_threads_and_tensorboard_reach_the_run(capsys, tmp_path):
     import json
 

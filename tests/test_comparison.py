@@ -17,6 +17,7 @@ def read(path):
         return list(csv.DictReader(handle))
 
 
+@pytest.mark.slow
 def test_compare_writes_results_episodes_table_and_plots(tmp_path):
     table = compare([ARM, EX1], ["pid", "zero", "oracle"], 4, tmp_path, progress=False)
     results = read(tmp_path / "results.csv")
@@ -43,6 +44,7 @@ def test_every_policy_sees_the_same_held_out_scenarios():
     assert len({round(row["rmse"], 9) for row in rows if row["policy"] == "zero"}) == 4
 
 
+@pytest.mark.slow
 def test_a_policy_giving_up_on_a_scenario_fails_that_scenario_only(tmp_path):
     # Scheme II overflows its Nussbaum gain on some of these arm scenarios (eta_max lowered to make it happen).
     from agents.evaluation import jobs, policies
@@ -68,6 +70,7 @@ def test_unknown_names_and_bad_counts_are_refused():
         make_jobs([ARM], ["pid"], -1)
 
 
+@pytest.mark.slow
 def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
     # Envs, baselines and one machine's agents are deterministic: the files agree byte for byte.
     arguments = ([EX1], ["scheme1_aw", "pid"], 3)
@@ -79,6 +82,7 @@ def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
 
 
 @pytest.mark.skipif(not shipped_seeds("residual_sac", EX1), reason="no shipped residual_sac")
+@pytest.mark.slow
 def test_compare_writes_each_residual_agent_against_its_base(tmp_path):
     compare([EX1], ["scheme1_aw", "residual_sac"], 2, tmp_path / "r", progress=False)
     seeds = len(shipped_seeds("residual_sac", EX1))
@@ -172,6 +176,7 @@ def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
     assert entry["paper_rmse_ss"] == 0.5 and entry["max_abs_ss_iqm"] == pytest.approx(0.6)
 
 
+@pytest.mark.slow
 def test_reuse_takes_over_the_held_out_episodes_it_holds_and_runs_the_rest(tmp_path):
     compare([EX1], ["pid"], 3, tmp_path / "first", progress=False, splits=("test", "far_start"))
     compare([EX1], ["pid"], 3, tmp_path / "again", progress=False, splits=("test", "far_start"), reuse=tmp_path / "first")
@@ -233,6 +238,7 @@ def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
     ("env_id", "name", "shared"),
     [("backlash_envs/MotorArm-v0", "sac", False), (ARM, "ppo_lstm", False), (ARM, "residual_sac", True), (EX1, "simplex_sac", True)],
 )
+@pytest.mark.slow
 def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, shared):
     from agents.evaluation.jobs import evaluate_job, evaluate_jobs, load_agent
     from agents.evaluation.policies import StackedPolicy

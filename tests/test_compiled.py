@@ -174,6 +174,7 @@ def test_a_td3_model_file_computes_the_jax_actor_and_critics(tmp_path):
     assert td3.settings.action_noise_std == 0.1 and td3.settings.policy_delay == 2
 
 
+@pytest.mark.slow
 def test_td3_updates_its_actor_and_targets_every_second_step_and_explores_with_clipped_noise(tmp_path):
     _, td3 = _algorithm(tmp_path, "td3")
     state = jax.jit(td3.init)(jax.random.PRNGKey(7))
@@ -205,6 +206,7 @@ def test_a_new_state_has_the_types_of_an_advanced_one_so_the_program_compiles_on
     ]
 
 
+@pytest.mark.slow
 def test_the_env_steps_keep_the_terminal_observation_and_start_a_new_episode():
     from backlash_envs import gymnax
 
@@ -236,6 +238,7 @@ def _check_model_folder(out, seed, seeds):
 
 
 @pytest.mark.parametrize("algo", ["ppo", "td3"])
+@pytest.mark.slow
 def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path, algo):
     from agents.rl.grid import TrainJob, train_grid
 
@@ -248,6 +251,7 @@ def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path, algo):
     assert [result["skipped"] for result in train_grid(jobs, progress=False)] == [True, True]
 
 
+@pytest.mark.slow
 def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tmp_path, monkeypatch, capsys):
     from agents.rl.compiled import run
     from agents.rl.training import KEPT_CHECKPOINTS, train
@@ -337,6 +341,7 @@ def test_the_settings_read_sb3s_keywords():
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac"])
+@pytest.mark.slow
 def test_each_seed_of_one_program_equals_its_own_single_seed_run(tmp_path, algo):
     # Seeds vmapped in one program (a grid's, `backlash train --seeds 1 2`) train each as it trains alone.
     import stable_baselines3

@@ -24,6 +24,7 @@ def test_list():
         assert name in result.stdout
 
 
+@pytest.mark.slow
 def test_train_with_progress_bar_then_evaluate(tmp_path):
     # The shipped hyperparameters with the least budget they take (one rollout, 8 envs x 1024 steps:
     # a smaller one is refused), progress bar on (the default).

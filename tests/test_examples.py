@@ -7,6 +7,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import backlash_envs  # noqa: F401
 from backlash_envs.rollout import run_batch
@@ -48,6 +49,7 @@ def test_a_plant_and_a_reference_of_ones_own():
     assert rmse < 0.02  # the adaptive scheme tracks the move on a plant it was never tuned for
 
 
+@pytest.mark.slow
 def test_training_sac_with_sb3_directly_then_scoring_it(tmp_path):
     out = run(sys.executable, EXAMPLES / "train_sac.py", "--timesteps", "300", "--scenarios", "1", cwd=tmp_path)
     assert (tmp_path / "runs" / "examples" / "sac_example1.zip").is_file()

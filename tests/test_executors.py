@@ -61,6 +61,7 @@ def test_bad_worker_counts_are_refused_by_name(workers):
     assert check_workers(1) == 1 and available_cores() >= 1
 
 
+@pytest.mark.slow
 def test_compare_in_two_processes_writes_what_compare_in_process_writes(tmp_path):
     arguments = ([ARM], ["pid", "scheme1_aw", "oracle"], 3)
     compare(*arguments, tmp_path / "one", progress=False)

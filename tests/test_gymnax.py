@@ -18,6 +18,7 @@ jnp = jax.numpy
 
 @pytest.mark.parametrize("variant", [name for name in VARIANTS if name not in STOCHASTIC])
 @pytest.mark.parametrize("env_id", TASKS)
+@pytest.mark.slow
 def test_the_gymnax_env_steps_the_single_envs_episode_to_1e_6(env_id, variant):
     from backlash_envs import gymnax
 
@@ -71,6 +72,7 @@ def test_the_gymnax_envs_draws_follow_the_numpy_envs_distribution(env_id):
         assert stats.ks_2samp(jax_values, numpy_values).pvalue > 1e-3, name
 
 
+@pytest.mark.slow
 def test_a_purejaxrl_style_training_loop_runs_on_the_gymnax_env():
     # PureJaxRL's shape: the env vmapped inside lax.scan, the rollout and the update in one jitted
     # program. The policy is linear-Gaussian and the update REINFORCE's; what is shown is the loop.
@@ -152,6 +154,7 @@ def _kept_where(done, fresh, old):
     return jax.tree.map(lambda new, was: jnp.where(jnp.reshape(done, done.shape + (1,) * (new.ndim - done.ndim)), new, was), fresh, old)
 
 
+@pytest.mark.slow
 def test_reset_where_resets_exactly_the_ended_envs_each_from_its_own_key():
     # Whichever branch runs (none ended, a few, up to the share, past it, all), the result is that of
     # resetting every env from its key and keeping the reset where done.
@@ -179,6 +182,7 @@ def test_reset_where_resets_exactly_the_ended_envs_each_from_its_own_key():
     _tree_close(reset_where(jnp.asarray(done), jax.random.PRNGKey(6), obs, states), _kept_where(jnp.asarray(done), fresh_folded, (obs, states)))
 
 
+@pytest.mark.slow
 def test_one_key_per_seed_resets_each_seeds_envs_as_that_seed_alone():
     # reset_where under a vmap over seeds, one key per seed (the compiled loop's way): seed s's envs
     # are reset as a run of seed s alone would reset them.
@@ -195,6 +199,7 @@ def test_one_key_per_seed_resets_each_seeds_envs_as_that_seed_alone():
         _tree_close(_row(together, seed), alone)
 
 
+@pytest.mark.slow
 def test_vmapped_step_equals_the_per_env_step_under_nested_vmaps_and_per_env_params():
     # Seeds x envs in two vmaps, and params of one's own per env: each env steps as it does alone.
     from backlash_envs import gymnax

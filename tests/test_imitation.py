@@ -93,6 +93,7 @@ def test_the_teacher_shadows_the_learner_without_changing_its_states():
     assert np.abs(learned).max() > 0.0 and len(shadowed.inputs) == len(shadowed.labels)
 
 
+@pytest.mark.slow
 def test_a_teacher_left_every_period_is_nmpc_itself():
     envs, seeds = batch(EXAMPLE, 3)
     reference, _ = run_batch(envs, make_policy("nmpc", envs), seeds)
@@ -100,6 +101,7 @@ def test_a_teacher_left_every_period_is_nmpc_itself():
     np.testing.assert_array_equal(mixed["v"], reference["v"])
 
 
+@pytest.mark.slow
 def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypatch):
     out = tmp_path / "ampc" / "seed3"
     lines: list[str] = []

@@ -33,6 +33,7 @@ def test_the_figures_are_the_seeds_median_and_its_ratio_to_nmpc():
     assert "| Example1-v0 | ampc_bc | DAgger | 3 | 0.003 [0.001, 0.004] | 1.50x | 0.007 | 60 |" in table
 
 
+@pytest.mark.slow
 def test_the_command_scores_the_shipped_variants_on_the_validation_list(tmp_path, capsys):
     pytest.importorskip("casadi")
     assert imitation_ablation.main(["--out", str(tmp_path), "--tasks", "Example1-v0", "--seeds", "0"]) == 0

@@ -62,6 +62,7 @@ def test_the_figure_has_a_panel_per_split(tmp_path):
     assert np.all(np.diff(improvement.FIGURE_RATIOS) > 0)
 
 
+@pytest.mark.slow
 def test_compare_writes_every_policy_against_nmpc_where_it_was_scored(tmp_path):
     pytest.importorskip("casadi")
     from agents.evaluation.comparison import compare

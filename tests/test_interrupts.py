@@ -88,6 +88,7 @@ def test_sigterm_ends_in_one_line_with_status_143(command, tmp_path):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_signal_at_scattered_moments_of_every_command_and_backend_ends_in_one_line():
     # benchmarks/interrupt_stress.py --short: SIGINT into compare, score, evaluate and training on
     # each backend, SIGTERM into each training backend, each at a moment drawn at random (the

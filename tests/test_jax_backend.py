@@ -37,6 +37,7 @@ def built(tmp_path, algo, **extra):
 
 
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
+@pytest.mark.slow
 def test_the_torch_twin_acts_as_the_jax_model(tmp_path, algo):
     from agents.rl.agent_policy import algorithm_class
 
@@ -79,6 +80,7 @@ def test_a_jax_checkpoint_restores_networks_optimisers_and_keys(tmp_path):
         restore_jax_state(fresh, tmp_path / "elsewhere")
 
 
+@pytest.mark.slow
 def test_backlash_train_on_jax_ships_an_sb3_model(tmp_path):
     from agents.rl.fingerprint import probe_error, read_probe
     from agents.rl.loading import load_agent

@@ -20,6 +20,7 @@ def _row(table, env, policy):
 
 
 @pytest.mark.skipif(not shipped(), reason="no shipped agent")
+@pytest.mark.slow
 def test_learning_curves_table_and_plots_come_from_the_shipped_curves(tmp_path, capsys):
     assert learning_curves.main(["--out", str(tmp_path)]) == 0
     for env in ENV_IDS:

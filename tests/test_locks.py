@@ -57,6 +57,7 @@ def test_a_finished_holder_removes_its_lock_and_every_waiter_holds_it_alone(tmp_
     assert not lock.exists()  # the last one out removed it
 
 
+@pytest.mark.slow
 def test_two_grids_on_one_folder_train_each_seed_once(tmp_path):
     hyperparams = tmp_path / "sac.yml"
     # SB3's backend, which starts faster than SBX's: the locks do not depend on it.

@@ -91,6 +91,7 @@ def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
         train("a2c", "backlash_envs/RobotArmRandomized-v0", tmp_path / "x", progress=False, hyperparams=path)
 
 
+@pytest.mark.slow
 def test_an_agent_trained_with_history_is_scored_and_compared_on_envs_with_history(tmp_path):
     from agents.evaluation.jobs import evaluate_suite
 

@@ -51,6 +51,7 @@ def test_unknown_variant_and_missing_agents_are_clear_errors(monkeypatch, tmp_pa
         memory_ablation.evaluate_variants(["backlash_envs/RobotArm-v0"], 2, progress=False)
 
 
+@pytest.mark.slow
 def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_agent(monkeypatch, tmp_path):
     tiny = {"policy": "MlpPolicy", "n_envs": 2, "n_timesteps": 128, "n_steps": 64, "batch_size": 64, "n_epochs": 1, "validation_scenarios": 2}
     folders = {}

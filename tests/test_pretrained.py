@@ -32,6 +32,7 @@ def test_shipped_network_reproduces_its_probe(algo, env_id, seed):
 
 
 @pytest.mark.parametrize(("algo", "env_id", "seed"), SHIPPED)
+@pytest.mark.slow
 def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed):
     # The closed loop amplifies those ulps: each metric is checked against the spread of 16 episodes
     # whose actions were perturbed by 1e-6 relative at training time (agents.rl.fingerprint).
@@ -122,6 +123,7 @@ MEMORY = [
 
 
 @pytest.mark.parametrize(("variant", "env_id", "seed", "folder"), MEMORY)
+@pytest.mark.slow
 def test_memory_ablation_agents_reproduce_their_probe_and_band(variant, env_id, seed, folder):
     policy = load_agent(folder)
     metadata = policy.metadata

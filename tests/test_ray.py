@@ -32,6 +32,7 @@ def test_jobs_on_ray_equal_jobs_in_process(local_ray):
     assert run_jobs(textwrap.dedent, jobs, ray=True, progress=False) == run_jobs(textwrap.dedent, jobs, progress=False)
 
 
+@pytest.mark.slow
 def test_compare_on_ray_writes_what_compare_in_process_writes(local_ray, tmp_path):
     arguments = (["backlash_envs/RobotArm-v0"], ["pid", "scheme1_aw", "oracle"], 3)
     compare(*arguments, tmp_path / "local", progress=False)
@@ -55,6 +56,7 @@ def make_policy(env):
 """
 
 
+@pytest.mark.slow
 def test_a_worker_killed_during_compare_is_retried_and_the_results_equal_in_process(local_ray, tmp_path):
     mark = tmp_path / "killed"
     factory = tmp_path / "killer.py"
@@ -163,6 +165,7 @@ def backlash_compare(address, out, env):
     return subprocess.run([*command, "--out", str(out), "--address", address], capture_output=True, text=True, timeout=300, env=env)
 
 
+@pytest.mark.slow
 def test_a_head_started_with_a_token_serves_clients_with_that_token_only(token_head, tmp_path):
     import os
 

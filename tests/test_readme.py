@@ -3,9 +3,12 @@
 import re
 from pathlib import Path
 
+import pytest
+
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 
+@pytest.mark.slow
 def test_quickstart_code_runs_as_printed():
     text = README.read_text()
     quickstart = text[text.index("## Quickstart") : text.index("## Tasks")]

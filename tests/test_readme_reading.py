@@ -78,6 +78,7 @@ def activity(env_id: str, policy: str) -> float:
 
 
 @pytest.mark.parametrize("env_id", PAPER_TASKS)
+@pytest.mark.slow
 def test_every_feed_forward_agent_beats_every_controller(env_id):
     # "every feed-forward agent trained on the distribution beats every controller but the MPC on both tasks".
     # On the subset the worst agent's IQM was at most 0.62 of the best controller's (residual_ppo
@@ -158,6 +159,7 @@ def test_pid_with_its_acceleration_term_stays_near_0_07():
     assert 0.04 <= score(MOTOR, "pid") <= 0.12
 
 
+@pytest.mark.slow
 def test_ppo_beats_every_controller_on_the_third_task():
     # "PPO beats every controller": 0.22 of the best controller's IQM (scheme2_aw) on the subset;
     # checked as at most 0.8.
@@ -180,6 +182,7 @@ def test_the_residual_sac_barely_improves_its_base_on_the_third_task():
 
 
 @pytest.mark.parametrize("env_id", (*PAPER_TASKS, MOTOR))
+@pytest.mark.slow
 def test_the_mpc_beats_every_agent_without_a_divergence(env_id):
     # "the MPC on the nominal model beats every agent by an order of magnitude and diverges nowhere on
     # the test split": on its subset (10 scenarios) its IQM was at most 0.14 of the best agent's (on 30);
@@ -190,6 +193,7 @@ def test_the_mpc_beats_every_agent_without_a_divergence(env_id):
 
 
 @pytest.mark.parametrize("env_id", (*PAPER_TASKS, MOTOR))
+@pytest.mark.slow
 def test_the_imitated_mpc_beats_every_agent_trained_without_a_teacher_and_never_diverges(env_id):
     # "ampc ... tracks 7.6, 13 and 46 times more accurately than the best agent trained without a
     # teacher, 0 diverged": on the subset (two seeds, 30 scenarios) its IQM was 0.11, 0.10 and 0.021 of

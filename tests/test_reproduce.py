@@ -7,6 +7,7 @@ from baselines.experiments.simulation import simulate
 
 
 @pytest.mark.parametrize("case", CASES, ids=lambda case: f"{case.env_id.split('/')[-1]}-{case.policy}")
+@pytest.mark.slow
 def test_paper_figures_of_merit_within_their_bounds(case):
     # dt = 1e-3 as in the issue; 20 s instead of 40 s keeps the suite fast (the steady state starts at 10 s).
     run = simulate(case.env_id, case.policy, env_kwargs={"dt": 1e-3, "duration": 20.0})

@@ -77,6 +77,7 @@ def test_the_batched_residual_task_equals_single_ones(mode):
             assert info["final_obs"][np.flatnonzero(terminated | truncated)[0]].shape == (8,)
 
 
+@pytest.mark.slow
 def test_a_trained_residual_agent_runs_its_base_inside(tmp_path):
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": TINY}))
@@ -104,6 +105,7 @@ def test_residual_base_must_read_only_its_observation(tmp_path):
         train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path, residual="mpc")
 
 
+@pytest.mark.slow
 def test_a_residual_agent_with_history_acts_on_either_observation(tmp_path):
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY, "env_kwargs": {"history": 3}}}))

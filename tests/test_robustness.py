@@ -19,6 +19,7 @@ def sweep_rows():
     return [robustness.run_scenario(scenario) for scenario in robustness.scenarios(0.01, SHORT)]
 
 
+@pytest.mark.slow
 def test_the_sweep_covers_every_env_scheme_and_scenario(sweep_rows, tmp_path):
     labels = dict.fromkeys(row["scenario"] for row in sweep_rows)
     assert len(labels) == len(robustness.WIDTH_SCALES) * len(robustness.SLOPE_RATIOS) + len(robustness.REFERENCES)
@@ -34,6 +35,7 @@ def test_the_sweep_covers_every_env_scheme_and_scenario(sweep_rows, tmp_path):
     assert robustness.plot(sweep_rows, tmp_path / "r.png").stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_the_documented_sweep_holds_on_a_subset_at_its_period():
     # The results page: "76 of 76 runs within 0.1 after 10 s, none diverged" (dt = 1e-3, 40 s; the
     # worst 0.055). Ten of the runs, at that period for 12 s: the window 10-12 s lies inside the

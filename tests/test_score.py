@@ -35,6 +35,7 @@ def shipped(tmp_path_factory):
     return out / "results.csv"
 
 
+@pytest.mark.slow
 def test_score_places_the_policy_among_the_shipped_rows_without_rerunning_them(tmp_path, shipped):
     text = score("scheme1_aw", [ARM], 3, out=tmp_path / "card", shipped=shipped, progress=False)
     lines = [line for line in text.splitlines() if line.startswith("| ")]

@@ -51,6 +51,7 @@ def test_bad_settings_are_refused():
         SimplexPolicy(Constant(1.0), Constant(0.0), 5, 0.01, bound=0.1, back=1.5)
 
 
+@pytest.mark.slow
 def test_the_shipped_simplex_is_sac_in_distribution(tmp_path):
     from agents.evaluation.jobs import default_policies, evaluate_suite
     from agents.rl.pretrained import load_pretrained, shipped_seeds

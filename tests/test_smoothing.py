@@ -64,6 +64,7 @@ def test_a_residual_agents_change_counts_its_bases_input(tmp_path):
     assert total.item() != pytest.approx(actor_only.item())
 
 
+@pytest.mark.slow
 def test_a_smooth_residual_agent_trains_ships_and_loads(tmp_path):
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({ARM_RANDOMIZED: {**TINY, "residual": "scheme1_aw", "smoothness": 5.0}}))

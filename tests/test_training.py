@@ -48,6 +48,7 @@ def tiny_hyperparams(tmp_path, algo):
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+@pytest.mark.slow
 def test_train_save_load_evaluate(tmp_path, monkeypatch, algo):
     import tempfile
 
@@ -111,6 +112,7 @@ def test_missing_and_corrupt_model_files_are_named(tmp_path):
         AgentPolicy.load(out)
 
 
+@pytest.mark.slow
 def test_tensorboard_logging_when_asked(tmp_path):
     train("ppo", ENV, tmp_path / "model", progress=False, hyperparams=tiny_hyperparams(tmp_path, "ppo"), tensorboard=tmp_path / "tb")
     assert any((tmp_path / "tb").iterdir())
@@ -130,6 +132,7 @@ def test_training_on_the_distribution_keeps_its_curve_and_ships_the_best_point(t
     assert metadata["evaluation"]["env_id"] == ENV
 
 
+@pytest.mark.slow
 def test_grid_trains_each_seed_once_and_resumes(tmp_path):
     from agents.rl.grid import TrainJob, train_grid
 

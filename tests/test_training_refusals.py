@@ -58,6 +58,7 @@ def test_a_model_that_diverges_everywhere_ends_with_a_warning(tmp_path, monkeypa
     assert f"warning: {tmp_path / 'm'}: the selected model" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_model_that_tracks_somewhere_has_no_warning(tmp_path):
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({EX1: {**TINY_SAC, "residual": "scheme1_aw"}}))

@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 from agents.evaluation.policies import PolicySpec, StackedPolicy, build_policy, check_policy, spec_kind, spec_name
@@ -28,7 +29,7 @@ from agents.rl.model_selection import observation_kwargs
 from agents.rl.pretrained import not_shipped, shipped_seeds
 from backlash_envs.checks import check_choice
 from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
-from backlash_envs.rollout import run_batch
+from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from baselines import POLICY_NAMES
 from baselines.factory import TOLD
@@ -305,7 +306,10 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
     suites = [make_suite("paper")] + ([make_suite(split, first.scenarios) for split in first.splits] if held_out else [])
     for suite in suites:
         settings = dict(first.env_kwargs)
-        if len(jobs) == 1:
+        alone = run_paper_alone(jobs, agents, settings) if suite.name == "paper" else None
+        if alone is not None:
+            trajectory, metrics = alone
+        elif len(jobs) == 1:
             trajectory, metrics = run_suite(first.env_id, first.policy, first.seed, suite, agents[0], settings)
         else:
             trajectory, metrics = run_side_by_side(first.env_id, suite, agents, settings)
@@ -366,6 +370,49 @@ def run_suite(
     envs = _suite_envs(env_id, suite, agent, 1, env_kwargs)
     policy = agent if agent is not None else build_policy(spec, envs, env_id, seed)
     return run_batch(envs, policy, list(suite.seeds))
+
+
+def run_paper_alone(
+    jobs: tuple[EvaluationJob, ...], agents: list[Any], env_kwargs: dict[str, Any]
+) -> tuple[dict[str, Any], list[dict[str, float]]] | None:
+    """The paper's scenario of each job on a single env (``gym.make``), in :func:`run_batch`'s form
+    (job ``k`` in column ``k``), or ``None`` where the batched env must run it instead.
+
+    One episode on the batched env pays a batch's step for one row, about ten times the single
+    env's step (``benchmarks/compare_jobs_time.py``). The built-in baselines and the agents answer
+    one observation as they answer a row of a batch, so the rows are the same; a user's factory,
+    whose policy may know batches only, and any episode whose policy raises (the batched run then
+    ends it by the protocol of :func:`run_batch`) go to the batched env.
+
+    :param jobs: a group of :func:`group_jobs`.
+    :param agents: their loaded agents (``None`` for a baseline).
+    :param env_kwargs: env keywords of the user's.
+    """
+    if spec_kind(jobs[0].policy) == "factory":
+        return None
+    runs = []
+    for job, agent in zip(jobs, agents):
+        env = gym.make(job.env_id, **{**env_kwargs, **_layout(agent)})
+        policy = agent if agent is not None else build_policy(job.policy, env, job.env_id, job.seed)
+        try:
+            runs.append(run_episode(env, policy, seed=make_suite("paper").seeds[0]))
+        except (ArithmeticError, ValueError, np.linalg.LinAlgError):
+            return None
+        finally:
+            env.close()
+    steps = max(len(trajectory["t"]) for trajectory, _ in runs)
+    columns = {key: np.zeros((steps, len(runs))) for key in ("e", "v", "yr")}
+    for k, (trajectory, _) in enumerate(runs):
+        for key, column in columns.items():
+            column[: len(trajectory[key]), k] = trajectory[key]
+    diverged = np.array([bool(np.any(trajectory["diverged"])) for trajectory, _ in runs])
+    return {
+        "t": max((trajectory["t"] for trajectory, _ in runs), key=len),
+        **columns,
+        "length": np.array([len(trajectory["t"]) for trajectory, _ in runs]),
+        "diverged": diverged,
+        "reason": np.array(["left the state bound" if flag else "" for flag in diverged]),
+    }, [metrics for _, metrics in runs]
 
 
 def run_side_by_side(
