@@ -127,7 +127,7 @@ def build_parser() -> argparse.ArgumentParser:
     train = commands.add_parser("train", help="train an agent: an SB3 algorithm, or ampc by imitating nmpc")
     train.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}, or ampc (nmpc imitated by DAgger)")
     train.add_argument(
-        "--env", required=True, type=full_env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v0 (the training ids: backlash list)"
+        "--env", required=True, type=full_env_id, help="a registered id, e.g. backlash_envs/Example1Randomized-v1 (the training ids: backlash list)"
     )
     train.add_argument("--timesteps", type=int, help="budget (default: the hyperparameter file's n_timesteps)")
     train.add_argument("--seed", type=int, default=0, help="training seed, in [0, 2**31) (default 0)")
@@ -218,7 +218,7 @@ def _envs_argument(parser: argparse.ArgumentParser) -> None:
         "--envs",
         nargs="+",
         type=full_env_id,
-        help="task ids, with or without their namespace: Example1-v0 RobotArm-v0 MotorArm-v0 (default: every task; backlash list), "
+        help="task ids, with or without their namespace: Example1-v1 RobotArm-v1 MotorArm-v1 (default: every task; backlash list), "
         "or an id of yours registered with gym.register",
     )
     parser.add_argument(

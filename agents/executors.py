@@ -103,7 +103,31 @@ def _step(bar: Any, result: Any) -> Any:
     return result
 
 
+#: The thread pools of the numeric libraries a worker process uses: one thread each, since the
+#: workers already fill the cores (two workers of two BLAS threads on two cores took twice as long
+#: for the small matrices of a policy's step). A value the user set is kept.
+THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextmanager
+def _one_thread_each() -> Iterator[None]:
+    # Spawned workers take the environment as it is when each starts (at the pool's first submits).
+    saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
+    os.environ.update({name: "1" for name, value in saved.items() if value is None})
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
+
+
 def _run_in_processes(function: Callable[[Any], Any], jobs: Sequence[Any], workers: int, progress: bool, description: str) -> list[Any]:
+    with _one_thread_each():
+        return _run_in_pool(function, jobs, workers, progress, description)
+
+
+def _run_in_pool(function: Callable[[Any], Any], jobs: Sequence[Any], workers: int, progress: bool, description: str) -> list[Any]:
     payloads = [cloudpickle.dumps((function, job)) for job in jobs]
     results: dict[int, Any] = {}
     executor = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_ignore_sigint)

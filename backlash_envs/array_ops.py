@@ -5,7 +5,7 @@ Every physics function takes ``xp``: :data:`SCALAR` (Python floats, ``math``) fo
 where a NumPy call on a one-element array would cost more than the arithmetic itself, or
 :mod:`numpy` (or :data:`NUMPY`) for the batched env and the controllers; the JAX env builds its
 own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the physics names
-(``exp, sin, cos, tanh, sqrt, abs, minimum, maximum, floor``) and the few that the env's core
+(``exp, log1p, sin, cos, tanh, sqrt, abs, minimum, maximum, floor``) and the few that the env's core
 (:mod:`backlash_envs.core`) adds:
 
 - ``where, logical_not, any, clip, nan_to_num``: as NumPy's (on floats: Python's conditional, ``not``,
@@ -65,6 +65,7 @@ def _stack_numpy(entries: list[Any], dtype: type = np.float64) -> np.ndarray:
 #: Float namespace with NumPy's names: the physics on Python floats, the core's array steps on NumPy.
 SCALAR = SimpleNamespace(
     exp=math.exp,
+    log1p=math.log1p,
     sin=math.sin,
     cos=math.cos,
     tanh=math.tanh,
@@ -89,7 +90,23 @@ SCALAR = SimpleNamespace(
 )
 
 #: The names an array module offers as they are (NumPy's and ``jax.numpy``'s alike), taken from it by name.
-ARRAY_NAMES = ("exp", "sin", "cos", "tanh", "sqrt", "abs", "minimum", "maximum", "floor", "where", "logical_not", "any", "clip", "nan_to_num")
+ARRAY_NAMES = (
+    "exp",
+    "log1p",
+    "sin",
+    "cos",
+    "tanh",
+    "sqrt",
+    "abs",
+    "minimum",
+    "maximum",
+    "floor",
+    "where",
+    "logical_not",
+    "any",
+    "clip",
+    "nan_to_num",
+)
 
 
 #: NumPy with the core's names (:data:`SCALAR`'s list): the batched env's namespace.

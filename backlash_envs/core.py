@@ -48,9 +48,9 @@ from backlash_envs.array_ops import FLOAT_ERRORS
 from backlash_envs.checks import check_finite, check_int_at_least, check_positive, check_vector
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import PLANTS, StrictFeedbackPlant, make_plant
-from backlash_envs.randomization import DomainRandomization
+from backlash_envs.randomization import PLANT_UNCERTAINTY, DomainRandomization
 from backlash_envs.references import Reference, make_reference
-from backlash_envs.rewards import TrackingReward
+from backlash_envs.rewards import Reward, make_reward
 from backlash_envs.variants.delay import InputDelay
 from backlash_envs.variants.disturbance import LoadDisturbance
 from backlash_envs.variants.friction import FrictionalPlant, LoadFriction
@@ -87,7 +87,7 @@ class EnvParams:
     quantization: float
     wear: BacklashWear
     friction: LoadFriction | None
-    reward_fn: TrackingReward
+    reward_fn: Reward
     randomization: DomainRandomization | None
     noisy: bool
     quantized: bool
@@ -212,8 +212,9 @@ def make_params(
     quantization: float = 0.0,
     backlash_drift: float | tuple[float, float] = 0.0,
     friction: Mapping[str, Any] | None = None,
-    reward: TrackingReward | Mapping[str, float] | None = None,
+    reward: Reward | Mapping[str, float] | None = None,
     randomize: bool | Mapping[str, Any] | None = None,
+    plant_uncertainty: float = PLANT_UNCERTAINTY,
     **plant_params: float,
 ) -> EnvParams:
     """Check the env's keywords (the single env's, :class:`~backlash_envs.tracking_env.BacklashTrackingEnv`,
@@ -242,8 +243,11 @@ def make_params(
     load = None if disturbance is None else LoadDisturbance(disturbance)
     q = check_quantization(quantization)
     wear = BacklashWear(backlash_drift)
-    reward_fn = TrackingReward.from_spec(reward)
-    randomization = None if not randomize else DomainRandomization(randomize, nominal_backlash, nominal_x0, nominal_reference, plant)
+    reward_fn = make_reward(reward)
+    uncertainty = check_finite("plant_uncertainty", plant_uncertainty)
+    if not 0.0 <= uncertainty <= 0.5:
+        raise ValueError(f"plant_uncertainty must be in [0, 0.5], got {plant_uncertainty!r}")
+    randomization = None if not randomize else DomainRandomization(randomize, nominal_backlash, nominal_x0, nominal_reference, plant, uncertainty)
     load_friction = None if friction is None else LoadFriction(friction, plant.TYPICAL_INPUT)
     if load_friction is not None:
         drawn = [] if randomization is None else [{key: end} for key, bounds in randomization.plant.items() for end in bounds]

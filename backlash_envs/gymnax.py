@@ -1,6 +1,6 @@
 """The env under JAX, as a gymnax environment: the same core (:mod:`backlash_envs.core`), compiled.
 
-``env, params = backlash_envs.gymnax.make("backlash_envs/Example1-v0", **kwargs)`` builds the env of
+``env, params = backlash_envs.gymnax.make("backlash_envs/Example1-v1", **kwargs)`` builds the env of
 any registered id with the keywords ``gym.make`` takes (``params`` is ``env.default_params``); then,
 as in gymnax,
 

@@ -1,10 +1,13 @@
 """The task's figures of merit, defined once: every table, plot and test uses this module.
 
-All take an episode's time stamps ``t`` with the tracking error ``e`` or the input ``v``.
+All take an episode's time stamps ``t`` with the tracking error ``e`` or the input ``v``. An
+episode has *failed* if it diverged (left the state bound) or lost tracking (its steady-state
+max|e| above :data:`LOST_TRACKING`): a failure counts as +inf in every statistic of an error.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -13,8 +16,14 @@ import numpy as np
 #: Where the steady state starts by default (the paper discusses the error "after 10 s").
 T_SS = 10.0
 
+#: The steady-state max|e| beyond which an episode has lost tracking: half the smallest amplitude
+#: the tasks' references take (sines and positioning levels of 0.5 to 1.5), so that the output no
+#: longer follows the reference's shape. The paper's controllers stay below 0.02 after 10 s, the
+#: worst policy that tracks at all below 0.1.
+LOST_TRACKING = 0.25
+
 #: The metric names :func:`episode_metrics` returns, in table order.
-METRIC_NAMES = ("rmse", "rmse_ss", "max_abs_ss", "iae", "itae", "tv_rate", "peak_v", "diverged")
+METRIC_NAMES = ("rmse", "rmse_ss", "max_abs_ss", "iae", "itae", "tv_rate", "peak_v", "reward", "diverged", "lost", "failed")
 
 
 def rmse(t: Any, e: Any) -> float:
@@ -88,13 +97,44 @@ def peak_v(t: Any, v: Any) -> float:
     return float(np.max(np.abs(v))) if v.size else 0.0
 
 
-def episode_metrics(trajectory: Mapping[str, Any], t_ss: float = T_SS) -> dict[str, float]:
-    """Every metric of :data:`METRIC_NAMES` for one episode.
+def mean_reward(rewards: Any, steps: int) -> float:
+    """The mean reward per step of an episode of ``steps`` steps: its return over ``steps``, so that
+    an episode ended early (diverged) earns nothing for the steps it did not live. The sum is exactly
+    rounded (``math.fsum``), so that it does not depend on the order the rewards were added in.
 
-    :param trajectory: arrays ``t, e, v`` (and ``diverged``, flags or one flag).
+    :param rewards: the rewards of the steps taken.
+    :param steps: the episode's full length (the env's ``max_steps``), >= 1.
+    """
+    return math.fsum(np.asarray(rewards, dtype=np.float64).ravel().tolist()) / steps
+
+
+def lost_tracking(t: Any, e: Any, diverged: bool, lost_at: float = LOST_TRACKING, t_ss: float = T_SS) -> bool:
+    """Whether an episode that did not diverge lost tracking: its steady-state max|e| above ``lost_at``
+    (an episode shorter than ``t_ss`` has no steady state, and has not).
+
+    :param t: time stamps.
+    :param e: tracking errors.
+    :param diverged: whether it diverged (then it failed as such, and did not lose tracking).
+    :param lost_at: the threshold (:data:`LOST_TRACKING`).
     :param t_ss: start of the steady state, s.
     """
+    if diverged:
+        return False
+    return bool(max_abs_ss(t, e, t_ss) > lost_at)
+
+
+def episode_metrics(trajectory: Mapping[str, Any], t_ss: float = T_SS, lost_at: float = LOST_TRACKING) -> dict[str, float]:
+    """Every metric of :data:`METRIC_NAMES` for one episode.
+
+    :param trajectory: arrays ``t, e, v`` (and ``diverged``, flags or one flag; ``reward``, the
+        rewards of the steps taken, with ``steps``, the episode's full length: else ``reward`` is NaN).
+    :param t_ss: start of the steady state, s.
+    :param lost_at: the steady-state max|e| beyond which the episode lost tracking (:func:`lost_tracking`).
+    """
     t, e, v = (np.asarray(trajectory[key], dtype=np.float64) for key in ("t", "e", "v"))
+    diverged = bool(np.any(trajectory.get("diverged", False)))
+    lost = lost_tracking(t, e, diverged, lost_at, t_ss)
+    reward = mean_reward(trajectory["reward"], int(trajectory["steps"])) if "reward" in trajectory and "steps" in trajectory else math.nan
     return {
         "rmse": rmse(t, e),
         "rmse_ss": rmse_ss(t, e, t_ss),
@@ -103,7 +143,10 @@ def episode_metrics(trajectory: Mapping[str, Any], t_ss: float = T_SS) -> dict[s
         "itae": itae(t, e),
         "tv_rate": tv_rate(t, v),
         "peak_v": peak_v(t, v),
-        "diverged": float(np.any(trajectory.get("diverged", False))),
+        "reward": reward,
+        "diverged": float(diverged),
+        "lost": float(lost),
+        "failed": float(diverged or lost),
     }
 
 

@@ -42,6 +42,11 @@ DEFAULT_RANGES: dict[str, Any] = {
     **Sine.DEFAULT_RANGES,
 }
 RELATIVE_MODES = ("scale", "shift", "ratio")
+#: The v1 tasks' plant uncertainty: every coefficient of the episode's plant (gravity aside) within
+#: +-10 % of the nominal one the policies are told, about what an identification on a test bench
+#: gives (a payload's mass or a friction coefficient to a tenth); ``plant_mismatch``'s +-25 % stays
+#: beyond it.
+PLANT_UNCERTAINTY = 0.1
 
 
 class DomainRandomization:
@@ -55,6 +60,10 @@ class DomainRandomization:
     :param x0: the nominal initial state.
     :param reference: the nominal reference; its family says which parameters may be drawn.
     :param plant: the nominal plant, whose coefficients may be drawn (none without it).
+    :param plant_uncertainty: ``w`` in [0, 0.5]: where ``ranges`` name no coefficient of the plant
+        (nor ``plant``), each coefficient that no constant of nature fixes is drawn within ``1 +- w``
+        times its nominal value (:data:`PLANT_UNCERTAINTY` in the v1 ids: the plant is known to that
+        much, and the policies are told the nominal one).
     :raises ValueError: on unknown keys, malformed ranges, or ranges that allow an invalid backlash or plant.
     """
 
@@ -65,6 +74,7 @@ class DomainRandomization:
         x0: np.ndarray,
         reference: Reference,
         plant: StrictFeedbackPlant | None = None,
+        plant_uncertainty: float = 0.0,
     ) -> None:
         if ranges is True:
             ranges = default_ranges(reference)
@@ -80,6 +90,9 @@ class DomainRandomization:
             raise ValueError(
                 f"randomize: {type(reference).__name__} has no parameters {foreign} to draw; its parameters: {list(reference.RANDOMIZABLE)}"
             )
+        drawn = {"plant", *coefficients} & set(ranges)
+        if plant_uncertainty > 0.0 and not drawn and plant is not None and plant.COEFFICIENTS:
+            ranges = {**ranges, "plant": ("scale", 1.0 - plant_uncertainty, 1.0 + plant_uncertainty)}
         if "plant" in ranges:
             ranges = _every_coefficient(ranges, plant)
         nominal = {**backlash.as_dict(), **reference.params(), **coefficients}

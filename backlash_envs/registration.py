@@ -1,11 +1,17 @@
-"""The env ids: the paper's scenarios, and their randomised training distributions.
+"""The env ids: the paper's scenarios, and their randomised training distributions, in two versions.
 
-- ``backlash_envs/Example1-v0``, ``backlash_envs/RobotArm-v0``: the paper's plant, backlash,
+- ``backlash_envs/Example1-v1``, ``backlash_envs/RobotArm-v1``: the paper's plant, backlash,
   initial state and reference ``sin t`` (the ``paper`` split).
-- ``backlash_envs/MotorArm-v0``: the arm with its motor's armature (order 3,
+- ``backlash_envs/MotorArm-v1``: the arm with its motor's armature (order 3,
   :class:`~backlash_envs.plants.MotorArm`), behind the arm's backlash, reference ``sin t``.
-- ``backlash_envs/<Name>Randomized-v0``: each with ``randomize=True`` (the ``train`` split), so
+- ``backlash_envs/<Name>Randomized-v1``: each with ``randomize=True`` (the ``train`` split), so
   that ``gym.make``, RL Zoo and SB3 train on the distribution with no keywords. The held-out lists are :mod:`backlash_envs.suites`.
+
+:data:`VERSION` (v1) is what the package ships, defaults to and documents: the reward
+:class:`~backlash_envs.rewards.LogTrackingReward` and a plant known to +-10 % in every randomised
+scenario (``plant_uncertainty``). The v0 ids stay registered with v0's reward
+(:class:`~backlash_envs.rewards.TrackingReward`) and the exact plant, so that earlier results
+reproduce (Gymnasium's rule: a changed reward or distribution is a new version).
 """
 
 from __future__ import annotations
@@ -15,25 +21,34 @@ from typing import Any
 import gymnasium as gym
 
 from backlash_envs.checks import check_choice
+from backlash_envs.rewards import RATIONAL_KEYS, TrackingReward
 
 ENTRY_POINT = "backlash_envs.tracking_env:BacklashTrackingEnv"
 VECTOR_ENTRY_POINT = "backlash_envs.vector_env:BacklashTrackingVectorEnv"
 
-#: Each id's keywords: the paper's plant, backlash, initial state and reference ``sin t``.
+#: The benchmark's version: what the package ships and defaults to.
+VERSION = "v1"
+#: What each version's ids register on top of the task's scenario: v0's reward and its exact plant.
+VERSION_KWARGS: dict[str, dict[str, Any]] = {
+    "v0": {"reward": {key: getattr(TrackingReward(), key) for key in RATIONAL_KEYS}, "plant_uncertainty": 0.0},
+    "v1": {},
+}
+
+#: Each task's keywords, by its current base id: the paper's plant, backlash, initial state and reference ``sin t``.
 PAPER_SCENARIOS: dict[str, dict[str, Any]] = {
-    "backlash_envs/Example1-v0": {
+    "backlash_envs/Example1-v1": {
         "plant": "example1",
         "backlash": {"m_l": 1.0, "m_r": 1.05, "b_l": -3.0, "b_r": 4.0},
         "x0": (0.5, 0.4),
     },
-    "backlash_envs/RobotArm-v0": {
+    "backlash_envs/RobotArm-v1": {
         "plant": "robot_arm",
         "backlash": {"m_l": 1.0, "m_r": 1.1, "b_l": -3.0, "b_r": 4.0},
         "x0": (0.3, 0.1),
     },
     # The arm of (58) with its motor's armature (order 3), behind the arm's backlash. The current
     # state reaches about 30 at the training distribution's fastest sines: the bound is 50.
-    "backlash_envs/MotorArm-v0": {
+    "backlash_envs/MotorArm-v1": {
         "plant": "motor_arm",
         "backlash": {"m_l": 1.0, "m_r": 1.1, "b_l": -3.0, "b_r": 4.0},
         "x0": (0.3, 0.1, 0.0),
@@ -41,17 +56,47 @@ PAPER_SCENARIOS: dict[str, dict[str, Any]] = {
     },
 }
 
-#: The tasks: one base id per plant.
+#: The tasks: one base id per plant, of the current version.
 ENV_IDS = tuple(PAPER_SCENARIOS)
 
 #: The paper's own two plants (its reproduction and robustness studies run on these only).
-PAPER_ENV_IDS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
+PAPER_ENV_IDS = ("backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1")
 
-#: The training ids: randomised id -> its base id.
-RANDOMIZED_IDS: dict[str, str] = {env_id.replace("-v0", "Randomized-v0"): env_id for env_id in ENV_IDS}
 
-#: Every registered id.
-ALL_ENV_IDS = ENV_IDS + tuple(RANDOMIZED_IDS)
+def versioned(env_id: str, version: str) -> str:
+    """``env_id`` (of any version) as the id of ``version``.
+
+    :param env_id: an id ending in ``-v<k>``.
+    :param version: ``v0`` or ``v1``.
+    """
+    return env_id.rsplit("-", 1)[0] + "-" + version
+
+
+#: The versions, the current one first.
+VERSIONS = (VERSION, *(other for other in VERSION_KWARGS if other != VERSION))
+
+#: Every version's base ids, the current version's first: base id -> the task's current base id.
+BASE_IDS: dict[str, str] = {versioned(env_id, version): env_id for version in VERSIONS for env_id in ENV_IDS}
+
+#: The training ids of the current version: randomised id -> its base id.
+RANDOMIZED_IDS: dict[str, str] = {env_id.replace(f"-{VERSION}", f"Randomized-{VERSION}"): env_id for env_id in ENV_IDS}
+
+#: Every version's training ids: randomised id -> its base id (of the same version).
+ALL_RANDOMIZED_IDS: dict[str, str] = {
+    versioned(randomized, version): versioned(base, version) for version in VERSIONS for randomized, base in RANDOMIZED_IDS.items()
+}
+
+#: Every registered id, the current version's first.
+ALL_ENV_IDS = tuple(versioned(env_id, version) for version in VERSIONS for env_id in (*ENV_IDS, *RANDOMIZED_IDS))
+
+
+def version_of(env_id: str) -> str:
+    """The version of a registered id (``v0`` or ``v1``); :data:`VERSION` for a user's id.
+
+    :param env_id: an env id.
+    """
+    version = env_id.rsplit("-", 1)[-1]
+    return version if env_id in ALL_ENV_IDS and version in VERSION_KWARGS else VERSION
 
 
 def registered_kwargs(env_id: str) -> dict[str, Any]:
@@ -61,9 +106,9 @@ def registered_kwargs(env_id: str) -> dict[str, Any]:
     :raises ValueError: listing the valid ids otherwise.
     """
     check_choice("env id", env_id, ALL_ENV_IDS)
-    if env_id in RANDOMIZED_IDS:
-        return {**PAPER_SCENARIOS[RANDOMIZED_IDS[env_id]], "randomize": True}
-    return dict(PAPER_SCENARIOS[env_id])
+    base = ALL_RANDOMIZED_IDS.get(env_id, env_id)
+    kwargs = {**PAPER_SCENARIOS[BASE_IDS[base]], **VERSION_KWARGS[version_of(env_id)]}
+    return kwargs | {"randomize": True} if env_id in ALL_RANDOMIZED_IDS else kwargs
 
 
 def register_envs() -> None:
@@ -74,19 +119,39 @@ def register_envs() -> None:
 
 
 def check_env_id(env_id: str) -> str:
-    """Return ``env_id`` if it is one of :data:`ENV_IDS` (a task's base id).
+    """Return ``env_id`` if it is a task's base id of any version (:data:`BASE_IDS`).
 
     :param env_id: the id to check.
     :raises ValueError: listing the valid ids otherwise.
     """
-    return check_choice("env id", env_id, ENV_IDS)
+    return check_choice("env id", env_id, tuple(BASE_IDS))
 
 
 def base_env_id(env_id: str) -> str:
-    """The task's base id of a base or randomised id.
+    """The task's base id of a base or randomised id, of the same version.
 
     :param env_id: one of :data:`ALL_ENV_IDS`.
     :raises ValueError: listing the valid ids otherwise.
     """
     check_choice("env id", env_id, ALL_ENV_IDS)
-    return RANDOMIZED_IDS.get(env_id, env_id)
+    return ALL_RANDOMIZED_IDS.get(env_id, env_id)
+
+
+def randomized_id(env_id: str) -> str:
+    """The training id of a base or randomised id's task, of the same version.
+
+    :param env_id: one of :data:`ALL_ENV_IDS`.
+    :raises ValueError: listing the valid ids otherwise.
+    """
+    base = base_env_id(env_id)
+    return next(randomized for randomized, of in ALL_RANDOMIZED_IDS.items() if of == base)
+
+
+def task_id(env_id: str) -> str:
+    """The task's current base id (:data:`ENV_IDS`) of any registered id, of any version: what
+    presets, thresholds and shipped agents are keyed by.
+
+    :param env_id: one of :data:`ALL_ENV_IDS`.
+    :raises ValueError: listing the valid ids otherwise.
+    """
+    return BASE_IDS[base_env_id(env_id)]

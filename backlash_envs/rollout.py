@@ -37,7 +37,7 @@ def run_episode(env: gym.Env, policy: Any, seed: int | None = None, t_ss: float 
     else:
         raise RuntimeError(f"the episode did not end within the env's max_steps = {limit} steps")
     trajectory = recorder.trajectory()
-    return trajectory, episode_metrics(trajectory, t_ss)
+    return trajectory, episode_metrics({**trajectory, "steps": limit}, t_ss)
 
 
 def run_batch(
@@ -53,8 +53,9 @@ def run_batch(
     :param seeds: one reset seed per env.
     :param t_ss: start of the steady state for the metrics, s.
     :param options: passed to ``envs.reset`` (``{"x0": (N, n) array}`` for given initial states).
-    :return: arrays ``t (T,)``, ``e, v, yr (T, N)``, ``length (N,)``, ``diverged (N,)``, ``reason (N,)``
-        (why an episode ended early: the state bound, or the policy's own reason), and per env its metrics.
+    :return: arrays ``t (T,)``, ``e, v, yr, reward (T, N)``, ``length (N,)``, ``diverged (N,)``,
+        ``reason (N,)`` (why an episode ended early: the state bound, or the policy's own reason), and
+        per env its metrics.
     """
     seeds = list(seeds)
     if len(seeds) != envs.num_envs:
@@ -67,6 +68,7 @@ def run_batch(
     e, v, yr = np.zeros((steps, size)), np.zeros((steps, size)), np.zeros((steps, size))
     e[0], yr[0] = info["e"], info["yr"]  # v starts at rest, 0, at every reset
     length = np.full(size, steps)
+    rewards = np.zeros((steps, size))
     diverged = np.zeros(size, dtype=bool)
     alive = np.ones(size, dtype=bool)
     start = np.ones(size, dtype=bool)
@@ -82,7 +84,8 @@ def run_batch(
         diverged |= gave_up
         length[gave_up] = k
         alive &= ~gave_up
-        obs, _, terminated, truncated, info = envs.step(action)
+        obs, reward, terminated, truncated, info = envs.step(action)
+        rewards[k] = np.where(alive, reward, 0.0)
         e[k] = np.where(alive, info["e"], 0.0)
         v[k] = np.where(alive, info["v"], 0.0)
         yr[k] = np.where(alive, info["yr"], 0.0)
@@ -97,6 +100,18 @@ def run_batch(
             break
     t = np.arange(steps) * envs.dt
     metrics = [
-        episode_metrics({"t": t[: length[i]], "e": e[: length[i], i], "v": v[: length[i], i], "diverged": diverged[i]}, t_ss) for i in range(size)
+        episode_metrics(
+            {
+                "t": t[: length[i]],
+                "e": e[: length[i], i],
+                "v": v[: length[i], i],
+                "diverged": diverged[i],
+                "reward": rewards[1 : length[i], i],
+                "steps": envs.max_steps,
+            },
+            t_ss,
+        )
+        for i in range(size)
     ]
-    return {"t": t, "e": e, "v": v, "yr": yr, "length": length, "diverged": diverged, "reason": np.array(reasons)}, metrics
+    trajectory = {"t": t, "e": e, "v": v, "yr": yr, "length": length, "diverged": diverged, "reason": np.array(reasons), "reward": rewards}
+    return trajectory, metrics

@@ -1,7 +1,7 @@
 """The task's splits as data: which scenarios train, select and test a policy.
 
 - ``paper``: the paper's scenario (each id's defaults, reset seed 0).
-- ``train``: the randomised distribution, registered as its own ids (``...Randomized-v0``); a
+- ``train``: the randomised distribution, registered as its own ids (``...Randomized-v1``); a
   training run draws its episodes from its envs' own generators, seeded with small integers.
 - ``validation`` and ``test``: fixed lists of reset seeds of the randomised env, drawn once from
   :data:`BENCHMARK_ENTROPY` with their own ``SeedSequence`` spawn keys. Every such seed is at least
@@ -15,8 +15,9 @@ never trained: each draws the training distribution's scenarios (``randomize=Tru
 axis beyond its training range (a faster reference, a farther start, a wider gap, positioning
 moves, sensor noise, a loop delay, a load, wear, an encoder's resolution, the plant's coefficients
 off the nominal ones, a load friction), with reset seeds of its own spawn key above
-:data:`HELD_OUT_FLOOR`. The last two put the plant's model in error: every policy but the privileged
-oracle is told only the nominal plant. No agent trains and no preset or model is selected on
+:data:`HELD_OUT_FLOOR`. ``plant_mismatch`` and ``friction`` put the plant's model in error beyond
+the training distribution's +-10 % (``plant_uncertainty``): every policy but the privileged oracle is
+told only the nominal plant. ``nominal_plant`` takes the uncertainty away: test's scenarios with the exact plant. No agent trains and no preset or model is selected on
 any of them: training uses the ``Randomized`` ids, selection the ``validation`` list.
 
 A suite is versioned: changing its seeds or keywords is a new version, never an edit.
@@ -84,11 +85,18 @@ OOD_SPLITS: dict[str, tuple[dict[str, Any], str]] = {
         "a load friction no model has, Coulomb 5-15 % of the task's typical input plus viscous 2-5 % per unit of velocity "
         "(train: none): a dry bearing or a seal",
     ),
+    "nominal_plant": (
+        {"randomize": True, "plant_uncertainty": 0.0},
+        "the exact nominal plant that the policies are told (train: each coefficient within +-10 %), on test's reset seeds: "
+        "v1's test list with the plant v0 had",
+    ),
 }
 #: What each out-of-distribution split moves, by how much, and why that much is plausible.
 OOD_DESCRIPTIONS = {name: description for name, (_, description) in OOD_SPLITS.items()}
 #: Spawn keys of the held-out lists (each out-of-distribution split has its own, after ``test``'s).
-SPAWN_KEYS = {"validation": 1, "test": 2} | {name: 3 + k for k, name in enumerate(OOD_SPLITS)}
+#: ``nominal_plant`` reuses ``test``'s, so that its scenarios are test's with the nominal plant
+#: (the plant is drawn after every other quantity of a scenario).
+SPAWN_KEYS = {"validation": 1, "test": 2} | {name: 3 + k for k, name in enumerate(OOD_SPLITS) if name != "nominal_plant"} | {"nominal_plant": 2}
 #: Every held-out seed is at least this.
 HELD_OUT_FLOOR = 2**32
 #: Training seeds must stay below this.

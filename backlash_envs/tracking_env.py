@@ -19,8 +19,9 @@ from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.core import ParamsView, check_keywords
 from backlash_envs.plants import StrictFeedbackPlant
+from backlash_envs.randomization import PLANT_UNCERTAINTY
 from backlash_envs.references import Reference
-from backlash_envs.rewards import TrackingReward
+from backlash_envs.rewards import Reward
 
 #: What a rendered episode draws, recorded at every reset and step.
 RENDERED = ("t", "y", "yr", "v", "u")
@@ -33,9 +34,9 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     Output tracking for a strict-feedback plant (Lai et al. 2016, eq. 1) whose input passes through
     an asymmetric backlash (eq. 2). The agent sets the actuator input ``v``; the plant receives
     ``u = B(v)``, which stays put while ``v`` crosses the gap between the two lines. The goal is
-    ``y = x_1`` following a reference ``y_r``. ``backlash_envs/Example1-v0`` is the paper's
-    Example 1 (56); ``backlash_envs/RobotArm-v0`` its single-link arm (58);
-    ``backlash_envs/MotorArm-v0`` that arm with its motor's armature (order 3, not in the paper).
+    ``y = x_1`` following a reference ``y_r``. ``backlash_envs/Example1-v1`` is the paper's
+    Example 1 (56); ``backlash_envs/RobotArm-v1`` its single-link arm (58);
+    ``backlash_envs/MotorArm-v1`` that arm with its motor's armature (order 3, not in the paper).
 
     Each step: the action is clipped to ``[-v_max, v_max]``; the backlash updates once,
     ``u_k = min(max(u_{k-1}, m_r (v_k - b_r)), m_l (v_k - b_l))``; ``u_k`` is held while the plant is
@@ -63,21 +64,22 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
 
-    ``r = 1 / (1 + (e / error_scale)^2) * (1 - chatter_weight * min(|v_k - v_{k-1}| / (dt chatter_scale), 1))``
-    (:class:`backlash_envs.rewards.TrackingReward`), defaults ``error_scale = 0.02``,
-    ``chatter_weight = 0.5``, ``chatter_scale = 1000`` (units of ``v`` per second): the benchmark's
-    reward, the one every shipped agent trains on. It lies in [0, 1] every step and a diverged step
-    pays 0, so ending an episode early never pays better than staying alive and tracking badly. The
-    tracking factor is 0.8 at ``|e| = 0.01`` and 0.5 at 0.02, so it still has a slope in the band
-    where the paper's controllers sit; the chatter factor costs bang-bang control at ``+-v_max`` half
-    of every step, a smooth tracker of the sine 1 to 2.5 %, and one jump across the gap 35 % of that
-    step.
+    ``r = a(e) * (1 - chatter_weight * min(|v_k - v_{k-1}| / (dt chatter_scale), 1))`` with the accuracy
+    ``a(e) = log(1 + error_ceiling / (|e| + error_floor)) / log(1 + error_ceiling / error_floor)``
+    (:class:`backlash_envs.rewards.LogTrackingReward`), defaults ``error_floor = 1e-6``,
+    ``error_ceiling = 1``, ``chatter_weight = 0.5``, ``chatter_scale = 1000`` (units of ``v`` per
+    second): the benchmark's reward since v1. It lies in [0, 1] every step and a diverged step pays 0,
+    so ending an episode early never pays better than staying alive and tracking badly. The accuracy
+    gains about 1/6 per decade of ``|e|`` from 1e-5 (0.83) to 0.1 (0.17), so an accurate policy earns
+    more than a merely good one; the chatter factor costs bang-bang control at ``+-v_max`` half of every
+    step and a smooth tracker of the sine 1 to 2.5 %. The v0 ids keep v0's reward,
+    :class:`backlash_envs.rewards.TrackingReward` (``1 / (1 + (e / 0.02)^2)`` times the same chatter factor).
 
     ## Starting State
 
     ``x = x0`` (the paper's: ``(0.5, 0.4)`` for Example 1, ``(0.3, 0.1)`` for the arm; ``(0.3, 0.1, 0)``
     for the motor-driven arm, at rest current), ``u = 0``, ``v = 0``, ``t = 0``; with ``randomize``, backlash, ``x0`` and sine reference drawn from their
-    ranges with the env's generator. ``reset(options={"x0": x})`` starts from ``x`` instead.
+    ranges with the env's generator, then the plant's coefficients within ``plant_uncertainty`` (+-10 %) of the nominal ones. ``reset(options={"x0": x})`` starts from ``x`` instead.
 
     ## Episode End
 
@@ -88,7 +90,7 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
 
     ## Arguments
 
-    ``gym.make("backlash_envs/Example1-v0", dt=1e-3, duration=40.0)``; every keyword:
+    ``gym.make("backlash_envs/Example1-v1", dt=1e-3, duration=40.0)``; every keyword:
 
     | keyword             | default                      | meaning |
     |---------------------|------------------------------|---------|
@@ -112,8 +114,9 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     | ``quantization``    | 0.0                          | ``q >= 0``: the measured states rounded to multiples of ``q`` (an encoder), after ``observation_noise`` |
     | ``backlash_drift``  | 0.0                          | ``r >= 0``: wear, the intercepts growing as ``B (1 + r t)``; controllers keep the nominal inverse |
     | ``friction``        | None                         | a load friction no model has: ``{"coulomb": ..., "viscous": ..., "static": ..., "stribeck_velocity": ..., "width": ...}`` (:mod:`~backlash_envs.variants.friction`) |
-    | ``reward``          | the defaults above           | mapping of ``error_scale, chatter_weight, chatter_scale`` or a :class:`~backlash_envs.rewards.TrackingReward` |
+    | ``reward``          | the defaults above           | mapping of ``error_floor, error_ceiling, chatter_weight, chatter_scale`` (v1's form), of ``error_scale, chatter_weight, chatter_scale`` (v0's), or an instance of either |
     | ``randomize``       | None                         | ``True`` (slopes ``m_r/m_l`` in [0.95, 1.10], intercepts x0.75..x1.5, ``x0`` +-0.5, sine amplitude 0.5..1.5, frequency 0.5..1.5 rad/s, any phase) or a mapping of ranges, absolute ``(low, high)`` or relative ``("scale" / "shift", low, high)`` (:class:`~backlash_envs.randomization.DomainRandomization`), also of the plant's coefficients (``{"M": (1.5, 2.5)}``: the episode's true plant, ``env.episode_plant``; the keywords stay the nominal one, which policies are told); with another reference family, its own parameters' ranges |
+    | ``plant_uncertainty`` | 0.1                        | ``w`` in [0, 0.5]: with ``randomize``, each coefficient of the episode's plant (gravity aside) drawn within ``1 +- w`` times the nominal one the policies are told, unless ``randomize`` gives the plant's ranges itself (v0's ids: 0) |
     | ``render_mode``     | None                         | ``"rgb_array"``: y and y_r, e, v and u, and the u-v loop |
 
     Invalid values raise ``ValueError`` naming the parameter and its accepted range; an unknown
@@ -125,6 +128,9 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
 
+    * v1: the reward :class:`~backlash_envs.rewards.LogTrackingReward` (v0's was flat below ``|e|`` of
+      about 0.005, so that it ranked policies otherwise than their accuracy), and with ``randomize`` a
+      plant known to +-10 % (``plant_uncertainty``); the base ids' paper scenarios are unchanged.
     * v0: initial version (its reward defaults were set to the benchmark's, 0.02 / 0.5 / 1000, and
       the ``Randomized`` ids added, before the first release). Unreleased additions that change no
       existing id's behaviour: the variants ``input_delay``, ``disturbance``, ``quantization``,
@@ -157,8 +163,9 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
         quantization: float = 0.0,
         backlash_drift: float | tuple[float, float] = 0.0,
         friction: Mapping[str, Any] | None = None,
-        reward: TrackingReward | Mapping[str, float] | None = None,
+        reward: Reward | Mapping[str, float] | None = None,
         randomize: bool | Mapping[str, Any] | None = None,
+        plant_uncertainty: float = PLANT_UNCERTAINTY,
         render_mode: str | None = None,
         **plant_params: float,
     ) -> None:

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.checks import check_choice
-from backlash_envs.registration import RANDOMIZED_IDS
+from backlash_envs.registration import ALL_ENV_IDS, task_id
 from baselines import presets
 from baselines.adaptive_nmpc import AdaptiveNMPC
 from baselines.classical import PID, Zero
@@ -104,13 +104,13 @@ def preset_constants(name: str, task: str | None) -> Any:
     """The preset constants of baseline ``name`` for ``task`` (the generic ones if it has none).
 
     :param name: a baseline name.
-    :param task: a task's base id (:func:`~baselines.policy.task_of`; a ``Randomized`` id stands for
-        its base), or ``None``.
+    :param task: a task's base id (:func:`~baselines.policy.task_of`; a ``Randomized`` id or another
+        version's stands for its task), or ``None``.
     """
     _, by_task, generic = BASELINES[TOLD.get(check_policy_name(name), name)]
     if task is None:
         return generic
-    return by_task.get(RANDOMIZED_IDS.get(task, task), generic)
+    return by_task.get(task_id(task) if task in ALL_ENV_IDS else task, generic)
 
 
 def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:

@@ -35,6 +35,7 @@ real-time iteration costs about a millisecond a period (``benchmarks/policy_cost
 
 from __future__ import annotations
 
+import contextlib
 import math
 from typing import Any
 
@@ -273,9 +274,28 @@ class HorizonModel:
         return np.concatenate(r, axis=1), np.concatenate(jacobian, axis=1)
 
 
+def solve_rows(matrices: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve`` of each row's system, ``(rows, N, N)`` and ``(rows, N)``, with NaN in the rows
+    whose matrix is singular: one row's breakdown fails that row (its input turns non-finite, and
+    the policy gives up on it: :meth:`~baselines.policy.BaselinePolicy.fail_rows`), not the batch.
+
+    :param matrices: the rows' matrices.
+    :param rhs: the rows' right-hand sides.
+    """
+    try:
+        return np.linalg.solve(matrices, rhs[..., None])[..., 0]
+    except np.linalg.LinAlgError:
+        out = np.full(rhs.shape, np.nan)
+        for row in range(len(rhs)):
+            with contextlib.suppress(np.linalg.LinAlgError):
+                out[row] = np.linalg.solve(matrices[row], rhs[row])
+        return out
+
+
 def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray, low: float, high: float) -> np.ndarray:
     """The plan after one Gauss-Newton step of ``min |r + J step|^2`` with ``low <= plan + step <= high``,
-    per row: the unconstrained step, then one active-set pass with the clipped entries held at their bounds.
+    per row: the unconstrained step, then one active-set pass with the clipped entries held at their
+    bounds; NaN in a row whose system is singular (:func:`solve_rows`).
 
     :param r: residuals, ``(rows, M)``.
     :param jacobian: ``(rows, M, N)``.
@@ -286,8 +306,7 @@ def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray,
     transposed = jacobian.transpose(0, 2, 1)
     hessian = transposed @ jacobian
     gradient = (transposed @ r[..., None])[..., 0]
-    step = np.linalg.solve(hessian, -gradient[..., None])[..., 0]
-    new = plan + step
+    new = plan + solve_rows(hessian, -gradient)
     active = (new < low) | (new > high)
     if not active.any():
         return new
@@ -296,7 +315,7 @@ def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray,
     free = ~active
     reduced = np.where(free[:, :, None] & free[:, None, :], hessian, 0.0) + np.where(active, 1.0, 0.0)[:, :, None] * np.eye(plan.shape[1])
     rhs = np.where(free, -gradient - (hessian @ np.where(active, fixed, 0.0)[..., None])[..., 0], fixed)
-    return np.clip(plan + np.linalg.solve(reduced, rhs[..., None])[..., 0], low, high)
+    return np.clip(plan + solve_rows(reduced, rhs), low, high)
 
 
 class NMPC(BaselinePolicy):
@@ -355,7 +374,9 @@ class NMPC(BaselinePolicy):
         u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
         d, model, estimate = self.estimate(x, read, primed)
         plan = self.planned(obs, x, u, d, read("plan"), primed, model)
-        v = self.invert(plan[0], u, v_prev)
+        # A row whose plan broke down (a singular step: NaN) gets a non-finite input, which fails
+        # that row alone (BaselinePolicy.fail_rows); the inverse would otherwise hold v there.
+        v = np.where(np.isfinite(plan).all(axis=0), self.invert(plan[0], u, v_prev), np.nan)
         b = self.backlash
         u_next = backlash_update(u, v, b.m_l, b.m_r, b.b_l, b.b_r)
         updates = {"u": [u_next], "v": [v], "primed": [np.ones(rows)], "plan": list(plan), **self.estimator_state(x, u_next, d, estimate)}

@@ -30,11 +30,11 @@ from baselines.constants import (
 #: The paper's initial estimates of What and epshat for Scheme I (both examples) and the arm's Scheme II.
 PAPER_W0 = (0.4, 0.5)
 PAPER_EPS0 = (0.5, 0.8)
-#: The third plant (``MotorArm-v0``, order 3): the paper gives no constants for it. Its paper-form
+#: The third plant (``MotorArm-v1``, order 3): the paper gives no constants for it. Its paper-form
 #: presets (``scheme1``, ``scheme2``) are the arm's, the last step's entries repeated for step 3
 #: (the paper's laws as they are, whatever they do). Its saturation-aware presets and PID were tuned
 #: on its validation seeds only, like the arm's.
-MOTOR = "backlash_envs/MotorArm-v0"
+MOTOR = "backlash_envs/MotorArm-v1"
 MOTOR_W0 = (*PAPER_W0, PAPER_W0[-1])
 MOTOR_EPS0 = (*PAPER_EPS0, PAPER_EPS0[-1])
 #: What MotorArm's two saturation-aware presets share (the reasons are with ``SCHEME_I_AW``): the
@@ -52,8 +52,8 @@ MOTOR_COMMAND_FILTER: dict[str, Any] = {"alpha_max": (5.0, 40.0), "tau_alpha": 0
 #: noise. The fuzzy gains stay moderate: larger ``r_i`` or smaller ``a_i`` let ``What`` grow without
 #: bound during the transient and the loop diverges.
 SCHEME_I = {
-    "backlash_envs/Example1-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
-    "backlash_envs/RobotArm-v0": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
+    "backlash_envs/Example1-v1": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
+    "backlash_envs/RobotArm-v1": SchemeIConstants(k=(60.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=PAPER_W0, eps0=PAPER_EPS0),
     MOTOR: SchemeIConstants(k=(60.0, 30.0, 30.0), Gamma_theta=(1e-4, 1e-4, 1e-4), W0=MOTOR_W0, eps0=MOTOR_EPS0),
 }
 
@@ -72,8 +72,8 @@ SCHEME_I = {
 #: Starting inside the lobe (``N(2) = -1.66``) keeps every robustness case within 0.03.
 #: ``make_policy("scheme2", env, eta0=0.1)`` restores the paper's value.
 SCHEME_II = {
-    "backlash_envs/Example1-v0": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
-    "backlash_envs/RobotArm-v0": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, W0=PAPER_W0, eps0=PAPER_EPS0),
+    "backlash_envs/Example1-v1": SchemeIIConstants(k=(40.0, 1.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3)),
+    "backlash_envs/RobotArm-v1": SchemeIIConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, W0=PAPER_W0, eps0=PAPER_EPS0),
     MOTOR: SchemeIIConstants(k=(40.0, 10.0, 10.0), gamma=0.01, eta0=2.0, W0=MOTOR_W0, eps0=MOTOR_EPS0),
 }
 
@@ -85,8 +85,8 @@ SCHEME_II = {
 #: ``kdd = 5`` on ``x3 - yr''`` with ``kd = 100`` brings it to 0.12 (``tv_rate`` 99 /s; ``kp = 800,
 #: kd = 150``: 0.11 at 236 /s).
 PID_GAINS = {
-    "backlash_envs/Example1-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
-    "backlash_envs/RobotArm-v0": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
+    "backlash_envs/Example1-v1": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
+    "backlash_envs/RobotArm-v1": PIDConstants(kp=400.0, ki=1000.0, kd=40.0),
     MOTOR: PIDConstants(kp=400.0, ki=1000.0, kd=100.0, kdd=5.0),
 }
 
@@ -108,7 +108,7 @@ PID_GAINS = {
 #: adaptation itself starts to chatter on some runs (90th percentile of ``tv_rate`` 335 /s).
 #: ``kappa = 1``, ``tau_d = 0.02`` s: a softer switch on a faster derivative; ``kappa`` from 0.3 to 10
 #: changes little, ``tau_d = 0.2`` doubles ``tv_rate``.
-#: MotorArm (``backlash_envs/MotorArm-v0``, order 3; validation seeds, dt = 0.01, 20 s; median
+#: MotorArm (``backlash_envs/MotorArm-v1``, order 3; validation seeds, dt = 0.01, 20 s; median
 #: ``max|e|`` after 10 s). With the arm's design (``tau_alpha = 0``) no gains track: ``e`` lags by
 #: ``f_2 / (k_1 k_2)`` with ``f_2 = -2 x_2 - 19.6 sin x_1`` unknown, and the product ``k_1 k_2 k_3``
 #: that would shrink it (over 1,000) asks for more than the bounded input can slew the current, so
@@ -122,10 +122,10 @@ PID_GAINS = {
 #: chatter: ``tv_rate`` 825 /s median, against 111 on the arm. Limits: ``alpha_1`` (the rate) 5,
 #: ``alpha_2`` (the current) 40, beyond the 30 the fastest trained sines need.
 SCHEME_I_AW = {
-    "backlash_envs/Example1-v0": SchemeIAWConstants(
+    "backlash_envs/Example1-v1": SchemeIAWConstants(
         k=(70.0, 10.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
     ),
-    "backlash_envs/RobotArm-v0": SchemeIAWConstants(
+    "backlash_envs/RobotArm-v1": SchemeIAWConstants(
         k=(80.0, 15.0), Gamma_theta=(1e-4, 1.0, 1.0), kappa=1.0, tau_d=0.02, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0
     ),
     MOTOR: SchemeIAWConstants(
@@ -148,10 +148,10 @@ SCHEME_I_AW = {
 #: ``max|e|`` 0.022 but 90th percentile 0.74 and ``tv_rate`` 1,746 /s; with ``gamma = 0.01`` all 50
 #: diverge, with ``1e-3`` and ``k_3`` 3 or 10, 19 or 24 do.
 SCHEME_II_AW = {
-    "backlash_envs/Example1-v0": SchemeIIAWConstants(
+    "backlash_envs/Example1-v1": SchemeIIAWConstants(
         k=(40.0, 10.0), gamma=0.01, r=0.1, Gamma=0.1, W0=(0.4, 12.0), eps0=(0.1, 0.3), eta0=2.0, alpha_max=5.0
     ),
-    "backlash_envs/RobotArm-v0": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0),
+    "backlash_envs/RobotArm-v1": SchemeIIAWConstants(k=(40.0, 10.0), gamma=0.01, eta0=2.0, alpha_max=5.0, W0=PAPER_W0, eps0=PAPER_EPS0),
     MOTOR: SchemeIIAWConstants(k=(5.0, 10.0, 5.0), gamma=1e-4, eta0=2.0, eps0=(0.5, 20.0, 0.5), **MOTOR_COMMAND_FILTER),
 }
 
@@ -170,8 +170,8 @@ ORACLE = {MOTOR: OracleConstants(lam=10.0, c=20.0)}
 #: the current between the input and the link): horizon 30 (0.3 s); at 15 the plan cannot see the link
 #: move before its end (IQM 0.42).
 NMPC: dict[str, NMPCConstants] = {
-    "backlash_envs/Example1-v0": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
-    "backlash_envs/RobotArm-v0": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
+    "backlash_envs/Example1-v1": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
+    "backlash_envs/RobotArm-v1": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
     MOTOR: NMPCConstants(horizon=30, q_v=10.0, r_du=0.01, d_gain=1.0),
 }
 

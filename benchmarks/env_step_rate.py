@@ -1,6 +1,6 @@
 """Step rate of each env through ``gym.make`` at default settings, as a ratio to Pendulum-v1.
 
-Run: ``python benchmarks/env_step_rate.py``. Target (issue 2): Example1-v0 >= 1.0x Pendulum-v1.
+Run: ``python benchmarks/env_step_rate.py``. Target (issue 2): Example1-v1 >= 1.0x Pendulum-v1.
 """
 
 from __future__ import annotations

@@ -38,8 +38,8 @@ from pathlib import Path
 import yaml
 
 BACKLASH = str(Path(sys.executable).parent / "backlash")
-ARM = "backlash_envs/RobotArm-v0"
-TRAINING_ID = "backlash_envs/RobotArmRandomized-v0"
+ARM = "backlash_envs/RobotArm-v1"
+TRAINING_ID = "backlash_envs/RobotArmRandomized-v1"
 #: A training run of a few seconds with four checkpoints (one per validation point).
 TINY = {
     "policy": "MlpPolicy",

@@ -27,7 +27,7 @@ from backlash_envs.suites import OOD_SPLITS
 from baselines import make_policy
 from baselines.fuzzy_backstepping import make_fuzzy_system
 
-ENV_ID = "backlash_envs/Example1-v0"
+ENV_ID = "backlash_envs/Example1-v1"
 #: Pendulum-v1's step rate on the machine the wall-time targets are set for.
 REFERENCE_RATE = 60_000
 
@@ -71,7 +71,7 @@ def main() -> None:
     pendulum = step_rate("Pendulum-v1", 20000)
     scale = pendulum / REFERENCE_RATE  # a cost on this machine, times this, is the reference machine's
     print(f"Pendulum-v1 in the same run: {pendulum:,.0f} steps/s = {pendulum / REFERENCE_RATE:.2f}x the reference {REFERENCE_RATE:,} steps/s")
-    for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
+    for task in ("Example1-v1", "RobotArm-v1", "MotorArm-v1"):
         # Alternated, three loops each, so that a slower minute of the machine falls on both.
         mpc, learned, p99 = [], [], []
         for _ in range(3):
@@ -85,7 +85,7 @@ def main() -> None:
             f"{np.median(p99) * 1e3:.1f} us; nmpc's median {np.median(mpc) * 1e3:.0f} us, alternated with it in the same run: "
             f"ampc = 1/{ratio:.1f} of it (target <= 1/20)"
         )
-    for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
+    for task in ("Example1-v1", "RobotArm-v1", "MotorArm-v1"):
         for name, kwargs, target in (("nmpc", {}, 10), ("nmpc_told", {"input_delay": 2}, 10), ("adaptive_nmpc", mismatch, 5)):
             median, p99 = loop_cost(f"backlash_envs/{task}", name, kwargs)
             where = " (input_delay=2)" if name == "nmpc_told" else " (plant_mismatch)" if kwargs else ""

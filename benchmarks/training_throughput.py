@@ -30,7 +30,7 @@ import time
 
 from env_step_rate import step_rate
 
-ENV = "backlash_envs/Example1Randomized-v0"
+ENV = "backlash_envs/Example1Randomized-v1"
 #: The guide's reference rate of Pendulum-v1, steps/s.
 QUIET_DAY = 60_000
 
@@ -179,7 +179,7 @@ def main() -> None:
         print(f"{name}: {rate:,.0f} env-steps/s = {rate / base:.2f}x SB3's {'SAC' if 'SAC' in name else 'PPO'} of 0.1.0")
     from agents.rl.config import load_config
 
-    env_id = f"backlash_envs/{args.task}Randomized-v0"
+    env_id = f"backlash_envs/{args.task}Randomized-v1"
     with tempfile.TemporaryDirectory() as folder:
         for algo, base, target, limit in (("sac", sac, 12.0, 120.0), ("ppo", ppo, 15.0, 30.0)):
             budget = load_config(algo, env_id, backend="jax").n_timesteps

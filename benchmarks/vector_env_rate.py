@@ -1,8 +1,8 @@
 """The native batched env and the batched baselines (issue 5), same run:
 
-- Example1-v0 batched at N = 1024: env-steps/s, against Pendulum-v1 in a SyncVectorEnv of 16
+- Example1-v1 batched at N = 1024: env-steps/s, against Pendulum-v1 in a SyncVectorEnv of 16
   (targets: >= 1M env-steps/s and >= 20x);
-- the same task and a randomised one (RobotArmRandomized-v0, the training task) as gymnax envs
+- the same task and a randomised one (RobotArmRandomized-v1, the training task) as gymnax envs
   (``backlash_envs.gymnax``), 1024 envs under ``jit`` and ``vmap`` in a ``lax.scan``, against the
   NumPy batched env of the same task and run, in JAX's default float32 and in float64 (the NumPy
   env's precision): the kernel (``step_env``), the autoreset ``step`` and the compiled training
@@ -26,8 +26,8 @@ from training_throughput import ppo_rate
 import backlash_envs  # noqa: F401
 from baselines import make_policy
 
-ENV_ID = "backlash_envs/Example1-v0"
-RANDOMIZED_ID = "backlash_envs/RobotArmRandomized-v0"
+ENV_ID = "backlash_envs/Example1-v1"
+RANDOMIZED_ID = "backlash_envs/RobotArmRandomized-v1"
 
 
 def vector_rate(env: gym.vector.VectorEnv, steps: int) -> float:

@@ -1,13 +1,13 @@
 """PPO without Stable-Baselines3: a CleanRL-style single-file loop on the native batched env.
 
     python examples/cleanrl_ppo.py --timesteps 200000        # a few minutes of one core
-    backlash score examples/cleanrl_ppo.py:make_policy --envs Example1-v0
+    backlash score examples/cleanrl_ppo.py:make_policy --envs Example1-v1
 
 It shows what a library other than SB3 needs from the package: ``gym.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")`` (the native batched env, NumPy over the env axis, with
 Gymnasium's autoreset), actions scaled from [-1, 1] to ``[-v_max, v_max]`` by the agent itself (what
 ``gymnasium.wrappers.RescaleAction`` does for a single env), and the benchmark's reward as it is.
-The agent trains on ``Example1Randomized-v0`` only; the saved network is a state dict (data, no pickle).
+The agent trains on ``Example1Randomized-v1`` only; the saved network is a state dict (data, no pickle).
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from torch import nn
 
 import backlash_envs  # noqa: F401  (registers the env ids)
 
-ENV_ID = "backlash_envs/Example1Randomized-v0"
+ENV_ID = "backlash_envs/Example1Randomized-v1"
 MODEL = Path("runs/examples/cleanrl_ppo_example1.pt")
 
 

@@ -52,5 +52,5 @@ if __name__ == "__main__":
     import backlash_envs  # noqa: F401  (registers the env ids)
     from backlash_envs.rollout import run_episode
 
-    env = gym.make("backlash_envs/Example1-v0")
+    env = gym.make("backlash_envs/Example1-v1")
     print(run_episode(env, make_policy(env), seed=0)[1])

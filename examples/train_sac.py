@@ -1,9 +1,9 @@
 """Train SAC with Stable-Baselines3 directly (no ``backlash`` command) on a randomised id, then score it.
 
     python examples/train_sac.py --timesteps 30000       # about 10 minutes of one core
-    backlash score examples/train_sac.py:make_policy --envs backlash_envs/Example1-v0 backlash_envs/RobotArm-v0
+    backlash score examples/train_sac.py:make_policy --envs backlash_envs/Example1-v1 backlash_envs/RobotArm-v1
 
-The agent trains on ``Example1Randomized-v0`` (the training distribution) only; the card scores it on
+The agent trains on ``Example1Randomized-v1`` (the training distribution) only; the card scores it on
 the paper's scenario and the held-out test list of the paper's two tasks (on the arm it has never
 seen; the third task's observation, of an order-3 plant, has two more entries).
 """
@@ -33,7 +33,7 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
 
-    env = gym.make("backlash_envs/Example1Randomized-v0")
+    env = gym.make("backlash_envs/Example1Randomized-v1")
     model = SAC("MlpPolicy", env, learning_starts=min(1000, args.timesteps // 2), seed=args.seed, device="cpu", verbose=0)
     model.learn(total_timesteps=args.timesteps)
     MODEL.parent.mkdir(parents=True, exist_ok=True)

@@ -30,7 +30,7 @@ def run(env, policy, steps):
 
 
 def test_the_estimator_finds_the_arms_true_gravity_and_inertia_from_the_tracking_motion():
-    env = gym.make_vec("backlash_envs/RobotArm-v0", num_envs=2, vectorization_mode="vector_entry_point", duration=12.0, **WRONG_ARM)
+    env = gym.make_vec("backlash_envs/RobotArm-v1", num_envs=2, vectorization_mode="vector_entry_point", duration=12.0, **WRONG_ARM)
     policy = make_policy("adaptive_nmpc", env)
     run(env, policy, 1200)
     estimated = policy.estimates()
@@ -44,14 +44,14 @@ def test_it_beats_nmpc_on_a_plant_its_model_gets_wrong_and_both_know_only_the_no
     kwargs = {"randomize": {"J": (1.2, 1.2), "L": (1.15, 1.15), "R": (0.85, 0.85)}, "duration": 12.0}
     errors = {}
     for name in ("nmpc", "adaptive_nmpc"):
-        env = gym.make_vec("backlash_envs/MotorArm-v0", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+        env = gym.make_vec("backlash_envs/MotorArm-v1", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
         errors[name] = np.sqrt(np.mean(run(env, make_policy(name, env), 1200)[800:] ** 2))
     assert errors["adaptive_nmpc"] < 0.3 * errors["nmpc"]
 
 
 def test_a_single_observation_gets_the_batchs_action_for_its_row():
-    single = gym.make("backlash_envs/RobotArmRandomized-v0", **WRONG_ARM)
-    batch = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=2, vectorization_mode="vector_entry_point", **WRONG_ARM)
+    single = gym.make("backlash_envs/RobotArmRandomized-v1", **WRONG_ARM)
+    batch = gym.make_vec("backlash_envs/RobotArmRandomized-v1", num_envs=2, vectorization_mode="vector_entry_point", **WRONG_ARM)
     one, many = make_policy("adaptive_nmpc", single), make_policy("adaptive_nmpc", batch)
     obs, _ = batch.reset(seed=[4, 5])
     single_obs, _ = single.reset(seed=4)

@@ -14,7 +14,7 @@ from agents.rl.checkpoints import CHECKPOINT_DIR, STATE_FILE
 from agents.rl.fingerprint import probe_error, read_probe
 from agents.rl.loading import load_agent
 
-ENV = "backlash_envs/Example1Randomized-v0"
+ENV = "backlash_envs/Example1Randomized-v1"
 BACKLASH = [sys.executable, "-m", "agents.cli"]
 
 

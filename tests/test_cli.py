@@ -15,9 +15,9 @@ def test_list_shows_envs_policies_and_agents(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
     for name in (
-        "backlash_envs/Example1-v0",
-        "backlash_envs/RobotArm-v0",
-        "backlash_envs/Example1Randomized-v0",
+        "backlash_envs/Example1-v1",
+        "backlash_envs/RobotArm-v1",
+        "backlash_envs/Example1Randomized-v1",
         "scheme1",
         "scheme2",
         "scheme1_aw",
@@ -34,10 +34,10 @@ def test_list_shows_envs_policies_and_agents(capsys):
 
 
 def test_unknown_algo_env_and_policy_are_clear_errors(capsys, tmp_path):
-    code, err = run(capsys, "train", "--algo", "dqn", "--env", "backlash_envs/Example1-v0", "--out", str(tmp_path / "m"))
+    code, err = run(capsys, "train", "--algo", "dqn", "--env", "backlash_envs/Example1-v1", "--out", str(tmp_path / "m"))
     assert code == 2 and "ppo, sac, td3" in err
     code, err = run(capsys, "train", "--algo", "ppo", "--env", "CartPole-v1", "--out", str(tmp_path / "m"))
-    assert code == 2 and "backlash_envs/Example1-v0" in err
+    assert code == 2 and "backlash_envs/Example1-v1" in err
     code, err = run(capsys, "compare", "--policies", "mpc", "--out", str(tmp_path / "c"))
     assert code == 2 and "scheme1" in err and "td3" in err
     assert not (tmp_path / "c").exists()
@@ -50,12 +50,12 @@ def test_compare_refuses_a_non_empty_output_folder(capsys, tmp_path):
 
 
 def test_evaluate_prints_the_summary_table(capsys):
-    assert main(["evaluate", "--policies", "pid", "zero", "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "2"]) == 0
+    assert main(["evaluate", "--policies", "pid", "zero", "--envs", "backlash_envs/RobotArm-v1", "--scenarios", "2"]) == 0
     captured = capsys.readouterr()
     out = captured.out
-    assert "| RobotArm-v0 | pid | the observation | 1 | 2 |" in out and "| RobotArm-v0 | zero | nothing | 1 | 2 |" in out
+    assert "| RobotArm-v1 | pid | the observation | 1 | 2 |" in out and "| RobotArm-v1 | zero | nothing | 1 | 2 |" in out
     assert "evaluate (" in captured.err and "compare (" not in captured.err  # the bar names the command that runs
-    assert main(["evaluate", "--policies", "pid", "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "1", "--no-progress"]) == 0
+    assert main(["evaluate", "--policies", "pid", "--envs", "backlash_envs/RobotArm-v1", "--scenarios", "1", "--no-progress"]) == 0
     assert "evaluate (" not in capsys.readouterr().err  # --no-progress, as score and train have it
 
 
@@ -74,13 +74,13 @@ def test_train_and_reproduce_subcommands(capsys, tmp_path):
         "normalize": True,
         "validation_scenarios": 2,
     }
-    hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArm-v0": entry}))
+    hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArm-v1": entry}))
     argv = [
         "train",
         "--algo",
         "ppo",
         "--env",
-        "backlash_envs/RobotArm-v0",
+        "backlash_envs/RobotArm-v1",
         "--out",
         str(tmp_path / "m"),
         "--hyperparams",
@@ -109,14 +109,14 @@ def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp
 
     hyperparams = tmp_path / "sac.yml"
     entry = {"policy": "MlpPolicy", "n_timesteps": 120, "learning_starts": 40, "buffer_size": 500, "batch_size": 16, "validation_scenarios": 2}
-    hyperparams.write_text(yaml.safe_dump({"backlash_envs/Example1Randomized-v0": entry}))
-    argv = ["train", "--algo", "sac", "--env", "backlash_envs/Example1Randomized-v0", "--seeds", "3", "4", "--out", str(tmp_path / "grid")]
+    hyperparams.write_text(yaml.safe_dump({"backlash_envs/Example1Randomized-v1": entry}))
+    argv = ["train", "--algo", "sac", "--env", "backlash_envs/Example1Randomized-v1", "--seeds", "3", "4", "--out", str(tmp_path / "grid")]
     argv += ["--hyperparams", str(hyperparams)]
     assert main(argv) == 0
     captured = capsys.readouterr()
     assert "seed 3:" in captured.out and "seed 4:" in captured.out and "trained in" in captured.out
     # In-process, each run shows its own bar of env steps, and one bar counts the runs.
-    assert "sac backlash_envs/Example1Randomized-v0 seed 3" in captured.err and "120/120" in captured.err and "2/2" in captured.err
+    assert "sac backlash_envs/Example1Randomized-v1 seed 3" in captured.err and "120/120" in captured.err and "2/2" in captured.err
     grid = tmp_path / "grid"
     assert sorted(path.name for path in grid.iterdir()) == ["seed3", "seed4"]  # no lock file left
     assert main(argv) == 0
@@ -124,14 +124,14 @@ def test_train_grid_from_the_command_line_shows_progress_and_resumes(capsys, tmp
     # The grid's folder is not a model folder: each command that takes one names its seeds' folders.
     said = f"{grid} is a grid written by backlash train --seeds (seeds 3, 4), not a model folder: name one seed's folder, e.g. {grid / 'seed3'}"
     for command in (["score", str(grid)], ["compare", "--policies", str(grid)]):
-        code, err = run(capsys, *command, "--envs", "Example1-v0", "--scenarios", "1", "--out", str(tmp_path / command[0]), "--no-progress")
+        code, err = run(capsys, *command, "--envs", "Example1-v1", "--scenarios", "1", "--out", str(tmp_path / command[0]), "--no-progress")
         assert code == 2 and said in err, err
     import agents
 
     with pytest.raises(
         ValueError, match=rf"^load_pretrained loads a shipped agent by name; '{grid / 'seed3'}' is a folder: load it with agents.load_agent"
     ):
-        agents.load_pretrained(str(grid / "seed3"), "Example1-v0")
+        agents.load_pretrained(str(grid / "seed3"), "Example1-v1")
     assert agents.load_agent(grid / "seed3").metadata["seed"] == 3
 
 
@@ -144,9 +144,9 @@ def test_train_residual_scale_threads_and_tensorboard_reach_the_run(capsys, tmp_
 
     hyperparams = tmp_path / "residual_sac.yml"
     entry = {"policy": "MlpPolicy", "n_timesteps": 100, "learning_starts": 40, "buffer_size": 500, "batch_size": 16, "validation_scenarios": 2}
-    hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
+    hyperparams.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": entry}))
     threads = torch.get_num_threads()
-    argv = ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v0", "--residual", "scheme1_aw", "--residual-scale", "7.5"]
+    argv = ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v1", "--residual", "scheme1_aw", "--residual-scale", "7.5"]
     argv += [
         "--threads",
         "1",
@@ -175,7 +175,7 @@ def test_compare_force_writes_into_a_non_empty_folder_and_refuses_without_it(cap
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("mine")
-    base = ["compare", "--envs", "backlash_envs/RobotArm-v0", "--policies", "zero", "--scenarios", "2", "--out", str(out)]
+    base = ["compare", "--envs", "backlash_envs/RobotArm-v1", "--policies", "zero", "--scenarios", "2", "--out", str(out)]
     code, err = run(capsys, *base)
     assert code == 2 and "--force" in err and not (out / "results.csv").exists()
     assert main(base + ["--force"]) == 0

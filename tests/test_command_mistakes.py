@@ -11,7 +11,7 @@ import backlash_envs  # noqa: F401
 from baselines import make_policy
 
 ROOT = Path(__file__).resolve().parent.parent
-EX1 = "backlash_envs/Example1-v0"
+EX1 = "backlash_envs/Example1-v1"
 
 
 def one_line(error):
@@ -57,8 +57,8 @@ def test_short_env_ids_work_on_the_command_line(capsys):
     from agents import cli
     from agents.rl.names import full_env_id
 
-    assert full_env_id("Example1-v0") == EX1 and full_env_id(EX1) == EX1 and full_env_id("mypkg/Plant-v0") == "mypkg/Plant-v0"
-    assert cli.main(["evaluate", "--envs", "Example1-v0", "--policies", "zero", "--scenarios", "0", "--workers", "1"]) == 0
+    assert full_env_id("Example1-v1") == EX1 and full_env_id(EX1) == EX1 and full_env_id("mypkg/Plant-v1") == "mypkg/Plant-v1"
+    assert cli.main(["evaluate", "--envs", "Example1-v1", "--policies", "zero", "--scenarios", "0", "--workers", "1"]) == 0
     assert "zero" in capsys.readouterr().out
 
 

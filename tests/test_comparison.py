@@ -9,7 +9,7 @@ from agents.evaluation.summary import RESULT_COLUMNS
 from agents.rl.pretrained import shipped_seeds
 from backlash_envs.suites import make_suite
 
-ARM, EX1 = "backlash_envs/RobotArm-v0", "backlash_envs/Example1-v0"
+ARM, EX1 = "backlash_envs/RobotArm-v1", "backlash_envs/Example1-v1"
 
 
 def read(path):
@@ -32,7 +32,7 @@ def test_compare_writes_results_episodes_table_and_plots(tmp_path):
     assert {row["reason"] for row in episodes if row["policy"] == "zero" and row["env"] == EX1} == {"left the state bound"}
     assert "oracle (*privileged*)" in table and (tmp_path / "results.md").read_text() == table
     for name in ("paper_scenario", "profiles", "distributions"):
-        assert (tmp_path / f"{name}_RobotArm-v0.png").stat().st_size > 0
+        assert (tmp_path / f"{name}_RobotArm-v1.png").stat().st_size > 0
 
 
 def test_every_policy_sees_the_same_held_out_scenarios():
@@ -86,24 +86,24 @@ def test_two_runs_with_the_same_arguments_write_identical_results(tmp_path):
 def test_compare_writes_each_residual_agent_against_its_base(tmp_path):
     compare([EX1], ["scheme1_aw", "residual_sac"], 2, tmp_path / "r", progress=False)
     seeds = len(shipped_seeds("residual_sac", EX1))
-    assert f"| Example1-v0 | residual_sac | scheme1_aw | {seeds} | {2 * seeds} |" in (tmp_path / "r" / "residual.md").read_text()
+    assert f"| Example1-v1 | residual_sac | scheme1_aw | {seeds} | {2 * seeds} |" in (tmp_path / "r" / "residual.md").read_text()
 
 
 def test_default_policies_run_each_agent_on_the_tasks_it_is_shipped_for(monkeypatch):
     from agents.evaluation import jobs as comparison
 
-    shipped = {("residual_ppo", "backlash_envs/Example1-v0"): [0, 1]}
+    shipped = {("residual_ppo", "backlash_envs/Example1-v1"): [0, 1]}
     monkeypatch.setattr(comparison, "shipped_seeds", lambda name, env_id: shipped.get((name, env_id), []))
-    env_ids = ["backlash_envs/Example1-v0", ARM]
+    env_ids = ["backlash_envs/Example1-v1", ARM]
     policies = comparison.default_policies(env_ids)
     assert "residual_ppo" in policies and "sac" not in policies
     jobs = comparison.make_jobs(env_ids, policies, 1, shipped_only=True)
     assert [(job.env_id, job.seed) for job in jobs if job.policy == "residual_ppo"] == [
-        ("backlash_envs/Example1-v0", 0),
-        ("backlash_envs/Example1-v0", 1),
+        ("backlash_envs/Example1-v1", 0),
+        ("backlash_envs/Example1-v1", 1),
     ]
     # Asked for by name, an agent with no shipped seed on a task is an error.
-    with pytest.raises(ValueError, match="no shipped residual_ppo agent for backlash_envs/RobotArm-v0"):
+    with pytest.raises(ValueError, match="no shipped residual_ppo agent for backlash_envs/RobotArm-v1"):
         comparison.make_jobs(env_ids, ["residual_ppo"], 1)
 
 
@@ -116,7 +116,7 @@ def test_compare_over_splits_writes_the_robustness_matrix(tmp_path):
     assert sum(row["split"] == "input_delay" for row in episodes) == 2 * 2
     matrix = (tmp_path / "matrix.md").read_text()
     assert "| policy | `test` | `input_delay` |" in matrix and "- `input_delay`: the command reaches the actuator 2 control periods" in matrix
-    assert matrix in table and (tmp_path / "matrix_RobotArm-v0.png").stat().st_size > 0
+    assert matrix in table and (tmp_path / "matrix_RobotArm-v1.png").stat().st_size > 0
     # The test split's table is the plain comparison's: the matrix adds to it, it does not change it.
     assert (tmp_path / "results.md").read_text().startswith("Test split: 2 held-out")
 
@@ -137,8 +137,8 @@ def test_a_comparison_off_the_test_split_writes_its_matrix_and_no_empty_test_fil
             "episodes.csv",
             "holds_everywhere.md",
             "matrix.md",
-            "matrix_RobotArm-v0.png",
-            "paper_scenario_RobotArm-v0.png",
+            "matrix_RobotArm-v1.png",
+            "paper_scenario_RobotArm-v1.png",
             "results.csv",
             "settings.json",
         ]
@@ -149,13 +149,13 @@ def test_splits_are_checked_before_anything_runs(tmp_path):
     with pytest.raises(ValueError, match="split"):
         compare([ARM], ["pid"], 1, tmp_path / "never", splits=("tset",))
     assert not (tmp_path / "never").exists()
-    assert make_jobs([ARM], ["pid"], 1, splits=("all",))[0].splits[-3:] == ("quantization", "plant_mismatch", "friction")
+    assert make_jobs([ARM], ["pid"], 1, splits=("all",))[0].splits[-4:] == ("quantization", "plant_mismatch", "friction", "nominal_plant")
 
 
 def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
     from agents.evaluation.summary import summarize
 
-    def episode(split, seed, rmse_ss, diverged=False):
+    def episode(split, seed, rmse_ss, diverged=False, lost=False, reward=0.5):
         return {
             "env": ARM,
             "policy": "p",
@@ -165,15 +165,27 @@ def test_summarize_on_synthetic_episodes_counts_divergence_as_inf():
             "max_abs_ss": 2 * rmse_ss,
             "tv_rate": 10.0,
             "peak_v": 5.0,
+            "reward": reward,
             "diverged": float(diverged),
+            "lost": float(lost),
+            "failed": float(diverged or lost),
+            "trained_on": "v0",
         }
 
-    rows = [episode("paper", 0, 0.5)] + [episode("test", 0, value) for value in (0.1, 0.2, 0.3, 0.4)] + [episode("test", 0, 0.0, diverged=True)]
+    rows = [episode("paper", 0, 0.5)] + [episode("test", 0, value, reward=value) for value in (0.1, 0.2, 0.3, 0.4)]
+    rows += [episode("test", 0, 0.0, diverged=True, reward=0.0)]
     (entry,) = summarize(rows)
-    assert entry["split"] == "test" and entry["episodes"] == 5 and entry["diverged_rate"] == 0.2
+    assert entry["split"] == "test" and entry["episodes"] == 5 and entry["diverged_rate"] == entry["failed_rate"] == 0.2
     # IQM of (0.1, 0.2, 0.3, 0.4, inf): the mean of the middle 50 %, scipy's trim_mean at 0.25 -> (0.2, 0.3, 0.4).
     assert entry["rmse_ss_iqm"] == pytest.approx(0.3) and entry["rmse_ss_mean"] == np.inf
     assert entry["paper_rmse_ss"] == 0.5 and entry["max_abs_ss_iqm"] == pytest.approx(0.6)
+    # The reward is as earned, the diverged episode's 0 included: IQM of (0, 0.1, 0.2, 0.3, 0.4) -> (0.1, 0.2, 0.3).
+    assert entry["reward_iqm"] == pytest.approx(0.2) and entry["reward_mean"] == pytest.approx(0.2) and entry["paper_reward"] == 0.5
+    assert entry["reward_lo"] <= entry["reward_iqm"] <= entry["reward_hi"] and entry["trained_on"] == "v0"
+    # An episode that lost tracking is a failure like a diverged one, in the error's every statistic.
+    (lost,) = summarize(rows[:-1] + [episode("test", 0, 0.05, lost=True, reward=0.9)])
+    assert (lost["failed_rate"], lost["lost_rate"], lost["diverged_rate"]) == (0.2, 0.2, 0.0)
+    assert lost["rmse_ss_iqm"] == pytest.approx(0.3) and lost["rmse_ss_mean"] == np.inf and lost["failed_lo"] > 0.0
 
 
 @pytest.mark.slow
@@ -236,7 +248,7 @@ def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
 
 @pytest.mark.parametrize(
     ("env_id", "name", "shared"),
-    [("backlash_envs/MotorArm-v0", "sac", False), (ARM, "ppo_lstm", False), (ARM, "residual_sac", True), (EX1, "simplex_sac", True)],
+    [("backlash_envs/MotorArm-v1", "sac", False), (ARM, "ppo_lstm", False), (ARM, "residual_sac", True), (EX1, "simplex_sac", True)],
 )
 @pytest.mark.slow
 def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, shared):
@@ -252,3 +264,40 @@ def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, share
         alone = evaluate_job(job)
         assert same_rows(result["rows"], alone["rows"]) and {row["seed"] for row in result["rows"]} == {job.seed}
         assert all(np.array_equal(result["paper"][key], alone["paper"][key]) for key in ("t", "e", "v", "yr"))
+
+
+def test_the_ranking_table_counts_the_pairs_of_the_rule_and_names_each_pair_the_reward_orders_the_other_way():
+    from agents.evaluation.tables import policy_label, ranking_pairs, ranking_table
+
+    def row(policy, iqm, tv, reward, env=ARM, split="test", trained_on=""):
+        return {
+            "env": env,
+            "policy": policy,
+            "split": split,
+            "privileged": False,
+            "rmse_ss_iqm": iqm,
+            "tv_rate_median": tv,
+            "reward_mean": reward,
+            "trained_on": trained_on,
+        }
+
+    summary = [
+        row("accurate", 1e-4, 150.0, 0.8),
+        row("good", 2e-4, 100.0, 0.7),  # exactly half of its error and 1.5x its activity: a pair
+        row("chatters", 1e-5, 1000.0, 0.25),  # more accurate than good, but 10x as active: no pair with it
+        row("lost", np.inf, 1000.0, 0.1),  # failed on most episodes: never the better one
+        row("other task", 1e-6, 1.0, 0.0, env=EX1),
+        row("off split", 1e-6, 1.0, 0.0, split="far_start"),
+    ]
+    pairs = {(better["policy"], worse["policy"]) for better, worse in ranking_pairs(summary)}
+    assert pairs == {("accurate", "good"), ("accurate", "lost"), ("good", "lost"), ("chatters", "lost")}
+    table = ranking_table(summary)
+    assert "| RobotArm-v1 | 4 | 0 | +0.1000 (accurate over good) |" in table and "\n- " not in table
+    summary[1]["reward_mean"] = 0.85  # the reward now orders accurate and good the other way
+    table = ranking_table(summary)
+    assert "| RobotArm-v1 | 4 | 1 | -0.0500 (accurate over good) |" in table
+    assert "- RobotArm-v1: accurate (rmse_ss 1.00e-04, tv_rate 150, reward 0.8000) earns no more than good (rmse_ss 2.00e-04" in table
+    assert ranking_table([row("alone", 1e-4, 1.0, 0.5)]) == ""
+    assert policy_label(row("ppo", 1e-3, 1.0, 0.5, trained_on="v0")) == "ppo (*trained on v0*)"
+    assert policy_label(row("ppo", 1e-3, 1.0, 0.5, env="backlash_envs/RobotArm-v0", trained_on="v0")) == "ppo"
+    assert policy_label(row("pid", 1e-3, 1.0, 0.5)) == "pid"

@@ -22,7 +22,7 @@ from agents.rl.compiled.sac import SAC, SACSettings, squashed_sample  # noqa: E4
 from agents.rl.compiled.td3 import TD3, TD3Settings  # noqa: E402
 from agents.rl.config import load_config  # noqa: E402
 
-ENV = "backlash_envs/RobotArm-v0"
+ENV = "backlash_envs/RobotArm-v1"
 COMMON = {
     "policy": "MlpPolicy",
     "backend": "jax",
@@ -309,7 +309,7 @@ def test_a_tensorboard_log_is_refused_on_the_compiled_path(tmp_path):
 
 def test_a_residual_agent_is_refused_on_the_compiled_path():
     with pytest.raises(ValueError, match="backend jax trains plain agents, not a residual one"):
-        load_config("sac", "backlash_envs/RobotArmRandomized-v0", residual="scheme1_aw", backend="jax")
+        load_config("sac", "backlash_envs/RobotArmRandomized-v1", residual="scheme1_aw", backend="jax")
 
 
 def test_the_settings_read_sb3s_keywords():

@@ -28,8 +28,8 @@ def test_residual_hyperparameters_name_their_base(name, env_id):
 
 def test_unknown_names_list_the_valid_ones():
     with pytest.raises(ValueError, match="ppo, sac, td3"):
-        load_config("dqn", "backlash_envs/Example1Randomized-v0")
-    with pytest.raises(ValueError, match="Example1-v0"):
+        load_config("dqn", "backlash_envs/Example1Randomized-v1")
+    with pytest.raises(ValueError, match="Example1-v1"):
         load_config("ppo", "Pendulum-v1")
     with pytest.raises(ValueError, match="residual_scale"):
-        load_config("sac", "backlash_envs/Example1Randomized-v0", residual="pid", residual_scale=-1.0)
+        load_config("sac", "backlash_envs/Example1Randomized-v1", residual="pid", residual_scale=-1.0)

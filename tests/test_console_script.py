@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 BACKLASH = Path(sys.executable).parent / "backlash"
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 def backlash(*argv, cwd=None):
@@ -20,7 +20,7 @@ def backlash(*argv, cwd=None):
 def test_list():
     result = backlash("list")
     assert result.returncode == 0, result.stderr
-    for name in ("backlash_envs/Example1-v0", ARM, "scheme1", "pid", "sac"):
+    for name in ("backlash_envs/Example1-v1", ARM, "scheme1", "pid", "sac"):
         assert name in result.stdout
 
 
@@ -34,12 +34,12 @@ def test_train_with_progress_bar_then_evaluate(tmp_path):
     result = backlash("train", "--algo", "ppo", "--env", ARM, "--timesteps", "8192", "--out", model)
     assert result.returncode == 0, result.stderr[-2000:]
     assert {"model.zip", "normalization.json", "metadata.json", "probe.json"} <= {path.name for path in model.iterdir()}
-    assert "ppo backlash_envs/RobotArm-v0" in result.stderr  # the bar's label
+    assert "ppo backlash_envs/RobotArm-v1" in result.stderr  # the bar's label
     assert json.loads((model / "metadata.json").read_text())["timesteps"] == 8192
     result = backlash("evaluate", "--policies", "pid", model, "--envs", ARM, "--scenarios", "1")
     assert result.returncode == 0, result.stderr[-2000:]
     assert (
-        "| RobotArm-v0 | pid | the observation | 1 | 1 |" in result.stdout and f"| RobotArm-v0 | {model} | the observation | 1 | 1 |" in result.stdout
+        "| RobotArm-v1 | pid | the observation | 1 | 1 |" in result.stdout and f"| RobotArm-v1 | {model} | the observation | 1 | 1 |" in result.stdout
     )
 
 
@@ -47,7 +47,7 @@ def test_compare_one_scenario(tmp_path):
     out = tmp_path / "results"
     result = backlash("compare", "--envs", ARM, "--policies", "pid", "zero", "--scenarios", "0", "--out", out)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert {"results.csv", "episodes.csv", "results.md", "paper_scenario_RobotArm-v0.png"} <= {path.name for path in out.iterdir()}
+    assert {"results.csv", "episodes.csv", "results.md", "paper_scenario_RobotArm-v1.png"} <= {path.name for path in out.iterdir()}
     with open(out / "results.csv") as handle:
         assert [row["policy"] for row in csv.DictReader(handle)] == ["pid", "zero"]
 

@@ -11,7 +11,7 @@ from stable_baselines3 import PPO, SAC, TD3
 from agents.rl.deterministic_forward import deterministic_forward, recurrent_deterministic_forward
 from agents.rl.pretrained import load_pretrained
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 def observations(policy, rows):

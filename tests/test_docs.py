@@ -31,8 +31,8 @@ def test_every_env_page_has_gymnasiums_sections_and_its_figures(tmp_path, load_r
         for figure in re.findall(r"\]\((figures/[^)]+)\)", text):
             assert (tmp_path / figure).stat().st_size > 5_000
         assert ":class:`" not in text  # reST roles are turned into MyST's
-    randomized = (tmp_path / "Example1Randomized-v0.md").read_text()
-    assert "'randomize': True" in randomized and "(Example1-v0.md)" in randomized
+    randomized = (tmp_path / "Example1Randomized-v1.md").read_text()
+    assert "'randomize': True" in randomized and "(Example1-v1.md)" in randomized
 
 
 def test_an_env_docstring_without_a_section_is_refused(load_repo_module):

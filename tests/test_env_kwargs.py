@@ -11,7 +11,7 @@ from agents import cli
 from agents.evaluation.jobs import check_task_id, make_suite, run_suite
 from agents.evaluation.score import score
 
-EX1 = "backlash_envs/Example1-v0"
+EX1 = "backlash_envs/Example1-v1"
 
 
 def test_env_kwargs_are_read_as_python_literals():
@@ -23,7 +23,7 @@ def test_env_kwargs_are_read_as_python_literals():
 
 def test_score_with_env_kwargs_writes_a_card_and_settings_that_name_them(tmp_path, capsys):
     out = tmp_path / "card"
-    argv = ["score", "examples/sliding_mode.py:make_policy", "--envs", "Example1-v0", "--scenarios", "1", "--workers", "1"]
+    argv = ["score", "examples/sliding_mode.py:make_policy", "--envs", "Example1-v1", "--scenarios", "1", "--workers", "1"]
     assert cli.main([*argv, "--no-progress", "--env-kwargs", "input_delay=1", "--out", str(out)]) == 0
     card = (out / "card.md").read_text()
     assert "env settings `input_delay=1` (yours; the shipped rows ran with the registered ones)" in card
@@ -55,12 +55,12 @@ def test_a_bad_env_keyword_or_one_a_split_sets_is_one_line():
 
 
 def test_a_registered_env_of_ones_own_is_scored(capsys):
-    if "mypkg/MyPlant-v0" not in gym.registry:
-        gym.register("mypkg/MyPlant-v0", entry_point="backlash_envs.tracking_env:BacklashTrackingEnv", kwargs={"plant": "robot_arm", "M": 2.5})
-    assert check_task_id("mypkg/MyPlant-v0") == "mypkg/MyPlant-v0"
-    assert cli.main(["score", "scheme1_aw", "--envs", "mypkg/MyPlant-v0", "--scenarios", "2", "--workers", "1", "--no-progress"]) == 0
+    if "mypkg/MyPlant-v1" not in gym.registry:
+        gym.register("mypkg/MyPlant-v1", entry_point="backlash_envs.tracking_env:BacklashTrackingEnv", kwargs={"plant": "robot_arm", "M": 2.5})
+    assert check_task_id("mypkg/MyPlant-v1") == "mypkg/MyPlant-v1"
+    assert cli.main(["score", "scheme1_aw", "--envs", "mypkg/MyPlant-v1", "--scenarios", "2", "--workers", "1", "--no-progress"]) == 0
     out = capsys.readouterr().out
-    assert "### MyPlant-v0, split `test`" in out and "No shipped rows for mypkg/MyPlant-v0 on test" in out
+    assert "### MyPlant-v1, split `test`" in out and "No shipped rows for mypkg/MyPlant-v1 on test" in out
     assert "| **scheme1_aw** (yours) | 1 | 2 | 0.00 [" in out  # the arm's preset, on the heavier arm: no divergence
 
 
@@ -69,19 +69,19 @@ def test_a_training_id_is_scored_as_its_task_and_says_so(capsys):
     from agents.evaluation.jobs import make_jobs
 
     jobs_module._SAID.clear()  # a note is said once per process: this test may not be its first
-    jobs = make_jobs(["backlash_envs/RobotArmRandomized-v0"], ["pid"], 1)
-    assert {job.env_id for job in jobs} == {"backlash_envs/RobotArm-v0"}
+    jobs = make_jobs(["backlash_envs/RobotArmRandomized-v1"], ["pid"], 1)
+    assert {job.env_id for job in jobs} == {"backlash_envs/RobotArm-v1"}
     assert capsys.readouterr().err == (
-        "note: backlash_envs/RobotArmRandomized-v0 is scored as its task, backlash_envs/RobotArm-v0: the held-out splits draw their "
+        "note: backlash_envs/RobotArmRandomized-v1 is scored as its task, backlash_envs/RobotArm-v1: the held-out splits draw their "
         "randomised scenarios themselves, and the rows carry the task's id\n"
     )
-    make_jobs(["backlash_envs/RobotArm-v0"], ["pid"], 1)
+    make_jobs(["backlash_envs/RobotArm-v1"], ["pid"], 1)
     assert capsys.readouterr().err == ""
 
 
 def test_short_and_training_ids_name_their_task_and_others_are_refused():
-    assert check_task_id("backlash_envs/RobotArmRandomized-v0") == "backlash_envs/RobotArm-v0"
-    with pytest.raises(ValueError, match=r"^unknown env id 'mypkg/Nothing-v0'; the tasks: "):
-        check_task_id("mypkg/Nothing-v0")
+    assert check_task_id("backlash_envs/RobotArmRandomized-v1") == "backlash_envs/RobotArm-v1"
+    with pytest.raises(ValueError, match=r"^unknown env id 'mypkg/Nothing-v1'; the tasks: "):
+        check_task_id("mypkg/Nothing-v1")
     with pytest.raises(ValueError, match=r"^env id 'CartPole-v1' is not a backlash env"):
         check_task_id("CartPole-v1")

@@ -15,7 +15,7 @@ from backlash_envs.rollout import run_batch
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ROOT / "examples"
 BACKLASH = Path(sys.executable).parent / "backlash"
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 def run(*argv, cwd=ROOT, env=None):
@@ -73,8 +73,8 @@ def test_compare_puts_a_builtin_and_ones_own_controller_in_one_table(tmp_path):
         env=env,
     )
     assert (
-        "| RobotArm-v0 | scheme1_aw | the observation, the nominal slopes | 1 | 1 |" in out
-        and "| RobotArm-v0 | sliding_mode:make_policy | the observation | 1 | 1 |" in out
+        "| RobotArm-v1 | scheme1_aw | the observation, the nominal slopes | 1 | 1 |" in out
+        and "| RobotArm-v1 | sliding_mode:make_policy | the observation | 1 | 1 |" in out
     )
 
 
@@ -88,7 +88,7 @@ def test_training_ppo_without_sb3_on_the_native_batched_env_then_scoring_it(tmp_
     stats = module.train(2048, num_envs=16, steps=64, out=tmp_path / "ppo.pt")
     assert 0.0 <= stats["mean_reward_per_step"] <= 1.0 and (tmp_path / "ppo.pt").is_file()
     module.MODEL = tmp_path / "ppo.pt"
-    envs = gym.make_vec("backlash_envs/Example1-v0", num_envs=2, vectorization_mode="vector_entry_point", duration=1.0)
+    envs = gym.make_vec("backlash_envs/Example1-v1", num_envs=2, vectorization_mode="vector_entry_point", duration=1.0)
     policy = module.make_policy(envs)
     obs, _ = envs.reset(seed=0)
     action, _ = policy.predict(obs)

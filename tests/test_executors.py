@@ -10,7 +10,7 @@ import pytest
 from agents.evaluation.comparison import compare
 from agents.executors import WorkerDied, available_cores, check_workers, run_jobs
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 def slow_square(job):

@@ -12,7 +12,7 @@ from baselines import make_policy
 @pytest.mark.parametrize(("typo", "meant"), [("schem1_aw", "scheme1_aw"), ("scheme1aw", "scheme1_aw"), ("pdi", "pid"), ("nmcp", "nmpc")])
 def test_a_typo_of_a_baselines_name_gets_a_did_you_mean_and_no_learned_agent_hint(typo, meant):
     with pytest.raises(ValueError) as caught:
-        make_policy(typo, gym.make("backlash_envs/Example1-v0"))
+        make_policy(typo, gym.make("backlash_envs/Example1-v1"))
     message = str(caught.value)
     assert message.startswith(f"unknown policy {typo!r}; did you mean {meant!r}? (baselines: scheme1, ")
     assert "load_pretrained" not in message and "\n" not in message
@@ -26,7 +26,7 @@ def model_error_env(env_id: str, **extra):
     return gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **kwargs, **extra)
 
 
-@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/MotorArm-v0"])
+@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v1", "backlash_envs/MotorArm-v1"])
 def test_a_non_privileged_policy_acts_the_same_whatever_plant_and_friction_its_env_drew(env_id):
     from baselines.factory import POLICY_NAMES, PRIVILEGED, is_available
 

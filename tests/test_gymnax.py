@@ -78,7 +78,7 @@ def test_a_purejaxrl_style_training_loop_runs_on_the_gymnax_env():
     # program. The policy is linear-Gaussian and the update REINFORCE's; what is shown is the loop.
     from backlash_envs import gymnax
 
-    env, params = gymnax.make("backlash_envs/Example1Randomized-v0", duration=0.2)
+    env, params = gymnax.make("backlash_envs/Example1Randomized-v1", duration=0.2)
     num_envs, num_steps, num_updates = 8, 30, 3
     width = env.observation_space(params).shape[0]
     step = jax.vmap(env.step, in_axes=(0, 0, 0, None))
@@ -131,11 +131,11 @@ def test_what_jax_cannot_run_is_refused_in_one_line_and_a_bad_action_ends_the_ep
 
     for kwargs, name in (({"plant": CustomPlant(2, lambda x: -x)}, "plant"), ({"reference": "point_to_point"}, "reference")):
         with pytest.raises(ValueError, match=rf"^{name}: .* cannot trace") as caught:
-            gymnax.make("backlash_envs/Example1-v0", **kwargs)
+            gymnax.make("backlash_envs/Example1-v1", **kwargs)
         assert "\n" not in str(caught.value)
     with pytest.raises(ValueError, match="unknown env id"):
-        gymnax.make("backlash_envs/Crane-v0")
-    env, params = gymnax.make("backlash_envs/RobotArm-v0")
+        gymnax.make("backlash_envs/Crane-v1")
+    env, params = gymnax.make("backlash_envs/RobotArm-v1")
     _, state = env.reset(jax.random.key(0), params)
     obs, state, reward, done, info = env.step_env(jax.random.key(1), state, jnp.array([jnp.nan]), params)
     assert bool(done) and bool(info["terminated"]) and float(reward) == 0.0 and np.all(np.isfinite(np.asarray(obs)))
@@ -160,7 +160,7 @@ def test_reset_where_resets_exactly_the_ended_envs_each_from_its_own_key():
     # resetting every env from its key and keeping the reset where done.
     from backlash_envs import gymnax
 
-    env, params = gymnax.make("backlash_envs/MotorArmRandomized-v0", observation_noise=0.01)
+    env, params = gymnax.make("backlash_envs/MotorArmRandomized-v1", observation_noise=0.01)
     num_envs = 300
     share = int(num_envs * gymnax.RESET_SHARE)
     obs, states = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), num_envs))
@@ -188,7 +188,7 @@ def test_one_key_per_seed_resets_each_seeds_envs_as_that_seed_alone():
     # are reset as a run of seed s alone would reset them.
     from backlash_envs import gymnax
 
-    env, params = gymnax.make("backlash_envs/Example1Randomized-v0")
+    env, params = gymnax.make("backlash_envs/Example1Randomized-v1")
     seeds, num_envs = 3, 70
     obs, states = jax.vmap(jax.vmap(env.reset))(jax.random.split(jax.random.key(0), (seeds, num_envs)))
     done = jnp.asarray(np.random.default_rng(1).random((seeds, num_envs)) < np.array([[0.0], [0.01], [0.5]]))
@@ -204,7 +204,7 @@ def test_vmapped_step_equals_the_per_env_step_under_nested_vmaps_and_per_env_par
     # Seeds x envs in two vmaps, and params of one's own per env: each env steps as it does alone.
     from backlash_envs import gymnax
 
-    env, params = gymnax.make("backlash_envs/Example1Randomized-v0", duration=0.05, x_limit=1.5)
+    env, params = gymnax.make("backlash_envs/Example1Randomized-v1", duration=0.05, x_limit=1.5)
     seeds, num_envs, steps = 3, 40, 12
     keys = jax.random.split(jax.random.key(2), (seeds, num_envs))
     obs, states = jax.vmap(jax.vmap(env.reset))(keys)
@@ -234,7 +234,7 @@ def test_the_autoreset_draws_new_episodes_from_the_tasks_distribution():
     from backlash_envs import gymnax
 
     kwargs = {"duration": 0.07, "x_limit": 1.2, "disturbance": {"kind": "step", "amplitude": (1.0, 2.0), "onset": (0.0, 0.1)}}
-    env, params = gymnax.make("backlash_envs/RobotArmRandomized-v0", **kwargs)
+    env, params = gymnax.make("backlash_envs/RobotArmRandomized-v1", **kwargs)
     num_envs, steps = 128, 60
     _, states = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), num_envs))
     actions = jax.random.uniform(jax.random.key(1), (steps, num_envs, 1), minval=-params.v_max, maxval=params.v_max)
@@ -253,7 +253,7 @@ def test_the_autoreset_draws_new_episodes_from_the_tasks_distribution():
     done, scenario, x = run(states)
     done = np.asarray(done)
     assert done.sum() > 600 and len(np.unique(done.sum(axis=1))) > 5  # many ends, not all at once
-    numpy = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=2000, vectorization_mode="vector_entry_point", **kwargs)
+    numpy = gym.make_vec("backlash_envs/RobotArmRandomized-v1", num_envs=2000, vectorization_mode="vector_entry_point", **kwargs)
     numpy.reset(seed=4)
     drawn = numpy.unwrapped.state.scenario
     quantities = {
@@ -287,12 +287,12 @@ def test_one_vmap_over_eight_plants_and_backlashes_steps_eight_numpy_envs_made_w
     ]
     commands = rng.uniform(-20.0, 20.0, (40, 8))
     with jax.enable_x64(True):
-        made = [gymnax.make("backlash_envs/Example1-v0", **kw) for kw in keywords]
+        made = [gymnax.make("backlash_envs/Example1-v1", **kw) for kw in keywords]
         env = made[0][0]
         stacked = gymnax.stack_params(*(params for _, params in made))
         obs, states = jax.vmap(env.reset)(jax.random.split(jax.random.key(0), 8), stacked)
         step = jax.jit(jax.vmap(env.step))
-        numpy_envs = [gym.make("backlash_envs/Example1-v0", **kw).unwrapped for kw in keywords]
+        numpy_envs = [gym.make("backlash_envs/Example1-v1", **kw).unwrapped for kw in keywords]
         for i, numpy_env in enumerate(numpy_envs):
             np.testing.assert_allclose(np.asarray(obs[i]), numpy_env.reset(seed=i)[0], rtol=1e-6, atol=1e-9)
         for k, command in enumerate(commands):
@@ -321,8 +321,8 @@ def test_a_second_params_object_of_the_same_structure_runs_without_recompiling()
         if event == "/jax/core/compile/backend_compile_duration":
             compiled.append(event)
 
-    env, params = gymnax.make("backlash_envs/Example1Randomized-v0", c_1=0.12)
-    _, other = gymnax.make("backlash_envs/Example1Randomized-v0", c_1=0.2, backlash={"m_l": 1.0, "m_r": 1.05, "b_l": -3.2, "b_r": 4.3})
+    env, params = gymnax.make("backlash_envs/Example1Randomized-v1", c_1=0.12)
+    _, other = gymnax.make("backlash_envs/Example1Randomized-v1", c_1=0.2, backlash={"m_l": 1.0, "m_r": 1.05, "b_l": -3.2, "b_r": 4.3})
     key = jax.random.key(0)
     monitoring.register_event_duration_secs_listener(listen)
     try:
@@ -340,7 +340,7 @@ def test_a_second_params_object_of_the_same_structure_runs_without_recompiling()
 def test_gymnax_habits_default_params_no_params_and_one_line_errors():
     from backlash_envs import gymnax
 
-    env, params = gymnax.make("backlash_envs/RobotArm-v0")
+    env, params = gymnax.make("backlash_envs/RobotArm-v1")
     assert env.default_params is params
     key = jax.random.key(3)
     obs, state = env.reset(key)
@@ -352,10 +352,10 @@ def test_gymnax_habits_default_params_no_params_and_one_line_errors():
     assert "\n" not in str(caught.value)
     with pytest.raises(ValueError, match=r"got shape \(3, 1\)"):
         jax.jit(env.step_env)(key, state, jnp.ones((3, 1)), params)
-    _, noisy = gymnax.make("backlash_envs/RobotArm-v0", observation_noise=0.1)
-    _, other_plant = gymnax.make("backlash_envs/Example1-v0")
+    _, noisy = gymnax.make("backlash_envs/RobotArm-v1", observation_noise=0.1)
+    _, other_plant = gymnax.make("backlash_envs/Example1-v1")
     for other in (noisy, other_plant):
-        with pytest.raises(ValueError, match=r"^params: not of backlash_envs/RobotArm-v0's structure") as caught:
+        with pytest.raises(ValueError, match=r"^params: not of backlash_envs/RobotArm-v1's structure") as caught:
             env.step(key, state, jnp.ones(1), other)
         assert "\n" not in str(caught.value)
 

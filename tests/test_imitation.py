@@ -19,8 +19,8 @@ from baselines import make_policy
 
 pytest.importorskip("casadi")
 
-EXAMPLE = "backlash_envs/Example1-v0"
-MOTOR = "backlash_envs/MotorArm-v0"
+EXAMPLE = "backlash_envs/Example1-v1"
+MOTOR = "backlash_envs/MotorArm-v1"
 
 
 def small_network(width: int, seed: int = 0, gain: float = 0.3) -> Network:
@@ -113,7 +113,7 @@ def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypa
     assert written["selected_round"] in (0, 1) and [point["samples"] for point in written["curve"]] == [4000, 8000]
     assert written == json.loads(json.dumps(metadata))
     # What every shipped agent carries: the training id, the selected validation point, the paper's metrics and their band.
-    assert written["env_id"] == "backlash_envs/Example1Randomized-v0" and written["env_kwargs"] == {}
+    assert written["env_id"] == "backlash_envs/Example1Randomized-v1" and written["env_kwargs"] == {}
     assert written["selected"] == {"split": "validation", "round": written["selected_round"], **written["validation"]}
     assert written["evaluation"]["scenario"] == "paper" and set(written["evaluation_band"]) >= {"rmse_ss", "max_abs_ss"}
     # The inverse's deadband, chosen on the validation list by the stated rule, among every candidate's figures.
@@ -148,12 +148,12 @@ def write_settings(tmp_path):
 
 
 def test_the_settings_file_is_checked(tmp_path):
-    assert imitation.task_settings("backlash_envs/MotorArmRandomized-v0")["hidden"] == (128, 128)
+    assert imitation.task_settings("backlash_envs/MotorArmRandomized-v1")["hidden"] == (128, 128)
     path = tmp_path / "bad.yml"
     path.write_text(f"{EXAMPLE}:\n  rounds: 1\n  speed: 3\n")
     with pytest.raises(ValueError, match=r"unknown ampc settings \['speed'\]"):
         imitation.task_settings(EXAMPLE, path)
-    with pytest.raises(ValueError, match="sets no ampc up for backlash_envs/MotorArm-v0"):
+    with pytest.raises(ValueError, match="sets no ampc up for backlash_envs/MotorArm-v1"):
         imitation.task_settings(MOTOR, write_settings(tmp_path))
 
 
@@ -162,7 +162,7 @@ def test_the_command_line_refuses_what_only_sb3_takes(capsys):
 
     for flags in (["--timesteps", "10"], ["--backend", "jax"], ["--residual", "scheme1_aw"]):
         with pytest.raises(SystemExit) as stop:
-            main(["train", "--algo", "ampc", "--env", "Example1Randomized-v0", *flags])
+            main(["train", "--algo", "ampc", "--env", "Example1Randomized-v1", *flags])
         assert stop.value.code == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and f"{flags[0]}: not taken by --algo ampc" in err[0]
@@ -301,7 +301,7 @@ def test_backlash_train_runs_a_grid_of_ampc_and_skips_what_is_there(tmp_path, ca
         "--algo",
         "ampc",
         "--env",
-        "Example1Randomized-v0",
+        "Example1Randomized-v1",
         "--seeds",
         "5",
         "--out",

@@ -18,11 +18,11 @@ def episode(env, policy, split, seed, rmse, diverged=False):
 def rows():
     out = []
     for split in ("test", "noise"):
-        out += [episode("A-v0", "nmpc", split, -1, value) for value in (2.0, 4.0)]
-        out += [episode("B-v0", "nmpc", split, -1, value) for value in (1.0, 6.0)]
-        out += [episode("A-v0", "learned", split, 0, 1.0), episode("A-v0", "learned", split, 1, 2.0), episode("A-v0", "learned", split, 1, 3.0)]
-        out += [episode("B-v0", "learned", split, 0, 5.0)]
-    out += [episode("A-v0", "pid", "test", -1, 9.0, diverged=True), episode("A-v0", "pid", "paper", -1, 0.1)]
+        out += [episode("A-v1", "nmpc", split, -1, value) for value in (2.0, 4.0)]
+        out += [episode("B-v1", "nmpc", split, -1, value) for value in (1.0, 6.0)]
+        out += [episode("A-v1", "learned", split, 0, 1.0), episode("A-v1", "learned", split, 1, 2.0), episode("A-v1", "learned", split, 1, 3.0)]
+        out += [episode("B-v1", "learned", split, 0, 5.0)]
+    out += [episode("A-v1", "pid", "test", -1, 9.0, diverged=True), episode("A-v1", "pid", "paper", -1, 0.1)]
     return out
 
 
@@ -35,7 +35,7 @@ def test_each_policy_is_measured_against_nmpc_per_split_over_its_tasks():
     ]
     learned = entries[0]
     # A: 0.75 (pairs as in tests/test_statistics.py), B: 5 against 1 and 6: 0.5; their mean.
-    assert (learned["poi_A-v0"], learned["poi_B-v0"], learned["poi"]) == pytest.approx((0.75, 0.5, 0.625))
+    assert (learned["poi_A-v1"], learned["poi_B-v1"], learned["poi"]) == pytest.approx((0.75, 0.5, 0.625))
     assert learned["poi_lo"] <= learned["poi"] <= learned["poi_hi"]
     # Normalised by nmpc's IQM on each task (A: 3, B: 3.5): 1/3, 2/3, 1 and 1.43; within 1: 3 of 4, within 1.5: all.
     assert learned["within_1"] == 0.75 and learned["within_1.5"] == 1.0
@@ -52,7 +52,7 @@ def test_the_table_and_the_csv_hold_every_entry(tmp_path):
     improvement.write_csv(tmp_path / "improvement.csv", entries)
     with (tmp_path / "improvement.csv").open() as handle:
         read = list(csv.DictReader(handle))
-    assert len(read) == 3 and float(read[0]["poi"]) == pytest.approx(0.625) and read[1]["poi_B-v0"] == ""
+    assert len(read) == 3 and float(read[0]["poi"]) == pytest.approx(0.625) and read[1]["poi_B-v1"] == ""
 
 
 def test_the_figure_has_a_panel_per_split(tmp_path):
@@ -67,12 +67,12 @@ def test_compare_writes_every_policy_against_nmpc_where_it_was_scored(tmp_path):
     pytest.importorskip("casadi")
     from agents.evaluation.comparison import compare
 
-    compare(["backlash_envs/RobotArm-v0"], ["nmpc", "pid"], 2, tmp_path / "with", progress=False)
+    compare(["backlash_envs/RobotArm-v1"], ["nmpc", "pid"], 2, tmp_path / "with", progress=False)
     table = (tmp_path / "with" / "improvement.md").read_text()
     assert "| policy | `test` |" in table and "| pid | " in table and "| nmpc |" not in table
     assert (tmp_path / "with" / "profiles_vs_nmpc.png").stat().st_size > 0
     with (tmp_path / "with" / "improvement.csv").open() as handle:
         (row,) = list(csv.DictReader(handle))
     assert (row["split"], row["policy"], row["reference"], row["tasks"]) == ("test", "pid", "nmpc", "1")
-    compare(["backlash_envs/RobotArm-v0"], ["pid"], 2, tmp_path / "without", progress=False)
+    compare(["backlash_envs/RobotArm-v1"], ["pid"], 2, tmp_path / "without", progress=False)
     assert not (tmp_path / "without" / "improvement.md").exists()

@@ -10,13 +10,13 @@ from pathlib import Path
 import pytest
 
 BACKLASH = Path(sys.executable).parent / "backlash"
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 COMMANDS = {
     "compare": ["compare", "--envs", ARM, "--policies", "scheme1", "scheme2", "scheme1_aw", "--splits", "all", "--no-progress"],
     "score": ["score", "scheme1", "--envs", ARM, "--splits", "all", "--no-progress"],
     "reproduce": ["reproduce"],
-    "train": ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v0", "--timesteps", "100000", "--no-progress"],
+    "train": ["train", "--algo", "sac", "--env", "backlash_envs/RobotArmRandomized-v1", "--timesteps", "100000", "--no-progress"],
 }
 
 
@@ -176,7 +176,7 @@ def test_a_signal_that_python_turned_into_another_error_still_ends_in_its_line(s
         "import os, signal, sys\nfrom agents import cli\n"
         f"class Landing:\n    def __set_name__(self, owner, name):\n        os.kill(os.getpid(), {int(sig)})\n"
         "def run(args):\n    class Imported:\n        field = Landing()\n    return 0\n"
-        "cli._train = run\nsys.argv = ['backlash', 'train', '--algo', 'ppo', '--env', 'Example1-v0']\ncli.console()\n"
+        "cli._train = run\nsys.argv = ['backlash', 'train', '--algo', 'ppo', '--env', 'Example1-v1']\ncli.console()\n"
     )
     completed = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
     assert completed.returncode == status, completed.stderr[-2000:]

@@ -13,7 +13,7 @@ from agents.rl.config import load_config
 from agents.rl.jax_backend import TorchTwin, restore_jax_state, save_jax_state, zero_jax_residual
 from agents.rl.training import make_training_env, model_class_of
 
-ENV = "backlash_envs/Example1Randomized-v0"
+ENV = "backlash_envs/Example1Randomized-v1"
 
 
 def settings(tmp_path, algo, **extra):

@@ -16,7 +16,7 @@ from agents.rl.residual import base_record
 from agents.rl.training import train
 from baselines import make_policy, presets
 
-EX1 = "backlash_envs/Example1-v0"
+EX1 = "backlash_envs/Example1-v1"
 TINY = {
     "residual": "scheme1_aw",
     "n_envs": 2,
@@ -32,19 +32,19 @@ TINY = {
 
 
 def test_base_record_names_the_constants_and_their_digest():
-    arm = base_record("scheme1_aw", make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v0")))
+    arm = base_record("scheme1_aw", make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v1")))
     assert arm["name"] == "scheme1_aw" and arm["constants"]["k"] == [80.0, 15.0] and len(arm["digest"]) == 16
-    other = base_record("scheme1_aw", make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v0"), k=(80.0, 16.0)))
+    other = base_record("scheme1_aw", make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v1"), k=(80.0, 16.0)))
     assert other["digest"] != arm["digest"]
     assert base_record("zero", make_policy("zero", gym.make(EX1)))["constants"] is None
 
 
 def test_a_residual_run_records_its_task_preset_and_loading_refuses_another(tmp_path):
     path = tmp_path / "sac.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": TINY}))
-    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": TINY}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path)
     # Trained on the Randomized id, whose training envs now wrap the arm's tuned preset.
-    assert metadata["base_constants"] == base_record("scheme1_aw", make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v0")))
+    assert metadata["base_constants"] == base_record("scheme1_aw", make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v1")))
     assert load_agent(tmp_path / "m").base.constants.k == (80.0, 15.0)
     saved = json.loads((tmp_path / "m" / "metadata.json").read_text())
     saved["base_constants"]["digest"] = "0" * 16
@@ -69,5 +69,5 @@ def test_a_changed_preset_makes_loading_fail_in_one_line(monkeypatch):
     monkeypatch.setitem(presets.SCHEME_I_AW, EX1, dataclasses.replace(presets.SCHEME_I_AW[EX1], k=(71.0, 10.0)))
     with pytest.raises(ValueError, match=r"residual agent \(sac, seed 0\) was made on base scheme1_aw"):
         load_pretrained("residual_sac", EX1, 0)
-    with pytest.raises(ValueError, match=r"simplex_sac's supervisor for backlash_envs/Example1-v0 .* was made on base scheme1_aw"):
+    with pytest.raises(ValueError, match=r"simplex_sac's supervisor for backlash_envs/Example1-v1 .* was made on base scheme1_aw"):
         load_pretrained("simplex_sac", EX1, 0)

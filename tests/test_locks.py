@@ -11,7 +11,7 @@ import yaml
 
 from agents.rl.locks import FolderBusy, folder_lock
 
-ENV = "backlash_envs/RobotArmRandomized-v0"
+ENV = "backlash_envs/RobotArmRandomized-v1"
 BACKLASH = Path(sys.executable).parent / "backlash"
 HOLD = (
     "import sys, time\nfrom agents.rl.locks import folder_lock\nwith folder_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n"

@@ -11,7 +11,7 @@ from agents.rl.training import train
 from backlash_envs.rollout import run_batch
 from baselines import make_policy
 
-EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
+EX1, ARM = "backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"
 
 
 def test_history_appends_the_last_errors_and_inputs():
@@ -70,8 +70,8 @@ def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
         "validation_scenarios": 2,
     }
     path = tmp_path / "ppo_lstm.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
-    train("ppo_lstm", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": entry}))
+    train("ppo_lstm", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path)
     agent = load_agent(tmp_path / "m")
     rows = np.random.default_rng(0).normal(0.0, 0.5, (6, 3, 7)).astype(np.float32)
     batched = [agent.predict(step, episode_start=np.array([k == 0] * 3))[0] for k, step in enumerate(rows)]
@@ -88,7 +88,7 @@ def test_a_recurrent_agent_keeps_its_state_per_row(tmp_path):
     agent.predict(rows[1, 0] * 5.0)
     assert not np.allclose(agent.predict(rows[0, 0])[0], fresh)
     with pytest.raises(ValueError, match="algo"):
-        train("a2c", "backlash_envs/RobotArmRandomized-v0", tmp_path / "x", progress=False, hyperparams=path)
+        train("a2c", "backlash_envs/RobotArmRandomized-v1", tmp_path / "x", progress=False, hyperparams=path)
 
 
 @pytest.mark.slow
@@ -109,8 +109,8 @@ def test_an_agent_trained_with_history_is_scored_and_compared_on_envs_with_histo
         "env_kwargs": {"history": 3},
     }
     path = tmp_path / "sac.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": entry}))
-    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": entry}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path)
     assert metadata["env_kwargs"] == {"history": 3} and load_agent(tmp_path / "m").model.observation_space.shape == (13,)
     rows, _ = evaluate_suite([ARM], [str(tmp_path / "m")], 2, progress=False)
     assert len(rows) == 3 and all(np.isfinite(row["rmse"]) for row in rows)

@@ -8,13 +8,13 @@ import yaml
 from agents.evaluation import memory_ablation
 from agents.rl.config import load_config
 from agents.rl.training import train
-from backlash_envs.registration import RANDOMIZED_IDS
+from backlash_envs.registration import RANDOMIZED_IDS, versioned
 
 ENV = "backlash_envs/RobotArmRandomized-v0"
 
 
 @pytest.mark.parametrize("variant", [name for name, (where, _) in memory_ablation.VARIANTS.items() if where == "memory" and name != "ppo"])
-@pytest.mark.parametrize("env_id", list(RANDOMIZED_IDS))
+@pytest.mark.parametrize("env_id", [versioned(env_id, "v0") for env_id in RANDOMIZED_IDS])
 def test_each_variant_is_the_shipped_ppo_but_for_what_it_sees(variant, env_id):
     # The variants train with 0.1.0's PPO settings (8 envs of 1024-step rollouts), as their memoryless
     # reference did (agents/pretrained/memory/ppo-<task>: 0.1.0's shipped PPO).

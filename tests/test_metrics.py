@@ -58,14 +58,23 @@ def test_figures_are_computed_in_double_precision_whatever_the_recording_holds()
     rng = np.random.default_rng(0)
     t = np.linspace(0.0, 20.0, 20001)
     e, v = rng.normal(0.0, 1e-3, t.size) + 1.0, rng.normal(0.0, 1.0, t.size)
-    exact = metrics.episode_metrics({"t": t, "e": e, "v": v})
-    single = metrics.episode_metrics({"t": t.astype(np.float32), "e": e.astype(np.float32), "v": v.astype(np.float32)})
+    rewards = rng.uniform(0.0, 1.0, t.size)
+    exact = metrics.episode_metrics({"t": t, "e": e, "v": v, "reward": rewards, "steps": t.size})
+    single = metrics.episode_metrics(
+        {"t": t.astype(np.float32), "e": e.astype(np.float32), "v": v.astype(np.float32), "reward": rewards.astype(np.float32), "steps": t.size}
+    )
     # The float32 samples, read exactly and summed in float64, agree to float32's rounding of the
     # samples; summing in float32 would lose several more digits.
     for name in metrics.METRIC_NAMES:
         assert single[name] == pytest.approx(exact[name], rel=1e-6), name
     as_double = metrics.episode_metrics(
-        {"t": t.astype(np.float32).astype(np.float64), "e": e.astype(np.float32).astype(np.float64), "v": v.astype(np.float32).astype(np.float64)}
+        {
+            "t": t.astype(np.float32).astype(np.float64),
+            "e": e.astype(np.float32).astype(np.float64),
+            "v": v.astype(np.float32).astype(np.float64),
+            "reward": rewards.astype(np.float32).astype(np.float64),
+            "steps": t.size,
+        }
     )
     assert single == as_double
     # Each figure's own function too, called on the float32 recording.
@@ -119,3 +128,29 @@ def test_the_steady_state_starts_at_t_ss_to_within_a_nanosecond_in_double_precis
 def test_the_peak_of_integer_inputs_is_taken_after_reading_them_as_float64():
     # |int64 min| overflows in int64: read as float64 first, it is 2**63.
     assert metrics.peak_v(None, np.array([np.iinfo(np.int64).min, 3])) == 2.0**63
+
+
+def test_an_episode_that_strays_past_the_threshold_in_the_steady_state_has_lost_tracking_and_failed():
+    t = np.linspace(0.0, 20.0, 2001)
+    calm = np.where(t < 10.0, 2.0, 0.01)  # a large transient does not count: the steady state starts at 10 s
+    assert not metrics.lost_tracking(t, calm, False)
+    strayed = calm.copy()
+    strayed[1500] = metrics.LOST_TRACKING + 1e-9
+    assert metrics.lost_tracking(t, strayed, False) and not metrics.lost_tracking(t, strayed, False, lost_at=0.3)
+    assert not metrics.lost_tracking(t, np.where(t < 10.0, 0.0, metrics.LOST_TRACKING), False)  # at the threshold: still tracking
+    assert not metrics.lost_tracking(t, strayed, True)  # a diverged episode failed as such
+    assert not metrics.lost_tracking(t[:500], strayed[:500], False)  # no steady state: no verdict
+    figures = metrics.episode_metrics({"t": t, "e": strayed, "v": np.zeros_like(t)})
+    assert (figures["lost"], figures["diverged"], figures["failed"]) == (1.0, 0.0, 1.0)
+    figures = metrics.episode_metrics({"t": t, "e": strayed, "v": np.zeros_like(t)}, lost_at=0.3)
+    assert (figures["lost"], figures["failed"]) == (0.0, 0.0)
+    diverged = metrics.episode_metrics({"t": t[:300], "e": strayed[:300], "v": np.zeros(300), "diverged": True})
+    assert (diverged["lost"], diverged["diverged"], diverged["failed"]) == (0.0, 1.0, 1.0)
+
+
+def test_the_mean_reward_per_step_is_the_return_over_the_full_length_and_nan_without_rewards():
+    t = np.arange(5) * 0.01
+    ended_early = metrics.episode_metrics({"t": t, "e": np.zeros(5), "v": np.zeros(5), "reward": [0.0, 0.9, 0.9, 0.9, 0.9], "steps": 2000})
+    assert ended_early["reward"] == pytest.approx(3.6 / 2000)
+    assert metrics.mean_reward([0.5] * 2000, 2000) == pytest.approx(0.5)
+    assert np.isnan(metrics.episode_metrics({"t": t, "e": np.zeros(5), "v": np.zeros(5)})["reward"])

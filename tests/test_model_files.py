@@ -12,7 +12,7 @@ from agents.rl.agent_policy import AgentPolicy
 from agents.rl.model_files import file_digests, load_model, read_normalization, safe_custom_objects
 from agents.rl.pretrained import pretrained_folder, shipped_seeds
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 class WritesAFile:

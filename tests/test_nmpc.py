@@ -12,7 +12,7 @@ from baselines import make_policy
 from baselines.constants import NMPCConstants
 from baselines.nmpc import MappedCall, box_gauss_newton_step, reference_ahead, step_function
 
-TASKS = ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/MotorArm-v0"]
+TASKS = ["backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1", "backlash_envs/MotorArm-v1"]
 
 
 def closed_loop(env, policy, steps):
@@ -38,7 +38,7 @@ def test_nmpc_tracks_each_task_through_the_backlash(task):
 
 @pytest.mark.parametrize(("dt", "horizon", "r_du"), [(0.01, 15, 0.01), (0.005, 30, 0.04), (0.02, 8, 0.0025)])
 def test_the_mpc_presets_look_as_far_ahead_in_seconds_at_any_period(dt, horizon, r_du):
-    env = gym.make("backlash_envs/RobotArm-v0", dt=dt)
+    env = gym.make("backlash_envs/RobotArm-v1", dt=dt)
     for name in ("nmpc", "adaptive_nmpc"):
         constants = make_policy(name, env).constants
         assert constants.horizon == horizon and constants.r_du == pytest.approx(r_du, rel=1e-12)
@@ -48,14 +48,14 @@ def test_the_mpc_presets_look_as_far_ahead_in_seconds_at_any_period(dt, horizon,
 
 
 def test_nmpc_at_half_the_period_tracks_as_at_the_benchmarks():
-    env = gym.make("backlash_envs/RobotArm-v0", duration=8.0, dt=0.005)
+    env = gym.make("backlash_envs/RobotArm-v1", duration=8.0, dt=0.005)
     errors, diverged = closed_loop(env, make_policy("nmpc", env), 1600)
     assert not diverged and np.sqrt(np.mean(errors[800:] ** 2)) < 0.005
 
 
 def test_nmpc_acts_the_same_on_a_single_env_and_a_batch():
-    single = gym.make("backlash_envs/RobotArmRandomized-v0")
-    batch = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    single = gym.make("backlash_envs/RobotArmRandomized-v1")
+    batch = gym.make_vec("backlash_envs/RobotArmRandomized-v1", num_envs=3, vectorization_mode="vector_entry_point")
     one, many = make_policy("nmpc", single), make_policy("nmpc", batch)
     assert one.constants == many.constants
     obs, _ = batch.reset(seed=[5, 6, 7])
@@ -135,7 +135,7 @@ def test_nmpc_without_casadi_says_how_to_install_it(monkeypatch):
     monkeypatch.setattr(nmpc, "_STEP_FUNCTIONS", {})
     monkeypatch.setitem(sys.modules, "casadi", None)
     with pytest.raises(ImportError, match=r"pip install 'backlash-envs\[mpc\]'"):
-        make_policy("nmpc", gym.make("backlash_envs/Example1-v0"))
+        make_policy("nmpc", gym.make("backlash_envs/Example1-v1"))
 
 
 def test_default_policies_leave_out_what_is_not_installed(monkeypatch, capsys):
@@ -143,14 +143,14 @@ def test_default_policies_leave_out_what_is_not_installed(monkeypatch, capsys):
     from baselines import factory
 
     monkeypatch.setattr(factory, "is_available", lambda name: name not in factory.OPTIONAL)
-    names = jobs.default_policies(["backlash_envs/Example1-v0"])
+    names = jobs.default_policies(["backlash_envs/Example1-v1"])
     assert "nmpc" not in names and "nmpc_told" not in names and "scheme1_aw" in names
     assert "pip install 'backlash-envs[mpc]'" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("name", ["scheme1_aw", "nmpc"])
 def test_a_controller_told_the_delay_tracks_better_than_untold(name):
-    env = gym.make("backlash_envs/RobotArm-v0", input_delay=2, duration=8.0)
+    env = gym.make("backlash_envs/RobotArm-v1", input_delay=2, duration=8.0)
     untold, _ = closed_loop(env, make_policy(name, env), 800)
     told, diverged = closed_loop(env, make_policy(name, env, delay=2), 800)
     assert not diverged
@@ -161,7 +161,7 @@ def test_a_controller_told_the_delay_tracks_better_than_untold(name):
 
 
 def test_told_of_no_delay_is_the_plain_controller():
-    env = gym.make("backlash_envs/Example1-v0", duration=3.0)
+    env = gym.make("backlash_envs/Example1-v1", duration=3.0)
     assert closed_loop(env, make_policy("scheme1_aw_told", env), 300)[0].tolist() == closed_loop(env, make_policy("scheme1_aw", env), 300)[0].tolist()
 
 
@@ -177,14 +177,14 @@ def test_told_of_no_delay_is_the_plain_controller():
 )
 def test_a_bad_delay_is_refused_in_one_line(name, keywords, message):
     with pytest.raises(ValueError, match=message):
-        make_policy(name, gym.make("backlash_envs/Example1-v0", input_delay=2), **keywords)
+        make_policy(name, gym.make("backlash_envs/Example1-v1", input_delay=2), **keywords)
 
 
 @pytest.mark.parametrize(("env_delay", "told"), [(2, 3), (0, 2), (2, 0)])
 def test_a_told_delay_that_contradicts_the_envs_is_a_one_line_warning(env_delay, told):
     from baselines.factory import ToldDelayWarning
 
-    env = gym.make("backlash_envs/Example1-v0", input_delay=env_delay)
+    env = gym.make("backlash_envs/Example1-v1", input_delay=env_delay)
     with pytest.warns(ToldDelayWarning) as caught:
         make_policy("scheme1_aw", env, delay=told)
     assert str(caught[0].message) == (
@@ -202,15 +202,15 @@ def test_a_told_delay_that_contradicts_the_envs_is_a_one_line_warning(env_delay,
 def test_told_rows_are_scored_on_the_delayed_splits_only():
     from agents.evaluation.jobs import make_jobs
 
-    jobs = make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told", "pid"], 2, splits=("test", "input_delay"))
+    jobs = make_jobs(["backlash_envs/Example1-v1"], ["scheme1_aw_told", "pid"], 2, splits=("test", "input_delay"))
     assert [(job.policy, job.splits) for job in jobs] == [("scheme1_aw_told", ("input_delay",)), ("pid", ("test", "input_delay"))]
     with pytest.raises(
         ValueError,
         match=r"^scheme1_aw_told is scored where the loop has an input delay: on the splits input_delay, or on every split with --env-kwargs input_delay=K",
     ):
-        make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told"], 2, splits=("test",))
+        make_jobs(["backlash_envs/Example1-v1"], ["scheme1_aw_told"], 2, splits=("test",))
     # The user's input delay delays every split: the told row is scored on each.
-    jobs = make_jobs(["backlash_envs/Example1-v0"], ["scheme1_aw_told"], 2, splits=("test", "sensor_noise"), env_kwargs={"input_delay": 2})
+    jobs = make_jobs(["backlash_envs/Example1-v1"], ["scheme1_aw_told"], 2, splits=("test", "sensor_noise"), env_kwargs={"input_delay": 2})
     assert [(job.policy, job.splits) for job in jobs] == [("scheme1_aw_told", ("test", "sensor_noise"))]
 
 
@@ -219,13 +219,13 @@ def test_a_delayed_split_without_the_told_rows_names_them_once(capsys):
 
     jobs_module._SAID.clear()
     for _ in range(2):  # a command plans its jobs twice: one note
-        jobs_module.make_jobs(["backlash_envs/Example1-v0"], ["pid"], 2, splits=("test", "input_delay"))
+        jobs_module.make_jobs(["backlash_envs/Example1-v1"], ["pid"], 2, splits=("test", "input_delay"))
     assert capsys.readouterr().err == (
         "note: the loop has an input delay on input_delay: the told rows (nmpc_told, scheme1_aw_told: each controller told the delay, "
         "with a predictor) are scored there if added to --policies\n"
     )
-    jobs_module.make_jobs(["backlash_envs/Example1-v0"], ["pid", "nmpc_told"], 2, splits=("test", "input_delay"))
-    jobs_module.make_jobs(["backlash_envs/Example1-v0"], ["pid"], 2, splits=("test", "sensor_noise"))
+    jobs_module.make_jobs(["backlash_envs/Example1-v1"], ["pid", "nmpc_told"], 2, splits=("test", "input_delay"))
+    jobs_module.make_jobs(["backlash_envs/Example1-v1"], ["pid"], 2, splits=("test", "sensor_noise"))
     assert capsys.readouterr().err == ""
 
 
@@ -233,6 +233,49 @@ def test_pid_told_the_delay_is_no_better_so_it_has_no_told_row():
     # PID barely notices two periods of delay; the predictor buys it nothing (so no pid_told row).
     from baselines.factory import TOLD
 
-    env = gym.make("backlash_envs/RobotArm-v0", input_delay=2, duration=8.0)
+    env = gym.make("backlash_envs/RobotArm-v1", input_delay=2, duration=8.0)
     untold, told = closed_loop(env, make_policy("pid", env), 800)[0], closed_loop(env, make_policy("pid", env, delay=2), 800)[0]
     assert np.sqrt(np.mean(told[400:] ** 2)) > 0.7 * np.sqrt(np.mean(untold[400:] ** 2)) and "pid_told" not in TOLD
+
+
+def test_a_singular_row_of_the_batched_gauss_newton_step_is_nan_and_the_other_rows_are_their_own_solve():
+    from baselines.nmpc import box_gauss_newton_step
+
+    rng = np.random.default_rng(5)
+    jacobian, r, plan = rng.normal(size=(4, 6, 3)), rng.normal(size=(4, 6)), rng.normal(size=(4, 3)) * 0.1
+    jacobian[2] = 0.0  # its Hessian is zero: np.linalg.solve raises LinAlgError on a stack holding it
+    with pytest.raises(np.linalg.LinAlgError):
+        np.linalg.solve(np.swapaxes(jacobian, 1, 2) @ jacobian, np.zeros((4, 3, 1)))
+    for low, high in ((-1e9, 1e9), (-0.2, 0.2)):  # without and with the active-set pass
+        out = box_gauss_newton_step(r, jacobian, plan, low, high)
+        assert np.all(np.isnan(out[2]))
+        for row in (0, 1, 3):
+            np.testing.assert_array_equal(out[row], box_gauss_newton_step(r[[row]], jacobian[[row]], plan[[row]], low, high)[0])
+
+
+def test_a_row_whose_linear_algebra_breaks_fails_that_episode_and_the_batch_goes_on(monkeypatch):
+    import baselines.nmpc as nmpc_module
+    from backlash_envs.rollout import run_batch
+
+    def batch():
+        envs = gym.make_vec("backlash_envs/RobotArmRandomized-v1", num_envs=3, vectorization_mode="vector_entry_point", duration=12.0)
+        return envs, make_policy("nmpc", envs)
+
+    envs, policy = batch()
+    clean, clean_metrics = run_batch(envs, policy, [7, 8, 9])
+    real, calls = nmpc_module.box_gauss_newton_step, []
+
+    def breaks_row_one(r, jacobian, plan, low, high):
+        calls.append(1)
+        jacobian = jacobian.copy()
+        if len(calls) == 40 * policy.constants.iterations and len(r) == 3:
+            jacobian[1] = 0.0  # a singular system in row 1 only
+        return real(r, jacobian, plan, low, high)
+
+    envs, policy = batch()
+    monkeypatch.setattr(nmpc_module, "box_gauss_newton_step", breaks_row_one)
+    broken, broken_metrics = run_batch(envs, policy, [7, 8, 9])
+    assert broken["diverged"].tolist() == [False, True, False] and "non-finite" in broken["reason"][1]
+    assert broken["length"][1] < clean["length"][1]
+    for row in (0, 2):
+        assert broken_metrics[row] == clean_metrics[row]

@@ -8,7 +8,7 @@ from agents.evaluation import jobs as jobs_module
 from agents.evaluation.jobs import EvaluationJob, evaluate_jobs, run_paper_alone, run_suite
 from backlash_envs.suites import make_suite
 
-TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/MotorArm-v0")
+TASKS = ("backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1", "backlash_envs/MotorArm-v1")
 
 
 def batched_paper(job, agent=None):
@@ -23,7 +23,7 @@ def test_the_jobs_paper_row_and_trajectory_are_the_batched_envs(env_id, policy):
     job = EvaluationJob(env_id, policy, None, 0)
     expected_trajectory, expected_metrics = batched_paper(job)
     alone = run_paper_alone((job,), [None], {})
-    assert (alone is None) == (policy == "scheme2" and env_id.endswith("MotorArm-v0"))
+    assert (alone is None) == (policy == "scheme2" and env_id.endswith("MotorArm-v1"))
     if alone is not None:
         trajectory, metrics = alone
         np.testing.assert_equal(metrics, expected_metrics)
@@ -40,7 +40,7 @@ def test_the_jobs_paper_row_and_trajectory_are_the_batched_envs(env_id, policy):
 
 
 def test_a_shipped_agents_seeds_each_run_the_paper_alone_as_in_one_batch():
-    env_id = "backlash_envs/RobotArm-v0"
+    env_id = "backlash_envs/RobotArm-v1"
     group = tuple(EvaluationJob(env_id, "sac", seed, 0) for seed in (0, 1))
     results = evaluate_jobs(group)
     agents = [jobs_module.load_agent("sac", env_id, seed) for seed in (0, 1)]
@@ -53,7 +53,7 @@ def test_a_shipped_agents_seeds_each_run_the_paper_alone_as_in_one_batch():
 
 def test_a_diverging_paper_run_has_the_batched_envs_length_reason_and_metrics():
     # A state bound the uncompensated loop leaves: the episode ends early, as diverged, in both runs.
-    job = EvaluationJob("backlash_envs/Example1-v0", "uncompensated", None, 0, env_kwargs=(("x_limit", 0.6),))
+    job = EvaluationJob("backlash_envs/Example1-v1", "uncompensated", None, 0, env_kwargs=(("x_limit", 0.6),))
     trajectory, metrics = run_paper_alone((job,), [None], {"x_limit": 0.6})
     expected_trajectory, expected_metrics = batched_paper(job)
     np.testing.assert_equal(metrics, expected_metrics)
@@ -63,14 +63,14 @@ def test_a_diverging_paper_run_has_the_batched_envs_length_reason_and_metrics():
 
 
 def test_a_users_factory_and_a_policy_that_raises_go_to_the_batched_env(monkeypatch):
-    factory_job = EvaluationJob("backlash_envs/Example1-v0", "examples/sliding_mode.py:make_policy", None, 0)
+    factory_job = EvaluationJob("backlash_envs/Example1-v1", "examples/sliding_mode.py:make_policy", None, 0)
     assert run_paper_alone((factory_job,), [None], {}) is None
 
     def raising(*args, **kwargs):
         raise np.linalg.LinAlgError("singular matrix")
 
     monkeypatch.setattr(jobs_module, "run_episode", raising)
-    assert run_paper_alone((EvaluationJob("backlash_envs/Example1-v0", "pid", None, 0),), [None], {}) is None
+    assert run_paper_alone((EvaluationJob("backlash_envs/Example1-v1", "pid", None, 0),), [None], {}) is None
     # ... and the job still has its paper row, from the batched env.
-    result = evaluate_jobs((EvaluationJob("backlash_envs/Example1-v0", "pid", None, 0),))[0]
+    result = evaluate_jobs((EvaluationJob("backlash_envs/Example1-v1", "pid", None, 0),))[0]
     assert [row["split"] for row in result["rows"]] == ["paper"] and len(result["paper"]["e"]) > 1000

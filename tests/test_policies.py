@@ -12,7 +12,7 @@ from agents.evaluation.jobs import evaluate_suite, make_jobs
 from agents.evaluation.policies import GuardedPolicy, resolve_factory, spec_kind, spec_name
 from baselines import make_policy
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 @pytest.fixture
@@ -116,7 +116,7 @@ def test_unknown_or_malformed_specs_are_refused_naming_them(user_module, tmp_pat
         make_jobs([ARM], ["mpc"], 1)
     assert "residual_sac" in str(refused.value) and "residual_td3" not in str(refused.value)  # the shipped ones only
     with pytest.raises(
-        ValueError, match=r"^no shipped residual_td3 agent for backlash_envs/RobotArm-v0 \(residual_td3 is not shipped for any task; "
+        ValueError, match=r"^no shipped residual_td3 agent for backlash_envs/RobotArm-v1 \(residual_td3 is not shipped for any task; "
     ):
         make_jobs([ARM], ["residual_td3"], 1)
     with pytest.raises(ValueError, match="cannot import nosuchpkg"):

@@ -17,7 +17,7 @@ from baselines import POLICY_NAMES, make_policy
 from baselines.factory import BASELINES, MODEL_BASED, GenericPresetWarning, preset_constants
 from baselines.presets import mpc_at_period
 
-PLANT_OF = {"backlash_envs/Example1-v0": "example1", "backlash_envs/RobotArm-v0": "robot_arm", "backlash_envs/MotorArm-v0": "motor_arm"}
+PLANT_OF = {"backlash_envs/Example1-v1": "example1", "backlash_envs/RobotArm-v1": "robot_arm", "backlash_envs/MotorArm-v1": "motor_arm"}
 TUNED = [name for name in POLICY_NAMES if name in BASELINES and BASELINES[name][2] is not None]
 
 
@@ -74,12 +74,12 @@ def test_every_path_to_a_task_gets_its_presets(task):
 
 def test_the_arm_presets_are_not_the_generic_ones():
     # The case the id lookup got wrong: the arm's tuned scheme1_aw and PID differ from the generic.
-    env = gym.make("backlash_envs/RobotArmRandomized-v0")
+    env = gym.make("backlash_envs/RobotArmRandomized-v1")
     assert make_policy("scheme1_aw", env).constants.k == (80.0, 15.0)
-    assert make_policy("pid", env).constants != BASELINES["pid"][2] or BASELINES["pid"][1]["backlash_envs/RobotArm-v0"] == BASELINES["pid"][2]
+    assert make_policy("pid", env).constants != BASELINES["pid"][2] or BASELINES["pid"][1]["backlash_envs/RobotArm-v1"] == BASELINES["pid"][2]
     assert (
         make_policy("scheme1_aw", BacklashTrackingEnv(plant="robot_arm")).constants
-        == make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v0")).constants
+        == make_policy("scheme1_aw", gym.make("backlash_envs/RobotArm-v1")).constants
     )
 
 
@@ -121,9 +121,9 @@ def test_a_plant_of_no_task_gets_the_generic_constants_and_one_warning():
 
 
 def test_given_constants_still_replace_the_preset():
-    env = gym.make("backlash_envs/RobotArmRandomized-v0")
+    env = gym.make("backlash_envs/RobotArmRandomized-v1")
     policy = make_policy("scheme1_aw", env, k=(10.0, 5.0))
-    assert policy.constants == dataclasses.replace(BASELINES["scheme1_aw"][1]["backlash_envs/RobotArm-v0"], k=(10.0, 5.0))
+    assert policy.constants == dataclasses.replace(BASELINES["scheme1_aw"][1]["backlash_envs/RobotArm-v1"], k=(10.0, 5.0))
 
 
 @pytest.mark.parametrize("name", ["pid", "scheme1_aw"])
@@ -133,7 +133,7 @@ def test_a_baseline_acts_the_same_on_the_sb3_adapter_as_on_a_dummy_vec_env(name)
 
     from agents.rl.vec_env_adapter import NativeVecEnv
 
-    rid = "backlash_envs/RobotArmRandomized-v0"
+    rid = "backlash_envs/RobotArmRandomized-v1"
     results = []
     for vec_env in (NativeVecEnv(rid, 3, {"duration": 5.0}), DummyVecEnv([lambda: gym.make(rid, duration=5.0) for _ in range(3)])):
         vec_env.seed(11)
@@ -148,8 +148,8 @@ def test_a_baseline_acts_the_same_on_the_sb3_adapter_as_on_a_dummy_vec_env(name)
 
 
 def test_a_baseline_answers_in_the_space_of_a_rescale_action_wrapper():
-    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1-v0"), -1.0, 1.0)
-    policy, plain = make_policy("scheme1_aw", env), make_policy("scheme1_aw", gym.make("backlash_envs/Example1-v0"))
+    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1-v1"), -1.0, 1.0)
+    policy, plain = make_policy("scheme1_aw", env), make_policy("scheme1_aw", gym.make("backlash_envs/Example1-v1"))
     obs, _ = env.reset(seed=0)
     for _ in range(50):
         action, _ = policy.predict(obs)
@@ -159,7 +159,7 @@ def test_a_baseline_answers_in_the_space_of_a_rescale_action_wrapper():
 
 
 def test_an_asymmetric_action_space_is_refused_in_one_line():
-    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1-v0"), 0.0, 1.0)
+    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1-v1"), 0.0, 1.0)
     with pytest.raises(ValueError, match=r"symmetric action space \[-b, b\]"):
         make_policy("pid", env)
 
@@ -178,7 +178,7 @@ def _episode(env, policy, seed, steps=300):
 
 @pytest.mark.parametrize("name", ["scheme1_aw", "scheme2", "pid"])
 def test_a_hand_written_loop_starts_the_controller_afresh_at_each_reset(name):
-    env = gym.make("backlash_envs/Example1Randomized-v0", duration=3.0)
+    env = gym.make("backlash_envs/Example1Randomized-v1", duration=3.0)
     policy = make_policy(name, env)
     first = _episode(env, policy, seed=5)
     again = _episode(env, policy, seed=5)  # no reset(), no episode_start: the env's new episode is enough
@@ -191,7 +191,7 @@ def test_a_hand_written_loop_starts_the_controller_afresh_at_each_reset(name):
 
 def test_a_policy_following_no_stepped_env_keeps_its_state():
     # Built on a template env that is never stepped, used on another: nothing resets behind its back.
-    template, env = gym.make("backlash_envs/Example1-v0"), gym.make("backlash_envs/Example1-v0", duration=3.0)
+    template, env = gym.make("backlash_envs/Example1-v1"), gym.make("backlash_envs/Example1-v1", duration=3.0)
     policy = make_policy("scheme1_aw", template)
     first, carried = _episode(env, policy, seed=0), _episode(env, policy, seed=0)
     assert not np.array_equal(first, carried)  # the adaptive state carried over, as before
@@ -200,7 +200,7 @@ def test_a_policy_following_no_stepped_env_keeps_its_state():
 
 
 def test_the_native_batched_env_restarts_each_row_with_its_episode():
-    envs = gym.make_vec("backlash_envs/RobotArmRandomized-v0", num_envs=3, vectorization_mode="vector_entry_point", duration=2.0)
+    envs = gym.make_vec("backlash_envs/RobotArmRandomized-v1", num_envs=3, vectorization_mode="vector_entry_point", duration=2.0)
     policy = make_policy("scheme1_aw", envs)
 
     def run():
@@ -218,7 +218,7 @@ def test_the_native_batched_env_restarts_each_row_with_its_episode():
 def test_a_policy_pickles_without_its_env():
     import pickle
 
-    env = gym.make("backlash_envs/Example1-v0")
+    env = gym.make("backlash_envs/Example1-v1")
     policy = pickle.loads(pickle.dumps(make_policy("scheme1_aw", env)))
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(policy.predict(obs)[0], make_policy("scheme1_aw", env).predict(obs)[0])
@@ -227,7 +227,7 @@ def test_a_policy_pickles_without_its_env():
 def test_rescale_action_gives_an_env_in_minus_one_one_that_sb3_checks_without_a_warning():
     from stable_baselines3.common.env_checker import check_env
 
-    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1Randomized-v0"), np.float32(-1.0), np.float32(1.0))
+    env = gym.wrappers.RescaleAction(gym.make("backlash_envs/Example1Randomized-v1"), np.float32(-1.0), np.float32(1.0))
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env)
@@ -235,5 +235,5 @@ def test_rescale_action_gives_an_env_in_minus_one_one_that_sb3_checks_without_a_
     # The raw env's [-v_max, v_max] is what SB3 warns about.
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        check_env(gym.make("backlash_envs/Example1Randomized-v0"))
+        check_env(gym.make("backlash_envs/Example1Randomized-v1"))
     assert any("symmetric and normalized" in str(w.message) for w in caught)

@@ -9,8 +9,8 @@ from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
 from agents.rl.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
 from agents.rl.loading import load_agent
 from agents.rl.model_selection import observation_kwargs
-from agents.rl.pretrained import available_pretrained, pretrained_folder, shipped_seeds
-from backlash_envs.registration import ENV_IDS
+from agents.rl.pretrained import available_pretrained, pretrained_folder, shipped_seeds, trained_version
+from backlash_envs.registration import ENV_IDS, randomized_id, versioned
 
 SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]
 
@@ -19,7 +19,8 @@ def test_agents_are_shipped_for_both_tasks_and_each_trained_on_the_distribution(
     assert {env_id for _, env_id, _ in SHIPPED} == set(ENV_IDS)
     for algo, env_id, seed in SHIPPED:
         metadata = load_pretrained(algo, env_id, seed).metadata
-        assert metadata["env_id"] == env_id.replace("-v0", "Randomized-v0") and metadata["seed"] == seed
+        # Trained on the task's Randomized id: v0's, until v1's agents are trained (agents.rl.pretrained).
+        assert metadata["env_id"] == randomized_id(versioned(env_id, trained_version(algo, env_id))) and metadata["seed"] == seed
         # The benchmark's task: at most an observation keyword (the residual SAC sees a history).
         assert set(metadata["env_kwargs"]) <= {"history"} and metadata["selected"]["split"] == "validation"
 
@@ -86,11 +87,11 @@ def test_unknown_pretrained_names_and_seeds():
         load_pretrained("a2c", ENV_IDS[0])
     assert "residual_sac" in str(listed.value) and "residual_td3" not in str(listed.value)
     with pytest.raises(
-        FileNotFoundError, match=r"^no shipped residual_td3 agent for backlash_envs/Example1-v0 \(residual_td3 is not shipped for any task; "
+        FileNotFoundError, match=r"^no shipped residual_td3 agent for backlash_envs/Example1-v1 \(residual_td3 is not shipped for any task; "
     ):
-        load_pretrained("residual_td3", "Example1-v0")
-    with pytest.raises(FileNotFoundError, match=r"\(ppo_lstm is shipped for backlash_envs/Example1-v0, backlash_envs/RobotArm-v0 only; "):
-        load_pretrained("ppo_lstm", "MotorArm-v0")
+        load_pretrained("residual_td3", "Example1-v1")
+    with pytest.raises(FileNotFoundError, match=r"\(ppo_lstm is shipped for backlash_envs/Example1-v1, backlash_envs/RobotArm-v1 only; "):
+        load_pretrained("ppo_lstm", "MotorArm-v1")
     with pytest.raises(ValueError, match="env id"):
         load_pretrained("ppo", "Pendulum-v1")
     with pytest.raises(FileNotFoundError, match="seed 99"):
@@ -105,8 +106,8 @@ def test_the_short_id_the_command_line_takes_loads_the_same_agent():
 
 def test_randomized_id_finds_the_same_agent_and_it_runs_on_a_fresh_env():
     algo, env_id, seed = SHIPPED[0]
-    assert shipped_seeds(algo, env_id.replace("-v0", "Randomized-v0")) == shipped_seeds(algo, env_id)
-    policy = load_pretrained(algo, env_id.replace("-v0", "Randomized-v0"), seed)
+    assert shipped_seeds(algo, env_id.replace("-v1", "Randomized-v1")) == shipped_seeds(algo, env_id)
+    policy = load_pretrained(algo, env_id.replace("-v1", "Randomized-v1"), seed)
     obs, _ = gym.make(env_id).reset(seed=3)
     action, _ = policy.predict(obs)
     assert action.shape == (1,) and abs(float(action[0])) <= 50.0
@@ -127,7 +128,7 @@ MEMORY = [
 def test_memory_ablation_agents_reproduce_their_probe_and_band(variant, env_id, seed, folder):
     policy = load_agent(folder)
     metadata = policy.metadata
-    assert metadata["env_id"] == env_id.replace("-v0", "Randomized-v0") and metadata["seed"] == seed and metadata["algo"] == "ppo"
+    assert metadata["env_id"] == env_id.replace("-v1", "Randomized-v1") and metadata["seed"] == seed and metadata["algo"] == "ppo"
     if variant == "ppo":  # the memoryless reference: 0.1.0's shipped PPO, trained with ppo.yml of then
         assert not metadata["env_kwargs"] and metadata["n_envs"] == 8
     else:

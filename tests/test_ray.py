@@ -34,7 +34,7 @@ def test_jobs_on_ray_equal_jobs_in_process(local_ray):
 
 @pytest.mark.slow
 def test_compare_on_ray_writes_what_compare_in_process_writes(local_ray, tmp_path):
-    arguments = (["backlash_envs/RobotArm-v0"], ["pid", "scheme1_aw", "oracle"], 3)
+    arguments = (["backlash_envs/RobotArm-v1"], ["pid", "scheme1_aw", "oracle"], 3)
     compare(*arguments, tmp_path / "local", progress=False)
     compare(*arguments, tmp_path / "ray", progress=False, ray=True)
     for name in ("results.csv", "episodes.csv"):
@@ -61,7 +61,7 @@ def test_a_worker_killed_during_compare_is_retried_and_the_results_equal_in_proc
     mark = tmp_path / "killed"
     factory = tmp_path / "killer.py"
     factory.write_text(KILLER.format(mark=str(mark)))
-    arguments = (["backlash_envs/RobotArm-v0"], [f"{factory}:make_policy", "scheme1_aw"], 3)
+    arguments = (["backlash_envs/RobotArm-v1"], [f"{factory}:make_policy", "scheme1_aw"], 3)
     compare(*arguments, tmp_path / "ray", progress=False, ray=True)
     assert mark.is_file() and int(mark.read_text()) != os.getpid()  # a worker, not this process, was killed
     compare(*arguments, tmp_path / "local", progress=False)
@@ -156,7 +156,7 @@ def backlash_compare(address, out, env):
         str(Path(sys.executable).parent / "backlash"),
         "compare",
         "--envs",
-        "backlash_envs/RobotArm-v0",
+        "backlash_envs/RobotArm-v1",
         "--policies",
         "pid",
         "--scenarios",

@@ -24,8 +24,8 @@ SCENARIOS = 30
 #: The MPC's subset: its first scenarios (it costs ten times an agent's step).
 MPC_SCENARIOS = 10
 SEEDS = 2
-PAPER_TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
-MOTOR = "backlash_envs/MotorArm-v0"
+PAPER_TASKS = ("backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1")
+MOTOR = "backlash_envs/MotorArm-v1"
 CONTROLLERS = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "pid", "uncompensated")
 FEED_FORWARD_AGENTS = ("ppo", "sac", "td3", "residual_sac", "residual_ppo", "simplex_sac")
 #: Agents whose episodes are loaded by name, as the feed-forward ones (an imitation agent too).

@@ -60,7 +60,7 @@ def test_a_block_no_file_has_or_a_missing_figure_is_an_error(tmp_path):
         paste_everywhere({page: page.read_text()}, "robustness", "x")
     table = tmp_path / "results_table.md"
     table.write_text("| t |\n")
-    with pytest.raises(FileNotFoundError, match="profiles_Example1-v0.png"):
+    with pytest.raises(FileNotFoundError, match="profiles_Example1-v1.png"):
         copy_figures("comparison", table, tmp_path / "figures")
     with pytest.raises(FileNotFoundError, match="results.csv is missing"):
         ship_results("comparison", table, tmp_path / "shipped.csv")
@@ -118,18 +118,18 @@ def test_holds_everywhere_counts_by_the_stated_rule():
         return {"env": env, "policy": policy, "split": split, "diverged_rate": diverged, "rmse_ss_iqm": rmse, "tv_rate_median": tv}
 
     summary = [
-        row("a/A-v0", "scheme1_aw", "test", 0.0, 0.02, 100.0),
-        row("a/A-v0", "simplex_sac", "test", 0.0, 0.01, 150.0),  # exactly at both bounds: met
-        row("a/A-v0", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
-        row("a/A-v0", "simplex_sac", "noise", 0.01, 0.001, 10.0),  # one divergence: missed
-        row("a/B-v0", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
-        row("a/B-v0", "simplex_sac", "noise", 0.0, 0.0101, 10.0),  # above half the error: missed
+        row("a/A-v1", "scheme1_aw", "test", 0.0, 0.02, 100.0),
+        row("a/A-v1", "simplex_sac", "test", 0.0, 0.01, 150.0),  # exactly at both bounds: met
+        row("a/A-v1", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
+        row("a/A-v1", "simplex_sac", "noise", 0.01, 0.001, 10.0),  # one divergence: missed
+        row("a/B-v1", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
+        row("a/B-v1", "simplex_sac", "noise", 0.0, 0.0101, 10.0),  # above half the error: missed
     ]
     assert holds_everywhere(summary) == (
-        "`simplex_sac` meets it on 1 of the 3 split x task cells (0 of the 2 off the distribution) and misses on `noise` (A-v0, B-v0)."
+        "`simplex_sac` meets it on 1 of the 3 split x task cells (0 of the 2 off the distribution) and misses on `noise` (A-v1, B-v1)."
     )
     assert holds_everywhere(summary[:2]) == "`simplex_sac` meets it on 1 of the 1 split x task cells."
-    assert holds_everywhere([row("a/A-v0", "pid", "test", 0.0, 0.1, 1.0)]) == ""
+    assert holds_everywhere([row("a/A-v1", "pid", "test", 0.0, 0.1, 1.0)]) == ""
 
 
 def test_the_readmes_headline_table_is_the_shipped_results():
@@ -149,7 +149,7 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
 
     def row(policy, split, rmse, diverged=0.0):
         bounds = {f"rmse_ss_{end}": rmse for end in ("iqm", "lo", "hi")}
-        base = {"env": "a/A-v0", "policy": policy, "split": split, "privileged": policy == "oracle", "seeds": 1, "diverged_rate": diverged}
+        base = {"env": "a/A-v1", "policy": policy, "split": split, "privileged": policy == "oracle", "seeds": 1, "diverged_rate": diverged}
         return base | bounds | {"tv_rate_median": 100.0}
 
     summary = [
@@ -170,7 +170,7 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
     # Sorted by the test figure: the best on test (nmpc), the best on the wrong model (adaptive_nmpc), the
     # reference, and the best agent that learned without a teacher (sac), though it leads on neither.
     assert [line.split(" | ")[1] for line in lines[2:]] == ["oracle (*privileged*)", "nmpc", "adaptive_nmpc", "sac"]
-    assert lines[3] == "| A-v0 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04] | 0.3000 [0.3000, 0.3000], 0.25 diverged | 100 |"
+    assert lines[3] == "| A-v1 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04] | 0.3000 [0.3000, 0.3000], 0.25 diverged | 100 |"
     assert "| not scored |" in headline_table(summary + [row("pid_told", "test", 1e-5)], best=1, references=())
     # Without a model-error split, only the test column.
     assert "plant_mismatch" not in headline_table([entry for entry in summary if entry["split"] == "test"])
@@ -200,11 +200,11 @@ def test_the_heat_maps_title_lies_within_its_figure_at_any_size(policies, splits
     from agents.evaluation.plots import matrix_figure
 
     summary = [
-        {"env": "backlash_envs/RobotArm-v0", "policy": f"policy{i}", "split": f"split{j}", "rmse_ss_iqm": 0.001 * (1 + i + j), "diverged_rate": 0.0}
+        {"env": "backlash_envs/RobotArm-v1", "policy": f"policy{i}", "split": f"split{j}", "rmse_ss_iqm": 0.001 * (1 + i + j), "diverged_rate": 0.0}
         for i in range(policies)
         for j in range(splits)
     ]
-    figure = matrix_figure(summary, "backlash_envs/RobotArm-v0")
+    figure = matrix_figure(summary, "backlash_envs/RobotArm-v1")
     FigureCanvasAgg(figure).draw()
     title, frame = figure.axes[0].title.get_window_extent(), figure.bbox
     assert frame.x0 <= title.x0 and title.x1 <= frame.x1 and frame.y0 <= title.y0 and title.y1 <= frame.y1, (title, frame)
@@ -224,9 +224,9 @@ def test_the_readings_leaders_are_the_shipped_results():
     from agents.evaluation.summary import read_summary
 
     test = {(row["env"].split("/")[-1], row["policy"]): row for row in read_summary(SHIPPED_RESULTS) if row["split"] == "test"}
-    assert test[("Example1-v0", "sac")]["rmse_ss_iqm"] < test[("Example1-v0", "ppo")]["rmse_ss_iqm"]
-    assert test[("RobotArm-v0", "ppo")]["rmse_ss_iqm"] < test[("RobotArm-v0", "sac")]["rmse_ss_iqm"]
-    for task in ("Example1-v0", "RobotArm-v0", "MotorArm-v0"):
+    assert test[("Example1-v1", "sac")]["rmse_ss_iqm"] < test[("Example1-v1", "ppo")]["rmse_ss_iqm"]
+    assert test[("RobotArm-v1", "ppo")]["rmse_ss_iqm"] < test[("RobotArm-v1", "sac")]["rmse_ss_iqm"]
+    for task in ("Example1-v1", "RobotArm-v1", "MotorArm-v1"):
         agents = [
             row for (env, name), row in test.items() if env == task and name in ("sac", "ppo", "td3", "residual_sac", "residual_ppo", "simplex_sac")
         ]

@@ -60,7 +60,7 @@ def test_a_sum_of_sines_is_the_sum_of_its_scaled_components():
 
 
 def test_randomize_true_draws_the_reference_familys_own_parameters():
-    env = gym.make("backlash_envs/Example1-v0", reference="point_to_point", randomize=True).unwrapped
+    env = gym.make("backlash_envs/Example1-v1", reference="point_to_point", randomize=True).unwrapped
     drawn = []
     for seed in range(20):
         env.reset(seed=seed)
@@ -86,9 +86,12 @@ def test_each_out_of_distribution_split_is_its_own_held_out_list():
     for name in OOD_SPLITS:
         suite = make_suite(name)
         assert len(suite) == DEFAULT_SIZES[name] == 100 and min(suite.seeds) >= HELD_OUT_FLOOR
+        if name == "nominal_plant":  # test's scenarios with the exact plant (tests/test_suites.py)
+            assert suite.seeds == make_suite("test").seeds
+            continue
         assert not seen & set(suite.seeds)
         seen |= set(suite.seeds)
-        for env_id in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"):
+        for env_id in ("backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"):
             gym.make(env_id, **suite.env_kwargs).reset(seed=suite.seeds[0])
 
 
@@ -327,7 +330,7 @@ def test_initial_state_ranges_are_float64_pairs_and_non_numbers_a_value_error():
 
 
 def test_the_plants_coefficients_are_drawn_within_their_ranges_and_the_keywords_stay_nominal():
-    env = gym.make("backlash_envs/MotorArm-v0", randomize={"M": (1.5, 2.5), "J": ("scale", 0.8, 1.2)}, R=2.0)
+    env = gym.make("backlash_envs/MotorArm-v1", randomize={"M": (1.5, 2.5), "J": ("scale", 0.8, 1.2)}, R=2.0)
     draws = []
     for seed in range(40):
         env.reset(seed=seed)

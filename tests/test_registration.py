@@ -89,12 +89,56 @@ def test_registering_again_is_idempotent_and_restores_a_missing_id():
 
 
 def test_ids_are_checked_by_name():
-    from backlash_envs.registration import ALL_ENV_IDS, ENV_IDS, base_env_id, check_env_id, registered_kwargs
+    from backlash_envs.registration import ALL_ENV_IDS, BASE_IDS, base_env_id, check_env_id, registered_kwargs
 
     assert check_env_id("backlash_envs/MotorArm-v0") == "backlash_envs/MotorArm-v0"
-    for check, valid in ((check_env_id, ENV_IDS), (base_env_id, ALL_ENV_IDS), (registered_kwargs, ALL_ENV_IDS)):
+    assert check_env_id("backlash_envs/MotorArm-v1") == "backlash_envs/MotorArm-v1"
+    for check, valid in ((check_env_id, tuple(BASE_IDS)), (base_env_id, ALL_ENV_IDS), (registered_kwargs, ALL_ENV_IDS)):
         with pytest.raises(ValueError) as raised:
             check("backlash_envs/Crane-v0")
         assert str(raised.value) == f"unknown env id 'backlash_envs/Crane-v0'; valid: {', '.join(valid)}"
     with pytest.raises(ValueError, match="unknown env id"):
         check_env_id("backlash_envs/RobotArmRandomized-v0")  # a training id, not a task
+
+
+def test_each_task_has_a_v1_and_a_v0_id_of_the_same_scenario_and_v1_is_what_the_package_defaults_to():
+    from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS, VERSION, base_env_id, task_id, version_of
+
+    assert VERSION == "v1" and all(env_id.endswith("-v1") for env_id in (*ENV_IDS, *RANDOMIZED_IDS))
+    for env_id in ENV_IDS:
+        old = env_id.replace("-v1", "-v0")
+        assert task_id(old) == task_id(env_id) == env_id and version_of(old) == "v0"
+        assert base_env_id(old.replace("-v0", "Randomized-v0")) == old and task_id(old.replace("-v0", "Randomized-v0")) == env_id
+        new_kwargs, old_kwargs = registered_kwargs(env_id), registered_kwargs(old)
+        # The paper's scenario is the same; v0 adds its reward and its exact plant.
+        assert {key: old_kwargs[key] for key in new_kwargs} == new_kwargs
+        assert set(old_kwargs) - set(new_kwargs) == {"reward", "plant_uncertainty"} and old_kwargs["plant_uncertainty"] == 0.0
+        first, second = gym.make(env_id), gym.make(old)
+        np.testing.assert_array_equal(first.reset(seed=4)[0], second.reset(seed=4)[0])
+        for _ in range(30):
+            a, _, _, _, info_a = first.step(np.array([2.0], dtype=np.float32))
+            b, _, _, _, info_b = second.step(np.array([2.0], dtype=np.float32))
+        np.testing.assert_array_equal(a, b)  # the base ids: the paper's exact scenario in both versions
+    assert version_of("my/Own-v3") == "v1"
+
+
+@pytest.mark.parametrize("name", ["Example1", "RobotArm", "MotorArm"])
+def test_v1s_randomized_ids_draw_the_plant_within_ten_percent_and_v0s_keep_it_nominal(name):
+    new = gym.make(f"backlash_envs/{name}Randomized-v1")
+    old = gym.make(f"backlash_envs/{name}Randomized-v0")
+    nominal = new.unwrapped.plant.coefficients()
+    known = type(new.unwrapped.plant).KNOWN
+    draws = []
+    for seed in range(40):
+        obs_new, _ = new.reset(seed=seed)
+        obs_old, _ = old.reset(seed=seed)
+        # The plant is drawn after everything else: the scenario is v0's, the plant not.
+        np.testing.assert_array_equal(obs_new, obs_old)
+        assert old.unwrapped.episode_plant.coefficients() == nominal
+        draws.append(new.unwrapped.episode_plant.coefficients())
+    for key, value in nominal.items():
+        ratios = np.array([draw[key] for draw in draws]) / value
+        if key in known:
+            assert np.all(ratios == 1.0)
+        else:
+            assert np.all((ratios >= 0.9) & (ratios <= 1.1)) and ratios.min() < 0.95 and ratios.max() > 1.05, key

@@ -23,10 +23,10 @@ def test_paper_figures_of_merit_within_their_bounds(case):
     # The paper's bands of the reproduction table at dt = 0.01 (docs/results.md: measured 0.0171,
     # 0.0386, 0.0192, 0.0269 over 40 s); over 20 s the max after 10 s can only be smaller.
     [
-        ("backlash_envs/Example1-v0", "scheme1", 0.02),
-        ("backlash_envs/Example1-v0", "scheme2", 0.05),
-        ("backlash_envs/RobotArm-v0", "scheme1", 0.05),
-        ("backlash_envs/RobotArm-v0", "scheme2", 0.05),
+        ("backlash_envs/Example1-v1", "scheme1", 0.02),
+        ("backlash_envs/Example1-v1", "scheme2", 0.05),
+        ("backlash_envs/RobotArm-v1", "scheme1", 0.05),
+        ("backlash_envs/RobotArm-v1", "scheme2", 0.05),
     ],
 )
 def test_presets_stay_in_the_papers_bands_at_the_default_dt(env_id, policy, band):
@@ -47,12 +47,12 @@ def test_robustness_scenarios_and_a_run_with_mr_below_ml():
     todo = scenarios(dt=0.01, duration=12.0)
     assert len(todo) == 2 * 2 * (4 * 4 + 3)
     narrow = AsymmetricBacklash(1.0, 0.95, -1.5, 2.0)
-    row = run_scenario(Scenario("backlash_envs/Example1-v0", "scheme1", "m_r < m_l", {"dt": 0.01, "duration": 12.0, "backlash": narrow}))
+    row = run_scenario(Scenario("backlash_envs/Example1-v1", "scheme1", "m_r < m_l", {"dt": 0.01, "duration": 12.0, "backlash": narrow}))
     assert row["diverged"] == 0 and row["within_bound"]
     assert "scheme1" in markdown_table(
         [
             {
-                "env": "backlash_envs/Example1-v0",
+                "env": "backlash_envs/Example1-v1",
                 "policy": "scheme1",
                 **{k: 0.01 for k in ("max_abs_ss", "rmse_ss", "rmse", "peak_v", "tv_rate")},
                 "diverged": 0.0,

@@ -12,7 +12,7 @@ from agents.rl.training import train
 from backlash_envs.rollout import run_batch, run_episode
 from baselines import make_policy
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 TINY = {
     "residual": "scheme1_aw",
     "n_envs": 2,
@@ -80,8 +80,8 @@ def test_the_batched_residual_task_equals_single_ones(mode):
 @pytest.mark.slow
 def test_a_trained_residual_agent_runs_its_base_inside(tmp_path):
     path = tmp_path / "sac.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": TINY}))
-    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": TINY}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path)
     assert metadata["base"] == "scheme1_aw" and metadata["residual_scale"] == 10.0
     agent = load_agent(tmp_path / "m")
     assert agent.metadata["base"] == "scheme1_aw"
@@ -98,18 +98,18 @@ def test_a_trained_residual_agent_runs_its_base_inside(tmp_path):
 
 def test_residual_base_must_read_only_its_observation(tmp_path):
     path = tmp_path / "sac.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": TINY}))
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": TINY}))
     with pytest.raises(ValueError, match="hidden state"):
-        train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path, residual="oracle")
+        train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path, residual="oracle")
     with pytest.raises(ValueError, match="unknown policy"):
-        train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path, residual="mpc")
+        train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path, residual="mpc")
 
 
 @pytest.mark.slow
 def test_a_residual_agent_with_history_acts_on_either_observation(tmp_path):
     path = tmp_path / "sac.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY, "env_kwargs": {"history": 3}}}))
-    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", progress=False, hyperparams=path)
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": {**TINY, "env_kwargs": {"history": 3}}}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", progress=False, hyperparams=path)
     assert metadata["env_kwargs"] == {"history": 3} and np.isfinite(metadata["evaluation"]["rmse_ss"])
     agent = load_agent(tmp_path / "m")
     envs = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point", duration=6.0, history=3)

@@ -9,7 +9,7 @@ from agents.evaluation import residual_table
 from agents.rl.pretrained import shipped_seeds
 from backlash_envs.statistics import iqm
 
-EX1 = "backlash_envs/Example1-v0"
+EX1 = "backlash_envs/Example1-v1"
 
 
 def _rows(policy, seed, rmse, tv, diverged=()):
@@ -47,7 +47,7 @@ def test_the_ratio_its_interval_divergence_and_tv_rates():
     assert entry["ratio"] == pytest.approx(iqm(np.array(agent)) / iqm(np.array(base)))
     assert entry["ratio_lo"] < entry["ratio"] < entry["ratio_hi"] and entry["diverged"] == 1 and entry["seeds"] == 2
     assert entry["tv_rate_median"] > entry["base_tv_rate_median"]
-    assert "| Example1-v0 | residual_sac | scheme1_aw | 2 | 80 | 1/80 |" in residual_table.markdown_table([entry], 40)
+    assert "| Example1-v1 | residual_sac | scheme1_aw | 2 | 80 | 1/80 |" in residual_table.markdown_table([entry], 40)
 
 
 @pytest.mark.skipif(not shipped_seeds("residual_sac", EX1), reason="no shipped residual_sac")
@@ -58,7 +58,7 @@ def test_the_command_reads_a_comparisons_episodes_and_each_agents_base(tmp_path)
         writer.writeheader()
         writer.writerows(rows)
     assert residual_table.main(["--results", str(tmp_path)]) == 0
-    assert "| Example1-v0 | residual_sac | scheme1_aw |" in (tmp_path / "residual.md").read_text()
+    assert "| Example1-v1 | residual_sac | scheme1_aw |" in (tmp_path / "residual.md").read_text()
     (tmp_path / "episodes.csv").write_text("env,policy,seed,split,scenario,rmse_ss,tv_rate,diverged\n")
     with pytest.raises(SystemExit, match="no residual agent"):
         residual_table.main(["--results", str(tmp_path)])

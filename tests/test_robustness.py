@@ -46,7 +46,7 @@ def test_the_documented_sweep_holds_on_a_subset_at_its_period():
     chosen = runs[::10] + [
         run
         for run in runs
-        if run.scheme == "scheme2" and run.env_id.endswith("Example1-v0") and run.label in ("width x0.5, r = 1.1", "y_r = 1.2 sin(0.5t) + 0.3")
+        if run.scheme == "scheme2" and run.env_id.endswith("Example1-v1") and run.label in ("width x0.5, r = 1.1", "y_r = 1.2 sin(0.5t) + 0.3")
     ]
     for run in chosen:
         row = robustness.run_scenario(run)
@@ -66,23 +66,23 @@ def test_saturation_aware_scheme_survives_initial_errors_the_paper_law_does_not(
     rows = initial_error.initial_error_sweep(duration=SHORT, policies=("scheme1", "scheme1_aw"))
     assert len(rows) == 2 * 2 * len(initial_error.INITIAL_ERRORS)
     by = {(row["env"], row["policy"], row["e0"]): row for row in rows}
-    for env in ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"):
+    for env in ("backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"):
         assert not any(by[(env, "scheme1_aw", e0)]["diverged"] for e0 in initial_error.INITIAL_ERRORS)
         # The paper's law leaves the state bound from the largest initial errors (issue 9's finding).
         assert by[(env, "scheme1", 2.0)]["diverged"] and by[(env, "scheme1", -2.0)]["diverged"]
         assert by[(env, "scheme1", 2.0)]["reason"]
     table = initial_error.markdown_table(rows, 0.01, SHORT)
-    assert "| Example1-v0 | scheme1_aw | 0 | none |" in table
+    assert "| Example1-v1 | scheme1_aw | 0 | none |" in table
     assert initial_error.plot(rows, tmp_path / "e0.png").stat().st_size > 10_000
 
 
 def test_held_out_table_counts_every_scenario_and_marks_the_oracle():
     rows = held_out.held_out_figures(duration=SHORT, count=8, policies=("scheme1_aw", "oracle"))
     assert [(row["env"].split("/")[1], row["policy"]) for row in rows] == [
-        ("Example1-v0", "scheme1_aw"),
-        ("Example1-v0", "oracle"),
-        ("RobotArm-v0", "scheme1_aw"),
-        ("RobotArm-v0", "oracle"),
+        ("Example1-v1", "scheme1_aw"),
+        ("Example1-v1", "oracle"),
+        ("RobotArm-v1", "scheme1_aw"),
+        ("RobotArm-v1", "oracle"),
     ]
     assert all(row["scenarios"] == 8 and row["diverged"] == 0 for row in rows)
     oracle = [row for row in rows if row["policy"] == "oracle"]
@@ -94,10 +94,10 @@ def test_held_out_table_counts_every_scenario_and_marks_the_oracle():
 
 def test_held_out_table_marks_a_diverged_median():
     rows = [
-        {"env": "backlash_envs/Example1-v0", "policy": "scheme2", "scenarios": 4, "diverged": 3, "max_abs_ss_median": np.inf},
+        {"env": "backlash_envs/Example1-v1", "policy": "scheme2", "scenarios": 4, "diverged": 3, "max_abs_ss_median": np.inf},
     ]
     rows[0].update(max_abs_ss_p90=np.inf, tv_rate_median=np.inf, dt=0.01)
-    assert "| Example1-v0 | scheme2 | 3/4 | diverged | diverged | diverged |" in held_out.markdown_table(rows, 0.01, 20.0)
+    assert "| Example1-v1 | scheme2 | 3/4 | diverged | diverged | diverged |" in held_out.markdown_table(rows, 0.01, 20.0)
 
 
 def test_the_command_writes_every_table_and_plot(sweep_rows, monkeypatch, tmp_path, capsys):

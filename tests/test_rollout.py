@@ -9,7 +9,7 @@ from backlash_envs.metrics import episode_metrics
 from backlash_envs.rollout import run_batch, run_episode
 from baselines import make_policy
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 SEEDS = [3, 11, 42]
 
 
@@ -43,20 +43,23 @@ def test_a_batch_records_what_each_single_episode_records():
         np.testing.assert_allclose(trajectory["yr"][:, i], single["yr"], rtol=1e-12, atol=1e-14)
         assert metrics[i] == pytest.approx(figures, rel=1e-10)
         # The figures are those of the recorded error and input from t_ss on.
-        assert metrics[i] == pytest.approx(episode_metrics({"t": single["t"], "e": single["e"], "v": single["v"], "diverged": False}, 1.0))
+        recorded = {"t": single["t"], "e": single["e"], "v": single["v"], "diverged": False, "reward": single["reward"], "steps": 300}
+        assert metrics[i] == pytest.approx(episode_metrics(recorded, 1.0))
+        np.testing.assert_allclose(trajectory["reward"][:, i], single["reward"], rtol=1e-12, atol=1e-14)
+        assert metrics[i]["reward"] == pytest.approx(np.sum(single["reward"]) / 300, rel=1e-12)
         assert figures["rmse_ss"] != pytest.approx(run_episode(env, make_policy("pid", env), seed=seed)[1]["rmse_ss"])
 
 
 def test_an_episode_that_leaves_the_state_bound_ends_as_diverged_and_stops_being_recorded():
     # Example 1 with no input leaves its bound (x_1' grows like x_1^3 / (1 + x_1^2) + x_2).
-    envs = batch("backlash_envs/Example1-v0", 2, x_limit=3.0)
+    envs = batch("backlash_envs/Example1-v1", 2, x_limit=3.0)
     policy = Constant(0.0)
     trajectory, metrics = run_batch(envs, policy, [0, 1])
     assert policy.resets == 1
     assert trajectory["diverged"].all() and list(trajectory["reason"]) == ["left the state bound"] * 2
     length = int(trajectory["length"][0])
     assert 1 < length < 2001 and np.all(trajectory["e"][length:, 0] == 0.0)
-    single, figures = run_episode(gym.make("backlash_envs/Example1-v0", x_limit=3.0), Constant(0.0), seed=0)
+    single, figures = run_episode(gym.make("backlash_envs/Example1-v1", x_limit=3.0), Constant(0.0), seed=0)
     assert len(single["e"]) == length and figures["diverged"] == 1.0
     assert metrics[0] == pytest.approx(figures, rel=1e-10, nan_ok=True)
 
@@ -116,7 +119,7 @@ def test_a_batch_starts_where_options_say_and_marks_the_first_step_and_each_row_
     # Row 0 starts by the bound x_limit = 3 and leaves it at its fifth point; row 1 runs the 0.5 s out.
     policy = Recorder(size=2)
     x0 = np.array([[2.9, 0.0], [0.0, 0.0]])
-    trajectory, _ = run_batch(batch("backlash_envs/Example1-v0", 2, x_limit=3.0, duration=0.5), policy, [0, 1], options={"x0": x0})
+    trajectory, _ = run_batch(batch("backlash_envs/Example1-v1", 2, x_limit=3.0, duration=0.5), policy, [0, 1], options={"x0": x0})
     np.testing.assert_array_equal(trajectory["e"][0], x0[:, 0] - trajectory["yr"][0])
     assert list(trajectory["length"]) == [5, 51] and list(trajectory["diverged"]) == [True, False]
     starts = [call["episode_start"] for call in policy.calls]

@@ -11,7 +11,7 @@ from agents.evaluation.score import SHIPPED_RESULTS, card, score, verdict
 from agents.evaluation.summary import RESULT_COLUMNS, read_summary
 from backlash_envs.registration import ENV_IDS
 
-ARM = "backlash_envs/RobotArm-v0"
+ARM = "backlash_envs/RobotArm-v1"
 
 
 def row(lo, hi, **extra):
@@ -60,7 +60,7 @@ def test_a_broken_policy_gets_its_card_with_the_reason(tmp_path, shipped):
     (tmp_path / "broken.py").write_text("def make(env):\n    raise KeyError('gains')\n")
     text = score(f"{tmp_path / 'broken.py'}:make", [ARM], 2, shipped=shipped, progress=False)
     assert "| 1.00 [" in text  # every episode failed
-    assert "RobotArm-v0: 3 x the factory raised KeyError: 'gains'" in text
+    assert "RobotArm-v1: 3 x the factory raised KeyError: 'gains'" in text
 
 
 def test_bad_arguments_leave_no_folder(tmp_path, shipped):

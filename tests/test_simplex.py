@@ -56,7 +56,7 @@ def test_the_shipped_simplex_is_sac_in_distribution(tmp_path):
     from agents.evaluation.jobs import default_policies, evaluate_suite
     from agents.rl.pretrained import load_pretrained, shipped_seeds
 
-    env_id = "backlash_envs/RobotArm-v0"
+    env_id = "backlash_envs/RobotArm-v1"
     if not shipped_seeds("sac", env_id):
         pytest.skip("no shipped sac")
     assert "simplex_sac" in default_policies([env_id]) and shipped_seeds("simplex_sac", env_id) == shipped_seeds("sac", env_id)

@@ -10,7 +10,7 @@ from agents.rl.loading import load_agent
 from agents.rl.smoothing import SmoothSAC
 from agents.rl.training import make_training_env, model_class_of, train
 
-ARM_RANDOMIZED = "backlash_envs/RobotArmRandomized-v0"
+ARM_RANDOMIZED = "backlash_envs/RobotArmRandomized-v1"
 TINY = {
     "n_envs": 2,
     "n_timesteps": 600,

@@ -34,11 +34,11 @@ def run(*argv):
         ["compare", "--help"],
         ["train", "--help"],
         ["list"],
-        ["train", "--algo", "nope", "--env", "Example1Randomized-v0"],
-        ["train", "--algo", "sac", "--env", "Example1Randomized-v0", "--seed", "-1"],
-        ["compare", "--envs", "Nope-v0"],
+        ["train", "--algo", "nope", "--env", "Example1Randomized-v1"],
+        ["train", "--algo", "sac", "--env", "Example1Randomized-v1", "--seed", "-1"],
+        ["compare", "--envs", "Nope-v1"],
         ["score", "examples/sliding_mode.py"],
-        ["score", "examples/sliding_mode.py:make_policy", "--envs", "Example1-v0", "--scenarios", "1", "--workers", "1", "--no-progress"],
+        ["score", "examples/sliding_mode.py:make_policy", "--envs", "Example1-v1", "--scenarios", "1", "--workers", "1", "--no-progress"],
     ],
 )
 def test_a_command_that_runs_no_network_imports_no_torch(argv):

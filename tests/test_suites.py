@@ -69,3 +69,24 @@ def test_an_out_of_distribution_split_moves_its_axis():
     assert make_suite("input_delay", 2).env_kwargs == OOD_SPLITS["input_delay"][0] != {"randomize": True}
     assert make_suite("input_delay", 2).env_kwargs["input_delay"] == 2
     assert make_suite("fast_reference", 2).env_kwargs["randomize"]["frequency"] == (1.5, 2.5)
+
+
+def test_the_nominal_plant_split_is_tests_scenarios_with_the_plant_the_policies_are_told():
+    import gymnasium as gym
+    import numpy as np
+
+    from backlash_envs.suites import make_suite
+
+    test, nominal = make_suite("test", 6), make_suite("nominal_plant", 6)
+    assert nominal.seeds == test.seeds and nominal.env_kwargs == {**test.env_kwargs, "plant_uncertainty": 0.0}
+    drawn = gym.make_vec("backlash_envs/RobotArm-v1", num_envs=6, vectorization_mode="vector_entry_point", **test.env_kwargs)
+    exact = gym.make_vec("backlash_envs/RobotArm-v1", num_envs=6, vectorization_mode="vector_entry_point", **nominal.env_kwargs)
+    old = gym.make_vec("backlash_envs/RobotArm-v0", num_envs=6, vectorization_mode="vector_entry_point", **test.env_kwargs)
+    first, second, third = (envs.reset(seed=list(test.seeds))[0] for envs in (drawn, exact, old))
+    np.testing.assert_array_equal(first, second)
+    np.testing.assert_array_equal(second, third)
+    actions = np.full((6, 1), 3.0, dtype=np.float32)
+    for _ in range(50):
+        moved, exactly, before = (envs.step(actions)[0] for envs in (drawn, exact, old))
+    np.testing.assert_array_equal(exactly, before)  # v1's nominal_plant is v0's test
+    assert np.all(np.abs(moved[:, 0] - exactly[:, 0]) > 0.0)  # the drawn plants move otherwise

@@ -11,7 +11,7 @@ from agents.rl.fingerprint import probe_error, read_probe
 from agents.rl.training import train
 from backlash_envs.rollout import run_episode
 
-ENV = "backlash_envs/RobotArm-v0"
+ENV = "backlash_envs/RobotArm-v1"
 COMMON = {
     "policy": "MlpPolicy",
     "normalize": "{'norm_obs': True, 'norm_reward': False}",
@@ -122,8 +122,8 @@ def test_training_on_the_distribution_keeps_its_curve_and_ships_the_best_point(t
     from agents.rl.model_selection import read_curve
 
     path = tmp_path / "sac.yml"
-    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v0": {**TINY["sac"], "n_envs": 2, "n_timesteps": 400}}))
-    metadata = train("sac", "backlash_envs/RobotArmRandomized-v0", tmp_path / "m", seed=2, progress=False, hyperparams=path)
+    path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": {**TINY["sac"], "n_envs": 2, "n_timesteps": 400}}))
+    metadata = train("sac", "backlash_envs/RobotArmRandomized-v1", tmp_path / "m", seed=2, progress=False, hyperparams=path)
     curve = read_curve(tmp_path / "m")
     assert [point["timesteps"] for point in curve] == [100, 200, 300, 400]
     best = min(curve, key=lambda point: (point["diverged_rate"], point["rmse_ss_iqm"]))

@@ -11,7 +11,7 @@ from agents import cli
 from agents.rl import model_selection
 from agents.rl.training import train
 
-EX1 = "backlash_envs/Example1Randomized-v0"
+EX1 = "backlash_envs/Example1Randomized-v1"
 TINY_SAC = {
     "n_envs": 2,
     "n_timesteps": 300,

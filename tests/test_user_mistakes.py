@@ -10,7 +10,7 @@ from backlash_envs.plants import CustomPlant
 from backlash_envs.tracking_env import BacklashTrackingEnv, check_keywords
 from backlash_envs.vector_env import BacklashTrackingVectorEnv
 
-EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
+EX1, ARM = "backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"
 
 
 def one_line(error):
@@ -38,7 +38,7 @@ def test_a_plant_keyword_typo_suggests_the_plant_parameter():
         gym.make(ARM, zzz=1.0)
     # The arm's keywords are the plant's: they still work, on the motor-driven arm too.
     assert gym.make(ARM, J=2.0).unwrapped.plant.J == 2.0
-    assert gym.make("backlash_envs/MotorArm-v0", L=0.5).unwrapped.plant.L == 0.5
+    assert gym.make("backlash_envs/MotorArm-v1", L=0.5).unwrapped.plant.L == 0.5
 
 
 def test_keywords_given_with_a_plant_instance_are_refused_by_name():

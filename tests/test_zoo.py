@@ -19,7 +19,7 @@ def test_rl_zoo_trains_from_the_shipped_hyperparameters(tmp_path):
         "--algo",
         "sac",
         "--env",
-        "backlash_envs/RobotArm-v0",
+        "backlash_envs/RobotArm-v1",
         "--gym-packages",
         "backlash_envs",
         "-c",
@@ -35,4 +35,4 @@ def test_rl_zoo_trains_from_the_shipped_hyperparameters(tmp_path):
     ]
     result = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert list(tmp_path.glob("sac/backlash_envs-RobotArm-v0_1/backlash_envs-RobotArm-v0.zip"))
+    assert list(tmp_path.glob("sac/backlash_envs-RobotArm-v0_1/backlash_envs-RobotArm-v1.zip"))

@@ -28,7 +28,7 @@ from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.model_selection import observation_kwargs
 from agents.rl.pretrained import not_shipped, shipped_seeds
 from backlash_envs.checks import check_choice
-from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
+from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, version_of
 from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from baselines import POLICY_NAMES
@@ -64,17 +64,17 @@ SINGLE_ENTRY_POINT = "backlash_envs.tracking_env:BacklashTrackingEnv"
 
 
 def check_task_id(env_id: str) -> str:
-    """The task ``env_id`` names: a task's base id, the base id of a ``Randomized`` one (the suites
-    randomise anyway), or any id registered with ``gym.register`` whose env is a backlash env
+    """The task ``env_id`` names: a task's base id (of either version), the base id of a ``Randomized``
+    one (the suites randomise anyway), or any id registered with ``gym.register`` whose env is a backlash env
     (its entry point :data:`SINGLE_ENTRY_POINT`, or with a vector entry point).
 
     :param env_id: the id.
     :raises ValueError: in one line naming the id and what is accepted.
     """
-    if env_id in ENV_IDS:
+    if env_id in BASE_IDS:
         return env_id
-    if env_id in RANDOMIZED_IDS:
-        return RANDOMIZED_IDS[env_id]
+    if env_id in ALL_RANDOMIZED_IDS:
+        return ALL_RANDOMIZED_IDS[env_id]
     spec = gym.registry.get(env_id)
     if spec is None:
         raise ValueError(f"unknown env id {env_id!r}; the tasks: {', '.join(ENV_IDS)}, or an id of yours registered with gym.register")
@@ -191,7 +191,7 @@ def make_jobs(
     jobs = []
     for given in env_ids:
         env_id = check_task_id(given)
-        if given in RANDOMIZED_IDS:
+        if given in ALL_RANDOMIZED_IDS:
             note(
                 f"{given} is scored as its task, {env_id}: the held-out splits draw their randomised scenarios themselves, "
                 "and the rows carry the task's id"
@@ -330,9 +330,19 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
                         "reset_seed": reset_seed,
                         **figures,
                         "reason": str(reason),
+                        "trained_on": trained_on(agents[k]),
                     }
                 )
     return [{"rows": episodes + [dict(row) for row in job.reused], "paper": run} for episodes, job, run in zip(rows, jobs, paper)]
+
+
+def trained_on(agent: Any) -> str:
+    """The version of the task an agent trained on (``v0``, ``v1``); empty for a baseline or a factory.
+
+    :param agent: what :func:`load_agent` loaded.
+    """
+    trained = None if agent is None else getattr(agent, "metadata", {}).get("env_id")
+    return version_of(trained) if trained else ""
 
 
 def load_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:

@@ -51,7 +51,7 @@ def curves(env_id: str, beside: str | Path | None = None) -> dict[str, dict[str,
     sources = {name: {seed: pretrained_folder(name, env_id, seed) for seed in shipped_seeds(name, env_id)} for name in AGENT_NAMES}
     if beside is not None:
         for name in AGENT_NAMES:
-            grid = Path(beside) / f"{name}-{env_id.split('/')[-1].removesuffix('-v0')}"
+            grid = Path(beside) / f"{name}-{env_id.split('/')[-1].rsplit('-', 1)[0]}"
             folders = {seed: grid / f"seed{seed}" for seed in trained_seeds(grid)}
             # A grid that ships (the same runs, seed for seed) is already drawn as the shipped agent.
             shipped = sources[name]

@@ -18,6 +18,7 @@ full-state upper bound). The two env-option variants live in
 ``agents/pretrained/memory/<variant>-<task>/seed<k>/``, trained by
 ``backlash train --algo ppo --env backlash_envs/<Task>Randomized-v0 --hyperparams
 agents/hyperparams/memory/<variant>.yml --seeds 0 1 2 3 4 --out agents/pretrained/memory/<variant>-<task>``.
+Every variant trained on v0 (its reward, the exact plant), and the ablation is scored there (:data:`TASKS`).
 
 Run: ``python -m agents.evaluation.memory_ablation --out DIR`` (writes ``memory_ablation.md``, ``.csv``).
 """
@@ -36,7 +37,7 @@ from agents.executors import run_jobs
 from agents.rl.config import HYPERPARAMS_DIR as CONFIG_DIR
 from agents.rl.model_files import trained_seeds
 from agents.rl.pretrained import PRETRAINED_DIR, pretrained_folder, shipped_seeds
-from backlash_envs.registration import ENV_IDS, base_env_id
+from backlash_envs.registration import ENV_IDS, base_env_id, versioned
 from backlash_envs.statistics import ratio_interval
 from baselines.experiments.output_dir import prepare_output_dir
 
@@ -54,6 +55,10 @@ VARIANTS: dict[str, tuple[str, str]] = {
 }
 #: The memoryless reference of every ratio.
 REFERENCE = "ppo"
+
+
+#: The tasks the ablation's agents trained on: v0's ids.
+TASKS = tuple(versioned(env_id, "v0") for env_id in ENV_IDS)
 
 
 def variant_folders(variant: str, env_id: str) -> dict[int, Path]:
@@ -82,7 +87,7 @@ def trained_variants(env_id: str) -> list[str]:
 def ablation_tasks() -> list[str]:
     """The tasks with the memoryless reference and at least one other variant trained."""
     tasks = []
-    for env_id in ENV_IDS:
+    for env_id in TASKS:
         trained = trained_variants(env_id)
         if REFERENCE in trained and len(trained) > 1:
             tasks.append(env_id)

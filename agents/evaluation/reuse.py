@@ -14,10 +14,11 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
+from backlash_envs.metrics import METRIC_NAMES
 from backlash_envs.suites import make_suite
 
 #: The columns of an episode row that are not metrics.
-TEXT_COLUMNS = ("env", "policy", "split", "scenario", "reason")
+TEXT_COLUMNS = ("env", "policy", "split", "scenario", "reason", "trained_on")
 INTEGER_COLUMNS = ("seed", "reset_seed")
 
 Key = tuple[str, str, int]
@@ -49,7 +50,7 @@ def read_episodes(folder: str | Path) -> dict[Key, list[dict[str, Any]]]:
 
 def reusable_rows(episodes: dict[Key, list[dict[str, Any]]], key: Key, splits: tuple[str, ...], scenarios: int) -> tuple[dict[str, Any], ...]:
     """The rows a job may take over: every split's first ``scenarios`` episodes, in suite order, or
-    none at all if any split lacks one of them (the job then runs in full).
+    none at all if any split lacks one of them or a row lacks a metric (the job then runs in full).
 
     :param episodes: from :func:`read_episodes`.
     :param key: the job's ``(env, policy, seed)``.
@@ -64,7 +65,8 @@ def reusable_rows(episodes: dict[Key, list[dict[str, Any]]], key: Key, splits: t
         suite = make_suite(split, scenarios)
         for label, seed in zip(suite.labels(), suite.seeds):
             row = by_label.get((split, label))
-            if row is None or row["reset_seed"] != seed:
+            # A row of an earlier version that lacks a metric (the reward, lost tracking) is run again.
+            if row is None or row["reset_seed"] != seed or not set(METRIC_NAMES) <= set(row):
                 return ()
             rows.append(row)
     return tuple(rows)

@@ -20,7 +20,7 @@ from typing import Any
 from agents.evaluation.jobs import DEFAULT_SCENARIOS, check_splits, evaluate_suite, plan_jobs
 from agents.evaluation.policies import PolicySpec, spec_name
 from agents.evaluation.summary import read_summary, summarize, write_csv, write_settings
-from agents.evaluation.tables import diverged_cell, format_cell, interval, number, policy_label
+from agents.evaluation.tables import failed_cell, format_cell, interval, number, policy_label, reward_cell
 from agents.executors import check_workers
 from backlash_envs.registration import ENV_IDS
 from baselines.experiments.output_dir import staged_output
@@ -61,8 +61,8 @@ def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios
         else "default env settings"
     )
     lines = [
-        f"Score card: the paper's scenario and {scenarios} held-out test scenarios per task (`backlash_envs.suites`), {settings}. IQM: interquartile mean of rmse_ss over seeds x scenarios [95 % stratified-bootstrap interval], a diverged "
-        "episode counting as +inf. Shipped rows: the last full `backlash compare` (not rerun). Verdict: your rmse_ss interval "
+        f"Score card: the paper's scenario and {scenarios} held-out test scenarios per task (`backlash_envs.suites`), {settings}. IQM: interquartile mean of rmse_ss over seeds x scenarios [95 % stratified-bootstrap interval], a failed "
+        "episode (diverged, or lost tracking) counting as +inf; reward: the mean reward per step, IQM [95 % interval] and mean. Shipped rows: the last full `backlash compare` (not rerun). Verdict: your rmse_ss interval "
         "against the row's: better or worse where they are disjoint, otherwise not distinguishable.",
     ]
     for yours in summary:
@@ -72,15 +72,15 @@ def card(summary: list[dict[str, Any]], shipped: list[dict[str, Any]], scenarios
         if episodes and episodes != {scenarios}:
             lines += [f"The shipped rows stand on {', '.join(map(str, sorted(episodes)))} test scenarios per seed, yours on {scenarios}.", ""]
         lines += [
-            "| policy | seeds | episodes | diverged | rmse_ss IQM | tv_rate median (1/s) | rmse_ss (paper) | yours against it |",
-            "|---|---|---|---|---|---|---|---|",
+            "| policy | seeds | episodes | failed | rmse_ss IQM | tv_rate median (1/s) | reward per step | rmse_ss (paper) | yours against it |",
+            "|---|---|---|---|---|---|---|---|---|",
         ]
         rows = sorted([yours, *others], key=lambda row: (row["rmse_ss_iqm"], row["rmse_ss_hi"]))
         for row in rows:
             mine = row is yours
             lines.append(
                 f"| {'**' + row['policy'] + '** (yours)' if mine else policy_label(row)} | {row['seeds']:.0f} | {row['episodes']:.0f} | "
-                f"{diverged_cell(row)} | {interval(row, 'rmse_ss')} | {format_cell(row['tv_rate_median'], '.0f')} | "
+                f"{failed_cell(row)} | {interval(row, 'rmse_ss')} | {format_cell(row['tv_rate_median'], '.0f')} | {reward_cell(row)} | "
                 f"{number(row['paper_rmse_ss'])} | {'' if mine else verdict(yours, row)} |"
             )
         if not others:

@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
     parser = argparse.ArgumentParser(prog="python -m agents.evaluation.simplex_bound", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--envs", nargs="+", default=["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"])
+    parser.add_argument("--envs", nargs="+", default=["backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"])
     args = parser.parse_args(argv)
     for env_id in args.envs:
         settings = supervised_settings("simplex_sac", env_id)

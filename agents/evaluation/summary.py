@@ -1,5 +1,7 @@
 """One row per env and policy from an evaluation's episodes: the statistics that carry a claim
-(:mod:`backlash_envs.statistics`), with diverged episodes as +inf in every one of them."""
+(:mod:`backlash_envs.statistics`), with failed episodes (diverged, or lost tracking:
+:mod:`backlash_envs.metrics`) as +inf in every statistic of an error; the reward is the one each
+episode earned (a failed one earns little: the reward is bounded, and a diverged step pays 0)."""
 
 from __future__ import annotations
 
@@ -21,6 +23,11 @@ RESULT_COLUMNS = (
     "privileged",
     "seeds",
     "episodes",
+    "trained_on",
+    "failed_rate",
+    "failed_lo",
+    "failed_hi",
+    "lost_rate",
     "diverged_rate",
     "diverged_lo",
     "diverged_hi",
@@ -33,21 +40,38 @@ RESULT_COLUMNS = (
     "max_abs_ss_hi",
     "tv_rate_median",
     "peak_v",
+    "reward_mean",
+    "reward_iqm",
+    "reward_lo",
+    "reward_hi",
     "paper_rmse_ss",
     "paper_max_abs_ss",
     "paper_tv_rate",
     "paper_diverged",
+    "paper_reward",
 )
+#: The columns that are text.
+TEXT_COLUMNS = ("env", "policy", "split", "trained_on")
+
+
+def failed(row: dict[str, Any]) -> bool:
+    """Whether an episode failed: it diverged or lost tracking (a row of an earlier version, without
+    ``failed``, by its divergence alone).
+
+    :param row: an episode's row.
+    """
+    return bool(row.get("failed", row["diverged"]))
 
 
 def scores(rows: list[dict[str, Any]], metric: str) -> list[np.ndarray]:
-    """Per seed, the episodes' ``metric`` with diverged episodes as +inf.
+    """Per seed, the episodes' ``metric`` with failed episodes as +inf (the reward as earned).
 
     :param rows: the episodes of one env and policy.
     :param metric: a metric name.
     """
     seeds = sorted({row["seed"] for row in rows})
-    return [np.array([np.inf if row["diverged"] else row[metric] for row in rows if row["seed"] == seed], dtype=np.float64) for seed in seeds]
+    worst = (lambda row: False) if metric == "reward" else failed
+    return [np.array([np.inf if worst(row) else row[metric] for row in rows if row["seed"] == seed], dtype=np.float64) for seed in seeds]
 
 
 def summarize(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -77,21 +101,25 @@ def _summary_row(
         "privileged": key[1] in PRIVILEGED,
         "seeds": len({row["seed"] for row in group}),
         "episodes": len(held_out),
+        "trained_on": next((row["trained_on"] for row in group if row.get("trained_on")), ""),
     }
     if held_out:
-        diverged = sum(int(row["diverged"]) for row in held_out)
-        entry["diverged_rate"] = diverged / len(held_out)
-        entry["diverged_lo"], entry["diverged_hi"] = wilson_interval(diverged, len(held_out))
-        for metric in ("rmse_ss", "max_abs_ss"):
+        for name, flag in (("failed", failed), ("diverged", lambda row: bool(row["diverged"]))):
+            count = sum(flag(row) for row in held_out)
+            entry[f"{name}_rate"] = count / len(held_out)
+            entry[f"{name}_lo"], entry[f"{name}_hi"] = wilson_interval(count, len(held_out))
+        entry["lost_rate"] = entry["failed_rate"] - entry["diverged_rate"]
+        for metric in ("rmse_ss", "max_abs_ss", "reward"):
             per_seed = scores(held_out, metric)
             entry[f"{metric}_iqm"] = float(iqm(np.concatenate(per_seed)))
             entry[f"{metric}_lo"], entry[f"{metric}_hi"] = bootstrap_interval(per_seed)
         entry["rmse_ss_mean"] = float(np.mean(np.concatenate(scores(held_out, "rmse_ss"))))
         entry["tv_rate_median"] = float(np.median(np.concatenate(scores(held_out, "tv_rate"))))
         entry["peak_v"] = max(row["peak_v"] for row in held_out)
+        entry["reward_mean"] = float(np.mean(np.concatenate(scores(held_out, "reward"))))
     else:
         entry |= {column: math.nan for column in RESULT_COLUMNS if column not in entry and not column.startswith("paper_")}
-    for metric in ("rmse_ss", "max_abs_ss", "tv_rate"):
+    for metric in ("rmse_ss", "max_abs_ss", "tv_rate", "reward"):
         entry[f"paper_{metric}"] = float(np.mean(np.concatenate(scores(paper, metric))))
     entry["paper_diverged"] = float(np.mean([row["diverged"] for row in paper]))
     return {column: entry[column] for column in RESULT_COLUMNS}
@@ -130,8 +158,10 @@ def read_summary(path: Path) -> list[dict[str, Any]]:
     """
     with open(path, newline="") as handle:
         rows = list(csv.DictReader(handle))
-    text = ("env", "policy", "split")
-    return [{key: (value if key in text else value == "True" if key == "privileged" else float(value)) for key, value in row.items()} for row in rows]
+    return [
+        {key: (value if key in TEXT_COLUMNS else value == "True" if key == "privileged" else float(value)) for key, value in row.items()}
+        for row in rows
+    ]
 
 
 def write_settings(folder: Path, splits: tuple[str, ...], scenarios: int, env_kwargs: dict[str, Any] | None) -> None:

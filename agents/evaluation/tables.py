@@ -6,6 +6,8 @@ import math
 from typing import Any
 
 from agents.rl.names import AGENT_NAMES, IMITATION_AGENTS, SUPERVISED_AGENTS
+from backlash_envs.metrics import LOST_TRACKING
+from backlash_envs.registration import version_of
 from baselines.factory import knows as baseline_knows
 
 #: The learned agents that had neither a teacher nor a model (the headline shows the best of them).
@@ -49,22 +51,37 @@ def interval(entry: dict[str, Any], metric: str) -> str:
     return f"{number(entry[f'{metric}_iqm'])} [{number(entry[f'{metric}_lo'])}, {number(entry[f'{metric}_hi'])}]"
 
 
-def diverged_cell(entry: dict[str, Any]) -> str:
-    """The share of diverged episodes with its Wilson interval, or ``n/a``.
+def failed_cell(entry: dict[str, Any]) -> str:
+    """The share of failed episodes (diverged or lost tracking) with its Wilson interval and the
+    share that lost tracking where any did, or ``n/a``.
 
     :param entry: a row of :func:`agents.evaluation.summary.summarize`.
     """
-    if math.isnan(entry["diverged_rate"]):
+    if math.isnan(entry["failed_rate"]):
         return "n/a"
-    return f"{entry['diverged_rate']:.2f} [{entry['diverged_lo']:.2f}, {entry['diverged_hi']:.2f}]"
+    lost = entry["lost_rate"]
+    return f"{entry['failed_rate']:.2f} [{entry['failed_lo']:.2f}, {entry['failed_hi']:.2f}]" + (f", {lost:.2f} lost" if lost > 0.0 else "")
+
+
+def reward_cell(entry: dict[str, Any]) -> str:
+    """The mean reward per step: its IQM [95 % interval] and mean, or ``n/a``.
+
+    :param entry: a row of :func:`agents.evaluation.summary.summarize`.
+    """
+    if math.isnan(entry["reward_iqm"]):
+        return "n/a"
+    return f"{entry['reward_iqm']:.4f} [{entry['reward_lo']:.4f}, {entry['reward_hi']:.4f}], mean {entry['reward_mean']:.4f}"
 
 
 def policy_label(entry: dict[str, Any]) -> str:
-    """The policy's name, marked when it reads the hidden state.
+    """The policy's name, marked when it reads the hidden state, and when it trained on another
+    version of the task than the row's (a v0 agent on a v1 task, until its v1 retraining).
 
     :param entry: a summary row.
     """
-    return f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]
+    label = f"{entry['policy']} (*privileged*)" if entry["privileged"] else entry["policy"]
+    trained = entry.get("trained_on") or ""
+    return label + (f" (*trained on {trained}*)" if trained and trained != version_of(entry["env"]) else "")
 
 
 def settings_text(env_kwargs: dict[str, Any] | None) -> str:
@@ -87,19 +104,21 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int, env_kwargs: di
     lines = [
         f"Test split: {scenarios} held-out randomised scenario{'s' if scenarios != 1 else ''} per seed (`backlash_envs.suites`, never "
         f"used for training or tuning), {settings_text(env_kwargs)}; steady state t >= 10 s. IQM: interquartile mean over seeds x "
-        "scenarios, [95 % stratified-bootstrap interval]; a diverged episode counts as +inf (a row whose IQM is inf diverged on more "
-        "than a quarter of its episodes). Diverged: share with its 95 % Wilson interval. Paper: the paper's scenario, mean over "
-        "seeds. *privileged*: reads the hidden state (a reference, not a controller). Knows: what the policy is told of the "
-        "plant beyond the observation (a nominal model is the keywords' plant, never an episode's draw).",
+        f"scenarios, [95 % stratified-bootstrap interval]; a failed episode (diverged, or lost tracking: steady-state max|e| above "
+        f"{LOST_TRACKING}) counts as +inf (a row whose IQM is inf failed on more than a quarter of its episodes). Failed: share with "
+        "its 95 % Wilson interval, and the share of it that lost tracking. Reward: the env's mean reward per step over the "
+        "episode (its return over the episode's full length), as earned. Paper: the paper's scenario, mean over seeds. "
+        "*privileged*: reads the hidden state (a reference, not a controller). Knows: what the policy is told of the plant beyond "
+        "the observation (a nominal model is the keywords' plant, never an episode's draw).",
         "",
-        "| env | policy | knows | seeds | episodes | diverged | rmse_ss IQM | max_abs_ss IQM | rmse_ss mean | tv_rate median (1/s) | peak v | rmse_ss (paper) | max_abs_ss (paper) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| env | policy | knows | seeds | episodes | failed | rmse_ss IQM | max_abs_ss IQM | rmse_ss mean | tv_rate median (1/s) | reward per step | peak v | rmse_ss (paper) | max_abs_ss (paper) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for entry in summary:
         lines.append(
-            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {diverged_cell(entry)} | "
+            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {failed_cell(entry)} | "
             f"{interval(entry, 'rmse_ss')} | {interval(entry, 'max_abs_ss')} | "
-            f"{number(entry['rmse_ss_mean'])} | {format_cell(entry['tv_rate_median'], '.0f')} | {format_cell(entry['peak_v'], '.0f')} | "
+            f"{number(entry['rmse_ss_mean'])} | {format_cell(entry['tv_rate_median'], '.0f')} | {reward_cell(entry)} | {format_cell(entry['peak_v'], '.0f')} | "
             f"{number(entry['paper_rmse_ss'])} | {number(entry['paper_max_abs_ss'])} |"
         )
     return "\n".join(lines) + "\n"
@@ -107,7 +126,7 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int, env_kwargs: di
 
 def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: dict[str, str]) -> str:
     """The robustness matrix as markdown: per task, policy x split tables of the rmse_ss IQM
-    [95 % interval], the diverged share [Wilson 95 %], and the median tv_rate.
+    [95 % interval], the failed share [Wilson 95 %], the median tv_rate and the mean reward per step's IQM.
 
     :param summary: rows of :func:`agents.evaluation.summary.summarize` over several splits.
     :param scenarios: scenarios per split and seed.
@@ -117,8 +136,9 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
     lines = [
         f"Robustness matrix: every policy on {scenarios} held-out scenarios per split and seed. `test` is the training "
         "distribution; every other split moves one axis beyond it (below); no agent trained and no preset or model was selected "
-        "on any of them. rmse_ss IQM over seeds x scenarios [95 % stratified-bootstrap interval], a diverged episode counting as "
-        "+inf; diverged: share [95 % Wilson interval]; tv_rate: median over episodes, 1/s.",
+        "on any of them. rmse_ss IQM over seeds x scenarios [95 % stratified-bootstrap interval], a failed episode (diverged or lost "
+        "tracking) counting as +inf; failed: share [95 % Wilson interval] and the share that lost tracking; tv_rate: median over "
+        "episodes, 1/s; reward: the mean reward per step's IQM [95 % interval], mean.",
         "",
     ]
     lines += [f"- `{split}`: {descriptions[split]}" for split in splits if split in descriptions]
@@ -126,8 +146,9 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
     rule = "|---|" + "---|" * len(splits)
     figures = (
         ("rmse_ss IQM", lambda entry: interval(entry, "rmse_ss")),
-        ("diverged", diverged_cell),
+        ("failed", failed_cell),
         ("median tv_rate (1/s)", lambda entry: format_cell(entry["tv_rate_median"], ".0f")),
+        ("reward per step", reward_cell),
     )
     for env_id in dict.fromkeys(entry["env"] for entry in summary):
         rows = [entry for entry in summary if entry["env"] == env_id]
@@ -141,7 +162,7 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
 
 
 #: The target of a policy that holds everywhere, against ``scheme1_aw`` on the same task and split:
-#: no divergence, at most this share of its rmse_ss IQM, at most this multiple of its median tv_rate.
+#: no failure (diverged or lost), at most this share of its rmse_ss IQM, at most this multiple of its median tv_rate.
 HOLDS_ERROR, HOLDS_ACTIVITY = 0.5, 1.5
 #: The policies whose cells the comparison counts against that target (``holds_everywhere.md``).
 HOLDS_POLICIES = ("simplex_sac", "ampc")
@@ -149,7 +170,7 @@ HOLDS_POLICIES = ("simplex_sac", "ampc")
 
 def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac", reference: str = "scheme1_aw") -> str:
     """The sentence that counts the split x task cells where ``policy`` meets the target of a policy
-    that holds everywhere (:data:`HOLDS_ERROR`, :data:`HOLDS_ACTIVITY`, no divergence) against
+    that holds everywhere (:data:`HOLDS_ERROR`, :data:`HOLDS_ACTIVITY`, no failure) against
     ``reference``, and names the misses; empty if the summary has no cell of ``policy``.
 
     :param summary: the comparison's rows (:func:`agents.evaluation.summary.summarize`, or ``results.csv`` read back).
@@ -162,7 +183,7 @@ def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac",
     for env, split in cells:
         mine, theirs = rows[(env, policy, split)], rows[(env, reference, split)]
         met = (
-            mine["diverged_rate"] == 0.0
+            mine["failed_rate"] == 0.0
             and mine["rmse_ss_iqm"] <= HOLDS_ERROR * theirs["rmse_ss_iqm"]
             and mine["tv_rate_median"] <= HOLDS_ACTIVITY * theirs["tv_rate_median"]
         )
@@ -195,14 +216,16 @@ MODEL_ERROR_SPLITS = ("plant_mismatch", "friction")
 
 
 def headline_cell(entry: dict[str, Any] | None) -> str:
-    """A headline's figure: the rmse_ss IQM [95 % CI], and the diverged share where any diverged.
+    """A headline's figure: the rmse_ss IQM [95 % CI], the failed share where any failed (and the
+    share that lost tracking), and the mean reward per step's IQM.
 
     :param entry: a summary row, or ``None`` where the policy was not scored.
     """
     if entry is None:
         return "not scored"
-    rate = entry["diverged_rate"]
-    return interval(entry, "rmse_ss") + (f", {rate:.2f} diverged" if rate > 0.0 else "")
+    rate, lost = entry["failed_rate"], entry["lost_rate"]
+    failures = f", {rate:.2f} failed" + (f" ({lost:.2f} lost)" if lost > 0.0 else "") if rate > 0.0 else ""
+    return interval(entry, "rmse_ss") + failures + f"; reward {format_cell(entry['reward_iqm'], '.3f')}"
 
 
 def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tuple[str, ...] = ("scheme1_aw", "oracle")) -> str:
@@ -241,4 +264,66 @@ def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tup
                     f"| {task.split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {figures} | "
                     f"{format_cell(entry['tv_rate_median'], '.0f')} |"
                 )
+    return "\n".join(lines) + "\n"
+
+
+#: The reward's ranking rule: of two policies on one task and split where one has at most
+#: :data:`RANKING_ERROR` of the other's rmse_ss IQM and at most :data:`RANKING_ACTIVITY` times its
+#: median tv_rate, the more accurate one earns the higher mean reward per step.
+RANKING_ERROR, RANKING_ACTIVITY = 0.5, 1.5
+
+
+def ranking_pairs(summary: list[dict[str, Any]], split: str = "test") -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """The pairs ``(better, worse)`` of :data:`RANKING_ERROR`'s rule on ``split``, per task: ``better``
+    has a finite rmse_ss IQM at most :data:`RANKING_ERROR` of ``worse``'s (failures counted) and a
+    median tv_rate at most :data:`RANKING_ACTIVITY` times ``worse``'s.
+
+    :param summary: the comparison's rows.
+    :param split: the split.
+    """
+    rows = [entry for entry in summary if entry["split"] == split and not math.isnan(entry["reward_mean"])]
+    return [
+        (better, worse)
+        for better in rows
+        for worse in rows
+        if better["env"] == worse["env"]
+        and math.isfinite(better["rmse_ss_iqm"])
+        and better["rmse_ss_iqm"] <= RANKING_ERROR * worse["rmse_ss_iqm"]
+        and better["tv_rate_median"] <= RANKING_ACTIVITY * worse["tv_rate_median"]
+    ]
+
+
+def ranking_table(summary: list[dict[str, Any]], split: str = "test") -> str:
+    """Whether the reward ranks as the table does on ``split``: per task, the pairs of
+    :func:`ranking_pairs`, how many the reward orders the other way, and each such pair with its
+    figures (empty if the summary has no pair).
+
+    :param summary: the comparison's rows.
+    :param split: the split.
+    """
+    pairs = ranking_pairs(summary, split)
+    if not pairs:
+        return ""
+    lines = [
+        f"The reward against the table on `{split}`: of two policies where one has at most {RANKING_ERROR:g}x the other's rmse_ss IQM "
+        f"(failures counted) and at most {RANKING_ACTIVITY:g}x its median tv_rate, the more accurate should earn the higher mean "
+        "reward per step.",
+        "",
+        "| task | pairs | the reward against the table | smallest margin (reward per step) |",
+        "|---|---|---|---|",
+    ]
+    against = []
+    for env_id in dict.fromkeys(better["env"] for better, _ in pairs):
+        mine = [(better, worse) for better, worse in pairs if better["env"] == env_id]
+        wrong = [(better, worse) for better, worse in mine if better["reward_mean"] <= worse["reward_mean"]]
+        against += wrong
+        better, worse = min(mine, key=lambda pair: pair[0]["reward_mean"] - pair[1]["reward_mean"])
+        margin = better["reward_mean"] - worse["reward_mean"]
+        lines.append(f"| {env_id.split('/')[-1]} | {len(mine)} | {len(wrong)} | {margin:+.4f} ({better['policy']} over {worse['policy']}) |")
+    for better, worse in against:
+        lines.append(
+            f"\n- {better['env'].split('/')[-1]}: {better['policy']} (rmse_ss {number(better['rmse_ss_iqm'])}, tv_rate "
+            f"{better['tv_rate_median']:.0f}, reward {better['reward_mean']:.4f}) earns no more than {worse['policy']} (rmse_ss "
+            f"{number(worse['rmse_ss_iqm'])}, tv_rate {worse['tv_rate_median']:.0f}, reward {worse['reward_mean']:.4f})"
+        )
     return "\n".join(lines) + "\n"

@@ -8,21 +8,29 @@
 # MotorArm on the validation list (seed 0); no out-of-distribution split was run to choose them. MotorArm
 # gets more rounds: its validation IQM still fell by a quarter a round at round 7 (2.2e-4).
 # After training, the inverse's deadband is chosen on the validation list (agents.rl.imitation.choose_deadband).
-backlash_envs/Example1-v0:
+backlash_envs/Example1-v0: &Example1-v0
   rounds: 7
   episodes: 32
   beta: 0.5
   hidden: [128, 128]
   epochs: 10
-backlash_envs/RobotArm-v0:
+backlash_envs/RobotArm-v0: &RobotArm-v0
   rounds: 7
   episodes: 32
   beta: 0.5
   hidden: [128, 128]
   epochs: 10
-backlash_envs/MotorArm-v0:
+backlash_envs/MotorArm-v0: &MotorArm-v0
   rounds: 15
   episodes: 32
   beta: 0.5
   hidden: [128, 128]
   epochs: 10
+
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+backlash_envs/Example1-v1:
+  <<: *Example1-v0
+backlash_envs/RobotArm-v1:
+  <<: *RobotArm-v0
+backlash_envs/MotorArm-v1:
+  <<: *MotorArm-v0

@@ -33,11 +33,11 @@ backlash_envs/Example1Randomized-v0: &ppo-defaults
   sde_sample_freq: 4
   policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-backlash_envs/RobotArmRandomized-v0:
+backlash_envs/RobotArmRandomized-v0: &RobotArmRandomized-v0
   <<: *ppo-defaults
 
 # The arm with its motor's armature (order 3): the same design, not retuned.
-backlash_envs/MotorArmRandomized-v0:
+backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   <<: *ppo-defaults
   # 0.1.0's 8 envs of 1024-step rollouts, kept: with 32 of 256 its test IQM was 0.035 [0.033, 0.037] against
   # 0.0059 [0.0055, 0.0063] (issue 32). The shipped agents are these settings' runs on the compiled path (above).
@@ -45,11 +45,25 @@ backlash_envs/MotorArmRandomized-v0:
   n_steps: 1024
 
 # The paper's scenario alone (not what the shipped agents train on).
-backlash_envs/Example1-v0:
+backlash_envs/Example1-v0: &Example1-v0
   <<: *ppo-defaults
 
-backlash_envs/RobotArm-v0:
+backlash_envs/RobotArm-v0: &RobotArm-v0
   <<: *ppo-defaults
 
-backlash_envs/MotorArm-v0:
+backlash_envs/MotorArm-v0: &MotorArm-v0
   <<: *ppo-defaults
+
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+backlash_envs/Example1Randomized-v1:
+  <<: *ppo-defaults
+backlash_envs/RobotArmRandomized-v1:
+  <<: *RobotArmRandomized-v0
+backlash_envs/MotorArmRandomized-v1:
+  <<: *MotorArmRandomized-v0
+backlash_envs/Example1-v1:
+  <<: *Example1-v0
+backlash_envs/RobotArm-v1:
+  <<: *RobotArm-v0
+backlash_envs/MotorArm-v1:
+  <<: *MotorArm-v0

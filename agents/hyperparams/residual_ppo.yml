@@ -21,9 +21,17 @@ backlash_envs/Example1Randomized-v0: &residual-ppo-defaults
   sde_sample_freq: 4
   policy_kwargs: "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 
-backlash_envs/RobotArmRandomized-v0:
+backlash_envs/RobotArmRandomized-v0: &RobotArmRandomized-v0
   <<: *residual-ppo-defaults
 
 # The arm with its motor's armature (order 3): the same design, not tuned (no agent of this kind is shipped for it).
-backlash_envs/MotorArmRandomized-v0:
+backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   <<: *residual-ppo-defaults
+
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+backlash_envs/Example1Randomized-v1:
+  <<: *residual-ppo-defaults
+backlash_envs/RobotArmRandomized-v1:
+  <<: *RobotArmRandomized-v0
+backlash_envs/MotorArmRandomized-v1:
+  <<: *MotorArmRandomized-v0

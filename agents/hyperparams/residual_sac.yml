@@ -37,7 +37,7 @@ backlash_envs/Example1Randomized-v0: &residual-sac-defaults
   ent_coef: 'auto_0.05'
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-backlash_envs/RobotArmRandomized-v0:
+backlash_envs/RobotArmRandomized-v0: &RobotArmRandomized-v0
   <<: *residual-sac-defaults
   residual_scale: 20.0
 
@@ -45,7 +45,15 @@ backlash_envs/RobotArmRandomized-v0:
 # first runs to 3e5 (validated every 3e4 steps) had their best validation point at 9e4 and 3e4 steps
 # (rmse_ss IQM 0.0172 and 0.0181, scheme1_aw's 0.0183) and no better one later. The five shipped seeds
 # ran at 9e4, 631 to 1,179 s each on a core shared with other jobs.
-backlash_envs/MotorArmRandomized-v0:
+backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   <<: *residual-sac-defaults
   residual_scale: 20.0
   n_timesteps: !!float 9e4
+
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+backlash_envs/Example1Randomized-v1:
+  <<: *residual-sac-defaults
+backlash_envs/RobotArmRandomized-v1:
+  <<: *RobotArmRandomized-v0
+backlash_envs/MotorArmRandomized-v1:
+  <<: *MotorArmRandomized-v0

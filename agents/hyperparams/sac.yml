@@ -36,19 +36,33 @@ backlash_envs/Example1Randomized-v0: &sac-defaults
   gradient_steps: 8
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-backlash_envs/RobotArmRandomized-v0:
+backlash_envs/RobotArmRandomized-v0: &RobotArmRandomized-v0
   <<: *sac-defaults
 
 # The arm with its motor's armature (order 3): the same design, not retuned.
-backlash_envs/MotorArmRandomized-v0:
+backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   <<: *sac-defaults
 
 # The paper's scenario alone (not what the shipped agents train on).
-backlash_envs/Example1-v0:
+backlash_envs/Example1-v0: &Example1-v0
   <<: *sac-defaults
 
-backlash_envs/RobotArm-v0:
+backlash_envs/RobotArm-v0: &RobotArm-v0
   <<: *sac-defaults
 
-backlash_envs/MotorArm-v0:
+backlash_envs/MotorArm-v0: &MotorArm-v0
   <<: *sac-defaults
+
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+backlash_envs/Example1Randomized-v1:
+  <<: *sac-defaults
+backlash_envs/RobotArmRandomized-v1:
+  <<: *RobotArmRandomized-v0
+backlash_envs/MotorArmRandomized-v1:
+  <<: *MotorArmRandomized-v0
+backlash_envs/Example1-v1:
+  <<: *Example1-v0
+backlash_envs/RobotArm-v1:
+  <<: *RobotArm-v0
+backlash_envs/MotorArm-v1:
+  <<: *MotorArm-v0

@@ -25,19 +25,33 @@ backlash_envs/Example1Randomized-v0: &td3-defaults
   noise_std: 0.1
   policy_kwargs: "dict(net_arch=[64, 64])"
 
-backlash_envs/RobotArmRandomized-v0:
+backlash_envs/RobotArmRandomized-v0: &RobotArmRandomized-v0
   <<: *td3-defaults
 
 # The arm with its motor's armature (order 3): the same design, not tuned (no agent of this kind is shipped for it).
-backlash_envs/MotorArmRandomized-v0:
+backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   <<: *td3-defaults
 
 # The paper's scenario alone (not what the shipped agents train on).
-backlash_envs/Example1-v0:
+backlash_envs/Example1-v0: &Example1-v0
   <<: *td3-defaults
 
-backlash_envs/RobotArm-v0:
+backlash_envs/RobotArm-v0: &RobotArm-v0
   <<: *td3-defaults
 
-backlash_envs/MotorArm-v0:
+backlash_envs/MotorArm-v0: &MotorArm-v0
   <<: *td3-defaults
+
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+backlash_envs/Example1Randomized-v1:
+  <<: *td3-defaults
+backlash_envs/RobotArmRandomized-v1:
+  <<: *RobotArmRandomized-v0
+backlash_envs/MotorArmRandomized-v1:
+  <<: *MotorArmRandomized-v0
+backlash_envs/Example1-v1:
+  <<: *Example1-v0
+backlash_envs/RobotArm-v1:
+  <<: *RobotArm-v0
+backlash_envs/MotorArm-v1:
+  <<: *MotorArm-v0

@@ -26,7 +26,6 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from backlash_envs.metrics import METRIC_NAMES
 from backlash_envs.rollout import run_batch, run_episode
 
 PROBE_FILE = "probe.json"
@@ -38,8 +37,9 @@ PROBE_RTOL = 1e-4
 ROUNDING = 1e-6
 #: Perturbed episodes behind the band.
 BAND_RUNS = 16
-#: The metrics the band covers (``diverged`` is compared exactly).
-BAND_METRICS = tuple(name for name in METRIC_NAMES if name != "diverged")
+#: The metrics the band covers: the error's and the input's (the flags are compared exactly; the
+#: reward is the version's, and the paper's scenario is every version's).
+BAND_METRICS = ("rmse", "rmse_ss", "max_abs_ss", "iae", "itae", "tv_rate", "peak_v")
 
 
 class RoundingNoise:

@@ -35,6 +35,7 @@ from agents.rl.model_files import METADATA_FILE, NETWORK_FILE, current_commit, j
 from backlash_envs.actuator import backlash_update
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.integrators import rk4_hold
+from backlash_envs.registration import randomized_id
 from baselines.nmpc import NMPC
 from baselines.policy import ONE_ROW, EnvFacts
 
@@ -593,7 +594,7 @@ def gather(
 
     from backlash_envs.rollout import run_batch
 
-    envs = gym.make_vec(env_id.replace("-v0", "Randomized-v0"), num_envs=len(seeds), vectorization_mode="vector_entry_point")
+    envs = gym.make_vec(randomized_id(env_id), num_envs=len(seeds), vectorization_mode="vector_entry_point")
     teacher = make_teacher(envs, learner, beta, rng, inputs, output)
     trajectory, _ = run_batch(envs, teacher, seeds)
     steps = trajectory["length"]
@@ -754,7 +755,7 @@ def train(
     metadata = {
         "algo": NAME,
         "task": task,
-        "env_id": task.replace("-v0", "Randomized-v0"),  # what it trained on, whichever id it was given
+        "env_id": randomized_id(task),  # what it trained on, whichever id it was given
         "seed": seed,
         "teacher": "nmpc",
         "command": command,

@@ -16,7 +16,7 @@ NAMESPACE = "backlash_envs"
 
 
 def full_env_id(value: str) -> str:
-    """An env id as typed: the package's own ids may leave out their namespace (``Example1-v0``).
+    """An env id as typed: the package's own ids may leave out their namespace (``Example1-v1``).
 
     :param value: the id.
     """

@@ -1,7 +1,9 @@
 """The agents shipped with the package: per algorithm and task, one model folder per training seed.
 
 Layout: ``agents/pretrained/<algo>-<task>/seed<k>/`` (``<task>`` is the base id's name, e.g.
-``Example1-v0``), each written by ``backlash train`` on the task's ``Randomized`` training id.
+``Example1-v1``), each written by ``backlash train`` on the task's ``Randomized`` training id. Where
+a version of a task has no agent of an algorithm yet, the newest earlier version's stands for it
+(:func:`trained_version` says which: the tables mark such rows).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from agents.rl.config import AGENT_NAMES, HYPERPARAMS_DIR, SUPERVISED_AGENTS, ch
 from agents.rl.loading import load_agent
 from agents.rl.model_files import holds_model, trained_seeds
 from agents.rl.names import full_env_id
-from backlash_envs.registration import ENV_IDS, base_env_id
+from backlash_envs.registration import ENV_IDS, VERSION_KWARGS, base_env_id, version_of, versioned
 
 PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 
@@ -24,14 +26,34 @@ def _task(env_id: str) -> str:
     return base_env_id(full_env_id(env_id))
 
 
+def trained_version(algo: str, env_id: str) -> str:
+    """The version of ``env_id``'s task whose agents ``algo`` ships for it: ``env_id``'s own if it has
+    any, else the newest earlier version that has (``env_id``'s own if none has).
+
+    :param algo: one of :data:`agents.rl.config.AGENT_NAMES`.
+    :param env_id: a base or randomised env id.
+    """
+    task, versions = _task(env_id), list(VERSION_KWARGS)
+    own = version_of(task)
+    for version in reversed(versions[: versions.index(own) + 1]):
+        if trained_seeds(_folder(algo, versioned(task, version))):
+            return version
+    return own
+
+
 def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
-    """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives.
+    """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives (of the
+    version :func:`trained_version` names).
 
     :param algo: one of :data:`agents.rl.config.AGENT_NAMES` (an algorithm or a residual agent).
     :param env_id: a base or randomised env id.
     :param seed: the training seed.
     """
-    return PRETRAINED_DIR / f"{check_agent_name(algo)}-{_task(env_id).split('/')[-1]}" / f"seed{int(seed)}"
+    return _folder(algo, versioned(_task(env_id), trained_version(algo, env_id))) / f"seed{int(seed)}"
+
+
+def _folder(algo: str, task: str) -> Path:
+    return PRETRAINED_DIR / f"{check_agent_name(algo)}-{task.split('/')[-1]}"
 
 
 def shipped_seeds(algo: str, env_id: str) -> list[int]:

@@ -1,7 +1,7 @@
 """How the ``nmpc`` presets were chosen: a grid of horizons and weights scored on the validation
 list of a task (never the test list or a split's ranges), ranked by divergence, then rmse_ss IQM.
 
-Run: ``python -m baselines.experiments.nmpc_tuning --env backlash_envs/Example1-v0`` (a few
+Run: ``python -m baselines.experiments.nmpc_tuning --env backlash_envs/Example1-v1`` (a few
 minutes a task); ``--grid key=v1,v2 ...`` replaces the default grid; ``--preset --dt 0.005`` scores
 the task's preset alone at another period (scaled to it, :func:`~baselines.presets.mpc_at_period`).
 """
@@ -53,7 +53,7 @@ def validation_score(env_id: str, count: int | None = None, dt: float | None = N
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--env", required=True, help="a base id, e.g. backlash_envs/Example1-v0")
+    parser.add_argument("--env", required=True, help="a base id, e.g. backlash_envs/Example1-v1")
     parser.add_argument("--count", type=int, help="validation scenarios (default: all 50)")
     parser.add_argument("--dt", type=float, help="the control period (default: the id's, 0.01); the presets follow it")
     parser.add_argument("--grid", nargs="*", default=[], metavar="KEY=V1,V2", help="replace the grid's values of KEY")

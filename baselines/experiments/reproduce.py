@@ -24,7 +24,7 @@ from baselines.experiments.simulation import add_run_arguments, simulate
 from baselines.factory import make_policy
 from baselines.scheme2 import SchemeII
 
-EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
+EX1, ARM = "backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"
 
 
 @dataclass(frozen=True)

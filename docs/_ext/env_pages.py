@@ -100,7 +100,7 @@ def _facts(env_id: str) -> str:
 
 
 def write_env_pages(out: Path) -> list[Path]:
-    """Write ``out/<Name>-v0.md`` for every registered id and their figures in ``out/figures``.
+    """Write ``out/<Name>-v1.md`` for every registered id and their figures in ``out/figures``.
 
     :param out: the folder (the docs' ``envs/generated``).
     :return: the pages written.

@@ -1,6 +1,6 @@
 """A Sphinx extension: write the generated pages before the sources are read.
 
-- ``envs/generated/<Name>-v0.md``: one page per env id (:mod:`env_pages`);
+- ``envs/generated/<Name>-v1.md``: one page per env id (:mod:`env_pages`);
 - ``cli/generated/<command>.txt``: ``backlash <command> --help`` as the parser prints it;
 - ``policies/generated/presets_<name>.md``: each preset's constants per env id, as a table;
 - the env class's Markdown docstring is replaced, in the API reference, by a link to those pages
