@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import backlash_envs
-from backlash_envs.registration import ALL_ENV_IDS, PAPER_ENV_IDS
+from backlash_envs.registration import ALL_ENV_IDS, PAPER_ENV_IDS, VERSION, versioned
 
 ROOT = Path(__file__).resolve().parent.parent
 DOCS = ROOT / "docs"
@@ -53,10 +53,12 @@ def test_the_changelog_names_every_env_with_its_current_version(load_repo_module
     changelog = (ROOT / "CHANGELOG.md").read_text()
     history = load_repo_module("docs/_ext/env_pages.py").docstring_sections(backlash_envs.BacklashTrackingEnv)["Version History"]
     versions = re.findall(r"^\* (v\d+):", history, re.M)
-    assert versions and versions[-1] == ALL_ENV_IDS[0].rsplit("-", 1)[1]
-    released = changelog[changelog.index("## [0.1.0]") :]
+    # Newest first, as Gymnasium's envs list them; every registered id is of one of them.
+    assert versions and versions[0] == ALL_ENV_IDS[0].rsplit("-", 1)[1] == VERSION and sorted(versions, reverse=True) == versions
     for env_id in ALL_ENV_IDS:
-        assert env_id.endswith(f"-{versions[-1]}")
-        assert re.search(rf"`{re.escape(env_id)}`\s+\({versions[-1]}\)", changelog), f"CHANGELOG.md lacks `{env_id}` ({versions[-1]})"
+        version = env_id.rsplit("-", 1)[1]
+        assert version in versions
+        assert re.search(rf"`{re.escape(env_id)}`\s+\({version}\)", changelog), f"CHANGELOG.md lacks `{env_id}` ({version})"
+    released = changelog[changelog.index("## [0.1.0]") :]
     for env_id in PAPER_ENV_IDS:
-        assert f"`{env_id}` ({versions[-1]})" in released  # the paper's envs shipped in 0.1.0
+        assert f"`{versioned(env_id, 'v0')}` (v0)" in released  # the paper's envs shipped in 0.1.0

@@ -26,7 +26,7 @@ def test_an_unknown_env_keyword_names_itself_and_the_nearest_one():
         assert one_line(caught) == (
             "unknown keyword 'dtt'; did you mean 'dt'? (the env takes plant, backlash, reference, dt, substeps, duration, v_max, "
             "x_limit, x0, observation_noise, observe_u, history, input_delay, disturbance, quantization, backlash_drift, friction, "
-            "reward, randomize, render_mode; plant 'example1' takes c_1, c_2, c_3, c_4, c_5, input_gain)"
+            "reward, randomize, plant_uncertainty, render_mode; plant 'example1' takes c_1, c_2, c_3, c_4, c_5, input_gain)"
         )
 
 
