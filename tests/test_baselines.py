@@ -9,8 +9,8 @@ from backlash_envs import BacklashTrackingEnv, CustomPlant
 from baselines import POLICY_NAMES, PRIVILEGED, make_policy
 from baselines.scheme2 import NussbaumOverflowError
 
-EX1 = "backlash_envs/Example1-v1"
-ARM = "backlash_envs/RobotArm-v1"
+EX1 = "backlash_envs/Example1-v0"
+ARM = "backlash_envs/RobotArm-v0"
 OBS = np.array([0.5, 0.4, 0.1, 0.9, -0.1, 0.4, 0.0], dtype=np.float32)
 
 
@@ -110,7 +110,7 @@ def obs_of(env, **entries):
 
 def test_pid_adds_the_current_term_on_order_three_and_has_no_rate_term_on_order_one():
     # v = -(kp e + ki I + kd (x2 - yr')) - kdd (x3 - yr''), the docstring's law, with I = 0 at the first step.
-    motor = gym.make("backlash_envs/MotorArm-v1")
+    motor = gym.make("backlash_envs/MotorArm-v0")
     pid = make_policy("pid", motor)
     c = pid.constants
     obs = obs_of(motor, e=0.001, x2=0.3, yr_d1=0.1, x3=0.5, yr_d2=-0.2)

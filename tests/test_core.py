@@ -134,13 +134,13 @@ def test_import_backlash_envs_does_not_import_jax():
     import subprocess
     import sys
 
-    code = "import sys, backlash_envs, gymnasium as gym; gym.make('backlash_envs/Example1-v1').reset(seed=0); print('jax' in sys.modules)"
+    code = "import sys, backlash_envs, gymnasium as gym; gym.make('backlash_envs/Example1-v0').reset(seed=0); print('jax' in sys.modules)"
     assert subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip() == "False"
 
 
 def test_the_spaces_are_float32_boxes_of_the_params_on_both_numpy_front_ends():
-    single = gym.make("backlash_envs/MotorArm-v1", history=1).unwrapped
-    batch = gym.make_vec("backlash_envs/MotorArm-v1", num_envs=2, vectorization_mode="vector_entry_point", history=1)
+    single = gym.make("backlash_envs/MotorArm-v0", history=1).unwrapped
+    batch = gym.make_vec("backlash_envs/MotorArm-v0", num_envs=2, vectorization_mode="vector_entry_point", history=1)
     for observation_space, action_space in (
         (single.observation_space, single.action_space),
         (batch.single_observation_space, batch.single_action_space),
@@ -152,7 +152,7 @@ def test_the_spaces_are_float32_boxes_of_the_params_on_both_numpy_front_ends():
 
 
 def test_before_the_first_reset_an_env_is_at_its_nominal_start():
-    env = gym.make("backlash_envs/RobotArm-v1", render_mode="rgb_array").unwrapped
+    env = gym.make("backlash_envs/RobotArm-v0", render_mode="rgb_array").unwrapped
     truth = env.privileged_state()
     assert truth["x"] == [0.3, 0.1] and truth["u"] == 0.0 and truth["t"] == 0.0 and truth["reference"] is env.reference
     assert type(truth["u"]) is float and env.episode_steps == 0 and env.render().ndim == 3  # an empty frame, no error
@@ -179,7 +179,7 @@ def test_an_episode_that_diverges_at_its_last_step_is_terminated_not_truncated()
 def test_the_measured_state_is_the_truth_plus_the_generators_normals_times_the_noise_level():
     from gymnasium.utils import seeding
 
-    env = gym.make("backlash_envs/Example1-v1", observation_noise=0.1).unwrapped
+    env = gym.make("backlash_envs/Example1-v0", observation_noise=0.1).unwrapped
     obs, info = env.reset(seed=5)
     rng = seeding.np_random(5)[0]  # no randomisation: the noise is the reset's first draw
     draws = [rng.standard_normal() for _ in range(2)]

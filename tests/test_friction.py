@@ -51,7 +51,7 @@ def test_an_input_below_the_static_level_sticks_and_one_above_it_slips(u):
     assert info["x"][1] == pytest.approx(3.0 * u / abs(u), rel=0.02)
 
 
-@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1", "backlash_envs/MotorArm-v1"])
+@pytest.mark.parametrize("env_id", ["backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0", "backlash_envs/MotorArm-v0"])
 def test_rk4_at_the_envs_step_follows_a_fine_step_reference_through_stick_and_slip(env_id):
     # A slow sine command: the load stops and starts again at every reversal of the velocity. The
     # reference's RK4 step is 50 times shorter: its own error is 50**4 = 6e6 times the env's.
@@ -68,7 +68,7 @@ def test_rk4_at_the_envs_step_follows_a_fine_step_reference_through_stick_and_sl
 
 def test_the_friction_opposes_the_link_on_the_motor_driven_arm():
     plant, params = MotorArm(J=2.0), dict(STRIBECK)
-    env = gym.make("backlash_envs/MotorArm-v1", J=2.0, friction=params).unwrapped
+    env = gym.make("backlash_envs/MotorArm-v0", J=2.0, friction=params).unwrapped
     env.reset(seed=0)
     x, u = [0.3, 0.5, 1.0], 2.0
     with_friction = env.episode_plant.derivatives(x, u, SCALAR)
@@ -78,7 +78,7 @@ def test_the_friction_opposes_the_link_on_the_motor_driven_arm():
 
 
 def test_relative_levels_read_the_plants_typical_input_and_ranges_are_drawn_per_episode():
-    env = gym.make("backlash_envs/MotorArm-v1", friction={"coulomb": ("typical", 0.05, 0.15), "viscous": ("typical", 0.02, 0.02)}).unwrapped
+    env = gym.make("backlash_envs/MotorArm-v0", friction={"coulomb": ("typical", 0.05, 0.15), "viscous": ("typical", 0.02, 0.02)}).unwrapped
     levels = []
     for seed in range(20):
         env.reset(seed=seed)
@@ -105,21 +105,21 @@ def test_relative_levels_read_the_plants_typical_input_and_ranges_are_drawn_per_
 )
 def test_bad_friction_is_refused_by_name(friction, message):
     with pytest.raises(ValueError, match=message):
-        gym.make("backlash_envs/RobotArm-v1", friction=friction)
+        gym.make("backlash_envs/RobotArm-v0", friction=friction)
 
 
 def test_the_stiffness_check_reads_the_lightest_drawn_inertia_and_the_substeps():
     stiff = {"coulomb": 2.0, "width": 0.01}
-    gym.make("backlash_envs/RobotArm-v1", friction=stiff)  # h k F_s / w_0 = 2.0
+    gym.make("backlash_envs/RobotArm-v0", friction=stiff)  # h k F_s / w_0 = 2.0
     with pytest.raises(ValueError, match=r"^friction\['width'\] must be >= 0.0107 "):
-        gym.make("backlash_envs/RobotArm-v1", friction=stiff, randomize={"J": (0.75, 1.0)})
-    gym.make("backlash_envs/RobotArm-v1", friction=stiff, randomize={"J": (0.75, 1.0)}, substeps=2)
+        gym.make("backlash_envs/RobotArm-v0", friction=stiff, randomize={"J": (0.75, 1.0)})
+    gym.make("backlash_envs/RobotArm-v0", friction=stiff, randomize={"J": (0.75, 1.0)}, substeps=2)
 
 
 def test_the_stiffness_check_reads_the_static_level_where_it_is_above_the_coulomb_one():
     # h k F_s / w_0 with F_s the largest static level drawn: 2.0 passes, 2.0 * 1.3 does not.
-    gym.make("backlash_envs/RobotArm-v1", friction={"coulomb": 1.0, "static": (1.5, 2.0), "width": 0.01})
+    gym.make("backlash_envs/RobotArm-v0", friction={"coulomb": 1.0, "static": (1.5, 2.0), "width": 0.01})
     with pytest.raises(ValueError, match=r"^friction\['width'\] must be >= 0.0104 "):
-        gym.make("backlash_envs/RobotArm-v1", friction={"coulomb": 1.0, "static": (1.5, 2.6), "width": 0.01})
+        gym.make("backlash_envs/RobotArm-v0", friction={"coulomb": 1.0, "static": (1.5, 2.6), "width": 0.01})
     with pytest.raises(ValueError, match=r"^friction\['width'\] must be >= 0.0104 "):
-        gym.make("backlash_envs/RobotArm-v1", friction={"coulomb": (1.0, 2.6), "width": 0.01})  # static: the Coulomb level
+        gym.make("backlash_envs/RobotArm-v0", friction={"coulomb": (1.0, 2.6), "width": 0.01})  # static: the Coulomb level

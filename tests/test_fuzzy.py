@@ -92,7 +92,7 @@ def test_each_steps_phi_squared_is_the_brute_force_sum_over_its_rules():
     from backlash_envs.array_ops import SCALAR
     from baselines import make_policy
 
-    policy = make_policy("scheme1", gym.make("backlash_envs/MotorArm-v1"), memberships=3)
+    policy = make_policy("scheme1", gym.make("backlash_envs/MotorArm-v0"), memberships=3)
     obs = {"x1": 0.3, "x2": -0.7, "x3": 1.1, "yr": 0.2, "yr_d1": 0.9, "e": 0.1}
     state = {"W": [-0.4, -1.3, -2.2], "eps": [-0.2, -0.9, -1.7]}
     _, terms, _ = policy.backstep(obs, state, SCALAR)

@@ -8,7 +8,7 @@ import backlash_envs  # noqa: F401
 from backlash_envs.history import ObservationHistory
 from backlash_envs.tracking_env import unwrap_tracking_env
 
-ARM = "backlash_envs/RobotArm-v1"
+ARM = "backlash_envs/RobotArm-v0"
 
 
 @pytest.mark.parametrize(("observe_u", "lags"), [(False, 3), (True, 3), (False, 1)])

@@ -9,7 +9,7 @@ import backlash_envs  # noqa: F401  (registers the ids)
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.plants import MotorArm, make_plant
 
-MOTOR = "backlash_envs/MotorArm-v1"
+MOTOR = "backlash_envs/MotorArm-v0"
 
 
 def physical_rates(q, q_rate, current, voltage, p):
@@ -63,7 +63,7 @@ def test_the_ids_are_order_three_behind_the_arms_backlash():
     assert env.plant.n == 3 and env.x_limit == 50.0
     assert env.nominal_backlash.as_dict() == {"m_l": 1.0, "m_r": 1.1, "b_l": -3.0, "b_r": 4.0}
     assert env.obs_names[:3] == ["x1", "x2", "x3"] and "yr_d3" in env.obs_names
-    randomized = gym.make("backlash_envs/MotorArmRandomized-v1").unwrapped
+    randomized = gym.make("backlash_envs/MotorArmRandomized-v0").unwrapped
     drawn = {tuple(np.round(randomized.reset(seed=seed)[0][:3], 6)) for seed in range(5)}
     assert len(drawn) == 5
 

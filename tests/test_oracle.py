@@ -10,9 +10,9 @@ from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import make_suite
 from baselines import make_policy
 
-EX1 = "backlash_envs/Example1-v1"
-ARM = "backlash_envs/RobotArm-v1"
-MOTOR = "backlash_envs/MotorArm-v1"
+EX1 = "backlash_envs/Example1-v0"
+ARM = "backlash_envs/RobotArm-v0"
+MOTOR = "backlash_envs/MotorArm-v0"
 
 
 @pytest.mark.parametrize("env_id", [EX1, ARM, MOTOR])

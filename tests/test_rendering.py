@@ -53,7 +53,7 @@ def test_the_loop_lies_between_the_two_lines_drawn_past_the_largest_input():
 def test_a_frame_is_the_figure_rasterised_and_follows_the_episode():
     frame = render_episode(HISTORY, BACKLASH, v_max=50.0)
     assert frame.dtype == np.uint8 and frame.shape == (480, 640, 3)
-    env = gym.make("backlash_envs/Example1-v1", render_mode="rgb_array", duration=1.0)
+    env = gym.make("backlash_envs/Example1-v0", render_mode="rgb_array", duration=1.0)
     env.reset(seed=0)
     first = env.render()
     for _ in range(20):

@@ -15,8 +15,8 @@ from baselines import make_policy
 from baselines.factory import preset_constants
 from baselines.saturation import step_compensator
 
-EX1 = "backlash_envs/Example1-v1"
-ARM = "backlash_envs/RobotArm-v1"
+EX1 = "backlash_envs/Example1-v0"
+ARM = "backlash_envs/RobotArm-v0"
 
 
 def test_compensator_settles_where_its_inputs_put_it_and_stays_at_zero_without_them():
@@ -106,7 +106,7 @@ def test_robust_schemes_meet_their_targets_on_the_test_list(env_id, name, diverg
 def test_the_command_filter_is_a_dirty_derivative_starting_at_rest():
     # tau a' = alpha - a by backward Euler gives rate = (alpha - a) / (tau + dt): its response to a unit
     # step of alpha is (tau / (tau + dt))^k / (tau + dt), and to a ramp, the ramp's slope once settled.
-    env = gym.make("backlash_envs/MotorArm-v1")
+    env = gym.make("backlash_envs/MotorArm-v0")
     policy = make_policy("scheme1_aw", env)
     tau, dt = 0.05, env.unwrapped.dt
     state = {"alpha_filter": [0.0, 0.0], "alpha_fresh": [1.0]}

@@ -14,7 +14,7 @@ from backlash_envs.array_ops import SCALAR
 from baselines import make_policy
 from baselines.scheme2 import NussbaumOverflowError
 
-EX1 = "backlash_envs/Example1-v1"
+EX1 = "backlash_envs/Example1-v0"
 
 
 @pytest.fixture
@@ -117,7 +117,7 @@ def test_the_compensating_filters_start_at_rest_and_carry_what_the_limits_withho
 @pytest.mark.parametrize("name", ["scheme2", "scheme2_aw"])
 def test_scheme2s_argument_follows_the_last_steps_error_on_the_third_order_plant(name):
     # eta' = gamma z_n Q with n = 3 (the saturation-aware scheme: zbar_3 = z_3 - xi_3, and xi starts at 0).
-    env = gym.make("backlash_envs/MotorArm-v1").unwrapped
+    env = gym.make("backlash_envs/MotorArm-v0").unwrapped
     policy = make_policy(name, env)
     obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
     state = policy.initial_state()
@@ -132,7 +132,7 @@ def test_scheme2s_argument_follows_the_last_steps_error_on_the_third_order_plant
 @pytest.mark.parametrize("name", ["scheme1_aw", "scheme2_aw"])
 def test_the_third_plants_saturation_aware_presets_run_their_command_filter(name):
     # Their presets set tau_alpha = 0.02: the first sample starts the filter at the limited alpha_i.
-    env = gym.make("backlash_envs/MotorArm-v1").unwrapped
+    env = gym.make("backlash_envs/MotorArm-v0").unwrapped
     policy = make_policy(name, env)
     assert policy.constants.tau_alpha == 0.02
     obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
@@ -158,7 +158,7 @@ def test_without_the_command_filter_no_filter_state_is_kept(env):
 
 def test_scheme1_aws_estimate_follows_the_last_steps_compensated_error_on_the_third_order_plant():
     # (25) on zbar_n = z_n - xi_n with n = 3 (xi starts at 0), at the first sample (X_r = X_l = 1/2).
-    env = gym.make("backlash_envs/MotorArm-v1").unwrapped
+    env = gym.make("backlash_envs/MotorArm-v0").unwrapped
     policy = make_policy("scheme1_aw", env)
     obs = {"x1": 0.2, "x2": -0.4, "x3": 0.3, "yr": 0.0, "yr_d1": 0.5, "yr_d2": 0.0, "yr_d3": -0.5, "e": 0.2, "v_prev": 0.0}
     state = policy.initial_state()

@@ -92,7 +92,7 @@ def test_same_seed_same_episode_and_pickle(env_id):
 
 
 def test_defaults_reproduce_the_paper_scenario():
-    env = gym.make("backlash_envs/Example1-v1")
+    env = gym.make("backlash_envs/Example1-v0")
     obs, info = env.reset(seed=0)
     base = env.unwrapped
     assert base.obs_names == ["x1", "x2", "yr", "yr_d1", "yr_d2", "e", "v_prev"]
@@ -101,7 +101,7 @@ def test_defaults_reproduce_the_paper_scenario():
     assert base.backlash == AsymmetricBacklash(1.0, 1.05, -3.0, 4.0)
     assert base.v_max <= base.backlash.v_bound
     np.testing.assert_allclose(obs[2:5], [0.0, 1.0, 0.0])
-    arm = gym.make("backlash_envs/RobotArm-v1").unwrapped
+    arm = gym.make("backlash_envs/RobotArm-v0").unwrapped
     arm.reset(seed=0)
     assert isinstance(arm.plant, RobotArm) and arm.backlash.m_r == 1.1
     assert arm.v_max <= arm.backlash.v_bound
@@ -109,7 +109,7 @@ def test_defaults_reproduce_the_paper_scenario():
 
 
 def test_info_keys_and_truncation():
-    env = gym.make("backlash_envs/RobotArm-v1", dt=0.05, duration=1.0)
+    env = gym.make("backlash_envs/RobotArm-v0", dt=0.05, duration=1.0)
     _, info = env.reset(seed=0)
     assert set(info) >= {"t", "x", "u", "v", "yr", "e", "diverged"}
     # A bounded loop: an env that never truncated would fail here, not hang.
@@ -124,7 +124,7 @@ def test_info_keys_and_truncation():
 
 
 def test_action_is_clipped_to_v_max():
-    env = gym.make("backlash_envs/Example1-v1", v_max=10.0)
+    env = gym.make("backlash_envs/Example1-v0", v_max=10.0)
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([1e6], dtype=np.float32))
     assert info["v"] == 10.0
@@ -132,7 +132,7 @@ def test_action_is_clipped_to_v_max():
 
 
 def test_divergence_ends_cleanly():
-    env = gym.make("backlash_envs/Example1-v1", x_limit=2.0)
+    env = gym.make("backlash_envs/Example1-v0", x_limit=2.0)
     env.reset(seed=0)
     for _ in range(2000):
         obs, reward, terminated, truncated, info = env.step(np.array([50.0], dtype=np.float32))
@@ -158,7 +158,7 @@ def test_overflow_counts_as_divergence():
 
 
 def test_reward_is_bounded_and_ending_early_never_pays():
-    env = gym.make("backlash_envs/Example1-v1", duration=5.0)
+    env = gym.make("backlash_envs/Example1-v0", duration=5.0)
     rng = np.random.default_rng(0)
     for _ in range(3):
         env.reset(seed=int(rng.integers(1000)))
@@ -175,7 +175,7 @@ def test_reward_is_bounded_and_ending_early_never_pays():
 
     # A policy that diverges at once earns less than one that stays alive and tracks badly.
     def total(action, **kwargs):
-        env = gym.make("backlash_envs/RobotArm-v1", duration=5.0, **kwargs)
+        env = gym.make("backlash_envs/RobotArm-v0", duration=5.0, **kwargs)
         env.reset(seed=0)
         rewards = []
         for _ in range(env.unwrapped.max_steps):
@@ -219,12 +219,12 @@ def test_reward_is_bounded_and_ending_early_never_pays():
 )
 def test_invalid_keywords_raise_value_error_naming_them(kwargs, name):
     with pytest.raises(ValueError, match=rf"(?<!\w){name}(?!\w)"):  # the name as a word of its own
-        gym.make("backlash_envs/Example1-v1", **kwargs)
+        gym.make("backlash_envs/Example1-v0", **kwargs)
 
 
 @pytest.mark.parametrize("action", [np.array([np.nan]), np.array([np.inf]), np.zeros(2), np.zeros((1, 1)), "a"])
 def test_bad_actions_raise_value_error(action):
-    env = gym.make("backlash_envs/Example1-v1").unwrapped
+    env = gym.make("backlash_envs/Example1-v0").unwrapped
     env.reset(seed=0)
     with pytest.raises(ValueError, match="action"):
         env.step(action)
@@ -232,7 +232,7 @@ def test_bad_actions_raise_value_error(action):
 
 def test_randomisation_draws_within_ranges_from_the_env_generator():
     ranges = {"b_r": (3.0, 5.0), "b_l": (-4.0, -2.0), "x0": (-0.2, 0.2), "amplitude": (0.5, 1.0), "frequency": (0.5, 2.0)}
-    env = gym.make("backlash_envs/Example1-v1", randomize=ranges).unwrapped
+    env = gym.make("backlash_envs/Example1-v0", randomize=ranges).unwrapped
     seen = set()
     for seed in range(20):
         env.reset(seed=seed)
@@ -242,7 +242,7 @@ def test_randomisation_draws_within_ranges_from_the_env_generator():
         assert 0.5 <= env.reference.amplitude <= 1.0 and 0.5 <= env.reference.frequency <= 2.0
         seen.add(env.backlash.b_r)
     assert len(seen) == 20
-    plain = gym.make("backlash_envs/Example1-v1").unwrapped
+    plain = gym.make("backlash_envs/Example1-v0").unwrapped
     plain.reset(seed=1)
     assert plain.backlash == plain.nominal_backlash
 
@@ -274,7 +274,7 @@ def test_sine_reference_derivatives_are_exact():
 
 
 def test_render_rgb_array():
-    env = gym.make("backlash_envs/Example1-v1", render_mode="rgb_array", duration=2.0)
+    env = gym.make("backlash_envs/Example1-v0", render_mode="rgb_array", duration=2.0)
     env.reset(seed=0)
     for _ in range(30):
         env.step(np.array([5.0], dtype=np.float32))
@@ -286,7 +286,7 @@ def test_render_rgb_array():
 @pytest.mark.parametrize("noise", [0.0, 1.0, 0.3])
 def test_the_observation_is_noisy_exactly_when_observation_noise_is_on_and_only_then_draws(noise):
     # Any noise level adds its draws; none draws nothing, so that the generator is the resets' alone.
-    env = gym.make("backlash_envs/Example1-v1", observation_noise=noise)
+    env = gym.make("backlash_envs/Example1-v0", observation_noise=noise)
     env.reset(seed=0)
     before = env.unwrapped.np_random.bit_generator.state
     obs, _, _, _, info = env.step(np.array([1.0], dtype=np.float32))
@@ -295,7 +295,7 @@ def test_the_observation_is_noisy_exactly_when_observation_noise_is_on_and_only_
 
 
 def test_the_privileged_state_is_the_truth_behind_a_noisy_observation():
-    env = gym.make("backlash_envs/RobotArm-v1", randomize=True, observation_noise=0.05)
+    env = gym.make("backlash_envs/RobotArm-v0", randomize=True, observation_noise=0.05)
     obs, _ = env.reset(seed=3)
     for _ in range(7):
         obs, _, _, _, info = env.step(np.array([4.0], dtype=np.float32))
@@ -311,7 +311,7 @@ def test_the_privileged_state_is_the_truth_behind_a_noisy_observation():
 
 
 def test_the_privileged_state_holds_the_drawn_plant_and_friction():
-    env = gym.make("backlash_envs/RobotArm-v1", randomize={"J": (1.5, 2.0)}, friction={"coulomb": (0.2, 0.4)})
+    env = gym.make("backlash_envs/RobotArm-v0", randomize={"J": (1.5, 2.0)}, friction={"coulomb": (0.2, 0.4)})
     env.reset(seed=3)
     truth = env.unwrapped.privileged_state()
     assert 1.5 <= truth["plant"]["J"] <= 2.0 and truth["plant"]["M"] == env.unwrapped.plant.M == 2.0
@@ -319,7 +319,7 @@ def test_the_privileged_state_holds_the_drawn_plant_and_friction():
 
 
 def test_render_without_a_render_mode_warns_how_to_ask_for_frames():
-    env = gym.make("backlash_envs/Example1-v1").unwrapped
+    env = gym.make("backlash_envs/Example1-v0").unwrapped
     env.reset(seed=0)
     with pytest.warns(UserWarning, match=r"WARN: render\(\) called without a render_mode; pass render_mode='rgb_array' to the env\x1b"):
         assert env.render() is None
@@ -328,7 +328,7 @@ def test_render_without_a_render_mode_warns_how_to_ask_for_frames():
 def test_the_tracking_env_is_found_under_wrappers_and_anything_else_is_refused_by_type():
     from backlash_envs.tracking_env import unwrap_tracking_env
 
-    env = gym.make("backlash_envs/Example1-v1")
+    env = gym.make("backlash_envs/Example1-v0")
     assert unwrap_tracking_env(gym.wrappers.RecordEpisodeStatistics(env)) is env.unwrapped
     with pytest.raises(TypeError, match=r"^env must be a backlash_envs env \(a BacklashTrackingEnv under its wrappers\), got CartPoleEnv$"):
         unwrap_tracking_env(gym.make("CartPole-v1"))
@@ -343,7 +343,7 @@ def rest_env(**kwargs):
 
 def test_the_reward_is_the_documented_one_of_the_new_error_and_the_input_change():
     # r = (1 - 0.5 min(|dv| / (dt 1000), 1)) / (1 + (e / 0.02)^2): e = x_1 - y_r after the step.
-    env = gym.make("backlash_envs/Example1-v1")
+    env = gym.make("backlash_envs/Example1-v0")
     env.reset(seed=0)
     _, _, _, _, info = env.step(np.array([2.0], dtype=np.float32))
     _, reward, _, _, info = env.step(np.array([5.0], dtype=np.float32))
@@ -351,7 +351,7 @@ def test_the_reward_is_the_documented_one_of_the_new_error_and_the_input_change(
 
 
 def test_an_initial_state_is_taken_from_options_within_the_state_bound_only():
-    env = gym.make("backlash_envs/Example1-v1", x_limit=2.0)
+    env = gym.make("backlash_envs/Example1-v0", x_limit=2.0)
     obs, info = env.reset(seed=0, options={"x0": [2.0, -2.0]})  # the bound itself is inside
     np.testing.assert_array_equal(info["x"], [2.0, -2.0])
     np.testing.assert_array_equal(obs[:2], [2.0, -2.0])
@@ -365,7 +365,7 @@ def test_an_initial_state_is_taken_from_options_within_the_state_bound_only():
 
 @pytest.mark.parametrize("action", [[30.0], 30.0, np.array(30.0), np.array([30.0], dtype=np.float64), [-30.0], np.float32(-30.0)])
 def test_an_action_in_any_numeric_form_is_read_and_clipped_to_v_max(action):
-    env = gym.make("backlash_envs/Example1-v1", v_max=10.0)
+    env = gym.make("backlash_envs/Example1-v0", v_max=10.0)
     env.reset(seed=0)
     _, _, _, _, info = env.step(action)
     assert info["v"] == 10.0 * np.sign(np.ravel(action)[0])
@@ -427,7 +427,7 @@ def test_a_load_enters_as_d_over_the_input_gain():
 
 
 def test_the_history_starts_from_the_first_error_against_the_reference():
-    env = gym.make("backlash_envs/Example1-v1", history=2, reference={"kind": "sine", "offset": 0.3})
+    env = gym.make("backlash_envs/Example1-v0", history=2, reference={"kind": "sine", "offset": 0.3})
     obs, info = env.reset(seed=0)
     names = env.unwrapped.obs_names
     assert obs[names.index("e_lag1")] == obs[names.index("e_lag2")] == pytest.approx(info["x"][0] - 0.3, abs=1e-6)
@@ -440,7 +440,7 @@ def test_a_frame_draws_the_observed_output_against_the_reference(monkeypatch):
     monkeypatch.setattr(
         backlash_envs.rendering, "render_episode", lambda history, backlash, v_max: drawn.update(history) or np.zeros((2, 2, 3), np.uint8)
     )
-    env = gym.make("backlash_envs/RobotArm-v1", render_mode="rgb_array", observation_noise=0.01)
+    env = gym.make("backlash_envs/RobotArm-v0", render_mode="rgb_array", observation_noise=0.01)
     obs, info = env.reset(seed=0)
     ys, yrs = [float(obs[0])], [info["yr"]]
     for _ in range(3):

@@ -10,7 +10,7 @@ import pytest
 from backlash_envs import BacklashTrackingEnv
 from backlash_envs.plants import CustomPlant
 
-EX1, ARM = "backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1"
+EX1, ARM = "backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0"
 GAP = {"m_l": 1.0, "m_r": 1.0, "b_l": -3.0, "b_r": 4.0}
 
 

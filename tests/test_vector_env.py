@@ -70,7 +70,7 @@ def test_sb3s_native_adapter_equals_sb3s_dummy_vec_env_step_for_step():
 
     from agents.rl.vec_env_adapter import NativeVecEnv
 
-    env_id, kwargs, count = "backlash_envs/Example1Randomized-v1", {"duration": 0.3}, 3
+    env_id, kwargs, count = "backlash_envs/Example1Randomized-v0", {"duration": 0.3}, 3
     native = NativeVecEnv(env_id, count, kwargs)
     dummy = DummyVecEnv([lambda: RescaleAction(gym.make(env_id, **kwargs), np.float32(-1.0), np.float32(1.0)) for _ in range(count)])
     native.seed(11)
@@ -94,7 +94,7 @@ def test_sb3s_native_adapter_equals_sb3s_dummy_vec_env_step_for_step():
 
 def test_every_info_entry_and_the_privileged_state_are_the_single_envs_row_by_row():
     seeds = [4, 9, 2**33]
-    batched, singles = paired("backlash_envs/MotorArm-v1", 3, randomize=True, duration=0.2, v_max=20.0)
+    batched, singles = paired("backlash_envs/MotorArm-v0", 3, randomize=True, duration=0.2, v_max=20.0)
     batched.reset(seed=seeds)
     singles.reset(seed=seeds)
     actions = np.array([[60.0], [-60.0], [3.0]])  # beyond v_max both ways: clipped as each single env clips
@@ -120,9 +120,9 @@ def test_every_info_entry_and_the_privileged_state_are_the_single_envs_row_by_ro
 
 def test_the_batch_is_built_as_asked_or_refused_with_what_it_accepts():
     env = BacklashTrackingVectorEnv()
-    single = gym.make("backlash_envs/Example1-v1").unwrapped
+    single = gym.make("backlash_envs/Example1-v0").unwrapped
     assert env.num_envs == 1 and env.render_mode is None and env.obs_names == single.obs_names
-    assert gym.make_vec("backlash_envs/Example1-v1", num_envs=4, vectorization_mode="vector_entry_point").observation_space.shape == (4, 7)
+    assert gym.make_vec("backlash_envs/Example1-v0", num_envs=4, vectorization_mode="vector_entry_point").observation_space.shape == (4, 7)
     assert BacklashTrackingVectorEnv(num_envs=4).action_space.shape == (4, 1)
     for bad in (0, True, 1.5):
         with pytest.raises(ValueError, match=rf"^num_envs must be an integer >= 1, got {bad!r}$"):
@@ -138,7 +138,7 @@ def test_the_batch_is_built_as_asked_or_refused_with_what_it_accepts():
 
 def test_initial_states_from_options_hold_for_that_reset_only_as_on_single_envs():
     # history=2: the lags start from the initial error, as the single env's do.
-    batched, singles = paired("backlash_envs/Example1-v1", 2, duration=0.05, history=2)
+    batched, singles = paired("backlash_envs/Example1-v0", 2, duration=0.05, history=2)
     start = np.array([0.3, -0.2])
     np.testing.assert_allclose(batched.reset(seed=3, options={"x0": start})[0], singles.reset(seed=3, options={"x0": start})[0], rtol=1e-6)
     for _ in range(8):  # across the episode's end at step 5: the autoreset starts from the nominal x0
@@ -160,7 +160,7 @@ def test_initial_states_from_options_hold_for_that_reset_only_as_on_single_envs(
 
 
 def test_seeds_are_one_int_or_one_per_env():
-    batched, singles = paired("backlash_envs/Example1-v1", 2, randomize=True, duration=0.1)
+    batched, singles = paired("backlash_envs/Example1-v0", 2, randomize=True, duration=0.1)
     np.testing.assert_allclose(batched.reset(seed=[5, 11])[0], singles.reset(seed=[5, 11])[0], rtol=1e-6)
     np.testing.assert_allclose(batched.reset(seed=5)[0], singles.reset(seed=[5, 6])[0], rtol=1e-6)
     with pytest.raises(ValueError, match=r"^seed must be an int or 2 seeds, got 3$"):

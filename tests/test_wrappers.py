@@ -7,7 +7,7 @@ def test_recorder_collects_the_episode():
 
     from backlash_envs import TrajectoryRecorder
 
-    env = TrajectoryRecorder(gym.make("backlash_envs/Example1-v1", duration=1.0))
+    env = TrajectoryRecorder(gym.make("backlash_envs/Example1-v0", duration=1.0))
     env.reset(seed=0)
     done = False
     while not done:
@@ -26,7 +26,7 @@ def test_the_recorder_keeps_each_observation_and_reward_as_returned():
 
     from backlash_envs import TrajectoryRecorder
 
-    env = TrajectoryRecorder(gym.make("backlash_envs/RobotArm-v1", duration=0.05))
+    env = TrajectoryRecorder(gym.make("backlash_envs/RobotArm-v0", duration=0.05))
     assert env.trajectory() == {}  # nothing before the first reset
     obs, _ = env.reset(seed=3)
     seen, rewards = [obs], [0.0]
