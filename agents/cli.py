@@ -281,13 +281,14 @@ def _list(args: argparse.Namespace) -> int:
     from agents.evaluation.policies import published_policies
     from agents.rl.config import SUPERVISED_AGENTS
     from agents.rl.names import ALGOS
-    from agents.rl.pretrained import available_pretrained
-    from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS
+    from agents.rl.pretrained import available_pretrained, trained_version
+    from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS, version_of, versioned
     from backlash_envs.suites import EVALUATION_SPLITS
     from baselines import POLICY_NAMES
 
     print("envs:      " + ", ".join(ENV_IDS) + " (the paper's scenarios)")
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
+    print("earlier:   the same ids of v0 (" + ", ".join(versioned(env_id, "v0") for env_id in ENV_IDS) + ", ...): v0's reward, the exact plant")
     print("splits:    " + ", ".join(EVALUATION_SPLITS) + " (held out; --splits all: every one)")
     print("baselines: " + ", ".join(POLICY_NAMES))
     print(
@@ -309,7 +310,9 @@ def _list(args: argparse.Namespace) -> int:
     for algo, env_id, seed, _ in available_pretrained():
         shipped.setdefault((algo, env_id), []).append(seed)
     for (algo, env_id), seeds in shipped.items():
-        print(f"  {algo:12s} {env_id:28s} seeds {' '.join(map(str, seeds))}")
+        trained = trained_version(algo, env_id)
+        note = f" (trained on {trained})" if trained != version_of(env_id) else ""
+        print(f"  {algo:12s} {env_id:28s} seeds {' '.join(map(str, seeds))}{note}")
     if not shipped:
         print("  none")
     return 0

@@ -90,13 +90,16 @@ ALL_RANDOMIZED_IDS: dict[str, str] = {
 ALL_ENV_IDS = tuple(versioned(env_id, version) for version in VERSIONS for env_id in (*ENV_IDS, *RANDOMIZED_IDS))
 
 
+#: Each registered id's version.
+VERSION_OF: dict[str, str] = {versioned(env_id, version): version for version in VERSIONS for env_id in (*ENV_IDS, *RANDOMIZED_IDS)}
+
+
 def version_of(env_id: str) -> str:
     """The version of a registered id (``v0`` or ``v1``); :data:`VERSION` for a user's id.
 
     :param env_id: an env id.
     """
-    version = env_id.rsplit("-", 1)[-1]
-    return version if env_id in ALL_ENV_IDS and version in VERSION_KWARGS else VERSION
+    return VERSION_OF.get(env_id, VERSION)
 
 
 def registered_kwargs(env_id: str) -> dict[str, Any]:

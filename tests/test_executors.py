@@ -74,3 +74,18 @@ def test_compare_refuses_bad_workers_before_making_its_folder(tmp_path):
     with pytest.raises(ValueError, match="workers must be an integer >= 1"):
         compare([ARM], ["pid"], 1, tmp_path / "out", progress=False, workers=0)
     assert not (tmp_path / "out").exists()
+
+
+def _thread_settings(_):
+    return {name: os.environ.get(name) for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")}
+
+
+def test_workers_run_their_numeric_libraries_on_one_thread_unless_the_user_said_otherwise(monkeypatch):
+    monkeypatch.delenv("OPENBLAS_NUM_THREADS", raising=False)
+    monkeypatch.delenv("MKL_NUM_THREADS", raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    seen = run_jobs(_thread_settings, [0, 1], progress=False, workers=2)
+    assert seen == [{"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "3", "MKL_NUM_THREADS": "1"}] * 2
+    # The caller's own environment is as it was, and a run in this process changes nothing.
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["OMP_NUM_THREADS"] == "3"
+    assert run_jobs(_thread_settings, [0], progress=False, workers=1)[0]["OPENBLAS_NUM_THREADS"] is None

@@ -188,9 +188,9 @@ def test_the_captions_say_the_env_settings_and_count_scenarios_right():
     assert "env settings: the ids' defaults with dt = 0.005, input_delay = 1;" in caption and "dt = 0.01 s" not in caption
     # A heat map's cell that was not scored says so, unlike one that diverged.
     assert matrix_label(None) == "not\nscored"
-    assert matrix_label({"rmse_ss_iqm": float("inf"), "diverged_rate": 0.3}) == "inf\n30% div"
-    assert matrix_label({"rmse_ss_iqm": 0.00123, "diverged_rate": 0.0}) == "0.0012"
-    assert matrix_label({"rmse_ss_iqm": 0.0025, "diverged_rate": 0.002}) == "0.0025\n0.2% div"  # 1 of 500: never "0%"
+    assert matrix_label({"rmse_ss_iqm": float("inf"), "failed_rate": 0.3}) == "inf\n30% failed"
+    assert matrix_label({"rmse_ss_iqm": 0.00123, "failed_rate": 0.0}) == "0.0012"
+    assert matrix_label({"rmse_ss_iqm": 0.0025, "failed_rate": 0.002}) == "0.0025\n0.2% failed"  # 1 of 500: never "0%"
 
 
 @pytest.mark.parametrize(("policies", "splits"), [(2, 2), (1, 1), (12, 12)])

@@ -142,3 +142,17 @@ def test_v1s_randomized_ids_draw_the_plant_within_ten_percent_and_v0s_keep_it_no
             assert np.all(ratios == 1.0)
         else:
             assert np.all((ratios >= 0.9) & (ratios <= 1.1)) and ratios.min() < 0.95 and ratios.max() > 1.05, key
+
+
+def test_the_version_helpers_on_every_registered_id_and_on_ids_of_a_users():
+    from backlash_envs.registration import ALL_ENV_IDS, VERSION, randomized_id, version_of, versioned
+
+    assert versioned("my-ns/Plant-Two-v3", "v0") == "my-ns/Plant-Two-v0" and versioned("backlash_envs/RobotArm-v1", "v1") == "backlash_envs/RobotArm-v1"
+    assert version_of("my-ns/Plant-v0") == version_of("backlash_envs/Crane-v0") == VERSION  # not registered: the current version
+    for env_id in ALL_ENV_IDS:
+        version = env_id[-2:]
+        assert version_of(env_id) == version
+        name = env_id.removeprefix("backlash_envs/").removesuffix(f"-{version}").removesuffix("Randomized")
+        assert randomized_id(env_id) == f"backlash_envs/{name}Randomized-{version}"
+    with pytest.raises(ValueError, match="unknown env id 'backlash_envs/Crane-v1'"):
+        randomized_id("backlash_envs/Crane-v1")

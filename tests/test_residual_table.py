@@ -45,7 +45,7 @@ def test_the_ratio_its_interval_divergence_and_tv_rates():
     agent = [np.inf if row["diverged"] else row["rmse_ss"] for row in rows if row["policy"] == "residual_sac"]
     base = [row["rmse_ss"] for row in rows if row["policy"] == "scheme1_aw"]
     assert entry["ratio"] == pytest.approx(iqm(np.array(agent)) / iqm(np.array(base)))
-    assert entry["ratio_lo"] < entry["ratio"] < entry["ratio_hi"] and entry["diverged"] == 1 and entry["seeds"] == 2
+    assert entry["ratio_lo"] < entry["ratio"] < entry["ratio_hi"] and entry["failed"] == 1 and entry["seeds"] == 2
     assert entry["tv_rate_median"] > entry["base_tv_rate_median"]
     assert "| Example1-v1 | residual_sac | scheme1_aw | 2 | 80 | 1/80 |" in residual_table.markdown_table([entry], 40)
 

@@ -89,8 +89,8 @@ def markdown_table(entries: list[dict[str, Any]], reference: str = REFERENCE) ->
     rule = "|---|" + "---|" * len(splits)
     lines = [
         f"Against `{reference}`, per split, the mean over the tasks where both were scored (rliable's definitions): the probability "
-        f"that an episode of the policy has a lower rmse_ss than an episode of `{reference}` (ties 1/2; a diverged episode worse "
-        "than any other) [95 % stratified-bootstrap interval]; above 0.5, the policy is the more accurate.",
+        f"that an episode of the policy has a lower rmse_ss than an episode of `{reference}` (ties 1/2; a failed episode, diverged or "
+        "lost, worse than any other) [95 % stratified-bootstrap interval]; above 0.5, the policy is the more accurate.",
         "",
         header,
         rule,

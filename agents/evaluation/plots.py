@@ -86,14 +86,14 @@ def plot_profiles(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     axis.set_ylim(0.0, 1.02)
     axis.grid(True, which="both", alpha=0.3)
     axis.legend(fontsize=7, loc="upper left", ncol=2)
-    axis.set_title(f"{env_id}: performance profiles (diverged episodes never reach any tau)\nsolid: controllers, dashed: learned, dotted: privileged")
+    axis.set_title(f"{env_id}: performance profiles (failed episodes never reach any tau)\nsolid: controllers, dashed: learned, dotted: privileged")
     figure.tight_layout()
     figure.savefig(path)
     return path
 
 
 def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> Path:
-    """Per policy, the distribution of rmse_ss and of tv_rate over the test episodes (diverged: drawn at the top).
+    """Per policy, the distribution of rmse_ss and of tv_rate over the test episodes (failed: drawn at the top).
 
     :param rows: from :func:`agents.evaluation.jobs.evaluate_suite`.
     :param env_id: the task.
@@ -115,7 +115,7 @@ def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> P
                 axis.annotate(f"{below} below", (position, floor), textcoords="offset points", xytext=(0, 4), ha="center", fontsize=7)
         axis.axhline(floor, color="0.5", lw=0.8, ls=":")
         axis.set_yscale("log")
-        axis.set_ylabel(f"{metric} (diverged at {ceiling:g}; floor {floor:g})")
+        axis.set_ylabel(f"{metric} (failed at {ceiling:g}; floor {floor:g})")
         axis.grid(True, which="both", axis="y", alpha=0.3)
     axes[1].set_xticks(range(1, len(names) + 1), names, rotation=30, ha="right")
     axes[0].set_title(f"{env_id}: test episodes per policy (whiskers 5th-95th percentile)")
@@ -125,24 +125,24 @@ def plot_distributions(rows: list[dict[str, Any]], env_id: str, path: Path) -> P
 
 
 def matrix_label(entry: dict[str, Any] | None) -> str:
-    """A heat map cell's text: the rmse_ss IQM (``inf`` past a quarter diverged) and the diverged
-    share where any diverged; ``not scored`` for a cell with no row.
+    """A heat map cell's text: the rmse_ss IQM (``inf`` past a quarter failed) and the failed share
+    (diverged or lost tracking) where any failed; ``not scored`` for a cell with no row.
 
     :param entry: a summary row, or ``None``.
     """
     if entry is None:
         return "not\nscored"
     label = "inf" if not np.isfinite(entry["rmse_ss_iqm"]) else f"{entry['rmse_ss_iqm']:.2g}"
-    share = 100 * entry["diverged_rate"]
-    if share > 0:  # one decimal below 1 %, so that a divergence never reads as 0 %
-        label += f"\n{share:.1f}% div" if share < 1 else f"\n{share:.0f}% div"
+    share = 100 * entry["failed_rate"]
+    if share > 0:  # one decimal below 1 %, so that a failure never reads as 0 %
+        label += f"\n{share:.1f}% failed" if share < 1 else f"\n{share:.0f}% failed"
     return label
 
 
 def plot_matrix(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """The robustness matrix of ``env_id`` as a heat map: policy x split, coloured by the rmse_ss IQM
-    (log scale), each cell labelled with its IQM and, where any episode diverged, its share (:func:`matrix_label`);
-    a cell whose IQM is inf (more than a quarter diverged) is black, and one that was not scored (a told
+    (log scale), each cell labelled with its IQM and, where any episode failed, its share (:func:`matrix_label`);
+    a cell whose IQM is inf (more than a quarter failed) is black, and one that was not scored (a told
     row off the delayed splits) is light grey and says so.
 
     :param summary: rows of :func:`agents.evaluation.summary.summarize` over several splits.
@@ -191,7 +191,7 @@ def matrix_figure(summary: list[dict[str, Any]], env_id: str) -> Any:
     axis.set_xticks(range(len(splits)), splits, rotation=35, ha="right", fontsize=8)
     axis.set_yticks(range(len(policies)), policies, fontsize=8)
     figure.colorbar(image, ax=axis, label="rmse_ss IQM (log)")
-    title = f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter diverged; grey: not scored)"
+    title = f"{env_id}: rmse_ss IQM per policy and split (black: more than a quarter failed; grey: not scored)"
     # About 11 characters of 9 pt text per inch of the figure's width (a narrow matrix wraps its title).
     axis.set_title("\n".join(textwrap.wrap(title, int(11 * figure.get_figwidth()))), fontsize=9)
     figure.tight_layout()

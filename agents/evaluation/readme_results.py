@@ -138,6 +138,7 @@ def regenerate(out: Path) -> dict[str, Path]:
             "held_out": out / "robustness" / "held_out.md",
             "comparison": out / "comparison" / "results.md",
             "headline": out / "comparison" / "headline.md",
+            "reward_ranking": out / "comparison" / "reward_ranking.md",
             "matrix": out / "comparison" / "matrix.md",
             "holds_everywhere": out / "comparison" / "holds_everywhere.md",
             "improvement": out / "comparison" / "improvement.md",

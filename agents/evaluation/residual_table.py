@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluation.summary import scores
+from agents.evaluation.summary import failed, scores
 from agents.evaluation.tables import format_cell
 from agents.rl.config import RESIDUAL_AGENTS
 from agents.rl.model_files import METADATA_FILE
@@ -58,7 +58,7 @@ def residual_summary(rows: list[dict[str, Any]], bases: dict[tuple[str, str], st
                 "base": base,
                 "seeds": len({row["seed"] for row in group}),
                 "episodes": len(group),
-                "diverged": sum(bool(row["diverged"]) for row in group),
+                "failed": sum(failed(row) for row in group),
                 "ratio": ratio,
                 "ratio_lo": low,
                 "ratio_hi": high,
@@ -87,9 +87,9 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     lines = [
         f"Residual agents against their base on the test split ({scenarios} held-out scenarios per seed): the ratio of the agent's "
         "rmse_ss IQM (over seeds x scenarios) to its base's, [95 % stratified-bootstrap interval over both groups' seeds; below "
-        "0.5: the error at least halved]; diverged episodes of the agent; median tv_rate of the agent and of its base.",
+        "0.5: the error at least halved]; failed episodes of the agent (diverged or lost tracking); median tv_rate of the agent and of its base.",
         "",
-        "| env | agent | base | seeds | episodes | diverged | rmse_ss IQM / base's | tv_rate median (1/s) | base's tv_rate median (1/s) |",
+        "| env | agent | base | seeds | episodes | failed | rmse_ss IQM / base's | tv_rate median (1/s) | base's tv_rate median (1/s) |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
 
@@ -99,7 +99,7 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     for entry in summary:
         lines.append(
             f"| {entry['env'].split('/')[-1]} | {entry['policy']} | {entry['base']} | {entry['seeds']} | {entry['episodes']} | "
-            f"{entry['diverged']}/{entry['episodes']} | {number(entry['ratio'])} [{number(entry['ratio_lo'])}, {number(entry['ratio_hi'])}] | "
+            f"{entry['failed']}/{entry['episodes']} | {number(entry['ratio'])} [{number(entry['ratio_lo'])}, {number(entry['ratio_hi'])}] | "
             f"{entry['tv_rate_median']:.0f} | {entry['base_tv_rate_median']:.0f} |"
         )
     return "\n".join(lines) + "\n"
@@ -112,7 +112,7 @@ def read_episodes(path: Path) -> list[dict[str, Any]]:
     """
     with open(path, newline="") as handle:
         rows = list(csv.DictReader(handle))
-    numeric = ("rmse_ss", "tv_rate", "diverged", "seed")
+    numeric = tuple(key for key in ("rmse_ss", "tv_rate", "diverged", "lost", "failed", "seed") if rows and key in rows[0])
     return [{**row, **{key: float(row[key]) if row[key] != "" else math.nan for key in numeric}} for row in rows]
 
 

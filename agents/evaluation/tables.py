@@ -60,7 +60,7 @@ def failed_cell(entry: dict[str, Any]) -> str:
     if math.isnan(entry["failed_rate"]):
         return "n/a"
     lost = entry["lost_rate"]
-    return f"{entry['failed_rate']:.2f} [{entry['failed_lo']:.2f}, {entry['failed_hi']:.2f}]" + (f", {lost:.2f} lost" if lost > 0.0 else "")
+    return f"{entry['failed_rate']:.2f} [{entry['failed_lo']:.2f}, {entry['failed_hi']:.2f}]" + (f", {share(lost)} lost" if lost > 0.0 else "")
 
 
 def reward_cell(entry: dict[str, Any]) -> str:
@@ -215,6 +215,14 @@ def holds_sentences(summary: list[dict[str, Any]]) -> str:
 MODEL_ERROR_SPLITS = ("plant_mismatch", "friction")
 
 
+def share(rate: float) -> str:
+    """A share of episodes: two decimals, three below 0.01 (one failure in 500 is 0.002, never 0.00).
+
+    :param rate: the share, in [0, 1].
+    """
+    return f"{rate:.3f}" if 0.0 < rate < 0.01 else f"{rate:.2f}"
+
+
 def headline_cell(entry: dict[str, Any] | None) -> str:
     """A headline's figure: the rmse_ss IQM [95 % CI], the failed share where any failed (and the
     share that lost tracking), and the mean reward per step's IQM.
@@ -224,7 +232,7 @@ def headline_cell(entry: dict[str, Any] | None) -> str:
     if entry is None:
         return "not scored"
     rate, lost = entry["failed_rate"], entry["lost_rate"]
-    failures = f", {rate:.2f} failed" + (f" ({lost:.2f} lost)" if lost > 0.0 else "") if rate > 0.0 else ""
+    failures = f", {share(rate)} failed" + (f" ({share(lost)} lost)" if lost > 0.0 else "") if rate > 0.0 else ""
     return interval(entry, "rmse_ss") + failures + f"; reward {format_cell(entry['reward_iqm'], '.3f')}"
 
 
