@@ -147,7 +147,9 @@ def test_v1s_randomized_ids_draw_the_plant_within_ten_percent_and_v0s_keep_it_no
 def test_the_version_helpers_on_every_registered_id_and_on_ids_of_a_users():
     from backlash_envs.registration import ALL_ENV_IDS, VERSION, randomized_id, version_of, versioned
 
-    assert versioned("my-ns/Plant-Two-v3", "v0") == "my-ns/Plant-Two-v0" and versioned("backlash_envs/RobotArm-v1", "v1") == "backlash_envs/RobotArm-v1"
+    assert (
+        versioned("my-ns/Plant-Two-v3", "v0") == "my-ns/Plant-Two-v0" and versioned("backlash_envs/RobotArm-v1", "v1") == "backlash_envs/RobotArm-v1"
+    )
     assert version_of("my-ns/Plant-v0") == version_of("backlash_envs/Crane-v0") == VERSION  # not registered: the current version
     for env_id in ALL_ENV_IDS:
         version = env_id[-2:]

@@ -164,6 +164,8 @@ def matrix_tables(summary: list[dict[str, Any]], scenarios: int, descriptions: d
 #: The target of a policy that holds everywhere, against ``scheme1_aw`` on the same task and split:
 #: no failure (diverged or lost), at most this share of its rmse_ss IQM, at most this multiple of its median tv_rate.
 HOLDS_ERROR, HOLDS_ACTIVITY = 0.5, 1.5
+#: The splits drawn from the training distribution (``nominal_plant``: its nominal plant); the others are off it.
+IN_DISTRIBUTION = ("test", "nominal_plant")
 #: The policies whose cells the comparison counts against that target (``holds_everywhere.md``).
 HOLDS_POLICIES = ("simplex_sac", "ampc")
 
@@ -192,8 +194,8 @@ def holds_everywhere(summary: list[dict[str, Any]], policy: str = "simplex_sac",
     if not cells:
         return ""
     met_count = len(cells) - sum(map(len, misses.values()))
-    off = [cell for cell in cells if cell[1] != "test"]
-    off_met = len(off) - sum(len(envs) for split, envs in misses.items() if split != "test")
+    off = [cell for cell in cells if cell[1] not in IN_DISTRIBUTION]
+    off_met = len(off) - sum(len(envs) for split, envs in misses.items() if split not in IN_DISTRIBUTION)
     missed = "; ".join(f"`{split}` ({', '.join(envs)})" for split, envs in misses.items())
     return (
         f"`{policy}` meets it on {met_count} of the {len(cells)} split x task cells"
