@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -74,11 +73,13 @@ class LogTrackingReward:
     tv_rate's units (``|v_k - v_{k-1}| / dt`` per step, whose mean over an episode is its tv_rate).
     Both factors lie in [0, 1] and a diverged step pays 0: ending early never pays.
 
-    The defaults were chosen on the validation list (30 scenarios of each task; every baseline and
-    every shipped agent), so that of two policies where one has at most half the other's rmse_ss IQM
-    (failures counted) and at most 1.5x its median tv_rate, the more accurate one earns the higher
-    mean reward per step: 227 such pairs, none against, the smallest margin 0.033 (v0's reward: 2
-    against, ``nmpc`` behind SAC on Example 1). ``backlash compare`` checks the rule on every table it writes.
+    The defaults were chosen on the validation list only (``python benchmarks/reward_ranking.py
+    --version v0 --reward v1``: every baseline and shipped agent on v0's trajectories, a grid of the
+    four weights, the largest smallest margin kept), so that of two policies where one has at most
+    half the other's rmse_ss IQM (failures counted) and at most 1.5x its median tv_rate, the more
+    accurate one earns the higher mean reward per step; v0's reward ordered two such pairs the other
+    way there (``nmpc`` and ``adaptive_nmpc`` behind SAC on Example 1). ``backlash compare`` checks the
+    rule on every test table it writes (``reward_ranking.md``).
 
     - ``error_floor = 1e-6``, ``error_ceiling = 1``: a slope at every decade of ``|e|`` from 1e-5
       (``a = 0.83``) to 0.1 (``a = 0.17``); ``a = 0.5`` at 1e-3.
@@ -112,7 +113,8 @@ class LogTrackingReward:
         :param dt: the control period.
         :param xp: the array namespace.
         """
-        accuracy = xp.log1p(self.error_ceiling / (xp.abs(e) + self.error_floor)) / math.log1p(self.error_ceiling / self.error_floor)
+        # The weights are data under JAX (the params' leaves): the normaliser is the namespace's too.
+        accuracy = xp.log1p(self.error_ceiling / (xp.abs(e) + self.error_floor)) / xp.log1p(self.error_ceiling / self.error_floor)
         chatter = xp.minimum(xp.abs(dv) / (dt * self.chatter_scale), 1.0)
         return accuracy * (1.0 - self.chatter_weight * chatter)
 
