@@ -30,7 +30,8 @@ def test_the_controller_of_ones_own_fits_in_sixty_lines_and_gets_its_card():
     assert "| **examples/sliding_mode.py:make_policy** (yours) |" in out
     mine = next(line for line in out.splitlines() if "(yours)" in line)
     assert "| 0.00 [" in mine  # no episode of the paper's scenario or the 3 test scenarios diverged
-    for shipped in ("| scheme1_aw |", "| sac |", "| zero |"):
+    # The shipped rows, an agent marked with the version it trained on until its v1 retraining.
+    for shipped in ("| scheme1_aw |", "| sac", "| zero |"):
         assert shipped in out
 
 

@@ -76,3 +76,16 @@ def test_compare_writes_every_policy_against_nmpc_where_it_was_scored(tmp_path):
     assert (row["split"], row["policy"], row["reference"], row["tasks"]) == ("test", "pid", "nmpc", "1")
     compare(["backlash_envs/RobotArm-v1"], ["pid"], 2, tmp_path / "without", progress=False)
     assert not (tmp_path / "without" / "improvement.md").exists()
+
+
+def test_a_reference_that_failed_on_most_episodes_of_a_task_gives_no_scale_there_and_the_rest_still_counts():
+    # B's nmpc fails on both episodes (IQM inf): the profile pools A alone; on a split where the
+    # reference failed everywhere, the profile's shares are NaN (n/a in the table), not an error.
+    rows = [episode("A-v0", "nmpc", "test", -1, value) for value in (2.0, 4.0)]
+    rows += [episode("B-v0", "nmpc", "test", -1, 1.0, diverged=True) for _ in range(2)]
+    rows += [episode("A-v0", "learned", "test", 0, 1.0), episode("B-v0", "learned", "test", 0, 5.0)]
+    rows += [episode("A-v0", "nmpc", "far", -1, 1.0, diverged=True), episode("A-v0", "learned", "far", 0, 1.0)]
+    test, far = improvement.improvement(rows)
+    assert test["tasks"] == 2 and test["within_1"] == 1.0 and test["poi_B-v0"] == 1.0
+    assert far["split"] == "far" and np.isnan(far["within_1.5"]) and far["poi"] == 1.0
+    assert "| learned | 1.00 | n/a |" in improvement.markdown_table([test, far])

@@ -1,4 +1,7 @@
-"""The README's reading of its tables, sentence by sentence, on a subset of the test list.
+"""The results page's reading of v0's tables, sentence by sentence, on a subset of the test list.
+
+Those sentences are v0's (the exact plant; labelled so on the page until v1's full run rewrites
+them), so they are checked on the v0 ids, which keep v0's distribution.
 
 Each test re-runs the policies a sentence ranks (an agent's first two shipped seeds, side by side
 as the comparison runs them; the controllers) on the first 30 scenarios of the held-out test list
@@ -24,8 +27,8 @@ SCENARIOS = 30
 #: The MPC's subset: its first scenarios (it costs ten times an agent's step).
 MPC_SCENARIOS = 10
 SEEDS = 2
-PAPER_TASKS = ("backlash_envs/Example1-v1", "backlash_envs/RobotArm-v1")
-MOTOR = "backlash_envs/MotorArm-v1"
+PAPER_TASKS = ("backlash_envs/Example1-v0", "backlash_envs/RobotArm-v0")
+MOTOR = "backlash_envs/MotorArm-v0"
 CONTROLLERS = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "pid", "uncompensated")
 FEED_FORWARD_AGENTS = ("ppo", "sac", "td3", "residual_sac", "residual_ppo", "simplex_sac")
 #: Agents whose episodes are loaded by name, as the feed-forward ones (an imitation agent too).

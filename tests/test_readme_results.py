@@ -114,14 +114,14 @@ def test_the_readme_counts_the_cells_that_hold_from_the_shipped_results():
 def test_holds_everywhere_counts_by_the_stated_rule():
     from agents.evaluation.tables import holds_everywhere
 
-    def row(env, policy, split, diverged, rmse, tv):
-        return {"env": env, "policy": policy, "split": split, "diverged_rate": diverged, "rmse_ss_iqm": rmse, "tv_rate_median": tv}
+    def row(env, policy, split, failed, rmse, tv):
+        return {"env": env, "policy": policy, "split": split, "failed_rate": failed, "rmse_ss_iqm": rmse, "tv_rate_median": tv}
 
     summary = [
         row("a/A-v1", "scheme1_aw", "test", 0.0, 0.02, 100.0),
         row("a/A-v1", "simplex_sac", "test", 0.0, 0.01, 150.0),  # exactly at both bounds: met
         row("a/A-v1", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
-        row("a/A-v1", "simplex_sac", "noise", 0.01, 0.001, 10.0),  # one divergence: missed
+        row("a/A-v1", "simplex_sac", "noise", 0.01, 0.001, 10.0),  # one failure (diverged or lost): missed
         row("a/B-v1", "scheme1_aw", "noise", 0.0, 0.02, 100.0),
         row("a/B-v1", "simplex_sac", "noise", 0.0, 0.0101, 10.0),  # above half the error: missed
     ]
@@ -129,6 +129,11 @@ def test_holds_everywhere_counts_by_the_stated_rule():
         "`simplex_sac` meets it on 1 of the 3 split x task cells (0 of the 2 off the distribution) and misses on `noise` (A-v1, B-v1)."
     )
     assert holds_everywhere(summary[:2]) == "`simplex_sac` meets it on 1 of the 1 split x task cells."
+    # nominal_plant is the training distribution's (its nominal plant), not off it.
+    nominal = [row("a/A-v1", "scheme1_aw", "nominal_plant", 0.0, 0.02, 100.0), row("a/A-v1", "simplex_sac", "nominal_plant", 0.0, 0.001, 10.0)]
+    assert holds_everywhere(summary + nominal) == (
+        "`simplex_sac` meets it on 2 of the 4 split x task cells (0 of the 2 off the distribution) and misses on `noise` (A-v1, B-v1)."
+    )
     assert holds_everywhere([row("a/A-v1", "pid", "test", 0.0, 0.1, 1.0)]) == ""
 
 
@@ -147,17 +152,25 @@ def test_the_readmes_headline_table_is_the_shipped_results():
 def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_side():
     from agents.evaluation.tables import headline_table
 
-    def row(policy, split, rmse, diverged=0.0):
+    def row(policy, split, rmse, failed=0.0, lost=0.0):
         bounds = {f"rmse_ss_{end}": rmse for end in ("iqm", "lo", "hi")}
-        base = {"env": "a/A-v1", "policy": policy, "split": split, "privileged": policy == "oracle", "seeds": 1, "diverged_rate": diverged}
-        return base | bounds | {"tv_rate_median": 100.0}
+        base = {
+            "env": "a/A-v1",
+            "policy": policy,
+            "split": split,
+            "privileged": policy == "oracle",
+            "seeds": 1,
+            "failed_rate": failed,
+            "lost_rate": lost,
+        }
+        return base | bounds | {"tv_rate_median": 100.0, "reward_iqm": 0.5}
 
     summary = [
         row("nmpc", "test", 1e-4),
         row("pid", "test", 0.01),
         row("oracle", "test", 1e-6),
         row("adaptive_nmpc", "test", 2e-4),
-        row("nmpc", "plant_mismatch", 0.3, diverged=0.25),
+        row("nmpc", "plant_mismatch", 0.3, failed=0.25, lost=0.002),
         row("pid", "plant_mismatch", 0.02),
         row("adaptive_nmpc", "plant_mismatch", 3e-4),
         row("sac", "test", 0.003),
@@ -170,7 +183,10 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
     # Sorted by the test figure: the best on test (nmpc), the best on the wrong model (adaptive_nmpc), the
     # reference, and the best agent that learned without a teacher (sac), though it leads on neither.
     assert [line.split(" | ")[1] for line in lines[2:]] == ["oracle (*privileged*)", "nmpc", "adaptive_nmpc", "sac"]
-    assert lines[3] == "| A-v1 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04] | 0.3000 [0.3000, 0.3000], 0.25 diverged | 100 |"
+    assert lines[3] == (
+        "| A-v1 | nmpc | the nominal model | 1 | 1.00e-04 [1.00e-04, 1.00e-04]; reward 0.500 | 0.3000 [0.3000, 0.3000], 0.25 failed (0.002 lost); "
+        "reward 0.500 | 100 |"
+    )
     assert "| not scored |" in headline_table(summary + [row("pid_told", "test", 1e-5)], best=1, references=())
     # Without a model-error split, only the test column.
     assert "plant_mismatch" not in headline_table([entry for entry in summary if entry["split"] == "test"])
@@ -200,7 +216,7 @@ def test_the_heat_maps_title_lies_within_its_figure_at_any_size(policies, splits
     from agents.evaluation.plots import matrix_figure
 
     summary = [
-        {"env": "backlash_envs/RobotArm-v1", "policy": f"policy{i}", "split": f"split{j}", "rmse_ss_iqm": 0.001 * (1 + i + j), "diverged_rate": 0.0}
+        {"env": "backlash_envs/RobotArm-v1", "policy": f"policy{i}", "split": f"split{j}", "rmse_ss_iqm": 0.001 * (1 + i + j), "failed_rate": 0.0}
         for i in range(policies)
         for j in range(splits)
     ]
@@ -218,17 +234,19 @@ def test_the_readme_is_the_short_tour():
 
 
 def test_the_readings_leaders_are_the_shipped_results():
-    # The reading: "the MPC ... beats every agent by an order of magnitude on every task and diverges
-    # nowhere on the test split; ... SAC most on Example 1 and PPO on the arm".
+    # The reading (README, In short): adaptive_nmpc leads on Example 1 and the motor-driven arm and
+    # nmpc on the arm, none diverged; the uncertain plant costs nmpc about 1.9x and 110x its
+    # exact-plant error there; the best agent without a teacher is 7.8, 18 and 105 times the leader's.
     from agents.evaluation.score import SHIPPED_RESULTS
     from agents.evaluation.summary import read_summary
+    from agents.evaluation.tables import UNTAUGHT_AGENTS
 
-    test = {(row["env"].split("/")[-1], row["policy"]): row for row in read_summary(SHIPPED_RESULTS) if row["split"] == "test"}
-    assert test[("Example1-v1", "sac")]["rmse_ss_iqm"] < test[("Example1-v1", "ppo")]["rmse_ss_iqm"]
-    assert test[("RobotArm-v1", "ppo")]["rmse_ss_iqm"] < test[("RobotArm-v1", "sac")]["rmse_ss_iqm"]
-    for task in ("Example1-v1", "RobotArm-v1", "MotorArm-v1"):
-        agents = [
-            row for (env, name), row in test.items() if env == task and name in ("sac", "ppo", "td3", "residual_sac", "residual_ppo", "simplex_sac")
-        ]
-        assert test[(task, "nmpc")]["diverged_rate"] == 0.0
-        assert test[(task, "nmpc")]["rmse_ss_iqm"] <= 0.2 * min(row["rmse_ss_iqm"] for row in agents)
+    rows = read_summary(SHIPPED_RESULTS)
+    cell = {(row["env"].split("/")[-1], row["policy"], row["split"]): row for row in rows}
+    for task, leader, ratio in (("Example1-v1", "adaptive_nmpc", 7.8), ("RobotArm-v1", "nmpc", 18), ("MotorArm-v1", "adaptive_nmpc", 105)):
+        test = {name: row for (env, name, split), row in cell.items() if env == task and split == "test" and not row["privileged"]}
+        assert min(test, key=lambda name: test[name]["rmse_ss_iqm"]) == leader and test[leader]["diverged_rate"] == 0.0
+        best = min(row["rmse_ss_iqm"] for name, row in test.items() if name in UNTAUGHT_AGENTS)
+        assert best / test[leader]["rmse_ss_iqm"] == pytest.approx(ratio, rel=0.03)
+    for task, cost in (("Example1-v1", 1.9), ("MotorArm-v1", 110)):
+        assert cell[task, "nmpc", "test"]["rmse_ss_iqm"] / cell[task, "nmpc", "nominal_plant"]["rmse_ss_iqm"] == pytest.approx(cost, rel=0.03)

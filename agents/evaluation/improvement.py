@@ -11,13 +11,14 @@ IQM on each task and split (the share of episodes within ``tau`` times it), pool
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from agents.evaluation.summary import scores
-from backlash_envs.statistics import average_probability_of_improvement, normalized, performance_profile, probability_of_improvement
+from backlash_envs.statistics import average_probability_of_improvement, iqm, normalized, performance_profile, probability_of_improvement
 
 #: The policy every other is measured against.
 REFERENCE = "nmpc"
@@ -41,10 +42,17 @@ def _pairs(groups: dict[tuple[str, str, str], list[dict[str, Any]]], policy: str
     return tasks, [(scores(groups[env, policy, split], "rmse_ss"), scores(groups[env, reference, split], "rmse_ss")) for env in tasks]
 
 
+def _normalized(pairs: list[Any]) -> list[np.ndarray]:
+    # Each task's episodes over the reference's IQM there, pooled; a task where the reference failed
+    # on more than a quarter of its episodes (IQM inf) has no scale and is left out of the profile.
+    return [sample for mine, theirs in pairs if math.isfinite(float(iqm(np.concatenate(theirs)))) for sample in normalized(mine, theirs)]
+
+
 def improvement(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[dict[str, Any]]:
     """Per split and policy (the reference aside), over the tasks where both were scored: the
     probability of improvement on the reference ``poi`` [``poi_lo``, ``poi_hi``], per task ``poi_<task>``,
-    and the normalised profile's share at each of :data:`TABLE_RATIOS` (``within_<tau>``).
+    and the normalised profile's share at each of :data:`TABLE_RATIOS` (``within_<tau>``; over the
+    tasks where the reference's IQM is finite, NaN where it is finite on none).
 
     :param rows: episodes, as :func:`agents.evaluation.jobs.evaluate_suite` gives them.
     :param reference: the reference policy.
@@ -69,8 +77,8 @@ def improvement(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[
             }
             for env, (mine, theirs) in zip(tasks, pairs):
                 entry[f"poi_{env.split('/')[-1]}"] = probability_of_improvement(mine, theirs, resamples=1)[0]
-            pooled = [sample for mine, theirs in pairs for sample in normalized(mine, theirs)]
-            profile = performance_profile(pooled, TABLE_RATIOS, resamples=1)
+            pooled = _normalized(pairs)
+            profile = performance_profile(pooled, TABLE_RATIOS, resamples=1) if pooled else {"share": [math.nan] * len(TABLE_RATIOS)}
             entry |= {f"within_{tau:g}": float(share) for tau, share in zip(TABLE_RATIOS, profile["share"])}
             entries.append(entry)
     return entries
@@ -110,7 +118,9 @@ def markdown_table(entries: list[dict[str, Any]], reference: str = REFERENCE) ->
     ]
     for policy in policies:
         cells = [cell.get((policy, split)) for split in splits]
-        lines.append(f"| {policy} | " + " | ".join("n/a" if c is None else f"{c['within_1.5']:.2f}" for c in cells) + " |")
+        lines.append(
+            f"| {policy} | " + " | ".join("n/a" if c is None or math.isnan(c["within_1.5"]) else f"{c['within_1.5']:.2f}" for c in cells) + " |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -151,7 +161,9 @@ def plot_profiles(rows: list[dict[str, Any]], path: Path, reference: str = REFER
             tasks, pairs = _pairs(groups, policy, split, reference)
             if not tasks:
                 continue
-            pooled = [sample for mine, theirs in pairs for sample in normalized(mine, theirs)]
+            pooled = _normalized(pairs)
+            if not pooled:
+                continue
             profile = performance_profile(pooled, FIGURE_RATIOS, resamples=1)
             axis.semilogx(profile["tau"], profile["share"], lw=1.1, label=policy, **line_style(policy, index))
         axis.axvline(1.0, color="k", lw=0.6, alpha=0.5)
