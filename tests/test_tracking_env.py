@@ -215,6 +215,9 @@ def test_reward_is_bounded_and_ending_early_never_pays():
         ({"randomize": {"gain": (0.5, 1.5)}}, "gain"),
         ({"reward": {"chatter_weight": 2.0}}, "chatter_weight"),
         ({"render_mode": "ansi"}, "render_mode"),
+        ({"plant_uncertainty": -0.01}, "plant_uncertainty"),
+        ({"plant_uncertainty": 0.51}, "plant_uncertainty"),
+        ({"plant_uncertainty": float("nan")}, "plant_uncertainty"),
     ],
 )
 def test_invalid_keywords_raise_value_error_naming_them(kwargs, name):
@@ -450,3 +453,14 @@ def test_a_frame_draws_the_observed_output_against_the_reference(monkeypatch):
     env.render()
     np.testing.assert_allclose(drawn["y"], ys, atol=1e-6)
     np.testing.assert_allclose(drawn["yr"], yrs)
+
+
+def test_the_plant_uncertaintys_ends_are_accepted_and_its_message_gives_the_range():
+    for width in (0.0, 0.5):
+        env = gym.make("backlash_envs/RobotArm-v0", randomize=True, plant_uncertainty=width)
+        env.reset(seed=1)
+        ratio = env.unwrapped.episode_plant.coefficients()["M"] / env.unwrapped.plant.coefficients()["M"]
+        assert ratio == 1.0 if width == 0.0 else 0.5 <= ratio <= 1.5
+    with pytest.raises(ValueError) as raised:
+        gym.make("backlash_envs/RobotArm-v0", plant_uncertainty=0.6)
+    assert str(raised.value) == "plant_uncertainty must be in [0, 0.5], got 0.6"
