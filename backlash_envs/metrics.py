@@ -105,7 +105,7 @@ def mean_reward(rewards: Any, steps: int) -> float:
     :param rewards: the rewards of the steps taken.
     :param steps: the episode's full length (the env's ``max_steps``), >= 1.
     """
-    return math.fsum(np.asarray(rewards, dtype=np.float64).ravel().tolist()) / steps
+    return math.fsum(float(reward) for reward in np.ravel(rewards)) / steps
 
 
 def lost_tracking(t: Any, e: Any, diverged: bool, lost_at: float = LOST_TRACKING, t_ss: float = T_SS) -> bool:

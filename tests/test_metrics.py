@@ -154,3 +154,19 @@ def test_the_mean_reward_per_step_is_the_return_over_the_full_length_and_nan_wit
     assert ended_early["reward"] == pytest.approx(3.6 / 2000)
     assert metrics.mean_reward([0.5] * 2000, 2000) == pytest.approx(0.5)
     assert np.isnan(metrics.episode_metrics({"t": t, "e": np.zeros(5), "v": np.zeros(5)})["reward"])
+
+
+def test_lost_tracking_reads_the_steady_state_from_t_ss_and_a_long_diverged_episode_has_not_lost_it():
+    t = np.linspace(0.0, 20.0, 2001)
+    late = np.where((t > 2.0) & (t < 5.0), 1.0, 0.0)  # strays between 2 and 5 s only
+    assert metrics.lost_tracking(t, late, False, t_ss=1.0) and not metrics.lost_tracking(t, late, False)
+    figures = metrics.episode_metrics({"t": t, "e": late, "v": np.zeros_like(t)}, t_ss=1.0)
+    assert (figures["lost"], figures["failed"]) == (1.0, 1.0)
+    assert metrics.episode_metrics({"t": t, "e": late, "v": np.zeros_like(t)})["lost"] == 0.0
+    # Diverged at the end after a long strayed steady state: a divergence, not lost tracking.
+    strayed = np.where(t > 10.0, 1.0, 0.0)
+    diverged = metrics.episode_metrics({"t": t, "e": strayed, "v": np.zeros_like(t), "diverged": True})
+    assert (diverged["lost"], diverged["diverged"], diverged["failed"]) == (0.0, 1.0, 1.0)
+    # Rewards without the episode's length: no mean per step, not a KeyError.
+    assert np.isnan(metrics.episode_metrics({"t": t, "e": late, "v": np.zeros_like(t), "reward": np.ones_like(t)})["reward"])
+    assert metrics.mean_reward(np.array([[0.25], [0.5]], dtype=np.float32), 3) == pytest.approx(0.25)

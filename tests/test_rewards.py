@@ -129,3 +129,10 @@ def test_each_ids_reward_is_its_versions_and_the_env_pays_it(env_id, expected):
     env.reset(seed=3)
     _, reward, *_, info = env.step(np.array([1.5], dtype=np.float32))
     assert reward == pytest.approx(expected(info["e"], 1.5, env.unwrapped.dt, SCALAR), rel=1e-12)
+
+
+def test_make_reward_takes_every_key_of_a_form_at_once():
+    assert make_reward({"error_floor": 1e-5, "error_ceiling": 2.0, "chatter_weight": 0.4, "chatter_scale": 500.0}) == LogTrackingReward(
+        1e-5, 2.0, 0.4, 500.0
+    )
+    assert make_reward({"error_scale": 0.05, "chatter_weight": 0.4, "chatter_scale": 500.0}) == TrackingReward(0.05, 0.4, 500.0)
