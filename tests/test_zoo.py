@@ -35,4 +35,4 @@ def test_rl_zoo_trains_from_the_shipped_hyperparameters(tmp_path):
     ]
     result = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert list(tmp_path.glob("sac/backlash_envs-RobotArm-v0_1/backlash_envs-RobotArm-v1.zip"))
+    assert list(tmp_path.glob("sac/backlash_envs-RobotArm-v1_1/backlash_envs-RobotArm-v1.zip"))
