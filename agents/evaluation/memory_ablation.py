@@ -129,7 +129,9 @@ def ablation_summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         test = [row for row in rows if row["env"] == entry["env"] and row["split"] == "test"]
         group = [row for row in test if row["policy"] == entry["policy"]]
         reference = [row for row in test if row["policy"] == REFERENCE]
-        ratio, low, high = ratio_interval(scores(group, "rmse_ss"), scores(reference, "rmse_ss"))
+        # The reference against itself is 1 by definition (also where it failed on most episodes: inf / inf).
+        same = entry["policy"] == REFERENCE
+        ratio, low, high = (1.0, 1.0, 1.0) if same else ratio_interval(scores(group, "rmse_ss"), scores(reference, "rmse_ss"))
         summary.append({**entry, "sees": VARIANTS[entry["policy"]][1], "ratio": ratio, "ratio_lo": low, "ratio_hi": high})
     return summary
 
