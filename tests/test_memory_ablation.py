@@ -69,7 +69,8 @@ def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_age
     summary = memory_ablation.ablation_summary(rows)
     reference, history = summary
     assert reference["policy"] == "ppo" and reference["ratio"] == 1.0 and reference["seeds"] == 1 and reference["episodes"] == 3
-    assert history["ratio"] == pytest.approx(history["rmse_ss_iqm"] / reference["rmse_ss_iqm"])
+    # The tiny agents may lose tracking on most episodes (IQM inf): then the ratio is NaN, as inf / inf.
+    assert history["ratio"] == pytest.approx(history["rmse_ss_iqm"] / reference["rmse_ss_iqm"], nan_ok=True)
     assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
     table = memory_ablation.markdown_table(summary, 3)
     assert "| RobotArm-v0 | ppo_history8 | the past | 1 | 3 |" in table and "| RobotArm-v0 | ppo | now | 1 | 3 |" in table
