@@ -1,11 +1,13 @@
 """The memory ablation: its variants train with the shipped PPO's settings and are scored like compare."""
 
 import dataclasses
+import math
 
 import pytest
 import yaml
 
 from agents.evaluation import memory_ablation
+from agents.evaluation.tables import format_cell
 from agents.rl.config import load_config
 from agents.rl.training import train
 from backlash_envs.registration import RANDOMIZED_IDS, versioned
@@ -69,12 +71,16 @@ def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_age
     summary = memory_ablation.ablation_summary(rows)
     reference, history = summary
     assert reference["policy"] == "ppo" and reference["ratio"] == 1.0 and reference["seeds"] == 1 and reference["episodes"] == 3
-    # The tiny agents may lose tracking on most episodes (IQM inf): then the ratio is NaN, as inf / inf.
-    assert history["ratio"] == pytest.approx(history["rmse_ss_iqm"] / reference["rmse_ss_iqm"], nan_ok=True)
-    assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
+    # The tiny agents may lose tracking on most episodes: where the reference's IQM is inf, the ratio
+    # and its interval are undefined (NaN); otherwise the ratio lies within its interval.
+    if math.isinf(reference["rmse_ss_iqm"]):
+        assert all(math.isnan(history[key]) for key in ("ratio", "ratio_lo", "ratio_hi"))
+    else:
+        assert history["ratio"] == pytest.approx(history["rmse_ss_iqm"] / reference["rmse_ss_iqm"])
+        assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
     table = memory_ablation.markdown_table(summary, 3)
     assert "| RobotArm-v0 | ppo_history8 | the past | 1 | 3 |" in table and "| RobotArm-v0 | ppo | now | 1 | 3 |" in table
-    assert "| 1 (the reference) |" in table and f"| {history['ratio']:.2f} [" in table
+    assert "| 1 (the reference) |" in table and f"| {format_cell(history['ratio'], '.2f')} [" in table
     assert memory_ablation.main(["--out", str(tmp_path / "ablation"), "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "3"]) == 0
     assert (tmp_path / "ablation" / "memory_ablation.md").read_text() == table
     assert "ratio" in (tmp_path / "ablation" / "memory_ablation.csv").read_text().splitlines()[0]
