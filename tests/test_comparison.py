@@ -267,7 +267,7 @@ def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, share
 
 
 def test_the_ranking_table_counts_the_pairs_of_the_rule_and_names_each_pair_the_reward_orders_the_other_way():
-    from agents.evaluation.tables import policy_label, ranking_pairs, ranking_table
+    from agents.evaluation.tables import policy_label, ranking_pairs, ranking_table, ranking_tables
 
     def row(policy, iqm, tv, reward, env=ARM, split="test", trained_on=""):
         return {
@@ -298,6 +298,11 @@ def test_the_ranking_table_counts_the_pairs_of_the_rule_and_names_each_pair_the_
     assert "| RobotArm-v1 | 4 | 1 | -0.0500 (accurate over good) |" in table
     assert "- RobotArm-v1: accurate (rmse_ss 1.00e-04, tv_rate 150, reward 0.8000) earns no more than good (rmse_ss 2.00e-04" in table
     assert ranking_table([row("alone", 1e-4, 1.0, 0.5)]) == ""
+    # Every split with a pair, test first, whatever the summary's order.
+    summary.insert(0, row("off split worse", 1e-3, 1.0, 0.5, split="far_start"))
+    tables = ranking_tables(summary)
+    assert tables == ranking_table(summary) + "\n" + ranking_table(summary, "far_start") and "on `far_start`" in tables
+    assert ranking_tables([row("alone", 1e-4, 1.0, 0.5, split="far_start")]) == ""
     assert policy_label(row("ppo", 1e-3, 1.0, 0.5, trained_on="v0")) == "ppo (*trained on v0*)"
     assert policy_label(row("ppo", 1e-3, 1.0, 0.5, env="backlash_envs/RobotArm-v0", trained_on="v0")) == "ppo"
     assert policy_label(row("pid", 1e-3, 1.0, 0.5)) == "pid"

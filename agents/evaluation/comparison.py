@@ -17,7 +17,7 @@ from agents.evaluation.jobs import check_splits, evaluate_suite, plan_jobs
 from agents.evaluation.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.evaluation.policies import PolicySpec
 from agents.evaluation.summary import summarize, write_csv, write_settings
-from agents.evaluation.tables import headline_table, holds_sentences, markdown_table, matrix_tables, ranking_table
+from agents.evaluation.tables import headline_table, holds_sentences, markdown_table, matrix_tables, ranking_tables
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
@@ -87,7 +87,7 @@ def _write(
     if test:  # the test split's files, where it was scored (a told row alone is scored off it)
         (staging / "results.md").write_text(table)
         (staging / "headline.md").write_text(headline_table(summary))
-        ranking = ranking_table(summary)
+        ranking = ranking_tables(summary)
         if ranking:
             (staging / "reward_ranking.md").write_text(ranking)
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))

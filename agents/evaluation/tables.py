@@ -337,3 +337,13 @@ def ranking_table(summary: list[dict[str, Any]], split: str = "test") -> str:
             f"{number(worse['rmse_ss_iqm'])}, tv_rate {worse['tv_rate_median']:.0f}, reward {worse['reward_mean']:.4f})"
         )
     return "\n".join(lines) + "\n"
+
+
+def ranking_tables(summary: list[dict[str, Any]]) -> str:
+    """:func:`ranking_table` of every split the summary holds, ``test`` first (the rule's own split;
+    the others lie off the training distribution: shown, not tuned for), those without a pair left out.
+
+    :param summary: the comparison's rows.
+    """
+    splits = dict.fromkeys(["test", *(entry["split"] for entry in summary)])
+    return "\n".join(filter(None, (ranking_table(summary, split) for split in splits)))
