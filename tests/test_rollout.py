@@ -59,6 +59,8 @@ def test_an_episode_that_leaves_the_state_bound_ends_as_diverged_and_stops_being
     assert trajectory["diverged"].all() and list(trajectory["reason"]) == ["left the state bound"] * 2
     length = int(trajectory["length"][0])
     assert 1 < length < 2001 and np.all(trajectory["e"][length:, 0] == 0.0)
+    # Nothing is recorded after the end: its rewards are 0, of the recorded float dtype.
+    assert trajectory["reward"].dtype == np.float64 and np.all(trajectory["reward"][length:, 0] == 0.0)
     single, figures = run_episode(gym.make("backlash_envs/Example1-v1", x_limit=3.0), Constant(0.0), seed=0)
     assert len(single["e"]) == length and figures["diverged"] == 1.0
     assert metrics[0] == pytest.approx(figures, rel=1e-10, nan_ok=True)
@@ -84,6 +86,7 @@ def test_a_row_the_policy_gives_up_on_ends_with_its_reason_while_the_others_go_o
     assert list(trajectory["reason"]) == ["", "gain overflowed"]
     assert metrics[0]["diverged"] == 0.0 and metrics[1]["diverged"] == 1.0
     assert np.all(trajectory["e"][5:, 1] == 0.0) and np.any(trajectory["e"][5:, 0] != 0.0)
+    assert np.all(trajectory["reward"][5:, 1] == 0.0) and np.all(trajectory["reward"][1:51, 0] > 0.0)
 
 
 def test_the_batch_needs_one_seed_per_env():

@@ -10,6 +10,7 @@ from scipy.integrate import solve_ivp
 import backlash_envs
 from backlash_envs import AsymmetricBacklash, BacklashTrackingEnv, CustomPlant, Example1, RobotArm, Sine
 from backlash_envs.array_ops import SCALAR
+from backlash_envs.registration import randomized_id
 
 IDS = backlash_envs.ENV_IDS
 
@@ -460,7 +461,34 @@ def test_the_plant_uncertaintys_ends_are_accepted_and_its_message_gives_the_rang
         env = gym.make("backlash_envs/RobotArm-v0", randomize=True, plant_uncertainty=width)
         env.reset(seed=1)
         ratio = env.unwrapped.episode_plant.coefficients()["M"] / env.unwrapped.plant.coefficients()["M"]
-        assert ratio == 1.0 if width == 0.0 else 0.5 <= ratio <= 1.5
+        assert ratio == 1.0 if width == 0.0 else 0.5 <= ratio <= 1.5 and ratio != 1.0
     with pytest.raises(ValueError) as raised:
         gym.make("backlash_envs/RobotArm-v0", plant_uncertainty=0.6)
     assert str(raised.value) == "plant_uncertainty must be in [0, 0.5], got 0.6"
+
+
+@pytest.mark.parametrize("env_id", [randomized_id(env_id) for env_id in backlash_envs.ENV_IDS])
+def test_an_episode_integrates_its_drawn_plant_built_once_per_scenario(env_id):
+    # The plant is drawn after every other quantity: with plant_uncertainty=0 and the drawn
+    # coefficients as keywords, the same seed is the same episode step for step.
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=7)
+    drawn = env.state.scenario.plant
+    plant = env.episode_plant
+    assert drawn and plant is env.episode_plant  # built once per scenario, kept for its steps
+    assert plant.coefficients() == {**env.plant.coefficients(), **drawn} != env.plant.coefficients()
+    exact = gym.make(env_id, plant_uncertainty=0.0, **drawn).unwrapped
+    exact.reset(seed=7)
+    assert not exact.state.scenario.plant and exact.episode_plant is exact.plant
+    commands = np.random.default_rng(0).uniform(-20.0, 20.0, 40)
+    for v in commands:
+        stepped, same = env.step(np.array([v])), exact.step(np.array([v]))
+        assert stepped[1] == same[1] and np.array_equal(stepped[0], same[0]) and np.array_equal(stepped[4]["x"], same[4]["x"])
+    assert env.episode_plant is plant
+
+
+def test_a_friction_alone_wraps_the_nominal_plant_itself():
+    env = gym.make("backlash_envs/RobotArm-v1", friction={"coulomb": 0.5}).unwrapped
+    env.reset(seed=0)
+    plant = env.episode_plant
+    assert not env.state.scenario.plant and plant.plant is env.plant and plant is env.episode_plant
