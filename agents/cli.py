@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agents.rl.names import IMITATION_AGENTS, full_env_id
+from agents.rl.names import ALGOS, IMITATION_AGENTS, full_env_id
 
 # Nothing heavy at start-up: each command imports what it runs (``--help``, ``list``, an argument
 # error and a controller's ``score`` never import torch), and Ctrl-C is caught from the first line of
@@ -16,13 +16,14 @@ from agents.rl.names import IMITATION_AGENTS, full_env_id
 
 
 def _train(args: argparse.Namespace) -> int:
-    from agents.rl.config import check_algo, load_config
+    from agents.rl.config import load_config
+    from backlash_envs.checks import check_choice
     from backlash_envs.suites import check_training_seed
 
     # The arguments first, before torch: a mistake costs no import.
     if args.algo in IMITATION_AGENTS:
         return _train_imitation(args)
-    check_algo(args.algo)
+    check_choice("algo", args.algo, (*ALGOS, *IMITATION_AGENTS))  # the imitation agents are this command's too
     config = load_config(args.algo, args.env, args.hyperparams, args.residual, args.residual_scale, args.backend)
     for seed in args.seeds if args.seeds is not None else [args.seed]:
         check_training_seed(seed)
@@ -116,7 +117,6 @@ def _train_imitation(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand (it imports no simulation, no NumPy and no torch)."""
-    from agents.rl.names import ALGOS
     from baselines.experiments.arguments import add_run_arguments
 
     parser = argparse.ArgumentParser(prog="backlash", description="Backlash envs, the paper's controllers and RL agents.")

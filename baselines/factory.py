@@ -233,7 +233,8 @@ def check_policy_name(name: str) -> str:
     :raises ValueError: listing the valid names otherwise.
     """
     if name not in POLICY_NAMES and isinstance(name, str):
-        near = difflib.get_close_matches(name, POLICY_NAMES, n=1)
+        # A name in other case (PID) is that baseline; else a typo's nearest name.
+        near = [known for known in POLICY_NAMES if known.lower() == name.lower()] or difflib.get_close_matches(name, POLICY_NAMES, n=1)
         if near:  # a typo of a baseline's name: the baseline, not a learned agent
             raise ValueError(f"unknown policy {name!r}; did you mean {near[0]!r}? (baselines: {', '.join(POLICY_NAMES)})")
         raise ValueError(

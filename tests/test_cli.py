@@ -35,7 +35,7 @@ def test_list_shows_envs_policies_and_agents(capsys):
 
 def test_unknown_algo_env_and_policy_are_clear_errors(capsys, tmp_path):
     code, err = run(capsys, "train", "--algo", "dqn", "--env", "backlash_envs/Example1-v1", "--out", str(tmp_path / "m"))
-    assert code == 2 and "ppo, sac, td3" in err
+    assert code == 2 and "valid: ppo, sac, td3, ppo_lstm, ampc" in err  # the imitation agents are train's too
     code, err = run(capsys, "train", "--algo", "ppo", "--env", "CartPole-v1", "--out", str(tmp_path / "m"))
     assert code == 2 and "backlash_envs/Example1-v1" in err
     code, err = run(capsys, "compare", "--policies", "mpc", "--out", str(tmp_path / "c"))

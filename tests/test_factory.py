@@ -9,7 +9,9 @@ import backlash_envs  # noqa: F401
 from baselines import make_policy
 
 
-@pytest.mark.parametrize(("typo", "meant"), [("schem1_aw", "scheme1_aw"), ("scheme1aw", "scheme1_aw"), ("pdi", "pid"), ("nmcp", "nmpc")])
+@pytest.mark.parametrize(
+    ("typo", "meant"), [("schem1_aw", "scheme1_aw"), ("scheme1aw", "scheme1_aw"), ("pdi", "pid"), ("nmcp", "nmpc"), ("PID", "pid"), ("NMPC", "nmpc")]
+)
 def test_a_typo_of_a_baselines_name_gets_a_did_you_mean_and_no_learned_agent_hint(typo, meant):
     with pytest.raises(ValueError) as caught:
         make_policy(typo, gym.make("backlash_envs/Example1-v1"))

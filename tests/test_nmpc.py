@@ -227,6 +227,11 @@ def test_a_delayed_split_without_the_told_rows_names_them_once(capsys):
     jobs_module.make_jobs(["backlash_envs/Example1-v1"], ["pid", "nmpc_told"], 2, splits=("test", "input_delay"))
     jobs_module.make_jobs(["backlash_envs/Example1-v1"], ["pid"], 2, splits=("test", "sensor_noise"))
     assert capsys.readouterr().err == ""
+    # A wrong keyword is the one line the user reads: no note about the delay before its error.
+    jobs_module._SAID.clear()
+    with pytest.raises(ValueError, match="input_delay must be an integer >= 0, got 'two'"):
+        jobs_module.make_jobs(["backlash_envs/Example1-v1"], ["pid"], 2, env_kwargs={"input_delay": "two"})
+    assert capsys.readouterr().err == ""
 
 
 def test_pid_told_the_delay_is_no_better_so_it_has_no_told_row():

@@ -182,6 +182,8 @@ def make_jobs(
     if isinstance(scenarios, bool) or not isinstance(scenarios, int) or scenarios < 0:
         raise ValueError(f"scenarios must be an integer >= 0, got {scenarios!r}")
     splits = check_splits(splits)
+    # Every task's env keywords checked before any note: a mistake is the one line the user reads.
+    settings_of = {given: check_env_kwargs(check_task_id(given), dict(env_kwargs or {}), splits) for given in env_ids}
     delayed = delayed_splits(splits, env_kwargs)
     if delayed and not any(isinstance(spec, str) and spec in TOLD for spec in policies):
         note(
@@ -196,7 +198,7 @@ def make_jobs(
                 f"{given} is scored as its task, {env_id}: the held-out splits draw their randomised scenarios themselves, "
                 "and the rows carry the task's id"
             )
-        settings = check_env_kwargs(env_id, dict(env_kwargs or {}), splits)
+        settings = settings_of[given]
         for spec in policies:
             check_policy(spec)
             if spec_kind(spec) == "shipped":
