@@ -283,13 +283,22 @@ def _list(args: argparse.Namespace) -> int:
     from agents.rl.names import ALGOS
     from agents.rl.pretrained import available_pretrained, trained_version
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS, version_of, versioned
-    from backlash_envs.suites import EVALUATION_SPLITS
+    from backlash_envs.suites import EVALUATION_SPLITS, OOD_DESCRIPTIONS
     from baselines import POLICY_NAMES
 
     print("envs:      " + ", ".join(ENV_IDS) + " (the paper's scenarios)")
     print("training:  " + ", ".join(RANDOMIZED_IDS) + " (randomised)")
     print("earlier:   the same ids of v0 (" + ", ".join(versioned(env_id, "v0") for env_id in ENV_IDS) + ", ...): v0's reward, the exact plant")
-    print("splits:    " + ", ".join(EVALUATION_SPLITS) + " (held out; --splits all: every one)")
+    print(
+        "splits:    held out, each --splits NAME (all: every one); --env-kwargs KEY=VALUE on top of each, e.g. "
+        "plant_uncertainty=0.3 for a plant known to +-30 %, or input_delay=1"
+    )
+    described = {
+        "test": "the training distribution's scenarios (the plant within +-10 % of the nominal one), on reset seeds no training sees",
+        **OOD_DESCRIPTIONS,
+    }
+    for split in EVALUATION_SPLITS:
+        print(f"  {split}: {described[split]}")
     print("baselines: " + ", ".join(POLICY_NAMES))
     print(
         "agents:    "

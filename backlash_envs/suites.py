@@ -78,7 +78,7 @@ OOD_SPLITS: dict[str, tuple[dict[str, Any], str]] = {
     "plant_mismatch": (
         {"randomize": {**DEFAULT_RANGES, "plant": ("scale", 0.75, 1.25)}},
         "every physical coefficient of the plant (not gravity) drawn independently within +-25 % of the nominal one that the "
-        "policies are told (train: exact): a plant identified to a quarter, or a changed payload",
+        "policies are told (train: within +-10 %): a plant identified to a quarter, or a changed payload",
     ),
     "friction": (
         {"randomize": True, "friction": {"coulomb": ("typical", 0.05, 0.15), "viscous": ("typical", 0.02, 0.05)}},

@@ -1,6 +1,9 @@
 """A controller of one's own, scored on the benchmark: a sliding-mode law behind a fixed backlash inverse.
 
 Score it:  backlash score examples/sliding_mode.py:make_policy
+
+An order-2 law (its surface holds e and e' only): on the order-3 motor-driven arm it tracks poorly,
+behind pid (docs/your_controller.md says what a law for that task would take).
 """
 
 import numpy as np

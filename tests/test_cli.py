@@ -31,6 +31,14 @@ def test_list_shows_envs_policies_and_agents(capsys):
         "td3",
     ):
         assert name in out
+    # Every split on its own line with what it moves, and how to set a keyword of one's own.
+    from backlash_envs.suites import EVALUATION_SPLITS, OOD_DESCRIPTIONS
+
+    lines = out.splitlines()
+    for split in EVALUATION_SPLITS:
+        assert sum(line.startswith(f"  {split}: ") for line in lines) == 1
+        assert split == "test" or f"  {split}: {OOD_DESCRIPTIONS[split]}" in lines
+    assert "plant_uncertainty=0.3" in out
 
 
 def test_unknown_algo_env_and_policy_are_clear_errors(capsys, tmp_path):
