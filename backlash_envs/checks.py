@@ -91,6 +91,8 @@ def check_choice(kind: str, value: Any, valid: Any) -> Any:
 
 
 def _as_float(name: str, value: Any) -> float:
+    if isinstance(value, (str, bytes)):  # float("0.01") would take it: a number is asked for
+        raise ValueError(f"{name} must be a finite number, got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError) as error:

@@ -9,7 +9,11 @@ from backlash_envs.checks import check_choice, check_finite, check_int_at_least,
 
 
 def test_a_number_is_returned_as_a_float_and_anything_else_is_refused_by_name():
-    assert check_positive("dt", "0.5") == 0.5 and type(check_positive("dt", np.float32(2.0))) is float
+    assert check_positive("dt", 0.5) == 0.5 and type(check_positive("dt", np.float32(2.0))) is float
+    # A number's text is not a number (float() would take it): refused as every other non-number.
+    for text in ("0.5", b"0.5"):
+        with pytest.raises(ValueError, match=r"^dt must be a finite number, got b?'0.5'$"):
+            check_positive("dt", text)
     assert check_finite("offset", -3) == -3.0
     for bad in (0.0, -1.0, math.inf, math.nan):
         with pytest.raises(ValueError, match=r"^dt must be a finite number > 0, got " if bad <= 0 else "^dt must be a finite number, got "):
