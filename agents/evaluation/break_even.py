@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.evaluation.jobs import DEFAULT_SCENARIOS, EvaluationJob, evaluate_job, evaluate_suite
+from agents.evaluation.policies import PolicySpec
 from agents.evaluation.summary import summarize
 from agents.evaluation.tables import UNTAUGHT_AGENTS, number
 from agents.executors import run_jobs
@@ -90,7 +91,7 @@ def measure(
     for width in widths:
         for env_id in env_ids:
             rows, _ = evaluate_suite(
-                [env_id], policies[env_id], scenarios, progress, splits=("test",), workers=workers,
+                [env_id], list[PolicySpec](policies[env_id]), scenarios, progress, splits=("test",), workers=workers,
                 env_kwargs={"plant_uncertainty": width}, description=f"break-even: +-{width:.0%}",
             )  # fmt: skip
             summary += [{**entry, "width": width} for entry in summarize(rows)]
