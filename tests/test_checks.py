@@ -1,6 +1,7 @@
 """The shared checks of user-given values: what each accepts, and the message that names what it refused."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -20,6 +21,9 @@ def test_a_number_is_returned_as_a_float_and_anything_else_is_refused_by_name():
             check_positive("dt", bad)
     with pytest.raises(ValueError, match=r"^offset must be a finite number, got 'a'$"):
         check_finite("offset", "a")
+    for other in (None, [1.0, 2.0]):  # what float() refuses: the same message
+        with pytest.raises(ValueError, match=rf"^offset must be a finite number, got {re.escape(repr(other))}$"):
+            check_finite("offset", other)
 
 
 def test_an_integer_bound_is_inclusive_and_bools_are_not_integers():
