@@ -119,3 +119,14 @@ def test_a_residual_agent_with_history_acts_on_either_observation(tmp_path):
     plain_envs = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point", duration=6.0)
     plain_trajectory, _ = run_batch(plain_envs, agent, [1, 2])
     np.testing.assert_allclose(plain_trajectory["v"], trajectory["v"], rtol=1e-5, atol=1e-4)
+
+
+def test_a_shipped_residual_agent_trained_on_v0_loads_on_v1_without_the_old_ids_warning():
+    import warnings
+
+    from agents.rl.pretrained import load_pretrained
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # its base is built on v0's id on purpose: no warning reaches the user
+        policy = load_pretrained("residual_sac", "backlash_envs/RobotArm-v1", 0)
+    assert hasattr(policy, "predict")

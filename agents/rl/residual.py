@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import warnings
 from typing import Any
 
 import gymnasium as gym
@@ -271,7 +272,10 @@ def with_base(agent: Any, metadata: dict[str, Any]) -> ResidualAgentPolicy:
 
     shape = observation_kwargs(metadata.get("env_kwargs"))
     lags = int(shape.pop("history", 0))
-    task = gym.make(base_env_id(metadata["env_id"]), **shape)
+    with warnings.catch_warnings():
+        # An agent trained on v0 builds its base on v0's id (the same nominal plant): an older id on purpose.
+        warnings.filterwarnings("ignore", message=".*is out of date", category=DeprecationWarning)
+        task = gym.make(base_env_id(metadata["env_id"]), **shape)
     history = ObservationHistory(unwrap_tracking_env(task).obs_names, lags) if lags else None
     base_key = (metadata["base"], base_env_id(metadata["env_id"]), repr(sorted(shape.items())))
     base = make_policy(metadata["base"], task)
