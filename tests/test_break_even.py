@@ -31,7 +31,7 @@ def test_a_policy_passes_the_mpc_from_the_first_width_it_stays_ahead_at():
     assert break_even.passes_from(summary, ARM, "back and forth") == 0.5
     assert break_even.passes_from(summary, ARM, "never") is None
     assert break_even.passes_from(summary, ARM, "always") == 0.0
-    table = break_even.markdown_table(summary, {ARM: {"late": "best agent", "never": "best imitation"}}, 3)
+    table = break_even.break_even_table(summary, {ARM: {"late": "best agent", "never": "best imitation"}}, 3)
     assert "| task | policy | +-0% | +-10% | +-25% | +-50% | passes nmpc |" in table
     assert "| RobotArm-v1 | late (best agent) | 0.0010 [0.0010, 0.0010] | 0.0020 [0.0020, 0.0020] | 0.0050 [0.0050, 0.0050] |" in table
     assert "| 0.0100 [0.0100, 0.0100] | +-25% |\n" in table
@@ -85,7 +85,7 @@ def test_the_command_writes_the_table_the_data_and_a_figure_per_task(monkeypatch
     table = (out / "break_even.md").read_text()
     assert table in capsys.readouterr().out and "| RobotArm-v1 | zero (given) |" in table and table.rstrip().endswith("| never |")
     assert (out / "break_even.csv").read_text().splitlines()[0].startswith("env,policy,width,")
-    assert len((out / "break_even.csv").read_text().splitlines()) == 1 + 2 * 2
+    assert len((out / "break_even.csv").read_text().splitlines()) == 1 + 2 * 2 and ",rmse_ss_iqm," in (out / "break_even.csv").read_text()
     assert (out / "break_even_RobotArm-v1.png").stat().st_size > 0
     with pytest.raises(FileExistsError):
         break_even.main(argv)

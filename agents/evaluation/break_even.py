@@ -19,14 +19,13 @@ Run: ``python -m agents.evaluation.break_even --out DIR`` (writes ``break_even.m
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 from pathlib import Path
 from typing import Any
 
 from agents.evaluation.jobs import DEFAULT_SCENARIOS, EvaluationJob, evaluate_job, evaluate_suite
 from agents.evaluation.policies import PolicySpec
-from agents.evaluation.summary import summarize
+from agents.evaluation.summary import summarize, write_csv
 from agents.evaluation.tables import UNTAUGHT_AGENTS, number
 from agents.executors import run_jobs
 from agents.rl.names import IMITATION_AGENTS
@@ -115,7 +114,7 @@ def passes_from(summary: list[dict[str, Any]], env_id: str, policy: str) -> floa
     return None
 
 
-def markdown_table(summary: list[dict[str, Any]], learned: dict[str, dict[str, str]], scenarios: int) -> str:
+def break_even_table(summary: list[dict[str, Any]], learned: dict[str, dict[str, str]], scenarios: int) -> str:
     """The figure's numbers as markdown: one row per task and policy, one column per width, and for
     each learned policy the width from which it passes :data:`REFERENCE`.
 
@@ -193,31 +192,6 @@ def plot(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     return path
 
 
-def write_csv(path: Path, summary: list[dict[str, Any]]) -> None:
-    """The rows of :func:`measure`, one per task, policy and width.
-
-    :param path: the file.
-    :param summary: the rows.
-    """
-    columns = [
-        "env",
-        "policy",
-        "width",
-        "seeds",
-        "episodes",
-        "failed_rate",
-        "rmse_ss_iqm",
-        "rmse_ss_lo",
-        "rmse_ss_hi",
-        "tv_rate_median",
-        "reward_mean",
-    ]
-    with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, columns, extrasaction="ignore")
-        writer.writeheader()
-        writer.writerows(summary)
-
-
 def main(argv: list[str] | None = None) -> int:
     """The command line.
 
@@ -236,9 +210,10 @@ def main(argv: list[str] | None = None) -> int:
     learned = {env_id: dict.fromkeys(args.learned, "given") if args.learned else best_learned(env_id, workers=args.workers) for env_id in args.envs}
     policies = {env_id: [*BASELINES, *learned[env_id]] for env_id in args.envs}
     summary = measure(args.envs, policies, args.scenarios, tuple(args.widths), args.workers, not args.no_progress)
-    table = markdown_table(summary, learned, args.scenarios)
+    table = break_even_table(summary, learned, args.scenarios)
     (out / "break_even.md").write_text(table)
-    write_csv(out / "break_even.csv", summary)
+    # The summary's columns with the width first after the policy.
+    write_csv(out / "break_even.csv", [{"env": e["env"], "policy": e["policy"], "width": e["width"], **e} for e in summary])
     for env_id in args.envs:
         plot(summary, env_id, out / f"break_even_{env_id.split('/')[-1]}.png")
     print(table)
