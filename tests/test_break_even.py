@@ -5,9 +5,9 @@ import math
 
 import pytest
 
-from agents.evaluation import break_even
 from agents.evaluation.jobs import evaluate_suite
 from agents.evaluation.summary import summarize
+from agents.experiments import break_even
 
 ARM = "backlash_envs/RobotArm-v1"
 

@@ -12,7 +12,7 @@ tracking) counting as +inf.
 A learned policy *passes* ``nmpc`` from the smallest width at which its IQM is below ``nmpc``'s
 there and at every wider one; "never" if no width is.
 
-Run: ``python -m agents.evaluation.break_even --out DIR`` (writes ``break_even.md``, ``.csv`` and
+Run: ``python -m agents.experiments.break_even --out DIR`` (writes ``break_even.md``, ``.csv`` and
 ``break_even_<task>.png``).
 """
 
@@ -197,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
 
     :param argv: arguments (default: ``sys.argv[1:]``).
     """
-    parser = argparse.ArgumentParser(prog="python -m agents.evaluation.break_even", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.experiments.break_even", description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", required=True, help="a new folder for break_even.md, .csv and the figures")
     parser.add_argument("--envs", nargs="+", default=list(ENV_IDS), help="the tasks (default: every one)")
     parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS, help=f"test scenarios per width (default {DEFAULT_SCENARIOS})")
