@@ -31,6 +31,31 @@ def backlash_update(u_prev: Any, v: Any, m_l: Any, m_r: Any, b_l: Any, b_r: Any,
     return xp.minimum(xp.maximum(u_prev, m_r * (v - b_r)), m_l * (v - b_l))
 
 
+def inverse_command(u_target: Any, u: Any, v_prev: Any, m_l: Any, m_r: Any, b_l: Any, b_r: Any, band: Any = 0.0, xp: Any = np) -> Any:
+    """The input that moves the backlash's output from ``u`` to ``u_target`` in one update (the exact
+    inverse of :func:`backlash_update`): ``u_target / m_r + b_r`` to rise (``u_target > u + band``),
+    ``u_target / m_l + b_l`` to fall (``u_target < u - band``), and otherwise, to hold ``u``, the point of
+    the gap ``[u / m_l + b_l, u / m_r + b_r]`` nearest the last input ``v_prev`` (no needless jump).
+
+    The three cases are blended by their indicators, so that the one function serves floats, NumPy
+    and JAX arrays alike, and a non-finite ``u_target`` gives a non-finite input (never a silent hold).
+    Every argument may be a per-env array.
+
+    :param u_target: the output wanted after the update.
+    :param u: the output now.
+    :param v_prev: the last input.
+    :param m_l: left slope, > 0.
+    :param m_r: right slope, > 0.
+    :param b_l: left intercept, < 0.
+    :param b_r: right intercept, > 0.
+    :param band: the change of output, >= 0, within which the input holds rather than crossing the gap.
+    :param xp: the array namespace (:data:`backlash_envs.array_ops.SCALAR`, numpy or ``jax.numpy``).
+    """
+    hold = xp.minimum(xp.maximum(v_prev, u / m_l + b_l), u / m_r + b_r)
+    rising, falling = 1.0 * (u_target > u + band), 1.0 * (u_target < u - band)
+    return rising * (u_target / m_r + b_r) + falling * (u_target / m_l + b_l) + (1.0 - rising - falling) * hold
+
+
 @dataclass(frozen=True)
 class AsymmetricBacklash:
     """Parameters of the asymmetric backlash (2): ``u = m_l (v - b_l)`` on the left line,

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from backlash_envs.actuator import AsymmetricBacklash, backlash_update
+from backlash_envs.actuator import AsymmetricBacklash, backlash_update, inverse_command
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import StrictFeedbackPlant
 from baselines.constants import NMPCConstants
@@ -453,7 +453,5 @@ class NMPC(BaselinePolicy):
         :param u: the estimated output now.
         :param v_prev: the last command.
         """
-        b, band, bound = self.backlash, self.constants.deadband, self.facts.v_max
-        hold = np.clip(v_prev, u / b.m_l + b.b_l, u / b.m_r + b.b_r)
-        v = np.where(u_d > u + band, u_d / b.m_r + b.b_r, np.where(u_d < u - band, u_d / b.m_l + b.b_l, hold))
-        return np.clip(v, -bound, bound)
+        b, bound = self.backlash, self.facts.v_max
+        return np.clip(inverse_command(u_d, u, v_prev, b.m_l, b.m_r, b.b_l, b.b_r, self.constants.deadband), -bound, bound)

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from backlash_envs.actuator import inverse_command
 from backlash_envs.integrators import rk4_hold
 from baselines.constants import OracleConstants
 from baselines.policy import BaselinePolicy, EnvFacts, State
@@ -35,7 +36,8 @@ class Oracle(BaselinePolicy):
       steps solve for ``u`` (``s_{k+1}`` is nearly affine in ``u``).
     - **Exact inverse.** Knowing ``u_{k-1}`` and the backlash, the input that makes the actuator
       output ``u`` is ``u / m_r + b_r`` to rise, ``u / m_l + b_l`` to fall, and to hold, the point of
-      the gap ``[u / m_l + b_l, u / m_r + b_r]`` nearest the last input (no needless jump).
+      the gap ``[u / m_l + b_l, u / m_r + b_r]`` nearest the last input (no needless jump):
+      :func:`backlash_envs.actuator.inverse_command`.
 
     :param facts: the env's facts.
     :param constants: the law's constants.
@@ -94,11 +96,5 @@ class Oracle(BaselinePolicy):
         return e_accel + c.lam * (1.0 - bounded * bounded) * e_rate + c.lam * s_1
 
     def _inverse(self, u: Any, u_prev: Any, v_prev: Any, backlash: dict[str, Any], xp: Any) -> Any:
-        m_l, m_r, b_l, b_r = backlash["m_l"], backlash["m_r"], backlash["b_l"], backlash["b_r"]
-        rise, fall = u / m_r + b_r, u / m_l + b_l
-        # Hold: stay in the gap of the current output, as near the last input as it allows.
-        hold = xp.minimum(xp.maximum(v_prev, u_prev / m_l + b_l), u_prev / m_r + b_r)
-        tolerance = self.constants.hold_tolerance
-        rising = 1.0 * (u > u_prev + tolerance)
-        falling = 1.0 * (u < u_prev - tolerance)
-        return rising * rise + falling * fall + (1.0 - rising - falling) * hold
+        b = backlash
+        return inverse_command(u, u_prev, v_prev, b["m_l"], b["m_r"], b["b_l"], b["b_r"], self.constants.hold_tolerance, xp)

@@ -1,9 +1,11 @@
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from backlash_envs.actuator import AsymmetricBacklash, backlash_update
+from backlash_envs.actuator import AsymmetricBacklash, backlash_update, inverse_command
 from backlash_envs.array_ops import SCALAR
 
 slopes = st.floats(0.5, 2.0)
@@ -126,3 +128,30 @@ def test_rate_independence(case, refinement):
     # Repeating samples (a slower input) changes nothing.
     slow = [v for v in inputs for _ in range(3)]
     assert run(backlash, slow)[2::3] == run(backlash, inputs)
+
+
+@pytest.mark.parametrize("case", range(20))
+def test_the_inverse_command_reaches_its_target_or_holds_nearest_the_last_input(case):
+    rng = np.random.default_rng(case)
+    b = AsymmetricBacklash(m_l=rng.uniform(0.8, 1.2), m_r=rng.uniform(0.8, 1.2), b_l=-rng.uniform(0.5, 5), b_r=rng.uniform(0.5, 5))
+    u, v_prev, band = rng.uniform(-20, 20, 64), rng.uniform(-30, 30, 64), rng.uniform(0.3, 0.6)
+    target = u + rng.choice([-1.0, 1.0], 64) * rng.uniform(0, 1.0, 64)
+    v = inverse_command(target, u, v_prev, b.m_l, b.m_r, b.b_l, b.b_r, band)
+    # Within the lines' crossing (Assumption 1's |v| <= M): a gap of positive width at every output.
+    inside = u / b.m_l + b.b_l < u / b.m_r + b.b_r
+    assert inside.sum() > 20
+    moved = (np.abs(target - u) > band) & inside
+    # Within Assumption 1's bound |v| <= M, where the two lines do not cross, the target is reached.
+    assert (np.abs(v) <= b.v_bound)[moved].sum() > 5
+    reached = moved & (np.abs(v) <= b.v_bound)
+    np.testing.assert_allclose(b.update(u, v)[reached], target[reached], rtol=1e-12, atol=1e-12)
+    # Holding: the output stays, at the point of the gap nearest the last input.
+    held = (np.abs(target - u) <= band) & inside
+    assert held.sum() > 0
+    np.testing.assert_allclose(b.update(u, v)[held], u[held], rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(v[held], np.clip(v_prev, u / b.m_l + b.b_l, u / b.m_r + b.b_r)[held])
+    # Floats give the arrays' answer, and a non-finite target a non-finite input.
+    floats = [inverse_command(*row, b.m_l, b.m_r, b.b_l, b.b_r, band, SCALAR) for row in zip(target.tolist(), u.tolist(), v_prev.tolist())]
+    np.testing.assert_array_equal(floats, v)
+    assert math.isnan(inverse_command(math.nan, 1.0, 0.0, b.m_l, b.m_r, b.b_l, b.b_r, band, SCALAR))
+    assert np.isnan(inverse_command(np.array([np.nan]), np.array([1.0]), np.array([0.0]), b.m_l, b.m_r, b.b_l, b.b_r, band)).all()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import ast
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,6 +38,7 @@ RUN_KEYS = {
     "noise_std",
     "validation_interval",
     "validation_scenarios",
+    "validation_tv_bound",
     "residual",
     "residual_scale",
     "backend",
@@ -57,6 +59,8 @@ class TrainingConfig:
     :param algo_kwargs: keywords for the algorithm's constructor.
     :param validation_interval: env steps between validation points (``None``: a tenth of the budget, at least 2048).
     :param validation_scenarios: validation scenarios per point (``None``: the whole list).
+    :param validation_tv_bound: the model kept is the most accurate validation point whose median
+        tv_rate (1/s) is within this bound, a point past it only if none is (``None``: no bound).
     :param residual: the base policy of a residual agent (:mod:`agents.rl.residual`), or ``None``.
     :param residual_scale: the residual correction's bound.
     :param backend: the training path, ``sb3`` (torch), ``sbx`` (JAX updates; :mod:`agents.rl.jax_backend`)
@@ -73,6 +77,7 @@ class TrainingConfig:
     algo_kwargs: dict[str, Any] = field(default_factory=dict)
     validation_interval: int | None = None
     validation_scenarios: int | None = None
+    validation_tv_bound: float | None = None
     residual: str | None = None
     residual_scale: float = DEFAULT_SCALE
     backend: str = "sb3"
@@ -163,10 +168,19 @@ def load_config(
         algo_kwargs=algo_kwargs,
         validation_interval=None if entry.get("validation_interval") is None else int(entry["validation_interval"]),
         validation_scenarios=None if entry.get("validation_scenarios") is None else int(entry["validation_scenarios"]),
+        validation_tv_bound=_tv_bound(entry.get("validation_tv_bound")),
         residual=entry.get("residual"),
         residual_scale=float(entry.get("residual_scale", DEFAULT_SCALE)),
         backend=chosen,
     )
+
+
+def _tv_bound(value: Any) -> float | None:
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 < float(value) < math.inf:
+        raise ValueError(f"validation_tv_bound must be a number of 1/s in (0, inf) or absent, got {value!r}")
+    return float(value)
 
 
 def _policy_kwargs(text: str) -> dict[str, Any]:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 
 from agents.rl.model_files import METADATA_FILE, NETWORK_FILE, current_commit, json_ready
-from backlash_envs.actuator import backlash_update
+from backlash_envs.actuator import backlash_update, inverse_command
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.registration import randomized_id
@@ -227,14 +227,8 @@ class ApproximateMPC(NMPC):
             v = min(max(out, -self.facts.v_max), self.facts.v_max)
         else:
             u_d = min(max(u + out, self.u_low), self.u_high)
-            band, bound = self.constants.deadband, self.facts.v_max
-            if u_d > u + band:
-                v = u_d / b.m_r + b.b_r
-            elif u_d < u - band:
-                v = u_d / b.m_l + b.b_l
-            else:
-                v = min(max(v_prev, u / b.m_l + b.b_l), u / b.m_r + b.b_r)
-            v = min(max(v, -bound), bound)
+            bound = self.facts.v_max
+            v = min(max(inverse_command(u_d, u, v_prev, b.m_l, b.m_r, b.b_l, b.b_r, self.constants.deadband, SCALAR), -bound), bound)
             state["plan"][0] = u_d
         u_next = backlash_update(u, v, b.m_l, b.m_r, b.b_l, b.b_r, SCALAR)
         state["u"][0], state["v"][0], state["d"][0], state["primed"][0] = u_next, v, d, 1.0

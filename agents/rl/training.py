@@ -254,6 +254,7 @@ def _train(
         config.env_kwargs,
         after_point=lambda callback: save_checkpoint(staging, model, venv, callback, run, before + time.time() - start),
         export=export,
+        tv_bound=config.validation_tv_bound,
     )
     if resumed is not None:
         restore_checkpoint(resumed, model, venv, validation, seed)

@@ -28,6 +28,8 @@ class Validation:
     :param env_kwargs: the run's env keywords (the observation ones are kept).
     :param export: ``model -> SB3 model`` that is scored and saved (a JAX model's torch twin;
         default: the model itself).
+    :param tv_bound: a bound on a point's median tv_rate (1/s): a point within it beats every point
+        past it (``None``: no bound; :class:`~agents.rl.config.TrainingConfig`'s ``validation_tv_bound``).
     """
 
     def __init__(
@@ -39,7 +41,9 @@ class Validation:
         count: int | None = None,
         env_kwargs: dict[str, Any] | None = None,
         export: Any = None,
+        tv_bound: float | None = None,
     ) -> None:
+        self.tv_bound = tv_bound
         self.export = export if export is not None else (lambda model: model)
         self.env_id, self.make_policy, self.interval, self.best_dir, self.count = env_id, make_policy, interval, Path(best_dir), count
         self.env_kwargs = observation_kwargs(env_kwargs)
@@ -58,7 +62,8 @@ class Validation:
         return True
 
     def point(self, model: Any, normalizer: Any, num_timesteps: int) -> None:
-        """Add a point to the curve; save the model if it is the best so far (lowest IQM, then fewest divergences).
+        """Add a point to the curve; save the model if it is the best so far (fewest divergences, then
+        within the tv bound, then the lowest IQM).
 
         :param model: the model in training.
         :param normalizer: its ``VecNormalize`` (or what reads as one).
@@ -79,13 +84,21 @@ class Validation:
         self.curve.append(point)
         # Written at every point, so a long run's progress can be read while it trains.
         self.write_curve(self.best_dir.parent)
-        key = (point["diverged_rate"], point["rmse_ss_iqm"])
-        if self.best is None or key < (self.best["diverged_rate"], self.best["rmse_ss_iqm"]):
+        if self.best is None or self.rank(point) < self.rank(self.best):
             self.best = point
             shutil.rmtree(self.best_dir, ignore_errors=True)
             self.best_dir.mkdir(parents=True)
             self.export(model).save(self.best_dir / MODEL_FILE)
             write_normalization(normalizer, self.best_dir / STATS_FILE)
+
+    def rank(self, point: dict[str, float]) -> tuple[float, bool, float]:
+        """A point's place in the selection, lowest first: its divergence rate, whether its median
+        tv_rate is past the bound, its rmse_ss IQM.
+
+        :param point: a curve point.
+        """
+        past = self.tv_bound is not None and not point["tv_rate_median"] <= self.tv_bound
+        return (point["diverged_rate"], past, point["rmse_ss_iqm"])
 
     def write_curve(self, folder: Path) -> None:
         """Write ``learning_curve.csv``.
@@ -127,6 +140,7 @@ class ValidationCallback(Validation, BaseCallback):
     :param after_point: called with the callback after each point reached during training (the run's checkpoint).
     :param export: ``model -> SB3 model`` that is scored and saved (a JAX model's torch twin;
         default: the model itself).
+    :param tv_bound: :class:`Validation`'s.
     """
 
     def __init__(
@@ -139,9 +153,10 @@ class ValidationCallback(Validation, BaseCallback):
         env_kwargs: dict[str, Any] | None = None,
         after_point: Any = None,
         export: Any = None,
+        tv_bound: float | None = None,
     ) -> None:
         BaseCallback.__init__(self)
-        Validation.__init__(self, env_id, make_policy, interval, best_dir, count, env_kwargs, export)
+        Validation.__init__(self, env_id, make_policy, interval, best_dir, count, env_kwargs, export, tv_bound)
         self.after_point = after_point
 
     def _on_step(self) -> bool:

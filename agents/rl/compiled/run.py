@@ -152,6 +152,7 @@ def train_compiled(
             staging / "best",
             config.validation_scenarios,
             config.env_kwargs,
+            tv_bound=config.validation_tv_bound,
         )
         for staging in stagings
     ]
