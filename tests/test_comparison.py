@@ -216,6 +216,29 @@ def test_reuse_takes_over_the_held_out_episodes_it_holds_and_runs_the_rest(tmp_p
     assert "12.5" not in {row["rmse_ss"] for row in read(tmp_path / "fourth" / "episodes.csv")}
 
 
+def test_a_retrained_agent_does_not_take_over_its_predecessors_episodes():
+    from agents.evaluation.jobs import plan_jobs, shipped_version
+    from agents.evaluation.reuse import reusable_rows
+    from agents.rl.pretrained import trained_version
+    from backlash_envs.metrics import METRIC_NAMES
+    from backlash_envs.suites import make_suite
+
+    suite = make_suite("test", 2)
+    rows = [
+        {"split": "test", "scenario": label, "reset_seed": seed, "trained_on": "v0", **dict.fromkeys(METRIC_NAMES, 0.0)}
+        for label, seed in zip(suite.labels(), suite.seeds)
+    ]
+    key = (EX1, "ppo", 0)
+    assert reusable_rows({key: rows}, key, ("test",), 2, "v0") == tuple(rows)
+    assert reusable_rows({key: rows}, key, ("test",), 2, "v1") == ()
+    # A baseline's rows carry no version: a row that claims one is not a baseline's.
+    assert reusable_rows({key: rows}, key, ("test",), 2) == ()
+    jobs = {spec: job for job in plan_jobs([EX1], ["pid", "ppo", "simplex_sac"], 2) for spec in [job.policy]}
+    assert shipped_version(jobs["pid"]) == ""
+    assert shipped_version(jobs["ppo"]) == trained_version("ppo", EX1)
+    assert shipped_version(jobs["simplex_sac"]) == trained_version("sac", EX1)
+
+
 def test_reuse_of_a_folder_without_episodes_is_refused_before_anything_runs(tmp_path):
     with pytest.raises(FileNotFoundError, match="episodes.csv"):
         compare([EX1], ["pid"], 3, tmp_path / "out", progress=False, reuse=tmp_path)

@@ -26,7 +26,7 @@ from agents.executors import run_jobs
 from agents.rl.agent_policy import one_torch_thread
 from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
 from agents.rl.model_selection import observation_kwargs
-from agents.rl.pretrained import not_shipped, shipped_seeds
+from agents.rl.pretrained import not_shipped, shipped_seeds, trained_version
 from backlash_envs.checks import check_choice
 from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, version_of
 from backlash_envs.rollout import run_batch, run_episode
@@ -251,7 +251,19 @@ def plan_jobs(
         raise ValueError("--reuse takes over episodes run with the default env settings: not with --env-kwargs")
     episodes = read_episodes(reuse)
     keys = [(job.env_id, spec_name(job.policy), -1 if job.seed is None else job.seed) for job in jobs]
-    return [replace(job, reused=reusable_rows(episodes, key, job.splits, job.scenarios)) for job, key in zip(jobs, keys)]
+    return [replace(job, reused=reusable_rows(episodes, key, job.splits, job.scenarios, shipped_version(job))) for job, key in zip(jobs, keys)]
+
+
+def shipped_version(job: EvaluationJob) -> str:
+    """The version of the task a shipped agent's job loads it trained on (:func:`trained_on` of
+    what it loads, known without loading it); empty for any other job.
+
+    :param job: a job.
+    """
+    if spec_kind(job.policy) != "shipped":
+        return ""
+    name = spec_name(job.policy)
+    return trained_version(SUPERVISED_AGENTS.get(name, name), job.env_id)
 
 
 def group_jobs(jobs: list[EvaluationJob]) -> list[tuple[EvaluationJob, ...]]:

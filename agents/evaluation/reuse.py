@@ -48,14 +48,19 @@ def read_episodes(folder: str | Path) -> dict[Key, list[dict[str, Any]]]:
     return dict(episodes)
 
 
-def reusable_rows(episodes: dict[Key, list[dict[str, Any]]], key: Key, splits: tuple[str, ...], scenarios: int) -> tuple[dict[str, Any], ...]:
+def reusable_rows(
+    episodes: dict[Key, list[dict[str, Any]]], key: Key, splits: tuple[str, ...], scenarios: int, trained_on: str = ""
+) -> tuple[dict[str, Any], ...]:
     """The rows a job may take over: every split's first ``scenarios`` episodes, in suite order, or
-    none at all if any split lacks one of them or a row lacks a metric (the job then runs in full).
+    none at all if any split lacks one of them, a row lacks a metric, or a row's agent trained on
+    another version of the task than the job's (the job then runs in full).
 
     :param episodes: from :func:`read_episodes`.
     :param key: the job's ``(env, policy, seed)``.
     :param splits: the job's held-out splits.
     :param scenarios: scenarios per split.
+    :param trained_on: the version the job's agent trained on (empty for a baseline): a shipped
+        agent retrained on a newer version does not take over its predecessor's episodes.
     """
     if scenarios == 0:
         return ()
@@ -66,7 +71,7 @@ def reusable_rows(episodes: dict[Key, list[dict[str, Any]]], key: Key, splits: t
         for label, seed in zip(suite.labels(), suite.seeds):
             row = by_label.get((split, label))
             # A row of an earlier version that lacks a metric (the reward, lost tracking) is run again.
-            if row is None or row["reset_seed"] != seed or not set(METRIC_NAMES) <= set(row):
+            if row is None or row["reset_seed"] != seed or not set(METRIC_NAMES) <= set(row) or row.get("trained_on", "") != trained_on:
                 return ()
             rows.append(row)
     return tuple(rows)

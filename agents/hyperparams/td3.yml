@@ -42,13 +42,23 @@ backlash_envs/RobotArm-v0: &RobotArm-v0
 backlash_envs/MotorArm-v0: &MotorArm-v0
   <<: *td3-defaults
 
-# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): their v0 entries' settings, trained on the compiled
+# path (backend jax, a grid's seeds in one program; issue 50), and the model kept is the most accurate validation
+# point whose median tv_rate is within 1.5x nmpc's on the validation list (192, 184 and 147 /s on Example 1, the
+# arm and MotorArm: agents.rl.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
+# seed 2: 2.3e-4 at 621 /s, where 5.3e-4 at 253 /s was passed on the way).
 backlash_envs/Example1Randomized-v1:
   <<: *td3-defaults
+  backend: jax
+  validation_tv_bound: 290
 backlash_envs/RobotArmRandomized-v1:
   <<: *RobotArmRandomized-v0
+  backend: jax
+  validation_tv_bound: 275
 backlash_envs/MotorArmRandomized-v1:
   <<: *MotorArmRandomized-v0
+  backend: jax
+  validation_tv_bound: 220
 backlash_envs/Example1-v1:
   <<: *Example1-v0
 backlash_envs/RobotArm-v1:
