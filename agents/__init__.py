@@ -11,11 +11,11 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from agents.rl.agent_policy import AgentPolicy
-    from agents.rl.loading import load_agent
-    from agents.rl.pretrained import load_pretrained
+    from agents.common.agent_policy import AgentPolicy
+    from agents.common.loading import load_agent
+    from agents.common.pretrained import load_pretrained
 
-_HOMES = {"AgentPolicy": "agents.rl.agent_policy", "load_pretrained": "agents.rl.pretrained", "load_agent": "agents.rl.loading"}
+_HOMES = {"AgentPolicy": "agents.common.agent_policy", "load_pretrained": "agents.common.pretrained", "load_agent": "agents.common.loading"}
 
 __all__ = ["AgentPolicy", "load_agent", "load_pretrained"]
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agents.rl.names import ALGOS, IMITATION_AGENTS, full_env_id
+from agents.common.names import ALGOS, IMITATION_AGENTS, full_env_id
 
 # Nothing heavy at start-up: each command imports what it runs (``--help``, ``list``, an argument
 # error and a controller's ``score`` never import torch), and Ctrl-C is caught from the first line of
@@ -16,7 +16,7 @@ from agents.rl.names import ALGOS, IMITATION_AGENTS, full_env_id
 
 
 def _train(args: argparse.Namespace) -> int:
-    from agents.rl.config import load_config
+    from agents.common.config import load_config
     from backlash_envs.checks import check_choice
     from backlash_envs.suites import check_training_seed
 
@@ -30,8 +30,8 @@ def _train(args: argparse.Namespace) -> int:
 
     import torch
 
-    from agents.rl.grid import TrainJob, train_grid
-    from agents.rl.training import check_budget, model_class_of, train
+    from agents.training.grid import TrainJob, train_grid
+    from agents.training.train import check_budget, model_class_of, train
 
     check_budget(args.timesteps if args.timesteps is not None else config.n_timesteps, *model_class_of(args.algo, config), config.n_envs)
     command = "backlash " + " ".join(sys.argv[1:])
@@ -93,7 +93,7 @@ def _train_imitation(args: argparse.Namespace) -> int:
         raise ValueError(
             f"{', '.join(given)}: not taken by --algo {args.algo} (its DAgger rounds are set in agents/hyperparams/{args.algo}.yml or --hyperparams)"
         )
-    from agents.rl.imitation import task_settings, train, train_grid
+    from agents.imitation.dagger import task_settings, train_ampc, train_ampc_grid
     from backlash_envs.suites import check_training_seed
 
     settings = task_settings(args.env, args.hyperparams)
@@ -103,13 +103,13 @@ def _train_imitation(args: argparse.Namespace) -> int:
     command = "backlash " + " ".join(sys.argv[1:])
     if args.seeds is None:  # one run: the folder is the model's
         out = Path(args.out or f"{name}-seed{args.seed}")
-        metadata = train(args.env, args.seed, out, **settings, command=command)
+        metadata = train_ampc(args.env, args.seed, out, **settings, command=command)
         selected = metadata["validation"]
         print(
             f"saved {out}: selected round {metadata['selected_round']} (validation rmse_ss IQM {selected['rmse_ss_iqm']:.4g}) in {metadata['wall_time_s']} s"
         )
         return 0
-    for result in train_grid(args.env, args.seeds, Path(args.out or name), args.hyperparams, command):
+    for result in train_ampc_grid(args.env, args.seeds, Path(args.out or name), args.hyperparams, command):
         state = "already there, skipped" if result["skipped"] else f"trained in {result['wall_time_s']} s"
         print(f"seed {result['seed']}: {result['out']} ({state})")
     return 0
@@ -278,10 +278,10 @@ def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
 
 
 def _list(args: argparse.Namespace) -> int:
+    from agents.common.config import SUPERVISED_AGENTS
+    from agents.common.names import ALGOS
+    from agents.common.pretrained import available_pretrained, trained_version
     from agents.evaluation.policies import published_policies
-    from agents.rl.config import SUPERVISED_AGENTS
-    from agents.rl.names import ALGOS
-    from agents.rl.pretrained import available_pretrained, trained_version
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS, version_of, versioned
     from backlash_envs.suites import EVALUATION_SPLITS, OOD_DESCRIPTIONS
     from baselines import POLICY_NAMES
@@ -330,7 +330,7 @@ def _list(args: argparse.Namespace) -> int:
 def _evaluate(args: argparse.Namespace) -> int:
     from agents.evaluation.jobs import evaluate_suite
     from agents.evaluation.summary import summarize
-    from agents.evaluation.tables import markdown_table, matrix_tables
+    from agents.evaluation.tables import matrix_tables, results_table
     from backlash_envs.suites import OOD_DESCRIPTIONS
 
     rows, _ = evaluate_suite(
@@ -348,7 +348,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     summary = summarize(rows)
     test = [entry for entry in summary if entry["split"] == "test"]
     print(
-        (markdown_table(test, args.scenarios, dict(args.env_kwargs)) if test else "")
+        (results_table(test, args.scenarios, dict(args.env_kwargs)) if test else "")
         + (matrix_tables(summary, args.scenarios, OOD_DESCRIPTIONS) if len(args.splits) > 1 or args.splits != ["test"] else "")
     )
     return 0
@@ -405,7 +405,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _what_was_kept(command: str) -> str:
     # A training run keeps its hidden partial folder if it holds a checkpoint, which the same command resumes.
-    training = sys.modules.get("agents.rl.training")
+    training = sys.modules.get("agents.training.train")
     kept = getattr(training, "KEPT_CHECKPOINTS", [])
     if kept:
         return f"nothing unfinished was kept but the last checkpoint ({'; '.join(kept)}); the same command resumes from it"

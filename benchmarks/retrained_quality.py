@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
+from agents.common.model_files import trained_seeds
 from agents.evaluation.jobs import evaluate_suite
 from agents.evaluation.summary import summarize
-from agents.rl.model_files import trained_seeds
 
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "pretrained"
 

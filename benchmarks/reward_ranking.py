@@ -19,11 +19,11 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluation.jobs import default_policies, load_agent, run_suite
+from agents.common.pretrained import shipped_seeds
+from agents.evaluation.jobs import default_policies, load_job_agent, run_suite
 from agents.evaluation.policies import spec_kind
 from agents.evaluation.summary import scores
 from agents.evaluation.tables import ranking_table
-from agents.rl.pretrained import shipped_seeds
 from backlash_envs.registration import ENV_IDS, VERSION_KWARGS, VERSIONS, versioned
 from backlash_envs.rewards import LogTrackingReward
 from backlash_envs.statistics import iqm
@@ -62,7 +62,7 @@ def main() -> None:
                 continue
             rows = []
             for seed in [None] if spec_kind(name) == "baseline" else shipped_seeds(name, task):
-                _, metrics = run_suite(env_id, name, seed, suite, load_agent(name, task, seed), reward)
+                _, metrics = run_suite(env_id, name, seed, suite, load_job_agent(name, task, seed), reward)
                 rows += [{"seed": -1 if seed is None else seed, **m} for m in metrics]
             summary.append(figures(env_id, name, rows))
     print(ranking_table(summary, split="validation") or "no pair of the rule on the validation list")

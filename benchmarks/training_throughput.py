@@ -60,8 +60,8 @@ def learn_rate(algo: str, steps: int, backend: str, **overrides: int) -> float:
     :param backend: ``sb3`` or ``sbx``.
     :param overrides: settings replaced (``n_envs`` or an algorithm's keyword).
     """
-    from agents.rl.config import load_config
-    from agents.rl.training import make_training_env, model_class_of
+    from agents.common.config import load_config
+    from agents.training.train import make_training_env, model_class_of
 
     config = load_config(algo, ENV, backend="sb3")
     n_envs = int(overrides.pop("n_envs", config.n_envs))
@@ -90,8 +90,8 @@ def compiled_wall(algo: str, steps: int, env_id: str = ENV, seeds: int = 1) -> f
     """
     import jax
 
-    from agents.rl.compiled.run import learner
-    from agents.rl.config import load_config
+    from agents.common.config import load_config
+    from agents.compiled.run import learner
 
     algorithm, per_unit = learner(algo, load_config(algo, env_id, backend="jax"))
     state = jax.jit(jax.vmap(algorithm.init))(jax.vmap(jax.random.PRNGKey)(jax.numpy.arange(seeds, dtype=jax.numpy.uint32)))
@@ -111,8 +111,8 @@ def compiled_rate(algo: str, steps: int, env_id: str = ENV) -> float:
     :param steps: the timed env steps.
     :param env_id: the task.
     """
-    from agents.rl.compiled.run import learner
-    from agents.rl.config import load_config
+    from agents.common.config import load_config
+    from agents.compiled.run import learner
 
     _, per_unit = learner(algo, load_config(algo, env_id, backend="jax"))
     return max(1, steps // per_unit) * per_unit / compiled_wall(algo, steps, env_id)
@@ -177,7 +177,7 @@ def main() -> None:
     for name, rate in rates.items():
         base = sac if "SAC" in name else ppo
         print(f"{name}: {rate:,.0f} env-steps/s = {rate / base:.2f}x SB3's {'SAC' if 'SAC' in name else 'PPO'} of 0.1.0")
-    from agents.rl.config import load_config
+    from agents.common.config import load_config
 
     env_id = f"backlash_envs/{args.task}Randomized-v1"
     with tempfile.TemporaryDirectory() as folder:

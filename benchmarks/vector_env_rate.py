@@ -52,7 +52,7 @@ def gymnax_rates(env_id: str, num_envs: int, steps: int, x64: bool = False) -> d
     """Env-steps per second of the gymnax env of ``env_id``: ``steps`` vmapped steps of ``num_envs``
     envs under fixed random actions in one jitted ``lax.scan``, compiled before the timing, for each
     of the three steps a loop takes: the kernel (``step_env``, no reset), gymnax's autoreset ``step``,
-    and the compiled training loop's (``agents.rl.compiled.common.EnvSteps.step``).
+    and the compiled training loop's (``agents.compiled.common.EnvSteps.step``).
 
     :param env_id: the task.
     :param num_envs: the batch size.
@@ -61,7 +61,7 @@ def gymnax_rates(env_id: str, num_envs: int, steps: int, x64: bool = False) -> d
     """
     import jax
 
-    from agents.rl.compiled.common import EnvSteps
+    from agents.compiled.common import EnvSteps
     from backlash_envs import gymnax
 
     with jax.enable_x64(x64):
@@ -131,7 +131,7 @@ def main() -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from agents.rl.vec_env_adapter import NativeVecEnv
+    from agents.common.vec_env_adapter import NativeVecEnv
 
     timesteps = 64 * args.ppo_envs * 8
     settings = {"n_steps": 64, "batch_size": 1024, "n_epochs": 2}

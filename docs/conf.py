@@ -3,7 +3,7 @@
 Build: ``python -m sphinx -W -b html docs docs/_build/html`` (after ``pip install -e ".[docs]"``).
 The env pages and the command-line reference are generated at build time from the code
 (``docs/_ext``), the API reference from the docstrings (autodoc), the results from the files that
-``python -m agents.evaluation.readme_results`` pastes: nothing here restates the code by hand.
+``python -m agents.experiments.readme_results`` pastes: nothing here restates the code by hand.
 """
 
 from __future__ import annotations

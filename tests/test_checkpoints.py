@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.rl.checkpoints import CHECKPOINT_DIR, STATE_FILE
-from agents.rl.fingerprint import probe_error, read_probe
-from agents.rl.loading import load_agent
+from agents.common.checkpoints import CHECKPOINT_DIR, STATE_FILE
+from agents.common.fingerprint import probe_error, read_probe
+from agents.common.loading import load_agent
 
 ENV = "backlash_envs/Example1Randomized-v1"
 BACKLASH = [sys.executable, "-m", "agents.cli"]
@@ -105,10 +105,10 @@ def test_a_checkpoint_of_another_run_is_not_resumed(tmp_path):
 
 
 def test_restored_state_equals_the_saved_one(tmp_path):
-    from agents.rl.checkpoints import read_checkpoint, restore_checkpoint, save_checkpoint
-    from agents.rl.config import load_config
-    from agents.rl.training import make_training_env, model_class_of
-    from agents.rl.validation_callback import ValidationCallback
+    from agents.common.checkpoints import read_checkpoint, restore_checkpoint, save_checkpoint
+    from agents.common.config import load_config
+    from agents.training.train import make_training_env, model_class_of
+    from agents.training.validation_callback import ValidationCallback
 
     # SB3's torch state (SAC's default backend is SBX: its state is tests/test_jax_backend.py's).
     config = load_config("sac", ENV, tiny_sac(tmp_path, backend="sb3"))

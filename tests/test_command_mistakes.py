@@ -55,7 +55,7 @@ def test_a_user_file_that_does_not_import_is_one_line_with_its_file_and_line(tmp
 
 def test_short_env_ids_work_on_the_command_line(capsys):
     from agents import cli
-    from agents.rl.names import full_env_id
+    from agents.common.names import full_env_id
 
     assert full_env_id("Example1-v1") == EX1 and full_env_id(EX1) == EX1 and full_env_id("mypkg/Plant-v1") == "mypkg/Plant-v1"
     assert cli.main(["evaluate", "--envs", "Example1-v1", "--policies", "zero", "--scenarios", "0", "--workers", "1"]) == 0
@@ -63,8 +63,8 @@ def test_short_env_ids_work_on_the_command_line(capsys):
 
 
 def test_nothing_unshipped_is_advertised():
-    from agents.rl.names import AGENT_NAMES, SUPERVISED_AGENTS
-    from agents.rl.pretrained import available_pretrained
+    from agents.common.names import AGENT_NAMES, SUPERVISED_AGENTS
+    from agents.common.pretrained import available_pretrained
 
     shipped = {algo for algo, *_ in available_pretrained()} | set(SUPERVISED_AGENTS)
     tables = [ROOT / "README.md", ROOT / "docs" / "policies" / "index.md"]

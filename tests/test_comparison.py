@@ -3,10 +3,10 @@ import csv
 import numpy as np
 import pytest
 
+from agents.common.pretrained import shipped_seeds
 from agents.evaluation.comparison import compare
 from agents.evaluation.jobs import evaluate_suite, make_jobs
 from agents.evaluation.summary import RESULT_COLUMNS
-from agents.rl.pretrained import shipped_seeds
 from backlash_envs.suites import make_suite
 
 ARM, EX1 = "backlash_envs/RobotArm-v1", "backlash_envs/Example1-v1"
@@ -217,9 +217,9 @@ def test_reuse_takes_over_the_held_out_episodes_it_holds_and_runs_the_rest(tmp_p
 
 
 def test_a_retrained_agent_does_not_take_over_its_predecessors_episodes():
+    from agents.common.pretrained import trained_version
     from agents.evaluation.jobs import plan_jobs, shipped_version
     from agents.evaluation.reuse import reusable_rows
-    from agents.rl.pretrained import trained_version
     from backlash_envs.metrics import METRIC_NAMES
     from backlash_envs.suites import make_suite
 
@@ -275,12 +275,12 @@ def test_jobs_run_as_groups_of_one_agents_seeds_on_one_task():
 )
 @pytest.mark.slow
 def test_seeds_side_by_side_give_each_seed_its_results_alone(env_id, name, shared):
-    from agents.evaluation.jobs import evaluate_job, evaluate_jobs, load_agent
+    from agents.evaluation.jobs import evaluate_job, evaluate_jobs, load_job_agent
     from agents.evaluation.policies import StackedPolicy
 
     jobs = tuple(make_jobs([env_id], [name], 2)[:2])
     # Residual and supervised agents share one copy of their base over every seed's rows.
-    stacked = StackedPolicy([load_agent(job.policy, job.env_id, job.seed) for job in jobs], 2)
+    stacked = StackedPolicy([load_job_agent(job.policy, job.env_id, job.seed) for job in jobs], 2)
     assert (stacked.shared_base is not None) == shared
     together = evaluate_jobs(jobs)
     for job, result in zip(jobs, together):

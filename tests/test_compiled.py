@@ -1,4 +1,4 @@
-"""The compiled training path (``--backend jax``, :mod:`agents.rl.compiled`): its parts compute what
+"""The compiled training path (``--backend jax``, :mod:`agents.compiled`): its parts compute what
 SB3's do, its model files are SB3's and act as the JAX networks did, its seeds train in one program,
 and an interrupted run resumes from its checkpoint."""
 
@@ -14,13 +14,13 @@ pytest.importorskip("optax")
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 
-from agents.rl.compiled.common import EnvSteps, new_stats, normalize, update_stats  # noqa: E402
-from agents.rl.compiled.export import TorchModel, normalizer  # noqa: E402
-from agents.rl.compiled.ppo import PPO, PPOSettings  # noqa: E402
-from agents.rl.compiled.run import exported, learner  # noqa: E402
-from agents.rl.compiled.sac import SAC, SACSettings, squashed_sample  # noqa: E402
-from agents.rl.compiled.td3 import TD3, TD3Settings  # noqa: E402
-from agents.rl.config import load_config  # noqa: E402
+from agents.common.config import load_config  # noqa: E402
+from agents.compiled.common import EnvSteps, new_stats, normalize, update_stats  # noqa: E402
+from agents.compiled.export import TorchModel, normalizer  # noqa: E402
+from agents.compiled.ppo import PPO, PPOSettings  # noqa: E402
+from agents.compiled.run import exported, learner  # noqa: E402
+from agents.compiled.sac import SAC, SACSettings, squashed_sample  # noqa: E402
+from agents.compiled.td3 import TD3, TD3Settings  # noqa: E402
 
 ENV = "backlash_envs/RobotArm-v1"
 COMMON = {
@@ -224,7 +224,7 @@ def test_the_env_steps_keep_the_terminal_observation_and_start_a_new_episode():
 def _check_model_folder(out, seed, seeds):
     import gymnasium as gym
 
-    from agents.rl.loading import load_agent
+    from agents.common.loading import load_agent
 
     metadata = json.loads((out / "metadata.json").read_text())
     assert metadata["backend"] == "jax" and {"jax", "optax", "flax"} <= set(metadata["versions"])
@@ -240,7 +240,7 @@ def _check_model_folder(out, seed, seeds):
 @pytest.mark.parametrize("algo", ["ppo", "td3"])
 @pytest.mark.slow
 def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path, algo):
-    from agents.rl.grid import TrainJob, train_grid
+    from agents.training.grid import TrainJob, train_grid
 
     path = settings(tmp_path, algo, validation_interval=384)
     jobs = [TrainJob(algo, ENV, seed, str(tmp_path / f"seed{seed}"), hyperparams=str(path), command="test") for seed in (0, 1)]
@@ -253,8 +253,8 @@ def test_a_grids_seeds_train_in_one_program_and_differ(tmp_path, algo):
 
 @pytest.mark.slow
 def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tmp_path, monkeypatch, capsys):
-    from agents.rl.compiled import run
-    from agents.rl.training import KEPT_CHECKPOINTS, train
+    from agents.compiled import run
+    from agents.training.train import KEPT_CHECKPOINTS, train
 
     # Without normalisation (the identity's statistics file), as the stress script's runs.
     path, out = settings(tmp_path, "sac", normalize=None), tmp_path / "model"
@@ -289,7 +289,7 @@ def test_an_interrupted_compiled_run_keeps_its_checkpoint_and_resumes_from_it(tm
     ],
 )
 def test_what_the_compiled_path_cannot_train_is_refused_in_one_line(tmp_path, algo, extra, message):
-    from agents.rl.training import train
+    from agents.training.train import train
 
     entry = (TINY[algo] | extra) if algo in TINY else {**COMMON, "n_timesteps": 1000}
     path = tmp_path / "settings.yml"
@@ -300,7 +300,7 @@ def test_what_the_compiled_path_cannot_train_is_refused_in_one_line(tmp_path, al
 
 
 def test_a_tensorboard_log_is_refused_on_the_compiled_path(tmp_path):
-    from agents.rl.training import train
+    from agents.training.train import train
 
     with pytest.raises(ValueError, match="tensorboard: backend jax writes no TensorBoard log"):
         train("sac", ENV, tmp_path / "model", progress=False, hyperparams=settings(tmp_path, "sac"), tensorboard=tmp_path / "tb")
@@ -346,7 +346,7 @@ def test_each_seed_of_one_program_equals_its_own_single_seed_run(tmp_path, algo)
     # Seeds vmapped in one program (a grid's, `backlash train --seeds 1 2`) train each as it trains alone.
     import stable_baselines3
 
-    from agents.rl.grid import TrainJob, train_grid
+    from agents.training.grid import TrainJob, train_grid
 
     path = settings(tmp_path, algo, validation_interval=384)
     together = [TrainJob(algo, ENV, seed, str(tmp_path / f"together{seed}"), hyperparams=str(path), command="test") for seed in (1, 2)]

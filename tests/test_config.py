@@ -1,6 +1,6 @@
 import pytest
 
-from agents.rl.config import ALGOS, RESIDUAL_AGENTS, load_config
+from agents.common.config import ALGOS, RESIDUAL_AGENTS, load_config
 from backlash_envs.registration import RANDOMIZED_IDS
 
 

@@ -8,8 +8,8 @@ import torch
 from sb3_contrib import RecurrentPPO
 from stable_baselines3 import PPO, SAC, TD3
 
-from agents.rl.deterministic_forward import deterministic_forward, recurrent_deterministic_forward
-from agents.rl.pretrained import load_pretrained
+from agents.common.deterministic_forward import deterministic_forward, recurrent_deterministic_forward
+from agents.common.pretrained import load_pretrained
 
 ARM = "backlash_envs/RobotArm-v1"
 

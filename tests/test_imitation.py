@@ -1,4 +1,4 @@
-"""``ampc`` (agents.rl.imitation): nmpc's estimator and inverse with a learned planner, DAgger's teacher,
+"""``ampc`` (agents.imitation): nmpc's estimator and inverse with a learned planner, DAgger's teacher,
 training, the model folder and its loading, and the command line's refusals."""
 
 from __future__ import annotations
@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 import backlash_envs  # noqa: F401
-from agents.rl import imitation
-from agents.rl.imitation import Network, Shadowed, features
+from agents.imitation.dagger import Shadowed, make_teacher, task_settings, train_ampc, train_ampc_grid
+from agents.imitation.network import Network, features
+from agents.imitation.policy import ACTIVITY_MARGIN, DEADBANDS, LoadedApproximateMPC, load_ampc, make_ampc
 from backlash_envs.rollout import run_batch
 from backlash_envs.suites import make_suite
 from baselines import make_policy
@@ -40,7 +41,7 @@ def batch(env_id: str, count: int = 4) -> tuple[object, list[int]]:
 
 
 def teacher(envs, learner, beta, seed=0, **kinds) -> Shadowed:
-    return imitation.make_teacher(envs, learner, beta, np.random.default_rng(seed), **kinds)
+    return make_teacher(envs, learner, beta, np.random.default_rng(seed), **kinds)
 
 
 def test_the_features_are_the_errors_states_reference_and_estimates():
@@ -66,7 +67,7 @@ def test_a_network_reads_back_what_it_saved(tmp_path):
 def test_the_learned_policy_is_nmpcs_inverse_of_the_estimate_plus_the_network():
     env = gym.make(EXAMPLE)
     network = small_network(9)
-    policy = imitation.make(env, network)
+    policy = make_ampc(env, network)
     obs, _ = env.reset(seed=3)
     names = env.unwrapped.obs_names
     b = env.unwrapped.nominal_backlash
@@ -83,7 +84,7 @@ def test_the_teacher_shadows_the_learner_without_changing_its_states():
     # beta = 0: the learner acts everywhere, the teacher only labels; the trajectory is the learner's alone.
     network = small_network(9)
     envs, seeds = batch(EXAMPLE)
-    alone, _ = run_batch(envs, imitation.make(envs, network), seeds)
+    alone, _ = run_batch(envs, make_ampc(envs, network), seeds)
     shadowed = teacher(envs, network, 0.0)
     together, _ = run_batch(envs, shadowed, seeds)
     np.testing.assert_array_equal(together["v"], alone["v"])
@@ -105,7 +106,7 @@ def test_a_teacher_left_every_period_is_nmpc_itself():
 def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypatch):
     out = tmp_path / "ampc" / "seed3"
     lines: list[str] = []
-    metadata = imitation.train(EXAMPLE, 3, out, rounds=1, episodes=2, hidden=(8,), epochs=1, validation_count=2, log=lines.append)
+    metadata = train_ampc(EXAMPLE, 3, out, rounds=1, episodes=2, hidden=(8,), epochs=1, validation_count=2, log=lines.append)
     assert sorted(path.name for path in out.iterdir()) == ["metadata.json", "network.npz", "probe.json"]
     assert not (tmp_path / "ampc" / "seed3.partial").exists()
     assert len(lines) == 2 and "round 1: 8,000 samples" in lines[1]
@@ -118,14 +119,14 @@ def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypa
     assert written["evaluation"]["scenario"] == "paper" and set(written["evaluation_band"]) >= {"rmse_ss", "max_abs_ss"}
     # The inverse's deadband, chosen on the validation list by the stated rule, among every candidate's figures.
     choice = written["deadband_choice"]
-    assert [c["deadband"] for c in choice["candidates"]] == list(imitation.DEADBANDS) and written["deadband"] in imitation.DEADBANDS
-    bound = imitation.ACTIVITY_MARGIN * choice["scheme1_aw"]["tv_rate_median"]
+    assert [c["deadband"] for c in choice["candidates"]] == list(DEADBANDS) and written["deadband"] in DEADBANDS
+    bound = ACTIVITY_MARGIN * choice["scheme1_aw"]["tv_rate_median"]
     passing = [c["deadband"] for c in choice["candidates"] if c["diverged_rate"] == 0.0 and c["tv_rate_median"] <= bound]
-    assert written["deadband"] == (passing[0] if passing else imitation.DEADBANDS[-1])
-    from agents.rl.fingerprint import probe_error, read_probe
+    assert written["deadband"] == (passing[0] if passing else DEADBANDS[-1])
+    from agents.common.fingerprint import probe_error, read_probe
 
-    assert probe_error(imitation.load(out), read_probe(out)) == 0.0
-    from agents.rl.loading import load_agent
+    assert probe_error(load_ampc(out), read_probe(out)) == 0.0
+    from agents.common.loading import load_agent
 
     agent = load_agent(out)
     env = gym.make(EXAMPLE)
@@ -137,7 +138,7 @@ def test_training_writes_a_model_folder_that_every_path_loads(tmp_path, monkeypa
     assert single.shape == (1,) and batched.shape == (2, 1)
     assert batched[0, 0] == single[0]
     # A second grid over the same folder skips the finished seed.
-    results = imitation.train_grid(EXAMPLE, [3], tmp_path / "ampc", hyperparams=write_settings(tmp_path))
+    results = train_ampc_grid(EXAMPLE, [3], tmp_path / "ampc", hyperparams=write_settings(tmp_path))
     assert results == [{"seed": 3, "out": str(out), "skipped": True, "wall_time_s": 0.0}]
 
 
@@ -148,13 +149,13 @@ def write_settings(tmp_path):
 
 
 def test_the_settings_file_is_checked(tmp_path):
-    assert imitation.task_settings("backlash_envs/MotorArmRandomized-v1")["hidden"] == (128, 128)
+    assert task_settings("backlash_envs/MotorArmRandomized-v1")["hidden"] == (128, 128)
     path = tmp_path / "bad.yml"
     path.write_text(f"{EXAMPLE}:\n  rounds: 1\n  speed: 3\n")
     with pytest.raises(ValueError, match=r"unknown ampc settings \['speed'\]"):
-        imitation.task_settings(EXAMPLE, path)
+        task_settings(EXAMPLE, path)
     with pytest.raises(ValueError, match="sets no ampc up for backlash_envs/MotorArm-v1"):
-        imitation.task_settings(MOTOR, write_settings(tmp_path))
+        task_settings(MOTOR, write_settings(tmp_path))
 
 
 def test_the_command_line_refuses_what_only_sb3_takes(capsys):
@@ -170,7 +171,7 @@ def test_the_command_line_refuses_what_only_sb3_takes(capsys):
 
 def test_a_folder_without_a_network_is_refused(tmp_path):
     with pytest.raises(FileNotFoundError, match="holds no network.npz"):
-        imitation.load(tmp_path)
+        load_ampc(tmp_path)
 
 
 def test_the_command_ablation_imitates_nmpcs_commands_from_the_observation():
@@ -186,7 +187,7 @@ def test_the_command_ablation_imitates_nmpcs_commands_from_the_observation():
     network = copy.copy(small_network(8, gain=80.0))
     network.inputs, network.output = "observation", "command"
     env = gym.make(EXAMPLE)
-    policy = imitation.make(env, network)
+    policy = make_ampc(env, network)
     obs, _ = env.reset(seed=2)
     entries = {name: float(obs[i]) for i, name in enumerate(env.unwrapped.obs_names)}
     x = np.array([[entries["x1"]], [entries["x2"]]])
@@ -196,7 +197,7 @@ def test_the_command_ablation_imitates_nmpcs_commands_from_the_observation():
 
 def test_a_network_acts_only_at_the_period_it_was_trained_at():
     with pytest.raises(ValueError, match=r"dt: this ampc network was trained at dt = 0.01 s .* dt = 0.001"):
-        imitation.make(gym.make(EXAMPLE, dt=1e-3), small_network(9))
+        make_ampc(gym.make(EXAMPLE, dt=1e-3), small_network(9))
 
 
 @pytest.mark.parametrize(
@@ -212,14 +213,14 @@ def test_a_network_acts_only_at_the_period_it_was_trained_at():
 )
 def test_a_setting_out_of_range_is_refused_by_name(tmp_path, setting, value, message):
     with pytest.raises(ValueError, match=message):
-        imitation.train(EXAMPLE, 0, tmp_path / "never", **{setting: value})
+        train_ampc(EXAMPLE, 0, tmp_path / "never", **{setting: value})
     assert not any(tmp_path.iterdir())
 
 
 def test_the_policy_built_for_an_env_follows_its_episodes_in_a_hand_written_loop(tmp_path):
     network = small_network(9)
     env = gym.make(EXAMPLE)
-    loaded = imitation.LoadedApproximateMPC(network, EXAMPLE, {})
+    loaded = LoadedApproximateMPC(network, EXAMPLE, {})
     follower = loaded.for_env(env)
 
     def episode(policy, seed, steps=30):
@@ -233,7 +234,7 @@ def test_the_policy_built_for_an_env_follows_its_episodes_in_a_hand_written_loop
 
     episode(follower, 1)
     second = episode(follower, 2)
-    assert second == episode(imitation.make(env, network), 2)  # afresh at the new episode
+    assert second == episode(make_ampc(env, network), 2)  # afresh at the new episode
     loaded.predict(env.reset(seed=1)[0])
     loaded.reset()
     assert episode(loaded, 2)[:1] == second[:1]
@@ -244,7 +245,7 @@ def test_one_observation_on_floats_gives_the_batched_paths_actions(env_id):
     network = small_network(2 * gym.make(env_id).unwrapped.plant.n + 5, seed=4, gain=0.05)
     env = gym.make(env_id)
     envs = gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point")
-    one, batched = imitation.make(env, network), imitation.make(envs, network)
+    one, batched = make_ampc(env, network), make_ampc(envs, network)
     obs, _ = env.reset(seed=8)
     rows, _ = envs.reset(seed=[8])
     for _ in range(300):
@@ -265,16 +266,16 @@ def test_the_deadband_holds_the_command_in_the_gap_while_the_plan_moves_less():
     env = gym.make(EXAMPLE)
     obs, _ = env.reset(seed=0)
     b = env.unwrapped.nominal_backlash
-    assert imitation.make(env, network).predict(obs)[0][0] == np.float32(0.01 / b.m_r + b.b_r)
-    assert imitation.make(env, network, deadband=0.1).predict(obs)[0][0] == 0.0
-    loaded = imitation.LoadedApproximateMPC(network, EXAMPLE, {"deadband": 0.1})
+    assert make_ampc(env, network).predict(obs)[0][0] == np.float32(0.01 / b.m_r + b.b_r)
+    assert make_ampc(env, network, deadband=0.1).predict(obs)[0][0] == 0.0
+    loaded = LoadedApproximateMPC(network, EXAMPLE, {"deadband": 0.1})
     assert loaded.predict(obs)[0][0] == 0.0 and loaded.for_env(env).constants.deadband == 0.1
 
 
 def test_the_fast_path_keeps_the_base_classs_checks_and_units():
     network = small_network(9)
     env = gym.make(EXAMPLE)
-    policy = imitation.make(env, network)
+    policy = make_ampc(env, network)
     obs, _ = env.reset(seed=1)
     first, _ = policy.predict(obs)
     with pytest.raises(ValueError, match="observation must be finite"):
@@ -283,8 +284,8 @@ def test_the_fast_path_keeps_the_base_classs_checks_and_units():
         policy.predict(obs[:3])
     # An env that takes actions in [-1, 1]: the same command, scaled, on every call after the first too.
     scaled_env = gym.wrappers.RescaleAction(gym.make(EXAMPLE), np.float32(-1.0), np.float32(1.0))
-    scaled = imitation.make(scaled_env, network)
-    plain = imitation.make(env, network)
+    scaled = make_ampc(scaled_env, network)
+    plain = make_ampc(env, network)
     for _ in range(3):
         a, _ = scaled.predict(obs)
         b, _ = plain.predict(obs)

@@ -1,10 +1,10 @@
-"""The imitation ablation's table (agents.evaluation.imitation_ablation)."""
+"""The imitation ablation's table (agents.experiments.imitation_ablation)."""
 
 from __future__ import annotations
 
 import pytest
 
-from agents.evaluation import imitation_ablation
+from agents.experiments import imitation_ablation
 
 
 def test_each_variant_takes_one_thing_away_from_the_shipped_settings():
@@ -29,7 +29,7 @@ def test_the_figures_are_the_seeds_median_and_its_ratio_to_nmpc():
         {"iqm_median": 0.003, "iqm_min": 0.001, "iqm_max": 0.004, "ratio_to_nmpc": 1.5, "diverged_rate": 0.02 / 3, "tv_rate_median": 60.0}
     )
     row = {"task": "backlash_envs/Example1-v0", "variant": "ampc_bc", "takes_away": "DAgger", "seeds": 3, **figures}
-    table = imitation_ablation.markdown_table([row])
+    table = imitation_ablation.imitation_ablation_table([row])
     assert "| Example1-v0 | ampc_bc | DAgger | 3 | 0.003 [0.001, 0.004] | 1.50x | 0.007 | 60 |" in table
 
 

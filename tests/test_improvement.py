@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from agents.evaluation import improvement
+from agents.evaluation.summary import write_csv
 
 
 def episode(env, policy, split, seed, rmse, diverged=False):
@@ -45,11 +46,11 @@ def test_each_policy_is_measured_against_nmpc_per_split_over_its_tasks():
 
 def test_the_table_and_the_csv_hold_every_entry(tmp_path):
     entries = improvement.improvement(rows())
-    table = improvement.markdown_table(entries)
+    table = improvement.improvement_table(entries)
     assert "| policy | `test` | `noise` |" in table
     assert f"| learned | 0.62 [{entries[0]['poi_lo']:.2f}, {entries[0]['poi_hi']:.2f}] |" in table
     assert "| pid | 0.00 [0.00, 0.00] | n/a |" in table and "| learned | 1.00 | 1.00 |" in table
-    improvement.write_csv(tmp_path / "improvement.csv", entries)
+    write_csv(tmp_path / "improvement.csv", entries)
     with (tmp_path / "improvement.csv").open() as handle:
         read = list(csv.DictReader(handle))
     assert len(read) == 3 and float(read[0]["poi"]) == pytest.approx(0.625) and read[1]["poi_B-v1"] == ""
@@ -57,7 +58,7 @@ def test_the_table_and_the_csv_hold_every_entry(tmp_path):
 
 def test_the_figure_has_a_panel_per_split(tmp_path):
     pytest.importorskip("matplotlib")
-    path = improvement.plot_profiles(rows(), tmp_path / "profiles.png")
+    path = improvement.plot_improvement_profiles(rows(), tmp_path / "profiles.png")
     assert path.stat().st_size > 0
     assert np.all(np.diff(improvement.FIGURE_RATIOS) > 0)
 
@@ -88,4 +89,4 @@ def test_a_reference_that_failed_on_most_episodes_of_a_task_gives_no_scale_there
     test, far = improvement.improvement(rows)
     assert test["tasks"] == 2 and test["within_1"] == 1.0 and test["poi_B-v0"] == 1.0
     assert far["split"] == "far" and np.isnan(far["within_1.5"]) and far["poi"] == 1.0
-    assert "| learned | 1.00 | n/a |" in improvement.markdown_table([test, far])
+    assert "| learned | 1.00 | n/a |" in improvement.improvement_table([test, far])

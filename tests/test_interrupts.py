@@ -148,7 +148,7 @@ def test_a_signal_during_jaxs_import_is_delivered_when_the_import_is_done():
     # jaxlib's import aborts the process when a signal's exception lands inside it: SIGINT and SIGTERM wait for its end.
     import os
 
-    from agents.rl.jax_backend import signals_deferred
+    from agents.training.sbx_backend import signals_deferred
 
     class Arrived(Exception):
         pass

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 import yaml
 
-from agents.rl.config import load_config
-from agents.rl.jax_backend import TorchTwin, restore_jax_state, save_jax_state, zero_jax_residual
-from agents.rl.training import make_training_env, model_class_of
+from agents.common.config import load_config
+from agents.training.sbx_backend import TorchTwin, restore_jax_state, save_jax_state, zero_jax_residual
+from agents.training.train import make_training_env, model_class_of
 
 ENV = "backlash_envs/Example1Randomized-v1"
 
@@ -39,7 +39,7 @@ def built(tmp_path, algo, **extra):
 @pytest.mark.parametrize("algo", ["sac", "ppo"])
 @pytest.mark.slow
 def test_the_torch_twin_acts_as_the_jax_model(tmp_path, algo):
-    from agents.rl.agent_policy import algorithm_class
+    from agents.common.agent_policy import algorithm_class
 
     config, venv, model, kwargs = built(tmp_path, algo)
     assert type(model).__module__.startswith("sbx.")
@@ -82,8 +82,8 @@ def test_a_jax_checkpoint_restores_networks_optimisers_and_keys(tmp_path):
 
 @pytest.mark.slow
 def test_backlash_train_on_jax_ships_an_sb3_model(tmp_path):
-    from agents.rl.fingerprint import probe_error, read_probe
-    from agents.rl.loading import load_agent
+    from agents.common.fingerprint import probe_error, read_probe
+    from agents.common.loading import load_agent
 
     out = tmp_path / "run"
     command = [sys.executable, "-m", "agents.cli", "train", "--algo", "sac", "--env", ENV, "--out", str(out), "--no-progress"]
@@ -123,4 +123,6 @@ def test_what_the_jax_path_cannot_train_is_refused(tmp_path, algo, extra, messag
 def test_the_command_line_backend_overrides_the_file(tmp_path):
     assert load_config("sac", ENV, settings(tmp_path, "sac"), backend="sb3").backend == "sb3"
     assert load_config("sac", ENV, settings(tmp_path, "sac")).backend == "sbx"
-    assert load_config("sac", ENV).backend in ("sb3", "sbx")
+    # The shipped file: v0's entries on SBX (SAC's default), v1's on the compiled path (issue 50).
+    assert load_config("sac", ENV.replace("-v1", "-v0")).backend == "sbx"
+    assert load_config("sac", ENV).backend == "jax"

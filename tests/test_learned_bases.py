@@ -10,10 +10,10 @@ import yaml
 
 import backlash_envs  # noqa: F401
 from agents import load_pretrained
-from agents.rl.loading import load_agent
-from agents.rl.pretrained import available_pretrained
-from agents.rl.residual import base_record
-from agents.rl.training import train
+from agents.common.loading import load_agent
+from agents.common.pretrained import available_pretrained
+from agents.methods.residual import base_record
+from agents.training.train import train
 from baselines import make_policy, presets
 
 EX1 = "backlash_envs/Example1-v1"

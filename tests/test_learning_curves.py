@@ -5,8 +5,8 @@ import csv
 import numpy as np
 import pytest
 
+from agents.common.pretrained import pretrained_folder, shipped_seeds
 from agents.evaluation import learning_curves
-from agents.rl.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.registration import ENV_IDS
 
 

@@ -9,13 +9,11 @@ from pathlib import Path
 import pytest
 import yaml
 
-from agents.rl.locks import FolderBusy, folder_lock
+from agents.common.locks import FolderBusy, folder_lock
 
 ENV = "backlash_envs/RobotArmRandomized-v1"
 BACKLASH = Path(sys.executable).parent / "backlash"
-HOLD = (
-    "import sys, time\nfrom agents.rl.locks import folder_lock\nwith folder_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n"
-)
+HOLD = "import sys, time\nfrom agents.common.locks import folder_lock\nwith folder_lock(sys.argv[1]):\n    print('held', flush=True)\n    time.sleep(60)\n"
 
 
 def test_a_live_holder_is_named_and_a_dead_ones_lock_is_free(tmp_path):
@@ -32,7 +30,7 @@ def test_a_live_holder_is_named_and_a_dead_ones_lock_is_free(tmp_path):
 
 
 WAIT_THEN_HOLD = (
-    "import sys, time\nfrom agents.rl.locks import folder_lock\nprint('waiting', flush=True)\n"
+    "import sys, time\nfrom agents.common.locks import folder_lock\nprint('waiting', flush=True)\n"
     "with folder_lock(sys.argv[1], wait=True):\n    start = time.monotonic()\n    time.sleep(0.5)\n"
     "    print(start, time.monotonic(), flush=True)\n"
 )

@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 import backlash_envs  # noqa: F401
-from agents.rl.loading import load_agent
-from agents.rl.training import train
+from agents.common.loading import load_agent
+from agents.training.train import train
 from backlash_envs.rollout import run_batch
 from baselines import make_policy
 

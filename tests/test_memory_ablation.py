@@ -6,10 +6,10 @@ import math
 import pytest
 import yaml
 
-from agents.evaluation import memory_ablation
+from agents.common.config import load_config
 from agents.evaluation.tables import format_cell
-from agents.rl.config import load_config
-from agents.rl.training import train
+from agents.experiments import memory_ablation
+from agents.training.train import train
 from backlash_envs.registration import RANDOMIZED_IDS, versioned
 
 ENV = "backlash_envs/RobotArmRandomized-v0"
@@ -78,14 +78,14 @@ def test_variants_are_scored_on_the_test_suite_with_ratios_to_the_memoryless_age
     else:
         assert history["ratio"] == pytest.approx(history["rmse_ss_iqm"] / reference["rmse_ss_iqm"])
         assert history["ratio_lo"] <= history["ratio"] <= history["ratio_hi"]
-    table = memory_ablation.markdown_table(summary, 3)
+    table = memory_ablation.memory_ablation_table(summary, 3)
     assert "| RobotArm-v0 | ppo_history8 | the past | 1 | 3 |" in table and "| RobotArm-v0 | ppo | now | 1 | 3 |" in table
     assert "| 1 (the reference) |" in table and f"| {format_cell(history['ratio'], '.2f')} [" in table
     assert memory_ablation.main(["--out", str(tmp_path / "ablation"), "--envs", "backlash_envs/RobotArm-v0", "--scenarios", "3"]) == 0
     assert (tmp_path / "ablation" / "memory_ablation.md").read_text() == table
     assert "ratio" in (tmp_path / "ablation" / "memory_ablation.csv").read_text().splitlines()[0]
     monkeypatch.setattr(memory_ablation, "VARIANTS", {**memory_ablation.VARIANTS, "ppo_lstm": ("shipped", "an LSTM")})
-    assert "Not trained on RobotArm-v0 yet: ppo_lstm." in memory_ablation.markdown_table(summary, 3)
+    assert "Not trained on RobotArm-v0 yet: ppo_lstm." in memory_ablation.memory_ablation_table(summary, 3)
 
 
 def test_the_command_needs_a_task_with_the_reference_and_a_variant(monkeypatch, tmp_path, capsys):

@@ -8,9 +8,9 @@ import zipfile
 
 import pytest
 
-from agents.rl.agent_policy import AgentPolicy
-from agents.rl.model_files import file_digests, load_model, read_normalization, safe_custom_objects
-from agents.rl.pretrained import pretrained_folder, shipped_seeds
+from agents.common.agent_policy import AgentPolicy
+from agents.common.model_files import file_digests, load_model, read_normalization, safe_custom_objects
+from agents.common.pretrained import pretrained_folder, shipped_seeds
 
 ARM = "backlash_envs/RobotArm-v1"
 
@@ -103,8 +103,8 @@ def test_a_folder_without_digests_or_with_a_file_gone_is_refused(folder):
 
 
 def test_every_pickled_entry_of_the_shipped_models_has_a_safe_replacement():
-    from agents.rl.agent_policy import algorithm_class
-    from agents.rl.pretrained import PRETRAINED_DIR
+    from agents.common.agent_policy import algorithm_class
+    from agents.common.pretrained import PRETRAINED_DIR
 
     for archive in sorted(PRETRAINED_DIR.rglob("model.zip")):
         metadata = json.loads((archive.parent / "metadata.json").read_text())

@@ -6,8 +6,8 @@ import pytest
 import yaml
 
 import backlash_envs  # noqa: F401
-from agents.rl.model_selection import score_policies, score_policy
-from agents.rl.validation_callback import Validation
+from agents.training.model_selection import score_policies, score_policy
+from agents.training.validation_callback import Validation
 from baselines import make_policy
 
 ENV = "backlash_envs/RobotArmRandomized-v1"
@@ -53,7 +53,7 @@ def test_the_kept_model_is_the_most_accurate_within_the_tv_bound(tmp_path, bound
 
 
 def test_the_tv_bound_of_a_hyperparameter_file_is_a_positive_number(tmp_path):
-    from agents.rl.config import load_config
+    from agents.common.config import load_config
 
     path = tmp_path / "ppo.yml"
     for value, ok in [(250, True), (0, False), ("250", False), (True, False), (float("inf"), False)]:

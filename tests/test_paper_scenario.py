@@ -43,7 +43,7 @@ def test_a_shipped_agents_seeds_each_run_the_paper_alone_as_in_one_batch():
     env_id = "backlash_envs/RobotArm-v1"
     group = tuple(EvaluationJob(env_id, "sac", seed, 0) for seed in (0, 1))
     results = evaluate_jobs(group)
-    agents = [jobs_module.load_agent("sac", env_id, seed) for seed in (0, 1)]
+    agents = [jobs_module.load_job_agent("sac", env_id, seed) for seed in (0, 1)]
     trajectory, _ = jobs_module.run_side_by_side(env_id, make_suite("paper"), agents, {})
     for k, result in enumerate(results):
         length = int(trajectory["length"][k])

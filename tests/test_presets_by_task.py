@@ -29,7 +29,7 @@ def _paths(task):
     """Every way a user makes an env of ``task``, by name."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from agents.rl.vec_env_adapter import NativeVecEnv
+    from agents.common.vec_env_adapter import NativeVecEnv
 
     rid = _randomized(task)
     return {
@@ -131,7 +131,7 @@ def test_a_baseline_acts_the_same_on_the_sb3_adapter_as_on_a_dummy_vec_env(name)
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from agents.rl.vec_env_adapter import NativeVecEnv
+    from agents.common.vec_env_adapter import NativeVecEnv
 
     rid = "backlash_envs/RobotArmRandomized-v1"
     results = []

@@ -4,12 +4,12 @@ import torch
 
 import backlash_envs  # noqa: F401
 from agents import load_pretrained
-from agents.evaluation import memory_ablation
-from agents.rl.config import AGENT_NAMES, RESIDUAL_AGENTS
-from agents.rl.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
-from agents.rl.loading import load_agent
-from agents.rl.model_selection import observation_kwargs
-from agents.rl.pretrained import available_pretrained, pretrained_folder, shipped_seeds, trained_version
+from agents.common.config import AGENT_NAMES, RESIDUAL_AGENTS
+from agents.common.fingerprint import BAND_METRICS, PROBE_RTOL, agent_band, paper_episode, probe_error, read_probe, within_band
+from agents.common.loading import load_agent
+from agents.common.pretrained import available_pretrained, pretrained_folder, shipped_seeds, trained_version
+from agents.experiments import memory_ablation
+from agents.training.model_selection import observation_kwargs
 from backlash_envs.registration import ENV_IDS, randomized_id, versioned
 
 SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]
@@ -19,7 +19,7 @@ def test_agents_are_shipped_for_both_tasks_and_each_trained_on_the_distribution(
     assert {env_id for _, env_id, _ in SHIPPED} == set(ENV_IDS)
     for algo, env_id, seed in SHIPPED:
         metadata = load_pretrained(algo, env_id, seed).metadata
-        # Trained on the task's Randomized id: v0's, until v1's agents are trained (agents.rl.pretrained).
+        # Trained on the task's Randomized id: v0's, until v1's agents are trained (agents.common.pretrained).
         assert metadata["env_id"] == randomized_id(versioned(env_id, trained_version(algo, env_id))) and metadata["seed"] == seed
         # The benchmark's task: at most an observation keyword (the residual SAC sees a history).
         assert set(metadata["env_kwargs"]) <= {"history"} and metadata["selected"]["split"] == "validation"
@@ -36,7 +36,7 @@ def test_shipped_network_reproduces_its_probe(algo, env_id, seed):
 @pytest.mark.slow
 def test_shipped_agent_closed_loop_stays_in_its_rounding_band(algo, env_id, seed):
     # The closed loop amplifies those ulps: each metric is checked against the spread of 16 episodes
-    # whose actions were perturbed by 1e-6 relative at training time (agents.rl.fingerprint).
+    # whose actions were perturbed by 1e-6 relative at training time (agents.common.fingerprint).
     policy = load_pretrained(algo, env_id, seed)
     metadata = policy.metadata
     assert metadata["algo"] == RESIDUAL_AGENTS.get(algo, algo) and metadata["commit"] != "unknown"

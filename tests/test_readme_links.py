@@ -27,3 +27,13 @@ def test_every_relative_link_of_the_readme_resolves():
         assert ROOT in path.parents or path == readme
         if anchor:
             assert anchor in anchors(path), f"README.md links {link!r}: no heading {anchor!r} in {path.name}"
+
+
+def test_every_folder_the_readmes_layout_names_exists():
+    text = (ROOT / "README.md").read_text()
+    layout = text[text.index("## Layout") :]
+    layout = layout[: layout.index("\n## ")] if "\n## " in layout else layout
+    folders = re.findall(r"`([\w./-]+/)`", layout)
+    assert len(folders) >= 12
+    for folder in folders:
+        assert (ROOT / folder).is_dir(), f"README.md's Layout names {folder}, which is not a folder of the repository"

@@ -17,9 +17,9 @@ from functools import cache
 import numpy as np
 import pytest
 
-from agents.evaluation.jobs import load_agent, run_side_by_side, run_suite
-from agents.rl.agent_policy import one_torch_thread
-from agents.rl.pretrained import shipped_seeds
+from agents.common.agent_policy import one_torch_thread
+from agents.common.pretrained import shipped_seeds
+from agents.evaluation.jobs import load_job_agent, run_side_by_side, run_suite
 from backlash_envs.statistics import iqm
 from backlash_envs.suites import make_suite
 
@@ -55,7 +55,7 @@ def episodes(env_id: str, policy: str, seed: int | None = None) -> dict[str, np.
 def seeds_side_by_side(env_id: str, policy: str, seeds: tuple[int, ...]) -> list[dict[str, float]]:
     """The rows of ``policy``'s ``seeds`` run on one batch, seed by seed (as the comparison runs them)."""
     with one_torch_thread():
-        agents = [load_agent(policy, env_id, seed) for seed in seeds]
+        agents = [load_job_agent(policy, env_id, seed) for seed in seeds]
         return run_side_by_side(env_id, make_suite("test", SCENARIOS), agents)[1]
 
 

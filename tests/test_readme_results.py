@@ -2,7 +2,7 @@ import re
 
 import pytest
 
-from agents.evaluation.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere, ship_results
+from agents.experiments.readme_results import FIGURE_DIR, FIGURES, TARGETS, copy_figures, main, paste, paste_everywhere, ship_results
 
 
 def test_paste_replaces_only_its_block():
@@ -194,13 +194,13 @@ def test_the_headline_puts_what_leads_with_an_exact_and_a_wrong_model_side_by_si
 
 def test_the_captions_say_the_env_settings_and_count_scenarios_right():
     from agents.evaluation.plots import matrix_label
-    from agents.evaluation.tables import markdown_table
+    from agents.evaluation.tables import results_table
 
-    assert "Test split: 1 held-out randomised scenario per seed" in markdown_table([], 1)
-    assert "100 held-out randomised scenarios per seed" in markdown_table([], 100) and "default env settings (dt = 0.01 s, 20 s)" in markdown_table(
+    assert "Test split: 1 held-out randomised scenario per seed" in results_table([], 1)
+    assert "100 held-out randomised scenarios per seed" in results_table([], 100) and "default env settings (dt = 0.01 s, 20 s)" in results_table(
         [], 100
     )
-    caption = markdown_table([], 5, {"dt": 0.005, "input_delay": 1})
+    caption = results_table([], 5, {"dt": 0.005, "input_delay": 1})
     assert "env settings: the ids' defaults with dt = 0.005, input_delay = 1;" in caption and "dt = 0.01 s" not in caption
     # A heat map's cell that was not scored says so, unlike one that diverged.
     assert matrix_label(None) == "not\nscored"

@@ -1,8 +1,8 @@
 import pytest
 
 from backlash_envs.actuator import AsymmetricBacklash
-from baselines.experiments.reproduce import CASES, main, markdown_table
-from baselines.experiments.robustness import Scenario, run_scenario, scenarios
+from baselines.experiments.reproduce import CASES, main, reproduction_table
+from baselines.experiments.robustness import RobustnessRun, run_scenario, scenarios
 from baselines.experiments.simulation import simulate
 
 
@@ -47,9 +47,9 @@ def test_robustness_scenarios_and_a_run_with_mr_below_ml():
     todo = scenarios(dt=0.01, duration=12.0)
     assert len(todo) == 2 * 2 * (4 * 4 + 3)
     narrow = AsymmetricBacklash(1.0, 0.95, -1.5, 2.0)
-    row = run_scenario(Scenario("backlash_envs/Example1-v1", "scheme1", "m_r < m_l", {"dt": 0.01, "duration": 12.0, "backlash": narrow}))
+    row = run_scenario(RobustnessRun("backlash_envs/Example1-v1", "scheme1", "m_r < m_l", {"dt": 0.01, "duration": 12.0, "backlash": narrow}))
     assert row["diverged"] == 0 and row["within_bound"]
-    assert "scheme1" in markdown_table(
+    assert "scheme1" in reproduction_table(
         [
             {
                 "env": "backlash_envs/Example1-v1",

@@ -6,9 +6,9 @@ import pytest
 import yaml
 
 import backlash_envs  # noqa: F401
-from agents.rl.loading import load_agent
-from agents.rl.residual import ResidualVectorWrapper, ResidualWrapper, combine
-from agents.rl.training import train
+from agents.common.loading import load_agent
+from agents.methods.residual import ResidualVectorWrapper, ResidualWrapper, combine
+from agents.training.train import train
 from backlash_envs.rollout import run_batch, run_episode
 from baselines import make_policy
 
@@ -124,7 +124,7 @@ def test_a_residual_agent_with_history_acts_on_either_observation(tmp_path):
 def test_a_shipped_residual_agent_trained_on_v0_loads_on_v1_without_the_old_ids_warning():
     import warnings
 
-    from agents.rl.pretrained import load_pretrained
+    from agents.common.pretrained import load_pretrained
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # its base is built on v0's id on purpose: no warning reaches the user

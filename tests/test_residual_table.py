@@ -5,8 +5,8 @@ import csv
 import numpy as np
 import pytest
 
+from agents.common.pretrained import shipped_seeds
 from agents.evaluation import residual_table
-from agents.rl.pretrained import shipped_seeds
 from backlash_envs.statistics import iqm
 
 EX1 = "backlash_envs/Example1-v1"
@@ -47,7 +47,7 @@ def test_the_ratio_its_interval_divergence_and_tv_rates():
     assert entry["ratio"] == pytest.approx(iqm(np.array(agent)) / iqm(np.array(base)))
     assert entry["ratio_lo"] < entry["ratio"] < entry["ratio_hi"] and entry["failed"] == 1 and entry["seeds"] == 2
     assert entry["tv_rate_median"] > entry["base_tv_rate_median"]
-    assert "| Example1-v1 | residual_sac | scheme1_aw | 2 | 80 | 1/80 |" in residual_table.markdown_table([entry], 40)
+    assert "| Example1-v1 | residual_sac | scheme1_aw | 2 | 80 | 1/80 |" in residual_table.residual_summary_table([entry], 40)
 
 
 @pytest.mark.skipif(not shipped_seeds("residual_sac", EX1), reason="no shipped residual_sac")

@@ -29,7 +29,7 @@ def test_the_sweep_covers_every_env_scheme_and_scenario(sweep_rows, tmp_path):
         assert row["diverged"] or (math.isfinite(row["max_abs_ss"]) and math.isfinite(row["tv_rate"]))
     # Where v* falls below 50, v_max was lowered to |v*| (Assumption 1), so no run asks for more.
     assert all(row["peak_v"] <= robustness.V_MAX + 1e-9 for row in sweep_rows if not row["diverged"])
-    table = robustness.markdown_table(sweep_rows, 0.01, SHORT)
+    table = robustness.robustness_table(sweep_rows, 0.01, SHORT)
     assert sum(line.startswith("| width") or line.startswith("| y_r") for line in table.splitlines()) == len(labels)
     assert f"{sum(row['within_bound'] for row in sweep_rows)} of {len(sweep_rows)} runs" in table
     assert robustness.plot(sweep_rows, tmp_path / "r.png").stat().st_size > 10_000
@@ -71,7 +71,7 @@ def test_saturation_aware_scheme_survives_initial_errors_the_paper_law_does_not(
         # The paper's law leaves the state bound from the largest initial errors (issue 9's finding).
         assert by[(env, "scheme1", 2.0)]["diverged"] and by[(env, "scheme1", -2.0)]["diverged"]
         assert by[(env, "scheme1", 2.0)]["reason"]
-    table = initial_error.markdown_table(rows, 0.01, SHORT)
+    table = initial_error.initial_error_table(rows, 0.01, SHORT)
     assert "| Example1-v1 | scheme1_aw | 0 | none |" in table
     assert initial_error.plot(rows, tmp_path / "e0.png").stat().st_size > 10_000
 
@@ -88,7 +88,7 @@ def test_held_out_table_counts_every_scenario_and_marks_the_oracle():
     oracle = [row for row in rows if row["policy"] == "oracle"]
     controller = [row for row in rows if row["policy"] == "scheme1_aw"]
     assert all(o["max_abs_ss_median"] < 1e-3 < c["max_abs_ss_median"] for o, c in zip(oracle, controller))
-    table = held_out.markdown_table(rows, 0.01, SHORT)
+    table = held_out.held_out_table(rows, 0.01, SHORT)
     assert "oracle (*privileged*) | 0/8 |" in table and "e-0" in table  # small figures in scientific notation
 
 
@@ -97,7 +97,7 @@ def test_held_out_table_marks_a_diverged_median():
         {"env": "backlash_envs/Example1-v1", "policy": "scheme2", "scenarios": 4, "diverged": 3, "max_abs_ss_median": np.inf},
     ]
     rows[0].update(max_abs_ss_p90=np.inf, tv_rate_median=np.inf, dt=0.01)
-    assert "| Example1-v1 | scheme2 | 3/4 | diverged | diverged | diverged |" in held_out.markdown_table(rows, 0.01, 20.0)
+    assert "| Example1-v1 | scheme2 | 3/4 | diverged | diverged | diverged |" in held_out.held_out_table(rows, 0.01, 20.0)
 
 
 def test_the_command_writes_every_table_and_plot(sweep_rows, monkeypatch, tmp_path, capsys):

@@ -4,7 +4,7 @@ hysteresis; the shipped simplex_sac is the shipped SAC under scheme1_aw."""
 import numpy as np
 import pytest
 
-from agents.rl.simplex import SimplexPolicy
+from agents.methods.simplex import SimplexPolicy
 
 
 class Constant:
@@ -53,8 +53,8 @@ def test_bad_settings_are_refused():
 
 @pytest.mark.slow
 def test_the_shipped_simplex_is_sac_in_distribution(tmp_path):
+    from agents.common.pretrained import load_pretrained, shipped_seeds
     from agents.evaluation.jobs import default_policies, evaluate_suite
-    from agents.rl.pretrained import load_pretrained, shipped_seeds
 
     env_id = "backlash_envs/RobotArm-v1"
     if not shipped_seeds("sac", env_id):

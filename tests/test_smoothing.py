@@ -5,10 +5,10 @@ import pytest
 import torch
 import yaml
 
-from agents.rl.config import load_config
-from agents.rl.loading import load_agent
-from agents.rl.smoothing import SmoothSAC
-from agents.rl.training import make_training_env, model_class_of, train
+from agents.common.config import load_config
+from agents.common.loading import load_agent
+from agents.methods.smoothing import SmoothSAC
+from agents.training.train import make_training_env, model_class_of, train
 
 ARM_RANDOMIZED = "backlash_envs/RobotArmRandomized-v1"
 TINY = {

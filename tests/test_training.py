@@ -6,9 +6,9 @@ import pytest
 import yaml
 
 import backlash_envs  # noqa: F401
-from agents.rl.agent_policy import AgentPolicy
-from agents.rl.fingerprint import probe_error, read_probe
-from agents.rl.training import train
+from agents.common.agent_policy import AgentPolicy
+from agents.common.fingerprint import probe_error, read_probe
+from agents.training.train import train
 from backlash_envs.rollout import run_episode
 
 ENV = "backlash_envs/RobotArm-v1"
@@ -119,7 +119,7 @@ def test_tensorboard_logging_when_asked(tmp_path):
 
 
 def test_training_on_the_distribution_keeps_its_curve_and_ships_the_best_point(tmp_path):
-    from agents.rl.model_selection import read_curve
+    from agents.training.model_selection import read_curve
 
     path = tmp_path / "sac.yml"
     path.write_text(yaml.safe_dump({"backlash_envs/RobotArmRandomized-v1": {**TINY["sac"], "n_envs": 2, "n_timesteps": 400}}))
@@ -134,7 +134,7 @@ def test_training_on_the_distribution_keeps_its_curve_and_ships_the_best_point(t
 
 @pytest.mark.slow
 def test_grid_trains_each_seed_once_and_resumes(tmp_path):
-    from agents.rl.grid import TrainJob, train_grid
+    from agents.training.grid import TrainJob, train_grid
 
     jobs = [TrainJob("ppo", ENV, seed, str(tmp_path / f"seed{seed}"), hyperparams=str(tiny_hyperparams(tmp_path, "ppo"))) for seed in (0, 1)]
     first = train_grid(jobs, progress=False)

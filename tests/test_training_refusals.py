@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 from agents import cli
-from agents.rl import model_selection
-from agents.rl.training import train
+from agents.training import model_selection
+from agents.training.train import train
 
 EX1 = "backlash_envs/Example1Randomized-v1"
 TINY_SAC = {

@@ -68,7 +68,7 @@ def test_sb3s_native_adapter_equals_sb3s_dummy_vec_env_step_for_step():
     from gymnasium.wrappers import RescaleAction
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from agents.rl.vec_env_adapter import NativeVecEnv
+    from agents.common.vec_env_adapter import NativeVecEnv
 
     env_id, kwargs, count = "backlash_envs/Example1Randomized-v0", {"duration": 0.3}, 3
     native = NativeVecEnv(env_id, count, kwargs)

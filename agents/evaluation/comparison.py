@@ -17,7 +17,7 @@ from agents.evaluation.jobs import check_splits, evaluate_suite, plan_jobs
 from agents.evaluation.plots import plot_distributions, plot_matrix, plot_paper_scenario, plot_profiles
 from agents.evaluation.policies import PolicySpec
 from agents.evaluation.summary import summarize, write_csv, write_settings
-from agents.evaluation.tables import headline_table, holds_sentences, markdown_table, matrix_tables, ranking_tables
+from agents.evaluation.tables import headline_table, holds_sentences, matrix_tables, ranking_tables, results_table
 from agents.executors import check_workers
 from backlash_envs.suites import OOD_DESCRIPTIONS
 from baselines.experiments.output_dir import staged_output
@@ -83,7 +83,7 @@ def _write(
     write_csv(staging / "results.csv", summary)
     write_csv(staging / "episodes.csv", rows)
     test = [entry for entry in summary if entry["split"] == "test"]
-    table = markdown_table(test, scenarios, env_kwargs) if test else ""
+    table = results_table(test, scenarios, env_kwargs) if test else ""
     if test:  # the test split's files, where it was scored (a told row alone is scored off it)
         (staging / "results.md").write_text(table)
         (staging / "headline.md").write_text(headline_table(summary))
@@ -92,12 +92,12 @@ def _write(
             (staging / "reward_ranking.md").write_text(ranking)
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
-        (staging / "residual.md").write_text(residual_table.markdown_table(residual, scenarios))
+        (staging / "residual.md").write_text(residual_table.residual_summary_table(residual, scenarios))
     against = improvement.improvement(rows) if scenarios else []
     if against:
-        (staging / "improvement.md").write_text(improvement.markdown_table(against))
-        improvement.write_csv(staging / "improvement.csv", against)
-        improvement.plot_profiles(rows, staging / f"profiles_vs_{improvement.REFERENCE}.png")
+        (staging / "improvement.md").write_text(improvement.improvement_table(against))
+        write_csv(staging / "improvement.csv", against)
+        improvement.plot_improvement_profiles(rows, staging / f"profiles_vs_{improvement.REFERENCE}.png")
     if splits != ("test",):
         matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
         (staging / "matrix.md").write_text(matrix)

@@ -10,7 +10,6 @@ IQM on each task and split (the share of episodes within ``tau`` times it), pool
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 from typing import Any
@@ -84,7 +83,7 @@ def improvement(rows: list[dict[str, Any]], reference: str = REFERENCE) -> list[
     return entries
 
 
-def markdown_table(entries: list[dict[str, Any]], reference: str = REFERENCE) -> str:
+def improvement_table(entries: list[dict[str, Any]], reference: str = REFERENCE) -> str:
     """The probability of improvement on the reference, policy x split, and the share of episodes
     within 1.5 times the reference's IQM.
 
@@ -124,20 +123,7 @@ def markdown_table(entries: list[dict[str, Any]], reference: str = REFERENCE) ->
     return "\n".join(lines) + "\n"
 
 
-def write_csv(path: Path, entries: list[dict[str, Any]]) -> None:
-    """Write the entries (every key any entry has, in order of first use).
-
-    :param path: the CSV file.
-    :param entries: from :func:`improvement`.
-    """
-    columns = list(dict.fromkeys(key for entry in entries for key in entry))
-    with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=columns, restval="")
-        writer.writeheader()
-        writer.writerows(entries)
-
-
-def plot_profiles(rows: list[dict[str, Any]], path: Path, reference: str = REFERENCE) -> Path:
+def plot_improvement_profiles(rows: list[dict[str, Any]], path: Path, reference: str = REFERENCE) -> Path:
     """The normalised performance profiles, one panel per split: per policy, the share of episodes
     (pooled over the tasks) with rmse_ss at most ``tau`` times the reference's IQM on their task and split.
 

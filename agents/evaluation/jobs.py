@@ -19,14 +19,14 @@ import gymnasium as gym
 import numpy as np
 
 import backlash_envs  # noqa: F401  (registers the env ids)
+from agents.common.agent_policy import one_torch_thread
+from agents.common.config import AGENT_NAMES, SUPERVISED_AGENTS
+from agents.common.pretrained import not_shipped, shipped_seeds, trained_version
 from agents.evaluation.policies import PolicySpec, StackedPolicy, build_policy, check_policy, spec_kind, spec_name
 from agents.evaluation.reuse import read_episodes, reusable_rows
 from agents.evaluation.settings import DEFAULT_SCENARIOS as DEFAULT_SCENARIOS  # re-exported
 from agents.executors import run_jobs
-from agents.rl.agent_policy import one_torch_thread
-from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
-from agents.rl.model_selection import observation_kwargs
-from agents.rl.pretrained import not_shipped, shipped_seeds, trained_version
+from agents.training.model_selection import observation_kwargs
 from backlash_envs.checks import check_choice
 from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, version_of
 from backlash_envs.rollout import run_batch, run_episode
@@ -304,7 +304,7 @@ def evaluate_jobs(jobs: tuple[EvaluationJob, ...]) -> list[dict[str, Any]]:
     :param jobs: the jobs.
     :return: one result per job, as :func:`evaluate_job` returns it.
     """
-    agents = [load_agent(job.policy, job.env_id, job.seed) for job in jobs]  # torch is imported only by a policy that uses it
+    agents = [load_job_agent(job.policy, job.env_id, job.seed) for job in jobs]  # torch is imported only by a policy that uses it
     with one_torch_thread(if_imported=True):
         layouts = {repr(_layout(agent)) for agent in agents}
         if len(jobs) > 1 and len(layouts) > 1:  # seeds trained on different observations: one at a time
@@ -353,13 +353,13 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
 def trained_on(agent: Any) -> str:
     """The version of the task an agent trained on (``v0``, ``v1``); empty for a baseline or a factory.
 
-    :param agent: what :func:`load_agent` loaded.
+    :param agent: what :func:`load_job_agent` loaded.
     """
     trained = None if agent is None else getattr(agent, "metadata", {}).get("env_id")
     return version_of(trained) if trained else ""
 
 
-def load_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:
+def load_job_agent(spec: PolicySpec, env_id: str, seed: int | None) -> Any:
     """The agent ``spec`` names, loaded once for every suite it is run on; ``None`` for a baseline or
     a factory, which are built for each suite's env (:func:`run_suite`).
 
@@ -388,7 +388,7 @@ def run_suite(
     :param spec: a policy name or a factory.
     :param seed: the agent's training seed.
     :param suite: the scenarios.
-    :param agent: the agent :func:`load_agent` loaded (``None`` for a baseline or factory).
+    :param agent: the agent :func:`load_job_agent` loaded (``None`` for a baseline or factory).
     :param env_kwargs: env keywords of the user's, on top of the suite's.
     """
     envs = _suite_envs(env_id, suite, agent, 1, env_kwargs)

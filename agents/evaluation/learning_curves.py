@@ -21,13 +21,13 @@ import numpy as np
 from scipy import stats
 
 import backlash_envs  # noqa: F401  (registers the env ids)
+from agents.common.config import AGENT_NAMES as _ALL_AGENTS
+from agents.common.config import RESIDUAL_AGENTS
+from agents.common.model_files import trained_seeds
+from agents.common.names import IMITATION_AGENTS
+from agents.common.pretrained import pretrained_folder, shipped_seeds
 from agents.evaluation.residual_table import base_of
-from agents.rl.config import AGENT_NAMES as _ALL_AGENTS
-from agents.rl.config import RESIDUAL_AGENTS
-from agents.rl.model_files import trained_seeds
-from agents.rl.model_selection import read_curve, score_policy
-from agents.rl.names import IMITATION_AGENTS
-from agents.rl.pretrained import pretrained_folder, shipped_seeds
+from agents.training.model_selection import read_curve, score_policy
 from backlash_envs.registration import ENV_IDS
 from baselines import make_policy
 from baselines.experiments.output_dir import prepare_output_dir
@@ -155,7 +155,7 @@ def plot(env_id: str, data: dict[str, dict[str, np.ndarray]], levels: dict[str, 
     return path
 
 
-def markdown_table(rows: list[dict[str, Any]]) -> str:
+def curves_table(rows: list[dict[str, Any]]) -> str:
     """The last and the shipped point of each agent's curve beside the references.
 
     :param rows: ``env, policy, seeds, timesteps, rmse_ss_iqm, low, high`` per agent or reference,
@@ -225,7 +225,7 @@ def main(argv: list[str] | None = None) -> int:
             {"env": env_id, "policy": f"{name} (controller)", "seeds": 1, "timesteps": 0, "rmse_ss_iqm": level, "low": None, "high": None}
             for name, level in levels.items()
         ]
-    table = markdown_table(rows)
+    table = curves_table(rows)
     (out / "learning_curves.md").write_text(table)
     print(table)
     return 0

@@ -22,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-from agents.rl.config import AGENT_NAMES, SUPERVISED_AGENTS
-from agents.rl.loading import load_agent
-from agents.rl.pretrained import load_pretrained, shipped_agents
+from agents.common.config import AGENT_NAMES, SUPERVISED_AGENTS
+from agents.common.loading import load_agent
+from agents.common.pretrained import load_pretrained, shipped_agents
 from baselines import POLICY_NAMES, make_policy
 
 #: The entry-point group under which installed packages publish policy factories.

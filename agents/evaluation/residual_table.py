@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from agents.common.config import RESIDUAL_AGENTS
+from agents.common.model_files import METADATA_FILE
+from agents.common.pretrained import pretrained_folder, shipped_seeds
 from agents.evaluation.summary import failed, scores
 from agents.evaluation.tables import format_cell
-from agents.rl.config import RESIDUAL_AGENTS
-from agents.rl.model_files import METADATA_FILE
-from agents.rl.pretrained import pretrained_folder, shipped_seeds
 from backlash_envs.statistics import ratio_interval
 
 
@@ -78,7 +78,7 @@ def residual_bases(rows: list[dict[str, Any]]) -> dict[tuple[str, str], str]:
     return {(env_id, agent): base_of(agent, env_id) for env_id, agent in present}
 
 
-def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
+def residual_summary_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     """The summary as markdown.
 
     :param summary: from :func:`residual_summary`.
@@ -105,7 +105,7 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def read_episodes(path: Path) -> list[dict[str, Any]]:
+def episode_rows(path: Path) -> list[dict[str, Any]]:
     """The episodes of a comparison's ``episodes.csv``, with numbers as numbers.
 
     :param path: the file.
@@ -125,12 +125,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--results", required=True, help="a folder written by backlash compare (its episodes.csv)")
     args = parser.parse_args(argv)
     folder = Path(args.results)
-    rows = read_episodes(folder / "episodes.csv")
+    rows = episode_rows(folder / "episodes.csv")
     scenarios = len({row["scenario"] for row in rows if row["split"] == "test"})
     summary = residual_summary(rows, residual_bases(rows))
     if not summary:
         raise SystemExit(f"{folder / 'episodes.csv'} holds no residual agent beside its base")
-    table = markdown_table(summary, scenarios)
+    table = residual_summary_table(summary, scenarios)
     (folder / "residual.md").write_text(table)
     print(table)
     return 0

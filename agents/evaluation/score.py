@@ -4,7 +4,7 @@ The policy runs on the paper's scenario and the held-out test list of every task
 ``backlash compare`` runs each of its policies (:mod:`agents.evaluation.jobs`), and with ``--splits``
 on the out-of-distribution splits too. The shipped rows are
 not rerun: they are read from :data:`SHIPPED_RESULTS`, the ``results.csv`` of the last full
-``backlash compare``, which ``python -m agents.evaluation.readme_results`` copies there with the
+``backlash compare``, which ``python -m agents.experiments.readme_results`` copies there with the
 tables it pastes. Against each shipped row the card says ``better`` or ``worse`` where the two rmse_ss
 IQM intervals (95 % stratified bootstrap) are disjoint, and ``not distinguishable`` where they overlap.
 """

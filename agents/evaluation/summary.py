@@ -140,13 +140,15 @@ def profiles(rows: list[dict[str, Any]], env_id: str, thresholds: Any) -> dict[s
 
 
 def write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    """Write ``rows`` (dicts with the same keys) as a CSV file with a header.
+    """Write ``rows`` as a CSV file with a header: every key any row has, in order of first use (a
+    row without one leaves its cell empty).
 
     :param path: the file.
     :param rows: at least one row.
     """
+    columns = list(dict.fromkeys(key for row in rows for key in row))
     with open(path, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(handle, fieldnames=columns, restval="")
         writer.writeheader()
         writer.writerows(rows)
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from agents.rl.names import AGENT_NAMES, IMITATION_AGENTS, SUPERVISED_AGENTS
+from agents.common.names import AGENT_NAMES, IMITATION_AGENTS, SUPERVISED_AGENTS
 from backlash_envs.metrics import LOST_TRACKING
 from backlash_envs.registration import version_of
 from baselines.factory import knows as baseline_knows
@@ -14,7 +14,7 @@ from baselines.factory import knows as baseline_knows
 UNTAUGHT_AGENTS = tuple(name for name in (*AGENT_NAMES, *SUPERVISED_AGENTS) if name not in IMITATION_AGENTS)
 
 
-def knows(name: str) -> str:
+def knowledge_of(name: str) -> str:
     """What policy ``name`` is told of the plant: an imitation agent its teacher's model
     (``ampc``: the nominal model, through ``nmpc``), any other as :func:`baselines.factory.knows` says.
 
@@ -94,7 +94,7 @@ def settings_text(env_kwargs: dict[str, Any] | None) -> str:
     return "env settings: the ids' defaults with " + ", ".join(f"{key} = {value!r}" for key, value in sorted(env_kwargs.items()))
 
 
-def markdown_table(summary: list[dict[str, Any]], scenarios: int, env_kwargs: dict[str, Any] | None = None) -> str:
+def results_table(summary: list[dict[str, Any]], scenarios: int, env_kwargs: dict[str, Any] | None = None) -> str:
     """The summary as markdown.
 
     :param summary: from :func:`agents.evaluation.summary.summarize`.
@@ -116,7 +116,7 @@ def markdown_table(summary: list[dict[str, Any]], scenarios: int, env_kwargs: di
     ]
     for entry in summary:
         lines.append(
-            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {failed_cell(entry)} | "
+            f"| {entry['env'].split('/')[-1]} | {policy_label(entry)} | {knowledge_of(entry['policy'])} | {entry['seeds']:.0f} | {entry['episodes']:.0f} | {failed_cell(entry)} | "
             f"{interval(entry, 'rmse_ss')} | {interval(entry, 'max_abs_ss')} | "
             f"{number(entry['rmse_ss_mean'])} | {format_cell(entry['tv_rate_median'], '.0f')} | {reward_cell(entry)} | {format_cell(entry['peak_v'], '.0f')} | "
             f"{number(entry['paper_rmse_ss'])} | {number(entry['paper_max_abs_ss'])} |"
@@ -271,7 +271,7 @@ def headline_table(summary: list[dict[str, Any]], best: int = 3, references: tup
             if entry["policy"] in leaders or entry["policy"] in references:
                 figures = " | ".join(headline_cell(cells.get((task, entry["policy"], split))) for split in splits)
                 lines.append(
-                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {knows(entry['policy'])} | {entry['seeds']:.0f} | {figures} | "
+                    f"| {task.split('/')[-1]} | {policy_label(entry)} | {knowledge_of(entry['policy'])} | {entry['seeds']:.0f} | {figures} | "
                     f"{format_cell(entry['tv_rate_median'], '.0f')} |"
                 )
     return "\n".join(lines) + "\n"

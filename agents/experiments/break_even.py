@@ -23,13 +23,13 @@ import math
 from pathlib import Path
 from typing import Any
 
+from agents.common.names import IMITATION_AGENTS
+from agents.common.pretrained import shipped_seeds
 from agents.evaluation.jobs import DEFAULT_SCENARIOS, EvaluationJob, evaluate_job, evaluate_suite
 from agents.evaluation.policies import PolicySpec
 from agents.evaluation.summary import summarize, write_csv
 from agents.evaluation.tables import UNTAUGHT_AGENTS, number
 from agents.executors import run_jobs
-from agents.rl.names import IMITATION_AGENTS
-from agents.rl.pretrained import shipped_seeds
 from backlash_envs.registration import ENV_IDS
 from baselines.experiments.output_dir import prepare_output_dir
 

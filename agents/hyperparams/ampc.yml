@@ -1,4 +1,4 @@
-# ampc: nmpc's planner imitated by a network, DAgger on the learner's own states (agents.rl.imitation).
+# ampc: nmpc's planner imitated by a network, DAgger on the learner's own states (agents.imitation).
 #
 # rounds: DAgger rounds after the teacher's own round 0; episodes: training episodes of the
 # Randomized task gathered per round (2,000 labelled periods each); beta: the teacher's share of
@@ -7,7 +7,7 @@
 # network scores best on the validation list is shipped. Set once from pilots on Example 1 and
 # MotorArm on the validation list (seed 0); no out-of-distribution split was run to choose them. MotorArm
 # gets more rounds: its validation IQM still fell by a quarter a round at round 7 (2.2e-4).
-# After training, the inverse's deadband is chosen on the validation list (agents.rl.imitation.choose_deadband).
+# After training, the inverse's deadband is chosen on the validation list (agents.imitation.policy.choose_deadband).
 backlash_envs/Example1-v0: &Example1-v0
   rounds: 7
   episodes: 32

@@ -57,7 +57,7 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # v1's ids (issue 49: the log reward, a plant known to +-10 %): their v0 entries' settings, trained on the compiled
 # path (backend jax, a grid's seeds in one program; issue 50), and the model kept is the most accurate validation
 # point whose median tv_rate is within 1.5x nmpc's on the validation list (192, 184 and 147 /s on Example 1, the
-# arm and MotorArm: agents.rl.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
+# arm and MotorArm: agents.training.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
 # seed 2: 2.3e-4 at 621 /s, where 5.3e-4 at 253 /s was passed on the way).
 backlash_envs/Example1Randomized-v1:
   <<: *ppo-defaults

@@ -1,5 +1,5 @@
 # RecurrentPPO (sb3-contrib; RL Zoo's ppo_lstm) hyperparameters in RL Zoo's format, keyed by env id:
-# the memory ablation's recurrent agent (python -m agents.evaluation.memory_ablation). The actuator's u is
+# the memory ablation's recurrent agent (python -m agents.experiments.memory_ablation). The actuator's u is
 # hidden, so where it sits in its gap is a function of the history of v; an LSTM can carry it.
 # The shipped PPO's settings (agents/hyperparams/ppo.yml: lr 1e-4, 5 epochs, gSDE, normalised
 # rewards, 1.5e6 env steps) where the LSTM allows them. Backpropagation through time runs along each

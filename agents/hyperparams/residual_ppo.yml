@@ -1,4 +1,4 @@
-# Residual PPO on top of scheme1_aw (agents.rl.residual), in RL Zoo's format, keyed by env id: the
+# Residual PPO on top of scheme1_aw (agents.methods.residual), in RL Zoo's format, keyed by env id: the
 # shipped PPO's settings (agents/hyperparams/ppo.yml) on the residual task, whose action is already
 # in [-1, 1] (v = v_base + residual_scale * a). The agent's output layer starts at zero, so the
 # untrained agent is its base. About 5 minutes on one core.

@@ -12,7 +12,7 @@
 #   Example 1, scale 10: present observation 0.0059 / 157; history=8 0.0053 / 143 (chosen);
 #     history=8 at scale 20 0.0059 / 177; history=8 with chatter_weight 1.0 in the training reward
 #     0.0061 / 161; the present observation with chatter_weight 1.0 at chatter_scale 500 0.0083 / 186;
-#     history=8 with the smoothness term (agents.rl.smoothing) 1.0: 0.0090 / 150.
+#     history=8 with the smoothness term (agents.methods.smoothing) 1.0: 0.0090 / 150.
 #   Robot arm: present observation, scale 10: 0.0080 / 194; history=8, scale 10: 0.0075 / 131;
 #     history=8, scale 20: 0.0054 / 155 (chosen); with smoothness 0.5: 0.0056 / 154, 2: 0.0074 / 145,
 #     20: 0.0164 / 306; with chatter_weight 1.0: 0.0064 / 238.

@@ -1,7 +1,7 @@
 # SAC hyperparameters in RL Zoo's format, keyed by env id (python -m rl_zoo3.train ... -c agents/hyperparams/sac.yml).
 # The shipped agents train on the Randomized ids (the benchmark's train split) with the env's default reward (the
 # benchmark's reward): no reward overrides.
-# The fast path (issue 32): SBX's SAC (JAX; backlash train's default backend for SAC, agents/rl/jax_backend.py) on 16
+# The fast path (issue 32): SBX's SAC (JAX; backlash train's default backend for SAC, agents/training/sbx_backend.py) on 16
 # envs of the native batched env with 8 gradient steps per 16 env steps: the same ratio of updates to samples as
 # 0.1.0's 4 envs and 2 steps per 4, in a quarter of the calls. 3e5 env steps, 3.1-4.2 minutes on one core with the
 # validation points (0.1.0: SB3, 4 envs, 13-22 minutes when two ran at once).
@@ -56,7 +56,7 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # v1's ids (issue 49: the log reward, a plant known to +-10 %): their v0 entries' settings, trained on the compiled
 # path (backend jax, a grid's seeds in one program; issue 50), and the model kept is the most accurate validation
 # point whose median tv_rate is within 1.5x nmpc's on the validation list (192, 184 and 147 /s on Example 1, the
-# arm and MotorArm: agents.rl.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
+# arm and MotorArm: agents.training.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
 # seed 2: 2.3e-4 at 621 /s, where 5.3e-4 at 253 /s was passed on the way).
 backlash_envs/Example1Randomized-v1:
   <<: *sac-defaults

@@ -50,7 +50,7 @@ def held_out_figures(dt: float = 0.01, duration: float = 20.0, count: int = 100,
     return rows
 
 
-def markdown_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
+def held_out_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
     """The figures as markdown.
 
     :param rows: from :func:`held_out_figures`.

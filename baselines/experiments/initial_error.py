@@ -52,7 +52,7 @@ def initial_error_sweep(dt: float = 0.01, duration: float = 20.0, policies: tupl
     return rows
 
 
-def markdown_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
+def initial_error_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
     """The sweep as markdown: per env and policy, the range of ``e(0)`` it survives and its errors.
 
     :param rows: from :func:`initial_error_sweep`.

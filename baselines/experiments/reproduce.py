@@ -84,7 +84,7 @@ def reproduce(dt: float = 1e-3, duration: float = 40.0, progress: bool = True) -
     return rows, runs
 
 
-def markdown_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
+def reproduction_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
     """The figures of merit beside the paper's claims, as markdown.
 
     :param rows: from :func:`reproduce`.
@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     with staged_output(args.out, args.force) as staging:
         rows, runs = reproduce(args.dt, args.duration)
-        table = markdown_table(rows, args.dt, args.duration)
+        table = reproduction_table(rows, args.dt, args.duration)
         (staging / "reproduction.md").write_text(table)
         (staging / "reproduction.json").write_text(
             json.dumps([{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in row.items()} for row in rows], indent=2)

@@ -46,7 +46,7 @@ V_MAX = 50.0
 
 
 @dataclass(frozen=True)
-class Scenario:
+class RobustnessRun:
     """One robustness run.
 
     :param env_id: the env.
@@ -61,7 +61,7 @@ class Scenario:
     env_kwargs: dict[str, Any] = field(default_factory=dict)
 
 
-def scenarios(dt: float, duration: float) -> list[Scenario]:
+def scenarios(dt: float, duration: float) -> list[RobustnessRun]:
     """Every scenario: the width x ratio grid on the paper's reference, then each other reference.
 
     Where a backlash's ``|v*|`` falls below the envs' ``v_max`` of 50, ``v_max`` is lowered to
@@ -78,13 +78,13 @@ def scenarios(dt: float, duration: float) -> list[Scenario]:
                 for ratio in SLOPE_RATIOS:
                     backlash = AsymmetricBacklash(nominal.m_l, ratio * nominal.m_l, width * nominal.b_l, width * nominal.b_r)
                     kwargs = {"dt": dt, "duration": duration, "backlash": backlash, "v_max": min(V_MAX, backlash.v_bound)}
-                    runs.append(Scenario(env_id, scheme, f"width x{width:g}, r = {ratio:g}", kwargs))
+                    runs.append(RobustnessRun(env_id, scheme, f"width x{width:g}, r = {ratio:g}", kwargs))
             for label, reference in REFERENCES.items():
-                runs.append(Scenario(env_id, scheme, f"y_r = {label}", {"dt": dt, "duration": duration, "reference": reference}))
+                runs.append(RobustnessRun(env_id, scheme, f"y_r = {label}", {"dt": dt, "duration": duration, "reference": reference}))
     return runs
 
 
-def run_scenario(scenario: Scenario) -> dict[str, Any]:
+def run_scenario(scenario: RobustnessRun) -> dict[str, Any]:
     """The figures of one scenario (a diverged or failed run is reported, not raised).
 
     :param scenario: the run.
@@ -121,7 +121,7 @@ def sweep(dt: float = 1e-3, duration: float = 40.0, workers: int = 2, progress: 
         return list(tqdm(pool.map(run_scenario, todo), total=len(todo), desc="robustness", disable=not progress))
 
 
-def markdown_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
+def robustness_table(rows: list[dict[str, Any]], dt: float, duration: float) -> str:
     """The sweep as markdown: one row per scenario, a column pair per env and scheme.
 
     :param rows: from :func:`sweep`.
@@ -194,13 +194,13 @@ def main(argv: list[str] | None = None) -> int:
     out = prepare_output_dir(args.out, args.force)
     rows = sweep(args.dt, args.duration, args.workers)
     _write_csv(out / "robustness.csv", rows)
-    table = markdown_table(rows, args.dt, args.duration)
+    table = robustness_table(rows, args.dt, args.duration)
     (out / "robustness.md").write_text(table)
     print(f"wrote {plot(rows, out / 'robustness.png')}")
     print(table)
     e0_rows = initial_error.initial_error_sweep()
     _write_csv(out / "initial_error.csv", e0_rows)
-    e0_table = initial_error.markdown_table(e0_rows, 0.01, 20.0)
+    e0_table = initial_error.initial_error_table(e0_rows, 0.01, 20.0)
     (out / "initial_error.md").write_text(e0_table)
     print(f"wrote {initial_error.plot(e0_rows, out / 'initial_error.png')}")
     print(e0_table)
@@ -208,7 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     for dt in (0.01, 1e-3):
         figures = held_out.held_out_figures(dt=dt)
         _write_csv(out / f"held_out_dt{dt:g}.csv", figures)
-        tables.append(held_out.markdown_table(figures, dt, 20.0))
+        tables.append(held_out.held_out_table(figures, dt, 20.0))
     (out / "held_out.md").write_text("\n".join(tables))
     print("\n".join(tables))
     return 0

@@ -28,7 +28,7 @@ def _write_cli_help(out: Path) -> None:
     (out / "backlash.txt").write_text(parser.format_help())
     for command in COMMANDS:
         (out / f"{command}.txt").write_text(subparsers.choices[command].format_help())
-    for module in ("baselines.experiments.robustness", "agents.evaluation.learning_curves", "agents.evaluation.readme_results"):
+    for module in ("baselines.experiments.robustness", "agents.evaluation.learning_curves", "agents.experiments.readme_results"):
         buffer = io.StringIO()
         with contextlib.redirect_stdout(buffer), contextlib.suppress(SystemExit):
             __import__(module, fromlist=["main"]).main(["--help"])

@@ -1,4 +1,4 @@
-# Imitation ablation, "reward or not" (python -m agents.evaluation.imitation_ablation): the shipped
+# Imitation ablation, "reward or not" (python -m agents.experiments.imitation_ablation): the shipped
 # agents/hyperparams/ppo.yml settings of the arm (the compiled path's, as its shipped PPO was trained)
 # with a reward ten times sharper in the error: reward = {error_scale: 0.002} (the env's documented
 # keyword: the tracking factor is 1/2 at |e| = 0.002 instead of 0.02, so the last millimetres pay).

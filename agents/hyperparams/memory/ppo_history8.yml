@@ -1,4 +1,4 @@
-# Memory ablation (python -m agents.evaluation.memory_ablation): PPO with the shipped agents/hyperparams/ppo.yml
+# Memory ablation (python -m agents.experiments.memory_ablation): PPO with the shipped agents/hyperparams/ppo.yml
 # settings, and e and v_prev of the last 8 observations appended (history=8).
 # tests/test_memory_ablation.py checks that only env_kwargs differs from ppo.yml. Trained by
 # backlash train --algo ppo --env backlash_envs/<Task>Randomized-v0 --hyperparams agents/hyperparams/memory/ppo_history8.yml --seeds 0 1 2 3 4 --out agents/pretrained/memory/ppo_history8-<Task>-v0

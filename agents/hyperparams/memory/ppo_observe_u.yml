@@ -1,4 +1,4 @@
-# Memory ablation (python -m agents.evaluation.memory_ablation): PPO with the shipped agents/hyperparams/ppo.yml
+# Memory ablation (python -m agents.experiments.memory_ablation): PPO with the shipped agents/hyperparams/ppo.yml
 # settings, and the actuator's output u appended (observe_u=True): the full-state upper bound.
 # tests/test_memory_ablation.py checks that only env_kwargs differs from ppo.yml. Trained by
 # backlash train --algo ppo --env backlash_envs/<Task>Randomized-v0 --hyperparams agents/hyperparams/memory/ppo_observe_u.yml --seeds 0 1 2 3 4 --out agents/pretrained/memory/ppo_observe_u-<Task>-v0
