@@ -59,18 +59,20 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # point whose median tv_rate is within 1.5x nmpc's on the validation list (192, 184 and 147 /s on Example 1, the
 # arm and MotorArm: agents.training.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
 # seed 2: 2.3e-4 at 621 /s, where 5.3e-4 at 253 /s was passed on the way).
-backlash_envs/Example1Randomized-v1:
+backlash_envs/Example1Randomized-v1: &ppo-v1
   <<: *ppo-defaults
   backend: jax
   validation_tv_bound: 290
+  n_timesteps: !!float 3e6
+  policy_kwargs: "dict(log_std_init=-3.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
 backlash_envs/RobotArmRandomized-v1:
-  <<: *RobotArmRandomized-v0
-  backend: jax
+  <<: *ppo-v1
   validation_tv_bound: 275
 backlash_envs/MotorArmRandomized-v1:
-  <<: *MotorArmRandomized-v0
-  backend: jax
+  <<: *ppo-v1
   validation_tv_bound: 220
+  n_envs: 8
+  n_steps: 1024
 backlash_envs/Example1-v1:
   <<: *Example1-v0
 backlash_envs/RobotArm-v1:
