@@ -92,7 +92,7 @@ class AdaptiveNMPC(NMPC):
             "plan": [0.0] * c.horizon,
         }
 
-    def estimate(self, x: np.ndarray, read: Any, primed: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...], Any]:
+    def estimate(self, x: Any, read: Any, primed: Any, xp: Any = np) -> tuple[Any, tuple[np.ndarray, ...], Any]:
         # The EKF's step; its disturbances enter the model, not the plan's outputs.
         size, rows = self.size, x.shape[1]
         theta, covariance = read("theta").T, read("covariance").T.reshape(rows, size, size)
@@ -101,7 +101,7 @@ class AdaptiveNMPC(NMPC):
         coefficients, disturbance = self._model(theta)
         return np.zeros(rows), (coefficients.T, disturbance.T), (theta, covariance)
 
-    def estimator_state(self, x: np.ndarray, u_next: np.ndarray, d: np.ndarray, estimate: Any) -> dict[str, list[np.ndarray]]:
+    def estimator_state(self, x: Any, u_next: Any, d: Any, estimate: Any, xp: Any = np) -> dict[str, list[Any]]:
         theta, covariance = estimate
         rows = x.shape[1]
         return {"x_prev": list(x), "w_prev": [u_next], "theta": list(theta.T), "covariance": list(covariance.reshape(rows, self.size * self.size).T)}

@@ -421,37 +421,40 @@ class NMPC(BaselinePolicy):
             plan = box_gauss_newton_step(r, jacobian, plan.T, self.u_low, self.u_high).T
         return plan
 
-    def estimate(self, x: np.ndarray, read: Any, primed: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...], Any]:
+    def estimate(self, x: Any, read: Any, primed: Any, xp: Any = np) -> tuple[Any, tuple[np.ndarray, ...], Any]:
         """The estimator's step: the input disturbance ``d`` the plan adds to its outputs, the model's
         other inputs (:class:`HorizonModel`'s ``model``) and what :meth:`estimator_state` keeps.
 
-        :param x: the measured states, ``(n, rows)``.
-        :param read: a state key's components as an array ``(components, rows)``.
+        :param x: the measured states, ``(n, rows)`` (or ``n`` floats with ``xp=SCALAR``).
+        :param read: a state key's components as an array ``(components, rows)`` (or floats).
         :param primed: the rows past their first period.
+        :param xp: the array namespace: numpy, or :data:`~backlash_envs.array_ops.SCALAR` for one row of floats.
         """
         # Offset-free: the last period's unexplained change of the last state is an input error.
         d = read("d")[0]
         innovation = x[-1] - read("x_pred")[-1]
-        d = np.where(primed, d + self.constants.d_gain * innovation / (self.plant.input_gain * self.facts.dt), d)
+        d = xp.where(primed, d + self.constants.d_gain * innovation / (self.plant.input_gain * self.facts.dt), d)
         return d, (), None
 
-    def estimator_state(self, x: np.ndarray, u_next: np.ndarray, d: np.ndarray, estimate: Any) -> dict[str, list[np.ndarray]]:
+    def estimator_state(self, x: Any, u_next: Any, d: Any, estimate: Any, xp: Any = np) -> dict[str, list[Any]]:
         """The estimator's state for the next period, by key.
 
         :param x: the measured states.
         :param u_next: the estimated actuator output after this period's command.
         :param d: the input disturbance.
         :param estimate: what :meth:`estimate` returned last.
+        :param xp: the array namespace (:meth:`estimate`'s).
         """
-        x_pred = np.array(rk4_hold(self.plant, list(x), u_next + d, self.facts.dt, self.substeps, np))
-        return {"d": [d], "x_pred": list(x_pred)}
+        x_pred = rk4_hold(self.plant, list(x), u_next + d, self.facts.dt, self.substeps, xp)
+        return {"d": [d], "x_pred": list(np.array(x_pred) if xp is np else x_pred)}
 
-    def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+    def invert(self, u_d: Any, u: Any, v_prev: Any, xp: Any = np) -> Any:
         """The command that moves the estimated output ``u`` to ``u_d`` through the nominal backlash.
 
         :param u_d: the planned output.
         :param u: the estimated output now.
         :param v_prev: the last command.
+        :param xp: the array namespace (:meth:`estimate`'s).
         """
         b, bound = self.backlash, self.facts.v_max
-        return np.clip(inverse_command(u_d, u, v_prev, b.m_l, b.m_r, b.b_l, b.b_r, self.constants.deadband), -bound, bound)
+        return xp.clip(inverse_command(u_d, u, v_prev, b.m_l, b.m_r, b.b_l, b.b_r, self.constants.deadband, xp), -bound, bound)

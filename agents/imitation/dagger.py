@@ -70,8 +70,8 @@ class Shadowed(NMPC):
                 plan[0] = np.where(self._teacher, plan[0], np.clip(u + self._mine, self.u_low, self.u_high))
         return np.where(np.isfinite(plan), plan, u)
 
-    def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
-        v = super().invert(u_d, u, v_prev)
+    def invert(self, u_d: Any, u: Any, v_prev: Any, xp: Any = np) -> Any:
+        v = super().invert(u_d, u, v_prev, xp)
         if self.kind[1] == "command":  # the teacher's command is the label; the learner's is applied where it acts
             self.labels.append(np.where(np.isfinite(self._first), v, np.nan).astype(np.float32))
             if self._mine is not None:

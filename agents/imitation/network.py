@@ -36,9 +36,25 @@ def features(obs: dict[str, Any], x: np.ndarray, u: np.ndarray, d: np.ndarray, n
         return np.broadcast_to(np.asarray(obs[name], dtype=np.float64), (rows,))
 
     reference = [entry("yr")] + [entry(f"yr_d{k}") for k in range(1, n + 1)]
-    errors = [x[0] - reference[0], x[1] - reference[1]] if n >= 2 else [x[0] - reference[0]]
-    tail = [u, d] if inputs == "estimates" else [entry("v_prev")]
-    return np.stack([*errors, *x, *reference, *tail], axis=1)
+    v_prev = entry("v_prev") if inputs == "observation" else None
+    return np.stack(feature_list(list(x), reference, u, d, v_prev, inputs), axis=1)
+
+
+def feature_list(x: list[Any], reference: list[Any], u: Any, d: Any, v_prev: Any, inputs: str = "estimates") -> list[Any]:
+    """The features in order, each a float or a row of floats (:func:`features` stacks them): the
+    errors ``x_1 - y_r`` (and ``x_2 - y_r'`` from order 2), the states, the reference's derivatives,
+    then ``u_hat, d`` or ``v_prev``.
+
+    :param x: the states.
+    :param reference: ``y_r, y_r', ..., y_r^(n)``.
+    :param u: the estimated actuator output.
+    :param d: the estimated input disturbance.
+    :param v_prev: the last command (read with ``inputs="observation"``).
+    :param inputs: one of :data:`INPUTS`.
+    """
+    errors = [x[0] - reference[0], x[1] - reference[1]] if len(x) >= 2 else [x[0] - reference[0]]
+    tail = [u, d] if inputs == "estimates" else [v_prev]
+    return [*errors, *x, *reference, *tail]
 
 
 class Network:

@@ -11,10 +11,9 @@ from typing import Any
 import numpy as np
 
 from agents.common.model_files import METADATA_FILE, NETWORK_FILE, current_commit, json_ready
-from agents.imitation.network import Network, features
-from backlash_envs.actuator import backlash_update, inverse_command
+from agents.imitation.network import Network, feature_list, features
+from backlash_envs.actuator import backlash_update
 from backlash_envs.array_ops import SCALAR
-from backlash_envs.integrators import rk4_hold
 from baselines.nmpc import NMPC
 from baselines.policy import ONE_ROW, EnvFacts
 
@@ -38,7 +37,7 @@ class ApproximateMPC(NMPC):
         self, facts: EnvFacts, constants: Any, plant: Any, backlash: Any, substeps: int = 1, x_limit: float = math.inf, *, network: Network
     ) -> None:
         self.network = network
-        self._command = np.zeros(0)
+        self._command: Any = np.zeros(0)  # the network's last commands (a float on the one-observation path)
         super().__init__(facts, constants, plant, backlash, substeps, x_limit)
         names = facts.obs_names
         #: Where the states, the reference's derivatives and ``v_prev`` sit in an observation (-1: absent).
@@ -81,25 +80,21 @@ class ApproximateMPC(NMPC):
         return super().predict(observation, state, episode_start, deterministic)
 
     def _control_one(self, x: list[float], reference: list[float], v_obs: float, state: Any) -> float:
-        # One observation, on floats: nmpc's estimator, the network and nmpc's inverse, the same
-        # steps as the batched path (NMPC.control) without its arrays, which cost more than the work.
-        n, dt, b = self.facts.n, self.facts.dt, self.backlash
-        u, v_prev, d = state["u"][0], state["v"][0], state["d"][0]
-        if state["primed"][0] > 0.0:
-            d = d + self.constants.d_gain * (x[-1] - state["x_pred"][-1]) / (self.plant.input_gain * dt)
-        errors = [x[0] - reference[0], x[1] - reference[1]] if n >= 2 else [x[0] - reference[0]]
-        tail = [u, d] if self.network.inputs == "estimates" else [v_obs]
-        out = self.network.one(np.array([*errors, *x, *reference, *tail]))
-        if self.network.output == "command":
-            v = min(max(out, -self.facts.v_max), self.facts.v_max)
-        else:
-            u_d = min(max(u + out, self.u_low), self.u_high)
-            bound = self.facts.v_max
-            v = min(max(inverse_command(u_d, u, v_prev, b.m_l, b.m_r, b.b_l, b.b_r, self.constants.deadband, SCALAR), -bound), bound)
-            state["plan"][0] = u_d
+        # One observation, on floats: NMPC.control's steps, nmpc's own estimator, inverse and
+        # prediction over the float namespace, without the arrays, which cost more than the work.
+        b = self.backlash
+        u, v_prev = state["u"][0], state["v"][0]
+        d, _, estimate = self.estimate(x, state.__getitem__, state["primed"][0] > 0.0, SCALAR)
+        out = self.network.one(np.array(feature_list(x, reference, u, d, v_obs, self.network.inputs)))
+        self._command = out
+        u_d = min(max(u + out, self.u_low), self.u_high)
+        v = self.invert(u_d, u, v_prev, SCALAR)
         u_next = backlash_update(u, v, b.m_l, b.m_r, b.b_l, b.b_r, SCALAR)
-        state["u"][0], state["v"][0], state["d"][0], state["primed"][0] = u_next, v, d, 1.0
-        state["x_pred"][:] = rk4_hold(self.plant, x, u_next + d, dt, self.substeps, SCALAR)
+        if self.network.output == "plan":
+            state["plan"][0] = u_d
+        updates = {"u": [u_next], "v": [v], "primed": [1.0], **self.estimator_state(x, u_next, d, estimate, SCALAR)}
+        for key, components in updates.items():
+            state[key][:] = components
         return float(v)
 
     def planner(self, x_limit: float) -> Any:
@@ -114,10 +109,10 @@ class ApproximateMPC(NMPC):
             return u[None, :]
         return np.clip(u + out, self.u_low, self.u_high)[None, :]
 
-    def invert(self, u_d: np.ndarray, u: np.ndarray, v_prev: np.ndarray) -> np.ndarray:
+    def invert(self, u_d: Any, u: Any, v_prev: Any, xp: Any = np) -> Any:
         if self.network.output == "command":
-            return np.clip(self._command, -self.facts.v_max, self.facts.v_max)
-        return super().invert(u_d, u, v_prev)
+            return xp.clip(self._command, -self.facts.v_max, self.facts.v_max)
+        return super().invert(u_d, u, v_prev, xp)
 
 
 def make_ampc(env: Any, network: Network, deadband: float = 0.0) -> ApproximateMPC:
