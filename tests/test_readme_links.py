@@ -37,3 +37,16 @@ def test_every_folder_the_readmes_layout_names_exists():
     assert len(folders) >= 12
     for folder in folders:
         assert (ROOT / folder).is_dir(), f"README.md's Layout names {folder}, which is not a folder of the repository"
+
+
+def test_every_relative_link_of_the_docs_resolves_in_the_repository():
+    # A page the docs build writes (docs/*/generated/) is linked by a Sphinx role, never by a path
+    # that is dead in the repository.
+    pages = [path for path in (ROOT / "docs").rglob("*.md") if "_build" not in path.parts and "generated" not in path.parts]
+    links = [(page, link) for page in pages for link in LINK.findall(page.read_text())]
+    assert len(links) > 40
+    for page, link in links:
+        if re.match(r"^[a-z]+://", link) or link.startswith(("mailto:", "#")):
+            continue
+        target = (page.parent / link.partition("#")[0]).resolve()
+        assert target.exists(), f"{page.relative_to(ROOT)} links {link!r}: {target} is not in the repository"
