@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from agents.common.backends import BACKENDS
 from agents.common.names import ALGOS, IMITATION_AGENTS, full_env_id
 
 # Nothing heavy at start-up: each command imports what it runs (``--help``, ``list``, an argument
@@ -142,7 +143,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument(
         "--backend",
-        choices=("sb3", "sbx", "jax"),
+        choices=tuple(BACKENDS),
         help="the training path: sb3 (torch), sbx (SBX's jitted updates) or jax (env, buffer and updates in one compiled program; "
         "a grid's seeds in one program); sbx and jax need the [jax] extra; default: the hyperparameter file's. The model file is SB3's either way",
     )

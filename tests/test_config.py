@@ -33,3 +33,23 @@ def test_unknown_names_list_the_valid_ones():
         load_config("ppo", "Pendulum-v1")
     with pytest.raises(ValueError, match="residual_scale"):
         load_config("sac", "backlash_envs/Example1Randomized-v1", residual="pid", residual_scale=-1.0)
+
+
+def test_each_training_path_refuses_what_its_table_entry_does_not_train():
+    from agents.common.backends import BACKENDS, check_backend
+    from agents.common.names import ALGOS
+
+    assert [name for name, path in BACKENDS.items() if path.compiled] == ["jax"]
+    assert [name for name, path in BACKENDS.items() if path.jax_model] == ["sbx"]
+    for name, path in BACKENDS.items():
+        for algo in ALGOS:
+            if algo in path.algos:
+                assert check_backend(name, algo, {}) == name
+                for option in path.options:
+                    with pytest.raises(ValueError, match=rf"^backend {name} has no {option} here \({algo} with {option}\)"):
+                        check_backend(name, algo, {option: 1})
+            else:
+                with pytest.raises(ValueError, match=rf"^backend {name} trains .*, not '{algo}'; use --backend sb3$"):
+                    check_backend(name, algo, {})
+    with pytest.raises(ValueError, match="backend"):
+        check_backend("torch", "ppo", {})

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.common.backends import BACKENDS, Backend, check_backend
 from agents.common.names import AGENT_NAMES as AGENT_NAMES  # re-exported: the names live where nothing is imported
 from agents.common.names import ALGOS as ALGOS
 from agents.common.names import RESIDUAL_AGENTS as RESIDUAL_AGENTS
@@ -82,6 +83,11 @@ class TrainingConfig:
     residual_scale: float = DEFAULT_SCALE
     backend: str = "sb3"
 
+    @property
+    def path(self) -> Backend:
+        """The training path of :attr:`backend` (:data:`~agents.common.backends.BACKENDS`)."""
+        return BACKENDS[self.backend]
+
 
 def check_agent_name(name: str) -> str:
     """Return ``name`` if it is one of :data:`AGENT_NAMES` (an algo or a residual agent).
@@ -151,7 +157,6 @@ def load_config(
             raise ValueError(f"residual base {base!r} reads the env's hidden state; choose a controller that reads only its observation")
         scale = residual_scale if residual_scale is not None else entry.get("residual_scale", DEFAULT_SCALE)
         entry["residual"], entry["residual_scale"] = base, check_positive("residual_scale", scale)
-    from agents.training.sbx_backend import check_backend
 
     default = DEFAULT_BACKENDS.get(algo, "sb3") if base is None and "smoothness" not in algo_kwargs else "sb3"
     chosen = check_backend(backend if backend is not None else entry.get("backend", default), algo, algo_kwargs)

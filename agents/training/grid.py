@@ -193,4 +193,4 @@ def _compiled(jobs: list[TrainJob]) -> bool:
         return False
     first = jobs[0]
     same = all(replace(job, seed=first.seed, out=first.out) == first for job in jobs)
-    return same and load_config(first.algo, first.env_id, first.hyperparams, first.residual, first.residual_scale, first.backend).backend == "jax"
+    return same and load_config(first.algo, first.env_id, first.hyperparams, first.residual, first.residual_scale, first.backend).path.compiled

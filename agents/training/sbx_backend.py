@@ -24,11 +24,6 @@ from typing import Any
 
 import numpy as np
 
-#: The training paths: SB3 (torch), SBX (JAX updates, SB3's loop) and the compiled loop
-#: (:mod:`agents.compiled`: env, buffer and updates in one JAX program).
-BACKENDS = ("sb3", "sbx", "jax")
-#: The algorithms SBX trains here.
-JAX_ALGOS = ("sac", "ppo")
 #: The checkpoint's file of the JAX training state.
 JAX_STATE_FILE = "jax_state.msgpack"
 #: The JAX training state's parts, as (owner, attribute); ``""`` is the algorithm, ``policy`` its policy.
@@ -41,35 +36,6 @@ _STATE_PARTS = (
     ("policy", "key"),
     ("policy", "noise_key"),
 )
-
-
-def check_backend(backend: str, algo: str, algo_kwargs: dict[str, Any]) -> str:
-    """Return ``backend`` if it can train ``algo`` with these keywords.
-
-    :param backend: one of :data:`BACKENDS`.
-    :param algo: the algorithm.
-    :param algo_kwargs: its constructor's keywords.
-    :raises ValueError: on an unknown backend, an algorithm or option SBX does not train here.
-    """
-    from backlash_envs.checks import check_choice
-
-    check_choice("backend", backend, BACKENDS)
-    if backend == "sb3":
-        return backend
-    if backend == "jax":
-        from agents.common.names import COMPILED_ALGOS
-
-        if algo not in COMPILED_ALGOS:
-            raise ValueError(f"backend jax trains {', '.join(COMPILED_ALGOS[:-1])} or {COMPILED_ALGOS[-1]}, not {algo!r}; use --backend sb3")
-        if algo_kwargs.get("smoothness"):
-            raise ValueError(f"backend jax has no smoothness here ({algo} with smoothness); use --backend sb3 or drop smoothness")
-        return backend
-    if algo not in JAX_ALGOS:
-        raise ValueError(f"backend sbx trains {' or '.join(JAX_ALGOS)}, not {algo!r}; use --backend sb3")
-    for option in ("use_sde", "smoothness"):
-        if algo_kwargs.get(option):
-            raise ValueError(f"backend sbx has no {option} here ({algo} with {option}); use --backend sb3 or drop {option}")
-    return backend
 
 
 @contextmanager
@@ -95,7 +61,7 @@ def signals_deferred() -> Iterator[None]:
 def jax_class(algo: str) -> Any:
     """SBX's class of ``algo``.
 
-    :param algo: one of :data:`JAX_ALGOS`.
+    :param algo: one of the algorithms SBX trains here (:data:`agents.common.backends.BACKENDS`' ``sbx``).
     :raises ImportError: in one line, saying how to install SBX, if it is not installed.
     """
     try:

@@ -25,6 +25,7 @@ from gymnasium.wrappers import RescaleAction
 
 import backlash_envs
 from agents.common.agent_policy import AgentPolicy, algorithm_class, observation_scaling
+from agents.common.backends import BACKENDS, Backend
 from agents.common.checkpoints import CHECKPOINT_DIR, partial_folder, read_checkpoint, restore_checkpoint, save_checkpoint
 from agents.common.config import TrainingConfig, load_config
 from agents.common.fingerprint import make_probe, paper_episode, rounding_band, write_probe
@@ -119,14 +120,14 @@ def train(
         raise ValueError(f"timesteps must be >= 1, got {budget}")
     model_class, algo_kwargs = model_class_of(algo, config)
     check_budget(budget, model_class, algo_kwargs, config.n_envs)
-    if config.backend == "jax" and tensorboard is not None:
+    if config.path.compiled and tensorboard is not None:
         raise ValueError("tensorboard: backend jax writes no TensorBoard log (its curve is learning_curve.csv); use --backend sb3 for one")
     out = Path(out)
     with folder_lock(out, wait):
         if out.exists():
             raise FileExistsError(f"output folder {out} exists; choose another --out (a model is never overwritten)")
         try:
-            if config.backend == "jax":
+            if config.path.compiled:
                 return train_jax(algo, [out], [seed], config, budget, progress, command)[0]
             return _train(algo, env_id, out, config, timesteps, seed, tensorboard, progress, command)
         except BaseException:
@@ -240,7 +241,7 @@ def _train(
     # What is validated and saved: the model itself, or a JAX model's torch twin (the same SB3 file).
     export = _exporter(algo, config, venv, algo_kwargs)
     if config.residual is not None:
-        (zero_jax_residual if config.backend == "sbx" else zero_residual)(model)
+        (zero_jax_residual if config.path.jax_model else zero_residual)(model)
     v_max = unwrap_tracking_env(gym.make(env_id)).v_max
     # Ten points over the budget, none closer than 2048 steps (a tiny budget still gets its final point).
     interval = config.validation_interval or max(budget // 10, 2048)
@@ -303,7 +304,7 @@ def finish_run(staging: Path, out: Path, validation: Any, config: TrainingConfig
         "policy": config.policy,
         "selected": {"split": "validation", **best},
         **(_base_settings(config) if config.residual is not None else {}),
-        "versions": _versions(config.backend),
+        "versions": _versions(config.path),
         "commit": current_commit(),
     }
     if best["diverged_rate"] >= 1.0:
@@ -370,9 +371,9 @@ def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, An
     # A copy all the way down: SB3's constructors write into the dicts they are given (policy_kwargs),
     # and the run's settings, which identify its checkpoints, must stay as they were read.
     kwargs = copy.deepcopy(config.algo_kwargs)
-    if config.backend == "jax":  # the model files and the budget's check are SB3's class's
+    if config.path.compiled:  # the model files and the budget's check are SB3's class's
         return algorithm_class(algo), kwargs
-    if config.backend == "sbx":
+    if config.path.jax_model:
         return jax_class(algo), kwargs
     if "smoothness" not in kwargs:
         return algorithm_class(algo), kwargs
@@ -386,7 +387,7 @@ def model_class_of(algo: str, config: TrainingConfig) -> tuple[Any, dict[str, An
 
 def _exporter(algo: str, config: TrainingConfig, venv: Any, algo_kwargs: dict[str, Any]) -> Any:
     # The identity for an SB3 model; for a JAX one, its torch twin with the weights of the moment.
-    if config.backend != "sbx":
+    if not config.path.jax_model:
         return lambda model: model
     twin = TorchTwin(algorithm_class(algo), config.policy, venv, algo_kwargs)
     return twin.update
@@ -425,7 +426,7 @@ def record_evaluation(folder: Path, metadata: dict[str, Any]) -> None:
     (folder / METADATA_FILE).write_text(json.dumps(json_ready(metadata), indent=2))
 
 
-def _versions(backend: str = "sb3") -> dict[str, str]:
+def _versions(path: Backend = BACKENDS["sb3"]) -> dict[str, str]:
     import stable_baselines3
     import torch
 
@@ -437,9 +438,8 @@ def _versions(backend: str = "sb3") -> dict[str, str]:
         "torch": torch.__version__,
         "numpy": np.__version__,
     }
-    if backend in ("sbx", "jax"):
+    if path.libraries:
         from importlib.metadata import version
 
-        libraries = ("sbx-rl", "jax", "flax") if backend == "sbx" else ("jax", "flax", "optax")
-        versions |= {name.replace("-", "_"): version(name) for name in libraries}
+        versions |= {name.replace("-", "_"): version(name) for name in path.libraries}
     return versions
