@@ -31,7 +31,7 @@ def backlash_update(u_prev: Any, v: Any, m_l: Any, m_r: Any, b_l: Any, b_r: Any,
     return xp.minimum(xp.maximum(u_prev, m_r * (v - b_r)), m_l * (v - b_l))
 
 
-def inverse_command(u_target: Any, u: Any, v_prev: Any, m_l: Any, m_r: Any, b_l: Any, b_r: Any, band: Any = 0.0, xp: Any = np) -> Any:
+def inverse_command(u_target: Any, u: Any, v_prev: Any, m_l: Any, m_r: Any, b_l: Any, b_r: Any, band: Any, xp: Any = np) -> Any:
     """The input that moves the backlash's output from ``u`` to ``u_target`` in one update (the exact
     inverse of :func:`backlash_update`): ``u_target / m_r + b_r`` to rise (``u_target > u + band``),
     ``u_target / m_l + b_l`` to fall (``u_target < u - band``), and otherwise, to hold ``u``, the point of

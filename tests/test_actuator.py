@@ -155,3 +155,16 @@ def test_the_inverse_command_reaches_its_target_or_holds_nearest_the_last_input(
     np.testing.assert_array_equal(floats, v)
     assert math.isnan(inverse_command(math.nan, 1.0, 0.0, b.m_l, b.m_r, b.b_l, b.b_r, band, SCALAR))
     assert np.isnan(inverse_command(np.array([np.nan]), np.array([1.0]), np.array([0.0]), b.m_l, b.m_r, b.b_l, b.b_r, band)).all()
+
+
+def test_the_inverse_command_holds_at_the_edge_of_its_band_and_crosses_past_it():
+    b = AsymmetricBacklash()
+    low, high = 1.0 / b.m_l + b.b_l, 1.0 / b.m_r + b.b_r
+    for xp in (SCALAR, np):
+        # Exactly a band away: held, at the last input clipped into the gap (inside, below, above it).
+        assert inverse_command(1.5, 1.0, 0.0, b.m_l, b.m_r, b.b_l, b.b_r, 0.5, xp) == 0.0
+        assert inverse_command(0.5, 1.0, low - 1.0, b.m_l, b.m_r, b.b_l, b.b_r, 0.5, xp) == low
+        assert inverse_command(1.5, 1.0, high + 1.0, b.m_l, b.m_r, b.b_l, b.b_r, 0.5, xp) == high
+        # Past it: on the right line to rise, on the left line to fall.
+        assert inverse_command(1.75, 1.0, 0.0, b.m_l, b.m_r, b.b_l, b.b_r, 0.5, xp) == 1.75 / b.m_r + b.b_r
+        assert inverse_command(0.25, 1.0, 0.0, b.m_l, b.m_r, b.b_l, b.b_r, 0.5, xp) == 0.25 / b.m_l + b.b_l

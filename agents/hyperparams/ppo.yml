@@ -59,6 +59,14 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # point whose median tv_rate is within 1.5x nmpc's on the validation list (192, 184 and 147 /s on Example 1, the
 # arm and MotorArm: agents.training.model_selection.score_policy): on v1 the most accurate points chatter (PPO, the arm,
 # seed 2: 2.3e-4 at 621 /s, where 5.3e-4 at 253 /s was passed on the way).
+# PPO on v1: gSDE's initial log-std -3.5, not -2 (its noise is the latent features times the matrix, about 0.6 of the
+# action's range at -2): at -2 the exploration alone moves v by about 30 per step, so every training rollout chatters
+# past the reward's chatter scale (1,000 /s), the chatter factor is flat and the policy learnt bang-bang control (the
+# arm, 10 seeds at 1.5e6 steps: 9 selected at tv_rate 2,480-2,860 /s, validation IQM 0.0055-0.0080). At -3.5 (pilot,
+# the arm, seeds 0-2, 1.5e6 steps): 0.0015, 0.0014, 0.0017 at 52, 90, 48 /s, still falling at the end: 3e6 steps.
+# The shipped arm agents (backlash train --algo ppo --env backlash_envs/RobotArmRandomized-v1 --seeds 0 1 2 3 4 5 6 7 8 9,
+# one program, 1,758 s on a core shared with other work): validation IQM 7.5e-4 to 1.2e-3 at 155-234 /s, every seed
+# selected within the bound (at 1.8e6 to 2.7e6 steps).
 backlash_envs/Example1Randomized-v1: &ppo-v1
   <<: *ppo-defaults
   backend: jax
