@@ -60,6 +60,11 @@ def test_exact_inverse_holds_the_actuator_in_its_gap_without_a_jump():
     loose = make_policy("oracle", env, hold_tolerance=0.5)
     assert loose._inverse(2.5, 2.0, 1.0, backlash, np) == loose._inverse(1.5, 2.0, 1.0, backlash, np) == pytest.approx(1.0)
     assert loose._inverse(2.5 + 1e-9, 2.0, 1.0, backlash, np) == pytest.approx((2.5 + 1e-9) / 1.05 + 4.0)
+    # The single env's path stays on floats, in the namespace it is given (the core's inverse in it).
+    from backlash_envs.array_ops import SCALAR
+
+    assert type(policy._inverse(2.1, 2.1, 9.0, backlash, SCALAR)) is float
+    assert isinstance(policy._inverse(np.array([2.1]), np.array([2.1]), np.array([9.0]), backlash, np), np.ndarray)
 
 
 def test_oracle_refuses_what_it_cannot_read():
