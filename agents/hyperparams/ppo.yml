@@ -67,6 +67,8 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # The shipped arm agents (backlash train --algo ppo --env backlash_envs/RobotArmRandomized-v1 --seeds 0 1 2 3 4 5 6 7 8 9,
 # one program, 1,758 s on a core shared with other work): validation IQM 7.5e-4 to 1.2e-3 at 155-234 /s, every seed
 # selected within the bound (at 1.8e6 to 2.7e6 steps).
+# The shipped Example 1 agents (the same command on backlash_envs/Example1Randomized-v1, 1,771 s): validation IQM
+# 0.0030 to 0.0056 at 38-74 /s, kept at 0.9e6 to 3.0e6 steps (the curves are noisy; v0's PPO: 0.0043 on validation).
 backlash_envs/Example1Randomized-v1: &ppo-v1
   <<: *ppo-defaults
   backend: jax
