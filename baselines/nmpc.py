@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.actuator import AsymmetricBacklash, backlash_update, inverse_command
+from backlash_envs.array_ops import SCALAR
 from backlash_envs.integrators import rk4_hold
 from backlash_envs.plants import StrictFeedbackPlant
 from baselines.constants import NMPCConstants
@@ -345,8 +346,9 @@ class NMPC(BaselinePolicy):
         self.constants, self.plant, self.backlash, self.substeps = constants, plant, backlash, substeps
         super().__init__(facts)
         self.model = self.planner(x_limit)
-        self.u_low = backlash.m_l * (-facts.v_max - backlash.b_l)
-        self.u_high = backlash.m_r * (facts.v_max - backlash.b_r)
+        # The outputs the input bound reaches: the core's update from either end, at -v_max and v_max.
+        self.u_low = backlash.update(math.inf, -facts.v_max, SCALAR)
+        self.u_high = backlash.update(-math.inf, facts.v_max, SCALAR)
 
     def required_entries(self) -> list[str]:
         n = self.facts.n

@@ -49,8 +49,8 @@ def _loop(axis: Any, run: dict[str, Any]) -> None:
     trajectory, backlash = run["trajectory"], run["backlash"]
     v = trajectory["v"]
     grid = np.linspace(min(v.min(), backlash.b_l) - 1, max(v.max(), backlash.b_r) + 1, 2)
-    axis.plot(grid, backlash.m_l * (grid - backlash.b_l), ":", color="grey")
-    axis.plot(grid, backlash.m_r * (grid - backlash.b_r), ":", color="grey")
+    axis.plot(grid, backlash.update(np.inf, grid), ":", color="grey")  # falling: the left line
+    axis.plot(grid, backlash.update(-np.inf, grid), ":", color="grey")  # rising: the right line
     axis.plot(v, trajectory["u"])
     axis.set_xlabel("v")
     axis.set_ylabel("u")
