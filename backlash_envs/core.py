@@ -37,9 +37,9 @@ import difflib
 import inspect
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field, fields
 from operator import attrgetter
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -66,29 +66,34 @@ class EnvParams:
     switches a rule branches on, so that the numbers themselves may be a JAX program's data.
 
     Compared and hashed by identity. Under JAX (:mod:`backlash_envs.gymnax`) a pytree whose leaves
-    are its numbers and whose structure is the rest.
+    are its numbers and whose structure is the rest. A field with a ``view`` (its docstring) is also an
+    env's attribute of its name (:class:`ParamsView`).
     """
 
-    plant: StrictFeedbackPlant
-    nominal_backlash: AsymmetricBacklash
-    nominal_reference: Reference
-    dt: float
-    substeps: int
-    duration: float
-    max_steps: int
-    v_max: float
-    x_limit: float
-    nominal_x0: np.ndarray
-    observation_noise: float
-    observe_u: bool
-    history: int
-    delay: InputDelay
-    disturbance: LoadDisturbance | None
-    quantization: float
-    wear: BacklashWear
-    friction: LoadFriction | None
-    reward_fn: Reward
-    randomization: DomainRandomization | None
+    plant: StrictFeedbackPlant = field(metadata={"view": "The nominal plant (the keywords'; an episode's may be drawn: ``episode_plant``)."})
+    nominal_backlash: AsymmetricBacklash = field(metadata={"view": "The nominal actuator (the keywords')."})
+    nominal_reference: Reference = field(metadata={"view": "The nominal reference."})
+    dt: float = field(metadata={"view": "The control period, s."})
+    substeps: int = field(metadata={"view": "RK4 steps per period."})
+    duration: float = field(metadata={"view": "The episode length, s."})
+    max_steps: int = field(metadata={"view": "Steps per episode, ``round(duration / dt)``."})
+    v_max: float = field(metadata={"view": "The action bound."})
+    x_limit: float = field(metadata={"view": "The divergence bound on every state."})
+    nominal_x0: np.ndarray = field(metadata={"view": "The nominal initial state."})
+    observation_noise: float = field(metadata={"view": "The std of the observed states' noise."})
+    observe_u: bool = field(metadata={"view": "Whether ``u`` is observed."})
+    history: int = field(metadata={"view": "The observation's lags ``K``."})
+    delay: InputDelay = field(metadata={"view": "The input delay (:class:`~backlash_envs.variants.delay.InputDelay`)."})
+    disturbance: LoadDisturbance | None = field(
+        metadata={"view": "The load (:class:`~backlash_envs.variants.disturbance.LoadDisturbance`), or ``None``."}
+    )
+    quantization: float = field(metadata={"view": "The encoder's resolution (0: off)."})
+    wear: BacklashWear = field(metadata={"view": "The wear (:class:`~backlash_envs.variants.wear.BacklashWear`)."})
+    friction: LoadFriction | None = field(
+        metadata={"view": "The load friction (:class:`~backlash_envs.variants.friction.LoadFriction`), or ``None``."}
+    )
+    reward_fn: Reward = field(metadata={"view": "The reward."})
+    randomization: DomainRandomization | None = field(metadata={"view": "The scenario ranges, or ``None``."})
     noisy: bool
     quantized: bool
     obs_names: tuple[str, ...]
@@ -165,33 +170,21 @@ class EnvState:
 
 
 class ParamsView:
-    """The fields of a front end's ``params`` (:class:`EnvParams`) as its own attributes
-    (``env.dt``, ``env.plant``, ...), as users and controllers read them on the single and the
-    batched env alike."""
+    """The fields of a front end's ``params`` (:class:`EnvParams`) that the keywords fix, as its own
+    attributes (``env.dt``, ``env.plant``, ...), as users and controllers read them on the single and
+    the batched env alike: one read-only property per field with a ``view`` entry, documented there."""
 
     params: EnvParams
-    plant = property(attrgetter("params.plant"), doc="The nominal plant (the keywords'; an episode's may be drawn: ``episode_plant``).")
-    nominal_backlash = property(attrgetter("params.nominal_backlash"), doc="The nominal actuator (the keywords').")
-    nominal_reference = property(attrgetter("params.nominal_reference"), doc="The nominal reference.")
-    dt = property(attrgetter("params.dt"), doc="The control period, s.")
-    substeps = property(attrgetter("params.substeps"), doc="RK4 steps per period.")
-    duration = property(attrgetter("params.duration"), doc="The episode length, s.")
-    max_steps = property(attrgetter("params.max_steps"), doc="Steps per episode, ``round(duration / dt)``.")
-    v_max = property(attrgetter("params.v_max"), doc="The action bound.")
-    x_limit = property(attrgetter("params.x_limit"), doc="The divergence bound on every state.")
-    nominal_x0 = property(attrgetter("params.nominal_x0"), doc="The nominal initial state.")
-    observation_noise = property(attrgetter("params.observation_noise"), doc="The std of the observed states' noise.")
-    observe_u = property(attrgetter("params.observe_u"), doc="Whether ``u`` is observed.")
-    history = property(attrgetter("params.history"), doc="The observation's lags ``K``.")
-    delay = property(attrgetter("params.delay"), doc="The input delay (:class:`~backlash_envs.variants.delay.InputDelay`).")
-    disturbance = property(
-        attrgetter("params.disturbance"), doc="The load (:class:`~backlash_envs.variants.disturbance.LoadDisturbance`), or ``None``."
-    )
-    quantization = property(attrgetter("params.quantization"), doc="The encoder's resolution (0: off).")
-    wear = property(attrgetter("params.wear"), doc="The wear (:class:`~backlash_envs.variants.wear.BacklashWear`).")
-    friction = property(attrgetter("params.friction"), doc="The load friction (:class:`~backlash_envs.variants.friction.LoadFriction`), or ``None``.")
-    reward_fn = property(attrgetter("params.reward_fn"), doc="The reward.")
-    randomization = property(attrgetter("params.randomization"), doc="The scenario ranges, or ``None``.")
+
+    if TYPE_CHECKING:  # the properties are made below, from EnvParams' fields: typed as Any to a checker
+
+        def __getattr__(self, name: str) -> Any: ...
+
+
+for _field in fields(EnvParams):
+    if "view" in _field.metadata:
+        setattr(ParamsView, _field.name, property(attrgetter(f"params.{_field.name}"), doc=_field.metadata["view"]))
+del _field
 
 
 def make_params(

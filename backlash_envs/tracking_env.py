@@ -7,7 +7,7 @@ API (spaces, seeding, the episode limit of the spec) and rendering.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+import inspect
 from typing import Any
 
 import gymnasium as gym
@@ -19,9 +19,7 @@ from backlash_envs.actuator import AsymmetricBacklash
 from backlash_envs.array_ops import SCALAR
 from backlash_envs.core import ParamsView, check_keywords
 from backlash_envs.plants import StrictFeedbackPlant
-from backlash_envs.randomization import PLANT_UNCERTAINTY
 from backlash_envs.references import Reference
-from backlash_envs.rewards import Reward
 
 #: What a rendered episode draws, recorded at every reset and step.
 RENDERED = ("t", "y", "yr", "v", "u")
@@ -144,35 +142,9 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
     _spec: gym.envs.registration.EnvSpec | None = None
 
-    def __init__(
-        self,
-        plant: str | StrictFeedbackPlant = "example1",
-        backlash: AsymmetricBacklash | Mapping[str, float] | None = None,
-        reference: Any = None,
-        dt: float = 0.01,
-        substeps: int = 1,
-        duration: float = 20.0,
-        v_max: float = 50.0,
-        x_limit: float = 10.0,
-        x0: Any = None,
-        observation_noise: float = 0.0,
-        observe_u: bool = False,
-        history: int = 0,
-        input_delay: int = 0,
-        disturbance: str | Mapping[str, Any] | None = None,
-        quantization: float = 0.0,
-        backlash_drift: float | tuple[float, float] = 0.0,
-        friction: Mapping[str, Any] | None = None,
-        reward: Reward | Mapping[str, float] | None = None,
-        randomize: bool | Mapping[str, Any] | None = None,
-        plant_uncertainty: float = PLANT_UNCERTAINTY,
-        render_mode: str | None = None,
-        **plant_params: float,
-    ) -> None:
-        arguments = dict(locals())
-        keywords = {name: arguments[name] for name in core.ENV_KEYWORDS}
+    def __init__(self, *, render_mode: str | None = None, **keywords: Any) -> None:
         #: The env's parameters (:class:`~backlash_envs.core.EnvParams`), checked once; its attributes are the env's too.
-        self.params = core.make_params(**{**keywords, **plant_params})
+        self.params = core.make_params(**keywords)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
         self.render_mode = render_mode
@@ -273,6 +245,21 @@ class BacklashTrackingEnv(ParamsView, gym.Env[np.ndarray, np.ndarray]):
         measured = self.state.last_e + info["yr"]  # the observed output, with noise and quantisation
         for key, value in zip(RENDERED, (info["t"], measured, info["yr"], info["v"], info["u"])):
             self._history[key].append(value)
+
+
+# The keywords are make_params' (their one list), keyword-only, with render_mode before the plant's:
+# the signature that help(), inspect and the docs show.
+_signature = inspect.signature(core.make_params)
+*_keywords, _plant_params = _signature.parameters.values()
+BacklashTrackingEnv.__init__.__signature__ = _signature.replace(  # type: ignore[attr-defined]
+    parameters=[
+        inspect.Parameter("self", inspect.Parameter.POSITIONAL_ONLY),
+        *(keyword.replace(kind=inspect.Parameter.KEYWORD_ONLY) for keyword in _keywords),
+        inspect.Parameter("render_mode", inspect.Parameter.KEYWORD_ONLY, default=None, annotation="str | None"),
+        _plant_params,
+    ],
+    return_annotation=None,
+)
 
 
 def unwrap_tracking_env(env: gym.Env) -> BacklashTrackingEnv:

@@ -9,6 +9,9 @@ added to the core is one more entry of ``VARIANTS``, checked on every front end 
 
 from __future__ import annotations
 
+import dataclasses
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -222,8 +225,22 @@ def test_the_namespaces_agree_with_numpy(namespace):
 def test_make_params_takes_the_envs_keywords_with_the_envs_defaults_and_checks_them_by_name():
     import inspect
 
-    env_defaults = {name: p.default for name, p in inspect.signature(BacklashTrackingEnv).parameters.items() if name in core.ENV_KEYWORDS}
-    assert env_defaults == {name: p.default for name, p in inspect.signature(core.make_params).parameters.items() if name in core.ENV_KEYWORDS}
+    shown = inspect.signature(BacklashTrackingEnv).parameters
+    assert list(shown) == [*core.ENV_KEYWORDS, "render_mode", "plant_params"]
+    assert {name: p.default for name, p in shown.items() if name in core.ENV_KEYWORDS} == {
+        name: p.default for name, p in inspect.signature(core.make_params).parameters.items() if name in core.ENV_KEYWORDS
+    }
+    with pytest.raises(TypeError, match="positional"):
+        BacklashTrackingEnv("robot_arm")  # the signature shows keywords only, and the env takes nothing else
+    # Every keyword the docs' table gives is one the env takes, and every one it takes is in the table.
+    table = re.findall(r"^    \| ``(\w+)``", BacklashTrackingEnv.__doc__ or "", flags=re.M)
+    assert [name for name in table if name in core.ENV_KEYWORDS or name == "render_mode"] == [*core.ENV_KEYWORDS, "render_mode"]
+    # Every field a keyword fixes is an attribute of both front ends, with its docstring.
+    viewed = [f.name for f in dataclasses.fields(core.EnvParams) if "view" in f.metadata]
+    assert {"dt", "plant", "v_max", "randomization"} <= set(viewed) and "obs_low" not in viewed
+    env = BacklashTrackingEnv(plant="robot_arm", dt=0.02)
+    assert [getattr(env, name) is getattr(env.params, name) for name in viewed] == [True] * len(viewed)
+    assert type(env).dt.__doc__ == "The control period, s."
     params = core.make_params()
     assert (params.duration, params.x_limit, params.max_steps, params.dt) == (20.0, 10.0, 2000, 0.01)
     assert params.obs_low.dtype == params.obs_high.dtype == np.float32
