@@ -19,12 +19,12 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 - ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
 - ``settle(values, count)``: the step's new state, unchanged; JAX's has XLA compute it once rather
   than inside each of its uses (``count``, the step count, gives it a 1 that XLA cannot fold);
-- ``errstate()``: a context in which float errors give ``inf`` or ``nan`` where the namespace can.
+- ``quietly(function, *args)``: ``function(*args)`` where float errors give ``inf`` or ``nan`` where the
+  namespace can (NumPy's under ``errstate(all="ignore")``; floats raise, and the core catches them).
 """
 
 from __future__ import annotations
 
-import contextlib
 import math
 import operator
 from types import SimpleNamespace
@@ -32,22 +32,38 @@ from typing import Any
 
 import numpy as np
 
-#: Python floats raise on float errors (the core catches them): no state to set, one reusable context.
-_NO_ERRSTATE = contextlib.nullcontext()
-
 
 def _full_scalar(like: Any, value: Any, dtype: type = float) -> Any:
     return dtype(value)
 
 
+def _minimum_scalar(a: Any, b: Any) -> Any:
+    return b if b < a else a  # Python's min(a, b), NaN and signed zeros alike, without its argument loop
+
+
+def _maximum_scalar(a: Any, b: Any) -> Any:
+    return b if b > a else a  # Python's max(a, b)
+
+
 def _clip_scalar(value: Any, low: Any, high: Any) -> Any:
-    return np.clip(value, low, high) if isinstance(value, np.ndarray) else min(max(value, low), high)
+    if isinstance(value, np.ndarray):
+        return np.clip(value, low, high)
+    return _minimum_scalar(_maximum_scalar(value, low), high)
 
 
 def _nan_to_num_scalar(value: Any, nan: float = 0.0) -> Any:
     if isinstance(value, np.ndarray):
         return np.nan_to_num(value, nan=nan)
     return nan if math.isnan(value) else value  # +-inf stay: the clip that follows bounds them
+
+
+def _call(function: Any, *args: Any) -> Any:
+    return function(*args)  # floats raise on float errors, and JAX gives inf or nan: nothing to set
+
+
+def _quietly_numpy(function: Any, *args: Any) -> Any:
+    with np.errstate(all="ignore"):
+        return function(*args)
 
 
 def _full_numpy(like: Any, value: Any, dtype: type = float) -> np.ndarray:
@@ -71,8 +87,8 @@ SCALAR = SimpleNamespace(
     tanh=math.tanh,
     sqrt=math.sqrt,
     abs=abs,
-    minimum=min,
-    maximum=max,
+    minimum=_minimum_scalar,
+    maximum=_maximum_scalar,
     floor=math.floor,
     where=lambda condition, a, b: a if condition else b,
     logical_not=operator.not_,
@@ -86,7 +102,7 @@ SCALAR = SimpleNamespace(
     copy=lambda value: value,
     settle=lambda values, count: values,
     spread=lambda value, like: value,
-    errstate=lambda: _NO_ERRSTATE,
+    quietly=_call,
 )
 
 #: The names an array module offers as they are (NumPy's and ``jax.numpy``'s alike), taken from it by name.
@@ -119,7 +135,7 @@ NUMPY = SimpleNamespace(
     copy=np.copy,
     settle=lambda values, count: values,
     spread=lambda value, like: np.broadcast_to(value, np.shape(like)).copy(),
-    errstate=lambda: np.errstate(all="ignore"),
+    quietly=_quietly_numpy,
 )
 
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.

@@ -148,8 +148,8 @@ class EnvState:
     :param steps: the steps taken in the episode (the time is ``steps * dt``).
     :param diverged: whether the last step left the state bound.
     :param ref: the reference and its ``n`` derivatives at the current time.
-    :param last_e: the error of the last observation (measured, with noise and quantisation); at the
-        start, before any observation, the true initial error.
+    :param last_e: the error of the last observation (measured, with noise and quantisation); before
+        a state's observation (:func:`start`, :func:`advance`), its true error.
     :param lags_e: ``e`` of the ``history`` observations before it, newest first.
     :param lags_v: ``v_prev`` of those observations.
     :param line: the delay line, oldest command first.
@@ -445,8 +445,7 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
     u = backlash_update(state.u, v_in, backlash["m_l"], backlash["m_r"], b_l, b_r, xp)
     held = u if params.disturbance is None else u + params.disturbance.value(t, scenario.load, xp) / plant.input_gain
     try:
-        with xp.errstate():
-            x = xp.settle(rk4_hold(plant, state.x, held, dt, params.substeps, xp), state.steps)
+        x = xp.settle(xp.quietly(rk4_hold, plant, state.x, held, dt, params.substeps, xp), state.steps)
     except FLOAT_ERRORS:  # only floats raise: NumPy and JAX give inf or nan, caught by the bound below
         x = [np.nan] * plant.n
     # NaN fails both comparisons, so a non-finite state counts as diverged too.
@@ -460,7 +459,8 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
     if not xp.eager or xp.any(diverged):  # the identity on a state inside the bound, so JAX applies it always
         x = [xp.clip(xp.nan_to_num(c, nan=limit), -limit, limit) for c in x]
     truncated = (steps >= params.max_steps) & xp.logical_not(diverged)  # a Python bool on one env, whatever the plant's floats
-    new = EnvState(x, u, v, steps, diverged, ref, state.last_e, lags_e, lags_v, line, scenario)
+    # The true error, until observe puts the measured one in its place (where noise or the encoder make them differ).
+    new = EnvState(x, u, v, steps, diverged, ref, x[0] - ref[0], lags_e, lags_v, line, scenario)
     return new, reward, diverged, truncated
 
 
@@ -483,11 +483,14 @@ def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np
         x = [component + sigma * draw for component, draw in zip(x, noise)]
     if params.quantized:
         x = [quantize(component, q, xp) for component in x]
-    e = x[0] - state.ref[0]
+    if params.noisy or params.quantized:
+        e = x[0] - state.ref[0]
+        kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
+    else:  # the measured error is the true one, which the state holds (start and advance put it there)
+        e, kept = state.last_e, state
     entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v]
     if params.observe_u:
         entries.append(state.u)
-    kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
     if xp.eager and not params.noisy and not params.quantized:
         # Nothing can have left the space (a diverged state was clipped by the step): no clip.
         return xp.stack(entries, np.float32), kept
@@ -534,6 +537,10 @@ def privileged_state(params: EnvParams, state: EnvState) -> dict[str, Any]:
     }
 
 
+#: The action dtypes of read_action's hot path (item() gives a Python float of them).
+_FLOATS = frozenset(np.dtype(name) for name in ("float16", "float32", "float64"))
+
+
 def read_action(params: EnvParams, action: Any, size: int | None = None) -> Any:
     """The command ``v`` of an action, clipped to ``[-v_max, v_max]``: a float for one env, an array
     of ``size`` for a batch.
@@ -545,10 +552,10 @@ def read_action(params: EnvParams, action: Any, size: int | None = None) -> Any:
     """
     bound = params.v_max
     single = size is None
-    if single and type(action) is np.ndarray and action.shape == (1,) and action.dtype.kind == "f":
-        v = float(action[0])
-        if math.isfinite(v):  # the hot path of a single env
-            return min(max(v, -bound), bound)
+    if single and type(action) is np.ndarray and action.shape == (1,) and action.dtype in _FLOATS:
+        v = action.item()
+        if math.isfinite(v):  # the hot path of a single env: min(max(v, -bound), bound), written out
+            return -bound if v < -bound else bound if v > bound else v
     # One env: "action", shape (1,) or a number; a batch: "actions", shape (size, 1) or (size,).
     what, shown, shapes = ("action", "(1,)", ((1,), ())) if single else ("actions", f"({size}, 1)", ((size, 1), (size,)))
     try:

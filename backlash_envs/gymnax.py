@@ -49,7 +49,6 @@ this module does.
 
 from __future__ import annotations
 
-import contextlib
 import math
 from dataclasses import dataclass, fields
 from functools import partial
@@ -60,7 +59,7 @@ import numpy as np
 from gymnasium.error import DependencyNotInstalled
 
 from backlash_envs import core
-from backlash_envs.array_ops import ARRAY_NAMES
+from backlash_envs.array_ops import ARRAY_NAMES, SCALAR
 from backlash_envs.plants import CustomPlant
 from backlash_envs.references import CallableReference, PointToPoint
 from backlash_envs.registration import registered_kwargs
@@ -156,7 +155,7 @@ JAX = SimpleNamespace(
     copy=lambda value: value,
     settle=_settle,
     spread=lambda value, like: jnp.broadcast_to(value, jnp.shape(like)),
-    errstate=contextlib.nullcontext,
+    quietly=SCALAR.quietly,
 )
 
 # States and scenarios are pytrees of their fields.

@@ -88,8 +88,9 @@ class Sine(Reference):
         sin, cos = xp.sin(angle), xp.cos(angle)
         # d^k/dt^k sin(w t + p) = w^k sin(w t + p + k pi/2): the cycle sin, cos, -sin, -cos.
         cycle = (sin, cos, -sin, -cos)
-        values = [amplitude * frequency**k * cycle[k % 4] for k in range(order + 1)]
-        values[0] = values[0] + self.offset
+        values = [amplitude * sin + self.offset]  # k = 0, where frequency**0 is an exact 1
+        for k in range(1, order + 1):
+            values.append(amplitude * frequency**k * cycle[k % 4])
         return values
 
     def __repr__(self) -> str:

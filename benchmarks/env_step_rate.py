@@ -1,21 +1,29 @@
 """Step rate of each env through ``gym.make`` at default settings, as a ratio to Pendulum-v1.
 
-Run: ``python benchmarks/env_step_rate.py``. Target (issue 2): Example1-v1 >= 1.0x Pendulum-v1.
+Run: ``python benchmarks/env_step_rate.py``. Target (issue 53): every env >= 1.15x Pendulum-v1 (the
+single env, the path of a user's own loop and of SB3's DummyVecEnv). The envs are timed in
+interleaved rounds, each env's best round kept, so that a machine whose load changes during the run
+slows every env alike rather than the one timed at that moment.
 """
 
 from __future__ import annotations
 
 import argparse
+import time
+from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
-from _timing import best_rate
 
 import backlash_envs
 
+#: The reference env, timed in the same rounds.
+REFERENCE = "Pendulum-v1"
 
-def step_rate(env_id: str, steps: int) -> float:
-    """Env steps per second under a fixed random action sequence, resets included.
+
+def stepper(env_id: str, steps: int) -> Callable[[], float]:
+    """A timed run of ``steps`` steps of ``env_id`` under a fixed random action sequence, resets
+    included: each call returns its steps per second.
 
     :param env_id: the env to time.
     :param steps: steps per timed run.
@@ -24,25 +32,53 @@ def step_rate(env_id: str, steps: int) -> float:
     env.reset(seed=0)
     actions = np.random.default_rng(0).uniform(env.action_space.low, env.action_space.high, (steps, 1)).astype(np.float32)
 
-    def run() -> int:
+    def run() -> float:
+        start = time.perf_counter()
         for action in actions:
             _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
-        return steps
+        return steps / (time.perf_counter() - start)
 
-    return best_rate(run)
+    return run
+
+
+def step_rate(env_id: str, steps: int, repeats: int = 5) -> float:
+    """One env's best rate over ``repeats`` runs of ``steps`` steps (the other scripts' reference rate).
+
+    :param env_id: the env to time.
+    :param steps: steps per run.
+    :param repeats: runs.
+    """
+    run = stepper(env_id, steps)
+    return max(run() for _ in range(repeats))
+
+
+def step_rates(env_ids: list[str], steps: int, rounds: int) -> dict[str, float]:
+    """Each env's best rate over ``rounds`` interleaved rounds of ``steps`` steps.
+
+    :param env_ids: the envs to time.
+    :param steps: steps per round.
+    :param rounds: rounds per env.
+    """
+    runs = {env_id: stepper(env_id, steps) for env_id in env_ids}
+    best = dict.fromkeys(env_ids, 0.0)
+    for _ in range(rounds):
+        for env_id, run in runs.items():
+            best[env_id] = max(best[env_id], run())
+    return best
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--steps", type=int, default=4000, help="steps per round")
+    parser.add_argument("--rounds", type=int, default=25, help="interleaved rounds per env")
     args = parser.parse_args()
-    reference = step_rate("Pendulum-v1", args.steps)
-    print(f"Pendulum-v1: {reference:,.0f} steps/s")
-    for env_id in backlash_envs.ENV_IDS:
-        rate = step_rate(env_id, args.steps)
-        print(f"{env_id}: {rate:,.0f} steps/s = {rate / reference:.2f}x Pendulum-v1")
+    rates = step_rates([REFERENCE, *backlash_envs.ENV_IDS], args.steps, args.rounds)
+    reference = rates.pop(REFERENCE)
+    print(f"{REFERENCE}: {reference:,.0f} steps/s")
+    for env_id, rate in rates.items():
+        print(f"{env_id}: {rate:,.0f} steps/s = {rate / reference:.2f}x {REFERENCE}")
 
 
 if __name__ == "__main__":

@@ -189,14 +189,23 @@ def test_the_measured_state_is_the_truth_plus_the_generators_normals_times_the_n
     np.testing.assert_allclose(obs[:2], info["x"] + 0.1 * np.array(draws), rtol=1e-6)
 
 
-def test_advance_alone_keeps_the_last_observations_error_for_the_history():
+def test_a_state_holds_its_true_error_until_observed_and_the_history_shifts_what_was_measured():
     from backlash_envs.array_ops import SCALAR
 
-    params = core.make_params(plant="robot_arm", history=2)
-    _, state = core.observe(params, core.start(params, core.nominal_scenario(params), 0.0, SCALAR), None, SCALAR)
+    params = core.make_params(plant="robot_arm", history=2, observation_noise=0.1)
+    _, state = core.observe(params, core.start(params, core.nominal_scenario(params), 0.0, SCALAR), [1.0, -2.0], SCALAR)
+    assert state.last_e == 0.3 + 0.1 - state.ref[0]  # the measured error: x1 with its noise
     once, *_ = core.advance(params, state, 5.0, SCALAR)
-    twice, *_ = core.advance(params, once, 5.0, SCALAR)  # no observation between: the same error shifts in again
-    assert once.last_e == state.last_e and twice.lags_e == (state.last_e, state.last_e) and twice.lags_v == (5.0, 0.0)
+    assert once.last_e == once.x[0] - once.ref[0] and once.lags_e == (state.last_e, 0.3)  # the start fills the history with its true error
+    obs, seen = core.observe(params, once, [-1.0, 0.5], SCALAR)
+    assert seen.last_e == once.x[0] - 0.1 - once.ref[0] == pytest.approx(obs[params.obs_names.index("e")], rel=1e-6)
+    twice, *_ = core.advance(params, seen, 5.0, SCALAR)
+    assert twice.lags_e == (seen.last_e, state.last_e) and twice.lags_v == (5.0, 0.0)
+    quiet = core.make_params(plant="robot_arm", history=2)
+    _, same = core.observe(
+        quiet, once_quiet := core.advance(quiet, core.start(quiet, core.nominal_scenario(quiet), 0.0, SCALAR), 5.0, SCALAR)[0], None, SCALAR
+    )
+    assert same is once_quiet  # without noise or an encoder the measured error is the true one: no new state
 
 
 @pytest.mark.parametrize("namespace", ["SCALAR", "NUMPY"])
