@@ -69,6 +69,10 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # selected within the bound (at 1.8e6 to 2.7e6 steps).
 # The shipped Example 1 agents (the same command on backlash_envs/Example1Randomized-v1, 1,771 s): validation IQM
 # 0.0030 to 0.0056 at 38-74 /s, kept at 0.9e6 to 3.0e6 steps (the curves are noisy; v0's PPO: 0.0043 on validation).
+# PPO does not learn MotorArm on v1 with these settings: of the shipped 10 seeds (the same command, 1,618 s on a core
+# shared with other work) four track (validation IQM 0.030, 0.057, 0.067 and 0.20 at 86-184 /s), and six never do or
+# collapse (0.14 to 0.78, kept at 0.3e6 to 2.1e6 steps; four of them diverge on every validation episode after 0.9e6
+# to 1.2e6 steps). v0's PPO, with log-std -2 on v0's reward, reached 0.0056 on test.
 backlash_envs/Example1Randomized-v1: &ppo-v1
   <<: *ppo-defaults
   backend: jax
