@@ -54,14 +54,24 @@ class DelayPredictor(BaselinePolicy):
     def initial_state(self) -> dict[str, list[float]]:
         return {**self.inner.initial_state(), LINE: [0.0] * self.delay, ACTUATOR: [0.0]}
 
+    def landing(self, obs: dict[str, Any], state: State, xp: Any) -> list[Any]:
+        """The state the nominal model predicts for the moment the command given now lands: the
+        model over the commands still on their way, from the measured state.
+
+        :param obs: the observation's entries by name.
+        :param state: the controller's state (not changed).
+        :param xp: the array namespace.
+        """
+        b, x, ahead = self.backlash, [obs[f"x{i + 1}"] for i in range(self.facts.n)], state[ACTUATOR][0]
+        for command in state[LINE]:
+            ahead = backlash_update(ahead, command, b.m_l, b.m_r, b.b_l, b.b_r, xp)
+            x = rk4_hold(self.plant, x, ahead, self.facts.dt, self.substeps, xp)
+        return x
+
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
         n, dt, b, k = self.facts.n, self.facts.dt, self.backlash, self.delay
         line, u = list(state[LINE]), state[ACTUATOR][0]
-        # The nominal model over the commands still on their way, from the measured state.
-        x, ahead = [obs[f"x{i + 1}"] for i in range(n)], u
-        for command in line:
-            ahead = backlash_update(ahead, command, b.m_l, b.m_r, b.b_l, b.b_r, xp)
-            x = rk4_hold(self.plant, x, ahead, dt, self.substeps, xp)
+        x = self.landing(obs, state, xp)
         tau = k * dt
         derivatives = [obs["yr"]] + [obs[f"yr_d{j}"] for j in range(1, n + 1)]
         shifted = [sum(derivatives[i + j] * tau**j / math.factorial(j) for j in range(n + 1 - i)) for i in range(n + 1)]

@@ -160,6 +160,33 @@ def test_a_controller_told_the_delay_tracks_better_than_untold(name):
     assert closed_loop(env, same, 300)[0].tolist() == closed_loop(env, make_policy(name, env, delay=2), 300)[0].tolist()
 
 
+@pytest.mark.parametrize(("env_id", "delay"), [("backlash_envs/RobotArm-v1", 2), ("backlash_envs/MotorArm-v1", 3)])
+def test_the_predictor_lands_on_the_plants_state_when_its_model_is_the_plant(env_id, delay, monkeypatch):
+    from baselines.delay_predictor import DelayPredictor
+
+    landings = []
+    landing = DelayPredictor.landing
+
+    def recording(self, obs, state, xp):
+        before = {key: list(value) for key, value in state.items()}
+        x = landing(self, obs, state, xp)
+        assert {key: list(value) for key, value in state.items()} == before  # the prediction changes no state
+        landings.append(list(x))
+        return x
+
+    monkeypatch.setattr(DelayPredictor, "landing", recording)
+    env = gym.make(env_id, input_delay=delay, duration=3.0)  # the nominal plant and backlash: the model is exact
+    policy, (obs, info) = make_policy("scheme1_aw_told", env), env.reset(seed=0)
+    reached = [info["x"]]
+    for _ in range(250):
+        obs, *_, info = env.step(policy.predict(obs)[0])
+        reached.append(info["x"])
+    # The prediction made at step j is the state at step j + delay, up to the observation's float32 rounding.
+    assert len(landings) == 250
+    np.testing.assert_allclose(np.array(landings[: 251 - delay]), np.array(reached[delay:]), rtol=0, atol=1e-6)
+    assert np.ptp(np.array(reached)[:, 0]) > 0.5  # the arm moved: the line's commands mattered
+
+
 def test_told_of_no_delay_is_the_plain_controller():
     env = gym.make("backlash_envs/Example1-v1", duration=3.0)
     assert closed_loop(env, make_policy("scheme1_aw_told", env), 300)[0].tolist() == closed_loop(env, make_policy("scheme1_aw", env), 300)[0].tolist()
