@@ -321,3 +321,32 @@ def test_a_batch_of_actions_that_are_not_numbers_gets_the_batchs_one_line_messag
         batch.step("a")
     with pytest.raises(ValueError, match=r"^actions must be finite$"):
         batch.step(np.array([[1.0], [np.inf]]))
+
+
+def test_the_float_namespaces_min_and_max_are_pythons_signed_zeros_types_and_nan_alike():
+    import math
+
+    from backlash_envs.array_ops import SCALAR
+
+    pairs = [(0.0, -0.0), (-0.0, 0.0), (1, 1.0), (1.0, 1), (math.nan, 1.0), (1.0, math.nan), (2.0, 3.0), (3.0, 2.0), (-1.5, -1.5)]
+    for a, b in pairs:
+        for ours, python in ((SCALAR.minimum, min), (SCALAR.maximum, max)):
+            got, want = ours(a, b), python(a, b)
+            assert type(got) is type(want) and math.copysign(1.0, got) == math.copysign(1.0, want), (ours, a, b)
+            assert got == want or (math.isnan(got) and math.isnan(want)), (ours, a, b)
+
+
+def test_quietly_gives_numpys_inf_and_nan_without_a_warning_and_lets_floats_raise():
+    import math
+    import warnings
+
+    from backlash_envs.array_ops import NUMPY, SCALAR
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.isposinf(NUMPY.quietly(np.power, np.array([1e200]), 3)).all()
+        assert np.isnan(NUMPY.quietly(np.log, np.array([-1.0]))).all() and np.isneginf(NUMPY.quietly(np.log, np.array([0.0]))).all()
+    assert np.geterr()["over"] == "warn"  # NumPy's own state is left as it was
+    assert SCALAR.quietly(math.exp, 1.0) == math.e
+    with pytest.raises(OverflowError):
+        SCALAR.quietly(math.exp, 1000.0)  # floats raise, and the core catches it
