@@ -281,7 +281,7 @@ def _scenarios_argument(parser: argparse.ArgumentParser) -> None:
 def _list(args: argparse.Namespace) -> int:
     from agents.common.config import SUPERVISED_AGENTS
     from agents.common.names import ALGOS
-    from agents.common.pretrained import available_pretrained, trained_version
+    from agents.common.pretrained import available_pretrained, shipped_note, trained_version
     from agents.evaluation.policies import published_policies
     from backlash_envs.registration import ENV_IDS, RANDOMIZED_IDS, version_of, versioned
     from backlash_envs.suites import EVALUATION_SPLITS, OOD_DESCRIPTIONS
@@ -322,7 +322,8 @@ def _list(args: argparse.Namespace) -> int:
     for (algo, env_id), seeds in shipped.items():
         trained = trained_version(algo, env_id)
         note = f" (trained on {trained})" if trained != version_of(env_id) else ""
-        print(f"  {algo:12s} {env_id:28s} seeds {' '.join(map(str, seeds))}{note}")
+        caveat = shipped_note(algo, env_id)
+        print(f"  {algo:12s} {env_id:28s} seeds {' '.join(map(str, seeds))}{note}" + (f": {caveat}" if caveat else ""))
     if not shipped:
         print("  none")
     return 0

@@ -188,3 +188,15 @@ def test_compare_force_writes_into_a_non_empty_folder_and_refuses_without_it(cap
     assert code == 2 and "--force" in err and not (out / "results.csv").exists()
     assert main(base + ["--force"]) == 0
     assert (out / "results.csv").is_file() and (out / "keep.txt").read_text() == "mine"
+
+
+def test_list_gives_a_shipped_agents_note_on_its_line_and_only_there(capsys):
+    from agents.common import pretrained
+
+    assert main(["list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    noted = [line for line in lines if line.startswith("  ppo ") and "MotorArm-v1" in line]
+    assert len(noted) == 1 and noted[0].endswith(": " + pretrained.shipped_note("ppo", "MotorArmRandomized-v1"))
+    assert "does not learn the task" in noted[0]
+    assert pretrained.shipped_note("ppo", "backlash_envs/RobotArm-v1") is None
+    assert not any("does not learn" in line for line in lines if "RobotArm" in line)

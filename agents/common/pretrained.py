@@ -41,6 +41,17 @@ def trained_version(algo: str, env_id: str) -> str:
     return own
 
 
+def shipped_note(algo: str, env_id: str) -> str | None:
+    """The line shipped beside ``algo``'s agents for ``env_id``'s task (its folder's ``note.txt``):
+    what a user should know before using them, such as a task they do not learn; ``None`` if none.
+
+    :param algo: one of :data:`agents.common.config.AGENT_NAMES`.
+    :param env_id: a base or randomised env id.
+    """
+    note = _folder(algo, versioned(_task(env_id), trained_version(algo, env_id))) / "note.txt"
+    return note.read_text().strip() if note.is_file() else None
+
+
 def pretrained_folder(algo: str, env_id: str, seed: int = 0) -> Path:
     """Where the shipped agent ``algo`` for ``env_id``'s task, training seed ``seed``, lives (of the
     version :func:`trained_version` names).
