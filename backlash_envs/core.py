@@ -483,15 +483,16 @@ def observe(params: EnvParams, state: EnvState, noise: Any, xp: Any) -> tuple[np
         x = [component + sigma * draw for component, draw in zip(x, noise)]
     if params.quantized:
         x = [quantize(component, q, xp) for component in x]
-    if params.noisy or params.quantized:
+    exact = not params.noisy and not params.quantized
+    if exact:  # the measured error is the true one, which the state holds (start and advance put it there)
+        e, kept = state.last_e, state
+    else:
         e = x[0] - state.ref[0]
         kept = EnvState(state.x, state.u, state.v, state.steps, state.diverged, state.ref, e, state.lags_e, state.lags_v, state.line, state.scenario)
-    else:  # the measured error is the true one, which the state holds (start and advance put it there)
-        e, kept = state.last_e, state
     entries = [*x, *state.ref, e, state.v, *state.lags_e, *state.lags_v]
     if params.observe_u:
         entries.append(state.u)
-    if xp.eager and not params.noisy and not params.quantized:
+    if xp.eager and exact:
         # Nothing can have left the space (a diverged state was clipped by the step): no clip.
         return xp.stack(entries, np.float32), kept
     # A diverged state was clipped by the step; noise and the encoder's rounding may still cross the bound.

@@ -9,11 +9,11 @@ slows every env alike rather than the one timed at that moment.
 from __future__ import annotations
 
 import argparse
-import time
 from collections.abc import Callable
 
 import gymnasium as gym
 import numpy as np
+from _timing import best_rate
 
 import backlash_envs
 
@@ -21,9 +21,9 @@ import backlash_envs
 REFERENCE = "Pendulum-v1"
 
 
-def stepper(env_id: str, steps: int) -> Callable[[], float]:
-    """A timed run of ``steps`` steps of ``env_id`` under a fixed random action sequence, resets
-    included: each call returns its steps per second.
+def stepper(env_id: str, steps: int) -> Callable[[], int]:
+    """A run of ``steps`` steps of ``env_id`` under a fixed random action sequence, resets included,
+    for :func:`best_rate` (each call returns its steps).
 
     :param env_id: the env to time.
     :param steps: steps per timed run.
@@ -32,13 +32,12 @@ def stepper(env_id: str, steps: int) -> Callable[[], float]:
     env.reset(seed=0)
     actions = np.random.default_rng(0).uniform(env.action_space.low, env.action_space.high, (steps, 1)).astype(np.float32)
 
-    def run() -> float:
-        start = time.perf_counter()
+    def run() -> int:
         for action in actions:
             _, _, terminated, truncated, _ = env.step(action)
             if terminated or truncated:
                 env.reset()
-        return steps / (time.perf_counter() - start)
+        return steps
 
     return run
 
@@ -50,8 +49,7 @@ def step_rate(env_id: str, steps: int, repeats: int = 5) -> float:
     :param steps: steps per run.
     :param repeats: runs.
     """
-    run = stepper(env_id, steps)
-    return max(run() for _ in range(repeats))
+    return best_rate(stepper(env_id, steps), repeats)
 
 
 def step_rates(env_ids: list[str], steps: int, rounds: int) -> dict[str, float]:
@@ -65,7 +63,7 @@ def step_rates(env_ids: list[str], steps: int, rounds: int) -> dict[str, float]:
     best = dict.fromkeys(env_ids, 0.0)
     for _ in range(rounds):
         for env_id, run in runs.items():
-            best[env_id] = max(best[env_id], run())
+            best[env_id] = max(best[env_id], best_rate(run, repeats=1))
     return best
 
 
