@@ -8,7 +8,7 @@ vectorization_mode="vector_entry_point")`` returns it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import fields
 from typing import Any
 
@@ -66,6 +66,42 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         #: The batch's :class:`~backlash_envs.core.EnvState`, replaced (never changed) by each reset and step.
         self.state = core.start(params, _stack([core.nominal_scenario(params)] * self.num_envs), self._zero, NUMPY)
         self._pending_reset = np.full(self.num_envs, False)
+        # Each env's distribution where they differ (:meth:`mixed`); ``None``: every env draws from ``params``.
+        self._draws: list[core.EnvParams] | None = None
+
+    @classmethod
+    def mixed(
+        cls, parts: Sequence[tuple[Mapping[str, Any], int]], autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP
+    ) -> BacklashTrackingVectorEnv:
+        """One batch of envs that draw their episodes from different distributions of one env: the
+        first ``count`` envs from the first part's keywords, the next from the second's, and so on.
+        The parts' keywords may differ in ``randomize`` only, so that every env steps by the same
+        rule; each env is then the env of its part's keywords, seeded as its row of this batch
+        (several test distributions scored in one batch: ``backlash compare``).
+
+        :param parts: ``(keywords, count)`` per part, in row order; counts >= 1.
+        :param autoreset_mode: as for the constructor.
+        :raises ValueError: if the parts differ in another keyword, a part does not randomise, its
+            draws are of another shape than the first's, or a count is not an integer >= 1.
+        """
+        if not parts:
+            raise ValueError("parts must hold at least one (keywords, count) pair")
+        first = {key: value for key, value in parts[0][0].items() if key != "randomize"}
+        for keywords, count in parts:
+            if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+                raise ValueError(f"parts: each count must be an integer >= 1, got {count!r}")
+            others = {key: value for key, value in keywords.items() if key != "randomize"}
+            if others.keys() != first.keys() or any(others[key] is not first[key] and others[key] != first[key] for key in first):
+                raise ValueError("parts: the keywords may differ in randomize only (the envs of one batch step by one rule)")
+            if not keywords.get("randomize"):
+                raise ValueError("parts: every part must randomise (randomize=True or its ranges)")
+        env = cls(sum(int(count) for _, count in parts), autoreset_mode, **parts[0][0])
+        made = [core.make_params(**keywords) for keywords, _ in parts]
+        shape = _shape(core.nominal_scenario(env.params))
+        if any(_shape(core.nominal_scenario(params)) != shape for params in made):
+            raise ValueError("parts: every part must draw the same quantities (the same ranges' keys and plant coefficients)")
+        env._draws = [params for params, (_, count) in zip(made, parts) for _ in range(int(count))]
+        return env
 
     @property
     def reference(self) -> Reference:
@@ -155,7 +191,8 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One scenario per resetting env, from its own generator; the others keep theirs.
         rows = np.flatnonzero(mask)
-        drawn = _stack([core.draw_scenario(self.params, self._rngs[i], SCALAR) for i in rows])
+        draws = self._draws or [self.params] * self.num_envs
+        drawn = _stack([core.draw_scenario(draws[i], self._rngs[i], SCALAR) for i in rows])
         scenario = _tree(lambda old, new: _assign(old, rows, new), self.state.scenario, drawn)
         fresh = core.start(self.params, scenario, self._zero, NUMPY)
         kept = {f.name: _tree(lambda a, b: np.where(mask, a, b), getattr(fresh, f.name), getattr(self.state, f.name)) for f in fields(EnvState)[:-1]}
@@ -172,6 +209,11 @@ def _tree(function: Callable[..., Any], *trees: Any) -> Any:
     if isinstance(first, (list, tuple)):
         return type(first)(_tree(function, *items) for items in zip(*trees))
     return function(*trees)
+
+
+def _shape(scenario: Scenario) -> Any:
+    # What a scenario holds, without its values: each dict's keys, each array's shape.
+    return _tree(np.shape, scenario)
 
 
 def _stack(scenarios: list[Scenario]) -> Scenario:

@@ -1,6 +1,7 @@
 """Where ``backlash compare``'s time goes: each of its job groups (one policy on one task, the seeds
 of a shipped agent side by side, as the command runs them) timed alone in this process, beside
-Pendulum-v1's step rate measured in the same run, with each group's share of the sum.
+Pendulum-v1's step rate measured in the same run, with each group's share of the sum (each group's
+time is printed as it ends, the tables at the end).
 
 Run: ``python benchmarks/compare_jobs_time.py`` (the default compare's jobs: every task, every
 default policy, the test split); ``--splits all`` for the full matrix, ``--envs``, ``--policies``,
@@ -40,7 +41,9 @@ def main() -> None:
     for group in groups:
         start = time.perf_counter()
         evaluate_jobs(group)
-        seconds[(group[0].env_id.split("/")[-1], spec_name(group[0].policy))] = time.perf_counter() - start
+        key = (group[0].env_id.split("/")[-1], spec_name(group[0].policy))
+        seconds[key] = time.perf_counter() - start
+        print(f"{key[0]} {key[1]}: {seconds[key]:.1f} s", flush=True)
     total = sum(seconds.values())
     by_policy: dict[str, float] = defaultdict(float)
     for (_, policy), value in seconds.items():

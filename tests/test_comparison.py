@@ -329,3 +329,23 @@ def test_the_ranking_table_counts_the_pairs_of_the_rule_and_names_each_pair_the_
     assert policy_label(row("ppo", 1e-3, 1.0, 0.5, trained_on="v0")) == "ppo (*trained on v0*)"
     assert policy_label(row("ppo", 1e-3, 1.0, 0.5, env="backlash_envs/RobotArm-v0", trained_on="v0")) == "ppo"
     assert policy_label(row("pid", 1e-3, 1.0, 0.5)) == "pid"
+
+
+@pytest.mark.parametrize(
+    ("env_id", "name", "scenarios"),
+    [(EX1, "scheme1_aw", 3), pytest.param(ARM, "ppo", 16, marks=pytest.mark.slow), pytest.param(ARM, "residual_sac", 16, marks=pytest.mark.slow)],
+)
+def test_splits_of_one_rule_share_a_batch_and_give_each_episode_as_its_split_alone(env_id, name, scenarios, monkeypatch):
+    # A torch agent's rows are compared at 16 scenarios a split: its products round a row in blocks
+    # of rows, so a row's last bit may move with its place in the batch (docs/results.md).
+    from agents.evaluation import jobs as jobs_module
+
+    splits = ("test", "point_to_point", "far_start", "plant_mismatch", "input_delay")
+    batches = jobs_module.suite_batches(env_id, [make_suite(split, 2) for split in splits])
+    assert [[suite.name for suite in batch] for batch in batches] == [["test", "far_start", "plant_mismatch"], ["point_to_point"], ["input_delay"]]
+    group = tuple(make_jobs([env_id], [name], scenarios, splits=splits)[:2])
+    together = jobs_module.evaluate_jobs(group)
+    monkeypatch.setattr(jobs_module, "suite_batches", lambda env_id, suites, env_kwargs=None: [(suite,) for suite in suites])
+    alone = jobs_module.evaluate_jobs(group)
+    assert all(same_rows(a["rows"], b["rows"]) for a, b in zip(together, alone))
+    assert [row["split"] for row in together[0]["rows"]] == ["paper"] + [split for split in splits for _ in range(scenarios)]

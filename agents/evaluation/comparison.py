@@ -9,6 +9,8 @@ policy against it (:mod:`agents.evaluation.improvement`): ``improvement.md``, ``
 
 from __future__ import annotations
 
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -79,6 +81,43 @@ def _write(
     env_kwargs: dict[str, Any] | None = None,
 ) -> str:
     rows, paper = evaluate_suite(env_ids, policies, scenarios, progress, ray, address, splits, reuse, workers, env_kwargs)
+    if workers > 1 and scenarios:
+        # The comparison with nmpc (its bootstrap a third of the tables' time) in a process of its
+        # own while this one writes the rest, where the command was given a second worker.
+        with ProcessPoolExecutor(1, mp_context=multiprocessing.get_context("spawn")) as pool:
+            against = pool.submit(write_improvement, rows, staging)
+            table = _write_tables(staging, env_ids, scenarios, splits, env_kwargs, rows, paper)
+            against.result()
+        return table
+    table = _write_tables(staging, env_ids, scenarios, splits, env_kwargs, rows, paper)
+    if scenarios:
+        write_improvement(rows, staging)
+    return table
+
+
+def write_improvement(rows: list[dict[str, Any]], staging: Path) -> None:
+    """Every policy against ``nmpc`` (:mod:`agents.evaluation.improvement`), where it was scored:
+    ``improvement.md``, ``improvement.csv`` and the normalised profiles' figure.
+
+    :param rows: the episodes.
+    :param staging: the folder being written.
+    """
+    against = improvement.improvement(rows)
+    if against:
+        (staging / "improvement.md").write_text(improvement.improvement_table(against))
+        write_csv(staging / "improvement.csv", against)
+        improvement.plot_improvement_profiles(rows, staging / f"profiles_vs_{improvement.REFERENCE}.png")
+
+
+def _write_tables(
+    staging: Path,
+    env_ids: list[str],
+    scenarios: int,
+    splits: tuple[str, ...],
+    env_kwargs: dict[str, Any] | None,
+    rows: list[dict[str, Any]],
+    paper: dict[tuple[str, str, int], Any],
+) -> str:
     summary = summarize(rows)
     write_csv(staging / "results.csv", summary)
     write_csv(staging / "episodes.csv", rows)
@@ -93,11 +132,6 @@ def _write(
     residual = residual_table.residual_summary(rows, residual_table.residual_bases(rows))
     if residual:
         (staging / "residual.md").write_text(residual_table.residual_summary_table(residual, scenarios))
-    against = improvement.improvement(rows) if scenarios else []
-    if against:
-        (staging / "improvement.md").write_text(improvement.improvement_table(against))
-        write_csv(staging / "improvement.csv", against)
-        improvement.plot_improvement_profiles(rows, staging / f"profiles_vs_{improvement.REFERENCE}.png")
     if splits != ("test",):
         matrix = matrix_tables(summary, scenarios, OOD_DESCRIPTIONS)
         (staging / "matrix.md").write_text(matrix)

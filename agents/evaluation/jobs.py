@@ -28,7 +28,7 @@ from agents.evaluation.settings import DEFAULT_SCENARIOS as DEFAULT_SCENARIOS  #
 from agents.executors import run_jobs
 from agents.training.model_selection import observation_kwargs
 from backlash_envs.checks import check_choice
-from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, version_of
+from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, VECTOR_ENTRY_POINT, version_of
 from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
 from baselines import POLICY_NAMES
@@ -318,11 +318,16 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
     paper: list[Any] = [None] * len(jobs)
     held_out = first.scenarios and not first.reused
     suites = [make_suite("paper")] + ([make_suite(split, first.scenarios) for split in first.splits] if held_out else [])
+    settings = dict(first.env_kwargs)
+    runs: dict[str, tuple[dict[str, Any], list[dict[str, float]]]] = {}
+    for batch in suite_batches(first.env_id, suites[1:], settings):
+        runs.update(run_suites(first, batch, agents, settings))
     for suite in suites:
-        settings = dict(first.env_kwargs)
         alone = run_paper_alone(jobs, agents, settings) if suite.name == "paper" else None
         if alone is not None:
             trajectory, metrics = alone
+        elif suite.name in runs:
+            trajectory, metrics = runs[suite.name]
         elif len(jobs) == 1:
             trajectory, metrics = run_suite(first.env_id, first.policy, first.seed, suite, agents[0], settings)
         else:
@@ -348,6 +353,63 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
                     }
                 )
     return [{"rows": episodes + [dict(row) for row in job.reused], "paper": run} for episodes, job, run in zip(rows, jobs, paper)]
+
+
+def suite_batches(env_id: str, suites: list[ScenarioSuite], env_kwargs: dict[str, Any] | None = None) -> list[tuple[ScenarioSuite, ...]]:
+    """The held-out suites as they run: those whose env keywords differ in ``randomize`` only (the
+    same env drawing from other ranges: ``test``, ``fast_reference``, ``far_start``, ``wide_backlash``,
+    ``plant_mismatch``) share one batched env (:meth:`~backlash_envs.vector_env.BacklashTrackingVectorEnv.mixed`),
+    so a policy's step is paid once for all of them; every other suite runs alone. Each episode is
+    the one its suite gives alone: the same env, reset seed and policy on its row.
+
+    :param env_id: the task (a user's id with its own vector entry point runs every suite alone).
+    :param suites: the held-out suites, in their order.
+    :param env_kwargs: the user's env keywords, on top of each suite's.
+    """
+    if gym.registry[env_id].vector_entry_point not in (None, VECTOR_ENTRY_POINT):
+        return [(suite,) for suite in suites]
+    batches: dict[str, list[ScenarioSuite]] = {}
+    for suite in suites:
+        keywords = {**suite.env_kwargs, **(env_kwargs or {})}
+        shared = repr(sorted((key, repr(value)) for key, value in keywords.items() if key != "randomize"))
+        batches.setdefault(shared if keywords.get("randomize") else suite.name, []).append(suite)
+    return [tuple(batch) for batch in batches.values()]
+
+
+def run_suites(
+    job: EvaluationJob, suites: tuple[ScenarioSuite, ...], agents: list[Any], env_kwargs: dict[str, Any] | None = None
+) -> dict[str, tuple[dict[str, Any], list[dict[str, float]]]]:
+    """Several suites of one batch of :func:`suite_batches` (for every agent of a group side by side)
+    in one batched env, each suite's result as :func:`run_suite` or :func:`run_side_by_side` gives it
+    (agent ``k``'s episodes at rows ``k * len(suite)`` on): its metrics and the reasons its episodes ended.
+    A single suite is left to those (an empty result).
+
+    :param job: the group's first job (its task, policy and seed).
+    :param suites: the suites.
+    :param agents: the group's loaded agents (``[None]`` for a baseline or factory).
+    :param env_kwargs: env keywords of the user's, on top of each suite's.
+    """
+    if len(suites) < 2:
+        return {}
+    from backlash_envs.vector_env import BacklashTrackingVectorEnv
+
+    spec, layout = gym.registry[job.env_id], _layout(agents[0])
+    parts = [({**spec.kwargs, **suite.env_kwargs, **(env_kwargs or {}), **layout}, len(suite)) for _ in agents for suite in suites]
+    try:
+        envs = BacklashTrackingVectorEnv.mixed(parts)
+    except ValueError:  # the suites draw other quantities (the shape of a draw): each alone
+        return {}
+    if len(agents) == 1:
+        policy = agents[0] if agents[0] is not None else build_policy(job.policy, envs, job.env_id, job.seed)
+    else:
+        policy = StackedPolicy(agents, sum(len(suite) for suite in suites))
+    trajectory, metrics = run_batch(envs, policy, [seed for _ in agents for suite in suites for seed in suite.seeds])
+    total, results, offset = sum(len(suite) for suite in suites), {}, 0
+    for suite in suites:
+        mine = [k * total + offset + i for k in range(len(agents)) for i in range(len(suite))]
+        results[suite.name] = ({"reason": trajectory["reason"][mine]}, [metrics[i] for i in mine])
+        offset += len(suite)
+    return results
 
 
 def trained_on(agent: Any) -> str:
