@@ -1,7 +1,8 @@
 """Where ``backlash compare``'s time goes: each of its job groups (one policy on one task, the seeds
-of a shipped agent side by side, as the command runs them) timed alone in this process, beside
-Pendulum-v1's step rate measured in the same run, with each group's share of the sum (each group's
-time is printed as it ends, the tables at the end).
+of a shipped agent side by side, as the command runs them) timed alone in this process, and within
+each group its runs (the paper's scenario, each split or batch of splits that share one env:
+:func:`agents.evaluation.jobs.suite_batches`) and the agents' loading, beside Pendulum-v1's step
+rate measured in the same run. Each group's time is printed as it ends, the tables at the end.
 
 Run: ``python benchmarks/compare_jobs_time.py`` (the default compare's jobs: every task, every
 default policy, the test split); ``--splits all`` for the full matrix, ``--envs``, ``--policies``,
@@ -14,10 +15,12 @@ from __future__ import annotations
 import argparse
 import time
 from collections import defaultdict
+from collections.abc import Callable
+from typing import Any
 
 from env_step_rate import step_rate
 
-from agents.evaluation.jobs import check_splits, evaluate_jobs, group_jobs, plan_jobs
+from agents.evaluation import jobs
 from agents.evaluation.policies import spec_name
 from agents.evaluation.settings import DEFAULT_SCENARIOS
 from backlash_envs.registration import ENV_IDS
@@ -25,6 +28,32 @@ from backlash_envs.suites import EVALUATION_SPLITS
 
 #: The developers' quiet-day reference of Pendulum-v1's step rate (the README's wall-time targets).
 REFERENCE_RATE = 60_000
+
+#: Seconds of the group being timed, by run (``paper``, a split, splits joined by ``+``, ``loading``).
+_RUNS: dict[str, float] = defaultdict(float)
+
+
+def _timed(function: Callable[..., Any], label: Callable[..., str]) -> Callable[..., Any]:
+    # ``function`` with its time added to _RUNS under the label of its arguments.
+    def timed(*args: Any, **kwargs: Any) -> Any:
+        start = time.perf_counter()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            _RUNS[label(*args, **kwargs)] += time.perf_counter() - start
+
+    return timed
+
+
+def _instrument() -> None:
+    # The compare's own functions, each timed where evaluate_jobs calls it.
+    jobs.load_job_agent = _timed(jobs.load_job_agent, lambda *args, **kwargs: "loading")
+    jobs.run_paper_alone = _timed(jobs.run_paper_alone, lambda *args, **kwargs: "paper")
+    jobs.run_suites = _timed(
+        jobs.run_suites, lambda job, suites, *args, **kwargs: "+".join(suite.name for suite in suites) if len(suites) > 1 else ""
+    )
+    jobs.run_suite = _timed(jobs.run_suite, lambda env_id, spec, seed, suite, *args, **kwargs: suite.name)
+    jobs.run_side_by_side = _timed(jobs.run_side_by_side, lambda env_id, suite, *args, **kwargs: suite.name)
 
 
 def main() -> None:
@@ -34,16 +63,23 @@ def main() -> None:
     parser.add_argument("--splits", nargs="+", default=["test"], help="held-out splits, or all")
     parser.add_argument("--scenarios", type=int, default=DEFAULT_SCENARIOS)
     args = parser.parse_args()
-    splits = check_splits(list(EVALUATION_SPLITS) if args.splits == ["all"] else args.splits)
+    splits = jobs.check_splits(list(EVALUATION_SPLITS) if args.splits == ["all"] else args.splits)
     pendulum = step_rate("Pendulum-v1", 20000)
-    groups = group_jobs(plan_jobs(args.envs, args.policies, args.scenarios, splits))
+    groups = jobs.group_jobs(jobs.plan_jobs(args.envs, args.policies, args.scenarios, splits))
+    _instrument()
     seconds: dict[tuple[str, str], float] = {}
+    runs: dict[str, dict[str, float]] = defaultdict(lambda: defaultdict(float))
     for group in groups:
+        _RUNS.clear()
         start = time.perf_counter()
-        evaluate_jobs(group)
+        jobs.evaluate_jobs(group)
         key = (group[0].env_id.split("/")[-1], spec_name(group[0].policy))
         seconds[key] = time.perf_counter() - start
-        print(f"{key[0]} {key[1]}: {seconds[key]:.1f} s", flush=True)
+        for run, value in _RUNS.items():
+            if run:
+                runs[key[1]][run] += value
+        parts = ", ".join(f"{run} {value:.1f}" for run, value in _RUNS.items() if run)
+        print(f"{key[0]} {key[1]}: {seconds[key]:.1f} s ({parts})", flush=True)
     total = sum(seconds.values())
     by_policy: dict[str, float] = defaultdict(float)
     for (_, policy), value in seconds.items():
@@ -52,9 +88,12 @@ def main() -> None:
     print("| task | policy | seconds | share | at the reference speed |\n|---|---|---:|---:|---:|")
     for (task, policy), value in sorted(seconds.items(), key=lambda item: -item[1]):
         print(f"| {task} | {policy} | {value:.1f} | {value / total:.1%} | {value * pendulum / REFERENCE_RATE:.1f} |")
-    print("\n| policy, every task | seconds | share |\n|---|---:|---:|")
+    names = list(dict.fromkeys(run for entry in runs.values() for run in entry))
+    print("\nEvery task, seconds by run:\n\n| policy | " + " | ".join(names) + " | all |\n|---|" + "---:|" * (len(names) + 1))
     for policy, value in sorted(by_policy.items(), key=lambda item: -item[1]):
-        print(f"| {policy} | {value:.1f} | {value / total:.1%} |")
+        print(f"| {policy} | " + " | ".join(f"{runs[policy].get(name, 0.0):.1f}" for name in names) + f" | {value:.1f} |")
+    sums = [sum(entry.get(name, 0.0) for entry in runs.values()) for name in names]
+    print("| every policy | " + " | ".join(f"{value:.1f}" for value in sums) + f" | {total:.1f} |")
     print(f"\nsum: {total:.0f} s here, {total * pendulum / REFERENCE_RATE:.0f} s at Pendulum-v1 = {REFERENCE_RATE:,} steps/s (one worker)")
 
 
