@@ -9,7 +9,7 @@ vectorization_mode="vector_entry_point")`` returns it.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import fields
+from dataclasses import fields, replace
 from typing import Any
 
 import numpy as np
@@ -23,6 +23,9 @@ from backlash_envs.array_ops import NUMPY, SCALAR
 from backlash_envs.core import EnvState, ParamsView, Scenario
 from backlash_envs.plants import StrictFeedbackPlant
 from backlash_envs.references import Reference
+
+#: The keywords that set an env's distribution and not its step (:meth:`BacklashTrackingVectorEnv.mixed`).
+RANGE_KEYWORDS = ("randomize", "plant_uncertainty")
 
 
 class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
@@ -68,6 +71,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         self._pending_reset = np.full(self.num_envs, False)
         # Each env's distribution where they differ (:meth:`mixed`); ``None``: every env draws from ``params``.
         self._draws: list[core.EnvParams] | None = None
+        self._nominal = core.nominal_scenario(params)
 
     @classmethod
     def mixed(
@@ -75,31 +79,36 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
     ) -> BacklashTrackingVectorEnv:
         """One batch of envs that draw their episodes from different distributions of one env: the
         first ``count`` envs from the first part's keywords, the next from the second's, and so on.
-        The parts' keywords may differ in ``randomize`` only, so that every env steps by the same
-        rule; each env is then the env of its part's keywords, seeded as its row of this batch
-        (several test distributions scored in one batch: ``backlash compare``).
+        The parts' keywords may differ in their ranges only (``randomize``, ``plant_uncertainty``),
+        so that every env steps by the same rule; each env is then the env of its part's keywords,
+        seeded as its row of this batch (several test distributions scored in one batch:
+        ``backlash compare``). A part that draws no plant coefficients (``plant_uncertainty=0``)
+        holds the nominal ones where the others hold their draws.
 
         :param parts: ``(keywords, count)`` per part, in row order; counts >= 1.
         :param autoreset_mode: as for the constructor.
-        :raises ValueError: if the parts differ in another keyword, a part does not randomise, its
-            draws are of another shape than the first's, or a count is not an integer >= 1.
+        :raises ValueError: if the parts differ in another keyword, a part does not randomise, draws
+            other quantities than the others (besides the plant's coefficients, or none of them), or
+            a count is not an integer >= 1.
         """
         if not parts:
             raise ValueError("parts must hold at least one (keywords, count) pair")
-        first = {key: value for key, value in parts[0][0].items() if key != "randomize"}
+        first = {key: value for key, value in parts[0][0].items() if key not in RANGE_KEYWORDS}
         for keywords, count in parts:
             if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
                 raise ValueError(f"parts: each count must be an integer >= 1, got {count!r}")
-            others = {key: value for key, value in keywords.items() if key != "randomize"}
+            others = {key: value for key, value in keywords.items() if key not in RANGE_KEYWORDS}
             if others.keys() != first.keys() or any(others[key] is not first[key] and others[key] != first[key] for key in first):
-                raise ValueError("parts: the keywords may differ in randomize only (the envs of one batch step by one rule)")
+                raise ValueError("parts: the keywords may differ in randomize and plant_uncertainty only (the envs of one batch step by one rule)")
             if not keywords.get("randomize"):
                 raise ValueError("parts: every part must randomise (randomize=True or its ranges)")
-        env = cls(sum(int(count) for _, count in parts), autoreset_mode, **parts[0][0])
         made = [core.make_params(**keywords) for keywords, _ in parts]
-        shape = _shape(core.nominal_scenario(env.params))
-        if any(_shape(core.nominal_scenario(params)) != shape for params in made):
-            raise ValueError("parts: every part must draw the same quantities (the same ranges' keys and plant coefficients)")
+        # The batch's shape of a draw: the first part's that draws plant coefficients, if any does.
+        widest = max(range(len(parts)), key=lambda k: (bool(core.nominal_scenario(made[k]).plant), -k))
+        env = cls(sum(int(count) for _, count in parts), autoreset_mode, **parts[widest][0])
+        shape = _shape(env._nominal)
+        if any(_shape(_filled(core.nominal_scenario(params), env._nominal)) != shape for params in made):
+            raise ValueError("parts: every part must draw the same quantities (the same ranges' keys; the plant's coefficients or none)")
         env._draws = [params for params, (_, count) in zip(made, parts) for _ in range(int(count))]
         return env
 
@@ -191,8 +200,10 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One scenario per resetting env, from its own generator; the others keep theirs.
         rows = np.flatnonzero(mask)
-        draws = self._draws or [self.params] * self.num_envs
-        drawn = _stack([core.draw_scenario(draws[i], self._rngs[i], SCALAR) for i in rows])
+        if self._draws is None:
+            drawn = _stack([core.draw_scenario(self.params, self._rngs[i], SCALAR) for i in rows])
+        else:
+            drawn = _stack([_filled(core.draw_scenario(self._draws[i], self._rngs[i], SCALAR), self._nominal) for i in rows])
         scenario = _tree(lambda old, new: _assign(old, rows, new), self.state.scenario, drawn)
         fresh = core.start(self.params, scenario, self._zero, NUMPY)
         kept = {f.name: _tree(lambda a, b: np.where(mask, a, b), getattr(fresh, f.name), getattr(self.state, f.name)) for f in fields(EnvState)[:-1]}
@@ -209,6 +220,11 @@ def _tree(function: Callable[..., Any], *trees: Any) -> Any:
     if isinstance(first, (list, tuple)):
         return type(first)(_tree(function, *items) for items in zip(*trees))
     return function(*trees)
+
+
+def _filled(scenario: Scenario, nominal: Scenario) -> Scenario:
+    # ``scenario`` with the nominal plant coefficients where it draws none and the batch's envs do.
+    return replace(scenario, plant=nominal.plant) if not scenario.plant and nominal.plant else scenario
 
 
 def _shape(scenario: Scenario) -> Any:

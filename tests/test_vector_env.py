@@ -276,12 +276,13 @@ def test_the_delay_line_starts_at_rest_on_every_reset_as_on_the_single_env():
         assert not info_b["diverged"].any()
 
 
-def test_a_mixed_batch_is_each_parts_batch_row_by_row_and_refuses_parts_of_another_rule():
+@pytest.mark.parametrize("env_id", IDS)
+def test_a_mixed_batch_is_each_parts_batch_row_by_row_and_refuses_parts_of_another_rule(env_id):
     from backlash_envs.registration import registered_kwargs
     from backlash_envs.suites import make_suite
 
-    base = {**registered_kwargs("backlash_envs/RobotArm-v1"), "duration": 2.0}
-    suites = [make_suite("test", 3), make_suite("wide_backlash", 2), make_suite("plant_mismatch", 2)]
+    base = {**registered_kwargs(env_id), "duration": 2.0}
+    suites = [make_suite("nominal_plant", 2), make_suite("test", 3), make_suite("wide_backlash", 2), make_suite("plant_mismatch", 2)]
     mixed = BacklashTrackingVectorEnv.mixed([({**base, **suite.env_kwargs}, len(suite)) for suite in suites])
     alone = [BacklashTrackingVectorEnv(len(suite), **base, **suite.env_kwargs) for suite in suites]
     obs, _ = mixed.reset(seed=[seed for suite in suites for seed in suite.seeds])
@@ -289,7 +290,7 @@ def test_a_mixed_batch_is_each_parts_batch_row_by_row_and_refuses_parts_of_anoth
     assert np.array_equal(obs, np.concatenate(parts))
     rng = np.random.default_rng(3)
     for _ in range(600):  # three episodes: each autoreset draws from the row's own part
-        actions = rng.uniform(-20.0, 20.0, (7, 1))
+        actions = rng.uniform(-20.0, 20.0, (9, 1))
         got = mixed.step(actions)
         rows = np.cumsum([0] + [len(suite) for suite in suites])
         each = [env.step(actions[a:b]) for env, a, b in zip(alone, rows[:-1], rows[1:])]
@@ -297,10 +298,10 @@ def test_a_mixed_batch_is_each_parts_batch_row_by_row_and_refuses_parts_of_anoth
             assert np.array_equal(got[k], np.concatenate([part[k] for part in each]))
     test = {**base, **make_suite("test", 1).env_kwargs}
     for other, says in [
-        ({**base, **make_suite("friction", 1).env_kwargs}, "differ in randomize only"),
-        ({**base, **make_suite("nominal_plant", 1).env_kwargs}, "differ in randomize only"),
+        ({**base, **make_suite("friction", 1).env_kwargs}, "differ in randomize and plant_uncertainty only"),
+        ({**base, **make_suite("sensor_noise", 1).env_kwargs}, "differ in randomize and plant_uncertainty only"),
         ({**base, "randomize": None}, "every part must randomise"),
-        ({**base, "randomize": {"M": (0.9, 1.1)}}, "the same quantities"),
+        ({**base, "randomize": {"b_l": ("scale", 0.9, 1.1)}}, "the same quantities"),
     ]:
         with pytest.raises(ValueError, match=says):
             BacklashTrackingVectorEnv.mixed([(test, 2), (other, 2)])
