@@ -26,6 +26,8 @@ from backlash_envs.references import Reference
 
 #: The keywords that set an env's distribution and not its step (:meth:`BacklashTrackingVectorEnv.mixed`).
 RANGE_KEYWORDS = ("randomize", "plant_uncertainty")
+#: The variants a part of a mixed batch may have off, each keyword with its value when off.
+SWITCHED_KEYWORDS = {"disturbance": None, "backlash_drift": 0.0, "friction": None}
 
 
 class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
@@ -72,42 +74,48 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         # Each env's distribution where they differ (:meth:`mixed`); ``None``: every env draws from ``params``.
         self._draws: list[core.EnvParams] | None = None
         self._nominal = core.nominal_scenario(params)
+        # What a row of a mixed batch holds where its part draws nothing (:func:`_neutral`).
+        self._neutral = self._nominal
 
     @classmethod
     def mixed(
         cls, parts: Sequence[tuple[Mapping[str, Any], int]], autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP
     ) -> BacklashTrackingVectorEnv:
         """One batch of envs that draw their episodes from different distributions of one env: the
-        first ``count`` envs from the first part's keywords, the next from the second's, and so on.
-        The parts' keywords may differ in their ranges only (``randomize``, ``plant_uncertainty``),
-        so that every env steps by the same rule; each env is then the env of its part's keywords,
-        seeded as its row of this batch (several test distributions scored in one batch:
-        ``backlash compare``). A part that draws no plant coefficients (``plant_uncertainty=0``)
-        holds the nominal ones where the others hold their draws.
+        first ``count`` envs from the first part's keywords, the next from the second's, and so on;
+        each env is then the env of its part's keywords, seeded as its row of this batch (several
+        test distributions scored in one batch: ``backlash compare``). The parts' keywords may differ
+        in their ranges (``randomize``, ``plant_uncertainty``) and in a variant that some parts have
+        and the others have off (``disturbance``, ``backlash_drift``, ``friction``: one setting among
+        the parts that have it): the batch steps with every variant any part has, and a part without
+        one holds its neutral values, a load of amplitude 0, a wear rate of 0, a friction of 0, as a
+        part that draws no plant coefficients (``plant_uncertainty=0``) holds the nominal ones. Each
+        such term then adds an exact zero to its env's step.
 
         :param parts: ``(keywords, count)`` per part, in row order; counts >= 1.
         :param autoreset_mode: as for the constructor.
-        :raises ValueError: if the parts differ in another keyword, a part does not randomise, draws
-            other quantities than the others (besides the plant's coefficients, or none of them), or
-            a count is not an integer >= 1.
+        :raises ValueError: if the parts differ in another keyword or in a variant's setting, a part
+            does not randomise, draws other quantities than the others, or a count is not an integer >= 1.
         """
         if not parts:
             raise ValueError("parts must hold at least one (keywords, count) pair")
-        first = {key: value for key, value in parts[0][0].items() if key not in RANGE_KEYWORDS}
         for keywords, count in parts:
             if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
                 raise ValueError(f"parts: each count must be an integer >= 1, got {count!r}")
-            others = {key: value for key, value in keywords.items() if key not in RANGE_KEYWORDS}
-            if others.keys() != first.keys() or any(others[key] is not first[key] and others[key] != first[key] for key in first):
-                raise ValueError("parts: the keywords may differ in randomize and plant_uncertainty only (the envs of one batch step by one rule)")
             if not keywords.get("randomize"):
                 raise ValueError("parts: every part must randomise (randomize=True or its ranges)")
+        base = _union([dict(keywords) for keywords, _ in parts])
         made = [core.make_params(**keywords) for keywords, _ in parts]
-        # The batch's shape of a draw: the first part's that draws plant coefficients, if any does.
+        # The batch's draws have the shape of the first part's that draws plant coefficients, if any does.
         widest = max(range(len(parts)), key=lambda k: (bool(core.nominal_scenario(made[k]).plant), -k))
-        env = cls(sum(int(count) for _, count in parts), autoreset_mode, **parts[widest][0])
+        env = cls(
+            sum(int(count) for _, count in parts),
+            autoreset_mode,
+            **{**base, **{key: parts[widest][0][key] for key in RANGE_KEYWORDS if key in parts[widest][0]}},
+        )
+        env._neutral = _neutral(env._nominal)
         shape = _shape(env._nominal)
-        if any(_shape(_filled(core.nominal_scenario(params), env._nominal)) != shape for params in made):
+        if any(_shape(_filled(core.nominal_scenario(params), env._neutral)) != shape for params in made):
             raise ValueError("parts: every part must draw the same quantities (the same ranges' keys; the plant's coefficients or none)")
         env._draws = [params for params, (_, count) in zip(made, parts) for _ in range(int(count))]
         return env
@@ -203,7 +211,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         if self._draws is None:
             drawn = _stack([core.draw_scenario(self.params, self._rngs[i], SCALAR) for i in rows])
         else:
-            drawn = _stack([_filled(core.draw_scenario(self._draws[i], self._rngs[i], SCALAR), self._nominal) for i in rows])
+            drawn = _stack([_filled(core.draw_scenario(self._draws[i], self._rngs[i], SCALAR), self._neutral) for i in rows])
         scenario = _tree(lambda old, new: _assign(old, rows, new), self.state.scenario, drawn)
         fresh = core.start(self.params, scenario, self._zero, NUMPY)
         kept = {f.name: _tree(lambda a, b: np.where(mask, a, b), getattr(fresh, f.name), getattr(self.state, f.name)) for f in fields(EnvState)[:-1]}
@@ -222,9 +230,38 @@ def _tree(function: Callable[..., Any], *trees: Any) -> Any:
     return function(*trees)
 
 
-def _filled(scenario: Scenario, nominal: Scenario) -> Scenario:
-    # ``scenario`` with the nominal plant coefficients where it draws none and the batch's envs do.
-    return replace(scenario, plant=nominal.plant) if not scenario.plant and nominal.plant else scenario
+def _union(parts: list[dict[str, Any]]) -> dict[str, Any]:
+    # The keywords of a mixed batch: the parts' own but for the ranges, with every variant any part has.
+    def same(a: Any, b: Any) -> bool:
+        return a is b or a == b
+
+    common = {key: value for key, value in parts[0].items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS}
+    for keywords in parts:
+        others = {key: value for key, value in keywords.items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS}
+        if others.keys() != common.keys() or not all(same(others[key], common[key]) for key in common):
+            raise ValueError(
+                "parts: the keywords may differ in randomize, plant_uncertainty and a variant some parts have off only (one rule steps the batch)"
+            )
+    for key, off in SWITCHED_KEYWORDS.items():
+        settings = [keywords[key] for keywords in parts if key in keywords and not same(keywords[key], off)]
+        if any(not same(setting, settings[0]) for setting in settings):
+            raise ValueError(f"parts: {key} must be off or one and the same setting in every part, got {settings!r}")
+        if settings:
+            common[key] = settings[0]
+    return common
+
+
+def _neutral(nominal: Scenario) -> Scenario:
+    # The values a row holds for what its part does not draw: the nominal plant, no load, no friction.
+    load = {**nominal.load, "amplitude": 0.0} if nominal.load else {}
+    friction = {**nominal.friction, **dict.fromkeys(("coulomb", "static", "viscous"), 0.0)} if nominal.friction else {}
+    return replace(nominal, load=load, friction=friction)
+
+
+def _filled(scenario: Scenario, neutral: Scenario) -> Scenario:
+    # ``scenario`` with the neutral values of what it does not draw and the batch's envs do.
+    missing = {name: getattr(neutral, name) for name in ("plant", "load", "friction") if not getattr(scenario, name) and getattr(neutral, name)}
+    return replace(scenario, **missing) if missing else scenario
 
 
 def _shape(scenario: Scenario) -> Any:

@@ -340,9 +340,13 @@ def test_splits_of_one_rule_share_a_batch_and_give_each_episode_as_its_split_alo
     # of rows, so a row's last bit may move with its place in the batch (docs/results.md).
     from agents.evaluation import jobs as jobs_module
 
-    splits = ("test", "point_to_point", "far_start", "nominal_plant", "input_delay")
+    splits = ("test", "point_to_point", "friction", "nominal_plant", "input_delay", "load_disturbance")
     batches = jobs_module.suite_batches(env_id, [make_suite(split, 2) for split in splits])
-    assert [[suite.name for suite in batch] for batch in batches] == [["test", "far_start", "nominal_plant"], ["point_to_point"], ["input_delay"]]
+    assert [[suite.name for suite in batch] for batch in batches] == [
+        ["test", "friction", "nominal_plant", "load_disturbance"],
+        ["point_to_point"],
+        ["input_delay"],
+    ]
     group = tuple(make_jobs([env_id], [name], scenarios, splits=splits)[:2])
     together = jobs_module.evaluate_jobs(group)
     monkeypatch.setattr(jobs_module, "suite_batches", lambda env_id, suites, env_kwargs=None: [(suite,) for suite in suites])

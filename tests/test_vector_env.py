@@ -281,30 +281,33 @@ def test_a_mixed_batch_is_each_parts_batch_row_by_row_and_refuses_parts_of_anoth
     from backlash_envs.registration import registered_kwargs
     from backlash_envs.suites import make_suite
 
-    base = {**registered_kwargs(env_id), "duration": 2.0}
-    suites = [make_suite("nominal_plant", 2), make_suite("test", 3), make_suite("wide_backlash", 2), make_suite("plant_mismatch", 2)]
+    base = {**registered_kwargs(env_id), "duration": 3.0}
+    names = ("nominal_plant", "test", "load_disturbance", "wide_backlash", "friction", "backlash_wear", "plant_mismatch")
+    suites = [make_suite(name, 2 + k % 2) for k, name in enumerate(names)]
     mixed = BacklashTrackingVectorEnv.mixed([({**base, **suite.env_kwargs}, len(suite)) for suite in suites])
     alone = [BacklashTrackingVectorEnv(len(suite), **base, **suite.env_kwargs) for suite in suites]
     obs, _ = mixed.reset(seed=[seed for suite in suites for seed in suite.seeds])
     parts = [env.reset(seed=list(suite.seeds))[0] for env, suite in zip(alone, suites)]
     assert np.array_equal(obs, np.concatenate(parts))
     rng = np.random.default_rng(3)
-    for _ in range(600):  # three episodes: each autoreset draws from the row's own part
-        actions = rng.uniform(-20.0, 20.0, (9, 1))
+    rows = np.cumsum([0] + [len(suite) for suite in suites])
+    for _ in range(900):  # three episodes, past the loads' onsets: each autoreset draws from the row's own part
+        actions = rng.uniform(-20.0, 20.0, (mixed.num_envs, 1))
         got = mixed.step(actions)
-        rows = np.cumsum([0] + [len(suite) for suite in suites])
         each = [env.step(actions[a:b]) for env, a, b in zip(alone, rows[:-1], rows[1:])]
         for k in range(4):
             assert np.array_equal(got[k], np.concatenate([part[k] for part in each]))
     test = {**base, **make_suite("test", 1).env_kwargs}
+    friction = {**base, **make_suite("friction", 1).env_kwargs}
     for other, says in [
-        ({**base, **make_suite("friction", 1).env_kwargs}, "differ in randomize and plant_uncertainty only"),
-        ({**base, **make_suite("sensor_noise", 1).env_kwargs}, "differ in randomize and plant_uncertainty only"),
+        ({**base, **make_suite("sensor_noise", 1).env_kwargs}, "differ in randomize, plant_uncertainty and a variant"),
+        ({**base, **make_suite("point_to_point", 1).env_kwargs}, "differ in randomize, plant_uncertainty and a variant"),
+        ({**friction, "friction": {"coulomb": 0.1}}, "friction must be off or one and the same setting"),
         ({**base, "randomize": None}, "every part must randomise"),
         ({**base, "randomize": {"b_l": ("scale", 0.9, 1.1)}}, "the same quantities"),
     ]:
         with pytest.raises(ValueError, match=says):
-            BacklashTrackingVectorEnv.mixed([(test, 2), (other, 2)])
+            BacklashTrackingVectorEnv.mixed([(test, 2), (friction, 1), (other, 2)])
     for count in (0, 1.5, True):
         with pytest.raises(ValueError, match="each count must be an integer >= 1"):
             BacklashTrackingVectorEnv.mixed([(test, count)])

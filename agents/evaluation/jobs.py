@@ -31,7 +31,7 @@ from backlash_envs.checks import check_choice
 from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, VECTOR_ENTRY_POINT, version_of
 from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
-from backlash_envs.vector_env import RANGE_KEYWORDS
+from backlash_envs.vector_env import RANGE_KEYWORDS, SWITCHED_KEYWORDS
 from baselines import POLICY_NAMES
 from baselines.factory import TOLD
 
@@ -357,11 +357,13 @@ def _evaluate_jobs(jobs: tuple[EvaluationJob, ...], agents: list[Any]) -> list[d
 
 
 def suite_batches(env_id: str, suites: list[ScenarioSuite], env_kwargs: dict[str, Any] | None = None) -> list[tuple[ScenarioSuite, ...]]:
-    """The held-out suites as they run: those whose env keywords differ in their ranges only (the
-    same env drawing from other ranges: ``test``, ``fast_reference``, ``far_start``, ``wide_backlash``,
-    ``plant_mismatch``, ``nominal_plant``) share one batched env (:meth:`~backlash_envs.vector_env.BacklashTrackingVectorEnv.mixed`),
-    so a policy's step is paid once for all of them; every other suite runs alone. Each episode is
-    the one its suite gives alone: the same env, reset seed and policy on its row.
+    """The held-out suites as they run: those whose env keywords differ in their ranges and in a
+    variant some have off (the same env drawing from other ranges, or with a load, a wear or a
+    friction of its own: ``test``, ``fast_reference``, ``far_start``, ``wide_backlash``,
+    ``load_disturbance``, ``backlash_wear``, ``plant_mismatch``, ``friction``, ``nominal_plant``)
+    share one batched env (:meth:`~backlash_envs.vector_env.BacklashTrackingVectorEnv.mixed`), so a
+    policy's step is paid once for all of them; every other suite runs alone. Each episode is the
+    one its suite gives alone: the same env, reset seed and policy on its row.
 
     :param env_id: the task (a user's id with its own vector entry point runs every suite alone).
     :param suites: the held-out suites, in their order.
@@ -372,7 +374,7 @@ def suite_batches(env_id: str, suites: list[ScenarioSuite], env_kwargs: dict[str
     batches: dict[str, list[ScenarioSuite]] = {}
     for suite in suites:
         keywords = {**suite.env_kwargs, **(env_kwargs or {})}
-        shared = repr(sorted((key, repr(value)) for key, value in keywords.items() if key not in RANGE_KEYWORDS))
+        shared = repr(sorted((key, repr(value)) for key, value in keywords.items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS))
         batches.setdefault(shared if keywords.get("randomize") else suite.name, []).append(suite)
     return [tuple(batch) for batch in batches.values()]
 
