@@ -84,7 +84,13 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     ),
     "vector_env": (
         ("backlash_envs/vector_env.py",),
-        ("tests/test_core.py", "tests/test_vector_env.py", "tests/test_vector_env_observations.py", "tests/test_history.py"),
+        (
+            "tests/test_core.py",
+            "tests/test_vector_env.py",
+            "tests/test_vector_env_observations.py",
+            "tests/test_history.py",
+            "tests/test_mixed_batch.py",
+        ),
     ),
     "variants": (
         ("backlash_envs/variants/*",),
