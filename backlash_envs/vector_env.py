@@ -73,9 +73,8 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         self._pending_reset = np.full(self.num_envs, False)
         # Each env's distribution where they differ (:meth:`mixed`); ``None``: every env draws from ``params``.
         self._draws: list[core.EnvParams] | None = None
-        self._nominal = core.nominal_scenario(params)
         # What a row of a mixed batch holds where its part draws nothing (:func:`_neutral`).
-        self._neutral = self._nominal
+        self._neutral: Scenario | None = None
 
     @classmethod
     def mixed(
@@ -113,8 +112,8 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
             autoreset_mode,
             **{**base, **{key: parts[widest][0][key] for key in RANGE_KEYWORDS if key in parts[widest][0]}},
         )
-        env._neutral = _neutral(env._nominal)
-        shape = _shape(env._nominal)
+        nominal = core.nominal_scenario(env.params)
+        env._neutral, shape = _neutral(nominal), _shape(nominal)
         if any(_shape(_filled(core.nominal_scenario(params), env._neutral)) != shape for params in made):
             raise ValueError("parts: every part must draw the same quantities (the same ranges' keys; the plant's coefficients or none)")
         env._draws = [params for params, (_, count) in zip(made, parts) for _ in range(int(count))]
@@ -208,7 +207,7 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One scenario per resetting env, from its own generator; the others keep theirs.
         rows = np.flatnonzero(mask)
-        if self._draws is None:
+        if self._draws is None or self._neutral is None:
             drawn = _stack([core.draw_scenario(self.params, self._rngs[i], SCALAR) for i in rows])
         else:
             drawn = _stack([_filled(core.draw_scenario(self._draws[i], self._rngs[i], SCALAR), self._neutral) for i in rows])
@@ -230,14 +229,23 @@ def _tree(function: Callable[..., Any], *trees: Any) -> Any:
     return function(*trees)
 
 
+def rule_keywords(keywords: Mapping[str, Any]) -> dict[str, Any]:
+    """The keywords that make an env's step, which every env of a mixed batch shares: all but its
+    ranges (:data:`RANGE_KEYWORDS`) and the variants a part may have off (:data:`SWITCHED_KEYWORDS`).
+
+    :param keywords: an env's keywords.
+    """
+    return {key: value for key, value in keywords.items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS}
+
+
 def _union(parts: list[dict[str, Any]]) -> dict[str, Any]:
     # The keywords of a mixed batch: the parts' own but for the ranges, with every variant any part has.
     def same(a: Any, b: Any) -> bool:
         return a is b or a == b
 
-    common = {key: value for key, value in parts[0].items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS}
+    common = rule_keywords(parts[0])
     for keywords in parts:
-        others = {key: value for key, value in keywords.items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS}
+        others = rule_keywords(keywords)
         if others.keys() != common.keys() or not all(same(others[key], common[key]) for key in common):
             raise ValueError(
                 "parts: the keywords may differ in randomize, plant_uncertainty and a variant some parts have off only (one rule steps the batch)"

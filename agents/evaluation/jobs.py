@@ -31,7 +31,7 @@ from backlash_envs.checks import check_choice
 from backlash_envs.registration import ALL_RANDOMIZED_IDS, BASE_IDS, ENV_IDS, VECTOR_ENTRY_POINT, version_of
 from backlash_envs.rollout import run_batch, run_episode
 from backlash_envs.suites import EVALUATION_SPLITS, ScenarioSuite, make_suite
-from backlash_envs.vector_env import RANGE_KEYWORDS, SWITCHED_KEYWORDS
+from backlash_envs.vector_env import BacklashTrackingVectorEnv, rule_keywords
 from baselines import POLICY_NAMES
 from baselines.factory import TOLD
 
@@ -374,7 +374,7 @@ def suite_batches(env_id: str, suites: list[ScenarioSuite], env_kwargs: dict[str
     batches: dict[str, list[ScenarioSuite]] = {}
     for suite in suites:
         keywords = {**suite.env_kwargs, **(env_kwargs or {})}
-        shared = repr(sorted((key, repr(value)) for key, value in keywords.items() if key not in RANGE_KEYWORDS and key not in SWITCHED_KEYWORDS))
+        shared = repr(sorted((key, repr(value)) for key, value in rule_keywords(keywords).items()))
         batches.setdefault(shared if keywords.get("randomize") else suite.name, []).append(suite)
     return [tuple(batch) for batch in batches.values()]
 
@@ -394,8 +394,6 @@ def run_suites(
     """
     if len(suites) < 2:
         return {}
-    from backlash_envs.vector_env import BacklashTrackingVectorEnv
-
     spec, layout = gym.registry[job.env_id], _layout(agents[0])
     parts = [({**spec.kwargs, **suite.env_kwargs, **(env_kwargs or {}), **layout}, len(suite)) for _ in agents for suite in suites]
     try:
@@ -526,8 +524,6 @@ def _suite_envs(env_id: str, suite: ScenarioSuite, agent: Any, copies: int, env_
     kwargs = {**suite.env_kwargs, **(env_kwargs or {}), **_layout(agent)}
     spec = gym.registry[env_id]
     if spec.vector_entry_point is None:
-        from backlash_envs.vector_env import BacklashTrackingVectorEnv
-
         return BacklashTrackingVectorEnv(len(suite) * copies, **{**spec.kwargs, **kwargs})
     return gym.make_vec(env_id, num_envs=len(suite) * copies, vectorization_mode="vector_entry_point", **kwargs)
 
