@@ -21,6 +21,13 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
   than inside each of its uses (``count``, the step count, gives it a 1 that XLA cannot fold);
 - ``quietly(function, *args)``: ``function(*args)`` where float errors give ``inf`` or ``nan`` where the
   namespace can (NumPy's under ``errstate(all="ignore")``; floats raise, and the core catches them).
+
+The single env and each row of the batched env give the same bits. NumPy's transcendental ufuncs
+are not always the C library's: on a CPU with AVX-512, NumPy's SIMD ``exp``, ``log1p`` and ``tanh``
+differ from ``math``'s in the last bit on a few per cent of arguments. At import, each of
+:data:`TRANSCENDENTALS` is compared with its ufunc on a fixed probe of 4,500 arguments; where one
+differs, :data:`SCALAR` calls the ufunc on the float (after ``math``'s, which keeps its float errors),
+at about three times the cost of a call.
 """
 
 from __future__ import annotations
@@ -31,6 +38,45 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
+
+
+#: The float functions that NumPy also offers as ufuncs: SCALAR takes ``math``'s where it gives NumPy's bits.
+TRANSCENDENTALS = ("exp", "log1p", "sin", "cos", "tanh")
+
+
+def _probe() -> np.ndarray:
+    """A fixed set of arguments: magnitudes from 1e-8 to 700 on both signs, and a dense grid in [-10, 10]."""
+    magnitudes = np.logspace(-8.0, np.log10(700.0), 1500)
+    grid = np.random.default_rng(20161).uniform(-10.0, 10.0, 1500)
+    return np.concatenate([magnitudes, -magnitudes, grid, [0.0]])
+
+
+def _numpy_bits(name: str) -> Any:
+    """``math.<name>`` with NumPy's bits: ``math`` raises on a float error, and NumPy's ufunc gives the value.
+
+    NumPy's SIMD loops (AVX-512 among them) differ from the C library in the last bit on a few
+    per cent of arguments; the batched env computes with them, so the single env must too.
+    """
+    scalar, ufunc = getattr(math, name), getattr(np, name)
+
+    def function(x: float) -> float:
+        scalar(x)  # OverflowError or ValueError where NumPy would give inf or nan
+        return float(ufunc(x))
+
+    function.__name__ = function.__qualname__ = name
+    return function
+
+
+def _same_bits(name: str) -> Any:
+    """``math.<name>`` where it gives NumPy's bits on every probed argument, else :func:`_numpy_bits`."""
+    probe = _probe()
+    if name == "log1p":
+        probe = probe[probe > -1.0]
+    scalar = getattr(math, name)
+    expected = getattr(np, name)(probe).tolist()
+    if all(scalar(x) == y for x, y in zip(probe.tolist(), expected, strict=True)):
+        return scalar
+    return _numpy_bits(name)
 
 
 def _full_scalar(like: Any, value: Any, dtype: type = float) -> Any:
@@ -80,11 +126,7 @@ def _stack_numpy(entries: list[Any], dtype: type = np.float64) -> np.ndarray:
 
 #: Float namespace with NumPy's names: the physics on Python floats, the core's array steps on NumPy.
 SCALAR = SimpleNamespace(
-    exp=math.exp,
-    log1p=math.log1p,
-    sin=math.sin,
-    cos=math.cos,
-    tanh=math.tanh,
+    **{name: _same_bits(name) for name in TRANSCENDENTALS},
     sqrt=math.sqrt,
     abs=abs,
     minimum=_minimum_scalar,
@@ -141,4 +183,4 @@ NUMPY = SimpleNamespace(
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.
 FLOAT_ERRORS = (OverflowError, ValueError, ZeroDivisionError)
 
-__all__ = ["SCALAR", "NUMPY", "ARRAY_NAMES", "FLOAT_ERRORS", "np"]
+__all__ = ["SCALAR", "NUMPY", "ARRAY_NAMES", "TRANSCENDENTALS", "FLOAT_ERRORS", "np"]

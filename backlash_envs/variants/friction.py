@@ -123,8 +123,9 @@ class LoadFriction:
 
 
 def smooth_sign(z: Any, xp: Any) -> Any:
-    """``tanh(z)``, from ``exp(-2 |z|)`` (no overflow), so that floats and NumPy arrays give the same
-    bits (NumPy's own ``tanh`` differs from ``math.tanh`` in the last bit; their ``exp`` agree).
+    """``tanh(z)``, from ``exp(-2 |z|)`` (no overflow): the single env's ``exp`` is ``math``'s on most
+    CPUs, where NumPy's ``tanh`` still differs from ``math.tanh`` in the last bit
+    (:mod:`backlash_envs.array_ops`).
 
     :param z: the argument (float, or array over envs).
     :param xp: the array namespace.
