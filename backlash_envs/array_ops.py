@@ -39,7 +39,6 @@ from typing import Any
 
 import numpy as np
 
-
 #: The float functions that NumPy also offers as ufuncs: SCALAR takes ``math``'s where it gives NumPy's bits.
 TRANSCENDENTALS = ("exp", "log1p", "sin", "cos", "tanh")
 
