@@ -71,6 +71,7 @@ GROUPS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
         ),
         (
             "tests/test_core.py",
+            "tests/test_array_ops.py",
             "tests/test_tracking_env.py",
             "tests/test_rollout.py",
             "tests/test_rendering.py",

@@ -350,28 +350,3 @@ def test_quietly_gives_numpys_inf_and_nan_without_a_warning_and_lets_floats_rais
     assert SCALAR.quietly(math.exp, 1.0) == math.e
     with pytest.raises(OverflowError):
         SCALAR.quietly(math.exp, 1000.0)  # floats raise, and the core catches it
-
-
-@pytest.mark.parametrize("forced", [False, True], ids=["as-imported", "numpy-bits"])
-def test_the_float_namespaces_transcendentals_give_numpys_bits_floats_and_maths_errors(forced):
-    import math
-    import warnings
-
-    from backlash_envs import array_ops
-
-    rng = np.random.default_rng(7)  # arguments the import's probe never saw
-    arguments = np.concatenate([rng.uniform(-30.0, 30.0, 20_000), rng.normal(0.0, 1e-3, 2_000), 10.0 ** rng.uniform(-12, 2.8, 2_000)])
-    for name in array_ops.TRANSCENDENTALS:
-        function = array_ops._numpy_bits(name) if forced else getattr(array_ops.SCALAR, name)
-        x = np.abs(arguments) if name == "log1p" else arguments
-        got, want = [function(value) for value in x.tolist()], getattr(np, name)(x).tolist()
-        assert all(type(value) is float for value in got), name
-        assert got == want, (name, sum(a != b for a, b in zip(got, want, strict=True)))
-    exp, log1p = (array_ops._numpy_bits(n) for n in ("exp", "log1p")) if forced else (array_ops.SCALAR.exp, array_ops.SCALAR.log1p)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        with pytest.raises(OverflowError):
-            exp(1000.0)
-        with pytest.raises(ValueError):
-            log1p(-1.0)
-        assert exp(-1000.0) == 0.0 and math.isnan(exp(math.nan)) and exp(math.inf) == math.inf
