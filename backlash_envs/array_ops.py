@@ -25,13 +25,14 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 The single env and each row of the batched env give the same bits. NumPy's transcendental ufuncs
 are not always the C library's: on a CPU with AVX-512, NumPy's SIMD ``exp``, ``log1p`` and ``tanh``
 differ from ``math``'s in the last bit on a few per cent of arguments. At import, each of
-:data:`TRANSCENDENTALS` is compared with its ufunc on a fixed probe of 4,500 arguments; where one
+:data:`TRANSCENDENTALS` is compared with its ufunc on a fixed probe of 4,001 arguments; where one
 differs, :data:`SCALAR` calls the ufunc on the float (after ``math``'s, which keeps its float errors),
 at about three times the cost of a call.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 import operator
 from types import SimpleNamespace
@@ -44,10 +45,10 @@ TRANSCENDENTALS = ("exp", "log1p", "sin", "cos", "tanh")
 
 
 def _probe() -> np.ndarray:
-    """A fixed set of arguments: magnitudes from 1e-8 to 700 on both signs, and a dense grid in [-10, 10]."""
-    magnitudes = np.logspace(-8.0, np.log10(700.0), 1500)
-    grid = np.random.default_rng(20161).uniform(-10.0, 10.0, 1500)
-    return np.concatenate([magnitudes, -magnitudes, grid, [0.0]])
+    """The 4,001 arguments the import compares on: 0, and 2,000 magnitudes a ratio of 1.0126 apart from
+    1e-8 to 700 (``exp``'s range short of overflow) on each sign."""
+    magnitudes = np.geomspace(1e-8, 700.0, 2000)
+    return np.concatenate([-magnitudes[::-1], [0.0], magnitudes])
 
 
 def _numpy_bits(name: str) -> Any:
@@ -58,24 +59,21 @@ def _numpy_bits(name: str) -> Any:
     """
     scalar, ufunc = getattr(math, name), getattr(np, name)
 
+    @functools.wraps(scalar)
     def function(x: float) -> float:
         scalar(x)  # OverflowError or ValueError where NumPy would give inf or nan
         return float(ufunc(x))
 
-    function.__name__ = function.__qualname__ = name
     return function
 
 
 def _same_bits(name: str) -> Any:
-    """``math.<name>`` where it gives NumPy's bits on every probed argument, else :func:`_numpy_bits`."""
+    """``math.<name>`` where it gives NumPy's bits on every probed argument (``log1p``'s above -1), else
+    :func:`_numpy_bits`."""
     probe = _probe()
-    if name == "log1p":
-        probe = probe[probe > -1.0]
+    probe = probe[probe > -1.0] if name == "log1p" else probe
     scalar = getattr(math, name)
-    expected = getattr(np, name)(probe).tolist()
-    if all(scalar(x) == y for x, y in zip(probe.tolist(), expected, strict=True)):
-        return scalar
-    return _numpy_bits(name)
+    return scalar if np.array_equal([scalar(x) for x in probe.tolist()], getattr(np, name)(probe)) else _numpy_bits(name)
 
 
 def _full_scalar(like: Any, value: Any, dtype: type = float) -> Any:

@@ -4,8 +4,10 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from backlash_envs.checks import check_finite, check_positive
 
@@ -96,6 +98,9 @@ class LogTrackingReward:
     error_ceiling: float = 1.0
     chatter_weight: float = 0.5
     chatter_scale: float = 1000.0
+    #: ``log(1 + error_ceiling / error_floor)``, once (NumPy's bits, as each step computed it before):
+    #: a leaf of the JAX env's params like the weights it is made of.
+    normaliser: float = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         check_positive("error_floor", self.error_floor)
@@ -104,6 +109,7 @@ class LogTrackingReward:
             raise ValueError(f"error_ceiling must be > error_floor = {self.error_floor!r}, got {self.error_ceiling!r}")
         check_positive("chatter_scale", self.chatter_scale)
         _check_weight(self.chatter_weight)
+        object.__setattr__(self, "normaliser", float(np.log1p(self.error_ceiling / self.error_floor)))
 
     def __call__(self, e: Any, dv: Any, dt: float, xp: Any) -> Any:
         """The reward for tracking error ``e`` and input change ``dv`` over one period ``dt``.
@@ -113,8 +119,7 @@ class LogTrackingReward:
         :param dt: the control period.
         :param xp: the array namespace.
         """
-        # The weights are data under JAX (the params' leaves): the normaliser is the namespace's too.
-        accuracy = xp.log1p(self.error_ceiling / (xp.abs(e) + self.error_floor)) / xp.log1p(self.error_ceiling / self.error_floor)
+        accuracy = xp.log1p(self.error_ceiling / (xp.abs(e) + self.error_floor)) / self.normaliser
         chatter = xp.minimum(xp.abs(dv) / (dt * self.chatter_scale), 1.0)
         return accuracy * (1.0 - self.chatter_weight * chatter)
 

@@ -8,35 +8,59 @@ import pytest
 
 from backlash_envs import array_ops
 
+CHOICES = {
+    "as-imported": lambda name: getattr(array_ops.SCALAR, name),
+    "chosen-again": array_ops._same_bits,
+    "numpy-bits": array_ops._numpy_bits,
+}
 
-@pytest.mark.parametrize("forced", [False, True], ids=["as-imported", "numpy-bits"])
-def test_the_float_namespaces_transcendentals_give_numpys_bits_floats_and_maths_errors(forced):
+
+@pytest.mark.parametrize("choice", list(CHOICES))
+def test_the_float_namespaces_transcendentals_give_numpys_bits_floats_and_maths_errors(choice):
     rng = np.random.default_rng(7)  # arguments the import's probe never saw
     arguments = np.concatenate([rng.uniform(-30.0, 30.0, 20_000), rng.normal(0.0, 1e-3, 2_000), 10.0 ** rng.uniform(-12, 2.8, 2_000)])
-    for name in array_ops.TRANSCENDENTALS:
-        function = array_ops._numpy_bits(name) if forced else getattr(array_ops.SCALAR, name)
+    functions = {name: CHOICES[choice](name) for name in array_ops.TRANSCENDENTALS}
+    for name, function in functions.items():
         x = np.abs(arguments) if name == "log1p" else arguments
         got, want = [function(value) for value in x.tolist()], getattr(np, name)(x).tolist()
         assert all(type(value) is float for value in got), name
         assert got == want, (name, sum(a != b for a, b in zip(got, want, strict=True)))
-    exp, log1p = (array_ops._numpy_bits(n) for n in ("exp", "log1p")) if forced else (array_ops.SCALAR.exp, array_ops.SCALAR.log1p)
+        assert function.__name__ == name
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises(OverflowError):
-            exp(1000.0)
+            functions["exp"](1000.0)
         with pytest.raises(ValueError):
-            log1p(-1.0)
-        assert exp(-1000.0) == 0.0 and math.isnan(exp(math.nan)) and exp(math.inf) == math.inf
+            functions["log1p"](-1.0)
+        with pytest.raises(ValueError):
+            functions["sin"](math.inf)
+        assert functions["exp"](-1000.0) == 0.0 and math.isnan(functions["exp"](math.nan)) and functions["exp"](math.inf) == math.inf
 
 
-def test_the_import_keeps_maths_function_where_it_agrees_and_takes_numpys_where_one_probed_argument_differs(monkeypatch):
+def one_ulp_off(exact, where):
+    return lambda x: math.nextafter(exact(x), math.inf) if where(x) else exact(x)
+
+
+@pytest.mark.parametrize("name", ["exp", "log1p", "tanh"])
+def test_the_import_keeps_maths_function_where_it_agrees_and_takes_numpys_where_one_probed_argument_differs(monkeypatch, name):
     def exact(x):
-        return float(np.exp(x))  # NumPy's bits on every CPU
+        return float(getattr(np, name)(x))  # NumPy's bits on every CPU
 
-    monkeypatch.setattr(math, "exp", exact)
-    assert array_ops._same_bits("exp") is exact
-    monkeypatch.setattr(math, "exp", lambda x: math.nextafter(exact(x), math.inf) if x == 0.5 else exact(x))
-    assert array_ops._same_bits("exp") is math.exp  # 0.5 is not probed: no difference seen
-    monkeypatch.setattr(math, "exp", lambda x: math.nextafter(exact(x), math.inf) if x == 0.0 else exact(x))
-    chosen = array_ops._same_bits("exp")  # 0 is probed
-    assert chosen is not math.exp and chosen.__name__ == "exp" and chosen(0.0) == 1.0
+    monkeypatch.setattr(math, name, exact)
+    assert array_ops._same_bits(name) is exact
+    monkeypatch.setattr(math, name, one_ulp_off(exact, lambda x: x == 0.5))
+    assert array_ops._same_bits(name) is math.__dict__[name]  # 0.5 is not probed: no difference seen
+    monkeypatch.setattr(math, name, one_ulp_off(exact, lambda x: x == 0.0))
+    chosen = array_ops._same_bits(name)  # 0 is probed
+    assert chosen.__wrapped__ is math.__dict__[name] and chosen(0.0) == exact(0.0)
+
+
+@pytest.mark.parametrize("at", [-700.0, -3.0, -1e-8, 1e-8, 2e-5, 0.37, 9.0, 700.0])
+def test_a_last_bit_difference_on_any_stretch_of_the_probes_range_is_seen(monkeypatch, at):
+    # Off by one ulp on |x| within 1.3 % below |at| (the probe's ratio is 1.0126), and at the ends.
+    exact = math.exp
+    monkeypatch.setattr(math, "exp", one_ulp_off(exact, lambda x: 0.0 <= (at - x) / at <= 0.013))
+    assert array_ops._same_bits("exp") is not math.exp
+    if abs(at) in (1e-8, 700.0):  # the ends themselves are probed
+        monkeypatch.setattr(math, "exp", one_ulp_off(exact, lambda x: x == at))
+        assert array_ops._same_bits("exp") is not math.exp
