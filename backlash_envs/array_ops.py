@@ -48,7 +48,7 @@ def _probe() -> np.ndarray:
     """The 4,001 arguments the import compares on: 0, and 2,000 magnitudes a ratio of 1.0126 apart from
     1e-8 to 700 (``exp``'s range short of overflow) on each sign."""
     magnitudes = np.geomspace(1e-8, 700.0, 2000)
-    return np.concatenate([-magnitudes[::-1], [0.0], magnitudes])
+    return np.concatenate([-magnitudes, [0.0], magnitudes])
 
 
 def _numpy_bits(name: str) -> Any:

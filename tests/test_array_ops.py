@@ -57,8 +57,12 @@ def test_the_import_keeps_maths_function_where_it_agrees_and_takes_numpys_where_
 
 @pytest.mark.parametrize("at", [-700.0, -3.0, -1e-8, 1e-8, 2e-5, 0.37, 9.0, 700.0])
 def test_a_last_bit_difference_on_any_stretch_of_the_probes_range_is_seen(monkeypatch, at):
-    # Off by one ulp on |x| within 1.3 % below |at| (the probe's ratio is 1.0126), and at the ends.
-    exact = math.exp
+    # Off by one ulp from NumPy on |x| within 1.3 % below |at| (the probe's ratio is 1.0126), and at the ends.
+    def exact(x):
+        return float(np.exp(x))
+
+    monkeypatch.setattr(math, "exp", exact)
+    assert array_ops._same_bits("exp") is exact
     monkeypatch.setattr(math, "exp", one_ulp_off(exact, lambda x: 0.0 <= (at - x) / at <= 0.013))
     assert array_ops._same_bits("exp") is not math.exp
     if abs(at) in (1e-8, 700.0):  # the ends themselves are probed
