@@ -187,6 +187,49 @@ def test_the_predictor_lands_on_the_plants_state_when_its_model_is_the_plant(env
     assert np.ptp(np.array(reached)[:, 0]) > 0.5  # the arm moved: the line's commands mattered
 
 
+@pytest.mark.parametrize(("env_id", "delay", "seed"), [("backlash_envs/RobotArmRandomized-v1", 2, 3), ("backlash_envs/Example1Randomized-v1", 4, 11)])
+def test_the_corrected_prediction_has_no_bias_where_the_model_is_not_the_plant(env_id, delay, seed, monkeypatch):
+    from baselines.delay_predictor import CALLS, DelayPredictor
+
+    made = {"model": [], "corrected": [], "calls": []}
+    corrected = DelayPredictor.corrected
+
+    def recording(self, x, obs, state, xp):
+        made["calls"].append(state[CALLS][0])
+        out = corrected(self, x, obs, state, xp)
+        made["model"].append(list(x)), made["corrected"].append(list(out))
+        return out
+
+    monkeypatch.setattr(DelayPredictor, "corrected", recording)
+    env = gym.make(env_id, input_delay=delay, duration=6.0)  # each coefficient of the plant within 10 % of the model's
+    policy, (obs, info) = make_policy("nmpc_told", env), env.reset(seed=seed)
+    reached = [info["x"]]
+    for _ in range(600):
+        obs, *_, info = env.step(policy.predict(obs)[0])
+        reached.append(info["x"])
+    landed = np.array(reached[delay:601])
+    model, better = (np.array(made[key][: 601 - delay]) for key in ("model", "corrected"))
+    # Nothing to correct by until a prediction has landed, and no change of the error until two have.
+    assert made["calls"][: delay + 3] == [*range(delay + 2), delay + 1]
+    np.testing.assert_array_equal(better[:delay], model[:delay])
+    # The model's prediction is off mostly by a bias, which the correction removes.
+    steady = slice(200, None)
+    raw, fixed = (np.mean(p[steady, 0] - landed[steady, 0]) for p in (model, better))
+    assert abs(fixed) < 0.05 * abs(raw) and abs(raw) > 3e-5, (fixed, raw)
+
+
+@pytest.mark.parametrize("delay", [3, 5])
+def test_the_correction_keeps_nmpc_told_nearer_its_reference_at_longer_delays(delay, monkeypatch):
+    from baselines.delay_predictor import DelayPredictor
+
+    env = gym.make("backlash_envs/RobotArmRandomized-v1", input_delay=delay, duration=8.0)  # a plant the model is not
+    corrected, _ = closed_loop(env, make_policy("nmpc_told", env), 800)
+    monkeypatch.setattr(DelayPredictor, "corrected", lambda self, x, obs, state, xp: x)
+    model_only, _ = closed_loop(env, make_policy("nmpc_told", env), 800)
+    rms = [np.sqrt(np.mean(errors[400:] ** 2)) for errors in (corrected, model_only)]
+    assert len(corrected) == 800 and rms[0] < 0.5 * rms[1], rms
+
+
 def test_told_of_no_delay_is_the_plain_controller():
     env = gym.make("backlash_envs/Example1-v1", duration=3.0)
     assert closed_loop(env, make_policy("scheme1_aw_told", env), 300)[0].tolist() == closed_loop(env, make_policy("scheme1_aw", env), 300)[0].tolist()
