@@ -71,10 +71,9 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
         #: The batch's :class:`~backlash_envs.core.EnvState`, replaced (never changed) by each reset and step.
         self.state = core.start(params, _stack([core.nominal_scenario(params)] * self.num_envs), self._zero, NUMPY)
         self._pending_reset = np.full(self.num_envs, False)
-        # Each env's distribution where they differ (:meth:`mixed`); ``None``: every env draws from ``params``.
-        self._draws: list[core.EnvParams] | None = None
-        # What a row of a mixed batch holds where its part draws nothing (:func:`_neutral`).
-        self._neutral: Scenario | None = None
+        # A mixed batch's (:meth:`mixed`): each env's distribution, and what a row holds where its part
+        # draws nothing (:func:`_neutral`); ``None``: every env draws from ``params``.
+        self._mixed: tuple[list[core.EnvParams], Scenario] | None = None
 
     @classmethod
     def mixed(
@@ -113,10 +112,10 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
             **{**base, **{key: parts[widest][0][key] for key in RANGE_KEYWORDS if key in parts[widest][0]}},
         )
         nominal = core.nominal_scenario(env.params)
-        env._neutral, shape = _neutral(nominal), _shape(nominal)
-        if any(_shape(_filled(core.nominal_scenario(params), env._neutral)) != shape for params in made):
+        neutral, shape = _neutral(nominal), _shape(nominal)
+        if any(_shape(_filled(core.nominal_scenario(params), neutral)) != shape for params in made):
             raise ValueError("parts: every part must draw the same quantities (the same ranges' keys; the plant's coefficients or none)")
-        env._draws = [params for params, (_, count) in zip(made, parts) for _ in range(int(count))]
+        env._mixed = [params for params, (_, count) in zip(made, parts) for _ in range(int(count))], neutral
         return env
 
     @property
@@ -207,10 +206,11 @@ class BacklashTrackingVectorEnv(ParamsView, VectorEnv):
     def _reset_envs(self, mask: np.ndarray) -> None:
         # One scenario per resetting env, from its own generator; the others keep theirs.
         rows = np.flatnonzero(mask)
-        if self._draws is None or self._neutral is None:
+        if self._mixed is None:
             drawn = _stack([core.draw_scenario(self.params, self._rngs[i], SCALAR) for i in rows])
         else:
-            drawn = _stack([_filled(core.draw_scenario(self._draws[i], self._rngs[i], SCALAR), self._neutral) for i in rows])
+            draws, neutral = self._mixed
+            drawn = _stack([_filled(core.draw_scenario(draws[i], self._rngs[i], SCALAR), neutral) for i in rows])
         scenario = _tree(lambda old, new: _assign(old, rows, new), self.state.scenario, drawn)
         fresh = core.start(self.params, scenario, self._zero, NUMPY)
         kept = {f.name: _tree(lambda a, b: np.where(mask, a, b), getattr(fresh, f.name), getattr(self.state, f.name)) for f in fields(EnvState)[:-1]}
