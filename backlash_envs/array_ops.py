@@ -19,6 +19,8 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 - ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
 - ``settle(values, count)``: the step's new state, unchanged; JAX's has XLA compute it once rather
   than inside each of its uses (``count``, the step count, gives it a 1 that XLA cannot fold);
+- ``repeat(count, body, carry)``, ``loop(condition, body, carry)``: a loop of fixed count and one that runs
+  while a row's condition holds (JAX's: ``lax.fori_loop`` and ``lax.while_loop``);
 - ``quietly(function, *args)``: ``function(*args)`` where float errors give ``inf`` or ``nan`` where the
   namespace can (NumPy's under ``errstate(all="ignore")``; floats raise, and the core catches them).
 
@@ -147,6 +149,23 @@ def repeat(count: int, body: Any, carry: Any) -> Any:
     return carry
 
 
+def looping(any_rows: Any) -> Any:
+    """The namespace's ``loop(condition, body, carry)``: ``carry = body(carry)`` while
+    ``condition(carry)`` holds for any row (``any_rows`` reduces it), a Python loop (JAX's namespace
+    runs ``lax.while_loop``, which ``vmap`` stops when no row's condition holds). ``body`` must leave
+    the rows whose condition fails as they are.
+
+    :param any_rows: a bool per row -> one bool (``bool`` on floats, ``numpy.any`` on arrays).
+    """
+
+    def loop(condition: Any, body: Any, carry: Any) -> Any:
+        while any_rows(condition(carry)):
+            carry = body(carry)
+        return carry
+
+    return loop
+
+
 #: Float namespace with NumPy's names: the physics on Python floats, the core's array steps on NumPy.
 SCALAR = SimpleNamespace(
     **{name: _same_bits(name) for name in TRANSCENDENTALS},
@@ -169,6 +188,7 @@ SCALAR = SimpleNamespace(
     spread=lambda value, like: value,
     quietly=_call,
     repeat=repeat,
+    loop=looping(bool),
 )
 
 #: The names an array module offers as they are (NumPy's and ``jax.numpy``'s alike), taken from it by name.
@@ -203,6 +223,7 @@ NUMPY = SimpleNamespace(
     spread=lambda value, like: np.broadcast_to(value, np.shape(like)).copy(),
     quietly=_quietly_numpy,
     repeat=repeat,
+    loop=looping(np.any),
 )
 
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.

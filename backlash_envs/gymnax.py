@@ -157,6 +157,7 @@ JAX = SimpleNamespace(
     spread=lambda value, like: jnp.broadcast_to(value, jnp.shape(like)),
     quietly=SCALAR.quietly,
     repeat=lambda count, body, carry: jax.lax.fori_loop(0, count, lambda _, value: body(value), carry),
+    loop=lambda condition, body, carry: jax.lax.while_loop(lambda value: jnp.any(condition(value)), body, carry),
 )
 
 # States and scenarios are pytrees of their fields.

@@ -90,8 +90,9 @@ def rk4_events(plant: Any, x: State, u: Any, dt: float, substeps: int, xp: Any) 
     on another branch, the switch is placed by bisection of the step's cubic Hermite interpolant
     (:data:`BISECTIONS` halvings: to ``h 2^-24``), the state integrated anew to just past it on the
     old branch, and the rest of the step taken on the new one, up to :data:`EVENTS_PER_STEP`
-    switches a step. Rows of a batch that meet no switch keep their one step; an eager namespace
-    skips the search when no row needs it, JAX runs it always (with nothing to do, it is the identity).
+    switches a step. Rows of a batch that meet no switch keep their one step, and the search runs
+    only while some row needs it (``xp.loop``: under JAX a ``lax.while_loop``, which ``vmap`` ends
+    when no row of the batch has a switch left).
 
     :param plant: a piecewise plant (:class:`~backlash_envs.plants.TwoMassDrive`).
     :param x: the state at ``t``.
@@ -106,22 +107,39 @@ def rk4_events(plant: Any, x: State, u: Any, dt: float, substeps: int, xp: Any) 
 
 
 def _event_step(plant: Any, x: list[Any], u: Any, step: float, xp: Any) -> list[Any]:
-    # One RK4 step of ``step`` with its switches located (rk4_events).
+    # One RK4 step of ``step`` with its switches located (rk4_events): the step is taken on the
+    # branch where it starts; while a row's step ends on another branch (at most EVENTS_PER_STEP
+    # times), the switch is placed, the state taken to it and the rest of the step taken anew on the
+    # branch reached. A row that met no switch keeps its step's end as it is.
     rk4 = _rk4_unrolled(plant.n)
     mode = plant.mode(x, xp)
     left = step + 0.0 * mode  # the step's time still to go, per row
-    for _ in range(EVENTS_PER_STEP):
+    end = rk4(_on(plant, mode, xp), x, u, left, 0.5 * left, left / 6.0, 1, xp)
+
+    def searching(carry: tuple[Any, ...]) -> Any:
+        *_, crossed, count = carry
+        return crossed & (count < EVENTS_PER_STEP)
+
+    def locate(carry: tuple[Any, ...]) -> tuple[Any, ...]:
+        x, left, mode, end, crossed, count = carry
+        active = searching(carry)
         branch = _on(plant, mode, xp)
-        end = rk4(branch, x, u, left, 0.5 * left, left / 6.0, 1, xp)
-        crossed = plant.mode(end, xp) != mode
-        if xp.eager and not xp.any(crossed):
-            return end
         fraction, reached = _switch(plant, x, end, branch(x, u, xp), branch(end, u, xp), left, mode, xp)
-        taken = xp.where(crossed, fraction * left, left)
+        taken = fraction * left
         past = rk4(branch, x, u, taken, 0.5 * taken, taken / 6.0, 1, xp)
-        x = [xp.where(crossed, a, b) for a, b in zip(past, end)]
-        left, mode = left - taken, xp.where(crossed, reached, mode)
-    return rk4(_on(plant, mode, xp), x, u, left, 0.5 * left, left / 6.0, 1, xp)
+        rest, new_mode = left - taken, reached
+        after = rk4(_on(plant, new_mode, xp), past, u, rest, 0.5 * rest, rest / 6.0, 1, xp)
+        return (
+            [xp.where(active, a, b) for a, b in zip(past, x)],
+            xp.where(active, rest, left),
+            xp.where(active, new_mode, mode),
+            [xp.where(active, a, b) for a, b in zip(after, end)],
+            xp.where(active, plant.mode(after, xp) != new_mode, crossed),
+            xp.where(active, count + 1.0, count),
+        )
+
+    start = (x, left, mode, end, plant.mode(end, xp) != mode, 0.0 * mode)
+    return xp.loop(searching, locate, start)[3]
 
 
 def _on(plant: Any, mode: Any, xp: Any) -> Callable[..., list[Any]]:

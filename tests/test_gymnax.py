@@ -402,3 +402,24 @@ def test_the_gymnax_env_steps_the_two_mass_drives_episode_to_1e_9():
             info = env.step(action[0])[4]
             _, state, _, _, jax_info = step(jax.random.key(k), state, action[0], params)
             np.testing.assert_allclose(np.asarray(jax_info["x"]), info["x"], rtol=1e-9, atol=1e-12)
+
+
+def test_the_jax_switch_search_steps_each_row_as_numpys_batch_vmapped_or_on_arrays():
+    # Under vmap the search's while loop runs as long as some row still has a switch; the rows that
+    # met none, or fewer, keep their step as the NumPy batch does (tests/test_integrators.py).
+    from backlash_envs.array_ops import NUMPY
+    from backlash_envs.integrators import rk4_events
+    from backlash_envs.plants import TwoMassDrive
+
+    rows = np.array([[0.0, 0.0, 0.029, 1.0], [0.0, 0.0, 0.0, 0.0], [0.1, -0.5, 0.1 - 0.0195, -1.0], [0.0, 0.0, 0.0299, 30.0], [0.0, 0.0, 0.01, 0.2]])
+    torques = np.array([0.5, 0.0, -0.3, -14.0, 0.1])
+    plant = TwoMassDrive()
+    expected = np.stack(rk4_events(plant, list(rows.T), torques, 1e-3, 3, NUMPY), axis=1)
+    assert len({float(m) for m in plant.mode(list(expected.T), NUMPY)} | {float(m) for m in plant.mode(list(rows.T), NUMPY)}) >= 3
+    with jax.enable_x64(True):
+        from backlash_envs.gymnax import JAX
+
+        one = jax.jit(jax.vmap(lambda x, u: jnp.stack(rk4_events(plant, list(x), u, 1e-3, 3, JAX))))
+        np.testing.assert_allclose(np.asarray(one(jnp.asarray(rows), jnp.asarray(torques))), expected, rtol=1e-12, atol=1e-15)
+        batch = jax.jit(lambda x, u: jnp.stack(rk4_events(plant, list(x.T), u, 1e-3, 3, JAX), axis=1))  # rows as arrays, no vmap
+        np.testing.assert_allclose(np.asarray(batch(jnp.asarray(rows), jnp.asarray(torques))), expected, rtol=1e-12, atol=1e-15)
