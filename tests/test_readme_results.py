@@ -87,6 +87,8 @@ def test_the_readme_and_the_results_page_hold_every_block():
         "drive_matrix",
         "improvement",
         "imitation_ablation",
+        "break_even",
+        "break_even_summary",
     ):
         assert f"<!-- results:{name} -->" in text and f"<!-- /results:{name} -->" in text
     # The README keeps the headline table and the heat maps; the results page has every table, and the figures.

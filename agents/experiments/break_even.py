@@ -12,8 +12,8 @@ tracking) counting as +inf.
 A learned policy *passes* ``nmpc`` from the smallest width at which its IQM is below ``nmpc``'s
 there and at every wider one; "never" if no width is.
 
-Run: ``python -m agents.experiments.break_even --out DIR`` (writes ``break_even.md``, ``.csv`` and
-``break_even_<task>.png``).
+Run: ``python -m agents.experiments.break_even --out DIR`` (writes ``break_even.md``, ``.csv``,
+``break_even_<task>.png`` and the README's sentence, ``break_even_summary.md``).
 """
 
 from __future__ import annotations
@@ -153,6 +153,26 @@ def break_even_table(summary: list[dict[str, Any]], learned: dict[str, dict[str,
     return "\n".join(lines) + "\n"
 
 
+def break_even_sentence(summary: list[dict[str, Any]], learned: dict[str, dict[str, str]]) -> str:
+    """The README's reading of the figure: per task, the width from which each learned policy
+    passes :data:`REFERENCE`, or "never" (:func:`passes_from`).
+
+    :param summary: :func:`measure`'s rows.
+    :param learned: per task, ``{policy: kind}`` (:func:`best_learned`).
+    """
+    verdicts = []
+    for env_id, kinds in learned.items():
+        shown = []
+        for policy in kinds:
+            width = passes_from(summary, env_id, policy)
+            shown.append(f"`{policy}` {'never' if width is None else f'from +-{width:.0%}'}")
+        if shown:
+            verdicts.append(f"{env_id.split('/')[-1]}: {', '.join(shown)}")
+    widths = sorted({entry["width"] for entry in summary})
+    span = f"+-{widths[0]:.0%} to +-{widths[-1]:.0%}" if widths else "no width"
+    return f"Where each task's best learned policies pass `{REFERENCE}` as the plant's error widens ({span}): " + "; ".join(verdicts) + ".\n"
+
+
 def plot(summary: list[dict[str, Any]], env_id: str, path: Path) -> Path:
     """rmse_ss IQM against the width for every policy of ``env_id``, a failed IQM (inf) drawn as an
     ``x`` on the axis' top.
@@ -212,6 +232,7 @@ def main(argv: list[str] | None = None) -> int:
     summary = measure(args.envs, policies, args.scenarios, tuple(args.widths), args.workers, not args.no_progress)
     table = break_even_table(summary, learned, args.scenarios)
     (out / "break_even.md").write_text(table)
+    (out / "break_even_summary.md").write_text(break_even_sentence(summary, learned))
     # The summary's columns with the width first after the policy.
     write_csv(out / "break_even.csv", [{"env": e["env"], "policy": e["policy"], "width": e["width"], **e} for e in summary])
     for env_id in args.envs:

@@ -40,6 +40,7 @@ FIGURES = {
     "matrix": tuple(f"matrix_{task}.png" for task in TASKS),
     "learning_curves": tuple(f"learning_curves_{task}.png" for task in TASKS),
     "improvement": ("profiles_vs_nmpc.png",),
+    "break_even": tuple(f"break_even_{task}.png" for task in TASKS),
 }
 
 
@@ -115,7 +116,7 @@ def regenerate(out: Path) -> dict[str, Path]:
     from agents.evaluation import learning_curves
     from agents.evaluation.comparison import compare
     from agents.evaluation.jobs import DEFAULT_SCENARIOS
-    from agents.experiments import imitation_ablation, memory_ablation
+    from agents.experiments import break_even, imitation_ablation, memory_ablation
     from baselines.experiments import reproduce, robustness
     from baselines.experiments.output_dir import prepare_output_dir
 
@@ -130,6 +131,7 @@ def regenerate(out: Path) -> dict[str, Path]:
     if ablation:
         memory_ablation.main(["--out", str(out / "memory-ablation")])
     imitation_ablation.main(["--out", str(out / "imitation-ablation")])
+    break_even.main(["--out", str(out / "break-even"), "--no-progress"])
     subprocess.run([sys.executable, "run_all.py", "--out", str((out / "benchmarks.md").resolve())], cwd=ROOT / "benchmarks", check=True)
     return (
         {
@@ -147,6 +149,8 @@ def regenerate(out: Path) -> dict[str, Path]:
             "holds_everywhere": out / "comparison" / "holds_everywhere.md",
             "improvement": out / "comparison" / "improvement.md",
             "imitation_ablation": out / "imitation-ablation" / "imitation_ablation.md",
+            "break_even": out / "break-even" / "break_even.md",
+            "break_even_summary": out / "break-even" / "break_even_summary.md",
             "learning_curves": out / "learning-curves" / "learning_curves.md",
             "benchmarks": out / "benchmarks.md",
         }
