@@ -38,7 +38,10 @@ def test_a_policy_passes_the_mpc_from_the_first_width_it_stays_ahead_at():
     assert "| RobotArm-v1 | never (best imitation) |" in table and "| never |\n" in table
     assert "| RobotArm-v1 | nmpc | " in table and "| inf [inf, inf] |" in table
     sentence = break_even.break_even_sentence(summary, {ARM: {"late": "best agent", "never": "best imitation"}, "other": {}})
-    assert sentence == "Where each task's best learned policies pass `nmpc` as the plant's error widens (+-0% to +-50%): RobotArm-v1: `late` from +-25%, `never` never.\n"
+    assert (
+        sentence
+        == "Where each task's best learned policies pass `nmpc` as the plant's error widens (+-0% to +-50%): RobotArm-v1: `late` from +-25%, `never` never.\n"
+    )
 
 
 def test_each_width_is_the_test_list_with_the_plant_drawn_that_wide():
@@ -89,6 +92,8 @@ def test_the_command_writes_the_table_the_data_and_a_figure_per_task(monkeypatch
     assert (out / "break_even.csv").read_text().splitlines()[0].startswith("env,policy,width,")
     assert len((out / "break_even.csv").read_text().splitlines()) == 1 + 2 * 2 and ",rmse_ss_iqm," in (out / "break_even.csv").read_text()
     assert (out / "break_even_RobotArm-v1.png").stat().st_size > 0
-    assert (out / "break_even_summary.md").read_text() == "Where each task's best learned policies pass `pid` as the plant's error widens (+-0% to +-50%): RobotArm-v1: `zero` never.\n"
+    assert (
+        out / "break_even_summary.md"
+    ).read_text() == "Where each task's best learned policies pass `pid` as the plant's error widens (+-0% to +-50%): RobotArm-v1: `zero` never.\n"
     with pytest.raises(FileExistsError):
         break_even.main(argv)
