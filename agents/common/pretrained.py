@@ -16,7 +16,7 @@ from agents.common.config import AGENT_NAMES, HYPERPARAMS_DIR, SUPERVISED_AGENTS
 from agents.common.loading import load_agent
 from agents.common.model_files import holds_model, trained_seeds
 from agents.common.names import full_env_id
-from backlash_envs.registration import ENV_IDS, VERSION_KWARGS, base_env_id, version_of, versioned
+from backlash_envs.registration import SCENARIOS, VERSION_KWARGS, base_env_id, version_of, versioned
 
 PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 
@@ -97,7 +97,7 @@ def available_pretrained() -> list[tuple[str, str, int, Path]]:
     return [
         (algo, env_id, seed, pretrained_folder(algo, env_id, seed))
         for algo in AGENT_NAMES
-        for env_id in ENV_IDS
+        for env_id in SCENARIOS
         for seed in shipped_seeds(algo, env_id)
     ]
 
@@ -105,7 +105,7 @@ def available_pretrained() -> list[tuple[str, str, int, Path]]:
 def shipped_agents() -> tuple[str, ...]:
     """The names with a shipped agent for at least one task (:data:`~agents.common.config.AGENT_NAMES`
     and :data:`~agents.common.config.SUPERVISED_AGENTS` also hold names one can only train)."""
-    return tuple(name for name in (*AGENT_NAMES, *SUPERVISED_AGENTS) if any(shipped_seeds(name, env_id) for env_id in ENV_IDS))
+    return tuple(name for name in (*AGENT_NAMES, *SUPERVISED_AGENTS) if any(shipped_seeds(name, env_id) for env_id in SCENARIOS))
 
 
 def not_shipped(name: str, env_id: str) -> str:
@@ -114,7 +114,7 @@ def not_shipped(name: str, env_id: str) -> str:
     :param name: one of :data:`~agents.common.config.AGENT_NAMES` or :data:`~agents.common.config.SUPERVISED_AGENTS`.
     :param env_id: a base or randomised env id.
     """
-    tasks = [task for task in ENV_IDS if shipped_seeds(name, task)]
+    tasks = [task for task in SCENARIOS if shipped_seeds(name, task)]
     where = f"shipped for {', '.join(tasks)} only" if tasks else "not shipped for any task"
     return f"no shipped {name} agent for {_task(env_id)} ({name} is {where}; train one with backlash train); shipped agents: {', '.join(shipped_agents())}"
 

@@ -93,3 +93,11 @@ backlash_envs/RobotArm-v1:
   <<: *RobotArm-v0
 backlash_envs/MotorArm-v1:
   <<: *MotorArm-v0
+
+# The two-mass drive (issue 51): v1's design on the compiled path; the kept point's median tv_rate within
+# 1.5x cascade_gap's on the task's own validation list (38 /s).
+backlash_envs/TwoMassDriveRandomized-v1:
+  <<: *ppo-v1
+  validation_tv_bound: 57
+backlash_envs/TwoMassDrive-v1:
+  <<: *Example1-v0
