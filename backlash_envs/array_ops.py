@@ -149,21 +149,20 @@ def repeat(count: int, body: Any, carry: Any) -> Any:
     return carry
 
 
-def looping(any_rows: Any) -> Any:
-    """The namespace's ``loop(condition, body, carry)``: ``carry = body(carry)`` while
-    ``condition(carry)`` holds for any row (``any_rows`` reduces it), a Python loop (JAX's namespace
-    runs ``lax.while_loop``, which ``vmap`` stops when no row's condition holds). ``body`` must leave
-    the rows whose condition fails as they are.
+def loop(condition: Any, body: Any, carry: Any, any_rows: Any = np.any) -> Any:
+    """``carry = body(carry)`` while ``condition(carry)`` holds for any row (``any_rows`` reduces it:
+    :func:`numpy.any`, or ``bool`` on floats): a Python loop (JAX's namespace runs
+    ``lax.while_loop``, which ``vmap`` stops when no row's condition holds). ``body`` must leave the
+    rows whose condition fails as they are.
 
-    :param any_rows: a bool per row -> one bool (``bool`` on floats, ``numpy.any`` on arrays).
+    :param condition: carry -> a bool per row.
+    :param body: carry -> carry.
+    :param carry: the start.
+    :param any_rows: a bool per row -> one bool.
     """
-
-    def loop(condition: Any, body: Any, carry: Any) -> Any:
-        while any_rows(condition(carry)):
-            carry = body(carry)
-        return carry
-
-    return loop
+    while any_rows(condition(carry)):
+        carry = body(carry)
+    return carry
 
 
 #: Float namespace with NumPy's names: the physics on Python floats, the core's array steps on NumPy.
@@ -188,7 +187,7 @@ SCALAR = SimpleNamespace(
     spread=lambda value, like: value,
     quietly=_call,
     repeat=repeat,
-    loop=looping(bool),
+    loop=functools.partial(loop, any_rows=bool),
 )
 
 #: The names an array module offers as they are (NumPy's and ``jax.numpy``'s alike), taken from it by name.
@@ -223,7 +222,7 @@ NUMPY = SimpleNamespace(
     spread=lambda value, like: np.broadcast_to(value, np.shape(like)).copy(),
     quietly=_quietly_numpy,
     repeat=repeat,
-    loop=looping(np.any),
+    loop=loop,
 )
 
 #: Errors that float arithmetic raises where NumPy would return ``inf`` or ``nan``.

@@ -6,7 +6,8 @@
   (``backlash_envs.gymnax``), 1024 envs under ``jit`` and ``vmap`` in a ``lax.scan``, against the
   NumPy batched env of the same task and run, in JAX's default float32 and in float64 (the NumPy
   env's precision): the kernel (``step_env``), the autoreset ``step`` and the compiled training
-  loop's env step (targets, issue 48: the two steps with resets >= 3x in float32);
+  loop's env step (targets, issue 48: the two steps with resets >= 3x in float32); and the two-mass drive
+  (TwoMassDriveRandomized-v1), whose switch search runs only while some env of the batch has a switch;
 - Scheme I's batched ``predict`` on 1024 observations (target <= 1 ms);
 - PPO through the adapter against PPO on a DummyVecEnv of the same size (ratio printed).
 
@@ -28,6 +29,8 @@ from baselines import make_policy
 
 ENV_ID = "backlash_envs/Example1-v1"
 RANDOMIZED_ID = "backlash_envs/RobotArmRandomized-v1"
+#: The task whose plant switches inside a period (its gap's contacts located in each RK4 step).
+DRIVE_ID = "backlash_envs/TwoMassDriveRandomized-v1"
 
 
 def vector_rate(env: gym.vector.VectorEnv, steps: int) -> float:
@@ -108,7 +111,7 @@ def main() -> None:
     batched = vector_rate(gym.make_vec(ENV_ID, num_envs=args.num_envs, vectorization_mode="vector_entry_point"), 100)
     print(f"Pendulum-v1, SyncVectorEnv of 16: {pendulum:,.0f} env-steps/s")
     print(f"{ENV_ID}, batched N={args.num_envs}: {batched:,.0f} env-steps/s = {batched / pendulum:.1f}x Pendulum (targets: >= 1,000,000 and >= 20x)")
-    for env_id in (ENV_ID, RANDOMIZED_ID):
+    for env_id in (ENV_ID, RANDOMIZED_ID, DRIVE_ID):
         numpy_rate = (
             batched if env_id == ENV_ID else vector_rate(gym.make_vec(env_id, num_envs=args.num_envs, vectorization_mode="vector_entry_point"), 100)
         )

@@ -68,3 +68,21 @@ def test_a_last_bit_difference_on_any_stretch_of_the_probes_range_is_seen(monkey
     if abs(at) in (1e-8, 700.0):  # the ends themselves are probed
         monkeypatch.setattr(math, "exp", one_ulp_off(exact, lambda x: x == at))
         assert array_ops._same_bits("exp") is not math.exp
+
+
+def test_loop_runs_while_any_row_holds_and_not_once_when_none_does():
+    # The rows of a batch run until the last one is done (the body must hold the finished ones);
+    # one row of floats is its own any.
+    def body(carry):
+        values, steps = carry
+        going = values < 3.0
+        return np.where(going, values + 1.0, values), steps + 1
+
+    values, steps = array_ops.NUMPY.loop(lambda carry: carry[0] < 3.0, body, (np.array([0.0, 2.5, 5.0]), 0))
+    np.testing.assert_array_equal(values, [3.0, 3.5, 5.0])
+    assert steps == 3
+    assert array_ops.NUMPY.loop(lambda carry: carry[0] < 3.0, body, (np.array([4.0, 5.0]), 0))[1] == 0
+    assert array_ops.SCALAR.loop(lambda x: x < 3.0, lambda x: x + 1.0, 0.5) == 3.5
+    assert array_ops.SCALAR.loop(lambda x: x < 3.0, lambda x: x + 1.0, 7.0) == 7.0
+    with pytest.raises(ValueError, match="ambiguous"):  # the float namespace's any is bool: one row only
+        array_ops.SCALAR.loop(lambda x: x < 3.0, lambda x: x + 1.0, np.array([0.0, 1.0]))

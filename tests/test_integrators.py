@@ -86,3 +86,60 @@ def test_a_step_that_meets_its_last_located_switch_finishes_on_the_branch_reache
     batch = [np.array([0.0, 0.0]), np.array([0.0, 0.5]), np.array([0.029, 0.0]), np.array([1.0, 0.0])]
     stepped = rk4_events(TwoMassDrive(), batch, np.array([0.5, 0.0]), 1e-3, 4, NUMPY)
     assert [float(c[0]) for c in stepped] == rk4_events(TwoMassDrive(), [0.0, 0.0, 0.029, 1.0], 0.5, 1e-3, 4, SCALAR)
+
+
+#: A state and torque whose one RK4 step of 25 us (the task's dt / 40) meets two switches: the right
+#: edge (branch 1, the doubled spring), then the damper's engagement (branch 2).
+TWO_SWITCHES = ([0.0, 0.0, 0.029999877008604285, 0.05092089691017776], -10.000983911708303)
+SPAN = 1e-3 / 40
+
+
+class _CountingDrive(TwoMassDrive):
+    # The drive, counting the derivative evaluations of its branches.
+    calls = 0
+
+    def modal_derivatives(self, x, u, law, xp):
+        self.calls += 1
+        return super().modal_derivatives(x, u, law, xp)
+
+
+def test_a_step_that_meets_two_switches_places_both_and_follows_a_fine_integration():
+    plant, (x, u) = TwoMassDrive(), TWO_SWITCHES
+    modes, fine = [plant.mode(x, SCALAR)], list(x)
+    for _ in range(2000):
+        fine = rk4_events(plant, fine, u, SPAN / 2000, 1, SCALAR)
+        if plant.mode(fine, SCALAR) != modes[-1]:
+            modes.append(plant.mode(fine, SCALAR))
+    assert modes == [0.0, 1.0, 2.0]
+    one = rk4_events(plant, x, u, SPAN, 1, SCALAR)
+    # The second switch placed: 3.6e-10 off in the load's speed (the twist's rate is slow here, so the
+    # interpolant's error moves the switch's time most); RK4 across both kinks misses by 9e-8.
+    error = np.abs(np.subtract(one, fine)).max()
+    assert error < 2e-9 and np.abs(np.subtract(rk4_hold(plant, x, u, SPAN, 1, SCALAR), fine)).max() > 20 * error
+    # In a batch, beside a row without a switch and one with one, each row is its single step.
+    rows = [x, [0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.029, 1.0]]
+    torques = [u, 0.0, 0.5]
+    batch = rk4_events(plant, [np.array([row[i] for row in rows]) for i in range(4)], np.array(torques), SPAN, 1, NUMPY)
+    for k, (row, torque) in enumerate(zip(rows, torques)):
+        assert [float(c[k]) for c in batch] == rk4_events(plant, row, torque, SPAN, 1, SCALAR)
+
+
+@pytest.mark.parametrize(
+    ("limit", "state", "calls"),
+    [
+        (3, ([0.0, 0.0, 0.0, 0.0], 0.0), 4),
+        (3, ([0.0, 0.0, 0.02999, 1.0], 0.5), 14),
+        (3, TWO_SWITCHES, 24),
+        (1, TWO_SWITCHES, 14),
+        (2, TWO_SWITCHES, 24),
+    ],
+)
+def test_the_search_runs_once_per_switch_met_up_to_its_limit_and_not_at_all_without_one(monkeypatch, limit, state, calls):
+    # One RK4 (4 evaluations) without a switch; each switch adds the interpolant's two end rates, the
+    # step to it and the rest of the step anew (10).
+    import backlash_envs.integrators as integrators
+
+    monkeypatch.setattr(integrators, "EVENTS_PER_STEP", limit)
+    plant = _CountingDrive()
+    rk4_events(plant, state[0], state[1], SPAN, 1, SCALAR)
+    assert plant.calls == calls
