@@ -10,13 +10,13 @@ from agents.common.loading import load_agent
 from agents.common.pretrained import available_pretrained, pretrained_folder, shipped_seeds, trained_version
 from agents.experiments import memory_ablation
 from agents.training.model_selection import observation_kwargs
-from backlash_envs.registration import ENV_IDS, randomized_id, versioned
+from backlash_envs.registration import ENV_IDS, SCENARIOS, randomized_id, versioned
 
 SHIPPED = [(algo, env_id, seed) for algo, env_id, seed, _ in available_pretrained()]
 
 
 def test_agents_are_shipped_for_both_tasks_and_each_trained_on_the_distribution():
-    assert {env_id for _, env_id, _ in SHIPPED} == set(ENV_IDS)
+    assert {env_id for _, env_id, _ in SHIPPED} == set(SCENARIOS)
     for algo, env_id, seed in SHIPPED:
         metadata = load_pretrained(algo, env_id, seed).metadata
         # Trained on the task's Randomized id: v0's, until v1's agents are trained (agents.common.pretrained).
