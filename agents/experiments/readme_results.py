@@ -41,6 +41,7 @@ FIGURES = {
     "learning_curves": tuple(f"learning_curves_{task}.png" for task in TASKS),
     "improvement": ("profiles_vs_nmpc.png",),
     "break_even": tuple(f"break_even_{task}.png" for task in TASKS),
+    "drive_matrix": tuple(f"matrix_{env_id.split('/')[-1]}.png" for env_id in DRIVE_SCENARIOS),
 }
 
 
