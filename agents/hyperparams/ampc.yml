@@ -28,6 +28,9 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
   epochs: 10
 
 # v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+# The shipped v1 agents of Example 1 and the arm (issue 50): backlash train --algo ampc --env
+# backlash_envs/<T>Randomized-v1 --seeds 0 1 2 3 4, seed after seed on a core shared with other work (357-615 s
+# and 244-463 s a seed): validation IQM 6.5e-4 to 6.8e-4 and 1.5e-4 to 1.6e-4. MotorArm's are still v0's.
 backlash_envs/Example1-v1:
   <<: *Example1-v0
 backlash_envs/RobotArm-v1:

@@ -95,7 +95,9 @@ backlash_envs/MotorArm-v1:
   <<: *MotorArm-v0
 
 # The two-mass drive (issue 51): v1's design on the compiled path; the kept point's median tv_rate within
-# 1.5x cascade_gap's on the task's own validation list (38 /s).
+# 1.5x cascade_gap's on the task's own validation list (38 /s). The shipped agents: backlash train --algo ppo --env
+# backlash_envs/TwoMassDriveRandomized-v1 --seeds 0 1 2 3 4, one program of 2,353 s on a shared core; one seed keeps
+# within the bound (their note).
 backlash_envs/TwoMassDriveRandomized-v1:
   <<: *ppo-v1
   validation_tv_bound: 57

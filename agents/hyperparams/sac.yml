@@ -83,7 +83,9 @@ backlash_envs/MotorArm-v1:
   <<: *MotorArm-v0
 
 # The two-mass drive (issue 51): the paper tasks' design on the compiled path; the kept point's median tv_rate within
-# 1.5x cascade_gap's on the task's own validation list (38 /s).
+# 1.5x cascade_gap's on the task's own validation list (38 /s). The shipped agents: backlash train --algo sac --env
+# backlash_envs/TwoMassDriveRandomized-v1 --seeds 0 1 2 3 4, one program of 1,583 s on a shared core; no seed keeps
+# within the bound past 6e4 steps (their note).
 backlash_envs/TwoMassDriveRandomized-v1:
   <<: *sac-defaults
   backend: jax
