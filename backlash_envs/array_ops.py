@@ -17,8 +17,9 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 - ``stack(entries, dtype=float64)``: an array whose last axis runs over ``entries`` (broadcast to one shape);
 - ``copy(value)``: a copy that a caller may change (on floats, the float itself);
 - ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
-- ``settle(values, count)``: the step's new state, unchanged; JAX's has XLA compute it once rather
-  than inside each of its uses (``count``, the step count, gives it a 1 that XLA cannot fold);
+- ``settle(values, count)``, JAX's only (the core calls it where ``eager`` is false): the step's new
+  state, unchanged, computed once by XLA rather than inside each of its uses (``count``, the step
+  count, gives it a 1 that XLA cannot fold);
 - ``repeat(count, body, carry)``, ``loop(condition, body, carry)``: a loop of fixed count and one that runs
   while a row's condition holds (JAX's: ``lax.fori_loop`` and ``lax.while_loop``);
 - ``quietly(function, *args)``: ``function(*args)`` where float errors give ``inf`` or ``nan`` where the
@@ -181,9 +182,8 @@ SCALAR = SimpleNamespace(
     eager=True,
     full=_full_scalar,
     component=float,
-    stack=lambda entries, dtype=np.float64: np.array(entries, dtype=dtype),
+    stack=lambda entries, dtype=np.float64: np.fromiter(entries, dtype, len(entries)),  # np.array's values, faster on a list
     copy=lambda value: value,
-    settle=lambda values, count: values,
     spread=lambda value, like: value,
     quietly=_call,
     repeat=repeat,
@@ -218,7 +218,6 @@ NUMPY = SimpleNamespace(
     component=np.asarray,
     stack=_stack_numpy,
     copy=np.copy,
-    settle=lambda values, count: values,
     spread=lambda value, like: np.broadcast_to(value, np.shape(like)).copy(),
     quietly=_quietly_numpy,
     repeat=repeat,

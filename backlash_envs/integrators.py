@@ -78,7 +78,8 @@ def integrate(plant: StrictFeedbackPlant, x: State, u: Any, dt: float, substeps:
     """
     if plant.piecewise:
         return rk4_events(plant, x, u, dt, substeps, xp)
-    return rk4_hold(plant, x, u, dt, substeps, xp)
+    h = dt / substeps  # rk4_hold's body, written out: its frame is a per cent of the single env's step
+    return _rk4_unrolled(plant.n)(plant.derivatives, x, u, h, 0.5 * h, h / 6.0, substeps, xp)
 
 
 def rk4_events(plant: Any, x: State, u: Any, dt: float, substeps: int, xp: Any) -> list[Any]:

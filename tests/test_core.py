@@ -110,9 +110,10 @@ def test_the_core_is_pure_a_state_is_never_changed_by_a_step():
     assert reward > 0.0 and terminated is False and truncated is False
 
 
-def test_the_step_hands_its_new_state_and_its_step_count_to_the_namespaces_settle():
+def test_the_step_hands_its_new_state_and_its_step_count_to_a_lazy_namespaces_settle():
     # The namespace's contract that the JAX env relies on (its settle divides by (count + 1) / (count + 1)):
-    # the integrated state, before the bound's check, and the steps done before this one.
+    # a namespace that is not eager gets the integrated state, before the bound's check, and the steps
+    # done before this one; an eager one has no settle.
     from types import SimpleNamespace
 
     from backlash_envs.array_ops import SCALAR
@@ -125,7 +126,8 @@ def test_the_step_hands_its_new_state_and_its_step_count_to_the_namespaces_settl
         calls.append((list(values), count))
         return [2.0 * value for value in values]
 
-    recording = SimpleNamespace(**{**vars(SCALAR), "settle": settle})
+    recording = SimpleNamespace(**{**vars(SCALAR), "settle": settle, "eager": False})
+    assert not hasattr(SCALAR, "settle")
     once, *_ = core.advance(params, state, 10.0, SCALAR)
     twice, *_ = core.advance(params, once, 10.0, recording)
     assert len(calls) == 1 and calls[0][1] == 1
