@@ -51,8 +51,9 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # backlash_envs/Example1Randomized-v1 --backend jax --seeds 0 ... 9, one program of 1,225 s on a core shared with other
 # work) keep validation IQM 0.0045 to 0.0055, but at 3,900-4,700 /s at every point (no point within the bound: the
 # most accurate is kept), and seed 3 diverges throughout; shipped with a note saying so. A tenth of the exploration
-# noise is not the cure (noise_std 0.02, seeds 0-1, 295 s: 0.0043 and 0.0051 at 4,343 and 4,090 /s). The arm and
-# MotorArm are not retrained on v1 yet: their rows are v0's agents.
+# noise is not the cure (noise_std 0.02, seeds 0-1, 295 s: 0.0043 and 0.0051 at 4,343 and 4,090 /s). The arm's
+# likewise (--seeds 0 ... 9, one program of 1,113 s on a core shared with other work): validation IQM 0.0046 to
+# 0.0051 at 3,800-4,100 /s, seeds 3, 4 and 6 diverge throughout; shipped with a note saying so.
 backlash_envs/Example1Randomized-v1:
   <<: *td3-defaults
   backend: jax
