@@ -245,7 +245,10 @@ class HorizonModel:
         x, sensitivity = x0, np.zeros((rows, n, steps))
         positions, rates = np.empty((steps, rows)), np.empty((steps, rows))
         position_rows, rate_rows = np.empty((rows, steps, steps)), np.empty((rows, steps, steps))
-        excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
+        # The state bound's residuals, made at the first period where a row's plan leaves it: on every
+        # other call they are zeros, which would double the Jacobian the Gauss-Newton step multiplies.
+        excess: np.ndarray | None = None
+        excess_rows = np.zeros(0)
         inputs = plan + d[None, :]
         for k in range(steps):
             after, a, b = self.step(x, inputs[k : k + 1], *model)
@@ -258,6 +261,8 @@ class HorizonModel:
                 rates[k], rate_rows[:, k] = x[1], sensitivity[:, 1]
             beyond = np.abs(x.T) - self.state_bound  # (rows, n)
             if (beyond > 0.0).any():
+                if excess is None:
+                    excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
                 outside = beyond > 0.0
                 excess[:, k] = np.where(outside, beyond, 0.0)
                 excess_rows[:, k] = np.where(outside, np.sign(x.T), 0.0)[..., None] * sensitivity
@@ -269,7 +274,7 @@ class HorizonModel:
         if w_v > 0.0:
             r.append(w_v * (rates - reference[steps:]).T)
             jacobian.append(w_v * rate_rows)
-        if self.state_bound < math.inf:
+        if excess is not None:
             r.append(STATE_WEIGHT * excess.reshape(rows, steps * n))
             jacobian.append(STATE_WEIGHT * excess_rows.reshape(rows, steps * n, steps))
         return np.concatenate(r, axis=1), np.concatenate(jacobian, axis=1)
@@ -295,8 +300,8 @@ def solve_rows(matrices: np.ndarray, rhs: np.ndarray) -> np.ndarray:
 
 def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray, low: float, high: float) -> np.ndarray:
     """The plan after one Gauss-Newton step of ``min |r + J step|^2`` with ``low <= plan + step <= high``,
-    per row: the unconstrained step, then one active-set pass with the clipped entries held at their
-    bounds; NaN in a row whose system is singular (:func:`solve_rows`).
+    per row: the unconstrained step, then, in the rows where it crosses a bound, one active-set pass
+    with the clipped entries held at their bounds; NaN in a row whose system is singular (:func:`solve_rows`).
 
     :param r: residuals, ``(rows, M)``.
     :param jacobian: ``(rows, M, N)``.
@@ -308,15 +313,19 @@ def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray,
     hessian = transposed @ jacobian
     gradient = (transposed @ r[..., None])[..., 0]
     new = plan + solve_rows(hessian, -gradient)
-    active = (new < low) | (new > high)
-    if not active.any():
+    crossing = np.flatnonzero(((new < low) | (new > high)).any(axis=1))
+    if not crossing.size:
         return new
-    # The clipped entries fixed at their bounds, the free ones solved for again.
-    fixed = np.clip(new, low, high) - plan
+    # In those rows, the clipped entries fixed at their bounds and the free ones solved for again
+    # (each row's system is its own: a row within its bounds would solve its first system again).
+    plan, hessian, gradient = plan[crossing], hessian[crossing], gradient[crossing]
+    active = (new[crossing] < low) | (new[crossing] > high)
+    fixed = np.clip(new[crossing], low, high) - plan
     free = ~active
     reduced = np.where(free[:, :, None] & free[:, None, :], hessian, 0.0) + np.where(active, 1.0, 0.0)[:, :, None] * np.eye(plan.shape[1])
     rhs = np.where(free, -gradient - (hessian @ np.where(active, fixed, 0.0)[..., None])[..., 0], fixed)
-    return np.clip(plan + solve_rows(reduced, rhs), low, high)
+    new[crossing] = np.clip(plan + solve_rows(reduced, rhs), low, high)
+    return new
 
 
 class NMPC(BaselinePolicy):

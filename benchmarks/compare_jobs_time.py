@@ -7,12 +7,16 @@ rate measured in the same run. Each group's time is printed as it ends, the tabl
 Run: ``python benchmarks/compare_jobs_time.py`` (the default compare's jobs: every task, every
 default policy, the test split); ``--splits all`` for the full matrix, ``--envs``, ``--policies``,
 ``--scenarios`` as the command takes them. The sum is the compare's time on one worker without its
-start-up and its tables; on two workers the longest groups bound the wall time.
+start-up and its tables; on two workers the longest groups bound the wall time. The process runs as
+the compare's workers do, one thread per numeric library (:data:`agents.executors.THREAD_VARIABLES`):
+under more, a policy's small matrices cost several times as much on a loaded machine.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -23,6 +27,7 @@ from env_step_rate import step_rate
 from agents.evaluation import jobs
 from agents.evaluation.policies import spec_name
 from agents.evaluation.settings import DEFAULT_SCENARIOS
+from agents.executors import THREAD_VARIABLES
 from backlash_envs.registration import ENV_IDS
 from backlash_envs.suites import EVALUATION_SPLITS
 
@@ -56,7 +61,17 @@ def _instrument() -> None:
     jobs.run_side_by_side = _timed(jobs.run_side_by_side, lambda env_id, suite, *args, **kwargs: suite.name)
 
 
+def _as_a_worker() -> None:
+    # This script again, with the thread variables the compare's workers get (a value set is kept):
+    # the libraries read them when they load.
+    missing = [name for name in THREAD_VARIABLES if name not in os.environ]
+    if missing:
+        os.environ.update(dict.fromkeys(missing, "1"))
+        os.execv(sys.executable, [sys.executable, *sys.argv])
+
+
 def main() -> None:
+    _as_a_worker()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--envs", nargs="+", default=list(ENV_IDS))
     parser.add_argument("--policies", nargs="+", help="default: the compare's default policies")

@@ -106,6 +106,42 @@ def test_the_box_gauss_newton_step_solves_least_squares_within_bounds():
     assert np.all(cost(boxed) <= cost(np.clip(free, -0.1, 0.1)) + 1e-9)
 
 
+def test_the_box_step_solves_again_only_the_rows_that_cross_a_bound_each_as_alone():
+    rng = np.random.default_rng(3)
+    jacobian, r, plan = rng.normal(size=(6, 12, 5)), rng.normal(size=(6, 12)), np.zeros((6, 5))
+    free = box_gauss_newton_step(r, jacobian, plan, -1e9, 1e9)
+    high = np.sort(np.abs(free).max(axis=1))[2]  # three rows cross the box's bound, three stay inside it
+    boxed = box_gauss_newton_step(r, jacobian, plan, -high, high)
+    inside = np.abs(free).max(axis=1) <= high
+    assert inside.sum() == 3
+    np.testing.assert_array_equal(boxed[inside], free[inside])  # the unconstrained step, bit for bit
+    assert np.all(np.abs(boxed) <= high) and not np.array_equal(boxed[~inside], free[~inside])
+    for row in range(6):
+        np.testing.assert_array_equal(boxed[row], box_gauss_newton_step(r[[row]], jacobian[[row]], plan[[row]], -high, high)[0])
+
+
+@pytest.mark.parametrize("beyond", [False, True])
+def test_the_horizons_jacobian_is_its_residuals_derivative_with_the_state_bounds_block_where_a_plan_crosses_it(beyond):
+    from baselines.nmpc import STATE_MARGIN, HorizonModel
+
+    plant, steps = MotorArm(), 6
+    x_limit = 0.35 / STATE_MARGIN if beyond else 100.0  # the link at 0.3 rad starts near the bound or far from it
+    model = HorizonModel(plant, 0.01, 1, NMPCConstants(horizon=steps), x_limit)
+    rng = np.random.default_rng(4)
+    x0, u_prev, d = np.array([[0.3, -0.3], [2.0, -2.0], [0.5, 0.0]]), np.array([0.1, -0.2]), np.array([0.0, 0.05])
+    reference, plan = 0.1 * rng.normal(size=(2 * steps, 2)), 5.0 * rng.normal(size=(steps, 2))
+    r, jacobian = model(x0, u_prev, d, reference, plan)
+    assert r.shape == (2, steps * (3 + plant.n * beyond)) and jacobian.shape == (*r.shape, steps)
+    for k in range(steps):
+        nudge = np.zeros_like(plan)
+        nudge[k] = 1e-6
+        ahead, _ = model(x0, u_prev, d, reference, plan + nudge)
+        back, _ = model(x0, u_prev, d, reference, plan - nudge)
+        np.testing.assert_allclose((ahead - back) / 2e-6, jacobian[:, :, k], rtol=1e-4, atol=1e-3)
+    if beyond:  # the block holds the penalty where a state crosses
+        assert np.abs(r[:, 3 * steps :]).max() > 0.0 and np.abs(jacobian[:, 3 * steps :]).max() > 0.0
+
+
 def test_the_reference_ahead_is_taylors():
     position, rate = reference_ahead([np.sin(1.0), np.cos(1.0), -np.sin(1.0)], 3, 0.01)
     tau = 0.01 * np.arange(1, 4)
