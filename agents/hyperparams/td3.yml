@@ -53,7 +53,9 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # most accurate is kept), and seed 3 diverges throughout; shipped with a note saying so. A tenth of the exploration
 # noise is not the cure (noise_std 0.02, seeds 0-1, 295 s: 0.0043 and 0.0051 at 4,343 and 4,090 /s). The arm's
 # likewise (--seeds 0 ... 9, one program of 1,113 s on a core shared with other work): validation IQM 0.0046 to
-# 0.0051 at 3,800-4,100 /s, seeds 3, 4 and 6 diverge throughout; shipped with a note saying so.
+# 0.0051 at 3,800-4,100 /s, seeds 3, 4 and 6 diverge throughout; shipped with a note saying so. MotorArm's (one
+# program of 1,873 s on a shared core) do not learn it: validation IQM 0.027 to 0.21, seven seeds past the bound
+# (482-2,960 /s), seed 3 diverges throughout; shipped with a note saying so (TD3's first MotorArm agents).
 backlash_envs/Example1Randomized-v1:
   <<: *td3-defaults
   backend: jax
