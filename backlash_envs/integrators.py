@@ -117,30 +117,33 @@ def _event_step(plant: Any, x: list[Any], u: Any, step: float, xp: Any) -> list[
     left = step + 0.0 * mode  # the step's time still to go, per row
     end = rk4(_on(plant, mode, xp), x, u, left, 0.5 * left, left / 6.0, 1, xp)
 
-    def searching(carry: tuple[Any, ...]) -> Any:
-        *_, crossed, count = carry
-        return crossed & (count < EVENTS_PER_STEP)
-
     def locate(carry: tuple[Any, ...]) -> tuple[Any, ...]:
         x, left, mode, end, crossed, count = carry
-        active = searching(carry)
+        active = _searching(carry)
         branch = _on(plant, mode, xp)
         fraction, reached = _switch(plant, x, end, branch(x, u, xp), branch(end, u, xp), left, mode, xp)
         taken = fraction * left
         past = rk4(branch, x, u, taken, 0.5 * taken, taken / 6.0, 1, xp)
-        rest, new_mode = left - taken, reached
-        after = rk4(_on(plant, new_mode, xp), past, u, rest, 0.5 * rest, rest / 6.0, 1, xp)
+        rest = left - taken
+        after = rk4(_on(plant, reached, xp), past, u, rest, 0.5 * rest, rest / 6.0, 1, xp)
         return (
             [xp.where(active, a, b) for a, b in zip(past, x)],
             xp.where(active, rest, left),
-            xp.where(active, new_mode, mode),
+            xp.where(active, reached, mode),
             [xp.where(active, a, b) for a, b in zip(after, end)],
-            xp.where(active, plant.mode(after, xp) != new_mode, crossed),
+            xp.where(active, plant.mode(after, xp) != reached, crossed),
             xp.where(active, count + 1.0, count),
         )
 
     start = (x, left, mode, end, plant.mode(end, xp) != mode, 0.0 * mode)
-    return xp.loop(searching, locate, start)[3]
+    return xp.loop(_searching, locate, start)[3]
+
+
+def _searching(carry: tuple[Any, ...]) -> Any:
+    # Per row of _event_step's carry (x, left, mode, end, crossed, count): a switch met and not yet
+    # placed, within the step's limit.
+    *_, crossed, count = carry
+    return crossed & (count < EVENTS_PER_STEP)
 
 
 def _on(plant: Any, mode: Any, xp: Any) -> Callable[..., list[Any]]:
