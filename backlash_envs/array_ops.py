@@ -15,8 +15,10 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
 - ``full(like, value, dtype)``: ``value`` in the shape of ``like`` (a float, int or bool on floats);
 - ``component(value)``: one state component as the namespace holds it (a Python float on floats);
 - ``stack(entries, dtype=float64)``: an array whose last axis runs over ``entries`` (broadcast to one shape);
-- ``copy(value)``: a copy that a caller may change (on floats, the float itself);
-- ``spread(value, like)``: ``value`` in the shape of ``like``, a copy (on floats, the float itself);
+- ``floats``: whether the values are Python floats (the single env's), which a caller cannot change:
+  the step's ``info`` then hands them out as they are, and only the array namespaces have
+- ``copy(value)``: a copy that a caller may change, and
+- ``spread(value, like)``: ``value`` in the shape of ``like``, a copy;
 - ``settle(values, count)``, JAX's only (the core calls it where ``eager`` is false): the step's new
   state, unchanged, computed once by XLA rather than inside each of its uses (``count``, the step
   count, gives it a 1 that XLA cannot fold);
@@ -182,9 +184,8 @@ SCALAR = SimpleNamespace(
     eager=True,
     full=_full_scalar,
     component=float,
+    floats=True,
     stack=lambda entries, dtype=np.float64: np.fromiter(entries, dtype, len(entries)),  # np.array's values, faster on a list
-    copy=lambda value: value,
-    spread=lambda value, like: value,
     quietly=_call,
     repeat=repeat,
     loop=functools.partial(loop, any_rows=bool),
@@ -214,6 +215,7 @@ ARRAY_NAMES = (
 NUMPY = SimpleNamespace(
     **{name: getattr(np, name) for name in ARRAY_NAMES},
     eager=True,
+    floats=False,
     full=_full_numpy,
     component=np.asarray,
     stack=_stack_numpy,

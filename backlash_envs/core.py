@@ -526,15 +526,11 @@ def info(params: EnvParams, state: EnvState, xp: Any) -> dict[str, Any]:
     :param xp: the array namespace.
     """
     y_r = state.ref[0]
-    return {
-        "t": state.steps * params.dt,
-        "x": xp.stack(state.x),
-        "u": xp.copy(state.u),
-        "v": xp.copy(state.v),
-        "yr": xp.spread(y_r, state.u),  # one per env, whether y_r is shared or per env
-        "e": state.x[0] - y_r,
-        "diverged": xp.copy(state.diverged),
-    }
+    if xp.floats:  # one env's floats: no caller can change them, so each is handed out as it is
+        u, v, yr, diverged = state.u, state.v, y_r, state.diverged
+    else:  # arrays: copies, y_r one per env whether it is shared or per env
+        u, v, yr, diverged = xp.copy(state.u), xp.copy(state.v), xp.spread(y_r, state.u), xp.copy(state.diverged)
+    return {"t": state.steps * params.dt, "x": xp.stack(state.x), "u": u, "v": v, "yr": yr, "e": state.x[0] - y_r, "diverged": diverged}
 
 
 def privileged_state(params: EnvParams, state: EnvState) -> dict[str, Any]:

@@ -149,6 +149,7 @@ def _settle(values: list[Any], count: Any) -> list[Any]:
 JAX = SimpleNamespace(
     **({name: getattr(jnp, name) for name in ARRAY_NAMES} | {"sin": sin, "cos": cos}),
     eager=False,
+    floats=False,
     full=_full,
     component=lambda value: jnp.asarray(value, dtype=_float()),
     stack=_stack,

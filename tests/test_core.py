@@ -229,8 +229,11 @@ def test_the_namespaces_agree_with_numpy(namespace):
     if namespace == "SCALAR":
         assert type(xp.clip(3.0, -1.0, 1.0)) is float and type(xp.nan_to_num(np.nan, nan=2.0)) is float
     np.testing.assert_array_equal(xp.stack([1.0, 2.0]), [1.0, 2.0])
-    spread = xp.spread(2.0, like)
-    assert np.shape(spread) == np.shape(like) and np.all(np.asarray(spread) == 2.0)
+    assert xp.floats == (namespace == "SCALAR") and hasattr(xp, "spread") != xp.floats and hasattr(xp, "copy") != xp.floats
+    if not xp.floats:
+        spread = xp.spread(2.0, like)
+        assert np.shape(spread) == np.shape(like) and np.all(np.asarray(spread) == 2.0)
+        assert np.shares_memory(xp.spread(like, like), like) is False and np.shares_memory(xp.copy(like), like) is False
 
 
 def test_make_params_takes_the_envs_keywords_with_the_envs_defaults_and_checks_them_by_name():
