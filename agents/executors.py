@@ -109,17 +109,22 @@ def _step(bar: Any, result: Any) -> Any:
 THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
 
 
+def worker_threads() -> dict[str, str]:
+    """The thread variables a worker process is given: one thread for each of :data:`THREAD_VARIABLES`
+    that the environment does not set."""
+    return {name: "1" for name in THREAD_VARIABLES if name not in os.environ}
+
+
 @contextmanager
 def _one_thread_each() -> Iterator[None]:
     # Spawned workers take the environment as it is when each starts (at the pool's first submits).
-    saved = {name: os.environ.get(name) for name in THREAD_VARIABLES}
-    os.environ.update({name: "1" for name, value in saved.items() if value is None})
+    added = worker_threads()
+    os.environ.update(added)
     try:
         yield
     finally:
-        for name, value in saved.items():
-            if value is None:
-                os.environ.pop(name, None)
+        for name in added:
+            os.environ.pop(name, None)
 
 
 def _run_in_processes(function: Callable[[Any], Any], jobs: Sequence[Any], workers: int, progress: bool, description: str) -> list[Any]:

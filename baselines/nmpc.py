@@ -260,10 +260,10 @@ class HorizonModel:
             if n >= 2:
                 rates[k], rate_rows[:, k] = x[1], sensitivity[:, 1]
             beyond = np.abs(x.T) - self.state_bound  # (rows, n)
-            if (beyond > 0.0).any():
+            outside = beyond > 0.0
+            if outside.any():
                 if excess is None:
                     excess, excess_rows = np.zeros((rows, steps, n)), np.zeros((rows, steps, n, steps))
-                outside = beyond > 0.0
                 excess[:, k] = np.where(outside, beyond, 0.0)
                 excess_rows[:, k] = np.where(outside, np.sign(x.T), 0.0)[..., None] * sensitivity
         w_e, w_v, w_r = self.weights
@@ -313,13 +313,13 @@ def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray,
     hessian = transposed @ jacobian
     gradient = (transposed @ r[..., None])[..., 0]
     new = plan + solve_rows(hessian, -gradient)
-    crossing = np.flatnonzero(((new < low) | (new > high)).any(axis=1))
+    outside = (new < low) | (new > high)
+    crossing = np.flatnonzero(outside.any(axis=1))
     if not crossing.size:
         return new
     # In those rows, the clipped entries fixed at their bounds and the free ones solved for again
     # (each row's system is its own: a row within its bounds would solve its first system again).
-    plan, hessian, gradient = plan[crossing], hessian[crossing], gradient[crossing]
-    active = (new[crossing] < low) | (new[crossing] > high)
+    plan, hessian, gradient, active = plan[crossing], hessian[crossing], gradient[crossing], outside[crossing]
     fixed = np.clip(new[crossing], low, high) - plan
     free = ~active
     reduced = np.where(free[:, :, None] & free[:, None, :], hessian, 0.0) + np.where(active, 1.0, 0.0)[:, :, None] * np.eye(plan.shape[1])

@@ -27,7 +27,7 @@ from env_step_rate import step_rate
 from agents.evaluation import jobs
 from agents.evaluation.policies import spec_name
 from agents.evaluation.settings import DEFAULT_SCENARIOS
-from agents.executors import THREAD_VARIABLES
+from agents.executors import worker_threads
 from backlash_envs.registration import ENV_IDS
 from backlash_envs.suites import EVALUATION_SPLITS
 
@@ -64,9 +64,8 @@ def _instrument() -> None:
 def _as_a_worker() -> None:
     # This script again, with the thread variables the compare's workers get (a value set is kept):
     # the libraries read them when they load.
-    missing = [name for name in THREAD_VARIABLES if name not in os.environ]
-    if missing:
-        os.environ.update(dict.fromkeys(missing, "1"))
+    if missing := worker_threads():
+        os.environ.update(missing)
         os.execv(sys.executable, [sys.executable, *sys.argv])
 
 
