@@ -31,8 +31,8 @@ The single env and each row of the batched env give the same bits. NumPy's trans
 are not always the C library's: on a CPU with AVX-512, NumPy's SIMD ``exp``, ``log1p`` and ``tanh``
 differ from ``math``'s in the last bit on a few per cent of arguments. At import, each of
 :data:`TRANSCENDENTALS` is compared with its ufunc on a fixed probe of 4,001 arguments; where one
-differs, :data:`SCALAR` calls the ufunc on the float (after ``math``'s, which keeps its float errors),
-at about three times the cost of a call.
+differs, :data:`SCALAR` calls the ufunc on the float, at about three times the cost of a call; near
+an argument where ``math``'s raises, it calls ``math``'s first, which keeps its float errors.
 """
 
 from __future__ import annotations
@@ -56,6 +56,12 @@ def _probe() -> np.ndarray:
     return np.concatenate([-magnitudes, [0.0], magnitudes])
 
 
+#: The open interval of each function's arguments where ``math``'s raises no float error (``exp``
+#: overflows past 709.78, ``log1p`` has no value at -1 and below): inside it, one comparison stands
+#: for ``math``'s call, at a fifth of its cost.
+_SAFE = {"exp": (-math.inf, 709.0), "log1p": (-0.5, math.inf)}
+
+
 def _numpy_bits(name: str) -> Any:
     """``math.<name>`` with NumPy's bits: ``math`` raises on a float error, and NumPy's ufunc gives the value.
 
@@ -63,13 +69,24 @@ def _numpy_bits(name: str) -> Any:
     per cent of arguments; the batched env computes with them, so the single env must too.
     """
     scalar, ufunc = getattr(math, name), getattr(np, name)
+    safe = _SAFE.get(name)
+    if safe is None:
+
+        @functools.wraps(scalar)
+        def function(x: float) -> float:
+            scalar(x)  # OverflowError or ValueError where NumPy would give inf or nan
+            return float(ufunc(x))
+
+        return function
+    low, high = safe
 
     @functools.wraps(scalar)
-    def function(x: float) -> float:
-        scalar(x)  # OverflowError or ValueError where NumPy would give inf or nan
+    def guarded(x: float) -> float:
+        if not low < x < high:  # near or past an error (NaN too): math's call decides, as above
+            scalar(x)
         return float(ufunc(x))
 
-    return function
+    return guarded
 
 
 def _same_bits(name: str) -> Any:

@@ -35,6 +35,22 @@ def test_the_float_namespaces_transcendentals_give_numpys_bits_floats_and_maths_
         with pytest.raises(ValueError):
             functions["sin"](math.inf)
         assert functions["exp"](-1000.0) == 0.0 and math.isnan(functions["exp"](math.nan)) and functions["exp"](math.inf) == math.inf
+        # About each edge of math's errors (exp's overflow, log1p's -1), and past the wrapper's own
+        # cheaper test of the safe range: math's error where it raises, NumPy's bits where it does not.
+        overflow = 709.782712893384  # the largest float whose exp is finite
+        edges = {
+            "exp": [708.9, 709.0, 709.5, overflow, math.nextafter(overflow, math.inf), 709.79, 1e308],
+            "log1p": [-0.49, -0.5, -0.75, math.nextafter(-1.0, 0.0), -1.0, -1.5, -math.inf],
+        }
+        for name, values in edges.items():
+            for value in values:
+                try:
+                    getattr(math, name)(value)
+                except (OverflowError, ValueError) as error:
+                    with pytest.raises(type(error)):
+                        functions[name](value)
+                else:
+                    assert functions[name](value) == float(getattr(np, name)(value)), (name, value)
 
 
 def one_ulp_off(exact, where):
