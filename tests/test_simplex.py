@@ -53,7 +53,7 @@ def test_bad_settings_are_refused():
 
 @pytest.mark.slow
 def test_the_shipped_simplex_is_sac_in_distribution(tmp_path):
-    from agents.common.pretrained import load_pretrained, shipped_seeds
+    from agents.common.pretrained import load_pretrained, shipped_seeds, supervised_settings
     from agents.evaluation.jobs import default_policies, evaluate_suite
 
     env_id = "backlash_envs/RobotArm-v1"
@@ -61,7 +61,7 @@ def test_the_shipped_simplex_is_sac_in_distribution(tmp_path):
         pytest.skip("no shipped sac")
     assert "simplex_sac" in default_policies([env_id]) and shipped_seeds("simplex_sac", env_id) == shipped_seeds("sac", env_id)
     policy = load_pretrained("simplex_sac", env_id, 0)
-    assert policy.metadata["supervisor"]["fallback"] == "SchemeIAW" and policy.bound == 0.025
+    assert policy.metadata["supervisor"]["fallback"] == "SchemeIAW" and policy.bound == supervised_settings("simplex_sac", env_id)["bound"]
     rows, _ = evaluate_suite([env_id], ["simplex_sac", "sac"], 3, progress=False)
     simplex = [row for row in rows if row["policy"] == "simplex_sac" and row["split"] == "test"]
     sac = [row for row in rows if row["policy"] == "sac" and row["split"] == "test"]

@@ -23,8 +23,15 @@ backlash_envs/RobotArm-v0: &RobotArm-v0
   back: 0.5
   dwell: 1.0
 
-# v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+# v1's ids (issue 49: the log reward, a plant known to +-10 %): v0's settings, the bound chosen again
+# by the same rule on v1's own SAC agents (issue 50: python -m agents.experiments.simplex_bound --envs
+# backlash_envs/Example1-v1 backlash_envs/RobotArm-v1 backlash_envs/MotorArm-v1): Example 1 0.0286 ->
+# 0.060, the arm 0.0095 -> 0.020. MotorArm has no entry: its SAC seeds lose tracking on some
+# validation scenarios, so the rule gives 19.6 -> 39.1, past the state bound, a supervisor that never
+# takes over (simplex_sac there would be SAC itself).
 backlash_envs/Example1-v1:
   <<: *Example1-v0
+  bound: 0.06
 backlash_envs/RobotArm-v1:
   <<: *RobotArm-v0
+  bound: 0.02
