@@ -24,8 +24,9 @@ own from ``jax.numpy`` (:mod:`backlash_envs.gymnax`). Each namespace offers the 
   count, gives it a 1 that XLA cannot fold);
 - ``repeat(count, body, carry)``, ``loop(condition, body, carry)``: a loop of fixed count and one that runs
   while a row's condition holds (JAX's: ``lax.fori_loop`` and ``lax.while_loop``);
-- ``quietly(function, *args)``: ``function(*args)`` where float errors give ``inf`` or ``nan`` where the
-  namespace can (NumPy's under ``errstate(all="ignore")``; floats raise, and the core catches them).
+- ``quietly(function)``: ``function`` to be called where float errors give ``inf`` or ``nan`` where the
+  namespace can (NumPy's under ``errstate(all="ignore")``); on floats, which raise (the core catches
+  them), ``function`` itself, so that the single env's step pays no call for it.
 
 The single env and each row of the batched env give the same bits. NumPy's transcendental ufuncs
 are not always the C library's: on a CPU with AVX-512, NumPy's SIMD ``exp``, ``log1p`` and ``tanh``
@@ -122,13 +123,16 @@ def _nan_to_num_scalar(value: Any, nan: float = 0.0) -> Any:
     return nan if math.isnan(value) else value  # +-inf stay: the clip that follows bounds them
 
 
-def _call(function: Any, *args: Any) -> Any:
-    return function(*args)  # floats raise on float errors, and JAX gives inf or nan: nothing to set
+def _as_it_is(function: Any) -> Any:
+    return function  # floats raise on float errors, and JAX gives inf or nan: nothing to set
 
 
-def _quietly_numpy(function: Any, *args: Any) -> Any:
-    with np.errstate(all="ignore"):
-        return function(*args)
+def _quietly_numpy(function: Any) -> Any:
+    def quiet(*args: Any) -> Any:
+        with np.errstate(all="ignore"):
+            return function(*args)
+
+    return quiet
 
 
 def _full_numpy(like: Any, value: Any, dtype: type = float) -> np.ndarray:
@@ -203,7 +207,7 @@ SCALAR = SimpleNamespace(
     component=float,
     floats=True,
     stack=lambda entries, dtype=np.float64: np.fromiter(entries, dtype, len(entries)),  # np.array's values, faster on a list
-    quietly=_call,
+    quietly=_as_it_is,
     repeat=repeat,
     loop=functools.partial(loop, any_rows=bool),
 )

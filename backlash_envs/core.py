@@ -460,7 +460,7 @@ def advance(params: EnvParams, state: EnvState, v: Any, xp: Any) -> tuple[EnvSta
         u = backlash_update(state.u, v_in, backlash["m_l"], backlash["m_r"], b_l, b_r, xp)
     held = u if params.disturbance is None else u + params.disturbance.value(t, scenario.load, xp) / plant.input_gain
     try:
-        x = xp.quietly(integrate, plant, state.x, held, dt, params.substeps, xp)
+        x = xp.quietly(integrate)(plant, state.x, held, dt, params.substeps, xp)
     except FLOAT_ERRORS:  # only floats raise: NumPy and JAX give inf or nan, caught by the bound below
         x = [np.nan] * plant.n
     if not xp.eager:  # JAX's namespace alone has a settle (on concrete values it would be the identity)

@@ -349,9 +349,9 @@ def test_quietly_gives_numpys_inf_and_nan_without_a_warning_and_lets_floats_rais
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        assert np.isposinf(NUMPY.quietly(np.power, np.array([1e200]), 3)).all()
-        assert np.isnan(NUMPY.quietly(np.log, np.array([-1.0]))).all() and np.isneginf(NUMPY.quietly(np.log, np.array([0.0]))).all()
+        assert np.isposinf(NUMPY.quietly(np.power)(np.array([1e200]), 3)).all()
+        assert np.isnan(NUMPY.quietly(np.log)(np.array([-1.0]))).all() and np.isneginf(NUMPY.quietly(np.log)(np.array([0.0]))).all()
     assert np.geterr()["over"] == "warn"  # NumPy's own state is left as it was
-    assert SCALAR.quietly(math.exp, 1.0) == math.e
+    assert SCALAR.quietly(math.exp) is math.exp and SCALAR.quietly(math.exp)(1.0) == math.e
     with pytest.raises(OverflowError):
-        SCALAR.quietly(math.exp, 1000.0)  # floats raise, and the core catches it
+        SCALAR.quietly(math.exp)(1000.0)  # floats raise, and the core catches it
