@@ -30,7 +30,9 @@ backlash_envs/MotorArm-v0: &MotorArm-v0
 # v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
 # The shipped v1 agents of Example 1 and the arm (issue 50): backlash train --algo ampc --env
 # backlash_envs/<T>Randomized-v1 --seeds 0 1 2 3 4, seed after seed on a core shared with other work (357-615 s
-# and 244-463 s a seed): validation IQM 6.5e-4 to 6.8e-4 and 1.5e-4 to 1.6e-4. MotorArm's are still v0's.
+# and 244-463 s a seed): validation IQM 6.5e-4 to 6.8e-4 and 1.5e-4 to 1.6e-4. MotorArm's likewise, two
+# seed lists in two processes on the two cores (712-1,073 s a seed): validation IQM 7.33e-3 to 7.37e-3
+# at 138-160 /s (the validation list's plants are known to +-10 %: v0's 2.2e-4 was on the exact plant).
 backlash_envs/Example1-v1:
   <<: *Example1-v0
 backlash_envs/RobotArm-v1:

@@ -55,5 +55,9 @@ backlash_envs/Example1Randomized-v1:
   <<: *residual-sac-defaults
 backlash_envs/RobotArmRandomized-v1:
   <<: *RobotArmRandomized-v0
+# MotorArm's v1 agents (issue 50: backlash train --algo sac --residual scheme1_aw --env
+# backlash_envs/MotorArmRandomized-v1 --seeds 0 1 2 and --seeds 3 4, two processes on the two cores,
+# 220-276 s a seed) do not learn the task beyond their base: every validation point of every seed lies
+# within 0.0187-0.0193 (scheme1_aw's 0.0198 at 586 /s), the kept ones at 1,870-2,020 /s.
 backlash_envs/MotorArmRandomized-v1:
   <<: *MotorArmRandomized-v0
