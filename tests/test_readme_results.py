@@ -240,14 +240,14 @@ def test_the_readme_is_the_short_tour():
 def test_the_readings_leaders_are_the_shipped_results():
     # The reading (README, In short): adaptive_nmpc leads on Example 1 and the motor-driven arm and
     # nmpc on the arm, none diverged; the uncertain plant costs nmpc about 1.9x and 110x its
-    # exact-plant error there; the best agent without a teacher is 9.6, 7.3 and 188 times the leader's.
+    # exact-plant error there; the best agent without a teacher is 9.6, 7.3 and 194 times the leader's.
     from agents.evaluation.score import SHIPPED_RESULTS
     from agents.evaluation.summary import read_summary
     from agents.evaluation.tables import UNTAUGHT_AGENTS
 
     rows = read_summary(SHIPPED_RESULTS)
     cell = {(row["env"].split("/")[-1], row["policy"], row["split"]): row for row in rows}
-    for task, leader, ratio in (("Example1-v1", "adaptive_nmpc", 9.6), ("RobotArm-v1", "nmpc", 7.3), ("MotorArm-v1", "adaptive_nmpc", 188)):
+    for task, leader, ratio in (("Example1-v1", "adaptive_nmpc", 9.6), ("RobotArm-v1", "nmpc", 7.3), ("MotorArm-v1", "adaptive_nmpc", 194)):
         test = {name: row for (env, name, split), row in cell.items() if env == task and split == "test" and not row["privileged"]}
         assert min(test, key=lambda name: test[name]["rmse_ss_iqm"]) == leader and test[leader]["diverged_rate"] == 0.0
         best = min(row["rmse_ss_iqm"] for name, row in test.items() if name in UNTAUGHT_AGENTS)
