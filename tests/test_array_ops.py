@@ -53,6 +53,24 @@ def test_the_float_namespaces_transcendentals_give_numpys_bits_floats_and_maths_
                     assert functions[name](value) == float(getattr(np, name)(value)), (name, value)
 
 
+@pytest.mark.parametrize(
+    ("name", "safe", "near"), [("exp", [-700.0, 0.5, 708.9], [709.0, 709.5, math.nan]), ("log1p", [-0.49, 0.0, 1e300], [-0.5, -0.9, math.nan])]
+)
+def test_numpys_bits_call_maths_function_only_near_its_errors(monkeypatch, name, safe, near):
+    # Inside the range where math's cannot raise, one comparison stands for its call (the cost the
+    # single env's step saves); near an error, and on NaN, math's call decides.
+    calls = []
+    exact = getattr(math, name)
+    monkeypatch.setattr(math, name, lambda x: calls.append(x) or exact(x))
+    function = array_ops._numpy_bits(name)
+    for value in safe:
+        assert function(value) == float(getattr(np, name)(value))
+    assert calls == []
+    for value in near:
+        function(value)
+    assert len(calls) == len(near)
+
+
 def one_ulp_off(exact, where):
     return lambda x: math.nextafter(exact(x), math.inf) if where(x) else exact(x)
 
