@@ -51,6 +51,8 @@ backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   n_timesteps: !!float 9e4
 
 # v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+# Example 1's v1 agents (issue 50: --seeds 0 1 2 and --seeds 3 4, two processes on the two cores, 368-682 s
+# a seed): validation IQM 0.0044-0.0047 at 113-122 /s (scheme1_aw: 0.0110 at 135 /s on v1's validation list).
 backlash_envs/Example1Randomized-v1:
   <<: *residual-sac-defaults
 backlash_envs/RobotArmRandomized-v1:
