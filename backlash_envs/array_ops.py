@@ -57,10 +57,16 @@ def _probe() -> np.ndarray:
     return np.concatenate([-magnitudes, [0.0], magnitudes])
 
 
-#: The open interval of each function's arguments where ``math``'s raises no float error (``exp``
-#: overflows past 709.78, ``log1p`` has no value at -1 and below): inside it, one comparison stands
-#: for ``math``'s call, at a fifth of its cost.
-_SAFE = {"exp": (-math.inf, 709.0), "log1p": (-0.5, math.inf)}
+#: For each of :data:`TRANSCENDENTALS`, an open interval of arguments where ``math``'s raises no float
+#: error (``exp`` overflows past 709.78, ``log1p`` has no value at -1 and below, ``sin`` and ``cos``
+#: none at +-inf): inside it, one comparison stands for ``math``'s call, at a fifth of its cost.
+_SAFE = {
+    "exp": (-math.inf, 709.0),
+    "log1p": (-0.5, math.inf),
+    "sin": (-math.inf, math.inf),
+    "cos": (-math.inf, math.inf),
+    "tanh": (-math.inf, math.inf),
+}
 
 
 def _numpy_bits(name: str) -> Any:
@@ -70,24 +76,15 @@ def _numpy_bits(name: str) -> Any:
     per cent of arguments; the batched env computes with them, so the single env must too.
     """
     scalar, ufunc = getattr(math, name), getattr(np, name)
-    safe = _SAFE.get(name)
-    if safe is None:
-
-        @functools.wraps(scalar)
-        def function(x: float) -> float:
-            scalar(x)  # OverflowError or ValueError where NumPy would give inf or nan
-            return float(ufunc(x))
-
-        return function
-    low, high = safe
+    low, high = _SAFE[name]
 
     @functools.wraps(scalar)
-    def guarded(x: float) -> float:
-        if not low < x < high:  # near or past an error (NaN too): math's call decides, as above
-            scalar(x)
+    def function(x: float) -> float:
+        if not low < x < high:  # near or past an error (NaN too): math's OverflowError or ValueError
+            scalar(x)  # where NumPy would give inf or nan
         return float(ufunc(x))
 
-    return guarded
+    return function
 
 
 def _same_bits(name: str) -> Any:

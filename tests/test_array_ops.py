@@ -54,7 +54,13 @@ def test_the_float_namespaces_transcendentals_give_numpys_bits_floats_and_maths_
 
 
 @pytest.mark.parametrize(
-    ("name", "safe", "near"), [("exp", [-700.0, 0.5, 708.9], [709.0, 709.5, math.nan]), ("log1p", [-0.49, 0.0, 1e300], [-0.5, -0.9, math.nan])]
+    ("name", "safe", "near"),
+    [
+        ("exp", [-700.0, 0.5, 708.9], [709.0, 709.5, math.nan]),
+        ("log1p", [-0.49, 0.0, 1e300], [-0.5, -0.9, math.nan]),
+        ("sin", [-1e300, 0.5, 1e300], [math.inf, -math.inf, math.nan]),
+        ("tanh", [-1e300, 0.5, 1e300], [math.inf, -math.inf, math.nan]),
+    ],
 )
 def test_numpys_bits_call_maths_function_only_near_its_errors(monkeypatch, name, safe, near):
     # Inside the range where math's cannot raise, one comparison stands for its call (the cost the
@@ -62,12 +68,16 @@ def test_numpys_bits_call_maths_function_only_near_its_errors(monkeypatch, name,
     calls = []
     exact = getattr(math, name)
     monkeypatch.setattr(math, name, lambda x: calls.append(x) or exact(x))
+    assert set(array_ops._SAFE) == set(array_ops.TRANSCENDENTALS)  # each has its range
     function = array_ops._numpy_bits(name)
     for value in safe:
         assert function(value) == float(getattr(np, name)(value))
     assert calls == []
     for value in near:
-        function(value)
+        try:
+            function(value)
+        except ValueError:  # sin's at +-inf, as math's
+            pass
     assert len(calls) == len(near)
 
 
