@@ -311,6 +311,42 @@ class NMPCConstants:
 
 
 @dataclass(frozen=True)
+class DriveNMPCConstants(NMPCConstants):
+    """``nmpc`` on a two-mass drive (:class:`baselines.drive_mpc.DriveNMPC`): the MPC's constants, the
+    model's rounding of the gap and its estimator's noise, in physical units (the same at any period).
+
+    :param rounding: the twist over which the model rounds the gap's edges, rad, > 0.
+    :param angle_std: the standard deviation of a measured angle, rad, > 0 (a 16-bit encoder's step is 1e-4).
+    :param speed_std: the standard deviation of a measured speed, rad/s, > 0.
+    :param angle_walk: the angles' random walk, rad per square-root second, > 0.
+    :param speed_walk: the speeds' random walk (what the model's torques miss), rad/s per square-root second, > 0:
+        5 is a torque error of about 1 Nm on the bench's 0.005 kg m² over a 1 ms period (0.16 rad/s).
+    :param disturbance_walk: the input disturbance's random walk, Nm per square-root second, > 0.
+    :param disturbance_prior: the input disturbance's spread at a row's first period, Nm, > 0.
+
+    ``d_gain`` and ``deadband`` stay at their defaults: the EKF estimates the disturbance
+    (``disturbance_walk``), and the torque goes to the motor with no inverse.
+    """
+
+    rounding: float = 3.0e-4
+    angle_std: float = 1.0e-4
+    speed_std: float = 1.0e-2
+    angle_walk: float = 1.0e-4
+    speed_walk: float = 5.0
+    disturbance_walk: float = 1.0
+    disturbance_prior: float = 0.3
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("rounding", "angle_std", "speed_std", "angle_walk", "speed_walk", "disturbance_walk", "disturbance_prior"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        for name, meaning in (("d_gain", "its EKF estimates the disturbance: set disturbance_walk"), ("deadband", "it has no inverse")):
+            if getattr(self, name) != getattr(NMPCConstants, name):
+                raise ValueError(f"{name}: the drive's nmpc does not read it ({meaning}), got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
 class AdaptiveNMPCConstants(NMPCConstants):
     """The adaptive nonlinear MPC (:class:`baselines.adaptive_nmpc.AdaptiveNMPC`): the MPC's constants
     and those of its estimator, an extended Kalman filter on the plant's coefficients and a

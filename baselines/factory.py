@@ -29,6 +29,7 @@ from baselines.constants import (
     SchemeIIConstants,
 )
 from baselines.delay_predictor import DelayPredictor
+from baselines.drive_mpc import DriveNMPC
 from baselines.fuzzy_backstepping import Uncompensated
 from baselines.nmpc import NMPC
 from baselines.oracle import Oracle
@@ -74,9 +75,14 @@ PLANT_BASED = ("cascade", "cascade_gap")
 
 #: Baselines written for the paper's plant form, the backlash at the plant's input (eq. 2) and every
 #: state measured, and so refused on a plant with its play inside (:class:`~backlash_envs.plants.TwoMassDrive`):
-#: the paper's schemes and their saturation-aware versions, the MPCs and the oracle (their models and
-#: inverse are the actuator's), and the PID (its derivative is ``x_2``, the output's rate).
-INPUT_BACKLASH_ONLY = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "uncompensated", "oracle", "nmpc", "adaptive_nmpc", "pid")
+#: the paper's schemes and their saturation-aware versions, the adaptive MPC and the oracle (their
+#: models and inverse are the actuator's), and the PID (its derivative is ``x_2``, the output's rate).
+#: ``nmpc`` has a drive's own model (:data:`DRIVE_CLASSES`); the told controllers are refused there too.
+INPUT_BACKLASH_ONLY = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "uncompensated", "oracle", "adaptive_nmpc", "pid")
+
+#: The model-based baselines' classes on a plant with its play inside (``nmpc`` on the drive's model,
+#: the load inferred across the gap: :mod:`baselines.drive_mpc`).
+DRIVE_CLASSES: dict[str, Callable[..., BaselinePolicy]] = {"nmpc": DriveNMPC}
 
 POLICY_NAMES = (*BASELINES, *TOLD)
 
@@ -108,7 +114,7 @@ def applies(name: str, plant: Any) -> bool:
     :param plant: a plant, or its class.
     """
     base = TOLD.get(check_policy_name(name), name)
-    if base in INPUT_BACKLASH_ONLY:
+    if base in INPUT_BACKLASH_ONLY or name in TOLD:  # a told controller's predictor models the input's backlash
         return bool(plant.input_backlash)
     if base in PLANT_BASED:
         return isinstance(plant, TwoMassDrive) or (isinstance(plant, type) and issubclass(plant, TwoMassDrive))
@@ -223,6 +229,8 @@ def make_policy(name: str, env: Any, **overrides: Any) -> BaselinePolicy:
         constants = presets.mpc_at_period(constants, facts.dt, set(overrides))
     if name in PRIVILEGED:
         policy = cls(facts, constants, _privileged_source(env))
+    elif name in MODEL_BASED and not plant.input_backlash:
+        policy = DRIVE_CLASSES[name](facts, constants, plant, x_limit=float(_single_env(env).x_limit))
     elif name in MODEL_BASED:
         policy = cls(facts, constants, *nominal_model(env), x_limit=float(_single_env(env).x_limit))
     elif name in PLANT_BASED:

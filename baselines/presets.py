@@ -19,6 +19,7 @@ from typing import Any
 from baselines.constants import (
     AdaptiveNMPCConstants,
     CascadeConstants,
+    DriveNMPCConstants,
     NMPCConstants,
     OracleConstants,
     PIDConstants,
@@ -174,6 +175,12 @@ NMPC: dict[str, NMPCConstants] = {
     "backlash_envs/Example1-v1": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
     "backlash_envs/RobotArm-v1": NMPCConstants(horizon=15, q_v=10.0, r_du=0.01, d_gain=1.0),
     MOTOR: NMPCConstants(horizon=30, q_v=10.0, r_du=0.01, d_gain=1.0),
+    # The two-mass drive (baselines.drive_mpc), on its own validation list (python -m
+    # baselines.experiments.nmpc_tuning --env backlash_envs/TwoMassDrive-v1, its grid in 1 ms periods):
+    # horizon 30 ms, r_du 1.0 at 1 ms (0.01 here): IQM 0.0029 at rounding 1e-3 (horizons 20 and 50:
+    # 0.0032 to 0.0039 and 0.0030 to 0.0032; r_du 0.3 and 3: 0.0031 and 0.0030); then the rounding
+    # at those: 3e-4 (the default) 0.00173, 1e-4 0.00185, 3e-5 0.0028 (20 scenarios). cascade_gap: 0.0036.
+    "backlash_envs/TwoMassDrive-v1": DriveNMPCConstants(horizon=3, q_v=10.0, r_du=0.01),
 }
 
 #: The adaptive MPC (:class:`baselines.adaptive_nmpc.AdaptiveNMPC`): ``nmpc``'s planner constants on
@@ -182,6 +189,7 @@ NMPC: dict[str, NMPCConstants] = {
 ADAPTIVE_NMPC: dict[str, AdaptiveNMPCConstants] = {
     task: AdaptiveNMPCConstants(**{field.name: getattr(constants, field.name) for field in dataclasses.fields(constants)})
     for task, constants in NMPC.items()
+    if type(constants) is NMPCConstants
 }
 
 

@@ -361,7 +361,8 @@ def test_the_drives_jobs_leave_out_the_splits_and_baselines_that_do_not_apply(ca
 
     drive = "backlash_envs/TwoMassDrive-v1"
     policies = default_policies([drive])
-    assert {"cascade", "cascade_gap", "zero"} <= set(policies) and not {"scheme1", "nmpc", "pid", "oracle"} & set(policies)
+    assert {"cascade", "cascade_gap", "nmpc", "zero"} <= set(policies)
+    assert not {"scheme1", "adaptive_nmpc", "pid", "oracle", "nmpc_told"} & set(policies)
     assert "cascade" not in default_policies([EX1])
     jobs = make_jobs([drive, EX1], ["zero", "cascade", "scheme1"], 2, shipped_only=True, splits=EVALUATION_SPLITS)
     assert {(job.env_id, job.policy) for job in jobs} == {(drive, "zero"), (drive, "cascade"), (EX1, "zero"), (EX1, "scheme1")}
@@ -377,3 +378,7 @@ def test_the_drives_jobs_leave_out_the_splits_and_baselines_that_do_not_apply(ca
     assert "told rows" in capsys.readouterr().err
     with pytest.raises(ValueError, match="cascade does not steer backlash_envs/Example1-v1's plant"):
         make_jobs([EX1], ["cascade"], 2)
+    with pytest.raises(ValueError, match="nmpc_told does not steer backlash_envs/TwoMassDrive-v1's plant \\(TwoMassDrive\\)"):
+        make_jobs([drive], ["nmpc_told"], 2, splits=("input_delay",))
+    told = make_jobs([drive, EX1], ["nmpc_told", "nmpc"], 2, shipped_only=True, splits=("input_delay",))
+    assert {(job.env_id, job.policy) for job in told} == {(drive, "nmpc"), (EX1, "nmpc_told"), (EX1, "nmpc")}

@@ -227,6 +227,10 @@ def make_jobs(
                 if not seeds:
                     raise ValueError(f"{not_shipped(name, env_id)}; or leave {name} out")
                 jobs += [EvaluationJob(env_id, name, seed, scenarios, own, env_kwargs=settings) for seed in seeds]
+            elif isinstance(spec, str) and spec in POLICY_NAMES and not applies(spec, task_plant(env_id)):
+                if shipped_only:
+                    continue
+                raise ValueError(f"{spec} does not steer {env_id}'s plant ({type(task_plant(env_id)).__name__}); leave {spec} out for it")
             elif spec in TOLD:
                 # Told the delay: scored where there is one (elsewhere it is its untold row).
                 told = delayed_splits(own, settings)
@@ -238,10 +242,6 @@ def make_jobs(
                 if told:
                     jobs.append(EvaluationJob(env_id, spec, None, scenarios, told, env_kwargs=settings))
             else:
-                if isinstance(spec, str) and spec in POLICY_NAMES and not applies(spec, task_plant(env_id)):
-                    if shipped_only:
-                        continue
-                    raise ValueError(f"{spec} does not steer {env_id}'s plant ({type(task_plant(env_id)).__name__}); leave {spec} out for it")
                 jobs.append(EvaluationJob(env_id, spec, None, scenarios, own, env_kwargs=settings))
     return jobs
 

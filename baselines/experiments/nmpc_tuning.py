@@ -17,6 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from backlash_envs.registration import DRIVE_SCENARIOS
 from backlash_envs.rollout import run_batch
 from backlash_envs.statistics import iqm
 from backlash_envs.suites import make_suite
@@ -24,6 +25,9 @@ from baselines.factory import make_policy
 
 #: The default grid (every combination is scored).
 GRID: dict[str, tuple[Any, ...]] = {"horizon": (10, 20), "q_v": (0.0, 10.0, 100.0), "r_du": (1e-3, 1e-2, 1e-1), "d_gain": (0.3, 1.0)}
+#: A drive's (:mod:`baselines.drive_mpc`), in its own 1 ms periods (a grid's values are the user's, not
+#: scaled as a preset is): its EKF has no gain to choose, its model a rounding of the gap.
+DRIVE_GRID: dict[str, tuple[Any, ...]] = {"horizon": (20, 30, 50), "q_v": (10.0,), "r_du": (0.3, 1.0, 3.0), "rounding": (1e-3,)}
 
 
 def validation_score(env_id: str, count: int | None = None, dt: float | None = None, **constants: Any) -> dict[str, float]:
@@ -35,7 +39,7 @@ def validation_score(env_id: str, count: int | None = None, dt: float | None = N
     :param dt: the env's control period (default: the id's); the presets follow it.
     :param constants: :class:`~baselines.constants.NMPCConstants` fields.
     """
-    suite = make_suite("validation", count)
+    suite = make_suite("validation", count, task=env_id)
     period: dict[str, Any] = {} if dt is None else {"dt": dt}
     envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **period)
     policy = make_policy("nmpc", envs, **constants)
@@ -63,7 +67,7 @@ def main() -> None:
         score = validation_score(args.env, args.count, args.dt)
         print("preset", {key: round(value, 6) for key, value in score.items()}, flush=True)
         return
-    grid = dict(GRID)
+    grid = dict(DRIVE_GRID if args.env in DRIVE_SCENARIOS else GRID)
     for item in args.grid:
         key, _, values = item.partition("=")
         grid[key] = tuple(ast.literal_eval(value) for value in values.split(","))
