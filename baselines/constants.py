@@ -347,6 +347,33 @@ class DriveNMPCConstants(NMPCConstants):
 
 
 @dataclass(frozen=True)
+class DriveAdaptiveNMPCConstants(DriveNMPCConstants):
+    """``adaptive_nmpc`` on a two-mass drive (:class:`baselines.drive_mpc.DriveAdaptiveNMPC`): the drive's
+    ``nmpc`` constants (its disturbances, a torque's spread and walk, enter each speed's equation through
+    its inertia) and its coefficients' prior and walk.
+
+    :param prior_spread: the prior's standard deviation of every coefficient, relative to its nominal
+        value, > 0 (0.15: a uniform draw within +-25 %, the model-error split's, has 0.14).
+    :param coefficient_walk: the coefficients' random walk, relative, per square-root second, > 0.
+    :param bound: the estimates stay within ``[1 / bound, bound]`` times the nominal values, > 1.
+    """
+
+    prior_spread: float = 0.15
+    coefficient_walk: float = 0.01
+    bound: float = 3.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        for name in ("prior_spread", "coefficient_walk"):
+            (value,) = _positive(name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        (bound,) = _per_step("bound", self.bound)
+        if bound <= 1.0:
+            raise ValueError(f"bound must be > 1, got {self.bound!r}")
+        object.__setattr__(self, "bound", bound)
+
+
+@dataclass(frozen=True)
 class AdaptiveNMPCConstants(NMPCConstants):
     """The adaptive nonlinear MPC (:class:`baselines.adaptive_nmpc.AdaptiveNMPC`): the MPC's constants
     and those of its estimator, an extended Kalman filter on the plant's coefficients and a

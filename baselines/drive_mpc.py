@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from backlash_envs.plants import TwoMassDrive
-from baselines.constants import DriveNMPCConstants
+from baselines.constants import DriveAdaptiveNMPCConstants, DriveNMPCConstants
 from baselines.nmpc import NMPC, HorizonModel, MappedCall, step_function
 from baselines.policy import BaselinePolicy, EnvFacts, State
 
@@ -136,31 +136,38 @@ class DriveNMPC(NMPC):
         self.constants, self.substeps = constants, substeps
         self.plant = SmoothedDrive(plant, constants.rounding)
         self.measured = tuple(plant.measured)
-        BaselinePolicy.__init__(self, facts)
-        self.model = HorizonModel(self.plant, facts.dt, substeps, constants, x_limit)
-        self.predictor = MappedCall(step_function(self.plant, facts.dt, substeps))
-        self.u_low, self.u_high = -facts.v_max, facts.v_max
         n, dt = plant.n, facts.dt
+        extra_spread, extra_walk = self.extras()
+        self.size = n + len(extra_spread)
+        BaselinePolicy.__init__(self, facts)
+        self.model = HorizonModel(self.plant, facts.dt, substeps, constants, x_limit, self.estimated)
+        self.predictor = MappedCall(step_function(self.plant, facts.dt, substeps, self.estimated, sensitivities=bool(self.estimated)))
+        self.u_low, self.u_high = -facts.v_max, facts.v_max
         # Random walks per period from their spreads per square-root second: the same at any period.
-        walk = [constants.angle_walk, constants.speed_walk, constants.angle_walk, constants.speed_walk, constants.disturbance_walk]
+        walk = [constants.angle_walk, constants.speed_walk, constants.angle_walk, constants.speed_walk, *extra_walk]
         self.process_noise = np.diag(np.square(walk) * dt)
         stds = [(constants.angle_std, constants.speed_std)[index % 2] for index in self.measured]
         self.measurement_noise = np.diag(np.square(stds))
-        self.selection = np.eye(n + 1)[list(self.measured)]
+        self.selection = np.eye(self.size)[list(self.measured)]
         # A row's first estimate's spread: the load anywhere in the gap, the motor ten measurements' spread.
         half, angle, speed = 0.5 * (plant.gap_l + plant.gap_r), 10.0 * constants.angle_std, 10.0 * constants.speed_std
-        self.prior = np.diag(np.square([half, speed, angle, speed, constants.disturbance_prior]))
+        self.prior = np.diag(np.square([half, speed, angle, speed, *extra_spread]))
         self.centre = 0.5 * (plant.gap_r - plant.gap_l)
+
+    def extras(self) -> tuple[list[float], list[float]]:
+        """What the EKF estimates beside the state, as its entries' spreads at a row's first period
+        and their random walks per square-root second: the input disturbance ``d``."""
+        return [self.constants.disturbance_prior], [self.constants.disturbance_walk]
 
     def required_entries(self) -> list[str]:
         return [f"x{i + 1}" for i in self.measured] + ["yr"] + [f"yr_d{k}" for k in range(1, self.facts.n + 1)]
 
     def initial_state(self) -> dict[str, list[float]]:
-        size = self.facts.n + 1
+        size = self.size
         return {"u": [0.0], "primed": [0.0], "z": [0.0] * size, "covariance": [0.0] * (size * size), "plan": [0.0] * self.constants.horizon}
 
     def control(self, obs: dict[str, Any], state: State, xp: Any) -> Any:
-        n, size = self.facts.n, self.facts.n + 1
+        n, size = self.facts.n, self.size
         single = xp is not np
         y = np.array([np.atleast_1d(obs[f"x{i + 1}"]) for i in self.measured], dtype=np.float64)
         rows = y.shape[1]
@@ -181,8 +188,9 @@ class DriveNMPC(NMPC):
             start, start_spread = self._start(y)
             z, covariance = np.where(primed[:, None], z, start), np.where(primed[:, None, None], covariance, start_spread)
         z, covariance = self._correct(z, covariance, y)
-        x, d = z[:, :n].T, z[:, n]
-        plan = self.planned(obs, x, u, d, read("plan"), primed, ())
+        z = self.bounded(z)
+        d, model = self.model_inputs(z)
+        plan = self.planned(obs, z[:, :n].T, u, d, read("plan"), primed, model)
         action = np.where(np.isfinite(plan).all(axis=0) & np.isfinite(z).all(axis=1), np.clip(plan[0], self.u_low, self.u_high), np.nan)
         updates = {
             "u": [action],
@@ -198,26 +206,53 @@ class DriveNMPC(NMPC):
     def estimates(self) -> dict[str, np.ndarray]:
         """The estimator's current values per row: the four states (``theta_L, w_L, theta_M, w_M``)
         and the input disturbance ``d`` (zeros before the first step)."""
+        return dict(zip(("theta_L", "w_L", "theta_M", "w_M", "d"), self._estimates()))
+
+    def _estimates(self) -> np.ndarray:
+        # The estimates ``z`` by entry, ``(size, rows)`` (zeros before the first step).
         z = self.adaptive_state().get("z")
-        z = np.zeros((self.facts.n + 1, 1)) if z is None else np.atleast_2d(np.asarray(z, dtype=np.float64).T).T
-        return dict(zip(("theta_L", "w_L", "theta_M", "w_M", "d"), z))
+        return np.zeros((self.size, 1)) if z is None else np.atleast_2d(np.asarray(z, dtype=np.float64).T).T
+
+    def model_inputs(self, z: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """The input disturbance the plan adds to its torques, ``(rows,)``, and the model's other
+        inputs (:class:`~baselines.nmpc.HorizonModel`'s ``model``) from the estimates ``z``, ``(rows, size)``."""
+        return z[:, self.facts.n], ()
+
+    def sensitivities(self, z: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """One period of the model from the estimates ``z`` with the torques ``u``: the states after it,
+        ``(rows, n)``, and their derivatives in the state, ``(rows, n, n)``, and in the extras, ``(rows, n, size - n)``.
+
+        :param z: the estimates.
+        :param u: the torques applied.
+        """
+        n, rows = self.facts.n, z.shape[0]
+        after, a, b = self.predictor(z[:, :n].T, (u + z[:, n])[None, :])
+        return after.reshape(n, rows).T, a.reshape(n, rows, n).transpose(1, 0, 2), b.reshape(n, rows).T[:, :, None]
+
+    def bounded(self, z: np.ndarray) -> np.ndarray:
+        """The estimates after a correction, kept where the model holds (all of them, here).
+
+        :param z: the estimates, ``(rows, size)``.
+        """
+        return z
 
     def _start(self, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # A row's first estimate: the motor as measured, the load at rest at the gap's centre behind it.
+        # A row's first estimate: the motor as measured, the load at rest at the gap's centre behind
+        # it, the extras at zero (no disturbance; the nominal coefficients).
         rows = y.shape[1]
         motor = y[list(self.measured).index(2)], y[list(self.measured).index(3)]
-        z = np.stack([motor[0] - self.centre, motor[1], motor[0], motor[1], np.zeros(rows)], axis=1)
+        z = np.zeros((rows, self.size))
+        z[:, : self.facts.n] = np.stack([motor[0] - self.centre, motor[1], motor[0], motor[1]], axis=1)
         return z, np.broadcast_to(self.prior, (rows, *self.prior.shape))
 
     def _predict(self, z: np.ndarray, covariance: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        # The estimate carried over the last period with the torque applied, and its spread.
+        # The estimate carried over the last period with the torque applied (the extras random-walking), and its spread.
         n, rows = self.facts.n, z.shape[0]
-        after, a, b = self.predictor(z[:, :n].T, (u + z[:, n])[None, :])
-        transition = np.zeros((rows, n + 1, n + 1))
-        transition[:, :n, :n] = a.reshape(n, rows, n).transpose(1, 0, 2)
-        transition[:, :n, n] = b.reshape(n, rows).T
-        transition[:, n, n] = 1.0
-        predicted = np.concatenate([after.reshape(n, rows).T, z[:, n:]], axis=1)
+        after, by_state, by_extra = self.sensitivities(z, u)
+        transition = np.broadcast_to(np.eye(self.size), (rows, self.size, self.size)).copy()
+        transition[:, :n, :n] = by_state
+        transition[:, :n, n:] = by_extra
+        predicted = np.concatenate([after, z[:, n:]], axis=1)
         return predicted, transition @ covariance @ transition.transpose(0, 2, 1) + self.process_noise
 
     def _correct(self, z: np.ndarray, covariance: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -229,3 +264,77 @@ class DriveNMPC(NMPC):
         z = z + (gain @ innovation[..., None])[..., 0]
         covariance = (np.eye(h.shape[1]) - gain @ h) @ covariance
         return z, 0.5 * (covariance + covariance.transpose(0, 2, 1))
+
+
+class DriveAdaptiveNMPC(DriveNMPC):
+    """``adaptive_nmpc`` on a two-mass drive: :class:`DriveNMPC` whose EKF estimates, beside the state,
+    the drive's coefficients (relative to the nominal ones, random-walking slowly) and a disturbance on
+    each equation but the first plus a Coulomb level on the load (:func:`~baselines.nmpc.step_function`'s
+    estimator model, as :class:`~baselines.adaptive_nmpc.AdaptiveNMPC`'s), which the plan's model takes.
+    With the state unmeasured, the coefficients are learned through the state's estimate: the gap's
+    edges from where the motor meets the load's torque, the inertias from its accelerations.
+
+    :param facts: the env's facts.
+    :param constants: :class:`DriveNMPC`'s constants and the coefficients' prior and walk.
+    :param plant: the nominal drive (its coefficients are the prior's mean).
+    :param substeps: the RK4 steps per period the model takes (default: :func:`model_substeps`).
+    :param x_limit: the env's bound on every state.
+    :raises ValueError: on a plant that is not a two-mass drive.
+    :raises ImportError: if CasADi is not installed.
+    """
+
+    constants: DriveAdaptiveNMPCConstants
+
+    def __init__(
+        self, facts: EnvFacts, constants: DriveAdaptiveNMPCConstants, plant: Any, substeps: int | None = None, x_limit: float = math.inf
+    ) -> None:
+        if not isinstance(plant, TwoMassDrive):
+            raise ValueError(f"DriveAdaptiveNMPC steers a two-mass drive (TwoMassDrive), not a {type(plant).__name__}")
+        self.estimated = tuple(name for name in plant.COEFFICIENTS if name not in plant.KNOWN)
+        self.nominal = np.array([plant.coefficients()[name] for name in self.estimated], dtype=np.float64)
+        # A torque in Nm as each equation's rate: on the load's speed, the motor's angle (none), the motor's speed.
+        self.per_torque = np.array([1.0 / plant.J_L, 0.0, 1.0 / plant.J_M])
+        super().__init__(facts, constants, plant, substeps, x_limit)
+
+    def extras(self) -> tuple[list[float], list[float]]:
+        """The coefficients (relative), the disturbances on the equations but the first (units of
+        their rates: a torque's ``disturbance_prior`` and ``disturbance_walk`` through each inertia; none
+        on the motor's angle) and the load's Coulomb level (Nm)."""
+        c, m = self.constants, len(self.estimated)
+        tiny = 1e-9  # the motor angle's equation has no disturbance: a spread that keeps the filter regular
+        torque_spread = [max(tiny, c.disturbance_prior * k) for k in self.per_torque]
+        torque_walk = [max(tiny, c.disturbance_walk * k) for k in self.per_torque]
+        return [c.prior_spread] * m + torque_spread + [c.disturbance_prior], [c.coefficient_walk] * m + torque_walk + [c.disturbance_walk]
+
+    def model_inputs(self, z: np.ndarray) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        n, m = self.facts.n, len(self.estimated)
+        coefficients = self.nominal * (1.0 + z[:, n : n + m])
+        return np.zeros(z.shape[0]), (coefficients.T, z[:, n + m :].T)
+
+    def sensitivities(self, z: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        n, m, rows = self.facts.n, len(self.estimated), z.shape[0]
+        _, model = self.model_inputs(z)
+        after, a, _, by_coefficient, by_disturbance = self.predictor(z[:, :n].T, u[None, :], *model)
+        by_coefficient = by_coefficient.reshape(n, rows, m).transpose(1, 0, 2) * self.nominal  # z holds relative coefficients
+        by_disturbance = by_disturbance.reshape(n, rows, n).transpose(1, 0, 2)
+        return after.reshape(n, rows).T, a.reshape(n, rows, n).transpose(1, 0, 2), np.concatenate([by_coefficient, by_disturbance], axis=2)
+
+    def bounded(self, z: np.ndarray) -> np.ndarray:
+        """The coefficients within ``[1 / bound, bound]`` times their nominal values, the Coulomb level >= 0.
+
+        :param z: the estimates, ``(rows, size)``.
+        """
+        n, m, bound = self.facts.n, len(self.estimated), self.constants.bound
+        z = z.copy()
+        z[:, n : n + m] = np.clip(z[:, n : n + m], 1.0 / bound - 1.0, bound - 1.0)
+        z[:, -1] = np.maximum(z[:, -1], 0.0)
+        return z
+
+    def estimates(self) -> dict[str, np.ndarray]:
+        """The estimator's current values per row: the four states, each coefficient (absolute), the
+        disturbances ``d_2 .. d_4`` and the load's Coulomb level ``coulomb`` (nominal before the first step)."""
+        z = self._estimates()
+        n, m = self.facts.n, len(self.estimated)
+        names = ["theta_L", "w_L", "theta_M", "w_M", *self.estimated, "d_2", "d_3", "d_4", "coulomb"]
+        values = [*z[:n], *(self.nominal[:, None] * (1.0 + z[n : n + m])), *z[n + m :]]
+        return dict(zip(names, values))

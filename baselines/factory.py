@@ -29,7 +29,7 @@ from baselines.constants import (
     SchemeIIConstants,
 )
 from baselines.delay_predictor import DelayPredictor
-from baselines.drive_mpc import DriveNMPC
+from baselines.drive_mpc import DriveAdaptiveNMPC, DriveNMPC
 from baselines.fuzzy_backstepping import Uncompensated
 from baselines.nmpc import NMPC
 from baselines.oracle import Oracle
@@ -75,14 +75,14 @@ PLANT_BASED = ("cascade", "cascade_gap")
 
 #: Baselines written for the paper's plant form, the backlash at the plant's input (eq. 2) and every
 #: state measured, and so refused on a plant with its play inside (:class:`~backlash_envs.plants.TwoMassDrive`):
-#: the paper's schemes and their saturation-aware versions, the adaptive MPC and the oracle (their
-#: models and inverse are the actuator's), and the PID (its derivative is ``x_2``, the output's rate).
-#: ``nmpc`` has a drive's own model (:data:`DRIVE_CLASSES`); the told controllers are refused there too.
-INPUT_BACKLASH_ONLY = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "uncompensated", "oracle", "adaptive_nmpc", "pid")
+#: the paper's schemes and their saturation-aware versions, the oracle (its model and inverse are the
+#: actuator's), and the PID (its derivative is ``x_2``, the output's rate). The MPCs have a drive's own
+#: model (:data:`DRIVE_CLASSES`); the told controllers are refused there too.
+INPUT_BACKLASH_ONLY = ("scheme1", "scheme2", "scheme1_aw", "scheme2_aw", "uncompensated", "oracle", "pid")
 
-#: The model-based baselines' classes on a plant with its play inside (``nmpc`` on the drive's model,
+#: The model-based baselines' classes on a plant with its play inside (the MPCs on the drive's model,
 #: the load inferred across the gap: :mod:`baselines.drive_mpc`).
-DRIVE_CLASSES: dict[str, Callable[..., BaselinePolicy]] = {"nmpc": DriveNMPC}
+DRIVE_CLASSES: dict[str, Callable[..., BaselinePolicy]] = {"nmpc": DriveNMPC, "adaptive_nmpc": DriveAdaptiveNMPC}
 
 POLICY_NAMES = (*BASELINES, *TOLD)
 

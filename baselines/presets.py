@@ -19,6 +19,7 @@ from typing import Any
 from baselines.constants import (
     AdaptiveNMPCConstants,
     CascadeConstants,
+    DriveAdaptiveNMPCConstants,
     DriveNMPCConstants,
     NMPCConstants,
     OracleConstants,
@@ -186,11 +187,22 @@ NMPC: dict[str, NMPCConstants] = {
 #: The adaptive MPC (:class:`baselines.adaptive_nmpc.AdaptiveNMPC`): ``nmpc``'s planner constants on
 #: each task, the estimator's defaults (chosen on the validation list with model errors of their own,
 #: never a split's: ``docs/policies``).
-ADAPTIVE_NMPC: dict[str, AdaptiveNMPCConstants] = {
+ADAPTIVE_NMPC: dict[str, NMPCConstants] = {
     task: AdaptiveNMPCConstants(**{field.name: getattr(constants, field.name) for field in dataclasses.fields(constants)})
     for task, constants in NMPC.items()
     if type(constants) is NMPCConstants
 }
+
+#: The drive's: its ``nmpc`` preset, and its disturbances' spread and walk chosen on its validation list
+#: (20 scenarios; nmpc's preset there 0.00193): 0.03 Nm and 0.03 Nm per square-root second 0.00212,
+#: 0.01 0.00209, 0.1 0.0057, 1 (nmpc's) 0.0147; the coefficients' prior 0.15 (a +-25 % draw's spread), not chosen.
+ADAPTIVE_NMPC["backlash_envs/TwoMassDrive-v1"] = DriveAdaptiveNMPCConstants(
+    **{
+        **{field.name: getattr(NMPC["backlash_envs/TwoMassDrive-v1"], field.name) for field in dataclasses.fields(DriveNMPCConstants)},
+        "disturbance_walk": 0.03,
+        "disturbance_prior": 0.03,
+    }
+)
 
 
 #: The control period the MPC presets were chosen at, s (the benchmark's ``dt``).

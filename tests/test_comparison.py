@@ -361,8 +361,8 @@ def test_the_drives_jobs_leave_out_the_splits_and_baselines_that_do_not_apply(ca
 
     drive = "backlash_envs/TwoMassDrive-v1"
     policies = default_policies([drive])
-    assert {"cascade", "cascade_gap", "nmpc", "zero"} <= set(policies)
-    assert not {"scheme1", "adaptive_nmpc", "pid", "oracle", "nmpc_told"} & set(policies)
+    assert {"cascade", "cascade_gap", "nmpc", "adaptive_nmpc", "zero"} <= set(policies)
+    assert not {"scheme1", "pid", "oracle", "nmpc_told"} & set(policies)
     assert "cascade" not in default_policies([EX1])
     jobs = make_jobs([drive, EX1], ["zero", "cascade", "scheme1"], 2, shipped_only=True, splits=EVALUATION_SPLITS)
     assert {(job.env_id, job.policy) for job in jobs} == {(drive, "zero"), (drive, "cascade"), (EX1, "zero"), (EX1, "scheme1")}

@@ -136,8 +136,46 @@ def test_what_the_drives_nmpc_does_not_read_is_refused_by_name():
             make_policy("nmpc", env, **keywords)
     with pytest.raises(ValueError, match="delay: the predictor models the backlash at the plant's input"):
         make_policy("nmpc_told", gym.make(BASE, input_delay=2))
-    with pytest.raises(ValueError, match="policy 'adaptive_nmpc' is written for the backlash at the plant's input"):
-        make_policy("adaptive_nmpc", env)
+    with pytest.raises(ValueError, match="bound must be > 1"):
+        make_policy("adaptive_nmpc", env, bound=1.0)
     other = gym.make("backlash_envs/Example1-v1")
     with pytest.raises(ValueError, match="DriveNMPC steers a two-mass drive \\(TwoMassDrive\\), not a Example1$"):
         DriveNMPC(EnvFacts.of(other), DriveNMPCConstants(), other.unwrapped.plant)
+
+
+@pytest.mark.slow
+def test_the_adaptive_drive_mpc_learns_a_load_friction_no_model_has_and_none_where_there_is_none():
+    found = {}
+    # A Coulomb friction of 0.1 Nm on the load beyond the nominal 0.2 (the friction split's kind), told to no policy.
+    for extra in (0.1, 0.0):
+        env = gym.make_vec(BASE, num_envs=2, vectorization_mode="vector_entry_point", duration=1.5, friction={"coulomb": extra})
+        policy = make_policy("adaptive_nmpc", env)
+        assert policy.estimated == ("J_M", "J_L", "K_S", "C_S", "gap_l", "gap_r", "F_c", "B_L") and policy.size == 4 + 8 + 4
+        start = policy.estimates()
+        assert start["J_M"][0] == 0.005 and start["coulomb"][0] == 0.0
+        obs, _ = env.reset(seed=[1, 2])
+        for _ in range(1500):
+            action, _ = policy.predict(obs)
+            obs, _, terminated, _, _ = env.step(action)
+            assert not terminated.any()
+        estimated = policy.estimates()
+        # The load's extra friction: the Coulomb level and the load's own F_c beyond its nominal 0.2.
+        found[extra] = estimated["coulomb"] + estimated["F_c"] - 0.2
+        for index, name in enumerate(policy.estimated):  # no coefficient at its bound
+            assert np.all(estimated[name] > 1.01 * policy.nominal[index] / 3.0) and np.all(estimated[name] < 0.99 * 3.0 * policy.nominal[index])
+    assert np.all(found[0.1] > 0.05) and np.all(found[0.1] < 0.15)
+    assert np.all(np.abs(found[0.0]) < 0.02)
+
+
+def test_the_adaptive_drive_mpc_acts_the_same_on_a_single_env_and_a_batch():
+    single = gym.make(RANDOMIZED)
+    batch = gym.make_vec(RANDOMIZED, num_envs=2, vectorization_mode="vector_entry_point")
+    one, many = make_policy("adaptive_nmpc", single), make_policy("adaptive_nmpc", batch)
+    obs, _ = batch.reset(seed=[5, 6])
+    first, _ = single.reset(seed=5)
+    for _ in range(60):
+        actions, _ = many.predict(obs)
+        action, _ = one.predict(first)
+        assert abs(float(action[0]) - float(actions[0, 0])) <= 1e-6 * max(1.0, abs(float(action[0])))
+        obs, *_ = batch.step(actions)
+        first, *_ = single.step(actions[0])

@@ -206,7 +206,7 @@ def test_what_the_drive_does_not_take_is_refused_in_one_line():
         with pytest.raises(ValueError, match=match):
             gym.make(BASE, **kwargs)
     env = gym.make(BASE)
-    for name in ("scheme1", "scheme2_aw", "adaptive_nmpc", "pid", "oracle"):
+    for name in ("scheme1", "scheme2_aw", "pid", "oracle"):
         with pytest.raises(ValueError, match=f"policy '{name}' is written for the backlash at the plant's input"):
             make_policy(name, env)
     with pytest.raises(ValueError, match="delay: the predictor models the backlash at the plant's input"):
