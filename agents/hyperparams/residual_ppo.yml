@@ -29,6 +29,9 @@ backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
   <<: *residual-ppo-defaults
 
 # v1's ids (issue 49: the log reward, a plant known to +-10 %): the same settings as their v0 entries.
+# Example 1's v1 agents (issue 50: backlash train --algo ppo --residual scheme1_aw --env
+# backlash_envs/Example1Randomized-v1 --seeds 0 1 2 3 4, one process beside another training run,
+# 276-518 s a seed): validation IQM 0.0039-0.0042 at 225-464 /s (scheme1_aw: 0.0110 at 135 /s).
 backlash_envs/Example1Randomized-v1:
   <<: *residual-ppo-defaults
 backlash_envs/RobotArmRandomized-v1:
