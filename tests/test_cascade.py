@@ -65,8 +65,10 @@ def test_the_integral_stops_while_the_torque_is_saturated_and_pushed_further():
 def test_the_gaps_inverse_halves_the_steady_error_the_plain_cascade_leaves():
     env = gym.make(DRIVE, duration=1.2)  # the steady state from 0.6 s: a reversal and a half
     seeds = (200, 201, 202, 203)
-    errors = {name: [run_episode(env, make_policy(name, env), seed=seed)[1]["rmse_ss"] for seed in seeds] for name in ("cascade", "cascade_gap")}
-    assert np.median(errors["cascade_gap"]) < 0.5 * np.median(errors["cascade"])
+    metrics = {name: [run_episode(env, make_policy(name, env), seed=seed)[1] for seed in seeds] for name in ("cascade", "cascade_gap", "zero")}
+    assert not any(m["diverged"] for rows in metrics.values() for m in rows)
+    errors = {name: [m["rmse_ss"] for m in rows] for name, rows in metrics.items()}
+    assert np.median(errors["cascade_gap"]) < 0.5 * np.median(errors["cascade"]) < 0.1 * np.median(errors["zero"])
     assert all(gap < plain for gap, plain in zip(errors["cascade_gap"], errors["cascade"]))
     assert 0.01 < np.median(errors["cascade"]) < 0.05  # about a gap's edge behind
 

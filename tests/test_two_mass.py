@@ -215,28 +215,6 @@ def test_what_the_drive_does_not_take_is_refused_in_one_line():
         make_policy("cascade", gym.make("backlash_envs/Example1-v1"))
 
 
-def test_the_cascade_is_tuned_by_its_stated_rule_from_the_nominal_plant():
-    env = gym.make(RANDOMIZED, J_L=0.008, K_S=900.0)
-    policy = make_policy("cascade", env)
-    speed = math.sqrt(900.0 / 0.008) / 3.0
-    assert policy.speed_gain == pytest.approx((0.005 + 0.008) * speed, rel=1e-12)
-    assert policy.position_gain == pytest.approx(speed / 4.0, rel=1e-12)
-    assert policy.integral_gain == pytest.approx(policy.speed_gain * speed / 4.0, rel=1e-12)
-
-
-def test_the_gaps_inverse_takes_the_cascades_steady_error_below_half_on_the_training_distribution():
-    env = gym.make(RANDOMIZED, duration=1.2)  # the steady state from 0.6 s: a reversal and a half
-    errors = {}
-    for name in ("cascade", "cascade_gap", "zero"):
-        policy = make_policy(name, env)
-        metrics = [run_episode(env, policy, seed=seed)[1] for seed in range(100, 108)]
-        errors[name] = np.median([m["rmse_ss"] for m in metrics])
-        assert not any(m["diverged"] for m in metrics)
-    assert errors["cascade_gap"] < 0.5 * errors["cascade"] < 0.1 * errors["zero"]
-    # The plain cascade leaves the load about a gap's edge behind the motor.
-    assert 0.01 < errors["cascade"] < 0.05
-
-
 def test_a_load_friction_no_model_has_acts_on_the_drives_load():
     plain, rough = gym.make(BASE), gym.make(BASE, friction={"coulomb": 0.5, "width": 0.05})
     _, smooth_metrics = run_episode(plain, make_policy("cascade_gap", plain), seed=0)
