@@ -99,19 +99,8 @@ def test_nmpc_on_the_drive_beats_the_servo_cascades_on_training_draws():
     assert rmse["nmpc"] < rmse["cascade_gap"]
 
 
-def test_nmpc_on_the_drive_acts_the_same_on_a_single_env_a_batch_and_with_the_load_measured():
-    single = gym.make(RANDOMIZED)
-    batch = gym.make_vec(RANDOMIZED, num_envs=3, vectorization_mode="vector_entry_point")
-    one, many = make_policy("nmpc", single), make_policy("nmpc", batch)
-    assert one.constants == many.constants and one.required_entries()[:2] == ["x3", "x4"]
-    obs, _ = batch.reset(seed=[5, 6, 7])
-    first, _ = single.reset(seed=5)
-    for _ in range(80):
-        actions, _ = many.predict(obs)
-        action, _ = one.predict(first)
-        assert abs(float(action[0]) - float(actions[0, 0])) <= 1e-6 * max(1.0, abs(float(action[0])))
-        obs, *_ = batch.step(actions)
-        first, *_ = single.step(actions[0])
+def test_the_drive_mpc_reads_the_motor_and_with_the_loads_encoder_its_estimate_is_the_measurement():
+    assert make_policy("nmpc", gym.make(RANDOMIZED)).required_entries()[:2] == ["x3", "x4"]
     measured = gym.make(RANDOMIZED, load_encoder=True)
     policy = make_policy("nmpc", measured)
     assert policy.required_entries()[:4] == ["x1", "x2", "x3", "x4"]
@@ -165,17 +154,3 @@ def test_the_adaptive_drive_mpc_learns_a_load_friction_no_model_has_and_none_whe
             assert np.all(estimated[name] > 1.01 * policy.nominal[index] / 3.0) and np.all(estimated[name] < 0.99 * 3.0 * policy.nominal[index])
     assert np.all(found[0.1] > 0.05) and np.all(found[0.1] < 0.15)
     assert np.all(np.abs(found[0.0]) < 0.02)
-
-
-def test_the_adaptive_drive_mpc_acts_the_same_on_a_single_env_and_a_batch():
-    single = gym.make(RANDOMIZED)
-    batch = gym.make_vec(RANDOMIZED, num_envs=2, vectorization_mode="vector_entry_point")
-    one, many = make_policy("adaptive_nmpc", single), make_policy("adaptive_nmpc", batch)
-    obs, _ = batch.reset(seed=[5, 6])
-    first, _ = single.reset(seed=5)
-    for _ in range(60):
-        actions, _ = many.predict(obs)
-        action, _ = one.predict(first)
-        assert abs(float(action[0]) - float(actions[0, 0])) <= 1e-6 * max(1.0, abs(float(action[0])))
-        obs, *_ = batch.step(actions)
-        first, *_ = single.step(actions[0])

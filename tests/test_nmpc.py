@@ -53,18 +53,27 @@ def test_nmpc_at_half_the_period_tracks_as_at_the_benchmarks():
     assert not diverged and np.sqrt(np.mean(errors[800:] ** 2)) < 0.005
 
 
-def test_nmpc_acts_the_same_on_a_single_env_and_a_batch():
-    single = gym.make("backlash_envs/RobotArmRandomized-v1")
-    batch = gym.make_vec("backlash_envs/RobotArmRandomized-v1", num_envs=3, vectorization_mode="vector_entry_point")
-    one, many = make_policy("nmpc", single), make_policy("nmpc", batch)
-    assert one.constants == many.constants
+@pytest.mark.parametrize(
+    ("env_id", "name", "rtol"),
+    [
+        ("backlash_envs/RobotArmRandomized-v1", "nmpc", 1e-4),
+        # The drive's MPCs (baselines.drive_mpc): the motor measured only, the load estimated.
+        ("backlash_envs/TwoMassDriveRandomized-v1", "nmpc", 1e-6),
+        ("backlash_envs/TwoMassDriveRandomized-v1", "adaptive_nmpc", 1e-6),
+    ],
+)
+def test_nmpc_acts_the_same_on_a_single_env_and_a_batch(env_id, name, rtol):
+    single = gym.make(env_id)
+    batch = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+    one, many = make_policy(name, single), make_policy(name, batch)
+    assert one.constants == many.constants and one.required_entries() == many.required_entries()
     obs, _ = batch.reset(seed=[5, 6, 7])
     first, _ = single.reset(seed=5)
     assert np.array_equal(first, obs[0])
     for _ in range(60):
         actions, _ = many.predict(obs)
         action, _ = one.predict(first)
-        assert abs(float(action[0]) - float(actions[0, 0])) <= 1e-4 * max(1.0, abs(float(action[0])))
+        assert abs(float(action[0]) - float(actions[0, 0])) <= rtol * max(1.0, abs(float(action[0])))
         obs, *_ = batch.step(actions)
         first, *_ = single.step(actions[0])
 
