@@ -34,6 +34,8 @@ backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
 # 276-518 s a seed): validation IQM 0.0039-0.0042 at 225-464 /s (scheme1_aw: 0.0110 at 135 /s).
 backlash_envs/Example1Randomized-v1:
   <<: *residual-ppo-defaults
+# The arm's v1 agents (the same command on backlash_envs/RobotArmRandomized-v1, one process beside
+# others, 442-642 s a seed): validation IQM 0.0066 (every seed within 0.00657-0.00663) at 256-295 /s.
 backlash_envs/RobotArmRandomized-v1:
   <<: *RobotArmRandomized-v0
 backlash_envs/MotorArmRandomized-v1:
