@@ -55,6 +55,9 @@ backlash_envs/MotorArmRandomized-v0: &MotorArmRandomized-v0
 # a seed): validation IQM 0.0044-0.0047 at 113-122 /s (scheme1_aw: 0.0110 at 135 /s on v1's validation list).
 backlash_envs/Example1Randomized-v1:
   <<: *residual-sac-defaults
+# The arm's v1 agents (backlash train --algo sac --residual scheme1_aw --env backlash_envs/RobotArmRandomized-v1
+# --seeds 0 1 2 3 4, one process beside other runs, 788-1,247 s a seed): validation IQM 0.0034-0.0036
+# at 143-180 /s (v0's: 0.0054 at 161 /s).
 backlash_envs/RobotArmRandomized-v1:
   <<: *RobotArmRandomized-v0
 # MotorArm's v1 agents (issue 50: backlash train --algo sac --residual scheme1_aw --env
