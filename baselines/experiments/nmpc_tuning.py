@@ -3,7 +3,8 @@ list of a task (never the test list or a split's ranges), ranked by divergence, 
 
 Run: ``python -m baselines.experiments.nmpc_tuning --env backlash_envs/Example1-v1`` (a few
 minutes a task); ``--grid key=v1,v2 ...`` replaces the default grid; ``--preset --dt 0.005`` scores
-the task's preset alone at another period (scaled to it, :func:`~baselines.presets.mpc_at_period`).
+the task's preset alone at another period (scaled to it, :func:`~baselines.presets.mpc_at_period`);
+``--env-kwargs load_encoder=True`` on other env keywords.
 """
 
 from __future__ import annotations
@@ -30,18 +31,21 @@ GRID: dict[str, tuple[Any, ...]] = {"horizon": (10, 20), "q_v": (0.0, 10.0, 100.
 DRIVE_GRID: dict[str, tuple[Any, ...]] = {"horizon": (20, 30, 50), "q_v": (10.0,), "r_du": (0.3, 1.0, 3.0), "rounding": (1e-3,)}
 
 
-def validation_score(env_id: str, count: int | None = None, dt: float | None = None, **constants: Any) -> dict[str, float]:
+def validation_score(
+    env_id: str, count: int | None = None, dt: float | None = None, env_kwargs: dict[str, Any] | None = None, **constants: Any
+) -> dict[str, float]:
     """``nmpc`` with ``constants`` on the validation list of ``env_id``'s task: rmse_ss IQM (a diverged
     episode counts as +inf), divergence rate, median tv_rate, wall time.
 
     :param env_id: a base id.
     :param count: scenarios (default: the whole list).
     :param dt: the env's control period (default: the id's); the presets follow it.
+    :param env_kwargs: more env keywords (``load_encoder=True`` on the drive).
     :param constants: :class:`~baselines.constants.NMPCConstants` fields.
     """
     suite = make_suite("validation", count, task=env_id)
     period: dict[str, Any] = {} if dt is None else {"dt": dt}
-    envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **period)
+    envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **period, **(env_kwargs or {}))
     policy = make_policy("nmpc", envs, **constants)
     start = time.perf_counter()
     trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
@@ -60,11 +64,13 @@ def main() -> None:
     parser.add_argument("--env", required=True, help="a base id, e.g. backlash_envs/Example1-v1")
     parser.add_argument("--count", type=int, help="validation scenarios (default: all 50)")
     parser.add_argument("--dt", type=float, help="the control period (default: the id's, 0.01); the presets follow it")
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="more env keywords, e.g. load_encoder=True")
     parser.add_argument("--grid", nargs="*", default=[], metavar="KEY=V1,V2", help="replace the grid's values of KEY")
     parser.add_argument("--preset", action="store_true", help="score the task's preset alone (at --dt, scaled to it), not a grid")
     args = parser.parse_args()
+    env_kwargs = {key: ast.literal_eval(value) for key, _, value in (item.partition("=") for item in args.env_kwargs)}
     if args.preset:
-        score = validation_score(args.env, args.count, args.dt)
+        score = validation_score(args.env, args.count, args.dt, env_kwargs)
         print("preset", {key: round(value, 6) for key, value in score.items()}, flush=True)
         return
     grid = dict(DRIVE_GRID if args.env in DRIVE_SCENARIOS else GRID)
@@ -74,7 +80,7 @@ def main() -> None:
     rows = []
     for values in itertools.product(*grid.values()):
         constants = dict(zip(grid, values))
-        score = validation_score(args.env, args.count, args.dt, **constants)
+        score = validation_score(args.env, args.count, args.dt, env_kwargs, **constants)
         rows.append((score["diverged_rate"], score["rmse_ss_iqm"], constants, score))
         print(constants, {key: round(value, 6) for key, value in score.items()}, flush=True)
     print("best:", min(rows, key=lambda row: row[:2])[2:])
