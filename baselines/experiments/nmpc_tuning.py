@@ -4,7 +4,7 @@ list of a task (never the test list or a split's ranges), ranked by divergence, 
 Run: ``python -m baselines.experiments.nmpc_tuning --env backlash_envs/Example1-v1`` (a few
 minutes a task); ``--grid key=v1,v2 ...`` replaces the default grid; ``--preset --dt 0.005`` scores
 the task's preset alone at another period (scaled to it, :func:`~baselines.presets.mpc_at_period`);
-``--env-kwargs load_encoder=True`` on other env keywords.
+``--env-kwargs load_encoder=True`` on other env keywords; ``--policy adaptive_nmpc`` scores the adaptive MPC.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from backlash_envs.checks import check_choice
 from backlash_envs.registration import DRIVE_SCENARIOS
 from backlash_envs.rollout import run_batch
 from backlash_envs.statistics import iqm
@@ -32,23 +33,29 @@ DRIVE_GRID: dict[str, tuple[Any, ...]] = {"horizon": (20, 30, 50), "q_v": (10.0,
 
 
 def validation_score(
-    env_id: str, count: int | None = None, dt: float | None = None, env_kwargs: dict[str, Any] | None = None, **constants: Any
+    env_id: str,
+    count: int | None = None,
+    dt: float | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    policy: str = "nmpc",
+    **constants: Any,
 ) -> dict[str, float]:
-    """``nmpc`` with ``constants`` on the validation list of ``env_id``'s task: rmse_ss IQM (a diverged
-    episode counts as +inf), divergence rate, median tv_rate, wall time.
+    """``nmpc`` (or ``policy``) with ``constants`` on the validation list of ``env_id``'s task: rmse_ss
+    IQM (a diverged episode counts as +inf), divergence rate, median tv_rate, wall time.
 
     :param env_id: a base id.
     :param count: scenarios (default: the whole list).
     :param dt: the env's control period (default: the id's); the presets follow it.
     :param env_kwargs: more env keywords (``load_encoder=True`` on the drive).
+    :param policy: ``nmpc`` or ``adaptive_nmpc``.
     :param constants: :class:`~baselines.constants.NMPCConstants` fields.
     """
     suite = make_suite("validation", count, task=env_id)
     period: dict[str, Any] = {} if dt is None else {"dt": dt}
     envs = gym.make_vec(env_id, num_envs=len(suite), vectorization_mode="vector_entry_point", **suite.env_kwargs, **period, **(env_kwargs or {}))
-    policy = make_policy("nmpc", envs, **constants)
+    controller = make_policy(check_choice("policy", policy, ("nmpc", "adaptive_nmpc")), envs, **constants)
     start = time.perf_counter()
-    trajectory, metrics = run_batch(envs, policy, list(suite.seeds))
+    trajectory, metrics = run_batch(envs, controller, list(suite.seeds))
     rmse = np.array([np.inf if m["diverged"] else m["rmse_ss"] for m in metrics])
     rates = np.array([np.inf if m["diverged"] else m["tv_rate"] for m in metrics])
     return {
@@ -64,13 +71,14 @@ def main() -> None:
     parser.add_argument("--env", required=True, help="a base id, e.g. backlash_envs/Example1-v1")
     parser.add_argument("--count", type=int, help="validation scenarios (default: all 50)")
     parser.add_argument("--dt", type=float, help="the control period (default: the id's, 0.01); the presets follow it")
+    parser.add_argument("--policy", default="nmpc", choices=("nmpc", "adaptive_nmpc"), help="the MPC scored (default nmpc)")
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="KEY=VALUE", help="more env keywords, e.g. load_encoder=True")
     parser.add_argument("--grid", nargs="*", default=[], metavar="KEY=V1,V2", help="replace the grid's values of KEY")
     parser.add_argument("--preset", action="store_true", help="score the task's preset alone (at --dt, scaled to it), not a grid")
     args = parser.parse_args()
     env_kwargs = {key: ast.literal_eval(value) for key, _, value in (item.partition("=") for item in args.env_kwargs)}
     if args.preset:
-        score = validation_score(args.env, args.count, args.dt, env_kwargs)
+        score = validation_score(args.env, args.count, args.dt, env_kwargs, args.policy)
         print("preset", {key: round(value, 6) for key, value in score.items()}, flush=True)
         return
     grid = dict(DRIVE_GRID if args.env in DRIVE_SCENARIOS else GRID)
@@ -80,7 +88,7 @@ def main() -> None:
     rows = []
     for values in itertools.product(*grid.values()):
         constants = dict(zip(grid, values))
-        score = validation_score(args.env, args.count, args.dt, env_kwargs, **constants)
+        score = validation_score(args.env, args.count, args.dt, env_kwargs, args.policy, **constants)
         rows.append((score["diverged_rate"], score["rmse_ss_iqm"], constants, score))
         print(constants, {key: round(value, 6) for key, value in score.items()}, flush=True)
     print("best:", min(rows, key=lambda row: row[:2])[2:])
