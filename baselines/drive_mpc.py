@@ -1,11 +1,13 @@
-"""``nmpc`` on a plant with its play inside the drive train (:class:`~backlash_envs.plants.TwoMassDrive`):
-the planner of :mod:`baselines.nmpc` on the drive's model with the gap's kinks rounded, fed by an
-extended Kalman filter that infers the load across the gap from the motor's measurements.
+"""``nmpc`` and ``adaptive_nmpc`` on a plant with its play inside the drive train
+(:class:`~backlash_envs.plants.TwoMassDrive`): the planner of :mod:`baselines.nmpc` on the drive's
+model with the gap's kinks rounded, fed by an extended Kalman filter that infers the load across the
+gap from the motor's measurements (:class:`DriveNMPC`), and with the drive's coefficients in that
+filter too (:class:`DriveAdaptiveNMPC`).
 
 - **Model.** The nominal drive (:class:`SmoothedDrive`): its inertias, shaft, gap and friction, with
   the coupling's torque a smooth function of the twist. ElastoBacklash's rule switches between
   branches with kinks, which a Gauss-Newton step's derivatives cannot see past; rounded over
-  ``rounding`` radians (a few per cent of the gap) its derivative says where the contact is near.
+  ``rounding`` radians (3e-4 by default, under 1 % of the gap) its derivative says where the contact is near.
   The rounded torque on each side is a smooth ``max(0, .)`` of spring plus damper, so the model, as
   the rule, never pulls the two sides together.
 - **Input.** The motor's torque is the plant's input: no inverse, the plan's first value is the action.

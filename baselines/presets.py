@@ -194,12 +194,15 @@ ADAPTIVE_NMPC: dict[str, NMPCConstants] = {
 }
 
 #: The drive's: its ``nmpc`` preset, and its disturbances' spread and walk chosen on its validation list
-#: (20 scenarios; nmpc's preset there 0.00193): 0.03 Nm and 0.03 Nm per square-root second 0.00212,
-#: 0.01 0.00209, 0.1 0.0057, 1 (nmpc's) 0.0147; the coefficients' prior 0.15 (a +-25 % draw's spread), not chosen.
+#: (python -m baselines.experiments.nmpc_tuning --env backlash_envs/TwoMassDrive-v1 --policy adaptive_nmpc
+#: --count 20 --grid horizon=30 q_v=10.0 r_du=1.0 rounding=0.0003 disturbance_walk=0.01,0.03,0.1,1.0
+#: disturbance_prior=0.03,0.3): a spread of 0.03 Nm and a walk of 0.1 Nm per square-root second 0.00197
+#: (walks 0.01 and 0.03: 0.00212; 1, nmpc's: 0.0166; a spread of 0.3, nmpc's: 0.0057-0.0127); the
+#: coefficients' prior 0.15 (a +-25 % draw's spread), not chosen.
 ADAPTIVE_NMPC["backlash_envs/TwoMassDrive-v1"] = DriveAdaptiveNMPCConstants(
     **{
         **{field.name: getattr(NMPC["backlash_envs/TwoMassDrive-v1"], field.name) for field in dataclasses.fields(DriveNMPCConstants)},
-        "disturbance_walk": 0.03,
+        "disturbance_walk": 0.1,
         "disturbance_prior": 0.03,
     }
 )
