@@ -180,7 +180,8 @@ NMPC: dict[str, NMPCConstants] = {
     # baselines.experiments.nmpc_tuning --env backlash_envs/TwoMassDrive-v1, its grid in 1 ms periods):
     # horizon 30 ms, r_du 1.0 at 1 ms (0.01 here): IQM 0.0029 at rounding 1e-3 (horizons 20 and 50:
     # 0.0032 to 0.0039 and 0.0030 to 0.0032; r_du 0.3 and 3: 0.0031 and 0.0030); then the rounding
-    # at those: 3e-4 (the default) 0.00173, 1e-4 0.00185, 3e-5 0.0028 (20 scenarios). cascade_gap: 0.0036.
+    # at those (--grid horizon=30 q_v=10.0 r_du=1.0 rounding=...): 3e-4 (the default) 0.00173, 1e-4
+    # 0.00185, 3e-5 0.0028 (20 scenarios). cascade_gap: 0.0036.
     "backlash_envs/TwoMassDrive-v1": DriveNMPCConstants(horizon=3, q_v=10.0, r_du=0.01),
 }
 
