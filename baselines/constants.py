@@ -28,6 +28,13 @@ def _positive(name: str, value: Any) -> tuple[float, ...]:
     return values
 
 
+def _above_one(name: str, value: Any) -> float:
+    (number,) = _per_step(name, value)
+    if number <= 1.0:
+        raise ValueError(f"{name} must be > 1, got {value!r}")
+    return number
+
+
 @dataclass(frozen=True)
 class BacksteppingConstants:
     """Constants of the virtual controls (15)/(43) and the laws (23)-(24), shared by both schemes.
@@ -367,10 +374,7 @@ class DriveAdaptiveNMPCConstants(DriveNMPCConstants):
         for name in ("prior_spread", "coefficient_walk"):
             (value,) = _positive(name, getattr(self, name))
             object.__setattr__(self, name, value)
-        (bound,) = _per_step("bound", self.bound)
-        if bound <= 1.0:
-            raise ValueError(f"bound must be > 1, got {self.bound!r}")
-        object.__setattr__(self, "bound", bound)
+        object.__setattr__(self, "bound", _above_one("bound", self.bound))
 
 
 @dataclass(frozen=True)
@@ -401,10 +405,7 @@ class AdaptiveNMPCConstants(NMPCConstants):
         if drift < 0.0:
             raise ValueError(f"coefficient_drift must be >= 0, got {self.coefficient_drift!r}")
         object.__setattr__(self, "coefficient_drift", drift)
-        (bound,) = _per_step("bound", self.bound)
-        if bound <= 1.0:
-            raise ValueError(f"bound must be > 1, got {self.bound!r}")
-        object.__setattr__(self, "bound", bound)
+        object.__setattr__(self, "bound", _above_one("bound", self.bound))
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ import numpy as np
 
 from backlash_envs.plants import TwoMassDrive
 from baselines.constants import DriveAdaptiveNMPCConstants, DriveNMPCConstants
-from baselines.nmpc import NMPC, HorizonModel, MappedCall, step_function
+from baselines.nmpc import NMPC, HorizonModel, MappedCall, state_reader, step_function, store_state
 from baselines.policy import BaselinePolicy, EnvFacts, State
 
 
@@ -116,6 +116,17 @@ def model_substeps(plant: TwoMassDrive, dt: float) -> int:
     return max(1, math.ceil(omega * dt / RESONANCE_STEP))
 
 
+def check_drive(name: str, plant: Any) -> None:
+    """Refuse, in one line, a plant that is not a two-mass drive.
+
+    :param name: the controller's class name, for the message.
+    :param plant: the plant given.
+    :raises ValueError: if ``plant`` is not a :class:`~backlash_envs.plants.TwoMassDrive`.
+    """
+    if not isinstance(plant, TwoMassDrive):
+        raise ValueError(f"{name} steers a two-mass drive (TwoMassDrive), not a {type(plant).__name__}")
+
+
 class DriveNMPC(NMPC):
     """``nmpc`` on a two-mass drive (module docstring): the planner on :class:`SmoothedDrive`, the
     state and an input disturbance from an EKF on the measured states.
@@ -132,8 +143,7 @@ class DriveNMPC(NMPC):
     constants: DriveNMPCConstants
 
     def __init__(self, facts: EnvFacts, constants: DriveNMPCConstants, plant: Any, substeps: int | None = None, x_limit: float = math.inf) -> None:
-        if not isinstance(plant, TwoMassDrive):
-            raise ValueError(f"DriveNMPC steers a two-mass drive (TwoMassDrive), not a {type(plant).__name__}")
+        check_drive(type(self).__name__, plant)
         substeps = model_substeps(plant, facts.dt) if substeps is None else substeps
         self.constants, self.substeps = constants, substeps
         self.plant = SmoothedDrive(plant, constants.rounding)
@@ -174,13 +184,7 @@ class DriveNMPC(NMPC):
         y = np.array([np.atleast_1d(obs[f"x{i + 1}"]) for i in self.measured], dtype=np.float64)
         rows = y.shape[1]
 
-        def read(key: str) -> np.ndarray:
-            values = state[key]
-            array = np.empty((len(values), rows))
-            for i, value in enumerate(values):  # an array per row, or a float
-                array[i] = value
-            return array
-
+        read = state_reader(state, rows, single)
         u, primed = read("u")[0], read("primed")[0] > 0.0
         z, covariance = read("z").T, read("covariance").T.reshape(rows, size, size)
         if primed.any():
@@ -201,8 +205,7 @@ class DriveNMPC(NMPC):
             "covariance": list(covariance.reshape(rows, size * size).T),
             "plan": list(plan),
         }
-        for key, components in updates.items():
-            state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
+        store_state(state, updates, single)
         return float(action[0]) if single else action
 
     def estimates(self) -> dict[str, np.ndarray]:
@@ -290,8 +293,7 @@ class DriveAdaptiveNMPC(DriveNMPC):
     def __init__(
         self, facts: EnvFacts, constants: DriveAdaptiveNMPCConstants, plant: Any, substeps: int | None = None, x_limit: float = math.inf
     ) -> None:
-        if not isinstance(plant, TwoMassDrive):
-            raise ValueError(f"DriveAdaptiveNMPC steers a two-mass drive (TwoMassDrive), not a {type(plant).__name__}")
+        check_drive(type(self).__name__, plant)  # before its coefficients are read
         self.estimated = tuple(name for name in plant.COEFFICIENTS if name not in plant.KNOWN)
         self.nominal = np.array([plant.coefficients()[name] for name in self.estimated], dtype=np.float64)
         # A torque in Nm as each equation's rate: on the load's speed, the motor's angle (none), the motor's speed.

@@ -328,6 +328,38 @@ def box_gauss_newton_step(r: np.ndarray, jacobian: np.ndarray, plan: np.ndarray,
     return new
 
 
+def state_reader(state: State, rows: int, single: bool) -> Any:
+    """``read(key)``: an MPC's adaptive state entry ``key`` as an array ``(components, rows)``.
+
+    :param state: the policy's adaptive state (:meth:`~baselines.policy.BaselinePolicy.initial_state`'s keys).
+    :param rows: the rows of the batch.
+    :param single: whether the components are floats of one observation.
+    """
+
+    def read(key: str) -> np.ndarray:
+        values = state[key]
+        if single:  # floats: one array at once (an estimator's covariance has many)
+            return np.array(values, dtype=np.float64).reshape(len(values), 1)
+        array = np.empty((len(values), rows))
+        for i, value in enumerate(values):  # an array per row, or a float before the first step
+            array[i] = value
+        return array
+
+    return read
+
+
+def store_state(state: State, updates: dict[str, list[Any]], single: bool) -> None:
+    """Write an MPC's next adaptive state: each key's components, floats for one observation, else
+    arrays over the rows.
+
+    :param state: the policy's adaptive state.
+    :param updates: the new components by key, each an array over the rows.
+    :param single: whether the components are floats of one observation.
+    """
+    for key, components in updates.items():
+        state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
+
+
 class NMPC(BaselinePolicy):
     """Nonlinear MPC through the nominal backlash inverse (module docstring).
 
@@ -373,15 +405,7 @@ class NMPC(BaselinePolicy):
         x = np.array([np.atleast_1d(obs[f"x{i + 1}"]) for i in range(n)], dtype=np.float64)
         rows = x.shape[1]
 
-        def read(key: str) -> np.ndarray:
-            values = state[key]
-            if single:  # floats: one array at once (an estimator's covariance has many)
-                return np.array(values, dtype=np.float64).reshape(len(values), 1)
-            array = np.empty((len(values), rows))
-            for i, value in enumerate(values):  # an array per row, or a float before the first step
-                array[i] = value
-            return array
-
+        read = state_reader(state, rows, single)
         u, v_prev, primed = read("u")[0], read("v")[0], read("primed")[0] > 0.0
         d, model, estimate = self.estimate(x, read, primed)
         plan = self.planned(obs, x, u, d, read("plan"), primed, model)
@@ -391,8 +415,7 @@ class NMPC(BaselinePolicy):
         b = self.backlash
         u_next = backlash_update(u, v, b.m_l, b.m_r, b.b_l, b.b_r)
         updates = {"u": [u_next], "v": [v], "primed": [np.ones(rows)], "plan": list(plan), **self.estimator_state(x, u_next, d, estimate)}
-        for key, components in updates.items():
-            state[key][:] = [float(value[0]) for value in components] if single else [np.array(value, dtype=np.float64) for value in components]
+        store_state(state, updates, single)
         return float(v[0]) if single else v
 
     def planner(self, x_limit: float) -> Any:

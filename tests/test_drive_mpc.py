@@ -13,8 +13,8 @@ import backlash_envs  # noqa: F401  (registers the ids)
 from backlash_envs.array_ops import NUMPY
 from backlash_envs.rollout import run_episode
 from baselines import make_policy
-from baselines.constants import DriveNMPCConstants
-from baselines.drive_mpc import DriveNMPC, SmoothedDrive, model_substeps, smooth_ramp, smooth_step
+from baselines.constants import DriveAdaptiveNMPCConstants, DriveNMPCConstants
+from baselines.drive_mpc import DriveAdaptiveNMPC, DriveNMPC, SmoothedDrive, model_substeps, smooth_ramp, smooth_step
 from baselines.policy import EnvFacts
 
 pytest.importorskip("casadi")
@@ -130,6 +130,8 @@ def test_what_the_drives_nmpc_does_not_read_is_refused_by_name():
     other = gym.make("backlash_envs/Example1-v1")
     with pytest.raises(ValueError, match="DriveNMPC steers a two-mass drive \\(TwoMassDrive\\), not a Example1$"):
         DriveNMPC(EnvFacts.of(other), DriveNMPCConstants(), other.unwrapped.plant)
+    with pytest.raises(ValueError, match="DriveAdaptiveNMPC steers a two-mass drive \\(TwoMassDrive\\), not a Example1$"):
+        DriveAdaptiveNMPC(EnvFacts.of(other), DriveAdaptiveNMPCConstants(), other.unwrapped.plant)
 
 
 @pytest.mark.slow
